@@ -1,0 +1,278 @@
+//! Typed errors: what went wrong in a mechanism file or model, in building a solve plan, or in a solve.
+//!
+//! Every variant names the offending item (file position, joint, link, vector, loop or value) so that a
+//! user can find and fix it; none of them is ever replaced by a panic or a non-finite number.
+
+use thiserror::Error;
+
+/// An error in a mechanism description: its JSON, its ids, its numbers or its topology.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ModelError {
+    /// Occurs when the file is empty or holds only white space.
+    #[error("the file is empty: expected a JSON object describing a mechanism")]
+    Empty,
+    /// Occurs when the file is not UTF-8 text.
+    #[error("the file is not UTF-8 text (invalid byte at offset {0})")]
+    NotUtf8(usize),
+    /// Occurs when the text is not valid JSON or does not match the file format.
+    #[error("line {line}, column {column}: {message}")]
+    Json {
+        /// 1-based line of the error.
+        line: usize,
+        /// 1-based column of the error.
+        column: usize,
+        /// What the reader expected.
+        message: String,
+    },
+    /// Occurs when the `form` field names neither `sketch` nor `loops`.
+    #[error("unknown form `{0}`: expected \"sketch\" or \"loops\"")]
+    UnknownForm(String),
+    /// Occurs when two items of one kind share an id.
+    #[error("duplicate {kind} id `{id}`")]
+    DuplicateId {
+        /// The kind of item: joint, link, slider, vector, loop or driver.
+        kind: &'static str,
+        /// The repeated id.
+        id: String,
+    },
+    /// Occurs when an item refers to an id that does not exist.
+    #[error("{referrer} refers to unknown {kind} `{id}`")]
+    UnknownId {
+        /// The kind of item looked for.
+        kind: &'static str,
+        /// The id that was not found.
+        id: String,
+        /// The item holding the reference.
+        referrer: String,
+    },
+    /// Occurs when an id is empty.
+    #[error("a {kind} has an empty id")]
+    EmptyId {
+        /// The kind of item.
+        kind: &'static str,
+    },
+    /// Occurs when a number is NaN or infinite (for example a value too large for a double).
+    #[error("{item}: {field} is not a finite number ({value})")]
+    NonFinite {
+        /// The item holding the number.
+        item: String,
+        /// The field.
+        field: &'static str,
+        /// The value read.
+        value: f64,
+    },
+    /// Occurs when a fixed length is zero, negative or too small to define a direction.
+    #[error("{item}: length must be positive, got {value}")]
+    BadLength {
+        /// The vector or link.
+        item: String,
+        /// The length given or implied by the joint positions.
+        value: f64,
+    },
+    /// Occurs when a number lies outside the range the solver can represent safely.
+    #[error("{item}: {field} = {value} is out of range (|value| must be below {limit})")]
+    OutOfRange {
+        /// The item holding the number.
+        item: String,
+        /// The field.
+        field: &'static str,
+        /// The value read.
+        value: f64,
+        /// The bound.
+        limit: f64,
+    },
+    /// Occurs when a field holds a value of a shape the format does not allow.
+    #[error("{item}: {field}: {message}")]
+    BadValue {
+        /// The item.
+        item: String,
+        /// The field.
+        field: &'static str,
+        /// What is allowed.
+        message: String,
+    },
+    /// Occurs when a link lists fewer than two joints, or one joint twice.
+    #[error("link `{link}` must join two or more distinct joints, got {count}")]
+    LinkJoints {
+        /// The link.
+        link: String,
+        /// The number of distinct joints listed.
+        count: usize,
+    },
+    /// Occurs when the mechanism has no ground joint (nothing is fixed).
+    #[error("no ground: mark at least one joint `\"ground\": true`")]
+    NoGround,
+    /// Occurs when a joint is linked to nothing or cannot be reached from the ground.
+    #[error("joint `{0}` is not connected to the ground through links or sliders")]
+    Disconnected(String),
+    /// Occurs when a slider's line is carried by the very link its joint belongs to, or a line point is not on the carrier.
+    #[error("slider `{slider}`: {message}")]
+    BadSlider {
+        /// The slider.
+        slider: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Occurs when a driver acts on the ground, drives something twice, or names a joint not on its link.
+    #[error("driver `{driver}`: {message}")]
+    BadDriver {
+        /// The driver.
+        driver: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Occurs when angle ties between vectors form a cycle.
+    #[error("vector `{0}`: its angle tie forms a cycle")]
+    TieCycle(String),
+    /// Occurs when a loop lists no vectors, or fewer than two.
+    #[error("loop `{0}` must list at least two vectors")]
+    ShortLoop(String),
+    /// Occurs when a mechanism has no closed loop.
+    #[error("the mechanism has no closed loop: every link hangs from the ground in an open chain")]
+    NoLoops,
+    /// Occurs when the description is larger than the solver accepts.
+    #[error("too large: {what} ({count} > {limit})")]
+    TooLarge {
+        /// What is counted.
+        what: &'static str,
+        /// How many were given.
+        count: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// Occurs when a loop-form file cannot be turned into a sketch.
+    #[error("cannot convert to a sketch: {0}")]
+    NotSketchable(String),
+}
+
+/// An unknown scalar of the loop system, named for messages: `θ(L3)` or `r(slider_B)`.
+pub type UnknownName = String;
+
+/// A loop that the sequential plan could not solve, with its remaining unknowns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StuckLoop {
+    /// The loop's name.
+    pub name: String,
+    /// Its unknowns that remain once every solvable loop is solved.
+    pub unknowns: Vec<UnknownName>,
+}
+
+/// An error in building a solve plan: the mechanism's structure cannot be solved loop by loop.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// Occurs when the number of drivers differs from the mobility.
+    #[error(
+        "mobility is {mobility} (degrees of freedom: {variables} free variables − 2 × {loops} loop equations) but there {} {drivers} driver{}",
+        if *drivers == 1 { "is" } else { "are" },
+        if *drivers == 1 { "" } else { "s" }
+    )]
+    Mobility {
+        /// Degrees of freedom: free (unknown or driven) scalars minus two per loop.
+        mobility: i64,
+        /// Free scalars.
+        variables: usize,
+        /// Independent loops.
+        loops: usize,
+        /// Drivers given.
+        drivers: usize,
+    },
+    /// Occurs when no remaining loop has at most two unknowns (the paper's "configuration cannot be solved").
+    #[error("configuration cannot be solved loop by loop: {}", describe_stuck(.0))]
+    NotSequential(Vec<StuckLoop>),
+    /// Occurs when the system has more assembly branches than the solver enumerates.
+    #[error("too many two-root loops ({0}) to enumerate configurations")]
+    TooManyBranches(usize),
+}
+
+fn describe_stuck(loops: &[StuckLoop]) -> String {
+    loops
+        .iter()
+        .map(|l| {
+            format!(
+                "loop {} has {} unknown{}: {}",
+                l.name,
+                l.unknowns.len(),
+                if l.unknowns.len() == 1 { "" } else { "s" },
+                l.unknowns.join(", ")
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// An error in solving the mechanism at one input.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum SolveError {
+    /// Occurs when a loop cannot close at this input: its links are too short or too long.
+    #[error("loop {loop_name} cannot close at this input: it misses closing by {gap:.6e}")]
+    CannotClose {
+        /// The loop.
+        loop_name: String,
+        /// The distance by which the loop fails to close (length units).
+        gap: f64,
+    },
+    /// Occurs when a loop's unknowns are not determined at this input (coincident joints, parallel sliders).
+    #[error("loop {loop_name} is degenerate at this input: {what}")]
+    Degenerate {
+        /// The loop.
+        loop_name: String,
+        /// What degenerates.
+        what: &'static str,
+    },
+    /// Occurs when the velocity equations of a loop are singular: a toggle or dead-centre position.
+    #[error("loop {loop_name} is at a toggle (dead-centre) position: its velocity equations are singular")]
+    Singular {
+        /// The loop.
+        loop_name: String,
+    },
+    /// Occurs when a loop whose unknowns are all known does not close: the mechanism is over-constrained.
+    #[error(
+        "loop {loop_name} is over-constrained: with every other loop solved it misses closing by {residual:.6e}"
+    )]
+    OverConstrained {
+        /// The loop.
+        loop_name: String,
+        /// The closure residual.
+        residual: f64,
+    },
+    /// Occurs when an input or result is NaN or infinite.
+    #[error("{what} is not finite")]
+    NonFinite {
+        /// The value.
+        what: String,
+    },
+    /// Occurs when an input lists the wrong number of driver values.
+    #[error("expected {expected} driver values, got {got}")]
+    InputCount {
+        /// Drivers of the mechanism.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// Occurs when a configuration does not belong to this plan.
+    #[error("configuration has {got} roots but the plan has {expected} two-root loops")]
+    ConfigurationSize {
+        /// Two-root steps in the plan.
+        expected: usize,
+        /// Roots in the configuration.
+        got: usize,
+    },
+}
+
+/// Any error of reading, planning or solving a mechanism.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The description is wrong.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The structure cannot be planned.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// The mechanism cannot be solved at its initial input.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+}

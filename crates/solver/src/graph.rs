@@ -1,0 +1,259 @@
+//! Loop finding: a minimum cycle basis of the joint graph, whose edges are the link vectors.
+//!
+//! Horton's method: every cycle of a minimum basis is, for some vertex v and edge (x, y), the shortest
+//! path v → x, the edge, and the shortest path y → v. Those candidates are sorted by length and kept
+//! when independent of the ones kept so far (Gaussian elimination over GF(2) on edge bitsets), until
+//! there are E − V + C of them. Short loops carry few unknowns, which is what lets the plan solve
+//! dyad by dyad. Very large graphs fall back to the fundamental cycles of a breadth-first tree.
+
+use std::collections::VecDeque;
+
+/// Above this many (vertex × edge) pairs the candidate enumeration is skipped.
+const HORTON_LIMIT: usize = 4_000_000;
+
+type Bits = Vec<u64>;
+
+fn bit_set(b: &mut Bits, i: usize) {
+    b[i / 64] ^= 1 << (i % 64);
+}
+
+fn bit_get(b: &Bits, i: usize) -> bool {
+    b[i / 64] >> (i % 64) & 1 == 1
+}
+
+fn lowest_bit(b: &Bits) -> Option<usize> {
+    b.iter()
+        .enumerate()
+        .find(|(_, w)| **w != 0)
+        .map(|(k, w)| k * 64 + w.trailing_zeros() as usize)
+}
+
+struct Bfs {
+    parent_edge: Vec<usize>,
+    parent: Vec<usize>,
+    dist: Vec<usize>,
+}
+
+const NONE: usize = usize::MAX;
+
+fn bfs(root: usize, adjacency: &[Vec<(usize, usize)>]) -> Bfs {
+    let n = adjacency.len();
+    let mut t = Bfs {
+        parent_edge: vec![NONE; n],
+        parent: vec![NONE; n],
+        dist: vec![NONE; n],
+    };
+    t.dist[root] = 0;
+    let mut queue = VecDeque::from([root]);
+    while let Some(v) = queue.pop_front() {
+        for &(w, e) in &adjacency[v] {
+            if t.dist[w] == NONE {
+                t.dist[w] = t.dist[v] + 1;
+                t.parent[w] = v;
+                t.parent_edge[w] = e;
+                queue.push_back(w);
+            }
+        }
+    }
+    t
+}
+
+/// Finds independent cycles of the graph with `n` vertices and `edges` (tail, head), shortest first.
+/// Each cycle is returned as (edge, sign) in traversal order, sign +1 when the edge is walked from its
+/// tail to its head. A walk starts at a vertex marked `start_pref` when it has one, leaving along an edge
+/// not marked `edge_late` first.
+pub(crate) fn cycle_basis(
+    n: usize,
+    edges: &[(usize, usize)],
+    start_pref: &[bool],
+    edge_late: &[bool],
+) -> Vec<Vec<(usize, f64)>> {
+    let m = edges.len();
+    let mut adjacency: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
+    for (e, &(a, b)) in edges.iter().enumerate() {
+        adjacency[a].push((b, e));
+        adjacency[b].push((a, e));
+    }
+    // Rank of the cycle space: E − V + C.
+    let mut components = 0;
+    let mut seen = vec![false; n];
+    for v in 0..n {
+        if !seen[v] {
+            components += 1;
+            let t = bfs(v, &adjacency);
+            for w in 0..n {
+                if t.dist[w] != NONE {
+                    seen[w] = true;
+                }
+            }
+        }
+    }
+    let rank = (m + components).saturating_sub(n);
+    if rank == 0 {
+        return Vec::new();
+    }
+    let words = m.div_ceil(64);
+    let mut candidates: Vec<(usize, Bits)> = Vec::new();
+    let roots: Vec<usize> = if n.saturating_mul(m) <= HORTON_LIMIT {
+        (0..n).collect()
+    } else {
+        // One root per component: fundamental cycles only.
+        let mut r = Vec::new();
+        let mut covered = vec![false; n];
+        for v in 0..n {
+            if !covered[v] {
+                let t = bfs(v, &adjacency);
+                for w in 0..n {
+                    if t.dist[w] != NONE {
+                        covered[w] = true;
+                    }
+                }
+                r.push(v);
+            }
+        }
+        r
+    };
+    let mut mark = vec![NONE; n];
+    for &root in &roots {
+        let t = bfs(root, &adjacency);
+        for (e, &(x, y)) in edges.iter().enumerate() {
+            if t.dist[x] == NONE || t.dist[y] == NONE || x == y {
+                continue;
+            }
+            if t.parent_edge[x] == e || t.parent_edge[y] == e {
+                continue;
+            }
+            // Paths x → root and y → root must meet only at the root.
+            let stamp = e;
+            let mut v = x;
+            while v != root {
+                mark[v] = stamp;
+                v = t.parent[v];
+            }
+            let mut ok = true;
+            let mut v = y;
+            while v != root {
+                if mark[v] == stamp {
+                    ok = false;
+                    break;
+                }
+                v = t.parent[v];
+            }
+            // Reset marks so a later edge with the same stamp cannot be confused.
+            let mut v = x;
+            while v != root {
+                mark[v] = NONE;
+                v = t.parent[v];
+            }
+            if !ok {
+                continue;
+            }
+            let mut bits = vec![0u64; words];
+            bit_set(&mut bits, e);
+            for start in [x, y] {
+                let mut v = start;
+                while v != root {
+                    bit_set(&mut bits, t.parent_edge[v]);
+                    v = t.parent[v];
+                }
+            }
+            candidates.push((t.dist[x] + t.dist[y] + 1, bits));
+        }
+    }
+    candidates.sort();
+    candidates.dedup();
+    // Independent candidates, shortest first.
+    let mut rows: Vec<(usize, Bits)> = Vec::new();
+    let mut chosen: Vec<Bits> = Vec::new();
+    for (_, cand) in candidates {
+        let mut c = cand.clone();
+        for (pivot, row) in &rows {
+            if bit_get(&c, *pivot) {
+                for (a, b) in c.iter_mut().zip(row) {
+                    *a ^= *b;
+                }
+            }
+        }
+        if let Some(p) = lowest_bit(&c) {
+            let at = rows.partition_point(|(q, _)| *q < p);
+            rows.insert(at, (p, c));
+            chosen.push(cand);
+            if chosen.len() == rank {
+                break;
+            }
+        }
+    }
+    chosen
+        .iter()
+        .map(|bits| walk(bits, edges, start_pref, edge_late))
+        .collect()
+}
+
+/// Orders the edges of one simple cycle into a walk.
+fn walk(bits: &Bits, edges: &[(usize, usize)], start_pref: &[bool], edge_late: &[bool]) -> Vec<(usize, f64)> {
+    let members: Vec<usize> = (0..edges.len()).filter(|&e| bit_get(bits, e)).collect();
+    let vertices: Vec<usize> = {
+        let mut v: Vec<usize> = members.iter().flat_map(|&e| [edges[e].0, edges[e].1]).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let start = vertices
+        .iter()
+        .copied()
+        .find(|&v| start_pref.get(v).copied().unwrap_or(false))
+        .or_else(|| vertices.first().copied())
+        .unwrap_or(0);
+    let mut used = vec![false; members.len()];
+    let mut out = Vec::with_capacity(members.len());
+    let mut at = start;
+    for _ in 0..members.len() {
+        let next = (0..members.len())
+            .filter(|&k| !used[k] && (edges[members[k]].0 == at || edges[members[k]].1 == at))
+            .min_by_key(|&k| (edge_late.get(members[k]).copied().unwrap_or(false), members[k]));
+        let Some(k) = next else { break };
+        used[k] = true;
+        let e = members[k];
+        let (a, b) = edges[e];
+        if a == at {
+            out.push((e, 1.0));
+            at = b;
+        } else {
+            out.push((e, -1.0));
+            at = a;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn four_bar_is_one_loop_of_four() {
+        // O2=0, O4=1, A=2, B=3: ground O2-O4, crank O2-A, coupler A-B, rocker O4-B.
+        let edges = [(0, 1), (0, 2), (2, 3), (1, 3)];
+        let loops = cycle_basis(
+            4,
+            &edges,
+            &[true, true, false, false],
+            &[true, false, false, false],
+        );
+        assert_eq!(loops, vec![vec![(1, 1.0), (2, 1.0), (3, -1.0), (0, -1.0)]]);
+    }
+
+    #[test]
+    fn two_triangles_sharing_an_edge_give_the_two_short_loops() {
+        // 0-1-2 and 1-2-3 share edge 1-2; the 4-cycle 0-1-3-2 must not be chosen.
+        let edges = [(0, 1), (1, 2), (2, 0), (1, 3), (3, 2)];
+        let loops = cycle_basis(4, &edges, &[false; 4], &[false; 5]);
+        assert_eq!(loops.len(), 2);
+        assert!(loops.iter().all(|l| l.len() == 3));
+    }
+
+    #[test]
+    fn a_tree_has_no_loops() {
+        assert!(cycle_basis(3, &[(0, 1), (1, 2)], &[false; 3], &[false; 2]).is_empty());
+    }
+}

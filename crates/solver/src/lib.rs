@@ -1,0 +1,43 @@
+//! nbar-solver: kinematics of planar closed-loop mechanisms with any number of loops and links, by
+//! closed-loop vector equations in Euler complex form.
+//!
+//! A mechanism is a set of closed loops of link vectors, Σ rₖ e^{iθₖ} = 0; their time derivatives give
+//! the velocity loops Σ (ṙₖ + i rₖ ωₖ) e^{iθₖ} = 0 and the acceleration loops
+//! Σ ((r̈ₖ − rₖ ωₖ²) + i(2ṙₖ ωₖ + rₖ αₖ)) e^{iθₖ} = 0. A [`SolvePlan`] orders the loops so that each is
+//! solved for at most two unknowns by one of the twelve closed-form cases ([`cases`]).
+//!
+//! Data flows one way: file ([`MechanismFile`]: a [`Sketch`] or a [`LoopFile`]) → [`LoopSystem`] →
+//! [`SolvePlan`] (built once) → [`State`] per input.
+//!
+//! ```
+//! use nbar_solver::Mechanism;
+//! let m = Mechanism::default_four_bar();
+//! let state = m.initial_state().unwrap();
+//! let [p, v, a] = m.plan.residuals(&m.system, &state);
+//! assert!(p < 1e-12 && v < 1e-12 && a < 1e-12);
+//! ```
+
+pub mod cases;
+mod complex;
+pub mod error;
+mod file;
+mod graph;
+mod loopfile;
+mod mechanism;
+mod model;
+mod plan;
+mod system;
+
+pub use error::{Error, ModelError, PlanError, SolveError, StuckLoop};
+pub use file::MechanismFile;
+pub use loopfile::{LoopFile, LoopSpec, LoopVector, Origin};
+pub use mechanism::Mechanism;
+pub use model::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
+pub use plan::{
+    Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, SolvePlan, State, Step,
+    Unknown, VectorState,
+};
+pub use system::{
+    Angle, Driver, DriverTarget, Joint, JointPlacement, Length, Loop, LoopSystem, Role, Term, Var, VarKind,
+    Vector,
+};

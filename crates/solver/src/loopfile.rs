@@ -1,0 +1,641 @@
+//! The loop form of a mechanism, the paper's own input: link vectors with r and θ each a number,
+//! unknown, driven, or (θ) tied to another vector's angle plus a constant; loops as signed lists of
+//! vectors. It compiles to the same [`LoopSystem`] as a sketch, and a system writes back to it.
+
+use std::collections::BTreeMap;
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+use crate::error::ModelError;
+use crate::model::{DriverKind, DriverSpec, check_count, check_ids, check_number, driver_numbers};
+use crate::system::{
+    Angle, Driver, DriverTarget, Joint, Length, Loop, LoopSystem, Role, Term, Var, VarKind, Vector,
+};
+
+/// A mechanism in loop form.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoopFile {
+    /// `"loops"`; optional when reading (a file with `loops` is in loop form).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub form: Option<String>,
+    /// A short name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// A longer description.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Where the first joint sits (default: the first vector's `from` at (0, 0)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<Origin>,
+    /// The vectors.
+    pub vectors: Vec<LoopVector>,
+    /// The loops.
+    pub loops: Vec<LoopSpec>,
+    /// The drivers (each names a vector whose `theta_deg` or `r` is `"driven"`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub drivers: Vec<DriverSpec>,
+}
+
+/// The placed joint of a loop-form file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Origin {
+    /// A joint named by some vector.
+    pub joint: String,
+    /// Its x.
+    pub x: f64,
+    /// Its y.
+    pub y: f64,
+}
+
+/// One vector of a loop-form file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoopVector {
+    /// Unique id.
+    pub id: String,
+    /// The joint at its tail (optional; needed for joint output and conversion to a sketch).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<String>,
+    /// The joint at its head.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to: Option<String>,
+    /// The rigid body it belongs to (a link id or `"ground"`), for conversion to a sketch.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<String>,
+    /// The slider whose travel it is, for conversion to a sketch.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slider: Option<String>,
+    /// A positive number, `"unknown"`, `{"unknown": guess}` or `"driven"`.
+    pub r: Value,
+    /// Degrees: a number, `"unknown"`, `{"unknown": guess}`, `"driven"` or `{"tie": vector, "plus_deg": c}`.
+    pub theta_deg: Value,
+}
+
+/// One loop: its id and its terms, each a vector id with an optional sign (`"+r2"`, `"-r4"`, `"r3"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoopSpec {
+    /// Unique id.
+    pub id: String,
+    /// Signed vector ids.
+    pub terms: Vec<String>,
+}
+
+enum RSpec {
+    Fixed(f64),
+    Unknown(f64),
+    Driven,
+}
+
+enum ThetaSpec {
+    Fixed(f64),
+    Unknown(f64),
+    Driven,
+    Tie(String, f64),
+}
+
+fn bad(item: &str, field: &'static str, message: &str) -> ModelError {
+    ModelError::BadValue {
+        item: format!("vector `{item}`"),
+        field,
+        message: message.into(),
+    }
+}
+
+fn number(item: &str, field: &'static str, v: &Value) -> Result<f64, ModelError> {
+    match v.as_f64() {
+        Some(x) => check_number(&format!("vector `{item}`"), field, x),
+        None => Err(bad(item, field, &format!("expected a number, got {v}"))),
+    }
+}
+
+fn parse_r(id: &str, v: &Value) -> Result<RSpec, ModelError> {
+    const ALLOWED: &str = "expected a positive number, \"unknown\", {\"unknown\": guess} or \"driven\"";
+    match v {
+        Value::Number(_) => {
+            let r = number(id, "r", v)?;
+            if !(r > 0.0) || r < f64::MIN_POSITIVE {
+                return Err(ModelError::BadLength {
+                    item: format!("vector `{id}`"),
+                    value: r,
+                });
+            }
+            Ok(RSpec::Fixed(r))
+        }
+        Value::String(s) if s == "unknown" => Ok(RSpec::Unknown(0.0)),
+        Value::String(s) if s == "driven" => Ok(RSpec::Driven),
+        Value::Object(m) if m.len() == 1 && m.contains_key("unknown") => {
+            Ok(RSpec::Unknown(number(id, "r", &m["unknown"])?))
+        }
+        _ => Err(bad(id, "r", &format!("{ALLOWED}, got {v}"))),
+    }
+}
+
+fn parse_theta(id: &str, v: &Value) -> Result<ThetaSpec, ModelError> {
+    const ALLOWED: &str = "expected degrees, \"unknown\", {\"unknown\": guess_deg}, \"driven\" or {\"tie\": vector, \"plus_deg\": offset}";
+    match v {
+        Value::Number(_) => Ok(ThetaSpec::Fixed(number(id, "theta_deg", v)?.to_radians())),
+        Value::String(s) if s == "unknown" => Ok(ThetaSpec::Unknown(0.0)),
+        Value::String(s) if s == "driven" => Ok(ThetaSpec::Driven),
+        Value::Object(m) if m.len() == 1 && m.contains_key("unknown") => Ok(ThetaSpec::Unknown(
+            number(id, "theta_deg", &m["unknown"])?.to_radians(),
+        )),
+        Value::Object(m) if m.contains_key("tie") && m.keys().all(|k| k == "tie" || k == "plus_deg") => {
+            let Some(target) = m["tie"].as_str() else {
+                return Err(bad(id, "theta_deg", "`tie` must name a vector"));
+            };
+            let plus = match m.get("plus_deg") {
+                Some(p) => number(id, "theta_deg", p)?.to_radians(),
+                None => 0.0,
+            };
+            Ok(ThetaSpec::Tie(target.into(), plus))
+        }
+        _ => Err(bad(id, "theta_deg", &format!("{ALLOWED}, got {v}"))),
+    }
+}
+
+/// Splits `"+r2"`, `"-r2"`, `"r2"` into sign and id.
+fn parse_term(t: &str) -> (f64, &str) {
+    let t = t.trim();
+    if let Some(rest) = t.strip_prefix('-') {
+        (-1.0, rest.trim())
+    } else if let Some(rest) = t.strip_prefix('+') {
+        (1.0, rest.trim())
+    } else {
+        (1.0, t)
+    }
+}
+
+impl LoopFile {
+    /// Compiles the loop form into a loop system.
+    pub fn compile(&self) -> Result<LoopSystem, ModelError> {
+        if let Some(f) = &self.form {
+            if f != "loops" {
+                return Err(ModelError::UnknownForm(f.clone()));
+            }
+        }
+        check_count("vectors", self.vectors.len())?;
+        check_count("loops", self.loops.len())?;
+        check_count("drivers", self.drivers.len())?;
+        check_ids("vector", self.vectors.iter().map(|v| v.id.as_str()))?;
+        check_ids("loop", self.loops.iter().map(|l| l.id.as_str()))?;
+        let index: BTreeMap<&str, usize> = self
+            .vectors
+            .iter()
+            .enumerate()
+            .map(|(k, v)| (v.id.as_str(), k))
+            .collect();
+        let rs: Vec<RSpec> = self
+            .vectors
+            .iter()
+            .map(|v| parse_r(&v.id, &v.r))
+            .collect::<Result<_, _>>()?;
+        let thetas: Vec<ThetaSpec> = self
+            .vectors
+            .iter()
+            .map(|v| parse_theta(&v.id, &v.theta_deg))
+            .collect::<Result<_, _>>()?;
+        // Drivers by vector.
+        let mut angle_driver: BTreeMap<usize, usize> = BTreeMap::new();
+        let mut length_driver: BTreeMap<usize, usize> = BTreeMap::new();
+        for (d, spec) in self.drivers.iter().enumerate() {
+            let label = spec.label(d);
+            let bad_driver = |message: String| ModelError::BadDriver {
+                driver: label.clone(),
+                message,
+            };
+            if spec.link.is_some() || spec.slider.is_some() || spec.about.is_some() || spec.toward.is_some() {
+                return Err(bad_driver("in loop form a driver names a `vector`".into()));
+            }
+            let Some(vid) = &spec.vector else {
+                return Err(bad_driver("a loop-form driver needs a `vector`".into()));
+            };
+            let Some(&k) = index.get(vid.as_str()) else {
+                return Err(ModelError::UnknownId {
+                    kind: "vector",
+                    id: vid.clone(),
+                    referrer: format!("driver `{label}`"),
+                });
+            };
+            let (map, ok, field) = match spec.kind {
+                DriverKind::Angle => (
+                    &mut angle_driver,
+                    matches!(thetas[k], ThetaSpec::Driven),
+                    "theta_deg",
+                ),
+                DriverKind::Length => (&mut length_driver, matches!(rs[k], RSpec::Driven), "r"),
+            };
+            if !ok {
+                return Err(bad_driver(format!(
+                    "vector `{vid}` must have `{field}: \"driven\"`"
+                )));
+            }
+            if map.insert(k, d).is_some() {
+                return Err(bad_driver(format!("vector `{vid}` has two drivers")));
+            }
+            let missing = match spec.kind {
+                DriverKind::Angle => spec.theta0_deg.is_none().then_some("theta0_deg"),
+                DriverKind::Length => spec.s0.is_none().then_some("s0"),
+            };
+            if let Some(f) = missing {
+                return Err(bad_driver(format!(
+                    "in loop form the initial value `{f}` is required"
+                )));
+            }
+        }
+        for (k, v) in self.vectors.iter().enumerate() {
+            if matches!(thetas[k], ThetaSpec::Driven) && !angle_driver.contains_key(&k) {
+                return Err(bad(
+                    &v.id,
+                    "theta_deg",
+                    "is \"driven\" but no angle driver names this vector",
+                ));
+            }
+            if matches!(rs[k], RSpec::Driven) && !length_driver.contains_key(&k) {
+                return Err(bad(
+                    &v.id,
+                    "r",
+                    "is \"driven\" but no length driver names this vector",
+                ));
+            }
+        }
+        let mut system = LoopSystem {
+            name: self.name.clone(),
+            joints: Vec::new(),
+            vectors: Vec::new(),
+            angles: Vec::new(),
+            lengths: Vec::new(),
+            loops: Vec::new(),
+            drivers: Vec::new(),
+            placement: Vec::new(),
+        };
+        let mut drivers: Vec<Option<Driver>> = vec![None; self.drivers.len()];
+        // Angle variables for unknown and driven roots.
+        let mut var_of: Vec<Option<usize>> = vec![None; self.vectors.len()];
+        for (k, v) in self.vectors.iter().enumerate() {
+            let (kind, seed) = match thetas[k] {
+                ThetaSpec::Unknown(g) => (VarKind::Unknown, g),
+                ThetaSpec::Driven => {
+                    let d = angle_driver[&k];
+                    let (v0, rate, accel) = driver_numbers(&self.drivers[d], &self.drivers[d].label(d), 0.0)?;
+                    drivers[d] = Some(Driver {
+                        name: self.drivers[d].label(d),
+                        target: DriverTarget::Angle(system.angles.len()),
+                        value: v0,
+                        rate,
+                        accel,
+                    });
+                    (VarKind::Driven(d), v0)
+                }
+                _ => continue,
+            };
+            var_of[k] = Some(system.angles.len());
+            system.angles.push(Var {
+                name: format!("θ({})", v.body.clone().unwrap_or_else(|| v.id.clone())),
+                kind,
+                root: k,
+                seed,
+                nonnegative: false,
+            });
+        }
+        // Resolve ties to a root: fixed angle or variable, plus the accumulated offset.
+        let mut angles: Vec<Option<Angle>> = vec![None; self.vectors.len()];
+        for k in 0..self.vectors.len() {
+            let mut chain = Vec::new();
+            let mut at = k;
+            let mut offset = 0.0;
+            let resolved = loop {
+                if let Some(a) = angles[at] {
+                    break a;
+                }
+                match &thetas[at] {
+                    ThetaSpec::Fixed(t) => break Angle::Fixed(*t),
+                    ThetaSpec::Unknown(_) | ThetaSpec::Driven => {
+                        break Angle::Var {
+                            var: var_of[at].unwrap_or(0),
+                            offset: 0.0,
+                        };
+                    }
+                    ThetaSpec::Tie(target, plus) => {
+                        if chain.contains(&at) || chain.len() > self.vectors.len() {
+                            return Err(ModelError::TieCycle(self.vectors[k].id.clone()));
+                        }
+                        chain.push(at);
+                        let Some(&next) = index.get(target.as_str()) else {
+                            return Err(ModelError::UnknownId {
+                                kind: "vector",
+                                id: target.clone(),
+                                referrer: format!("vector `{}` (its angle tie)", self.vectors[at].id),
+                            });
+                        };
+                        offset += plus;
+                        at = next;
+                    }
+                }
+            };
+            angles[k] = Some(match resolved {
+                Angle::Fixed(t) => Angle::Fixed(t + offset),
+                Angle::Var { var, offset: o } => Angle::Var {
+                    var,
+                    offset: o + offset,
+                },
+            });
+        }
+        // Joints by name, in order of first appearance.
+        let mut joint_of: BTreeMap<String, usize> = BTreeMap::new();
+        for v in &self.vectors {
+            for name in [&v.from, &v.to].into_iter().flatten() {
+                if !joint_of.contains_key(name) {
+                    joint_of.insert(name.clone(), system.joints.len());
+                    system.joints.push(Joint {
+                        name: name.clone(),
+                        ground: false,
+                        seed: DVec2::ZERO,
+                    });
+                }
+            }
+        }
+        // Vectors.
+        for (k, v) in self.vectors.iter().enumerate() {
+            let theta = angles[k].unwrap_or(Angle::Fixed(0.0));
+            let (r, seed_r) = match rs[k] {
+                RSpec::Fixed(r) => (Length::Fixed(r), r),
+                RSpec::Unknown(g) => {
+                    system.lengths.push(Var {
+                        name: format!("r({})", v.slider.clone().unwrap_or_else(|| v.id.clone())),
+                        kind: VarKind::Unknown,
+                        root: k,
+                        seed: g,
+                        nonnegative: false,
+                    });
+                    (Length::Var(system.lengths.len() - 1), g)
+                }
+                RSpec::Driven => {
+                    let d = length_driver[&k];
+                    let (v0, rate, accel) = driver_numbers(&self.drivers[d], &self.drivers[d].label(d), 0.0)?;
+                    let lv = system.lengths.len();
+                    drivers[d] = Some(Driver {
+                        name: self.drivers[d].label(d),
+                        target: DriverTarget::Length(lv),
+                        value: v0,
+                        rate,
+                        accel,
+                    });
+                    system.lengths.push(Var {
+                        name: format!("r({})", v.slider.clone().unwrap_or_else(|| v.id.clone())),
+                        kind: VarKind::Driven(d),
+                        root: k,
+                        seed: v0,
+                        nonnegative: false,
+                    });
+                    (Length::Var(lv), v0)
+                }
+            };
+            let seed_theta = match theta {
+                Angle::Fixed(t) => t,
+                Angle::Var { var, offset } => system.angles[var].seed + offset,
+            };
+            let body_of_var = |var: usize| -> String {
+                let root = system.angles[var].root;
+                self.vectors[root]
+                    .body
+                    .clone()
+                    .unwrap_or_else(|| self.vectors[root].id.clone())
+            };
+            let role = match (r, theta) {
+                (Length::Fixed(_), Angle::Fixed(_)) => Role::Ground,
+                (Length::Fixed(_), Angle::Var { var, .. }) => Role::Link {
+                    link: body_of_var(var),
+                },
+                (Length::Var(_), Angle::Fixed(_)) => Role::Slider {
+                    slider: v.slider.clone().unwrap_or_else(|| v.id.clone()),
+                    on: None,
+                },
+                (Length::Var(_), Angle::Var { var, .. }) => {
+                    let shared = self.vectors.iter().enumerate().any(|(j, _)| {
+                        j != k && matches!(angles[j], Some(Angle::Var { var: w, .. }) if w == var)
+                    });
+                    if v.slider.is_none() && system.angles[var].root == k && !shared {
+                        Role::Extensible {
+                            link: v.body.clone().unwrap_or_else(|| v.id.clone()),
+                        }
+                    } else {
+                        Role::Slider {
+                            slider: v.slider.clone().unwrap_or_else(|| v.id.clone()),
+                            on: Some(body_of_var(var)),
+                        }
+                    }
+                }
+            };
+            if let (Role::Extensible { .. }, Length::Var(l)) = (&role, r) {
+                system.lengths[l].nonnegative = true;
+            }
+            system.vectors.push(Vector {
+                name: v.id.clone(),
+                from: v.from.as_ref().map(|n| joint_of[n]),
+                to: v.to.as_ref().map(|n| joint_of[n]),
+                r,
+                theta,
+                role,
+                seed_r,
+                seed_theta,
+            });
+        }
+        // Loops.
+        for l in &self.loops {
+            if l.terms.len() < 2 {
+                return Err(ModelError::ShortLoop(l.id.clone()));
+            }
+            let mut terms = Vec::with_capacity(l.terms.len());
+            for t in &l.terms {
+                let (sign, id) = parse_term(t);
+                let Some(&vector) = index.get(id) else {
+                    return Err(ModelError::UnknownId {
+                        kind: "vector",
+                        id: id.into(),
+                        referrer: format!("loop `{}`", l.id),
+                    });
+                };
+                terms.push(Term { sign, vector });
+            }
+            system.loops.push(Loop {
+                name: l.id.clone(),
+                terms,
+            });
+        }
+        if system.loops.is_empty() {
+            return Err(ModelError::NoLoops);
+        }
+        system.drivers = drivers.into_iter().flatten().collect();
+        // Joints: ground joints are those fixed relative to the origin; seeds by walking the seeds.
+        let origin = match &self.origin {
+            Some(o) => {
+                let Some(&j) = joint_of.get(&o.joint) else {
+                    return Err(ModelError::UnknownId {
+                        kind: "joint",
+                        id: o.joint.clone(),
+                        referrer: "origin".into(),
+                    });
+                };
+                system.joints[j].seed = DVec2::new(
+                    check_number("origin", "x", o.x)?,
+                    check_number("origin", "y", o.y)?,
+                );
+                Some(j)
+            }
+            None => (!system.joints.is_empty()).then_some(0),
+        };
+        if let Some(o) = origin {
+            // Pass 1: place by seeds from the origin to get every joint's sketched position.
+            let unreached = system.place_joints(Some(o));
+            if let Some(&j) = unreached.first() {
+                return Err(ModelError::Disconnected(system.joints[j].name.clone()));
+            }
+            let order = system.placement.clone();
+            for (j, p) in order {
+                if let crate::system::JointPlacement::Along { parent, vector, sign } = p {
+                    let v = &system.vectors[vector];
+                    system.joints[j].seed =
+                        system.joints[parent].seed + sign * v.seed_r * crate::complex::unit(v.seed_theta);
+                }
+            }
+            // Pass 2: ground joints are reached from the origin through fixed vectors only.
+            let mut ground = vec![false; system.joints.len()];
+            ground[o] = true;
+            let mut changed = true;
+            while changed {
+                changed = false;
+                for v in &system.vectors {
+                    if let (Role::Ground, Some(a), Some(b)) = (&v.role, v.from, v.to) {
+                        if ground[a] != ground[b] {
+                            ground[a] = true;
+                            ground[b] = true;
+                            changed = true;
+                        }
+                    }
+                }
+            }
+            for (j, g) in ground.into_iter().enumerate() {
+                system.joints[j].ground = g;
+            }
+            system.place_joints(Some(o));
+        }
+        Ok(system)
+    }
+}
+
+impl LoopSystem {
+    /// Writes the system in loop form. Unknowns carry their seed as a guess, so that the same
+    /// configuration is chosen when the file is read back.
+    pub fn to_loop_file(&self) -> LoopFile {
+        let deg = |x: f64| x.to_degrees();
+        let joint_name = |j: Option<usize>| j.and_then(|j| self.joints.get(j)).map(|j| j.name.clone());
+        let vectors = self
+            .vectors
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let r = match v.r {
+                    Length::Fixed(r) => json!(r),
+                    Length::Var(l) => match self.lengths[l].kind {
+                        VarKind::Driven(_) => json!("driven"),
+                        VarKind::Unknown => json!({ "unknown": self.lengths[l].seed }),
+                    },
+                };
+                let theta_deg = match v.theta {
+                    Angle::Fixed(t) => json!(deg(t)),
+                    Angle::Var { var, offset } => {
+                        let a = &self.angles[var];
+                        if a.root == k {
+                            match a.kind {
+                                VarKind::Driven(_) => json!("driven"),
+                                VarKind::Unknown => json!({ "unknown": deg(a.seed) }),
+                            }
+                        } else {
+                            json!({ "tie": self.vectors[a.root].name, "plus_deg": deg(offset) })
+                        }
+                    }
+                };
+                let (body, slider) = match &v.role {
+                    Role::Ground => (Some("ground".to_string()), None),
+                    Role::Link { link } | Role::Extensible { link } => (Some(link.clone()), None),
+                    Role::Slider { slider, on } => (on.clone(), Some(slider.clone())),
+                };
+                LoopVector {
+                    id: v.name.clone(),
+                    from: joint_name(v.from),
+                    to: joint_name(v.to),
+                    body,
+                    slider,
+                    r,
+                    theta_deg,
+                }
+            })
+            .collect();
+        let loops = self
+            .loops
+            .iter()
+            .map(|l| LoopSpec {
+                id: l.name.clone(),
+                terms: l
+                    .terms
+                    .iter()
+                    .map(|t| {
+                        format!(
+                            "{}{}",
+                            if t.sign < 0.0 { "-" } else { "+" },
+                            self.vectors[t.vector].name
+                        )
+                    })
+                    .collect(),
+            })
+            .collect();
+        let drivers = self
+            .drivers
+            .iter()
+            .map(|d| {
+                let (kind, var) = match d.target {
+                    DriverTarget::Angle(a) => (DriverKind::Angle, &self.angles[a]),
+                    DriverTarget::Length(l) => (DriverKind::Length, &self.lengths[l]),
+                };
+                let angle = kind == DriverKind::Angle;
+                DriverSpec {
+                    id: Some(d.name.clone()),
+                    kind,
+                    link: None,
+                    about: None,
+                    toward: None,
+                    slider: None,
+                    vector: Some(self.vectors[var.root].name.clone()),
+                    theta0_deg: angle.then(|| deg(d.value)),
+                    omega: angle.then_some(d.rate),
+                    alpha: angle.then_some(d.accel),
+                    s0: (!angle).then_some(d.value),
+                    v: (!angle).then_some(d.rate),
+                    a: (!angle).then_some(d.accel),
+                }
+            })
+            .collect();
+        let origin = self.placement.iter().find_map(|(j, p)| match p {
+            crate::system::JointPlacement::Fixed(at) => Some(Origin {
+                joint: self.joints[*j].name.clone(),
+                x: at.x,
+                y: at.y,
+            }),
+            _ => None,
+        });
+        LoopFile {
+            form: Some("loops".into()),
+            name: self.name.clone(),
+            description: None,
+            origin,
+            vectors,
+            loops,
+            drivers,
+        }
+    }
+}

@@ -1,0 +1,242 @@
+//! A mechanism ready to solve: its loop system and its solve plan, built once, with the file it came
+//! from and conversion between the two file forms.
+
+use std::collections::BTreeMap;
+
+use crate::error::{Error, ModelError, PlanError, SolveError};
+use crate::file::MechanismFile;
+use crate::loopfile::LoopFile;
+use crate::model::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
+use crate::plan::{Branching, Configuration, DriverValue, SolvePlan, State};
+use crate::system::{Driver, DriverTarget, LoopSystem, Role};
+
+/// A mechanism: loop system plus solve plan.
+#[derive(Debug, Clone)]
+pub struct Mechanism {
+    /// The loops, vectors, variables, drivers and joints.
+    pub system: LoopSystem,
+    /// The plan built from them.
+    pub plan: SolvePlan,
+    /// The sketch it was built from (with default drivers applied), if any.
+    pub sketch: Option<Sketch>,
+}
+
+impl Driver {
+    /// The driver at time t: θ = θ₀ + ωt + ½αt², θ̇ = ω + αt, θ̈ = α (likewise for a length).
+    pub fn at(&self, t: f64) -> DriverValue {
+        DriverValue {
+            value: self.value + self.rate * t + 0.5 * self.accel * t * t,
+            rate: self.rate + self.accel * t,
+            accel: self.accel,
+        }
+    }
+}
+
+impl Mechanism {
+    /// Reads a mechanism file (either form) and builds its plan.
+    pub fn from_json(text: &str) -> Result<Mechanism, Error> {
+        Mechanism::from_file(&MechanismFile::from_json(text)?)
+    }
+
+    /// Reads a mechanism file from raw bytes (checked to be UTF-8).
+    pub fn from_bytes(bytes: &[u8]) -> Result<Mechanism, Error> {
+        Mechanism::from_file(&MechanismFile::from_bytes(bytes)?)
+    }
+
+    /// Builds a mechanism from a parsed file.
+    pub fn from_file(file: &MechanismFile) -> Result<Mechanism, Error> {
+        match file {
+            MechanismFile::Sketch(s) => Mechanism::from_sketch(s),
+            MechanismFile::Loops(l) => Mechanism::from_loop_file(l),
+        }
+    }
+
+    /// Builds a mechanism from a sketch.
+    pub fn from_sketch(sketch: &Sketch) -> Result<Mechanism, Error> {
+        let sketch = sketch.with_default_drivers()?;
+        let system = sketch.compile()?;
+        let plan = SolvePlan::new(&system)?;
+        Ok(Mechanism {
+            system,
+            plan,
+            sketch: Some(sketch),
+        })
+    }
+
+    /// Builds a mechanism from a loop-form file.
+    pub fn from_loop_file(file: &LoopFile) -> Result<Mechanism, Error> {
+        let system = file.compile()?;
+        let plan = SolvePlan::new(&system)?;
+        Ok(Mechanism {
+            system,
+            plan,
+            sketch: None,
+        })
+    }
+
+    /// The default mechanism, the crank-rocker four-bar.
+    pub fn default_four_bar() -> Mechanism {
+        // The built-in sketch is valid; a failure here is a bug caught by the tests.
+        Mechanism::from_sketch(&Sketch::default_four_bar())
+            .unwrap_or_else(|e| unreachable!("default four-bar: {e}"))
+    }
+
+    /// The drivers' values at t = 0.
+    pub fn initial_input(&self) -> Vec<DriverValue> {
+        self.input_at(0.0)
+    }
+
+    /// The drivers' values at time t.
+    pub fn input_at(&self, t: f64) -> Vec<DriverValue> {
+        self.system.drivers.iter().map(|d| d.at(t)).collect()
+    }
+
+    /// Solves at the initial input, taking at each two-root loop the root nearest the sketch.
+    pub fn initial_state(&self) -> Result<State, SolveError> {
+        let mut state = self.plan.seed_state(&self.system);
+        self.plan
+            .solve(&self.initial_input(), Branching::Nearest, &mut state)?;
+        Ok(state)
+    }
+
+    /// Solves at `input` in the given configuration.
+    pub fn solve_configuration(
+        &self,
+        input: &[DriverValue],
+        configuration: &Configuration,
+    ) -> Result<State, SolveError> {
+        let mut state = self.plan.seed_state(&self.system);
+        state.configuration = configuration.clone();
+        self.plan.solve(input, Branching::Keep, &mut state)?;
+        Ok(state)
+    }
+
+    /// The configurations that assemble at `input`.
+    pub fn configurations(&self, input: &[DriverValue]) -> Result<Vec<Configuration>, PlanError> {
+        self.plan.configurations(&self.system, input)
+    }
+
+    /// The mechanism in loop form.
+    pub fn to_loop_file(&self) -> LoopFile {
+        let mut file = self.system.to_loop_file();
+        if let Some(s) = &self.sketch {
+            file.description = s.description.clone();
+        }
+        file
+    }
+
+    /// The mechanism as a sketch: the original one, or, for a loop-form file, one rebuilt from the
+    /// vectors' joints and roles with the joints where the initial solve puts them.
+    pub fn to_sketch(&self) -> Result<Sketch, Error> {
+        if let Some(s) = &self.sketch {
+            return Ok(s.clone());
+        }
+        let sys = &self.system;
+        if let Some(v) = sys.vectors.iter().find(|v| v.from.is_none() || v.to.is_none()) {
+            return Err(ModelError::NotSketchable(format!(
+                "vector `{}` names no `from` and `to` joints",
+                v.name
+            ))
+            .into());
+        }
+        let state = self.initial_state()?;
+        let joints = sys
+            .joints
+            .iter()
+            .zip(&state.joints)
+            .map(|(j, s)| SketchJoint {
+                id: j.name.clone(),
+                x: s.p.x,
+                y: s.p.y,
+                ground: j.ground,
+            })
+            .collect();
+        let name = |j: Option<usize>| j.map(|j| sys.joints[j].name.clone()).unwrap_or_default();
+        let mut links: BTreeMap<String, (usize, Vec<String>, bool)> = BTreeMap::new();
+        let mut sliders = Vec::new();
+        for (k, v) in sys.vectors.iter().enumerate() {
+            match &v.role {
+                Role::Ground => {}
+                Role::Link { link } | Role::Extensible { link } => {
+                    let entry = links.entry(link.clone()).or_insert((
+                        k,
+                        Vec::new(),
+                        matches!(v.role, Role::Extensible { .. }),
+                    ));
+                    for j in [name(v.from), name(v.to)] {
+                        if !entry.1.contains(&j) {
+                            entry.1.push(j);
+                        }
+                    }
+                }
+                Role::Slider { slider, on } => sliders.push(SketchSlider {
+                    id: slider.clone(),
+                    joint: name(v.to),
+                    on: on.clone().unwrap_or_else(|| "ground".into()),
+                    through: name(v.from),
+                    toward: None,
+                    angle_deg: Some(state.vectors[k].theta.to_degrees()),
+                }),
+            }
+        }
+        let mut links: Vec<(usize, SketchLink)> = links
+            .into_iter()
+            .map(|(id, (first, joints, extensible))| {
+                (
+                    first,
+                    SketchLink {
+                        id,
+                        joints,
+                        ground: false,
+                        extensible,
+                    },
+                )
+            })
+            .collect();
+        links.sort_by_key(|(first, _)| *first);
+        let drivers = sys
+            .drivers
+            .iter()
+            .map(|d| {
+                let (var, angle) = match d.target {
+                    DriverTarget::Angle(a) => (&sys.angles[a], true),
+                    DriverTarget::Length(l) => (&sys.lengths[l], false),
+                };
+                let root = &sys.vectors[var.root];
+                let (link, slider) = match &root.role {
+                    Role::Slider { slider, .. } => (None, Some(slider.clone())),
+                    Role::Link { link } | Role::Extensible { link } => (Some(link.clone()), None),
+                    Role::Ground => (None, None),
+                };
+                DriverSpec {
+                    id: Some(d.name.clone()),
+                    kind: if angle {
+                        DriverKind::Angle
+                    } else {
+                        DriverKind::Length
+                    },
+                    link,
+                    about: angle.then(|| name(root.from)),
+                    toward: angle.then(|| name(root.to)),
+                    slider,
+                    vector: None,
+                    theta0_deg: angle.then(|| d.value.to_degrees()),
+                    omega: angle.then_some(d.rate),
+                    alpha: angle.then_some(d.accel),
+                    s0: (!angle).then_some(d.value),
+                    v: (!angle).then_some(d.rate),
+                    a: (!angle).then_some(d.accel),
+                }
+            })
+            .collect();
+        Ok(Sketch {
+            form: Some("sketch".into()),
+            name: sys.name.clone(),
+            description: None,
+            joints,
+            links: links.into_iter().map(|(_, l)| l).collect(),
+            sliders,
+            drivers,
+        })
+    }
+}

@@ -1,0 +1,905 @@
+//! The sketch form of a mechanism — joints, rigid links over two or more joints, sliders and drivers —
+//! as the sketcher writes it, and its compilation to the loop system (the loops are found from the
+//! joint graph).
+//!
+//! Each rigid link becomes a star of vectors from one of its joints (its centre) to the others; all share
+//! the link's angle variable φ, the first with offset 0 and the k-th with the constant angle it makes with
+//! the first in the sketch, so a plate keeps its shape. The ground becomes a star of fixed vectors. A
+//! slider becomes a vector of variable length from a point of its carrier to the sliding joint, along the
+//! carrier's line. An extensible link is one vector whose length and angle are both variables.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+use crate::error::ModelError;
+use crate::graph::cycle_basis;
+use crate::system::{
+    Angle, Driver, DriverTarget, Joint, Length, Loop, LoopSystem, Role, Term, Var, VarKind, Vector,
+};
+
+/// Coordinates and lengths must stay below this magnitude, so that squares and sums stay finite.
+pub const MAX_MAGNITUDE: f64 = 1e100;
+/// A link edge shorter than this fraction of the mechanism's size counts as two coincident joints.
+pub const MIN_RELATIVE_LENGTH: f64 = 1e-9;
+/// The most joints, links, sliders or vectors a mechanism may have.
+pub const MAX_ITEMS: usize = 20_000;
+
+/// A mechanism as sketched.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sketch {
+    /// `"sketch"`; optional when reading.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub form: Option<String>,
+    /// A short name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// A longer description.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The joints, at their sketched positions.
+    pub joints: Vec<SketchJoint>,
+    /// The links.
+    pub links: Vec<SketchLink>,
+    /// The sliders.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sliders: Vec<SketchSlider>,
+    /// The drivers; when empty, the defaults of [`Sketch::default_drivers`] apply.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub drivers: Vec<DriverSpec>,
+}
+
+/// A joint of a sketch.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SketchJoint {
+    /// Unique id.
+    pub id: String,
+    /// x position.
+    pub x: f64,
+    /// y position.
+    pub y: f64,
+    /// Fixed to the frame.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub ground: bool,
+}
+
+/// A link: a rigid body over two or more joints, or a binary link of variable length.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SketchLink {
+    /// Unique id.
+    pub id: String,
+    /// Its joints (two for a binary link, three for a ternary plate, …).
+    pub joints: Vec<String>,
+    /// Part of the frame: all its joints are ground joints.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub ground: bool,
+    /// A binary link whose length varies (an actuator or telescoping link).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub extensible: bool,
+}
+
+/// A slider: a joint that moves along a line fixed to the ground or to a link (a prismatic pair).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SketchSlider {
+    /// Unique id (distinct from link ids).
+    pub id: String,
+    /// The joint that slides.
+    pub joint: String,
+    /// The carrier of the line: `"ground"` or a link id.
+    pub on: String,
+    /// A joint of the carrier the line passes through; the slider's travel s is measured from it.
+    pub through: String,
+    /// A second joint of the carrier giving the line's direction…
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub toward: Option<String>,
+    /// …or the line's direction in the sketch, degrees from +x.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_deg: Option<f64>,
+}
+
+/// What a driver acts on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DriverKind {
+    /// The angle of a link (sketch) or vector (loops).
+    Angle,
+    /// The length of a slider or extensible link (sketch) or vector (loops).
+    Length,
+}
+
+/// A driver, in either file form: θ(t) = θ₀ + ωt + ½αt², or s(t) = s₀ + vt + ½at².
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriverSpec {
+    /// Optional id, for messages.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub id: Option<String>,
+    /// Angle or length.
+    pub kind: DriverKind,
+    /// Sketch: the driven link.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<String>,
+    /// Sketch, angle: the joint the angle is measured about (default: the link's first joint).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub about: Option<String>,
+    /// Sketch, angle: the joint the angle points to (default: the link's next joint).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub toward: Option<String>,
+    /// Sketch, length: the driven slider.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slider: Option<String>,
+    /// Loops: the driven vector.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vector: Option<String>,
+    /// Initial angle, degrees (default: as sketched).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta0_deg: Option<f64>,
+    /// Angular velocity, rad/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub omega: Option<f64>,
+    /// Angular acceleration, rad/s².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha: Option<f64>,
+    /// Initial length (default: as sketched).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub s0: Option<f64>,
+    /// Rate of the length, length/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v: Option<f64>,
+    /// Acceleration of the length, length/s².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a: Option<f64>,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+impl DriverSpec {
+    /// An angle driver of a link about a joint.
+    pub fn angle(link: &str, about: &str, omega: f64) -> Self {
+        DriverSpec {
+            id: None,
+            kind: DriverKind::Angle,
+            link: Some(link.into()),
+            about: Some(about.into()),
+            toward: None,
+            slider: None,
+            vector: None,
+            theta0_deg: None,
+            omega: Some(omega),
+            alpha: Some(0.0),
+            s0: None,
+            v: None,
+            a: None,
+        }
+    }
+
+    /// A name for messages: its id, else what it drives.
+    pub fn label(&self, index: usize) -> String {
+        self.id
+            .clone()
+            .or_else(|| self.link.clone())
+            .or_else(|| self.slider.clone())
+            .or_else(|| self.vector.clone())
+            .unwrap_or_else(|| format!("#{}", index + 1))
+    }
+}
+
+/// Checks that a number from a file is finite and of a safe magnitude.
+pub(crate) fn check_number(item: &str, field: &'static str, value: f64) -> Result<f64, ModelError> {
+    if !value.is_finite() {
+        return Err(ModelError::NonFinite {
+            item: item.into(),
+            field,
+            value,
+        });
+    }
+    if value.abs() >= MAX_MAGNITUDE {
+        return Err(ModelError::OutOfRange {
+            item: item.into(),
+            field,
+            value,
+            limit: MAX_MAGNITUDE,
+        });
+    }
+    Ok(value)
+}
+
+/// Checks ids of one kind: non-empty, unique.
+pub(crate) fn check_ids<'a>(
+    kind: &'static str,
+    ids: impl Iterator<Item = &'a str>,
+) -> Result<(), ModelError> {
+    let mut seen = BTreeSet::new();
+    for id in ids {
+        if id.trim().is_empty() {
+            return Err(ModelError::EmptyId { kind });
+        }
+        if !seen.insert(id) {
+            return Err(ModelError::DuplicateId { kind, id: id.into() });
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn check_count(what: &'static str, count: usize) -> Result<(), ModelError> {
+    if count > MAX_ITEMS {
+        return Err(ModelError::TooLarge {
+            what,
+            count,
+            limit: MAX_ITEMS,
+        });
+    }
+    Ok(())
+}
+
+/// The driver's numbers (initial value, rate, acceleration), checked.
+pub(crate) fn driver_numbers(
+    spec: &DriverSpec,
+    label: &str,
+    seed: f64,
+) -> Result<(f64, f64, f64), ModelError> {
+    let item = format!("driver `{label}`");
+    let (v0, rate, accel) = match spec.kind {
+        DriverKind::Angle => {
+            for (f, v) in [("s0", spec.s0), ("v", spec.v), ("a", spec.a)] {
+                if v.is_some() {
+                    return Err(ModelError::BadDriver {
+                        driver: label.into(),
+                        message: format!("`{f}` belongs to a length driver; use theta0_deg, omega, alpha"),
+                    });
+                }
+            }
+            let v0 = match spec.theta0_deg {
+                Some(d) => check_number(&item, "theta0_deg", d)?.to_radians(),
+                None => seed,
+            };
+            (v0, spec.omega.unwrap_or(0.0), spec.alpha.unwrap_or(0.0))
+        }
+        DriverKind::Length => {
+            for (f, v) in [
+                ("theta0_deg", spec.theta0_deg),
+                ("omega", spec.omega),
+                ("alpha", spec.alpha),
+            ] {
+                if v.is_some() {
+                    return Err(ModelError::BadDriver {
+                        driver: label.into(),
+                        message: format!("`{f}` belongs to an angle driver; use s0, v, a"),
+                    });
+                }
+            }
+            let v0 = match spec.s0 {
+                Some(s) => check_number(&item, "s0", s)?,
+                None => seed,
+            };
+            (v0, spec.v.unwrap_or(0.0), spec.a.unwrap_or(0.0))
+        }
+    };
+    Ok((
+        v0,
+        check_number(&item, "rate", rate)?,
+        check_number(&item, "acceleration", accel)?,
+    ))
+}
+
+/// The body a vector is carried by, while compiling.
+#[derive(Clone)]
+struct Body {
+    /// Its angle: fixed (ground) or a variable, and the sketch angle of its reference edge.
+    angle: Option<usize>,
+    seed_angle: f64,
+    joints: Vec<usize>,
+}
+
+impl Sketch {
+    /// The default mechanism: a Grashof crank-rocker four-bar (ground 6, crank 2, coupler 7, rocker 9),
+    /// crank driven at 1 rad/s from θ₂ = 0, open assembly.
+    pub fn default_four_bar() -> Sketch {
+        let j = |id: &str, x: f64, y: f64, ground: bool| SketchJoint {
+            id: id.into(),
+            x,
+            y,
+            ground,
+        };
+        let l = |id: &str, joints: &[&str]| SketchLink {
+            id: id.into(),
+            joints: joints.iter().map(|s| s.to_string()).collect(),
+            ground: false,
+            extensible: false,
+        };
+        Sketch {
+            form: Some("sketch".into()),
+            name: Some("four-bar crank-rocker".into()),
+            description: Some(
+                "Grashof crank-rocker: ground O2-O4 = 6, crank O2-A = 2, coupler A-B = 7, rocker O4-B = 9; crank at 1 rad/s, open assembly."
+                    .into(),
+            ),
+            joints: vec![
+                j("O2", 0.0, 0.0, true),
+                j("O4", 6.0, 0.0, true),
+                j("A", 2.0, 0.0, false),
+                // B = (0, √45): |AB| = √(4 + 45) = 7, |O4 B| = √(36 + 45) = 9.
+                j("B", 0.0, 45f64.sqrt(), false),
+            ],
+            links: vec![l("L2", &["O2", "A"]), l("L3", &["A", "B"]), l("L4", &["O4", "B"])],
+            sliders: vec![],
+            drivers: vec![DriverSpec::angle("L2", "O2", 1.0)],
+        }
+    }
+
+    /// Compiles the sketch into a loop system, applying the paper's default drivers when it has none.
+    pub fn compile(&self) -> Result<LoopSystem, ModelError> {
+        if !self.drivers.is_empty() {
+            return self.compile_as_is();
+        }
+        self.with_default_drivers()?.compile_as_is()
+    }
+
+    /// The sketch with the paper's default drivers (§3.1.2) when it has none: the moving rigid links
+    /// are taken in loop order from the ground, and the first M of them (M the mobility) are driven
+    /// about their first joint at 1 rad/s, from their sketched angle. For a single loop of n rigid
+    /// links that is all moving links but the last two. A three-link loop of rigid links has mobility 0:
+    /// its last moving link becomes the variable-length link, whose length is then unknown.
+    pub fn with_default_drivers(&self) -> Result<Sketch, ModelError> {
+        let mut sketch = self.clone();
+        if !sketch.drivers.is_empty() {
+            return Ok(sketch);
+        }
+        let mut system = sketch.compile_as_is()?;
+        let moving_links = |system: &LoopSystem| -> Vec<String> {
+            let mut order: Vec<String> = Vec::new();
+            for lp in &system.loops {
+                for t in &lp.terms {
+                    if let Role::Link { link } = &system.vectors[t.vector].role {
+                        if !order.contains(link) {
+                            order.push(link.clone());
+                        }
+                    }
+                }
+            }
+            order
+        };
+        if system.mobility() == 0 && system.loops.len() == 1 && system.lengths.is_empty() {
+            let order = moving_links(&system);
+            if order.len() == 2 {
+                if let Some(last) = order.last() {
+                    if let Some(link) = sketch.links.iter_mut().find(|l| &l.id == last) {
+                        if link.joints.len() == 2 {
+                            link.extensible = true;
+                        }
+                    }
+                }
+                system = sketch.compile_as_is()?;
+            }
+        }
+        let mobility = system.mobility().max(0) as usize;
+        for link in moving_links(&system).into_iter().take(mobility) {
+            let about = sketch
+                .links
+                .iter()
+                .find(|l| l.id == link)
+                .and_then(|l| {
+                    l.joints
+                        .iter()
+                        .find(|j| sketch.joints.iter().any(|s| &s.id == *j && s.ground))
+                        .or_else(|| l.joints.first())
+                })
+                .cloned()
+                .unwrap_or_default();
+            sketch.drivers.push(DriverSpec::angle(&link, &about, 1.0));
+        }
+        Ok(sketch)
+    }
+
+    /// Compiles the sketch with exactly the drivers it lists.
+    fn compile_as_is(&self) -> Result<LoopSystem, ModelError> {
+        if let Some(f) = &self.form {
+            if f != "sketch" {
+                return Err(ModelError::UnknownForm(f.clone()));
+            }
+        }
+        check_count("joints", self.joints.len())?;
+        check_count("links", self.links.len())?;
+        check_count("sliders", self.sliders.len())?;
+        check_count("drivers", self.drivers.len())?;
+        check_ids("joint", self.joints.iter().map(|j| j.id.as_str()))?;
+        check_ids(
+            "link or slider",
+            self.links
+                .iter()
+                .map(|l| l.id.as_str())
+                .chain(self.sliders.iter().map(|s| s.id.as_str())),
+        )?;
+        let joint_of: BTreeMap<&str, usize> = self
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(k, j)| (j.id.as_str(), k))
+            .collect();
+        let find_joint = |id: &str, referrer: String| -> Result<usize, ModelError> {
+            joint_of.get(id).copied().ok_or(ModelError::UnknownId {
+                kind: "joint",
+                id: id.into(),
+                referrer,
+            })
+        };
+        let mut joints = Vec::with_capacity(self.joints.len());
+        for j in &self.joints {
+            let item = format!("joint `{}`", j.id);
+            let p = DVec2::new(check_number(&item, "x", j.x)?, check_number(&item, "y", j.y)?);
+            joints.push(Joint {
+                name: j.id.clone(),
+                ground: j.ground,
+                seed: p,
+            });
+        }
+        // Size: the span of the sketch.
+        let (lo, hi) = joints.iter().fold(
+            (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+            |(lo, hi), j| (lo.min(j.seed), hi.max(j.seed)),
+        );
+        let size = if joints.is_empty() {
+            0.0
+        } else {
+            (hi - lo).max_element()
+        };
+        // Links: validate joints; ground links mark their joints ground.
+        let mut link_joints: Vec<Vec<usize>> = Vec::with_capacity(self.links.len());
+        for l in &self.links {
+            let mut js = Vec::new();
+            for id in &l.joints {
+                let k = find_joint(id, format!("link `{}`", l.id))?;
+                if js.contains(&k) {
+                    return Err(ModelError::LinkJoints {
+                        link: l.id.clone(),
+                        count: l.joints.len() - 1,
+                    });
+                }
+                js.push(k);
+            }
+            if js.len() < 2 {
+                return Err(ModelError::LinkJoints {
+                    link: l.id.clone(),
+                    count: js.len(),
+                });
+            }
+            if l.ground {
+                if l.extensible {
+                    return Err(ModelError::BadValue {
+                        item: format!("link `{}`", l.id),
+                        field: "extensible",
+                        message: "a ground link cannot change length".into(),
+                    });
+                }
+                for &k in &js {
+                    joints[k].ground = true;
+                }
+            } else if l.id == "ground" {
+                return Err(ModelError::BadValue {
+                    item: "link `ground`".into(),
+                    field: "id",
+                    message: "the id `ground` is reserved for the frame; mark the link `\"ground\": true` or rename it".into(),
+                });
+            } else if l.extensible && js.len() != 2 {
+                return Err(ModelError::BadValue {
+                    item: format!("link `{}`", l.id),
+                    field: "extensible",
+                    message: format!("only a binary link can change length; it has {} joints", js.len()),
+                });
+            }
+            link_joints.push(js);
+        }
+        let grounds: Vec<usize> = (0..joints.len()).filter(|&k| joints[k].ground).collect();
+        if grounds.is_empty() {
+            return Err(ModelError::NoGround);
+        }
+        let min_len = (size * MIN_RELATIVE_LENGTH).max(f64::MIN_POSITIVE * 1e10);
+        let edge = |a: usize, b: usize, item: &str| -> Result<(f64, f64), ModelError> {
+            let d = joints[b].seed - joints[a].seed;
+            let r = d.length();
+            if !(r > min_len) {
+                return Err(ModelError::BadLength {
+                    item: format!(
+                        "{item}: joints `{}` and `{}` coincide",
+                        joints[a].name, joints[b].name
+                    ),
+                    value: r,
+                });
+            }
+            Ok((r, d.y.atan2(d.x)))
+        };
+
+        let mut system = LoopSystem {
+            name: self.name.clone(),
+            joints: joints.clone(),
+            vectors: Vec::new(),
+            angles: Vec::new(),
+            lengths: Vec::new(),
+            loops: Vec::new(),
+            drivers: Vec::new(),
+            placement: Vec::new(),
+        };
+        // Angle drivers decide each driven link's centre and reference edge.
+        let mut angle_driver_of: BTreeMap<usize, (usize, usize, usize)> = BTreeMap::new(); // link → (driver, about, toward)
+        let mut length_driver_of: BTreeMap<String, usize> = BTreeMap::new(); // slider or link id → driver
+        for (d, spec) in self.drivers.iter().enumerate() {
+            let label = spec.label(d);
+            let bad = |message: String| ModelError::BadDriver {
+                driver: label.clone(),
+                message,
+            };
+            if spec.vector.is_some() {
+                return Err(bad(
+                    "`vector` belongs to the loop form; in a sketch name a `link` or `slider`".into(),
+                ));
+            }
+            match spec.kind {
+                DriverKind::Angle => {
+                    let Some(link_id) = &spec.link else {
+                        return Err(bad("an angle driver needs a `link`".into()));
+                    };
+                    let Some(li) = self.links.iter().position(|l| &l.id == link_id) else {
+                        return Err(ModelError::UnknownId {
+                            kind: "link",
+                            id: link_id.clone(),
+                            referrer: format!("driver `{label}`"),
+                        });
+                    };
+                    if self.links[li].ground {
+                        return Err(bad(format!(
+                            "link `{link_id}` is the ground and cannot be driven"
+                        )));
+                    }
+                    let js = &link_joints[li];
+                    let joint_on_link =
+                        |id: &Option<String>, field: &str| -> Result<Option<usize>, ModelError> {
+                            match id {
+                                None => Ok(None),
+                                Some(id) => {
+                                    let k = find_joint(id, format!("driver `{label}`"))?;
+                                    if js.contains(&k) {
+                                        Ok(Some(k))
+                                    } else {
+                                        Err(bad(format!(
+                                            "{field} joint `{id}` is not a joint of link `{link_id}`"
+                                        )))
+                                    }
+                                }
+                            }
+                        };
+                    let about = joint_on_link(&spec.about, "about")?.unwrap_or(js[0]);
+                    let toward = joint_on_link(&spec.toward, "toward")?
+                        .unwrap_or_else(|| js.iter().copied().find(|&k| k != about).unwrap_or(about));
+                    if toward == about {
+                        return Err(bad("`about` and `toward` must be different joints".into()));
+                    }
+                    if angle_driver_of.insert(li, (d, about, toward)).is_some() {
+                        return Err(bad(format!("link `{link_id}` has two angle drivers")));
+                    }
+                    if spec.slider.is_some() {
+                        return Err(bad("an angle driver drives a `link`, not a `slider`".into()));
+                    }
+                }
+                DriverKind::Length => {
+                    let target = match (&spec.slider, &spec.link) {
+                        (Some(s), None) => {
+                            if !self.sliders.iter().any(|x| &x.id == s) {
+                                return Err(ModelError::UnknownId {
+                                    kind: "slider",
+                                    id: s.clone(),
+                                    referrer: format!("driver `{label}`"),
+                                });
+                            }
+                            s.clone()
+                        }
+                        (None, Some(l)) => match self.links.iter().find(|x| &x.id == l) {
+                            None => {
+                                return Err(ModelError::UnknownId {
+                                    kind: "link",
+                                    id: l.clone(),
+                                    referrer: format!("driver `{label}`"),
+                                });
+                            }
+                            Some(x) if !x.extensible => {
+                                return Err(bad(format!(
+                                    "link `{l}` has a fixed length; mark it `\"extensible\": true` to drive its length"
+                                )));
+                            }
+                            Some(_) => l.clone(),
+                        },
+                        _ => {
+                            return Err(bad(
+                                "a length driver needs exactly one of `slider` or `link`".into()
+                            ));
+                        }
+                    };
+                    if length_driver_of.insert(target.clone(), d).is_some() {
+                        return Err(bad(format!("`{target}` has two length drivers")));
+                    }
+                }
+            }
+        }
+        let mut drivers: Vec<Option<Driver>> = vec![None; self.drivers.len()];
+
+        // Ground: a star of fixed vectors from the first ground joint.
+        let g0 = grounds[0];
+        for &g in &grounds[1..] {
+            let (r, theta) = edge(g0, g, "ground")?;
+            system.vectors.push(Vector {
+                name: format!("ground:{}", joints[g].name),
+                from: Some(g0),
+                to: Some(g),
+                r: Length::Fixed(r),
+                theta: Angle::Fixed(theta),
+                role: Role::Ground,
+                seed_r: r,
+                seed_theta: theta,
+            });
+        }
+        // Moving links.
+        let mut bodies: BTreeMap<String, Body> = BTreeMap::new();
+        bodies.insert(
+            "ground".into(),
+            Body {
+                angle: None,
+                seed_angle: 0.0,
+                joints: grounds.clone(),
+            },
+        );
+        for (li, l) in self.links.iter().enumerate() {
+            let js = &link_joints[li];
+            if l.ground {
+                continue;
+            }
+            let item = format!("link `{}`", l.id);
+            let (centre, first) = match angle_driver_of.get(&li) {
+                Some(&(_, about, toward)) => (about, toward),
+                None => (js[0], js[1]),
+            };
+            let (r0, th0) = edge(centre, first, &item)?;
+            let var = system.angles.len();
+            let kind = match angle_driver_of.get(&li) {
+                Some(&(d, _, _)) => VarKind::Driven(d),
+                None => VarKind::Unknown,
+            };
+            system.angles.push(Var {
+                name: format!("θ({})", l.id),
+                kind,
+                root: system.vectors.len(),
+                seed: th0,
+                nonnegative: false,
+            });
+            if let VarKind::Driven(d) = kind {
+                let (v0, rate, accel) = driver_numbers(&self.drivers[d], &self.drivers[d].label(d), th0)?;
+                drivers[d] = Some(Driver {
+                    name: self.drivers[d].label(d),
+                    target: DriverTarget::Angle(var),
+                    value: v0,
+                    rate,
+                    accel,
+                });
+            }
+            if l.extensible {
+                let lv = system.lengths.len();
+                let kind = match length_driver_of.get(&l.id) {
+                    Some(&d) => VarKind::Driven(d),
+                    None => VarKind::Unknown,
+                };
+                system.lengths.push(Var {
+                    name: format!("r({})", l.id),
+                    kind,
+                    root: system.vectors.len(),
+                    seed: r0,
+                    nonnegative: true,
+                });
+                if let VarKind::Driven(d) = kind {
+                    let (v0, rate, accel) = driver_numbers(&self.drivers[d], &self.drivers[d].label(d), r0)?;
+                    drivers[d] = Some(Driver {
+                        name: self.drivers[d].label(d),
+                        target: DriverTarget::Length(lv),
+                        value: v0,
+                        rate,
+                        accel,
+                    });
+                }
+                system.vectors.push(Vector {
+                    name: l.id.clone(),
+                    from: Some(centre),
+                    to: Some(first),
+                    r: Length::Var(lv),
+                    theta: Angle::Var { var, offset: 0.0 },
+                    role: Role::Extensible { link: l.id.clone() },
+                    seed_r: r0,
+                    seed_theta: th0,
+                });
+            } else {
+                system.vectors.push(Vector {
+                    name: l.id.clone(),
+                    from: Some(centre),
+                    to: Some(first),
+                    r: Length::Fixed(r0),
+                    theta: Angle::Var { var, offset: 0.0 },
+                    role: Role::Link { link: l.id.clone() },
+                    seed_r: r0,
+                    seed_theta: th0,
+                });
+                for &k in js {
+                    if k == centre || k == first {
+                        continue;
+                    }
+                    let (r, th) = edge(centre, k, &item)?;
+                    system.vectors.push(Vector {
+                        name: format!("{}:{}", l.id, joints[k].name),
+                        from: Some(centre),
+                        to: Some(k),
+                        r: Length::Fixed(r),
+                        theta: Angle::Var {
+                            var,
+                            offset: th - th0,
+                        },
+                        role: Role::Link { link: l.id.clone() },
+                        seed_r: r,
+                        seed_theta: th,
+                    });
+                }
+            }
+            bodies.insert(
+                l.id.clone(),
+                Body {
+                    angle: Some(var),
+                    seed_angle: th0,
+                    joints: js.clone(),
+                },
+            );
+        }
+        // Sliders.
+        for s in &self.sliders {
+            let label = s.id.clone();
+            let bad = |message: String| ModelError::BadSlider {
+                slider: label.clone(),
+                message,
+            };
+            let Some(body) = bodies.get(&s.on) else {
+                if self.links.iter().any(|l| l.id == s.on && l.ground) {
+                    return Err(bad(format!(
+                        "link `{}` is part of the ground: use `\"on\": \"ground\"`",
+                        s.on
+                    )));
+                }
+                return Err(ModelError::UnknownId {
+                    kind: "link",
+                    id: s.on.clone(),
+                    referrer: format!("slider `{}`", s.id),
+                });
+            };
+            let joint = find_joint(&s.joint, format!("slider `{}`", s.id))?;
+            let through = find_joint(&s.through, format!("slider `{}`", s.id))?;
+            if body.joints.contains(&joint) {
+                return Err(bad(format!(
+                    "its joint `{}` is on its own carrier `{}`: a joint cannot slide along the link it belongs to",
+                    s.joint, s.on
+                )));
+            }
+            if !body.joints.contains(&through) {
+                return Err(bad(format!(
+                    "line point `{}` is not a joint of `{}`",
+                    s.through, s.on
+                )));
+            }
+            let dir = match (&s.toward, s.angle_deg) {
+                (Some(t), None) => {
+                    let toward = find_joint(t, format!("slider `{}`", s.id))?;
+                    if !body.joints.contains(&toward) {
+                        return Err(bad(format!("direction joint `{t}` is not a joint of `{}`", s.on)));
+                    }
+                    edge(through, toward, &format!("slider `{}`", s.id))?.1
+                }
+                (None, Some(deg)) => {
+                    check_number(&format!("slider `{}`", s.id), "angle_deg", deg)?.to_radians()
+                }
+                _ => {
+                    return Err(bad(
+                        "give exactly one of `toward` (a joint) or `angle_deg` for the line's direction"
+                            .into(),
+                    ));
+                }
+            };
+            let u = crate::complex::unit(dir);
+            let d = joints[joint].seed - joints[through].seed;
+            let travel = d.dot(u);
+            let off = crate::complex::cross(u, d);
+            if off.abs() > 1e-6 * size.max(f64::MIN_POSITIVE) {
+                return Err(bad(format!(
+                    "joint `{}` lies {off:.3e} off its line; place it on the line",
+                    s.joint
+                )));
+            }
+            let lv = system.lengths.len();
+            let kind = match length_driver_of.get(&s.id) {
+                Some(&d) => VarKind::Driven(d),
+                None => VarKind::Unknown,
+            };
+            system.lengths.push(Var {
+                name: format!("r({})", s.id),
+                kind,
+                root: system.vectors.len(),
+                seed: travel,
+                nonnegative: false,
+            });
+            if let VarKind::Driven(d) = kind {
+                let (v0, rate, accel) = driver_numbers(&self.drivers[d], &self.drivers[d].label(d), travel)?;
+                drivers[d] = Some(Driver {
+                    name: self.drivers[d].label(d),
+                    target: DriverTarget::Length(lv),
+                    value: v0,
+                    rate,
+                    accel,
+                });
+            }
+            let theta = match body.angle {
+                None => Angle::Fixed(dir),
+                Some(var) => Angle::Var {
+                    var,
+                    offset: dir - body.seed_angle,
+                },
+            };
+            system.vectors.push(Vector {
+                name: s.id.clone(),
+                from: Some(through),
+                to: Some(joint),
+                r: Length::Var(lv),
+                theta,
+                role: Role::Slider {
+                    slider: s.id.clone(),
+                    on: body.angle.map(|_| s.on.clone()),
+                },
+                seed_r: travel,
+                seed_theta: dir,
+            });
+        }
+        check_ids("vector", system.vectors.iter().map(|v| v.name.as_str()))?;
+        system.drivers = drivers.into_iter().flatten().collect();
+        let unreached = system.place_joints(None);
+        if let Some(&j) = unreached.first() {
+            return Err(ModelError::Disconnected(joints[j].name.clone()));
+        }
+        system.loops = find_loops(&system);
+        if system.loops.is_empty() {
+            return Err(ModelError::NoLoops);
+        }
+        Ok(system)
+    }
+}
+
+/// The loops of a system's joint graph, named L1, L2, … in the order found (shortest first).
+pub(crate) fn find_loops(system: &LoopSystem) -> Vec<Loop> {
+    let edges: Vec<(usize, usize)> = system
+        .vectors
+        .iter()
+        .map(|v| (v.from.unwrap_or(0), v.to.unwrap_or(0)))
+        .collect();
+    let ground: Vec<bool> = system.joints.iter().map(|j| j.ground).collect();
+    let late: Vec<bool> = system
+        .vectors
+        .iter()
+        .map(|v| matches!(v.role, Role::Ground))
+        .collect();
+    cycle_basis(system.joints.len(), &edges, &ground, &late)
+        .into_iter()
+        .enumerate()
+        .map(|(k, cycle)| Loop {
+            name: format!("{}", k + 1),
+            terms: cycle
+                .into_iter()
+                .map(|(vector, sign)| Term { sign, vector })
+                .collect(),
+        })
+        .collect()
+}

@@ -1,0 +1,899 @@
+//! The solve plan (paper §3.1.3), built once per mechanism: repeatedly take a loop with at most two
+//! unknown scalars, solve it, mark them known, and continue — preferring loops that share a variable
+//! with the loop just solved — until every variable is known. Each step records its loop, its paper
+//! case and its unknowns, and how each of its terms enters the equations, so that solving a step at
+//! run time is straight-line arithmetic with no search and no allocation.
+//!
+//! Per step, after the closed-form position (see [`crate::cases`]), velocity and acceleration are
+//! linear in the same unknowns with the same coefficient columns (the loop's Jacobian):
+//!
+//! * velocity (paper eq. 3): Σ sₖ(ṙₖ + i rₖ ωₖ)e^{iθₖ} = 0; an unknown ω of angle variable φ has the
+//!   column Σ_{θₖ = φ + cₖ} i sₖ rₖ e^{iθₖ}, an unknown ṙ of vector p the column s_p e^{iθ_p};
+//! * acceleration (paper eq. 5): Σ sₖ((r̈ₖ − rₖωₖ²) + i(2ṙₖωₖ + rₖαₖ))e^{iθₖ} = 0, with the same columns for
+//!   the unknown α and r̈.
+//!
+//! Each is a 2×2 system x₀c₀ + x₁c₁ = −R, solved by Cramer's rule with 2-D cross products:
+//! x₀ = (c₁ × R)/(c₀ × c₁), x₁ = (R × c₀)/(c₀ × c₁); a vanishing c₀ × c₁ is a toggle position.
+
+use std::fmt;
+
+use glam::DVec2;
+
+use crate::cases::{self, CaseFailure, PositionCase, Root};
+use crate::complex::{angle_between, cross, i_times, mul, unit};
+use crate::error::{PlanError, SolveError, StuckLoop};
+use crate::system::{Angle, DriverTarget, JointPlacement, Length, LoopSystem, VarKind};
+
+/// The most two-root steps whose configurations [`SolvePlan::configurations`] enumerates (2ⁿ solves).
+pub const MAX_ENUMERATED_BRANCHES: usize = 16;
+
+/// How a loop term enters its step's equations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Class {
+    /// Length and angle known.
+    Known,
+    /// Its angle is the step's unknown angle in this slot; its length is known.
+    Angle(u8),
+    /// Its length is the step's unknown length in this slot; its angle is known.
+    Length(u8),
+    /// Both its angle (first slot) and its length (second slot) are the step's unknowns.
+    Both(u8, u8),
+}
+
+#[derive(Debug, Clone, Copy)]
+struct PlanTerm {
+    sign: f64,
+    vector: u32,
+    class: Class,
+}
+
+/// Where a vector's values come from, copied from the system so the plan runs on its own.
+#[derive(Debug, Clone, Copy)]
+struct Source {
+    r: Length,
+    theta: Angle,
+    /// e^{iθ} of a fixed angle, or e^{ic} of the offset c of a variable angle.
+    unit: DVec2,
+}
+
+/// One unknown of a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Unknown {
+    /// An angle variable (index into [`LoopSystem::angles`]).
+    Angle(usize),
+    /// A length variable (index into [`LoopSystem::lengths`]).
+    Length(usize),
+}
+
+/// One step of the plan: one loop solved for its unknowns.
+#[derive(Debug, Clone)]
+pub struct Step {
+    /// The loop (index into [`LoopSystem::loops`]).
+    pub loop_index: usize,
+    /// The paper's case.
+    pub case: PositionCase,
+    /// Its unknowns: angles first, then lengths.
+    pub unknowns: Vec<Unknown>,
+    /// Its slot in a [`Configuration`], for a step with two roots.
+    pub branch: Option<usize>,
+    angles: [usize; 2],
+    lengths: [usize; 2],
+    n_angles: u8,
+    n_lengths: u8,
+    nonnegative: bool,
+    terms: (u32, u32),
+}
+
+/// Which root each two-root step takes: one assembly configuration of the mechanism.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Default, PartialOrd, Ord)]
+pub struct Configuration(pub Vec<u8>);
+
+impl fmt::Display for Configuration {
+    /// `+−+`: root 0 as `+`, root 1 as `−`, one sign per two-root step in plan order.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0.is_empty() {
+            return write!(f, "(single)");
+        }
+        for r in &self.0 {
+            write!(f, "{}", if *r == 0 { '+' } else { '−' })?;
+        }
+        Ok(())
+    }
+}
+
+/// The value of one driver at an instant: θ (rad) or s, its rate and its acceleration.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DriverValue {
+    /// θ or s.
+    pub value: f64,
+    /// ω or ṡ.
+    pub rate: f64,
+    /// α or s̈.
+    pub accel: f64,
+}
+
+/// The kinematics of one vector: r, θ and their first and second time derivatives.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct VectorState {
+    /// Length r (signed for a slider's travel).
+    pub r: f64,
+    /// Angle θ (rad, counter-clockwise from +x; continuous, not wrapped).
+    pub theta: f64,
+    /// ṙ.
+    pub v: f64,
+    /// ω = θ̇.
+    pub omega: f64,
+    /// r̈.
+    pub a: f64,
+    /// α = θ̈.
+    pub alpha: f64,
+}
+
+/// Position, velocity and acceleration of one joint.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JointState {
+    /// Position.
+    pub p: DVec2,
+    /// Velocity.
+    pub v: DVec2,
+    /// Acceleration.
+    pub a: DVec2,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct VarState {
+    value: f64,
+    unit: DVec2,
+    rate: f64,
+    accel: f64,
+}
+
+/// The mechanism's state at one input: every vector, every joint, the configuration. Allocated once
+/// (by [`SolvePlan::seed_state`]) and overwritten by every solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Per vector, in system order.
+    pub vectors: Vec<VectorState>,
+    /// Per joint, in system order.
+    pub joints: Vec<JointState>,
+    /// The roots taken.
+    pub configuration: Configuration,
+    angles: Vec<VarState>,
+    lengths: Vec<VarState>,
+}
+
+impl State {
+    /// The angle variable's value, rate and acceleration.
+    pub fn angle_var(&self, var: usize) -> (f64, f64, f64) {
+        let s = self.angles[var];
+        (s.value, s.rate, s.accel)
+    }
+
+    /// The length variable's value, rate and acceleration.
+    pub fn length_var(&self, var: usize) -> (f64, f64, f64) {
+        let s = self.lengths[var];
+        (s.value, s.rate, s.accel)
+    }
+}
+
+/// How a solve chooses between the roots of a two-root step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Branching {
+    /// The root nearest the state's current values (the previous step, or the sketch), recorded in
+    /// the state's configuration: continuous stepping.
+    Nearest,
+    /// The roots of the state's configuration.
+    Keep,
+}
+
+/// The solve plan of one mechanism.
+#[derive(Debug, Clone)]
+pub struct SolvePlan {
+    steps: Vec<Step>,
+    terms: Vec<PlanTerm>,
+    sources: Vec<Source>,
+    placement: Vec<(usize, JointPlacement)>,
+    drivers: Vec<DriverTarget>,
+    loop_names: Vec<String>,
+    size: f64,
+    branches: usize,
+}
+
+/// Relative tolerance of a closure check on a loop with fewer than two unknowns.
+const CLOSURE_TOL: f64 = 1e-9;
+/// Relative size of c₀ × c₁ below which the velocity equations count as singular.
+const SINGULAR_TOL: f64 = 1e-12;
+
+impl SolvePlan {
+    /// Builds the plan: checks mobility against the drivers, then orders the loops.
+    pub fn new(system: &LoopSystem) -> Result<SolvePlan, PlanError> {
+        let mobility = system.mobility();
+        if mobility != system.drivers.len() as i64 {
+            return Err(PlanError::Mobility {
+                mobility,
+                variables: system.free_variables(),
+                loops: system.loops.len(),
+                drivers: system.drivers.len(),
+            });
+        }
+        let mut known_angle: Vec<bool> = system.angles.iter().map(|v| v.kind != VarKind::Unknown).collect();
+        let mut known_length: Vec<bool> = system
+            .lengths
+            .iter()
+            .map(|v| v.kind != VarKind::Unknown)
+            .collect();
+        let unknowns_of = |l: usize, ka: &[bool], kl: &[bool]| -> Vec<Unknown> {
+            let mut u = Vec::new();
+            for t in &system.loops[l].terms {
+                let v = &system.vectors[t.vector];
+                if let Angle::Var { var, .. } = v.theta {
+                    if !ka[var] && !u.contains(&Unknown::Angle(var)) {
+                        u.push(Unknown::Angle(var));
+                    }
+                }
+                if let Length::Var(var) = v.r {
+                    if !kl[var] && !u.contains(&Unknown::Length(var)) {
+                        u.push(Unknown::Length(var));
+                    }
+                }
+            }
+            // Angles first, then lengths.
+            u.sort_by_key(|x| matches!(x, Unknown::Length(_)));
+            u
+        };
+        let mut remaining: Vec<usize> = (0..system.loops.len()).collect();
+        let mut steps = Vec::new();
+        let mut terms = Vec::new();
+        let mut last: Vec<Unknown> = Vec::new();
+        let mut branches = 0;
+        while !remaining.is_empty() {
+            let counts: Vec<(usize, Vec<Unknown>)> = remaining
+                .iter()
+                .map(|&l| (l, unknowns_of(l, &known_angle, &known_length)))
+                .collect();
+            let shares = |u: &[Unknown], l: usize| {
+                system.loops[l].terms.iter().any(|t| {
+                    let v = &system.vectors[t.vector];
+                    last.iter().any(|x| match *x {
+                        Unknown::Angle(a) => matches!(v.theta, Angle::Var { var, .. } if var == a),
+                        Unknown::Length(a) => v.r == Length::Var(a),
+                    })
+                }) && !u.is_empty()
+            };
+            let pick = [2usize, 1, 0].iter().find_map(|&n| {
+                let with_n: Vec<&(usize, Vec<Unknown>)> =
+                    counts.iter().filter(|(_, u)| u.len() == n).collect();
+                with_n
+                    .iter()
+                    .find(|(l, u)| shares(u, *l))
+                    .or_else(|| with_n.first())
+                    .map(|x| (*x).clone())
+            });
+            let Some((l, unknowns)) = pick else {
+                return Err(PlanError::NotSequential(
+                    counts
+                        .into_iter()
+                        .map(|(l, u)| StuckLoop {
+                            name: system.loops[l].name.clone(),
+                            unknowns: u
+                                .iter()
+                                .map(|x| match *x {
+                                    Unknown::Angle(a) => system.angles[a].name.clone(),
+                                    Unknown::Length(a) => system.lengths[a].name.clone(),
+                                })
+                                .collect(),
+                        })
+                        .collect(),
+                ));
+            };
+            remaining.retain(|&x| x != l);
+            let mut angles = [usize::MAX; 2];
+            let mut lengths = [usize::MAX; 2];
+            let (mut na, mut nl) = (0u8, 0u8);
+            for u in &unknowns {
+                match *u {
+                    Unknown::Angle(a) => {
+                        angles[na as usize] = a;
+                        na += 1;
+                    }
+                    Unknown::Length(a) => {
+                        lengths[nl as usize] = a;
+                        nl += 1;
+                    }
+                }
+            }
+            let start = terms.len() as u32;
+            let mut length_in_group = false;
+            for t in &system.loops[l].terms {
+                let v = &system.vectors[t.vector];
+                let a_slot = match v.theta {
+                    Angle::Var { var, .. } => angles.iter().position(|&x| x == var).map(|p| p as u8),
+                    Angle::Fixed(_) => None,
+                };
+                let l_slot = match v.r {
+                    Length::Var(var) => lengths.iter().position(|&x| x == var).map(|p| p as u8),
+                    Length::Fixed(_) => None,
+                };
+                let class = match (a_slot, l_slot) {
+                    (None, None) => Class::Known,
+                    (Some(a), None) => Class::Angle(a),
+                    (None, Some(b)) => Class::Length(b),
+                    (Some(a), Some(b)) => {
+                        length_in_group = true;
+                        Class::Both(a, b)
+                    }
+                };
+                terms.push(PlanTerm {
+                    sign: t.sign,
+                    vector: t.vector as u32,
+                    class,
+                });
+            }
+            let end = terms.len() as u32;
+            let nonnegative = nl == 1 && system.lengths[lengths[0]].nonnegative;
+            let case = match (na, nl) {
+                (2, 0) => PositionCase::Case4,
+                (0, 2) => PositionCase::Case3,
+                (1, 1) if length_in_group => PositionCase::Case1,
+                (1, 1) => PositionCase::Case2,
+                (1, 0) => PositionCase::OneAngle,
+                (0, 1) => PositionCase::OneLength,
+                _ => PositionCase::Closure,
+            };
+            let group_has_fixed_length = terms[start as usize..end as usize]
+                .iter()
+                .any(|t| matches!(t.class, Class::Angle(_)));
+            let two_roots = match case {
+                PositionCase::Case2 | PositionCase::Case4 => true,
+                PositionCase::Case1 => group_has_fixed_length || !nonnegative,
+                _ => false,
+            };
+            let branch = two_roots.then(|| {
+                branches += 1;
+                branches - 1
+            });
+            for u in &unknowns {
+                match *u {
+                    Unknown::Angle(a) => known_angle[a] = true,
+                    Unknown::Length(a) => known_length[a] = true,
+                }
+            }
+            last = unknowns.clone();
+            steps.push(Step {
+                loop_index: l,
+                case,
+                unknowns,
+                branch,
+                angles,
+                lengths,
+                n_angles: na,
+                n_lengths: nl,
+                nonnegative,
+                terms: (start, end),
+            });
+        }
+        let sources = system
+            .vectors
+            .iter()
+            .map(|v| Source {
+                r: v.r,
+                theta: v.theta,
+                unit: match v.theta {
+                    Angle::Fixed(t) => unit(t),
+                    Angle::Var { offset, .. } => unit(offset),
+                },
+            })
+            .collect();
+        Ok(SolvePlan {
+            steps,
+            terms,
+            sources,
+            placement: system.placement.clone(),
+            drivers: system.drivers.iter().map(|d| d.target).collect(),
+            loop_names: system.loops.iter().map(|l| l.name.clone()).collect(),
+            size: system.size(),
+            branches,
+        })
+    }
+
+    /// The steps, in solve order.
+    pub fn steps(&self) -> &[Step] {
+        &self.steps
+    }
+
+    /// The number of two-root steps: a configuration has one root per such step.
+    pub fn branch_count(&self) -> usize {
+        self.branches
+    }
+
+    /// A state holding the sketch's values (the seeds), to solve from with [`Branching::Nearest`].
+    pub fn seed_state(&self, system: &LoopSystem) -> State {
+        let angles = system
+            .angles
+            .iter()
+            .map(|v| VarState {
+                value: v.seed,
+                unit: unit(v.seed),
+                rate: 0.0,
+                accel: 0.0,
+            })
+            .collect();
+        let lengths = system
+            .lengths
+            .iter()
+            .map(|v| VarState {
+                value: v.seed,
+                unit: DVec2::X,
+                rate: 0.0,
+                accel: 0.0,
+            })
+            .collect();
+        let mut state = State {
+            vectors: vec![VectorState::default(); system.vectors.len()],
+            joints: system
+                .joints
+                .iter()
+                .map(|j| JointState {
+                    p: j.seed,
+                    ..Default::default()
+                })
+                .collect(),
+            configuration: Configuration(vec![0; self.branches]),
+            angles,
+            lengths,
+        };
+        self.write_outputs(&mut state);
+        state
+    }
+
+    #[inline]
+    fn r_of(&self, s: &Source, state: &State) -> (f64, f64, f64) {
+        match s.r {
+            Length::Fixed(r) => (r, 0.0, 0.0),
+            Length::Var(l) => {
+                let v = state.lengths[l];
+                (v.value, v.rate, v.accel)
+            }
+        }
+    }
+
+    #[inline]
+    fn theta_of(&self, s: &Source, state: &State) -> (DVec2, f64, f64) {
+        match s.theta {
+            Angle::Fixed(_) => (s.unit, 0.0, 0.0),
+            Angle::Var { var, .. } => {
+                let v = state.angles[var];
+                (mul(v.unit, s.unit), v.rate, v.accel)
+            }
+        }
+    }
+
+    /// Solves positions, velocities and accelerations at the drivers' values `input` (one per driver,
+    /// in system order), overwriting `state`. Allocates nothing.
+    pub fn solve(
+        &self,
+        input: &[DriverValue],
+        branching: Branching,
+        state: &mut State,
+    ) -> Result<(), SolveError> {
+        self.run(input, branching, state, true)
+    }
+
+    /// As [`SolvePlan::solve`], positions only (velocities and accelerations are left as they were).
+    pub fn solve_position(
+        &self,
+        input: &[DriverValue],
+        branching: Branching,
+        state: &mut State,
+    ) -> Result<(), SolveError> {
+        self.run(input, branching, state, false)
+    }
+
+    fn run(
+        &self,
+        input: &[DriverValue],
+        branching: Branching,
+        state: &mut State,
+        rates: bool,
+    ) -> Result<(), SolveError> {
+        if input.len() != self.drivers.len() {
+            return Err(SolveError::InputCount {
+                expected: self.drivers.len(),
+                got: input.len(),
+            });
+        }
+        if state.configuration.0.len() != self.branches {
+            return Err(SolveError::ConfigurationSize {
+                expected: self.branches,
+                got: state.configuration.0.len(),
+            });
+        }
+        for (k, (d, target)) in input.iter().zip(&self.drivers).enumerate() {
+            if !(d.value.is_finite() && d.rate.is_finite() && d.accel.is_finite()) {
+                return Err(SolveError::NonFinite {
+                    what: format!("the value of driver {}", k + 1),
+                });
+            }
+            match *target {
+                DriverTarget::Angle(a) => {
+                    state.angles[a] = VarState {
+                        value: d.value,
+                        unit: unit(d.value),
+                        rate: d.rate,
+                        accel: d.accel,
+                    }
+                }
+                DriverTarget::Length(l) => {
+                    state.lengths[l] = VarState {
+                        value: d.value,
+                        unit: DVec2::X,
+                        rate: d.rate,
+                        accel: d.accel,
+                    }
+                }
+            }
+        }
+        for step in &self.steps {
+            self.position_step(step, branching, state)?;
+            if rates {
+                self.rate_steps(step, state)?;
+            }
+        }
+        // Never hand out a non-finite value.
+        if let Some(bad) = state
+            .angles
+            .iter()
+            .chain(&state.lengths)
+            .position(|v| !(v.value.is_finite() && v.rate.is_finite() && v.accel.is_finite()))
+        {
+            return Err(SolveError::NonFinite {
+                what: format!("solved variable {}", bad + 1),
+            });
+        }
+        self.write_outputs(state);
+        Ok(())
+    }
+
+    fn fail(&self, step: &Step, f: CaseFailure) -> SolveError {
+        let loop_name = self.loop_names[step.loop_index].clone();
+        match f {
+            CaseFailure::Gap(gap) => SolveError::CannotClose { loop_name, gap },
+            CaseFailure::Degenerate(what) => SolveError::Degenerate { loop_name, what },
+        }
+    }
+
+    fn position_step(&self, step: &Step, branching: Branching, state: &mut State) -> Result<(), SolveError> {
+        let mut k = DVec2::ZERO;
+        let mut a = [DVec2::ZERO; 2];
+        let mut b = [DVec2::ZERO; 2];
+        let mut magnitude = 0.0;
+        for t in &self.terms[step.terms.0 as usize..step.terms.1 as usize] {
+            let s = &self.sources[t.vector as usize];
+            match t.class {
+                Class::Known => {
+                    let (r, _, _) = self.r_of(s, state);
+                    let (u, _, _) = self.theta_of(s, state);
+                    k += t.sign * r * u;
+                    magnitude += r.abs();
+                }
+                Class::Angle(g) => {
+                    let (r, _, _) = self.r_of(s, state);
+                    a[g as usize] += t.sign * r * s.unit;
+                    magnitude += r.abs();
+                }
+                Class::Length(l) => {
+                    let (u, _, _) = self.theta_of(s, state);
+                    b[l as usize] += t.sign * u;
+                }
+                Class::Both(_, l) => b[l as usize] += t.sign * s.unit,
+            }
+        }
+        let tol = CLOSURE_TOL * magnitude.max(self.size);
+        let roots: [Root; 2] = match step.case {
+            PositionCase::Case1 => {
+                let (r, _) = cases::case1(k, a[0], b[0], step.nonnegative).map_err(|f| self.fail(step, f))?;
+                r
+            }
+            PositionCase::Case2 => cases::case2(k, a[0], b[0]).map_err(|f| self.fail(step, f))?,
+            PositionCase::Case3 => {
+                let r = cases::case3(k, b[0], b[1]).map_err(|f| self.fail(step, f))?;
+                [r, r]
+            }
+            PositionCase::Case4 => cases::case4(k, a[0], a[1]).map_err(|f| self.fail(step, f))?,
+            PositionCase::OneAngle => {
+                let (u, miss) = cases::one_angle(k, a[0]).map_err(|f| self.fail(step, f))?;
+                self.check_closure(step, miss, tol)?;
+                let r = Root {
+                    len: [0.0; 2],
+                    unit: [u, DVec2::ZERO],
+                };
+                [r, r]
+            }
+            PositionCase::OneLength => {
+                let (rho, miss) = cases::one_length(k, b[0]).map_err(|f| self.fail(step, f))?;
+                self.check_closure(step, miss, tol)?;
+                let r = Root {
+                    len: [rho, 0.0],
+                    unit: [DVec2::ZERO; 2],
+                };
+                [r, r]
+            }
+            PositionCase::Closure => {
+                self.check_closure(step, k.length(), tol)?;
+                return Ok(());
+            }
+        };
+        let choice = match step.branch {
+            None => 0,
+            Some(slot) => match branching {
+                Branching::Keep => state.configuration.0[slot].min(1) as usize,
+                Branching::Nearest => {
+                    let d0 = self.distance(step, &roots[0], state);
+                    let d1 = self.distance(step, &roots[1], state);
+                    let c = usize::from(d1 < d0);
+                    state.configuration.0[slot] = c as u8;
+                    c
+                }
+            },
+        };
+        let root = roots[choice];
+        for g in 0..step.n_angles as usize {
+            let v = &mut state.angles[step.angles[g]];
+            let u = root.unit[g];
+            v.value += angle_between(v.unit, u);
+            v.unit = u;
+        }
+        for l in 0..step.n_lengths as usize {
+            state.lengths[step.lengths[l]].value = root.len[l];
+        }
+        Ok(())
+    }
+
+    fn check_closure(&self, step: &Step, miss: f64, tol: f64) -> Result<(), SolveError> {
+        if miss > tol || !miss.is_finite() {
+            return Err(SolveError::OverConstrained {
+                loop_name: self.loop_names[step.loop_index].clone(),
+                residual: miss,
+            });
+        }
+        Ok(())
+    }
+
+    /// How far a root is from the state's current values: Σ |e^{iφ} − e^{iφ_prev}|² + Σ ((ρ − ρ_prev)/size)².
+    fn distance(&self, step: &Step, root: &Root, state: &State) -> f64 {
+        let mut d = 0.0;
+        for g in 0..step.n_angles as usize {
+            d += (root.unit[g] - state.angles[step.angles[g]].unit).length_squared();
+        }
+        for l in 0..step.n_lengths as usize {
+            let e = (root.len[l] - state.lengths[step.lengths[l]].value) / self.size;
+            d += e * e;
+        }
+        d
+    }
+
+    fn rate_steps(&self, step: &Step, state: &mut State) -> Result<(), SolveError> {
+        let n = (step.n_angles + step.n_lengths) as usize;
+        let mut col = [DVec2::ZERO; 2];
+        let mut rv = DVec2::ZERO;
+        let mut magnitude = 0.0;
+        let terms = &self.terms[step.terms.0 as usize..step.terms.1 as usize];
+        let na = step.n_angles as usize;
+        // Columns and the velocity right-hand side (unknown rates left out).
+        for t in terms {
+            let s = &self.sources[t.vector as usize];
+            let (r, rdot, _) = self.r_of(s, state);
+            let (u, omega, _) = self.theta_of(s, state);
+            let su = t.sign * u;
+            let (angle_known, len_known) = match t.class {
+                Class::Known => (true, true),
+                Class::Angle(g) => {
+                    col[g as usize] += i_times(su * r);
+                    (false, true)
+                }
+                Class::Length(l) => {
+                    col[na + l as usize] += su;
+                    (true, false)
+                }
+                Class::Both(g, l) => {
+                    col[g as usize] += i_times(su * r);
+                    col[na + l as usize] += su;
+                    (false, false)
+                }
+            };
+            let rd = if len_known { rdot } else { 0.0 };
+            let w = if angle_known { omega } else { 0.0 };
+            rv += mul(su, DVec2::new(rd, r * w));
+            magnitude += rd.abs() + (r * w).abs();
+        }
+        let x = self.solve_linear(step, n, &col, rv, magnitude)?;
+        self.assign(step, &x, true, state);
+        // Acceleration right-hand side, with the rates now known.
+        let mut ra = DVec2::ZERO;
+        let mut magnitude = 0.0;
+        for t in terms {
+            let s = &self.sources[t.vector as usize];
+            let (r, rdot, rddot) = self.r_of(s, state);
+            let (u, omega, alpha) = self.theta_of(s, state);
+            let (angle_known, len_known) = match t.class {
+                Class::Known => (true, true),
+                Class::Angle(_) => (false, true),
+                Class::Length(_) => (true, false),
+                Class::Both(_, _) => (false, false),
+            };
+            let rdd = if len_known { rddot } else { 0.0 };
+            let al = if angle_known { alpha } else { 0.0 };
+            let re = rdd - r * omega * omega;
+            let im = 2.0 * rdot * omega + r * al;
+            ra += mul(t.sign * u, DVec2::new(re, im));
+            magnitude += re.abs() + im.abs();
+        }
+        let x = self.solve_linear(step, n, &col, ra, magnitude)?;
+        self.assign(step, &x, false, state);
+        Ok(())
+    }
+
+    /// Solves x₀c₀ + x₁c₁ = −R (or the one- and no-unknown checks).
+    fn solve_linear(
+        &self,
+        step: &Step,
+        n: usize,
+        col: &[DVec2; 2],
+        rhs: DVec2,
+        magnitude: f64,
+    ) -> Result<[f64; 2], SolveError> {
+        let tol = CLOSURE_TOL * magnitude;
+        match n {
+            2 => {
+                let det = cross(col[0], col[1]);
+                if !(det.abs() > SINGULAR_TOL * col[0].length() * col[1].length()) {
+                    return Err(SolveError::Singular {
+                        loop_name: self.loop_names[step.loop_index].clone(),
+                    });
+                }
+                Ok([cross(col[1], rhs) / det, cross(rhs, col[0]) / det])
+            }
+            1 => {
+                let c2 = col[0].length_squared();
+                if !(c2 > 0.0) {
+                    return Err(SolveError::Singular {
+                        loop_name: self.loop_names[step.loop_index].clone(),
+                    });
+                }
+                let x = -rhs.dot(col[0]) / c2;
+                self.check_closure(step, (rhs + x * col[0]).length(), tol)?;
+                Ok([x, 0.0])
+            }
+            _ => {
+                self.check_closure(step, rhs.length(), tol)?;
+                Ok([0.0; 2])
+            }
+        }
+    }
+
+    fn assign(&self, step: &Step, x: &[f64; 2], velocity: bool, state: &mut State) {
+        let na = step.n_angles as usize;
+        for g in 0..na {
+            let v = &mut state.angles[step.angles[g]];
+            if velocity {
+                v.rate = x[g];
+            } else {
+                v.accel = x[g];
+            }
+        }
+        for l in 0..step.n_lengths as usize {
+            let v = &mut state.lengths[step.lengths[l]];
+            if velocity {
+                v.rate = x[na + l];
+            } else {
+                v.accel = x[na + l];
+            }
+        }
+    }
+
+    /// Fills the per-vector and per-joint outputs from the variables.
+    fn write_outputs(&self, state: &mut State) {
+        for (k, s) in self.sources.iter().enumerate() {
+            let (r, v, a) = self.r_of(s, state);
+            let (theta, omega, alpha) = match s.theta {
+                Angle::Fixed(t) => (t, 0.0, 0.0),
+                Angle::Var { var, offset } => {
+                    let x = state.angles[var];
+                    (x.value + offset, x.rate, x.accel)
+                }
+            };
+            state.vectors[k] = VectorState {
+                r,
+                theta,
+                v,
+                omega,
+                a,
+                alpha,
+            };
+        }
+        for &(j, placement) in &self.placement {
+            state.joints[j] = match placement {
+                JointPlacement::Fixed(p) => JointState {
+                    p,
+                    v: DVec2::ZERO,
+                    a: DVec2::ZERO,
+                },
+                JointPlacement::Along { parent, vector, sign } => {
+                    let s = &self.sources[vector];
+                    let (r, rdot, rddot) = self.r_of(s, state);
+                    let (u, omega, alpha) = self.theta_of(s, state);
+                    let su = sign * u;
+                    let base = state.joints[parent];
+                    JointState {
+                        p: base.p + su * r,
+                        v: base.v + mul(su, DVec2::new(rdot, r * omega)),
+                        a: base.a
+                            + mul(
+                                su,
+                                DVec2::new(rddot - r * omega * omega, 2.0 * rdot * omega + r * alpha),
+                            ),
+                    }
+                }
+            };
+        }
+    }
+
+    /// Every configuration that assembles at `input`, found by solving the positions for each choice of
+    /// roots (2ⁿ solves for n two-root steps, n ≤ [`MAX_ENUMERATED_BRANCHES`]). Choices that give the
+    /// same pose (at a toggle both roots coincide) are listed once.
+    pub fn configurations(
+        &self,
+        system: &LoopSystem,
+        input: &[DriverValue],
+    ) -> Result<Vec<Configuration>, PlanError> {
+        if self.branches > MAX_ENUMERATED_BRANCHES {
+            return Err(PlanError::TooManyBranches(self.branches));
+        }
+        let mut found: Vec<(Configuration, Vec<DVec2>)> = Vec::new();
+        let mut state = self.seed_state(system);
+        for mask in 0u32..(1u32 << self.branches) {
+            let config = Configuration((0..self.branches).map(|b| ((mask >> b) & 1) as u8).collect());
+            state.configuration = config.clone();
+            if self.solve_position(input, Branching::Keep, &mut state).is_err() {
+                continue;
+            }
+            let pose: Vec<DVec2> = state.vectors.iter().map(|v| v.r * unit(v.theta)).collect();
+            let same = found.iter().any(|(_, p)| {
+                p.iter()
+                    .zip(&pose)
+                    .all(|(a, b)| (*a - *b).length() <= 1e-9 * self.size)
+            });
+            if !same {
+                found.push((config, pose));
+            }
+        }
+        Ok(found.into_iter().map(|(c, _)| c).collect())
+    }
+
+    /// The largest loop-closure residuals |Σ sₖ rₖ e^{iθₖ}| at position, velocity and acceleration level.
+    pub fn residuals(&self, system: &LoopSystem, state: &State) -> [f64; 3] {
+        let mut worst = [0.0f64; 3];
+        for l in &system.loops {
+            let mut sum = [DVec2::ZERO; 3];
+            for t in &l.terms {
+                let v = state.vectors[t.vector];
+                let su = t.sign * unit(v.theta);
+                sum[0] += su * v.r;
+                sum[1] += mul(su, DVec2::new(v.v, v.r * v.omega));
+                sum[2] += mul(
+                    su,
+                    DVec2::new(v.a - v.r * v.omega * v.omega, 2.0 * v.v * v.omega + v.r * v.alpha),
+                );
+            }
+            for k in 0..3 {
+                worst[k] = worst[k].max(sum[k].length());
+            }
+        }
+        worst
+    }
+
+    /// The mechanism's size used by the relative tolerances.
+    pub fn size(&self) -> f64 {
+        self.size
+    }
+}

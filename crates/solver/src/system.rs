@@ -1,0 +1,272 @@
+//! The internal loop system both file forms compile to: link vectors r·e^{iθ}, their scalar variables,
+//! the closed loops Σ sᵢ rᵢ e^{iθᵢ} = 0 (sᵢ = ±1), the drivers, and the joints the vectors connect.
+//!
+//! A vector's length is fixed or a length variable; its angle is fixed or an angle variable plus a
+//! constant offset (θ = φ + c), which is how every vector of one rigid body shares one unknown angle.
+//! Angles are counter-clockwise from +x, in radians.
+
+use glam::DVec2;
+
+/// Where a vector's length comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Length {
+    /// A constant length.
+    Fixed(f64),
+    /// A length variable (a slider's travel, an extensible link), by index into [`LoopSystem::lengths`].
+    Var(usize),
+}
+
+/// Where a vector's angle comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Angle {
+    /// A constant angle (rad).
+    Fixed(f64),
+    /// θ = φ + offset, with φ the angle variable `var` (index into [`LoopSystem::angles`]).
+    Var {
+        /// The angle variable.
+        var: usize,
+        /// The constant offset (rad).
+        offset: f64,
+    },
+}
+
+/// What a vector stands for in the sketch; used to convert between the two file forms.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Role {
+    /// A fixed vector between two ground joints.
+    Ground,
+    /// An edge of a rigid link.
+    Link {
+        /// The link's id.
+        link: String,
+    },
+    /// The travel of a slider: from a point of its carrier (ground or a link) to the sliding joint.
+    Slider {
+        /// The slider's id.
+        slider: String,
+        /// The carrier's link id, or `None` for the ground.
+        on: Option<String>,
+    },
+    /// A link of variable length (an actuator or telescoping link).
+    Extensible {
+        /// The link's id.
+        link: String,
+    },
+}
+
+/// One link vector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vector {
+    /// Its name (unique).
+    pub name: String,
+    /// The joint at its tail, when known.
+    pub from: Option<usize>,
+    /// The joint at its head, when known.
+    pub to: Option<usize>,
+    /// Its length.
+    pub r: Length,
+    /// Its angle.
+    pub theta: Angle,
+    /// What it stands for.
+    pub role: Role,
+    /// Its length and angle in the sketch (the seed that picks a configuration).
+    pub seed_r: f64,
+    /// See `seed_r`.
+    pub seed_theta: f64,
+}
+
+/// How a scalar variable is determined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarKind {
+    /// Solved from the loops.
+    Unknown,
+    /// Set by the driver of this index.
+    Driven(usize),
+}
+
+/// A scalar variable: an angle φ shared by the vectors of one body, or one vector's length.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Var {
+    /// For messages: `θ(L3)`, `r(slider_B)`.
+    pub name: String,
+    /// Unknown or driven.
+    pub kind: VarKind,
+    /// The vector whose angle (or length) this variable is, with offset 0.
+    pub root: usize,
+    /// Its value in the sketch, used to pick the nearest root.
+    pub seed: f64,
+    /// For length variables: only non-negative values are physical (an extensible link).
+    pub nonnegative: bool,
+}
+
+/// One term of a loop: sign · vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Term {
+    /// +1 or −1.
+    pub sign: f64,
+    /// The vector's index.
+    pub vector: usize,
+}
+
+/// A closed loop: Σ sign·r·e^{iθ} = 0 over its terms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loop {
+    /// Its name.
+    pub name: String,
+    /// Its signed vectors, in order around the loop.
+    pub terms: Vec<Term>,
+}
+
+/// What a driver sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DriverTarget {
+    /// An angle variable.
+    Angle(usize),
+    /// A length variable.
+    Length(usize),
+}
+
+/// A driver: a variable given as a function of time by its initial value, rate and acceleration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Driver {
+    /// Its name.
+    pub name: String,
+    /// What it drives.
+    pub target: DriverTarget,
+    /// θ₀ (rad) or s₀ (length).
+    pub value: f64,
+    /// ω (rad/s) or v (length/s).
+    pub rate: f64,
+    /// α (rad/s²) or a (length/s²).
+    pub accel: f64,
+}
+
+/// A joint: a point where vectors meet.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Its id.
+    pub name: String,
+    /// Fixed in the frame.
+    pub ground: bool,
+    /// Its position in the sketch (for ground joints, its position for good).
+    pub seed: DVec2,
+}
+
+/// How a joint's position follows from the vectors: from a parent joint along one vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointPlacement {
+    /// A ground joint at this position.
+    Fixed(DVec2),
+    /// p = p(parent) + sign · r·e^{iθ} of `vector`.
+    Along {
+        /// The joint placed before this one.
+        parent: usize,
+        /// The vector joining them.
+        vector: usize,
+        /// +1 if the vector points from the parent to this joint.
+        sign: f64,
+    },
+}
+
+/// The loop system: vectors, variables, loops, drivers and joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopSystem {
+    /// A name for messages and file headers.
+    pub name: Option<String>,
+    /// The joints.
+    pub joints: Vec<Joint>,
+    /// The vectors.
+    pub vectors: Vec<Vector>,
+    /// The angle variables.
+    pub angles: Vec<Var>,
+    /// The length variables.
+    pub lengths: Vec<Var>,
+    /// The loops.
+    pub loops: Vec<Loop>,
+    /// The drivers.
+    pub drivers: Vec<Driver>,
+    /// Joint placements in an order where each parent comes first.
+    pub placement: Vec<(usize, JointPlacement)>,
+}
+
+impl LoopSystem {
+    /// The characteristic size of the mechanism: the largest vector length in the sketch (at least the
+    /// smallest positive double, so relative tolerances stay meaningful).
+    pub fn size(&self) -> f64 {
+        self.vectors
+            .iter()
+            .map(|v| v.seed_r.abs())
+            .fold(f64::MIN_POSITIVE, f64::max)
+    }
+
+    /// Degrees of freedom: free scalars (unknown or driven) minus two per loop equation.
+    pub fn mobility(&self) -> i64 {
+        self.free_variables() as i64 - 2 * self.loops.len() as i64
+    }
+
+    /// Scalars that are not constants: every angle and length variable.
+    pub fn free_variables(&self) -> usize {
+        self.angles.len() + self.lengths.len()
+    }
+
+    /// The index of a joint by id.
+    pub fn joint_index(&self, id: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == id)
+    }
+
+    /// The index of a vector by name.
+    pub fn vector_index(&self, name: &str) -> Option<usize> {
+        self.vectors.iter().position(|v| v.name == name)
+    }
+
+    /// Computes the joint placement order by a breadth-first walk over the vectors from the ground
+    /// joints (or, with no ground joint, from `origin`). Joints not reached are returned.
+    pub(crate) fn place_joints(&mut self, origin: Option<usize>) -> Vec<usize> {
+        let n = self.joints.len();
+        let mut placed = vec![false; n];
+        let mut order = Vec::with_capacity(n);
+        let mut queue = std::collections::VecDeque::new();
+        for (j, joint) in self.joints.iter().enumerate() {
+            if joint.ground {
+                placed[j] = true;
+                order.push((j, JointPlacement::Fixed(joint.seed)));
+                queue.push_back(j);
+            }
+        }
+        if order.is_empty() {
+            if let Some(o) = origin.filter(|&o| o < n) {
+                placed[o] = true;
+                order.push((o, JointPlacement::Fixed(self.joints[o].seed)));
+                queue.push_back(o);
+            }
+        }
+        // Adjacency: for each joint, the vectors touching it.
+        let mut adjacent: Vec<Vec<(usize, usize, f64)>> = vec![Vec::new(); n];
+        for (k, v) in self.vectors.iter().enumerate() {
+            if let (Some(a), Some(b)) = (v.from, v.to) {
+                if a < n && b < n {
+                    adjacent[a].push((b, k, 1.0));
+                    adjacent[b].push((a, k, -1.0));
+                }
+            }
+        }
+        while let Some(j) = queue.pop_front() {
+            for &(other, vector, sign) in &adjacent[j] {
+                if !placed[other] {
+                    placed[other] = true;
+                    order.push((
+                        other,
+                        JointPlacement::Along {
+                            parent: j,
+                            vector,
+                            sign,
+                        },
+                    ));
+                    queue.push_back(other);
+                }
+            }
+        }
+        self.placement = order;
+        (0..n).filter(|&j| !placed[j]).collect()
+    }
+}
