@@ -1,0 +1,112 @@
+//! Helpers shared by the solver's integration tests: loading the shipped examples, stepping with
+//! branch continuity, and central finite differences as an independent check of rates.
+#![allow(dead_code, clippy::unwrap_used)]
+
+use nbar_solver::{Branching, Mechanism, State};
+
+/// Loads `assets/examples/<name>` from the workspace.
+pub fn example(name: &str) -> Mechanism {
+    let path = format!("{}/../../assets/examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    Mechanism::from_json(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// Solves at time t, continuing the branch of `from`.
+pub fn state_at(m: &Mechanism, t: f64, from: &State) -> State {
+    let mut s = from.clone();
+    m.plan
+        .solve(&m.input_at(t), Branching::Nearest, &mut s)
+        .unwrap_or_else(|e| panic!("t = {t}: {e}"));
+    s
+}
+
+/// The states at t = k·dt, k = 0..n, stepping with branch continuity from the initial state.
+pub fn sweep(m: &Mechanism, n: usize, dt: f64) -> Vec<State> {
+    let mut s = m.initial_state().unwrap();
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        s = state_at(m, k as f64 * dt, &s);
+        out.push(s.clone());
+    }
+    out
+}
+
+/// Asserts |a − b| ≤ tol, printing both.
+pub fn assert_close(what: &str, a: f64, b: f64, tol: f64) {
+    assert!(
+        (a - b).abs() <= tol,
+        "{what}: {a} vs {b} (diff {:e}, tol {tol:e})",
+        (a - b).abs()
+    );
+}
+
+/// Checks every vector's ṙ, ω, r̈, α and every joint's velocity and acceleration at time t against
+/// central differences of positions: (q(t+h) − q(t−h))/2h with h = 1e-5, and
+/// (q(t+h) − 2q(t) + q(t−h))/h² with h = 2e-4. Agreement is relative to the largest value of each
+/// kind, ≤ `rel` (1e-6 in the tests: the truncation error is ~h²·q⁗/12 ≈ 3e-9 and the rounding
+/// ~ε·|q|/h² ≈ 2e-8 relative).
+pub fn check_rates_by_finite_differences(m: &Mechanism, t: f64, at: &State, rel: f64) {
+    let hv = 1e-5;
+    let ha = 2e-4;
+    let (vp, vm) = (state_at(m, t + hv, at), state_at(m, t - hv, at));
+    let (ap, am) = (state_at(m, t + ha, at), state_at(m, t - ha, at));
+    let vel_scale = at
+        .vectors
+        .iter()
+        .map(|v| v.v.abs().max(v.omega.abs() * v.r.abs()))
+        .chain(at.joints.iter().map(|j| j.v.length()))
+        .fold(1e-300, f64::max);
+    let acc_scale = at
+        .vectors
+        .iter()
+        .map(|v| v.a.abs().max(v.alpha.abs() * v.r.abs()))
+        .chain(at.joints.iter().map(|j| j.a.length()))
+        .fold(1e-300, f64::max);
+    let omega_scale = at.vectors.iter().map(|v| v.omega.abs()).fold(1e-300, f64::max);
+    // Angular accelerations compare with ω² (a crank at constant ω has α = 0 exactly, and the
+    // differences then show rounding of order ε·θ/h²); linear ones with ω²·size.
+    let alpha_scale = at
+        .vectors
+        .iter()
+        .map(|v| v.alpha.abs())
+        .fold(omega_scale * omega_scale, f64::max);
+    let acc_scale = acc_scale.max(omega_scale * omega_scale * m.system.size());
+    for (k, v) in at.vectors.iter().enumerate() {
+        let name = &m.system.vectors[k].name;
+        let dr = (vp.vectors[k].r - vm.vectors[k].r) / (2.0 * hv);
+        let dth = (vp.vectors[k].theta - vm.vectors[k].theta) / (2.0 * hv);
+        let ddr = (ap.vectors[k].r - 2.0 * v.r + am.vectors[k].r) / (ha * ha);
+        let ddth = (ap.vectors[k].theta - 2.0 * v.theta + am.vectors[k].theta) / (ha * ha);
+        assert_close(&format!("t={t} {name} ṙ"), v.v, dr, rel * vel_scale);
+        assert_close(&format!("t={t} {name} ω"), v.omega, dth, rel * omega_scale);
+        assert_close(&format!("t={t} {name} r̈"), v.a, ddr, rel * acc_scale);
+        assert_close(&format!("t={t} {name} α"), v.alpha, ddth, rel * alpha_scale);
+    }
+    for (k, j) in at.joints.iter().enumerate() {
+        let name = &m.system.joints[k].name;
+        let dv = (vp.joints[k].p - vm.joints[k].p) / (2.0 * hv);
+        let da = (ap.joints[k].p - 2.0 * j.p + am.joints[k].p) / (ha * ha);
+        assert!(
+            (dv - j.v).length() <= rel * vel_scale,
+            "t={t} joint {name} v {} vs {dv}",
+            j.v
+        );
+        assert!(
+            (da - j.a).length() <= rel * acc_scale,
+            "t={t} joint {name} a {} vs {da}",
+            j.a
+        );
+    }
+}
+
+/// Asserts the loop-closure residuals at all three levels are ≤ tol × size (velocity and acceleration
+/// scaled by the largest |ω| and |ω|² + |α| of the state, at least 1).
+pub fn assert_closes(m: &Mechanism, s: &State, tol: f64) {
+    let size = m.system.size();
+    let w = s.vectors.iter().map(|v| v.omega.abs()).fold(1.0, f64::max);
+    let al = s.vectors.iter().map(|v| v.alpha.abs()).fold(1.0, f64::max);
+    let [p, v, a] = m.plan.residuals(&m.system, s);
+    assert!(p <= tol * size, "position residual {p:e} > {tol:e} × {size}");
+    assert!(v <= tol * size * w, "velocity residual {v:e}");
+    assert!(a <= tol * size * (w * w + al), "acceleration residual {a:e}");
+}
