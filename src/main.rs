@@ -61,7 +61,7 @@ fn load(path: Option<&Path>) -> anyhow::Result<(String, Mechanism, &'static str)
     let file = MechanismFile::from_bytes(&bytes).with_context(|| format!("{}", path.display()))?;
     let form = match file {
         MechanismFile::Sketch(_) => "sketch",
-        MechanismFile::Loops(_) => "loops",
+        MechanismFile::Loops(_) => "loop",
     };
     let mechanism = Mechanism::from_file(&file).with_context(|| format!("{}", path.display()))?;
     Ok((path.display().to_string(), mechanism, form))

@@ -1,0 +1,210 @@
+//! The two file forms: the shipped examples, the default mechanism, sketch ↔ loop-form conversion
+//! without loss of meaning, and the paper's default drivers.
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use common::{assert_closes, example};
+use nbar_solver::cases::PositionCase;
+use nbar_solver::{LoopFile, Mechanism, MechanismFile, Sketch, State};
+
+const SKETCHES: [&str; 7] = [
+    "fourbar-crank-rocker.json",
+    "slider-crank.json",
+    "quick-return.json",
+    "watt2-sixbar.json",
+    "jansen.json",
+    "elliptical-trammel.json",
+    "crank-cylinder.json",
+];
+
+#[test]
+fn the_default_asset_is_the_built_in_default() {
+    let text = std::fs::read_to_string(format!(
+        "{}/../../assets/examples/fourbar-crank-rocker.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let MechanismFile::Sketch(s) = MechanismFile::from_json(&text).unwrap() else {
+        panic!("not a sketch")
+    };
+    assert_eq!(s, Sketch::default_four_bar());
+}
+
+#[test]
+fn the_loop_form_four_bar_solves_like_the_sketch() {
+    let loops = example("fourbar-loops.json");
+    let sketch = Mechanism::default_four_bar();
+    let (a, b) = (loops.initial_state().unwrap(), sketch.initial_state().unwrap());
+    for name in ["A", "B"] {
+        let pa = a.joints[loops.system.joint_index(name).unwrap()].p;
+        let pb = b.joints[sketch.system.joint_index(name).unwrap()].p;
+        assert!((pa - pb).length() < 1e-14, "{name}: {pa} vs {pb}");
+        let va = a.joints[loops.system.joint_index(name).unwrap()].a;
+        let vb = b.joints[sketch.system.joint_index(name).unwrap()].a;
+        assert!((va - vb).length() < 1e-14, "{name}: {va} vs {vb}");
+    }
+}
+
+fn same_motion(m1: &Mechanism, s1: &State, m2: &Mechanism, s2: &State) {
+    for (j, js) in m1.system.joints.iter().zip(&s1.joints) {
+        let k = m2
+            .system
+            .joint_index(&j.name)
+            .unwrap_or_else(|| panic!("joint {} lost", j.name));
+        let other = s2.joints[k];
+        assert!(
+            (js.p - other.p).length() < 1e-9,
+            "joint {}: {} vs {}",
+            j.name,
+            js.p,
+            other.p
+        );
+        assert!((js.v - other.v).length() < 1e-9, "joint {} velocity", j.name);
+        assert!((js.a - other.a).length() < 1e-9, "joint {} acceleration", j.name);
+    }
+}
+
+#[test]
+fn sketch_to_loop_form_and_back_keeps_the_meaning() {
+    for name in SKETCHES {
+        let m = example(name);
+        let original = m.sketch.clone().unwrap();
+        // Sketch → loop-form JSON → mechanism: same motion.
+        let json = MechanismFile::Loops(m.to_loop_file()).to_json();
+        let via_loops = Mechanism::from_json(&json).unwrap_or_else(|e| panic!("{name}: {e}\n{json}"));
+        let (s1, s2) = (m.initial_state().unwrap(), via_loops.initial_state().unwrap());
+        same_motion(&m, &s1, &via_loops, &s2);
+        assert_eq!(m.plan.steps().len(), via_loops.plan.steps().len());
+        // … → sketch again: the same joints, links, sliders and drivers.
+        let back = via_loops.to_sketch().unwrap();
+        assert_eq!(back.joints.len(), original.joints.len(), "{name}");
+        for j in &original.joints {
+            let b = back.joints.iter().find(|b| b.id == j.id).unwrap();
+            assert!(
+                (b.x - j.x).abs() < 1e-9 && (b.y - j.y).abs() < 1e-9,
+                "{name} joint {}",
+                j.id
+            );
+            assert_eq!(b.ground, j.ground, "{name} joint {}", j.id);
+        }
+        for l in &original.links {
+            let b = back
+                .links
+                .iter()
+                .find(|b| b.id == l.id)
+                .unwrap_or_else(|| panic!("{name}: link {} lost", l.id));
+            let (mut x, mut y) = (l.joints.clone(), b.joints.clone());
+            x.sort();
+            y.sort();
+            assert_eq!(x, y, "{name} link {}", l.id);
+            assert_eq!(b.extensible, l.extensible);
+        }
+        assert_eq!(back.sliders.len(), original.sliders.len());
+        for s in &original.sliders {
+            let b = back.sliders.iter().find(|b| b.id == s.id).unwrap();
+            assert_eq!(
+                (&b.joint, &b.on, &b.through),
+                (&s.joint, &s.on, &s.through),
+                "{name} slider {}",
+                s.id
+            );
+        }
+        assert_eq!(back.drivers.len(), original.drivers.len());
+        // And the rebuilt sketch moves the same way, through a quarter turn.
+        let again = Mechanism::from_sketch(&back).unwrap();
+        let mut a = m.initial_state().unwrap();
+        let mut b = again.initial_state().unwrap();
+        for k in 0..20 {
+            let t = k as f64 * 0.08;
+            m.plan
+                .solve(&m.input_at(t), nbar_solver::Branching::Nearest, &mut a)
+                .unwrap();
+            again
+                .plan
+                .solve(&again.input_at(t), nbar_solver::Branching::Nearest, &mut b)
+                .unwrap();
+            same_motion(&m, &a, &again, &b);
+        }
+    }
+}
+
+#[test]
+fn loop_form_to_sketch_and_back_keeps_the_meaning() {
+    let m = example("fourbar-loops.json");
+    let sketch = m.to_sketch().unwrap();
+    let text = MechanismFile::Sketch(sketch).to_json();
+    let again = Mechanism::from_json(&text).unwrap();
+    let (a, b) = (m.initial_state().unwrap(), again.initial_state().unwrap());
+    same_motion(&m, &a, &again, &b);
+    // The loop file written back parses to the same file.
+    let lf: LoopFile = m.to_loop_file();
+    let MechanismFile::Loops(reread) =
+        MechanismFile::from_json(&MechanismFile::Loops(lf.clone()).to_json()).unwrap()
+    else {
+        panic!()
+    };
+    assert_eq!(reread, lf);
+}
+
+fn sketch(json: &str) -> Mechanism {
+    Mechanism::from_json(json).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn default_drivers_four_bar_drives_the_first_moving_link() {
+    let m = sketch(
+        r#"{"joints":[{"id":"O2","x":0,"y":0,"ground":true},{"id":"O4","x":6,"y":0,"ground":true},
+            {"id":"A","x":2,"y":0},{"id":"B","x":0,"y":6.708203932499369}],
+           "links":[{"id":"L2","joints":["O2","A"]},{"id":"L3","joints":["A","B"]},{"id":"L4","joints":["O4","B"]}]}"#,
+    );
+    let drivers = &m.sketch.as_ref().unwrap().drivers;
+    assert_eq!(drivers.len(), 1);
+    assert_eq!(drivers[0].link.as_deref(), Some("L2"));
+    assert_eq!(drivers[0].about.as_deref(), Some("O2"));
+    assert_eq!(m.system.drivers[0].rate, 1.0);
+}
+
+#[test]
+fn default_drivers_five_bar_drives_all_but_the_last_two() {
+    // Ground O1–O5 and moving links a, b, c, d in loop order: a and b are driven, c and d solved.
+    let m = sketch(
+        r#"{"joints":[{"id":"O1","x":0,"y":0,"ground":true},{"id":"O5","x":5,"y":0,"ground":true},
+            {"id":"P","x":0,"y":2},{"id":"Q","x":2.5,"y":4},{"id":"R","x":5,"y":2}],
+           "links":[{"id":"a","joints":["O1","P"]},{"id":"b","joints":["P","Q"]},{"id":"c","joints":["Q","R"]},{"id":"d","joints":["R","O5"]}]}"#,
+    );
+    let driven: Vec<&str> = m
+        .sketch
+        .as_ref()
+        .unwrap()
+        .drivers
+        .iter()
+        .map(|d| d.link.as_deref().unwrap())
+        .collect();
+    assert_eq!(driven, ["a", "b"]);
+    assert_eq!(m.plan.steps()[0].case, PositionCase::Case4);
+    assert_closes(&m, &m.initial_state().unwrap(), 1e-12);
+}
+
+#[test]
+fn default_three_link_loop_makes_the_last_link_variable_in_length() {
+    let m = sketch(
+        r#"{"joints":[{"id":"O2","x":0,"y":0,"ground":true},{"id":"O3","x":5,"y":1,"ground":true},{"id":"A","x":2,"y":0}],
+           "links":[{"id":"crank","joints":["O2","A"]},{"id":"arm","joints":["A","O3"]}]}"#,
+    );
+    let s = m.sketch.as_ref().unwrap();
+    assert!(s.links.iter().find(|l| l.id == "arm").unwrap().extensible);
+    assert_eq!(s.drivers[0].link.as_deref(), Some("crank"));
+    assert_eq!(m.plan.steps()[0].case, PositionCase::Case1);
+    let st = m.initial_state().unwrap();
+    assert!((st.vectors[m.system.vector_index("arm").unwrap()].r - 10f64.sqrt()).abs() < 1e-14);
+}
+
+#[test]
+fn every_example_loads_solves_and_closes() {
+    for name in SKETCHES.iter().chain(&["fourbar-loops.json"]) {
+        let m = example(name);
+        let s = m.initial_state().unwrap();
+        assert_closes(&m, &s, 1e-12);
+    }
+}
