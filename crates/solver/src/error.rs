@@ -53,7 +53,7 @@ pub enum ModelError {
         kind: &'static str,
     },
     /// Occurs when a number is NaN or infinite (for example a value too large for a double).
-    #[error("{item}: {field} is not a finite number ({value})")]
+    #[error("{item}: {field} is not a finite number ({value:e})")]
     NonFinite {
         /// The item holding the number.
         item: String,
@@ -71,7 +71,7 @@ pub enum ModelError {
         value: f64,
     },
     /// Occurs when a number lies outside the range the solver can represent safely.
-    #[error("{item}: {field} = {value} is out of range (|value| must be below {limit})")]
+    #[error("{item}: {field} = {value:e} is out of range (|value| must be below {limit:e})")]
     OutOfRange {
         /// The item holding the number.
         item: String,

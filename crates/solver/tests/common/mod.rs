@@ -41,15 +41,19 @@ pub fn assert_close(what: &str, a: f64, b: f64, tol: f64) {
 }
 
 /// Checks every vector's ṙ, ω, r̈, α and every joint's velocity and acceleration at time t against
-/// central differences of positions: (q(t+h) − q(t−h))/2h with h = 1e-5, and
-/// (q(t+h) − 2q(t) + q(t−h))/h² with h = 2e-4. Agreement is relative to the largest value of each
-/// kind, ≤ `rel` (1e-6 in the tests: the truncation error is ~h²·q⁗/12 ≈ 3e-9 and the rounding
-/// ~ε·|q|/h² ≈ 2e-8 relative).
+/// central differences of positions, D₁(h) = (q(t+h) − q(t−h))/2h and D₂(h) = (q(t+h) − 2q(t) + q(t−h))/h²,
+/// each Richardson-extrapolated, (4D(h/2) − D(h))/3, to cancel the h² term (h = 1e-4 for velocities,
+/// 1e-3 for accelerations). Agreement is relative to the largest value of each kind, ≤ `rel` (1e-6 in
+/// the tests: the remaining truncation is O(h⁴) and the rounding ~ε·|q|/h² ≈ 1e-9 relative).
 pub fn check_rates_by_finite_differences(m: &Mechanism, t: f64, at: &State, rel: f64) {
-    let hv = 1e-5;
-    let ha = 2e-4;
-    let (vp, vm) = (state_at(m, t + hv, at), state_at(m, t - hv, at));
-    let (ap, am) = (state_at(m, t + ha, at), state_at(m, t - ha, at));
+    let hv = 1e-4;
+    let ha = 1e-3;
+    let at_t = |dt: f64| state_at(m, t + dt, at);
+    let (v1p, v1m, v2p, v2m) = (at_t(hv), at_t(-hv), at_t(hv / 2.0), at_t(-hv / 2.0));
+    let (a1p, a1m, a2p, a2m) = (at_t(ha), at_t(-ha), at_t(ha / 2.0), at_t(-ha / 2.0));
+    let d1 = |p: f64, m: f64, h: f64| (p - m) / (2.0 * h);
+    let d2 = |p: f64, c: f64, m: f64, h: f64| (p - 2.0 * c + m) / (h * h);
+    let rich = |coarse: f64, fine: f64| (4.0 * fine - coarse) / 3.0;
     let vel_scale = at
         .vectors
         .iter()
@@ -73,10 +77,15 @@ pub fn check_rates_by_finite_differences(m: &Mechanism, t: f64, at: &State, rel:
     let acc_scale = acc_scale.max(omega_scale * omega_scale * m.system.size());
     for (k, v) in at.vectors.iter().enumerate() {
         let name = &m.system.vectors[k].name;
-        let dr = (vp.vectors[k].r - vm.vectors[k].r) / (2.0 * hv);
-        let dth = (vp.vectors[k].theta - vm.vectors[k].theta) / (2.0 * hv);
-        let ddr = (ap.vectors[k].r - 2.0 * v.r + am.vectors[k].r) / (ha * ha);
-        let ddth = (ap.vectors[k].theta - 2.0 * v.theta + am.vectors[k].theta) / (ha * ha);
+        let r = |s: &State| s.vectors[k].r;
+        let th = |s: &State| s.vectors[k].theta;
+        let dr = rich(d1(r(&v1p), r(&v1m), hv), d1(r(&v2p), r(&v2m), hv / 2.0));
+        let dth = rich(d1(th(&v1p), th(&v1m), hv), d1(th(&v2p), th(&v2m), hv / 2.0));
+        let ddr = rich(d2(r(&a1p), v.r, r(&a1m), ha), d2(r(&a2p), v.r, r(&a2m), ha / 2.0));
+        let ddth = rich(
+            d2(th(&a1p), v.theta, th(&a1m), ha),
+            d2(th(&a2p), v.theta, th(&a2m), ha / 2.0),
+        );
         assert_close(&format!("t={t} {name} ṙ"), v.v, dr, rel * vel_scale);
         assert_close(&format!("t={t} {name} ω"), v.omega, dth, rel * omega_scale);
         assert_close(&format!("t={t} {name} r̈"), v.a, ddr, rel * acc_scale);
@@ -84,8 +93,11 @@ pub fn check_rates_by_finite_differences(m: &Mechanism, t: f64, at: &State, rel:
     }
     for (k, j) in at.joints.iter().enumerate() {
         let name = &m.system.joints[k].name;
-        let dv = (vp.joints[k].p - vm.joints[k].p) / (2.0 * hv);
-        let da = (ap.joints[k].p - 2.0 * j.p + am.joints[k].p) / (ha * ha);
+        let p = |s: &State| s.joints[k].p;
+        let dv = (4.0 * (p(&v2p) - p(&v2m)) / hv - (p(&v1p) - p(&v1m)) / (2.0 * hv)) / 3.0;
+        let da = (4.0 * (p(&a2p) - 2.0 * j.p + p(&a2m)) / (ha * ha / 4.0)
+            - (p(&a1p) - 2.0 * j.p + p(&a1m)) / (ha * ha))
+            / 3.0;
         assert!(
             (dv - j.v).length() <= rel * vel_scale,
             "t={t} joint {name} v {} vs {dv}",
