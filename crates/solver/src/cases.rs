@@ -294,6 +294,7 @@ pub fn one_length(k: DVec2, b: DVec2) -> Result<(f64, f64), CaseFailure> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::complex::unit;

@@ -28,6 +28,30 @@ fn lowest_bit(b: &Bits) -> Option<usize> {
         .map(|(k, w)| k * 64 + w.trailing_zeros() as usize)
 }
 
+/// One vertex of each connected component.
+fn component_roots(adjacency: &[Vec<(usize, usize)>]) -> Vec<usize> {
+    let mut seen = vec![false; adjacency.len()];
+    let mut roots = Vec::new();
+    let mut stack = Vec::new();
+    for v in 0..adjacency.len() {
+        if seen[v] {
+            continue;
+        }
+        roots.push(v);
+        seen[v] = true;
+        stack.push(v);
+        while let Some(x) = stack.pop() {
+            for &(w, _) in &adjacency[x] {
+                if !seen[w] {
+                    seen[w] = true;
+                    stack.push(w);
+                }
+            }
+        }
+    }
+    roots
+}
+
 struct Bfs {
     parent_edge: Vec<usize>,
     parent: Vec<usize>,
@@ -75,44 +99,16 @@ pub(crate) fn cycle_basis(
         adjacency[b].push((a, e));
     }
     // Rank of the cycle space: E − V + C.
-    let mut components = 0;
-    let mut seen = vec![false; n];
-    for v in 0..n {
-        if !seen[v] {
-            components += 1;
-            let t = bfs(v, &adjacency);
-            for w in 0..n {
-                if t.dist[w] != NONE {
-                    seen[w] = true;
-                }
-            }
-        }
-    }
-    let rank = (m + components).saturating_sub(n);
+    let components = component_roots(&adjacency);
+    let rank = (m + components.len()).saturating_sub(n);
     if rank == 0 {
         return Vec::new();
     }
     let words = m.div_ceil(64);
     let mut candidates: Vec<(usize, Bits)> = Vec::new();
-    let roots: Vec<usize> = if n.saturating_mul(m) <= HORTON_LIMIT {
-        (0..n).collect()
-    } else {
-        // One root per component: fundamental cycles only.
-        let mut r = Vec::new();
-        let mut covered = vec![false; n];
-        for v in 0..n {
-            if !covered[v] {
-                let t = bfs(v, &adjacency);
-                for w in 0..n {
-                    if t.dist[w] != NONE {
-                        covered[w] = true;
-                    }
-                }
-                r.push(v);
-            }
-        }
-        r
-    };
+    // Every vertex roots candidates; for very large graphs one root per component gives the
+    // fundamental cycles only.
+    let roots: Vec<usize> = if n.saturating_mul(m) <= HORTON_LIMIT { (0..n).collect() } else { components };
     let mut mark = vec![NONE; n];
     for &root in &roots {
         let t = bfs(root, &adjacency);

@@ -173,11 +173,10 @@ fn parse_term(t: &str) -> (f64, &str) {
 impl LoopFile {
     /// Compiles the loop form into a loop system.
     pub fn compile(&self) -> Result<LoopSystem, ModelError> {
-        if let Some(f) = &self.form {
-            if f != "loops" {
+        if let Some(f) = &self.form
+            && f != "loops" {
                 return Err(ModelError::UnknownForm(f.clone()));
             }
-        }
         check_count("vectors", self.vectors.len())?;
         check_count("loops", self.loops.len())?;
         check_count("drivers", self.drivers.len())?;
@@ -510,13 +509,12 @@ impl LoopFile {
             while changed {
                 changed = false;
                 for v in &system.vectors {
-                    if let (Role::Ground, Some(a), Some(b)) = (&v.role, v.from, v.to) {
-                        if ground[a] != ground[b] {
+                    if let (Role::Ground, Some(a), Some(b)) = (&v.role, v.from, v.to)
+                        && ground[a] != ground[b] {
                             ground[a] = true;
                             ground[b] = true;
                             changed = true;
                         }
-                    }
                 }
             }
             for (j, g) in ground.into_iter().enumerate() {

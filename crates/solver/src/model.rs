@@ -357,11 +357,10 @@ impl Sketch {
             let mut order: Vec<String> = Vec::new();
             for lp in &system.loops {
                 for t in &lp.terms {
-                    if let Role::Link { link } = &system.vectors[t.vector].role {
-                        if !order.contains(link) {
+                    if let Role::Link { link } = &system.vectors[t.vector].role
+                        && !order.contains(link) {
                             order.push(link.clone());
                         }
-                    }
                 }
             }
             order
@@ -369,13 +368,11 @@ impl Sketch {
         if system.mobility() == 0 && system.loops.len() == 1 && system.lengths.is_empty() {
             let order = moving_links(&system);
             if order.len() == 2 {
-                if let Some(last) = order.last() {
-                    if let Some(link) = sketch.links.iter_mut().find(|l| &l.id == last) {
-                        if link.joints.len() == 2 {
+                if let Some(last) = order.last()
+                    && let Some(link) = sketch.links.iter_mut().find(|l| &l.id == last)
+                        && link.joints.len() == 2 {
                             link.extensible = true;
                         }
-                    }
-                }
                 system = sketch.compile_as_is()?;
             }
         }
@@ -400,11 +397,10 @@ impl Sketch {
 
     /// Compiles the sketch with exactly the drivers it lists.
     fn compile_as_is(&self) -> Result<LoopSystem, ModelError> {
-        if let Some(f) = &self.form {
-            if f != "sketch" {
+        if let Some(f) = &self.form
+            && f != "sketch" {
                 return Err(ModelError::UnknownForm(f.clone()));
             }
-        }
         check_count("joints", self.joints.len())?;
         check_count("links", self.links.len())?;
         check_count("sliders", self.sliders.len())?;

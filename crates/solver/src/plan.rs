@@ -226,16 +226,14 @@ impl SolvePlan {
             let mut u = Vec::new();
             for t in &system.loops[l].terms {
                 let v = &system.vectors[t.vector];
-                if let Angle::Var { var, .. } = v.theta {
-                    if !ka[var] && !u.contains(&Unknown::Angle(var)) {
+                if let Angle::Var { var, .. } = v.theta
+                    && !ka[var] && !u.contains(&Unknown::Angle(var)) {
                         u.push(Unknown::Angle(var));
                     }
-                }
-                if let Length::Var(var) = v.r {
-                    if !kl[var] && !u.contains(&Unknown::Length(var)) {
+                if let Length::Var(var) = v.r
+                    && !kl[var] && !u.contains(&Unknown::Length(var)) {
                         u.push(Unknown::Length(var));
                     }
-                }
             }
             // Angles first, then lengths.
             u.sort_by_key(|x| matches!(x, Unknown::Length(_)));
@@ -772,22 +770,14 @@ impl SolvePlan {
     }
 
     fn assign(&self, step: &Step, x: &[f64; 2], velocity: bool, state: &mut State) {
-        let na = step.n_angles as usize;
-        for g in 0..na {
-            let v = &mut state.angles[step.angles[g]];
-            if velocity {
-                v.rate = x[g];
-            } else {
-                v.accel = x[g];
-            }
+        let (na, nl) = (step.n_angles as usize, step.n_lengths as usize);
+        for (&var, &value) in step.angles[..na].iter().zip(&x[..na]) {
+            let v = &mut state.angles[var];
+            *(if velocity { &mut v.rate } else { &mut v.accel }) = value;
         }
-        for l in 0..step.n_lengths as usize {
-            let v = &mut state.lengths[step.lengths[l]];
-            if velocity {
-                v.rate = x[na + l];
-            } else {
-                v.accel = x[na + l];
-            }
+        for (&var, &value) in step.lengths[..nl].iter().zip(&x[na..na + nl]) {
+            let v = &mut state.lengths[var];
+            *(if velocity { &mut v.rate } else { &mut v.accel }) = value;
         }
     }
 

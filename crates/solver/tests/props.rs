@@ -38,23 +38,24 @@ fn check_pose(m: &Mechanism, sketch: &Sketch) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig { max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
 
     #[test]
-    fn random_four_bars(g in 1.0..10.0f64, a in 0.2..10.0f64, b in 0.2..10.0f64, c in 0.2..10.0f64,
-                        theta in 0.0..std::f64::consts::TAU, up in any::<bool>(), omega in -3.0..3.0f64) {
+    fn random_four_bars(g in 1.0..10.0f64, a in 0.2..10.0f64, theta in 0.0..std::f64::consts::TAU,
+                        bx in -10.0..10.0f64, by in -10.0..10.0f64, omega in -3.0..3.0f64) {
+        // Any pose A, B is an assembly of the four-bar whose lengths it implies.
         let o4 = DVec2::new(g, 0.0);
         let pa = a * DVec2::new(theta.cos(), theta.sin());
-        let d = (o4 - pa).length();
-        // Keep away from toggles, where finite differences lose their accuracy.
-        prop_assume!(d > (b - c).abs() + 0.05 * (b + c) && d < 0.95 * (b + c));
-        prop_assume!(omega.abs() > 0.1);
-        let x = (d * d + b * b - c * c) / (2.0 * d);
-        let h = (b * b - x * x).sqrt();
-        let e = (o4 - pa) / d;
-        let pb = pa + e * x + e.perp() * if up { h } else { -h };
+        let pb = DVec2::new(bx, by);
+        prop_assume!((pb - pa).length() > 0.2 && (pb - o4).length() > 0.2 && omega.abs() > 0.1);
+        // Keep away from toggles (coupler and rocker in line), where finite differences lose accuracy.
         let sin_mu = (pb - pa).normalize().perp_dot((pb - o4).normalize());
         prop_assume!(sin_mu.abs() > 0.2);
+        // Link ratios beyond 10:1 grow the higher derivatives until the finite differences, not the
+        // solver, are the limit (checked against 60-digit differences on such a case).
+        let lengths = [g, a, (pb - pa).length(), (pb - o4).length()];
+        let (lo, hi) = lengths.iter().fold((f64::MAX, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        prop_assume!(hi < 10.0 * lo);
         let sketch = Sketch {
             form: None, name: None, description: None,
             joints: vec![j("O2", DVec2::ZERO, true), j("O4", o4, true), j("A", pa, false), j("B", pb, false)],
@@ -67,17 +68,18 @@ proptest! {
     }
 
     #[test]
-    fn random_slider_cranks(a in 0.2..10.0f64, b in 0.2..20.0f64, offset in -5.0..5.0f64,
-                            theta in 0.0..std::f64::consts::TAU, right in any::<bool>(), dir in 0.0..std::f64::consts::PI) {
-        // The slider line passes through P = offset·n̂ with direction û = e^{i·dir}.
+    fn random_slider_cranks(a in 0.2..10.0f64, extra in 0.2..15.0f64, offset in -5.0..5.0f64, right in any::<bool>(),
+                            theta in 0.0..std::f64::consts::TAU, dir in 0.0..std::f64::consts::PI) {
+        // The slider line passes through P = offset·n̂ with direction û = e^{i·dir}; the rod is longer
+        // than the distance of A from the line by at least 1/0.9, so the pose is away from a toggle.
         let u = DVec2::new(dir.cos(), dir.sin());
         let p = offset * u.perp();
         let pa = a * DVec2::new(theta.cos(), theta.sin());
-        let dist = (pa - p).perp_dot(u); // distance of A from the line
-        prop_assume!(dist.abs() < 0.9 * b);
+        let dist = (pa - p).perp_dot(u);
+        let b = dist.abs() / 0.9 + extra;
         let along = (pa - p).dot(u) + if right { 1.0 } else { -1.0 } * (b * b - dist * dist).sqrt();
         let pb = p + along * u;
-        prop_assume!((pb - pa).length() > 0.1 && p.length() > 1e-3);
+        prop_assume!(p.length() > 1e-3);
         let sketch = Sketch {
             form: None, name: None, description: None,
             joints: vec![j("O2", DVec2::ZERO, true), j("P", p, true), j("A", pa, false), j("B", pb, false)],

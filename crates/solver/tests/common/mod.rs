@@ -42,12 +42,14 @@ pub fn assert_close(what: &str, a: f64, b: f64, tol: f64) {
 
 /// Checks every vector's ṙ, ω, r̈, α and every joint's velocity and acceleration at time t against
 /// central differences of positions, D₁(h) = (q(t+h) − q(t−h))/2h and D₂(h) = (q(t+h) − 2q(t) + q(t−h))/h²,
-/// each Richardson-extrapolated, (4D(h/2) − D(h))/3, to cancel the h² term (h = 1e-4 for velocities,
-/// 1e-3 for accelerations). Agreement is relative to the largest value of each kind, ≤ `rel` (1e-6 in
+/// each Richardson-extrapolated, (4D(h/2) − D(h))/3, to cancel the h² term (h = 1e-4/ω_max for
+/// velocities, 1e-3/ω_max for accelerations). Agreement is relative to the largest value of each kind, ≤ `rel` (1e-6 in
 /// the tests: the remaining truncation is O(h⁴) and the rounding ~ε·|q|/h² ≈ 1e-9 relative).
 pub fn check_rates_by_finite_differences(m: &Mechanism, t: f64, at: &State, rel: f64) {
-    let hv = 1e-4;
-    let ha = 1e-3;
+    // Steps scale with the fastest rotation, so that ω·h stays small whatever the link ratios.
+    let fastest = at.vectors.iter().map(|v| v.omega.abs()).fold(1e-6, f64::max);
+    let hv = 1e-4 / fastest;
+    let ha = 1e-3 / fastest;
     let at_t = |dt: f64| state_at(m, t + dt, at);
     let (v1p, v1m, v2p, v2m) = (at_t(hv), at_t(-hv), at_t(hv / 2.0), at_t(-hv / 2.0));
     let (a1p, a1m, a2p, a2m) = (at_t(ha), at_t(-ha), at_t(ha / 2.0), at_t(-ha / 2.0));
