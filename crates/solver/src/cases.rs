@@ -241,38 +241,72 @@ pub fn case3(k: DVec2, b0: DVec2, b1: DVec2) -> Result<Root, CaseFailure> {
 /// This is the paper's cos⁻¹/sin⁻¹ pair without their quadrant losses. No root when d > a + b or
 /// d < |a − b| (the gap is reported); degenerate when d = 0.
 pub fn case4(k: DVec2, a0: DVec2, a1: DVec2) -> Result<[Root; 2], CaseFailure> {
-    let d_vec = -k;
-    let d = d_vec.length();
-    let a = a0.length();
-    let b = a1.length();
-    if !(a > 0.0 && b > 0.0) {
-        return Err(CaseFailure::Degenerate("an unknown-angle vector has zero length"));
+    case4_prepared(k, &Prepared4::new(a0, a1)?)
+}
+
+/// The parts of case 4 that depend only on A₀ and A₁: constant over a run when the two unknown-angle
+/// bodies have fixed lengths, so the plan computes them once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prepared4 {
+    a0: DVec2,
+    a1: DVec2,
+    a: f64,
+    a2: f64,
+    b2: f64,
+    inv_a2: f64,
+    inv_b2: f64,
+}
+
+impl Prepared4 {
+    /// Prepares A₀ and A₁; degenerate if either has zero length.
+    pub fn new(a0: DVec2, a1: DVec2) -> Result<Prepared4, CaseFailure> {
+        let (a2, b2) = (a0.length_squared(), a1.length_squared());
+        if !(a2 > 0.0 && b2 > 0.0 && a2.is_finite() && b2.is_finite()) {
+            return Err(CaseFailure::Degenerate("an unknown-angle vector has zero length"));
+        }
+        Ok(Prepared4 {
+            a0,
+            a1,
+            a: a2.sqrt(),
+            a2,
+            b2,
+            inv_a2: 1.0 / a2,
+            inv_b2: 1.0 / b2,
+        })
     }
+}
+
+/// Case 4 with A₀, A₁ prepared: two square roots and one division per solve.
+pub fn case4_prepared(k: DVec2, p: &Prepared4) -> Result<[Root; 2], CaseFailure> {
+    let d_vec = -k;
+    let d2 = d_vec.length_squared();
+    let d = d2.sqrt();
     if !(d > 0.0) {
         return Err(CaseFailure::Degenerate(
             "the known vectors close by themselves, so the angles are free",
         ));
     }
-    let x = (d * d + a * a - b * b) / (2.0 * d);
-    let h2 = (a - x) * (a + x);
-    let Some(h) = root_of_discriminant(h2, a * a) else {
-        let gap = (d - (a + b)).max((a - b).abs() - d);
+    let inv_d = 1.0 / d;
+    let x = (d2 + p.a2 - p.b2) * 0.5 * inv_d;
+    let h2 = (p.a - x) * (p.a + x);
+    let Some(h) = root_of_discriminant(h2, p.a2) else {
+        let b = p.b2.sqrt();
+        let gap = (d - (p.a + b)).max((p.a - b).abs() - d);
         return Err(CaseFailure::Gap(gap));
     };
-    let e = d_vec / d;
-    let solve = |sigma: f64| -> Result<Root, CaseFailure> {
+    let e = d_vec * inv_d;
+    let solve = |sigma: f64| -> Root {
         let tip = DVec2::new(e.x * x - e.y * sigma * h, e.y * x + e.x * sigma * h);
-        let u0 = direction(mul_conj(tip, a0), "an unknown-angle vector has zero length")?;
-        let u1 = direction(
-            mul_conj(d_vec - tip, a1),
-            "an unknown-angle vector has zero length",
-        )?;
-        Ok(Root {
+        // |tip| = a and |D − tip| = b, so dividing by |A|² leaves unit vectors (to rounding).
+        Root {
             len: [0.0; 2],
-            unit: [u0, u1],
-        })
+            unit: [
+                mul_conj(tip, p.a0) * p.inv_a2,
+                mul_conj(d_vec - tip, p.a1) * p.inv_b2,
+            ],
+        }
     };
-    Ok([solve(1.0)?, solve(-1.0)?])
+    Ok([solve(1.0), solve(-1.0)])
 }
 
 /// One unknown angle: K + e^{iφ}A = 0 gives e^{iφ} = −K/A; the loop closes only if |K| = |A|, and the

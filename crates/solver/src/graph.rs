@@ -108,7 +108,11 @@ pub(crate) fn cycle_basis(
     let mut candidates: Vec<(usize, Bits)> = Vec::new();
     // Every vertex roots candidates; for very large graphs one root per component gives the
     // fundamental cycles only.
-    let roots: Vec<usize> = if n.saturating_mul(m) <= HORTON_LIMIT { (0..n).collect() } else { components };
+    let roots: Vec<usize> = if n.saturating_mul(m) <= HORTON_LIMIT {
+        (0..n).collect()
+    } else {
+        components
+    };
     let mut mark = vec![NONE; n];
     for &root in &roots {
         let t = bfs(root, &adjacency);

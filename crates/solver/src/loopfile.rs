@@ -174,9 +174,10 @@ impl LoopFile {
     /// Compiles the loop form into a loop system.
     pub fn compile(&self) -> Result<LoopSystem, ModelError> {
         if let Some(f) = &self.form
-            && f != "loops" {
-                return Err(ModelError::UnknownForm(f.clone()));
-            }
+            && f != "loops"
+        {
+            return Err(ModelError::UnknownForm(f.clone()));
+        }
         check_count("vectors", self.vectors.len())?;
         check_count("loops", self.loops.len())?;
         check_count("drivers", self.drivers.len())?;
@@ -510,11 +511,12 @@ impl LoopFile {
                 changed = false;
                 for v in &system.vectors {
                     if let (Role::Ground, Some(a), Some(b)) = (&v.role, v.from, v.to)
-                        && ground[a] != ground[b] {
-                            ground[a] = true;
-                            ground[b] = true;
-                            changed = true;
-                        }
+                        && ground[a] != ground[b]
+                    {
+                        ground[a] = true;
+                        ground[b] = true;
+                        changed = true;
+                    }
                 }
             }
             for (j, g) in ground.into_iter().enumerate() {

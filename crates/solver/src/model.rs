@@ -358,9 +358,10 @@ impl Sketch {
             for lp in &system.loops {
                 for t in &lp.terms {
                     if let Role::Link { link } = &system.vectors[t.vector].role
-                        && !order.contains(link) {
-                            order.push(link.clone());
-                        }
+                        && !order.contains(link)
+                    {
+                        order.push(link.clone());
+                    }
                 }
             }
             order
@@ -370,9 +371,10 @@ impl Sketch {
             if order.len() == 2 {
                 if let Some(last) = order.last()
                     && let Some(link) = sketch.links.iter_mut().find(|l| &l.id == last)
-                        && link.joints.len() == 2 {
-                            link.extensible = true;
-                        }
+                    && link.joints.len() == 2
+                {
+                    link.extensible = true;
+                }
                 system = sketch.compile_as_is()?;
             }
         }
@@ -398,9 +400,10 @@ impl Sketch {
     /// Compiles the sketch with exactly the drivers it lists.
     fn compile_as_is(&self) -> Result<LoopSystem, ModelError> {
         if let Some(f) = &self.form
-            && f != "sketch" {
-                return Err(ModelError::UnknownForm(f.clone()));
-            }
+            && f != "sketch"
+        {
+            return Err(ModelError::UnknownForm(f.clone()));
+        }
         check_count("joints", self.joints.len())?;
         check_count("links", self.links.len())?;
         check_count("sliders", self.sliders.len())?;

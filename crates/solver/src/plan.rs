@@ -45,16 +45,30 @@ struct PlanTerm {
     sign: f64,
     vector: u32,
     class: Class,
+    /// Fixed length and fixed angle: a constant of the position equation, absent from the rates.
+    constant: bool,
 }
 
-/// Where a vector's values come from, copied from the system so the plan runs on its own.
+/// Where a vector's values come from, copied from the system so the plan runs on its own, without
+/// branches: r = scale · L[lslot] and θ = A[aslot] + offset, where slot 0 of both variable arrays is
+/// a constant (length 1, angle 0, rates 0) that fixed lengths and angles point to.
 #[derive(Debug, Clone, Copy)]
 struct Source {
-    r: Length,
-    theta: Angle,
-    /// e^{iθ} of a fixed angle, or e^{ic} of the offset c of a variable angle.
+    lslot: usize,
+    scale: f64,
+    aslot: usize,
+    offset: f64,
+    /// e^{i·offset}.
     unit: DVec2,
 }
+
+/// The constant slot of the variable arrays.
+const FIXED: VarState = VarState {
+    value: 0.0,
+    unit: DVec2::X,
+    rate: 0.0,
+    accel: 0.0,
+};
 
 /// One unknown of a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -82,6 +96,12 @@ pub struct Step {
     n_lengths: u8,
     nonnegative: bool,
     terms: (u32, u32),
+    /// Σ of the constant known terms.
+    k_const: DVec2,
+    /// When every unknown-angle term has a fixed length, the groups A₀, A₁ are constants.
+    a_const: Option<[DVec2; 2]>,
+    /// Case 4's prepared constants, when `a_const` is known.
+    prepared4: Option<cases::Prepared4>,
 }
 
 /// Which root each two-root step takes: one assembly configuration of the mechanism.
@@ -165,13 +185,13 @@ pub struct State {
 impl State {
     /// The angle variable's value, rate and acceleration.
     pub fn angle_var(&self, var: usize) -> (f64, f64, f64) {
-        let s = self.angles[var];
+        let s = self.angles[var + 1];
         (s.value, s.rate, s.accel)
     }
 
     /// The length variable's value, rate and acceleration.
     pub fn length_var(&self, var: usize) -> (f64, f64, f64) {
-        let s = self.lengths[var];
+        let s = self.lengths[var + 1];
         (s.value, s.rate, s.accel)
     }
 }
@@ -193,6 +213,11 @@ pub struct SolvePlan {
     terms: Vec<PlanTerm>,
     sources: Vec<Source>,
     placement: Vec<(usize, JointPlacement)>,
+    /// Joints placed along a vector: (joint, parent, vector, sign), parents first.
+    moving_joints: Vec<(usize, usize, usize, f64)>,
+    all_vectors: Vec<u32>,
+    /// Vectors with a variable length or angle.
+    moving_vectors: Vec<u32>,
     drivers: Vec<DriverTarget>,
     loop_names: Vec<String>,
     size: f64,
@@ -227,13 +252,17 @@ impl SolvePlan {
             for t in &system.loops[l].terms {
                 let v = &system.vectors[t.vector];
                 if let Angle::Var { var, .. } = v.theta
-                    && !ka[var] && !u.contains(&Unknown::Angle(var)) {
-                        u.push(Unknown::Angle(var));
-                    }
+                    && !ka[var]
+                    && !u.contains(&Unknown::Angle(var))
+                {
+                    u.push(Unknown::Angle(var));
+                }
                 if let Length::Var(var) = v.r
-                    && !kl[var] && !u.contains(&Unknown::Length(var)) {
-                        u.push(Unknown::Length(var));
-                    }
+                    && !kl[var]
+                    && !u.contains(&Unknown::Length(var))
+                {
+                    u.push(Unknown::Length(var));
+                }
             }
             // Angles first, then lengths.
             u.sort_by_key(|x| matches!(x, Unknown::Length(_)));
@@ -321,10 +350,12 @@ impl SolvePlan {
                         Class::Both(a, b)
                     }
                 };
+                let constant = matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)));
                 terms.push(PlanTerm {
                     sign: t.sign,
                     vector: t.vector as u32,
                     class,
+                    constant,
                 });
             }
             let end = terms.len() as u32;
@@ -357,6 +388,25 @@ impl SolvePlan {
                 }
             }
             last = unknowns.clone();
+            let mut k_const = DVec2::ZERO;
+            let mut a_sum = [DVec2::ZERO; 2];
+            let mut a_fixed = true;
+            for t in &terms[start as usize..end as usize] {
+                let v = &system.vectors[t.vector as usize];
+                match (t.class, v.r, v.theta) {
+                    (Class::Known, Length::Fixed(r), Angle::Fixed(th)) => k_const += t.sign * r * unit(th),
+                    (Class::Angle(g), Length::Fixed(r), Angle::Var { offset, .. }) => {
+                        a_sum[g as usize] += t.sign * r * unit(offset)
+                    }
+                    (Class::Angle(_), _, _) => a_fixed = false,
+                    _ => {}
+                }
+            }
+            let a_const = a_fixed.then_some(a_sum);
+            let prepared4 = match (case, a_const) {
+                (PositionCase::Case4, Some(a)) => cases::Prepared4::new(a[0], a[1]).ok(),
+                _ => None,
+            };
             steps.push(Step {
                 loop_index: l,
                 case,
@@ -368,18 +418,30 @@ impl SolvePlan {
                 n_lengths: nl,
                 nonnegative,
                 terms: (start, end),
+                k_const,
+                a_const,
+                prepared4,
             });
         }
         let sources = system
             .vectors
             .iter()
-            .map(|v| Source {
-                r: v.r,
-                theta: v.theta,
-                unit: match v.theta {
-                    Angle::Fixed(t) => unit(t),
-                    Angle::Var { offset, .. } => unit(offset),
-                },
+            .map(|v| {
+                let (lslot, scale) = match v.r {
+                    Length::Fixed(r) => (0, r),
+                    Length::Var(l) => (l + 1, 1.0),
+                };
+                let (aslot, offset) = match v.theta {
+                    Angle::Fixed(t) => (0, t),
+                    Angle::Var { var, offset } => (var + 1, offset),
+                };
+                Source {
+                    lslot,
+                    scale,
+                    aslot,
+                    offset,
+                    unit: unit(offset),
+                }
             })
             .collect();
         Ok(SolvePlan {
@@ -387,6 +449,21 @@ impl SolvePlan {
             terms,
             sources,
             placement: system.placement.clone(),
+            moving_joints: system
+                .placement
+                .iter()
+                .filter_map(|&(j, p)| match p {
+                    JointPlacement::Along { parent, vector, sign } => Some((j, parent, vector, sign)),
+                    JointPlacement::Fixed(_) => None,
+                })
+                .collect(),
+            all_vectors: (0..system.vectors.len() as u32).collect(),
+            moving_vectors: (0..system.vectors.len() as u32)
+                .filter(|&k| {
+                    let v = &system.vectors[k as usize];
+                    !matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)))
+                })
+                .collect(),
             drivers: system.drivers.iter().map(|d| d.target).collect(),
             loop_names: system.loops.iter().map(|l| l.name.clone()).collect(),
             size: system.size(),
@@ -406,25 +483,21 @@ impl SolvePlan {
 
     /// A state holding the sketch's values (the seeds), to solve from with [`Branching::Nearest`].
     pub fn seed_state(&self, system: &LoopSystem) -> State {
-        let angles = system
-            .angles
-            .iter()
-            .map(|v| VarState {
+        let angles = std::iter::once(FIXED)
+            .chain(system.angles.iter().map(|v| VarState {
                 value: v.seed,
                 unit: unit(v.seed),
                 rate: 0.0,
                 accel: 0.0,
-            })
+            }))
             .collect();
-        let lengths = system
-            .lengths
-            .iter()
-            .map(|v| VarState {
+        let lengths = std::iter::once(VarState { value: 1.0, ..FIXED })
+            .chain(system.lengths.iter().map(|v| VarState {
                 value: v.seed,
                 unit: DVec2::X,
                 rate: 0.0,
                 accel: 0.0,
-            })
+            }))
             .collect();
         let mut state = State {
             vectors: vec![VectorState::default(); system.vectors.len()],
@@ -440,30 +513,20 @@ impl SolvePlan {
             angles,
             lengths,
         };
-        self.write_outputs(&mut state);
+        self.write_outputs(&mut state, true);
         state
     }
 
     #[inline]
     fn r_of(&self, s: &Source, state: &State) -> (f64, f64, f64) {
-        match s.r {
-            Length::Fixed(r) => (r, 0.0, 0.0),
-            Length::Var(l) => {
-                let v = state.lengths[l];
-                (v.value, v.rate, v.accel)
-            }
-        }
+        let v = state.lengths[s.lslot];
+        (s.scale * v.value, s.scale * v.rate, s.scale * v.accel)
     }
 
     #[inline]
     fn theta_of(&self, s: &Source, state: &State) -> (DVec2, f64, f64) {
-        match s.theta {
-            Angle::Fixed(_) => (s.unit, 0.0, 0.0),
-            Angle::Var { var, .. } => {
-                let v = state.angles[var];
-                (mul(v.unit, s.unit), v.rate, v.accel)
-            }
-        }
+        let v = state.angles[s.aslot];
+        (mul(v.unit, s.unit), v.rate, v.accel)
     }
 
     /// Solves positions, velocities and accelerations at the drivers' values `input` (one per driver,
@@ -514,7 +577,7 @@ impl SolvePlan {
             }
             match *target {
                 DriverTarget::Angle(a) => {
-                    state.angles[a] = VarState {
+                    state.angles[a + 1] = VarState {
                         value: d.value,
                         unit: unit(d.value),
                         rate: d.rate,
@@ -522,7 +585,7 @@ impl SolvePlan {
                     }
                 }
                 DriverTarget::Length(l) => {
-                    state.lengths[l] = VarState {
+                    state.lengths[l + 1] = VarState {
                         value: d.value,
                         unit: DVec2::X,
                         rate: d.rate,
@@ -548,7 +611,7 @@ impl SolvePlan {
                 what: format!("solved variable {}", bad + 1),
             });
         }
-        self.write_outputs(state);
+        self.write_outputs(state, false);
         Ok(())
     }
 
@@ -560,24 +623,25 @@ impl SolvePlan {
         }
     }
 
+    #[inline]
     fn position_step(&self, step: &Step, branching: Branching, state: &mut State) -> Result<(), SolveError> {
-        let mut k = DVec2::ZERO;
-        let mut a = [DVec2::ZERO; 2];
+        let mut k = step.k_const;
+        let mut a = step.a_const.unwrap_or([DVec2::ZERO; 2]);
+        let a_known = step.a_const.is_some();
         let mut b = [DVec2::ZERO; 2];
-        let mut magnitude = 0.0;
         for t in &self.terms[step.terms.0 as usize..step.terms.1 as usize] {
             let s = &self.sources[t.vector as usize];
             match t.class {
+                Class::Known if t.constant => {}
                 Class::Known => {
                     let (r, _, _) = self.r_of(s, state);
                     let (u, _, _) = self.theta_of(s, state);
                     k += t.sign * r * u;
-                    magnitude += r.abs();
                 }
+                Class::Angle(_) if a_known => {}
                 Class::Angle(g) => {
                     let (r, _, _) = self.r_of(s, state);
                     a[g as usize] += t.sign * r * s.unit;
-                    magnitude += r.abs();
                 }
                 Class::Length(l) => {
                     let (u, _, _) = self.theta_of(s, state);
@@ -586,7 +650,6 @@ impl SolvePlan {
                 Class::Both(_, l) => b[l as usize] += t.sign * s.unit,
             }
         }
-        let tol = CLOSURE_TOL * magnitude.max(self.size);
         let roots: [Root; 2] = match step.case {
             PositionCase::Case1 => {
                 let (r, _) = cases::case1(k, a[0], b[0], step.nonnegative).map_err(|f| self.fail(step, f))?;
@@ -597,10 +660,14 @@ impl SolvePlan {
                 let r = cases::case3(k, b[0], b[1]).map_err(|f| self.fail(step, f))?;
                 [r, r]
             }
-            PositionCase::Case4 => cases::case4(k, a[0], a[1]).map_err(|f| self.fail(step, f))?,
+            PositionCase::Case4 => match &step.prepared4 {
+                Some(p) => cases::case4_prepared(k, p),
+                None => cases::case4(k, a[0], a[1]),
+            }
+            .map_err(|f| self.fail(step, f))?,
             PositionCase::OneAngle => {
                 let (u, miss) = cases::one_angle(k, a[0]).map_err(|f| self.fail(step, f))?;
-                self.check_closure(step, miss, tol)?;
+                self.check_closure(step, miss, self.position_tolerance(step, state))?;
                 let r = Root {
                     len: [0.0; 2],
                     unit: [u, DVec2::ZERO],
@@ -609,7 +676,7 @@ impl SolvePlan {
             }
             PositionCase::OneLength => {
                 let (rho, miss) = cases::one_length(k, b[0]).map_err(|f| self.fail(step, f))?;
-                self.check_closure(step, miss, tol)?;
+                self.check_closure(step, miss, self.position_tolerance(step, state))?;
                 let r = Root {
                     len: [rho, 0.0],
                     unit: [DVec2::ZERO; 2],
@@ -617,7 +684,7 @@ impl SolvePlan {
                 [r, r]
             }
             PositionCase::Closure => {
-                self.check_closure(step, k.length(), tol)?;
+                self.check_closure(step, k.length(), self.position_tolerance(step, state))?;
                 return Ok(());
             }
         };
@@ -636,15 +703,25 @@ impl SolvePlan {
         };
         let root = roots[choice];
         for g in 0..step.n_angles as usize {
-            let v = &mut state.angles[step.angles[g]];
+            let v = &mut state.angles[step.angles[g] + 1];
             let u = root.unit[g];
             v.value += angle_between(v.unit, u);
             v.unit = u;
         }
         for l in 0..step.n_lengths as usize {
-            state.lengths[step.lengths[l]].value = root.len[l];
+            state.lengths[step.lengths[l] + 1].value = root.len[l];
         }
         Ok(())
+    }
+
+    /// The closure tolerance of a loop with fewer than two unknowns: relative to the sum of its known
+    /// lengths (and at least to the mechanism's size).
+    fn position_tolerance(&self, step: &Step, state: &State) -> f64 {
+        let sum: f64 = self.terms[step.terms.0 as usize..step.terms.1 as usize]
+            .iter()
+            .map(|t| self.r_of(&self.sources[t.vector as usize], state).0.abs())
+            .sum();
+        CLOSURE_TOL * sum.max(self.size)
     }
 
     fn check_closure(&self, step: &Step, miss: f64, tol: f64) -> Result<(), SolveError> {
@@ -658,18 +735,20 @@ impl SolvePlan {
     }
 
     /// How far a root is from the state's current values: Σ |e^{iφ} − e^{iφ_prev}|² + Σ ((ρ − ρ_prev)/size)².
+    #[inline]
     fn distance(&self, step: &Step, root: &Root, state: &State) -> f64 {
         let mut d = 0.0;
         for g in 0..step.n_angles as usize {
-            d += (root.unit[g] - state.angles[step.angles[g]].unit).length_squared();
+            d += (root.unit[g] - state.angles[step.angles[g] + 1].unit).length_squared();
         }
         for l in 0..step.n_lengths as usize {
-            let e = (root.len[l] - state.lengths[step.lengths[l]].value) / self.size;
+            let e = (root.len[l] - state.lengths[step.lengths[l] + 1].value) / self.size;
             d += e * e;
         }
         d
     }
 
+    #[inline]
     fn rate_steps(&self, step: &Step, state: &mut State) -> Result<(), SolveError> {
         let n = (step.n_angles + step.n_lengths) as usize;
         let mut col = [DVec2::ZERO; 2];
@@ -678,7 +757,7 @@ impl SolvePlan {
         let terms = &self.terms[step.terms.0 as usize..step.terms.1 as usize];
         let na = step.n_angles as usize;
         // Columns and the velocity right-hand side (unknown rates left out).
-        for t in terms {
+        for t in terms.iter().filter(|t| !t.constant) {
             let s = &self.sources[t.vector as usize];
             let (r, rdot, _) = self.r_of(s, state);
             let (u, omega, _) = self.theta_of(s, state);
@@ -709,7 +788,7 @@ impl SolvePlan {
         // Acceleration right-hand side, with the rates now known.
         let mut ra = DVec2::ZERO;
         let mut magnitude = 0.0;
-        for t in terms {
+        for t in terms.iter().filter(|t| !t.constant) {
             let s = &self.sources[t.vector as usize];
             let (r, rdot, rddot) = self.r_of(s, state);
             let (u, omega, alpha) = self.theta_of(s, state);
@@ -732,6 +811,7 @@ impl SolvePlan {
     }
 
     /// Solves x₀c₀ + x₁c₁ = −R (or the one- and no-unknown checks).
+    #[inline]
     fn solve_linear(
         &self,
         step: &Step,
@@ -744,12 +824,14 @@ impl SolvePlan {
         match n {
             2 => {
                 let det = cross(col[0], col[1]);
-                if !(det.abs() > SINGULAR_TOL * col[0].length() * col[1].length()) {
+                let limit = SINGULAR_TOL * SINGULAR_TOL * col[0].length_squared() * col[1].length_squared();
+                if !(det * det > limit) {
                     return Err(SolveError::Singular {
                         loop_name: self.loop_names[step.loop_index].clone(),
                     });
                 }
-                Ok([cross(col[1], rhs) / det, cross(rhs, col[0]) / det])
+                let inv = 1.0 / det;
+                Ok([cross(col[1], rhs) * inv, cross(rhs, col[0]) * inv])
             }
             1 => {
                 let c2 = col[0].length_squared();
@@ -769,61 +851,67 @@ impl SolvePlan {
         }
     }
 
+    #[inline]
     fn assign(&self, step: &Step, x: &[f64; 2], velocity: bool, state: &mut State) {
         let (na, nl) = (step.n_angles as usize, step.n_lengths as usize);
         for (&var, &value) in step.angles[..na].iter().zip(&x[..na]) {
-            let v = &mut state.angles[var];
+            let v = &mut state.angles[var + 1];
             *(if velocity { &mut v.rate } else { &mut v.accel }) = value;
         }
         for (&var, &value) in step.lengths[..nl].iter().zip(&x[na..na + nl]) {
-            let v = &mut state.lengths[var];
+            let v = &mut state.lengths[var + 1];
             *(if velocity { &mut v.rate } else { &mut v.accel }) = value;
         }
     }
 
     /// Fills the per-vector and per-joint outputs from the variables.
-    fn write_outputs(&self, state: &mut State) {
-        for (k, s) in self.sources.iter().enumerate() {
+    /// Fills the per-vector and per-joint outputs from the variables, skipping those that never
+    /// change (constant vectors, ground joints) unless `all`.
+    #[inline]
+    fn write_outputs(&self, state: &mut State, all: bool) {
+        let vectors: &[u32] = if all {
+            &self.all_vectors
+        } else {
+            &self.moving_vectors
+        };
+        for &k in vectors {
+            let s = &self.sources[k as usize];
             let (r, v, a) = self.r_of(s, state);
-            let (theta, omega, alpha) = match s.theta {
-                Angle::Fixed(t) => (t, 0.0, 0.0),
-                Angle::Var { var, offset } => {
-                    let x = state.angles[var];
-                    (x.value + offset, x.rate, x.accel)
-                }
-            };
-            state.vectors[k] = VectorState {
+            let x = state.angles[s.aslot];
+            state.vectors[k as usize] = VectorState {
                 r,
-                theta,
+                theta: x.value + s.offset,
                 v,
-                omega,
+                omega: x.rate,
                 a,
-                alpha,
+                alpha: x.accel,
             };
         }
-        for &(j, placement) in &self.placement {
-            state.joints[j] = match placement {
-                JointPlacement::Fixed(p) => JointState {
-                    p,
-                    v: DVec2::ZERO,
-                    a: DVec2::ZERO,
-                },
-                JointPlacement::Along { parent, vector, sign } => {
-                    let s = &self.sources[vector];
-                    let (r, rdot, rddot) = self.r_of(s, state);
-                    let (u, omega, alpha) = self.theta_of(s, state);
-                    let su = sign * u;
-                    let base = state.joints[parent];
-                    JointState {
-                        p: base.p + su * r,
-                        v: base.v + mul(su, DVec2::new(rdot, r * omega)),
-                        a: base.a
-                            + mul(
-                                su,
-                                DVec2::new(rddot - r * omega * omega, 2.0 * rdot * omega + r * alpha),
-                            ),
-                    }
+        if all {
+            for &(j, placement) in &self.placement {
+                if let JointPlacement::Fixed(p) = placement {
+                    state.joints[j] = JointState {
+                        p,
+                        v: DVec2::ZERO,
+                        a: DVec2::ZERO,
+                    };
                 }
+            }
+        }
+        for &(j, parent, vector, sign) in &self.moving_joints {
+            let s = &self.sources[vector];
+            let (r, rdot, rddot) = self.r_of(s, state);
+            let (u, omega, alpha) = self.theta_of(s, state);
+            let su = sign * u;
+            let base = state.joints[parent];
+            state.joints[j] = JointState {
+                p: base.p + su * r,
+                v: base.v + mul(su, DVec2::new(rdot, r * omega)),
+                a: base.a
+                    + mul(
+                        su,
+                        DVec2::new(rddot - r * omega * omega, 2.0 * rdot * omega + r * alpha),
+                    ),
             };
         }
     }

@@ -234,19 +234,22 @@ impl LoopSystem {
             }
         }
         if order.is_empty()
-            && let Some(o) = origin.filter(|&o| o < n) {
-                placed[o] = true;
-                order.push((o, JointPlacement::Fixed(self.joints[o].seed)));
-                queue.push_back(o);
-            }
+            && let Some(o) = origin.filter(|&o| o < n)
+        {
+            placed[o] = true;
+            order.push((o, JointPlacement::Fixed(self.joints[o].seed)));
+            queue.push_back(o);
+        }
         // Adjacency: for each joint, the vectors touching it.
         let mut adjacent: Vec<Vec<(usize, usize, f64)>> = vec![Vec::new(); n];
         for (k, v) in self.vectors.iter().enumerate() {
             if let (Some(a), Some(b)) = (v.from, v.to)
-                && a < n && b < n {
-                    adjacent[a].push((b, k, 1.0));
-                    adjacent[b].push((a, k, -1.0));
-                }
+                && a < n
+                && b < n
+            {
+                adjacent[a].push((b, k, 1.0));
+                adjacent[b].push((a, k, -1.0));
+            }
         }
         while let Some(j) = queue.pop_front() {
             for &(other, vector, sign) in &adjacent[j] {
