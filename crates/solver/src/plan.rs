@@ -748,64 +748,79 @@ impl SolvePlan {
         d
     }
 
+    /// Velocity and acceleration of one step in a single pass over its terms.
+    ///
+    /// Each term sₖ(ṙ + i r ω)e^{iθ} (velocity) and sₖ((r̈ − rω²) + i(2ṙω + rα))e^{iθ} (acceleration) is
+    /// split into what is known now and what depends on the step's unknowns. The unknown α and r̈ enter
+    /// through the columns, as ω and ṙ do for the velocity. The acceleration terms that depend on the
+    /// still-unknown ω_g and ṙ_l are gathered as P_g = Σ r sₖe^{iθ} and Q_g = Σ ṙ i sₖe^{iθ} (unknown angle),
+    /// W_l = Σ ω i sₖe^{iθ} (unknown length) and Y = i sₖe^{iθ} (both unknown), and added once the velocity
+    /// is solved: R_a += Σ_g (2ω_g Q_g − ω_g² P_g) + Σ_l 2ṙ_l W_l + 2ṙ_l ω_g Y.
     #[inline]
     fn rate_steps(&self, step: &Step, state: &mut State) -> Result<(), SolveError> {
-        let n = (step.n_angles + step.n_lengths) as usize;
-        let mut col = [DVec2::ZERO; 2];
-        let mut rv = DVec2::ZERO;
-        let mut magnitude = 0.0;
-        let terms = &self.terms[step.terms.0 as usize..step.terms.1 as usize];
         let na = step.n_angles as usize;
-        // Columns and the velocity right-hand side (unknown rates left out).
-        for t in terms.iter().filter(|t| !t.constant) {
-            let s = &self.sources[t.vector as usize];
-            let (r, rdot, _) = self.r_of(s, state);
-            let (u, omega, _) = self.theta_of(s, state);
-            let su = t.sign * u;
-            let (angle_known, len_known) = match t.class {
-                Class::Known => (true, true),
-                Class::Angle(g) => {
-                    col[g as usize] += i_times(su * r);
-                    (false, true)
-                }
-                Class::Length(l) => {
-                    col[na + l as usize] += su;
-                    (true, false)
-                }
-                Class::Both(g, l) => {
-                    col[g as usize] += i_times(su * r);
-                    col[na + l as usize] += su;
-                    (false, false)
-                }
-            };
-            let rd = if len_known { rdot } else { 0.0 };
-            let w = if angle_known { omega } else { 0.0 };
-            rv += mul(su, DVec2::new(rd, r * w));
-            magnitude += rd.abs() + (r * w).abs();
-        }
-        let x = self.solve_linear(step, n, &col, rv, magnitude)?;
-        self.assign(step, &x, true, state);
-        // Acceleration right-hand side, with the rates now known.
-        let mut ra = DVec2::ZERO;
-        let mut magnitude = 0.0;
-        for t in terms.iter().filter(|t| !t.constant) {
+        let n = na + step.n_lengths as usize;
+        let mut col = [DVec2::ZERO; 2];
+        let (mut rv, mut ra) = (DVec2::ZERO, DVec2::ZERO);
+        let (mut p, mut q, mut w) = ([DVec2::ZERO; 2], [DVec2::ZERO; 2], [DVec2::ZERO; 2]);
+        let mut y = DVec2::ZERO;
+        let (mut mag_v, mut mag_a) = (0.0, 0.0);
+        for t in self.terms[step.terms.0 as usize..step.terms.1 as usize]
+            .iter()
+            .filter(|t| !t.constant)
+        {
             let s = &self.sources[t.vector as usize];
             let (r, rdot, rddot) = self.r_of(s, state);
             let (u, omega, alpha) = self.theta_of(s, state);
-            let (angle_known, len_known) = match t.class {
-                Class::Known => (true, true),
-                Class::Angle(_) => (false, true),
-                Class::Length(_) => (true, false),
-                Class::Both(_, _) => (false, false),
-            };
-            let rdd = if len_known { rddot } else { 0.0 };
-            let al = if angle_known { alpha } else { 0.0 };
-            let re = rdd - r * omega * omega;
-            let im = 2.0 * rdot * omega + r * al;
-            ra += mul(t.sign * u, DVec2::new(re, im));
-            magnitude += re.abs() + im.abs();
+            let su = t.sign * u;
+            let isu = i_times(su);
+            match t.class {
+                Class::Known => {
+                    rv += mul(su, DVec2::new(rdot, r * omega));
+                    ra += mul(
+                        su,
+                        DVec2::new(rddot - r * omega * omega, 2.0 * rdot * omega + r * alpha),
+                    );
+                }
+                Class::Angle(g) => {
+                    let g = g as usize;
+                    col[g] += r * isu;
+                    rv += rdot * su;
+                    ra += rddot * su;
+                    p[g] += r * su;
+                    q[g] += rdot * isu;
+                }
+                Class::Length(l) => {
+                    col[na + l as usize] += su;
+                    rv += (r * omega) * isu;
+                    ra += mul(su, DVec2::new(-r * omega * omega, r * alpha));
+                    w[l as usize] += omega * isu;
+                }
+                Class::Both(g, l) => {
+                    col[g as usize] += r * isu;
+                    col[na + l as usize] += su;
+                    p[g as usize] += r * su;
+                    y = isu;
+                }
+            }
+            if n < 2 {
+                // Only a closure check needs the size of the terms.
+                mag_v += rdot.abs() + (r * omega).abs();
+                mag_a += rddot.abs() + (r * omega * omega).abs() + (rdot * omega).abs() + (r * alpha).abs();
+            }
         }
-        let x = self.solve_linear(step, n, &col, ra, magnitude)?;
+        let x = self.solve_linear(step, n, &col, rv, mag_v)?;
+        self.assign(step, &x, true, state);
+        for g in 0..na {
+            ra += 2.0 * x[g] * q[g] - x[g] * x[g] * p[g];
+        }
+        for l in 0..step.n_lengths as usize {
+            ra += 2.0 * x[na + l] * w[l];
+        }
+        if step.case == PositionCase::Case1 {
+            ra += 2.0 * x[1] * x[0] * y;
+        }
+        let x = self.solve_linear(step, n, &col, ra, mag_a)?;
         self.assign(step, &x, false, state);
         Ok(())
     }

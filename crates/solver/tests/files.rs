@@ -208,3 +208,31 @@ fn every_example_loads_solves_and_closes() {
         assert_closes(&m, &s, 1e-12);
     }
 }
+
+#[test]
+fn the_examples_in_the_format_document_load_and_solve() {
+    let doc =
+        std::fs::read_to_string(format!("{}/../../docs/FORMAT.md", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let blocks: Vec<&str> = doc
+        .split("```json\n")
+        .skip(1)
+        .map(|b| b.split("```").next().unwrap())
+        .collect();
+    assert_eq!(blocks.len(), 2, "one example of each form");
+    let sketch = Mechanism::from_json(blocks[0]).unwrap();
+    assert!(sketch.sketch.is_some());
+    assert_eq!(
+        sketch.initial_state().unwrap().joints[3].p,
+        example("slider-crank.json").initial_state().unwrap().joints[3].p
+    );
+    let loops = Mechanism::from_json(blocks[1]).unwrap();
+    assert!(loops.sketch.is_none());
+    // The loop-form Watt II takes the sketched assembly: D = (5.0654…, 2.3767…) at θ₂ = 0.
+    let s = loops.initial_state().unwrap();
+    let d = s.joints[loops.system.joint_index("D").unwrap()].p;
+    assert!(
+        (d - glam::DVec2::new(5.065446847434773, 2.3767843111975697)).length() < 1e-12,
+        "{d}"
+    );
+    assert_closes(&loops, &s, 1e-12);
+}

@@ -1,0 +1,118 @@
+//! End-to-end tests of the `nbar` binary.
+#![allow(clippy::unwrap_used)]
+
+use std::process::{Command, Output};
+
+fn nbar(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_nbar"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn check_every_example() {
+    let mut seen = 0;
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/examples")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let o = nbar(&["check", path.to_str().unwrap()]);
+            let (out, err) = text(&o);
+            assert!(o.status.success(), "{}: {err}", path.display());
+            for section in [
+                "loops:",
+                "mobility:",
+                "solve plan:",
+                "configurations at the start:",
+                "vectors at t = 0",
+                "loop-closure residuals",
+            ] {
+                assert!(
+                    out.contains(section),
+                    "{}: no {section:?} in\n{out}",
+                    path.display()
+                );
+            }
+            seen += 1;
+        }
+    }
+    assert!(seen >= 8, "only {seen} examples");
+}
+
+#[test]
+fn check_prints_the_default_four_bar_plan_and_values() {
+    let o = nbar(&["check"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("loop 1: +L2 +L3 −L4 −ground:O4 = 0"), "{out}");
+    assert!(out.contains("mobility: 1"), "{out}");
+    assert!(
+        out.contains("1. loop 1: position case 4 (θ_p, θ_q), velocity case 4 (ω_p, ω_q), acceleration case 4 (α_p, α_q); unknowns θ(L3), θ(L4)"),
+        "{out}"
+    );
+    // At θ₂ = 0: B = (0, √45), so θ₃ = atan2(√45, −2) = 106.6015495990° and ω₃ = ω₄ = −0.5 rad/s
+    // (the velocity of A, (0, 2), is taken up by the two links equally at this pose).
+    let vectors = out.split("vectors at t = 0").nth(1).unwrap();
+    let l3 = vectors
+        .lines()
+        .find(|l| l.trim_start().starts_with("L3 "))
+        .unwrap();
+    assert!(
+        l3.contains("106.6015495990") && l3.contains("-0.5000000000"),
+        "{l3}"
+    );
+    let same_as_file = nbar(&["check", "assets/examples/fourbar-crank-rocker.json"]);
+    let (file_out, _) = text(&same_as_file);
+    assert_eq!(
+        out.lines().skip(1).collect::<Vec<_>>(),
+        file_out.lines().skip(1).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn check_of_an_unsolvable_mechanism_fails_with_the_reason() {
+    let o = nbar(&["check", "tests/data/stephenson3.json"]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        err.contains("stephenson3.json: configuration cannot be solved loop by loop"),
+        "{err}"
+    );
+    assert!(
+        err.contains("has 4 unknowns") && err.contains("has 3 unknowns"),
+        "{err}"
+    );
+}
+
+#[test]
+fn check_of_a_missing_or_bad_file_fails_clearly() {
+    let o = nbar(&["check", "no/such/file.json"]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err.contains("cannot read no/such/file.json"), "{err}");
+    let dir = std::env::temp_dir().join(format!("nbar-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, "{\n \"joints\": [\n").unwrap();
+    let o = nbar(&["check", bad.to_str().unwrap()]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err.contains("bad.json: line 3, column"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_flags_are_refused() {
+    let o = nbar(&["check", "--frobnicate"]);
+    assert!(!o.status.success());
+    let o = nbar(&["launch"]);
+    assert!(!o.status.success());
+}
