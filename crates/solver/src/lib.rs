@@ -19,17 +19,25 @@
 
 pub mod cases;
 mod complex;
+pub mod contour;
 pub mod error;
 mod file;
+mod fourbar;
 mod graph;
+mod invert;
+mod links;
 mod loopfile;
 mod mechanism;
 mod model;
 mod plan;
+mod simulate;
 mod system;
 
 pub use error::{Error, ModelError, PlanError, SolveError, StuckLoop};
 pub use file::MechanismFile;
+pub use fourbar::{FourBar, Grashof, grashof};
+pub use invert::Frame;
+pub use links::Body;
 pub use loopfile::{LoopFile, LoopSpec, LoopVector, Origin};
 pub use mechanism::Mechanism;
 pub use model::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
@@ -37,6 +45,7 @@ pub use plan::{
     Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, SolvePlan, State, Step,
     Unknown, VectorState,
 };
+pub use simulate::{Event, LIMIT_TOLERANCE, OnLimit, Schedule, Simulation, SimulationOptions};
 pub use system::{
     Angle, Driver, DriverTarget, Joint, JointPlacement, Length, Loop, LoopSystem, Role, Term, Var, VarKind,
     Vector,
