@@ -19,6 +19,20 @@ echo "== cargo clippy (native)"
 cargo clippy --workspace --all-targets -- -D warnings
 echo "== cargo test --workspace"
 cargo test --workspace
+echo "== MCAP recordings read back by the official Python and TypeScript readers"
+python3 -c "import mcap, jsonschema" 2>/dev/null || python3 -m pip install --quiet mcap==1.6.0 jsonschema
+if [ ! -d scripts/mcap-check/node_modules/@mcap/core ]; then
+  (cd scripts/mcap-check && npm install --no-audit --no-fund --silent)
+fi
+rec=$(mktemp -d)
+trap 'rm -rf "$rec"' EXIT
+nbar=target/debug/nbar
+$nbar simulate assets/examples/jansen.json --steps 360 --mcap "$rec/jansen.mcap" 2>/dev/null
+$nbar simulate assets/examples/quick-return.json --steps 100 --ground rocker --mcap "$rec/quick-return.mcap" 2>/dev/null
+$nbar simulate assets/examples/triple-rocker.json --steps 500 --on-limit reverse --mcap "$rec/triple-rocker.mcap" 2>/dev/null
+$nbar simulate assets/examples/fourbar-loops.json --sweep 0:90 --steps 90 --mcap "$rec/sweep.mcap" 2>/dev/null
+python3 scripts/mcap-check/validate.py "$rec"/*.mcap
+node scripts/mcap-check/validate.mjs "$rec"/*.mcap
 echo "== the solver for wasm32-unknown-unknown"
 cargo clippy -p nbar-solver --target wasm32-unknown-unknown -- -D warnings
 echo "all tests passed"

@@ -3,9 +3,13 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::Context;
-use clap::{Parser, Subcommand};
-use nbar_solver::{DriverTarget, Mechanism, MechanismFile, State, Unknown};
+use anyhow::{Context, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
+use nbar_solver::{
+    DriverTarget, Event, Frame, Mechanism, MechanismFile, OnLimit, Schedule, Simulation, SimulationOptions,
+    State, Unknown,
+};
 
 /// Planar-linkage kinematics by closed-loop vector equations.
 #[derive(Parser)]
@@ -23,15 +27,82 @@ enum Command {
         /// A mechanism file (sketch or loop form); omit for the default four-bar.
         file: Option<PathBuf>,
     },
+    /// Runs the mechanism over time (or sweeps its first driver) and writes every vector's r, θ, v, ω,
+    /// a, α and every joint's position, velocity and acceleration per step.
+    Simulate(SimulateArgs),
+    /// Converts a mechanism file between the sketch form and the loop form.
+    Convert {
+        /// The mechanism file.
+        file: PathBuf,
+        /// The form to write.
+        #[arg(long, value_enum)]
+        to: Form,
+        /// Where to write it (default: standard output; `-` is standard output too).
+        #[arg(long, short)]
+        output: Option<PathBuf>,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Form {
+    /// Joints, links, sliders, drivers.
+    Sketch,
+    /// Vectors and loops.
+    Loop,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LimitChoice {
+    /// End the run at the limit with a message (exit status 2).
+    Stop,
+    /// Rock the driver back.
+    Reverse,
+}
+
+#[derive(clap::Args)]
+struct SimulateArgs {
+    /// The mechanism file (sketch or loop form).
+    file: PathBuf,
+    /// Steps after the initial state.
+    #[arg(long, default_value_t = 360)]
+    steps: usize,
+    /// Time step in seconds (default: 1/360 of a turn of the first driver, or 0.01 s).
+    #[arg(long, conflicts_with = "sweep")]
+    dt: Option<f64>,
+    /// Sweep the first driver from FROM to TO (degrees, or length for a length driver) in the steps.
+    #[arg(long, value_name = "FROM:TO")]
+    sweep: Option<String>,
+    /// Start in the K-th configuration listed by `nbar check` (0-based).
+    #[arg(long, value_name = "K")]
+    configuration: Option<usize>,
+    /// Report the motion with this link as the ground (kinematic inversion).
+    #[arg(long, value_name = "LINK")]
+    ground: Option<String>,
+    /// What to do when the driver reaches a limit (toggle) position.
+    #[arg(long, value_enum, default_value = "stop")]
+    on_limit: LimitChoice,
+    /// Write CSV here (`-`: standard output).
+    #[arg(long, value_name = "OUT")]
+    csv: Option<PathBuf>,
+    /// Write JSON here (`-`: standard output).
+    #[arg(long, value_name = "OUT")]
+    json: Option<PathBuf>,
+    /// Write an MCAP recording here (`-`: standard output).
+    #[arg(long, value_name = "OUT")]
+    mcap: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Check { file } => check(file.as_deref()),
+        Command::Check { file } => check(file.as_deref()).map(|()| ExitCode::SUCCESS),
+        Command::Simulate(args) => simulate(&args),
+        Command::Convert { file, to, output } => {
+            convert(&file, to, output.as_deref()).map(|()| ExitCode::SUCCESS)
+        }
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             // Print the whole cause chain; a closed pipe is not worth a message.
             if e.downcast_ref::<std::io::Error>()
@@ -202,6 +273,21 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
             .join(", "),
         state.configuration
     )?;
+    for fb in sys.four_bars() {
+        writeln!(
+            out,
+            "four-bar loop {}: {} (ground {}, input {}, coupler {}, output {}); transmission angle at the start {:.6}°",
+            sys.loops[fb.loop_index].name,
+            fb.class,
+            fmt(fb.lengths[0]),
+            fmt(fb.lengths[1]),
+            fmt(fb.lengths[2]),
+            fmt(fb.lengths[3]),
+            fb.transmission_angle(&state).to_degrees()
+        )?;
+    }
+    let inversions: Vec<String> = sys.inversions().into_iter().map(|b| b.name).collect();
+    writeln!(out, "inversions (--ground LINK): {}", inversions.join(", "))?;
     print_state(&mut out, &m, &state)?;
     Ok(())
 }
@@ -252,4 +338,327 @@ fn print_state(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> s
         "loop-closure residuals: position {p:.2e}, velocity {v:.2e}, acceleration {a:.2e}"
     )?;
     Ok(())
+}
+
+fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+fn convert(path: &Path, to: Form, output: Option<&Path>) -> anyhow::Result<()> {
+    let (_, m, _) = load(Some(path))?;
+    let file = match to {
+        Form::Loop => MechanismFile::Loops(m.to_loop_file()),
+        Form::Sketch => MechanismFile::Sketch(m.to_sketch().with_context(|| format!("{}", path.display()))?),
+    };
+    let text = file.to_json();
+    match output {
+        Some(out) if !is_stdout(out) => record::write_atomic(out, text.as_bytes())
+            .with_context(|| format!("cannot write {}", out.display())),
+        _ => {
+            use std::io::Write;
+            std::io::stdout().lock().write_all(text.as_bytes())?;
+            Ok(())
+        }
+    }
+}
+
+/// Parses `FROM:TO`.
+fn parse_sweep(s: &str) -> anyhow::Result<(f64, f64)> {
+    let Some((a, b)) = s.split_once(':') else {
+        bail!("--sweep wants FROM:TO, got `{s}`");
+    };
+    let parse = |x: &str| -> anyhow::Result<f64> {
+        let v: f64 = x
+            .trim()
+            .parse()
+            .with_context(|| format!("--sweep: `{x}` is not a number"))?;
+        if !v.is_finite() {
+            bail!("--sweep: `{x}` is not finite");
+        }
+        Ok(v)
+    };
+    Ok((parse(a)?, parse(b)?))
+}
+
+/// An output in progress: its recorder and, for a file, how to commit it.
+struct Output<'a> {
+    recorder: Box<dyn Recorder + 'a>,
+    commit: Option<Box<dyn FnOnce() -> std::io::Result<()> + 'a>>,
+}
+
+fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
+    let (label, m, _) = load(Some(&args.file))?;
+    let sys = &m.system;
+    let Some(first) = sys.drivers.first() else {
+        bail!("{label}: the mechanism has no driver to run");
+    };
+    let schedule = match (&args.sweep, args.dt) {
+        (Some(s), _) => {
+            let (from, to) = parse_sweep(s)?;
+            let (from, to) = match first.target {
+                DriverTarget::Angle(_) => (from.to_radians(), to.to_radians()),
+                DriverTarget::Length(_) => (from, to),
+            };
+            Schedule::Sweep {
+                from,
+                to,
+                steps: args.steps,
+            }
+        }
+        (None, Some(dt)) => {
+            if !(dt.is_finite() && dt > 0.0) {
+                bail!("--dt must be a positive number of seconds, got {dt}");
+            }
+            Schedule::Time {
+                dt,
+                steps: args.steps,
+            }
+        }
+        (None, None) => {
+            let dt = match first.target {
+                DriverTarget::Angle(_) if first.rate != 0.0 => {
+                    std::f64::consts::TAU / 360.0 / first.rate.abs()
+                }
+                _ => 0.01,
+            };
+            Schedule::Time {
+                dt,
+                steps: args.steps,
+            }
+        }
+    };
+    let configuration = match args.configuration {
+        None => None,
+        Some(k) => {
+            let all = m.configurations(&m.initial_input())?;
+            match all.get(k) {
+                Some(c) => Some(c.clone()),
+                None => bail!(
+                    "--configuration {k}: the mechanism has {} configurations at the start (0 to {})",
+                    all.len(),
+                    all.len().saturating_sub(1)
+                ),
+            }
+        }
+    };
+    let ground = match &args.ground {
+        None => None,
+        Some(name) => match sys.body(name) {
+            Some(b) if b.angle.is_some() => Some(b),
+            Some(_) => None,
+            None => bail!(
+                "--ground {name}: no such link; the links are {}",
+                sys.inversions()
+                    .iter()
+                    .map(|b| b.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        },
+    };
+    let on_limit = match args.on_limit {
+        LimitChoice::Stop => OnLimit::Stop,
+        LimitChoice::Reverse => OnLimit::Reverse,
+    };
+    let options = SimulationOptions {
+        schedule,
+        on_limit,
+        configuration,
+    };
+    let mut sim = Simulation::new(&m, options).with_context(|| format!("{label}: at the initial input"))?;
+
+    let file_bytes =
+        std::fs::read(&args.file).with_context(|| format!("cannot read {}", args.file.display()))?;
+    let file_name = args
+        .file
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let sweep = matches!(schedule, Schedule::Sweep { .. });
+    let mut outputs: Vec<Output<'_>> = Vec::new();
+    let stdout_count = [&args.csv, &args.json, &args.mcap]
+        .iter()
+        .filter(|o| o.as_deref().is_some_and(is_stdout))
+        .count();
+    if stdout_count > 1 {
+        bail!("only one output can go to standard output");
+    }
+    let m_ref = &m;
+    if let Some(path) = &args.csv {
+        outputs.push(open_output(path, |w| {
+            Ok(Box::new(CsvRecorder::new(w, &m_ref.system)?))
+        })?);
+    }
+    if let Some(path) = &args.json {
+        outputs.push(open_output(path, |w| {
+            Ok(Box::new(JsonRecorder::new(w, &m_ref.system)?))
+        })?);
+    }
+    if let Some(path) = &args.mcap {
+        let bodies = sys.bodies();
+        if is_stdout(path) {
+            // MCAP needs to seek: build it in memory, then copy it out.
+            let buf = std::rc::Rc::new(std::cell::RefCell::new(std::io::Cursor::new(Vec::new())));
+            let shared = SharedCursor(buf.clone());
+            let recorder = McapRecorder::new(shared, m_ref, (&file_name, &file_bytes), sweep, bodies)?;
+            outputs.push(Output {
+                recorder: Box::new(recorder),
+                commit: Some(Box::new(move || {
+                    use std::io::Write;
+                    std::io::stdout().lock().write_all(buf.borrow().get_ref())
+                })),
+            });
+        } else {
+            let file =
+                AtomicFile::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+            let cell = std::rc::Rc::new(std::cell::RefCell::new(Some(file)));
+            let writer = SharedFile(cell.clone());
+            let recorder = McapRecorder::new(writer, m_ref, (&file_name, &file_bytes), sweep, bodies)?;
+            outputs.push(Output {
+                recorder: Box::new(recorder),
+                commit: Some(Box::new(move || match cell.borrow_mut().take() {
+                    Some(f) => f.commit(),
+                    None => Ok(()),
+                })),
+            });
+        }
+    }
+
+    let progress = if std::io::IsTerminal::is_terminal(&std::io::stderr()) && args.steps >= 10_000 {
+        indicatif::ProgressBar::new(args.steps as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let frame_of = |s: &State| ground.as_ref().map(|g| Frame::of(sys, g, s));
+    let write_step = |sim: &Simulation, outputs: &mut Vec<Output>| -> anyhow::Result<()> {
+        let state = sim.state();
+        let shown = match frame_of(state) {
+            Some(f) => std::borrow::Cow::Owned(f.invert(state)),
+            None => std::borrow::Cow::Borrowed(state),
+        };
+        for o in outputs.iter_mut() {
+            o.recorder.record(sim.step(), sim.time(), sim.input(), &shown)?;
+        }
+        Ok(())
+    };
+    write_step(&sim, &mut outputs)?;
+    let failure = loop {
+        match sim.advance() {
+            Ok(true) => {
+                write_step(&sim, &mut outputs)?;
+                if sim.step() % 1024 == 0 {
+                    progress.set_position(sim.step() as u64);
+                }
+            }
+            Ok(false) => break None,
+            Err(e) => break Some(e),
+        }
+    };
+    progress.finish_and_clear();
+    if let Some(e) = failure {
+        // Outputs are dropped uncommitted: their temporary files are removed.
+        return Err(anyhow::Error::new(e).context(format!("{label}: at step {}", sim.step() + 1)));
+    }
+    for o in outputs {
+        o.recorder.finish(sim.events())?;
+        if let Some(commit) = o.commit {
+            commit()?;
+        }
+    }
+    let mut code = ExitCode::SUCCESS;
+    for e in sim.events() {
+        match e {
+            Event::Limit { step, value, .. } => {
+                let value = match first.target {
+                    DriverTarget::Angle(_) => format!("θ = {:.9}°", value.to_degrees()),
+                    DriverTarget::Length(_) => format!("s = {value:.9}"),
+                };
+                eprintln!(
+                    "{label}: after step {step}, driver {} reached its limit at {value}",
+                    first.name
+                );
+                if matches!(on_limit, OnLimit::Stop) {
+                    eprintln!(
+                        "{label}: stopped at the limit (use --on-limit reverse to rock the driver back)"
+                    );
+                    code = ExitCode::from(2);
+                }
+            }
+            Event::Reversed { step } => eprintln!("{label}: reversed the driver after step {step}"),
+            Event::BranchSwitch { step, from, to } => {
+                eprintln!("{label}: at step {step} the mechanism switched configuration from {from} to {to}")
+            }
+            _ => {}
+        }
+    }
+    eprintln!("{label}: {} steps", sim.step());
+    Ok(code)
+}
+
+fn open_output<'a>(
+    path: &Path,
+    make: impl FnOnce(Box<dyn std::io::Write>) -> std::io::Result<Box<dyn Recorder + 'a>>,
+) -> anyhow::Result<Output<'a>> {
+    if is_stdout(path) {
+        let out: Box<dyn std::io::Write> = Box::new(std::io::BufWriter::new(std::io::stdout()));
+        return Ok(Output {
+            recorder: make(out)?,
+            commit: None,
+        });
+    }
+    let file = AtomicFile::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let cell = std::rc::Rc::new(std::cell::RefCell::new(Some(file)));
+    let recorder = make(Box::new(SharedFile(cell.clone())))?;
+    Ok(Output {
+        recorder,
+        commit: Some(Box::new(move || match cell.borrow_mut().take() {
+            Some(f) => f.commit(),
+            None => Ok(()),
+        })),
+    })
+}
+
+/// An atomic file shared between its recorder (which writes) and the commit (which renames it).
+struct SharedFile(std::rc::Rc<std::cell::RefCell<Option<AtomicFile>>>);
+
+impl std::io::Write for SharedFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self.0.borrow_mut().as_mut() {
+            Some(f) => f.write(buf),
+            None => Err(std::io::Error::other("output already committed")),
+        }
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self.0.borrow_mut().as_mut() {
+            Some(f) => f.flush(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl std::io::Seek for SharedFile {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        match self.0.borrow_mut().as_mut() {
+            Some(f) => f.seek(pos),
+            None => Err(std::io::Error::other("output already committed")),
+        }
+    }
+}
+
+/// An in-memory buffer shared between its recorder and the copy to standard output.
+struct SharedCursor(std::rc::Rc<std::cell::RefCell<std::io::Cursor<Vec<u8>>>>);
+
+impl std::io::Write for SharedCursor {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.borrow_mut().write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl std::io::Seek for SharedCursor {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.0.borrow_mut().seek(pos)
+    }
 }

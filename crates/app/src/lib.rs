@@ -1,5 +1,6 @@
-//! The nbar renderer and interactive sketcher.
-//!
-//! For now this crate only re-exports the solver; the renderer and the sketcher build on it.
+//! The nbar application crate: recording runs (CSV, JSON, MCAP) for now; the renderer and the
+//! sketcher build on it.
+
+pub mod record;
 
 pub use nbar_solver as solver;

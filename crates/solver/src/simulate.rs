@@ -69,6 +69,7 @@ impl Default for SimulationOptions {
 
 /// Something that happened during a run that the user must be told about.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Event {
     /// A driver reached a value beyond which the mechanism does not assemble.
     Limit {

@@ -1,0 +1,613 @@
+//! Recording a run: every vector's r, θ, ṙ, ω, r̈, α and every joint's position, velocity and
+//! acceleration per step, as CSV, as JSON, or as an MCAP recording that opens in Foxglove; and output
+//! files written atomically (a temporary file renamed over the target on success), so that a failed run
+//! never leaves a half file.
+
+use std::collections::BTreeMap;
+use std::io::{self, Seek, Write};
+use std::path::{Path, PathBuf};
+
+use nbar_solver::{Body, DriverValue, Event, LoopSystem, Mechanism, State};
+use serde_json::{Value, json};
+
+/// A destination of per-step records.
+pub trait Recorder {
+    /// Records one step.
+    fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()>;
+    /// Writes what closes the output (the events of the run, indexes) and flushes it.
+    fn finish(self: Box<Self>, events: &[Event]) -> io::Result<()>;
+}
+
+/// Column names of a run: step, t, each driver's value, rate and acceleration, each vector's six
+/// values and each joint's six values.
+pub fn columns(system: &LoopSystem) -> Vec<String> {
+    let mut c = vec!["step".to_string(), "t".to_string()];
+    for d in &system.drivers {
+        for f in ["value", "rate", "accel"] {
+            c.push(format!("driver.{}.{f}", d.name));
+        }
+    }
+    for v in &system.vectors {
+        for f in ["r", "theta", "v", "omega", "a", "alpha"] {
+            c.push(format!("{}.{f}", v.name));
+        }
+    }
+    for j in &system.joints {
+        for f in ["x", "y", "vx", "vy", "ax", "ay"] {
+            c.push(format!("{}.{f}", j.name));
+        }
+    }
+    c
+}
+
+/// Quotes a CSV field when it needs it (RFC 4180).
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// CSV: one header row of [`columns`], one row per step; numbers in the shortest form that reads back
+/// to the same double.
+pub struct CsvRecorder<W: Write> {
+    out: W,
+    line: String,
+}
+
+impl<W: Write> CsvRecorder<W> {
+    /// Writes the header.
+    pub fn new(mut out: W, system: &LoopSystem) -> io::Result<Self> {
+        let header: Vec<String> = columns(system).iter().map(|c| csv_field(c)).collect();
+        writeln!(out, "{}", header.join(","))?;
+        Ok(CsvRecorder {
+            out,
+            line: String::new(),
+        })
+    }
+}
+
+impl<W: Write> Recorder for CsvRecorder<W> {
+    fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
+        use std::fmt::Write as _;
+        self.line.clear();
+        // Writing to a String cannot fail.
+        let _ = write!(self.line, "{step},{t}");
+        for d in input {
+            let _ = write!(self.line, ",{},{},{}", d.value, d.rate, d.accel);
+        }
+        for v in &state.vectors {
+            let _ = write!(
+                self.line,
+                ",{},{},{},{},{},{}",
+                v.r, v.theta, v.v, v.omega, v.a, v.alpha
+            );
+        }
+        for j in &state.joints {
+            let _ = write!(
+                self.line,
+                ",{},{},{},{},{},{}",
+                j.p.x, j.p.y, j.v.x, j.v.y, j.a.x, j.a.y
+            );
+        }
+        self.line.push('\n');
+        self.out.write_all(self.line.as_bytes())
+    }
+
+    fn finish(mut self: Box<Self>, _events: &[Event]) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// One step as a JSON object: `{"step", "t", "drivers": [{value, rate, accel}], "vectors": {name: {r,
+/// theta, v, omega, a, alpha}}, "joints": {name: {x, y, vx, vy, ax, ay}}}`. This is also the message of
+/// the MCAP state channel, described by [`state_schema`].
+pub fn state_json(system: &LoopSystem, step: usize, t: f64, input: &[DriverValue], state: &State) -> Value {
+    let drivers: Vec<Value> = input
+        .iter()
+        .map(|d| json!({"value": d.value, "rate": d.rate, "accel": d.accel}))
+        .collect();
+    let vectors: serde_json::Map<String, Value> = system
+        .vectors
+        .iter()
+        .zip(&state.vectors)
+        .map(|(v, s)| {
+            (
+                v.name.clone(),
+                json!({"r": s.r, "theta": s.theta, "v": s.v, "omega": s.omega, "a": s.a, "alpha": s.alpha}),
+            )
+        })
+        .collect();
+    let joints: serde_json::Map<String, Value> = system
+        .joints
+        .iter()
+        .zip(&state.joints)
+        .map(|(j, s)| {
+            (
+                j.name.clone(),
+                json!({"x": s.p.x, "y": s.p.y, "vx": s.v.x, "vy": s.v.y, "ax": s.a.x, "ay": s.a.y}),
+            )
+        })
+        .collect();
+    json!({"step": step, "t": t, "drivers": drivers, "vectors": vectors, "joints": joints})
+}
+
+fn object_of_numbers(fields: &[&str]) -> Value {
+    let props: serde_json::Map<String, Value> = fields
+        .iter()
+        .map(|f| (f.to_string(), json!({"type": "number"})))
+        .collect();
+    json!({"type": "object", "properties": props, "required": fields, "additionalProperties": false})
+}
+
+/// The JSON Schema of [`state_json`] for this mechanism: every vector and joint is required.
+pub fn state_schema(system: &LoopSystem) -> Value {
+    let vector = object_of_numbers(&["r", "theta", "v", "omega", "a", "alpha"]);
+    let joint = object_of_numbers(&["x", "y", "vx", "vy", "ax", "ay"]);
+    let names = |it: Vec<&String>| -> Vec<String> { it.into_iter().cloned().collect() };
+    let vnames = names(system.vectors.iter().map(|v| &v.name).collect());
+    let jnames = names(system.joints.iter().map(|j| &j.name).collect());
+    let vprops: serde_json::Map<String, Value> = vnames.iter().map(|n| (n.clone(), vector.clone())).collect();
+    let jprops: serde_json::Map<String, Value> = jnames.iter().map(|n| (n.clone(), joint.clone())).collect();
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "nbar.State",
+        "description": "Kinematic state of a mechanism at one step: lengths in the file's unit, angles in rad, time in s.",
+        "type": "object",
+        "properties": {
+            "step": {"type": "integer", "minimum": 0},
+            "t": {"type": "number"},
+            "drivers": {
+                "type": "array",
+                "minItems": system.drivers.len(),
+                "maxItems": system.drivers.len(),
+                "items": object_of_numbers(&["value", "rate", "accel"])
+            },
+            "vectors": {"type": "object", "properties": vprops, "required": vnames, "additionalProperties": false},
+            "joints": {"type": "object", "properties": jprops, "required": jnames, "additionalProperties": false}
+        },
+        "required": ["step", "t", "drivers", "vectors", "joints"],
+        "additionalProperties": false
+    })
+}
+
+/// The events of a run as JSON.
+pub fn events_json(system: &LoopSystem, events: &[Event]) -> Value {
+    let driver = system.drivers.first().map(|d| d.name.clone()).unwrap_or_default();
+    Value::Array(
+        events
+            .iter()
+            .map(|e| match e {
+                Event::Limit { step, t, value, reason } => {
+                    json!({"event": "limit", "step": step, "t": t, "driver": driver, "value": value, "reason": reason.to_string()})
+                }
+                Event::Reversed { step } => json!({"event": "reversed", "step": step}),
+                Event::BranchSwitch { step, from, to } => {
+                    json!({"event": "branch-switch", "step": step, "from": from.to_string(), "to": to.to_string()})
+                }
+                _ => json!({"event": "other"}),
+            })
+            .collect(),
+    )
+}
+
+/// JSON: `{"mechanism", "columns": {vectors, joints, drivers}, "steps": [state_json …], "events": […]}`,
+/// written as it goes (memory does not grow with the run).
+pub struct JsonRecorder<'s, W: Write> {
+    out: W,
+    system: &'s LoopSystem,
+    first: bool,
+}
+
+impl<'s, W: Write> JsonRecorder<'s, W> {
+    /// Writes the head of the document.
+    pub fn new(mut out: W, system: &'s LoopSystem) -> io::Result<Self> {
+        let head = json!({
+            "mechanism": system.name,
+            "vectors": system.vectors.iter().map(|v| &v.name).collect::<Vec<_>>(),
+            "joints": system.joints.iter().map(|j| &j.name).collect::<Vec<_>>(),
+            "drivers": system.drivers.iter().map(|d| &d.name).collect::<Vec<_>>(),
+        });
+        let text = head.to_string();
+        // Reopen the object to append the steps array.
+        write!(out, "{},\"steps\":[", &text[..text.len() - 1])?;
+        Ok(JsonRecorder {
+            out,
+            system,
+            first: true,
+        })
+    }
+}
+
+impl<W: Write> Recorder for JsonRecorder<'_, W> {
+    fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
+        if !self.first {
+            self.out.write_all(b",")?;
+        }
+        self.first = false;
+        self.out.write_all(b"\n")?;
+        serde_json::to_writer(&mut self.out, &state_json(self.system, step, t, input, state))
+            .map_err(io::Error::other)
+    }
+
+    fn finish(mut self: Box<Self>, events: &[Event]) -> io::Result<()> {
+        write!(
+            self.out,
+            "\n],\"events\":{}}}\n",
+            events_json(self.system, events)
+        )?;
+        self.out.flush()
+    }
+}
+
+fn vec3(x: f64, y: f64) -> Value {
+    json!({"x": x, "y": y, "z": 0.0})
+}
+
+fn colour([r, g, b]: [f64; 3], a: f64) -> Value {
+    json!({"r": r, "g": g, "b": b, "a": a})
+}
+
+fn time(ns: u64) -> Value {
+    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+}
+
+/// A `foxglove.SceneUpdate` message drawing the mechanism in the x–y plane: each link as a line through
+/// its joints (closed for a plate), each joint as a sphere (ground joints grey).
+pub fn scene_update(system: &LoopSystem, bodies: &[Body], state: &State, log_time_ns: u64) -> Value {
+    let size = system.size();
+    let pose = |x: f64, y: f64| json!({"position": vec3(x, y), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}});
+    let lines: Vec<Value> = bodies
+        .iter()
+        .filter(|b| b.angle.is_some() && b.joints.len() >= 2)
+        .map(|b| {
+            let points: Vec<Value> = b
+                .joints
+                .iter()
+                .map(|&j| vec3(state.joints[j].p.x, state.joints[j].p.y))
+                .collect();
+            json!({
+                "type": if b.joints.len() > 2 { 1 } else { 0 },
+                "pose": pose(0.0, 0.0),
+                "thickness": 0.01 * size,
+                "scale_invariant": false,
+                "points": points,
+                "color": colour([0.2, 0.4, 0.8], 1.0),
+                "colors": [],
+                "indices": []
+            })
+        })
+        .collect();
+    let spheres: Vec<Value> = system
+        .joints
+        .iter()
+        .zip(&state.joints)
+        .map(|(j, s)| {
+            let d = 0.03 * size;
+            json!({
+                "pose": pose(s.p.x, s.p.y),
+                "size": {"x": d, "y": d, "z": d},
+                "color": if j.ground { colour([0.45, 0.45, 0.45], 1.0) } else { colour([0.9, 0.5, 0.1], 1.0) }
+            })
+        })
+        .collect();
+    json!({
+        "deletions": [],
+        "entities": [{
+            "timestamp": time(log_time_ns),
+            "frame_id": "world",
+            "id": "mechanism",
+            "lifetime": {"sec": 0, "nsec": 0},
+            "frame_locked": false,
+            "metadata": [],
+            "arrows": [], "cubes": [], "spheres": spheres, "cylinders": [],
+            "lines": lines, "triangles": [], "texts": [], "models": []
+        }]
+    })
+}
+
+/// A JSON Schema for the `foxglove.SceneUpdate` messages nbar writes (the parts of the published
+/// schema that they use, with its field names, types and required fields).
+pub fn scene_update_schema() -> Value {
+    let number = json!({"type": "number"});
+    let xyz = json!({"type": "object", "properties": {"x": number, "y": number, "z": number}, "required": ["x", "y", "z"]});
+    let quaternion = json!({"type": "object", "properties": {"x": number, "y": number, "z": number, "w": number}, "required": ["x", "y", "z", "w"]});
+    let pose = json!({"type": "object", "properties": {"position": xyz, "orientation": quaternion}, "required": ["position", "orientation"]});
+    let color = json!({"type": "object", "properties": {"r": number, "g": number, "b": number, "a": number}, "required": ["r", "g", "b", "a"]});
+    let time = json!({"type": "object", "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}, "required": ["sec", "nsec"]});
+    let line = json!({
+        "title": "foxglove.LinePrimitive",
+        "type": "object",
+        "properties": {
+            "type": {"enum": [0, 1, 2]},
+            "pose": pose, "thickness": number, "scale_invariant": {"type": "boolean"},
+            "points": {"type": "array", "items": xyz},
+            "color": color, "colors": {"type": "array", "items": color},
+            "indices": {"type": "array", "items": {"type": "integer", "minimum": 0}}
+        },
+        "required": ["type", "pose", "thickness", "scale_invariant", "points", "color", "colors", "indices"]
+    });
+    let sphere = json!({
+        "title": "foxglove.SpherePrimitive",
+        "type": "object",
+        "properties": {"pose": pose, "size": xyz, "color": color},
+        "required": ["pose", "size", "color"]
+    });
+    let unused = json!({"type": "array", "maxItems": 0});
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "foxglove.SceneUpdate",
+        "description": "An update to the entities displayed in a 3D scene",
+        "type": "object",
+        "properties": {
+            "deletions": {"type": "array", "maxItems": 0},
+            "entities": {"type": "array", "items": {
+                "title": "foxglove.SceneEntity",
+                "type": "object",
+                "properties": {
+                    "timestamp": time, "frame_id": {"type": "string"}, "id": {"type": "string"},
+                    "lifetime": time, "frame_locked": {"type": "boolean"},
+                    "metadata": {"type": "array", "items": {"type": "object", "properties": {"key": {"type": "string"}, "value": {"type": "string"}}, "required": ["key", "value"]}},
+                    "arrows": unused, "cubes": unused, "spheres": {"type": "array", "items": sphere},
+                    "cylinders": unused, "lines": {"type": "array", "items": line},
+                    "triangles": unused, "texts": unused, "models": unused
+                },
+                "required": ["timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes",
+                             "spheres", "cylinders", "lines", "triangles", "texts", "models"]
+            }}
+        },
+        "required": ["deletions", "entities"]
+    })
+}
+
+/// Topic of the per-step state.
+pub const STATE_TOPIC: &str = "/nbar/state";
+/// Topic of the 3-D scene.
+pub const SCENE_TOPIC: &str = "/nbar/scene";
+
+/// MCAP: a state channel (JSON, [`state_schema`]) and a `foxglove.SceneUpdate` channel per step, the
+/// mechanism file as an attachment and the nbar version as metadata. Message times are the run's t in
+/// nanoseconds; in a sweep (where t does not advance) each step counts one millisecond.
+pub struct McapRecorder<'m, W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    mechanism: &'m Mechanism,
+    bodies: Vec<Body>,
+    state_channel: u16,
+    scene_channel: u16,
+    sweep: bool,
+}
+
+fn mcap_error(e: mcap::McapError) -> io::Error {
+    io::Error::other(e)
+}
+
+impl<'m, W: Write + Seek> McapRecorder<'m, W> {
+    /// Starts the recording; `file` is the mechanism file's name and bytes, attached as they are.
+    pub fn new(
+        out: W,
+        mechanism: &'m Mechanism,
+        file: (&str, &[u8]),
+        sweep: bool,
+        bodies: Vec<Body>,
+    ) -> io::Result<Self> {
+        let options = mcap::WriteOptions::new()
+            .profile("")
+            .library(format!("nbar {}", env!("CARGO_PKG_VERSION")));
+        let mut writer = options.create(out).map_err(mcap_error)?;
+        let system = &mechanism.system;
+        let state_schema = writer
+            .add_schema(
+                "nbar.State",
+                "jsonschema",
+                state_schema(system).to_string().as_bytes(),
+            )
+            .map_err(mcap_error)?;
+        let scene_schema = writer
+            .add_schema(
+                "foxglove.SceneUpdate",
+                "jsonschema",
+                scene_update_schema().to_string().as_bytes(),
+            )
+            .map_err(mcap_error)?;
+        let state_channel = writer
+            .add_channel(state_schema, STATE_TOPIC, "json", &BTreeMap::new())
+            .map_err(mcap_error)?;
+        let scene_channel = writer
+            .add_channel(scene_schema, SCENE_TOPIC, "json", &BTreeMap::new())
+            .map_err(mcap_error)?;
+        writer
+            .attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: file.0.to_string(),
+                media_type: "application/json".into(),
+                data: std::borrow::Cow::Borrowed(file.1),
+            })
+            .map_err(mcap_error)?;
+        let mut meta = BTreeMap::new();
+        meta.insert("version".to_string(), env!("CARGO_PKG_VERSION").to_string());
+        meta.insert("mechanism".to_string(), system.name.clone().unwrap_or_default());
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "nbar".into(),
+                metadata: meta,
+            })
+            .map_err(mcap_error)?;
+        Ok(McapRecorder {
+            writer,
+            mechanism,
+            bodies,
+            state_channel,
+            scene_channel,
+            sweep,
+        })
+    }
+}
+
+impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
+    fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
+        let ns = if self.sweep {
+            step as u64 * 1_000_000
+        } else {
+            (t.max(0.0) * 1e9).round() as u64
+        };
+        let system = &self.mechanism.system;
+        let sequence = step as u32;
+        let state_msg = state_json(system, step, t, input, state).to_string();
+        self.writer
+            .write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: self.state_channel,
+                    sequence,
+                    log_time: ns,
+                    publish_time: ns,
+                },
+                state_msg.as_bytes(),
+            )
+            .map_err(mcap_error)?;
+        let scene = scene_update(system, &self.bodies, state, ns).to_string();
+        self.writer
+            .write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: self.scene_channel,
+                    sequence,
+                    log_time: ns,
+                    publish_time: ns,
+                },
+                scene.as_bytes(),
+            )
+            .map_err(mcap_error)
+    }
+
+    fn finish(mut self: Box<Self>, events: &[Event]) -> io::Result<()> {
+        let mut meta = BTreeMap::new();
+        meta.insert(
+            "events".to_string(),
+            events_json(&self.mechanism.system, events).to_string(),
+        );
+        self.writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "nbar.events".into(),
+                metadata: meta,
+            })
+            .map_err(mcap_error)?;
+        self.writer.finish().map_err(mcap_error)?;
+        Ok(())
+    }
+}
+
+/// A file written under a temporary name beside its target and renamed over it by [`commit`]; dropped
+/// without a commit, the temporary file is removed and the target is untouched.
+///
+/// [`commit`]: AtomicFile::commit
+pub struct AtomicFile {
+    target: PathBuf,
+    temp: PathBuf,
+    file: Option<io::BufWriter<std::fs::File>>,
+}
+
+impl AtomicFile {
+    /// Creates the temporary file in the target's directory.
+    pub fn create(target: &Path) -> io::Result<AtomicFile> {
+        let dir = target
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let temp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+        let file = std::fs::File::create(&temp)?;
+        Ok(AtomicFile {
+            target: target.to_path_buf(),
+            temp,
+            file: Some(io::BufWriter::new(file)),
+        })
+    }
+
+    /// Flushes, syncs and renames the temporary file over the target.
+    pub fn commit(mut self) -> io::Result<()> {
+        if let Some(f) = self.file.take() {
+            let file = f.into_inner().map_err(|e| e.into_error())?;
+            file.sync_all()?;
+        }
+        std::fs::rename(&self.temp, &self.target)
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match &mut self.file {
+            Some(f) => f.write(buf),
+            None => Err(io::Error::other("file already committed")),
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        match &mut self.file {
+            Some(f) => f.flush(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Seek for AtomicFile {
+    fn seek(&mut self, pos: io::SeekFrom) -> io::Result<u64> {
+        match &mut self.file {
+            Some(f) => f.seek(pos),
+            None => Err(io::Error::other("file already committed")),
+        }
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+    }
+}
+
+/// Writes `bytes` to `target` atomically.
+pub fn write_atomic(target: &Path, bytes: &[u8]) -> io::Result<()> {
+    let mut f = AtomicFile::create(target)?;
+    f.write_all(bytes)?;
+    f.commit()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_uncommitted_file_leaves_the_old_one_intact() {
+        let dir = std::env::temp_dir().join(format!("nbar-atomic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("out.csv");
+        std::fs::write(&target, "old").unwrap();
+        {
+            let mut f = AtomicFile::create(&target).unwrap();
+            f.write_all(b"half a new fi").unwrap();
+            // A failure here: dropped without commit.
+        }
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "old");
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            1,
+            "the temporary file is removed"
+        );
+        write_atomic(&target, b"new").unwrap();
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn csv_fields_are_quoted_when_needed() {
+        assert_eq!(csv_field("a.r"), "a.r");
+        assert_eq!(csv_field("a,b"), "\"a,b\"");
+        assert_eq!(csv_field("say \"x\""), "\"say \"\"x\"\"\"");
+    }
+}

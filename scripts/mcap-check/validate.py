@@ -1,0 +1,32 @@
+"""Reads nbar MCAP recordings with the official Python reader, checking CRCs, and validates every
+JSON message against its channel's JSON Schema."""
+import json
+import sys
+
+import jsonschema
+from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
+
+for path in sys.argv[1:]:
+    with open(path, "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        summary = reader.get_summary()
+        validators = {
+            sid: jsonschema.Draft202012Validator(json.loads(s.data)) for sid, s in summary.schemas.items()
+        }
+        counts = {}
+        last = -1
+        for schema, channel, message in reader.iter_messages():
+            validators[schema.id].validate(json.loads(message.data))
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            assert message.log_time >= last, f"{path}: log times go backwards"
+            last = message.log_time
+        attachments = list(reader.iter_attachments())
+        metadata = list(reader.iter_metadata())
+    assert counts.get("/nbar/state", 0) > 0 and counts["/nbar/state"] == counts.get("/nbar/scene"), counts
+    assert len(attachments) == 1 and attachments[0].media_type == "application/json", attachments
+    json.loads(attachments[0].data)
+    assert any(m.name == "nbar" and m.metadata.get("version") for m in metadata), metadata
+    with open(path, "rb") as f:
+        records = sum(1 for _ in StreamReader(f, validate_crcs=True).records)
+    print(f"{path}: python mcap OK: {counts}, {len(attachments)} attachment, {records} records")
