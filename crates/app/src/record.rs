@@ -100,37 +100,88 @@ impl<W: Write> Recorder for CsvRecorder<W> {
     }
 }
 
-/// One step as a JSON object: `{"step", "t", "drivers": [{value, rate, accel}], "vectors": {name: {r,
-/// theta, v, omega, a, alpha}}, "joints": {name: {x, y, vx, vy, ax, ay}}}`. This is also the message of
-/// the MCAP state channel, described by [`state_schema`].
-pub fn state_json(system: &LoopSystem, step: usize, t: f64, input: &[DriverValue], state: &State) -> Value {
-    let drivers: Vec<Value> = input
-        .iter()
-        .map(|d| json!({"value": d.value, "rate": d.rate, "accel": d.accel}))
-        .collect();
-    let vectors: serde_json::Map<String, Value> = system
-        .vectors
-        .iter()
-        .zip(&state.vectors)
-        .map(|(v, s)| {
-            (
-                v.name.clone(),
-                json!({"r": s.r, "theta": s.theta, "v": s.v, "omega": s.omega, "a": s.a, "alpha": s.alpha}),
-            )
-        })
-        .collect();
-    let joints: serde_json::Map<String, Value> = system
-        .joints
-        .iter()
-        .zip(&state.joints)
-        .map(|(j, s)| {
-            (
-                j.name.clone(),
-                json!({"x": s.p.x, "y": s.p.y, "vx": s.v.x, "vy": s.v.y, "ax": s.a.x, "ay": s.a.y}),
-            )
-        })
-        .collect();
-    json!({"step": step, "t": t, "drivers": drivers, "vectors": vectors, "joints": joints})
+/// Appends x in the shortest form that reads back to the same double: plain for ordinary magnitudes,
+/// with an exponent for very small or very large ones (both valid JSON and CSV numbers).
+pub fn push_number(buf: &mut String, x: f64) {
+    use std::fmt::Write as _;
+    let a = x.abs();
+    // Writing to a String cannot fail.
+    let _ = if a == 0.0 || (1e-5..1e16).contains(&a) {
+        write!(buf, "{x}")
+    } else {
+        write!(buf, "{x:e}")
+    };
+}
+
+/// Appends a JSON string literal.
+fn push_str(buf: &mut String, s: &str) {
+    buf.push_str(&Value::from(s).to_string());
+}
+
+/// Appends `{"k0":x0,"k1":x1,…}`.
+fn push_fields(buf: &mut String, keys: &[&str], values: &[f64]) {
+    buf.push('{');
+    for (i, (k, v)) in keys.iter().zip(values).enumerate() {
+        if i > 0 {
+            buf.push(',');
+        }
+        buf.push('"');
+        buf.push_str(k);
+        buf.push_str("\":");
+        push_number(buf, *v);
+    }
+    buf.push('}');
+}
+
+/// Appends one step as a JSON object: `{"step", "t", "drivers": [{value, rate, accel}], "vectors":
+/// {name: {r, theta, v, omega, a, alpha}}, "joints": {name: {x, y, vx, vy, ax, ay}}}` — the message of
+/// the MCAP state channel, described by [`state_schema`]. Written directly, without building a tree,
+/// because long runs write millions of them.
+pub fn push_state_json(
+    buf: &mut String,
+    system: &LoopSystem,
+    step: usize,
+    t: f64,
+    input: &[DriverValue],
+    state: &State,
+) {
+    use std::fmt::Write as _;
+    let _ = write!(buf, "{{\"step\":{step},\"t\":");
+    push_number(buf, t);
+    buf.push_str(",\"drivers\":[");
+    for (i, d) in input.iter().enumerate() {
+        if i > 0 {
+            buf.push(',');
+        }
+        push_fields(buf, &["value", "rate", "accel"], &[d.value, d.rate, d.accel]);
+    }
+    buf.push_str("],\"vectors\":{");
+    for (i, (v, s)) in system.vectors.iter().zip(&state.vectors).enumerate() {
+        if i > 0 {
+            buf.push(',');
+        }
+        push_str(buf, &v.name);
+        buf.push(':');
+        push_fields(
+            buf,
+            &["r", "theta", "v", "omega", "a", "alpha"],
+            &[s.r, s.theta, s.v, s.omega, s.a, s.alpha],
+        );
+    }
+    buf.push_str("},\"joints\":{");
+    for (i, (j, s)) in system.joints.iter().zip(&state.joints).enumerate() {
+        if i > 0 {
+            buf.push(',');
+        }
+        push_str(buf, &j.name);
+        buf.push(':');
+        push_fields(
+            buf,
+            &["x", "y", "vx", "vy", "ax", "ay"],
+            &[s.p.x, s.p.y, s.v.x, s.v.y, s.a.x, s.a.y],
+        );
+    }
+    buf.push_str("}}");
 }
 
 fn object_of_numbers(fields: &[&str]) -> Value {
@@ -198,6 +249,7 @@ pub struct JsonRecorder<'s, W: Write> {
     out: W,
     system: &'s LoopSystem,
     first: bool,
+    buf: String,
 }
 
 impl<'s, W: Write> JsonRecorder<'s, W> {
@@ -216,6 +268,7 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
             out,
             system,
             first: true,
+            buf: String::new(),
         })
     }
 }
@@ -226,9 +279,10 @@ impl<W: Write> Recorder for JsonRecorder<'_, W> {
             self.out.write_all(b",")?;
         }
         self.first = false;
-        self.out.write_all(b"\n")?;
-        serde_json::to_writer(&mut self.out, &state_json(self.system, step, t, input, state))
-            .map_err(io::Error::other)
+        self.buf.clear();
+        self.buf.push('\n');
+        push_state_json(&mut self.buf, self.system, step, t, input, state);
+        self.out.write_all(self.buf.as_bytes())
     }
 
     fn finish(mut self: Box<Self>, events: &[Event]) -> io::Result<()> {
@@ -241,70 +295,73 @@ impl<W: Write> Recorder for JsonRecorder<'_, W> {
     }
 }
 
-fn vec3(x: f64, y: f64) -> Value {
-    json!({"x": x, "y": y, "z": 0.0})
-}
-
-fn colour([r, g, b]: [f64; 3], a: f64) -> Value {
-    json!({"r": r, "g": g, "b": b, "a": a})
-}
-
-fn time(ns: u64) -> Value {
-    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
-}
-
-/// A `foxglove.SceneUpdate` message drawing the mechanism in the x–y plane: each link as a line through
-/// its joints (closed for a plate), each joint as a sphere (ground joints grey).
-pub fn scene_update(system: &LoopSystem, bodies: &[Body], state: &State, log_time_ns: u64) -> Value {
+/// Appends a `foxglove.SceneUpdate` message drawing the mechanism in the x–y plane: each link as a
+/// line through its joints (closed for a plate), each joint as a sphere (ground joints grey).
+pub fn push_scene_update(
+    buf: &mut String,
+    system: &LoopSystem,
+    bodies: &[Body],
+    state: &State,
+    log_time_ns: u64,
+) {
+    use std::fmt::Write as _;
+    const IDENTITY: &str = r#""orientation":{"x":0,"y":0,"z":0,"w":1}"#;
     let size = system.size();
-    let pose = |x: f64, y: f64| json!({"position": vec3(x, y), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}});
-    let lines: Vec<Value> = bodies
-        .iter()
-        .filter(|b| b.angle.is_some() && b.joints.len() >= 2)
-        .map(|b| {
-            let points: Vec<Value> = b
-                .joints
-                .iter()
-                .map(|&j| vec3(state.joints[j].p.x, state.joints[j].p.y))
-                .collect();
-            json!({
-                "type": if b.joints.len() > 2 { 1 } else { 0 },
-                "pose": pose(0.0, 0.0),
-                "thickness": 0.01 * size,
-                "scale_invariant": false,
-                "points": points,
-                "color": colour([0.2, 0.4, 0.8], 1.0),
-                "colors": [],
-                "indices": []
-            })
-        })
-        .collect();
-    let spheres: Vec<Value> = system
-        .joints
-        .iter()
-        .zip(&state.joints)
-        .map(|(j, s)| {
-            let d = 0.03 * size;
-            json!({
-                "pose": pose(s.p.x, s.p.y),
-                "size": {"x": d, "y": d, "z": d},
-                "color": if j.ground { colour([0.45, 0.45, 0.45], 1.0) } else { colour([0.9, 0.5, 0.1], 1.0) }
-            })
-        })
-        .collect();
-    json!({
-        "deletions": [],
-        "entities": [{
-            "timestamp": time(log_time_ns),
-            "frame_id": "world",
-            "id": "mechanism",
-            "lifetime": {"sec": 0, "nsec": 0},
-            "frame_locked": false,
-            "metadata": [],
-            "arrows": [], "cubes": [], "spheres": spheres, "cylinders": [],
-            "lines": lines, "triangles": [], "texts": [], "models": []
-        }]
-    })
+    let point = |buf: &mut String, x: f64, y: f64| {
+        buf.push_str("{\"x\":");
+        push_number(buf, x);
+        buf.push_str(",\"y\":");
+        push_number(buf, y);
+        buf.push_str(",\"z\":0}");
+    };
+    let _ = write!(
+        buf,
+        r#"{{"deletions":[],"entities":[{{"timestamp":{{"sec":{},"nsec":{}}},"frame_id":"world","id":"mechanism","lifetime":{{"sec":0,"nsec":0}},"frame_locked":false,"metadata":[],"arrows":[],"cubes":[],"cylinders":[],"triangles":[],"texts":[],"models":[],"spheres":["#,
+        log_time_ns / 1_000_000_000,
+        log_time_ns % 1_000_000_000
+    );
+    let d = 0.03 * size;
+    for (i, (j, s)) in system.joints.iter().zip(&state.joints).enumerate() {
+        if i > 0 {
+            buf.push(',');
+        }
+        buf.push_str("{\"pose\":{\"position\":");
+        point(buf, s.p.x, s.p.y);
+        let _ = write!(buf, ",{IDENTITY}}},\"size\":{{\"x\":");
+        push_number(buf, d);
+        buf.push_str(",\"y\":");
+        push_number(buf, d);
+        buf.push_str(",\"z\":");
+        push_number(buf, d);
+        buf.push_str(if j.ground {
+            r#"},"color":{"r":0.45,"g":0.45,"b":0.45,"a":1}}"#
+        } else {
+            r#"},"color":{"r":0.9,"g":0.5,"b":0.1,"a":1}}"#
+        });
+    }
+    buf.push_str("],\"lines\":[");
+    let mut first = true;
+    for b in bodies.iter().filter(|b| b.angle.is_some() && b.joints.len() >= 2) {
+        if !first {
+            buf.push(',');
+        }
+        first = false;
+        let _ = write!(
+            buf,
+            r#"{{"type":{},"pose":{{"position":{{"x":0,"y":0,"z":0}},{IDENTITY}}},"thickness":"#,
+            if b.joints.len() > 2 { 1 } else { 0 }
+        );
+        push_number(buf, 0.01 * size);
+        buf.push_str(r#","scale_invariant":false,"color":{"r":0.2,"g":0.4,"b":0.8,"a":1},"colors":[],"indices":[],"points":["#);
+        for (i, &j) in b.joints.iter().enumerate() {
+            if i > 0 {
+                buf.push(',');
+            }
+            point(buf, state.joints[j].p.x, state.joints[j].p.y);
+        }
+        buf.push_str("]}");
+    }
+    buf.push_str("]}]}");
 }
 
 /// A JSON Schema for the `foxglove.SceneUpdate` messages nbar writes (the parts of the published
@@ -376,6 +433,7 @@ pub struct McapRecorder<'m, W: Write + Seek> {
     state_channel: u16,
     scene_channel: u16,
     sweep: bool,
+    buf: String,
 }
 
 fn mcap_error(e: mcap::McapError) -> io::Error {
@@ -441,6 +499,7 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
             state_channel,
             scene_channel,
             sweep,
+            buf: String::new(),
         })
     }
 }
@@ -454,7 +513,8 @@ impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
         };
         let system = &self.mechanism.system;
         let sequence = step as u32;
-        let state_msg = state_json(system, step, t, input, state).to_string();
+        self.buf.clear();
+        push_state_json(&mut self.buf, system, step, t, input, state);
         self.writer
             .write_to_known_channel(
                 &mcap::records::MessageHeader {
@@ -463,10 +523,11 @@ impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
                     log_time: ns,
                     publish_time: ns,
                 },
-                state_msg.as_bytes(),
+                self.buf.as_bytes(),
             )
             .map_err(mcap_error)?;
-        let scene = scene_update(system, &self.bodies, state, ns).to_string();
+        self.buf.clear();
+        push_scene_update(&mut self.buf, system, &self.bodies, state, ns);
         self.writer
             .write_to_known_channel(
                 &mcap::records::MessageHeader {
@@ -475,7 +536,7 @@ impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
                     log_time: ns,
                     publish_time: ns,
                 },
-                scene.as_bytes(),
+                self.buf.as_bytes(),
             )
             .map_err(mcap_error)
     }
@@ -602,6 +663,32 @@ mod tests {
         write_atomic(&target, b"new").unwrap();
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn numbers_read_back_exactly() {
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5,
+            1e-20,
+            6.02e23,
+            1.0 / 3.0,
+            f64::MIN_POSITIVE,
+            1e15,
+            1e16,
+            123456.789e-10,
+        ] {
+            let mut s = String::new();
+            push_number(&mut s, x);
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{x} → {s}");
+            assert_eq!(
+                serde_json::from_str::<f64>(&s).unwrap().to_bits(),
+                x.to_bits(),
+                "{x} → {s}"
+            );
+        }
     }
 
     #[test]

@@ -45,7 +45,9 @@ pub use plan::{
     Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, SolvePlan, State, Step,
     Unknown, VectorState,
 };
-pub use simulate::{Event, LIMIT_TOLERANCE, OnLimit, Schedule, Simulation, SimulationOptions};
+pub use simulate::{
+    Event, LIMIT_TOLERANCE, OnLimit, Schedule, Simulation, SimulationOptions, TracePoint, trace,
+};
 pub use system::{
     Angle, Driver, DriverTarget, Joint, JointPlacement, Length, Loop, LoopSystem, Role, Term, Var, VarKind,
     Vector,

@@ -321,3 +321,33 @@ fn grashof_classes_and_transmission_angle() {
         "the second loop has five vectors in nbar's loops"
     );
 }
+
+#[test]
+fn coupler_curve_of_the_four_bar_is_closed_and_matches_the_joint_paths() {
+    use nbar_solver::{TracePoint, trace};
+    let m = Mechanism::default_four_bar();
+    let coupler = m.system.body("L3").unwrap();
+    let n = 360;
+    let options = SimulationOptions {
+        schedule: Schedule::Time {
+            dt: std::f64::consts::TAU / n as f64,
+            steps: n,
+        },
+        ..Default::default()
+    };
+    let b = m.system.joint_index("B").unwrap();
+    let points = [
+        TracePoint::Joint(b),
+        TracePoint::OnBody(coupler.clone(), DVec2::new(3.0, 2.0)),
+    ];
+    let (paths, events) = trace(&m, options, &points).unwrap();
+    assert!(events.is_empty());
+    assert_eq!(paths[0].len(), n + 1);
+    // A crank-rocker returns to its start after a full crank turn: the coupler curve closes.
+    assert!((paths[1][0] - paths[1][n]).length() < 1e-12);
+    assert!((paths[0][0] - paths[0][n]).length() < 1e-12);
+    // The point on B's path is B itself, and the coupler point keeps its distance √20 from B.
+    for (pb, pc) in paths[0].iter().zip(&paths[1]) {
+        assert!(((*pb - *pc).length() - 20f64.sqrt()).abs() < 1e-12);
+    }
+}
