@@ -215,6 +215,12 @@ impl<'m> Simulation<'m> {
         }
     }
 
+    /// The drivers' values the schedule gives at step k, on the current segment (every step of a run
+    /// that has not reversed): evaluated from the driver law at t = k·dt, never accumulated.
+    pub fn drivers_at_step(&self, k: usize) -> Vec<DriverValue> {
+        self.input_for(k)
+    }
+
     fn time_of(&self, k: usize) -> f64 {
         match self.options.schedule {
             Schedule::Time { dt, .. } => k as f64 * dt,

@@ -49,6 +49,17 @@ fn time_steps_follow_the_driver_law_exactly() {
     assert_closes(&m, sim.state(), 1e-12);
     check_rates_by_finite_differences(&m, t, sim.state(), 1e-6);
     assert!(sim.events().is_empty(), "{:?}", sim.events());
+    // After 10⁷ steps the law still holds to 1e-12 relative: the value is evaluated, not accumulated.
+    let k = 10_000_000usize;
+    let t = k as f64 * dt;
+    let expected = t + 0.005 * t * t;
+    let d = &sim.drivers_at_step(k)[0];
+    assert!(
+        (d.value - expected).abs() <= 1e-12 * expected,
+        "{} vs {expected}",
+        d.value
+    );
+    assert!((d.rate - (1.0 + 0.01 * t)).abs() <= 1e-12 * d.rate);
 }
 
 #[test]
