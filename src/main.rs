@@ -244,11 +244,20 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
                 Unknown::Length(l) => sys.lengths[l].name.as_str(),
             })
             .collect();
+        let which = if step.block_loops.is_empty() {
+            format!("loop {}", sys.loops[step.loop_index].name)
+        } else {
+            let names: Vec<&str> = step
+                .block_loops
+                .iter()
+                .map(|&l| sys.loops[l].name.as_str())
+                .collect();
+            format!("loops {} together", names.join(", "))
+        };
         writeln!(
             out,
-            "  {}. loop {}: position {}, velocity {}, acceleration {}; unknowns {}{}",
+            "  {}. {which}: position {}, velocity {}, acceleration {}; unknowns {}{}",
             k + 1,
-            sys.loops[step.loop_index].name,
             step.case.position_name(),
             step.case.velocity_name(),
             step.case.acceleration_name(),

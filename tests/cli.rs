@@ -79,17 +79,14 @@ fn check_prints_the_default_four_bar_plan_and_values() {
 
 #[test]
 fn check_of_an_unsolvable_mechanism_fails_with_the_reason() {
-    let o = nbar(&["check", "tests/data/stephenson3.json"]);
+    let o = nbar(&["check", "tests/data/unsolvable.json"]);
     let (_, err) = text(&o);
     assert_eq!(o.status.code(), Some(1));
     assert!(
-        err.contains("stephenson3.json: configuration cannot be solved loop by loop"),
+        err.contains("unsolvable.json: configuration cannot be solved"),
         "{err}"
     );
-    assert!(
-        err.contains("has 4 unknowns") && err.contains("has 3 unknowns"),
-        "{err}"
-    );
+    assert!(err.contains("loop 3 has 3 unknowns: θ(b), θ(c), θ(d)"), "{err}");
 }
 
 #[test]

@@ -316,10 +316,7 @@ fn bad_flags_and_files() {
             ],
             "only one output",
         ),
-        (
-            vec!["simulate", "tests/data/stephenson3.json"],
-            "cannot be solved loop by loop",
-        ),
+        (vec!["simulate", "tests/data/unsolvable.json"], "cannot be solved"),
         (vec!["simulate", "no/such.json"], "cannot read no/such.json"),
     ] {
         let o = nbar(&args);

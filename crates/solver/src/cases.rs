@@ -32,6 +32,9 @@ pub enum PositionCase {
     OneLength,
     /// No unknown left: the loop only checks closure.
     Closure,
+    /// Several loops that close only together, solved simultaneously (Newton–Raphson for positions, a
+    /// linear system for velocities and accelerations).
+    Block,
 }
 
 impl PositionCase {
@@ -56,6 +59,7 @@ impl PositionCase {
             PositionCase::OneAngle => "one unknown (θ_p)",
             PositionCase::OneLength => "one unknown (r_p)",
             PositionCase::Closure => "closure check",
+            PositionCase::Block => "block of loops (Newton–Raphson)",
         }
     }
 
@@ -69,6 +73,7 @@ impl PositionCase {
             PositionCase::OneAngle => "one unknown (ω_p)",
             PositionCase::OneLength => "one unknown (v_p)",
             PositionCase::Closure => "closure check",
+            PositionCase::Block => "block of loops (linear system)",
         }
     }
 
@@ -82,6 +87,7 @@ impl PositionCase {
             PositionCase::OneAngle => "one unknown (α_p)",
             PositionCase::OneLength => "one unknown (a_p)",
             PositionCase::Closure => "closure check",
+            PositionCase::Block => "block of loops (linear system)",
         }
     }
 }

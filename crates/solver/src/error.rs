@@ -178,8 +178,13 @@ pub enum PlanError {
         /// Drivers given.
         drivers: usize,
     },
-    /// Occurs when no remaining loop has at most two unknowns (the paper's "configuration cannot be solved").
-    #[error("configuration cannot be solved loop by loop: {}", describe_stuck(.0))]
+    /// Occurs when no remaining loop has at most two unknowns and no set of remaining loops has exactly
+    /// two unknowns per loop (the paper's "configuration cannot be solved"): with the mobility matching
+    /// the drivers, one part of the mechanism is under-constrained and another over-constrained.
+    #[error(
+        "configuration cannot be solved: no loop has at most two unknowns and no set of loops has exactly two per loop, so this part is under-constrained (it needs another driver, or another part has a redundant link): {}",
+        describe_stuck(.0)
+    )]
     NotSequential(Vec<StuckLoop>),
     /// Occurs when the system has more assembly branches than the solver enumerates.
     #[error("too many two-root loops ({0}) to enumerate configurations")]
@@ -236,6 +241,18 @@ pub enum SolveError {
         /// The loop.
         loop_name: String,
         /// The closure residual.
+        residual: f64,
+    },
+    /// Occurs when the simultaneous solve of a block of loops does not converge within its iterations.
+    #[error(
+        "loops {loop_names} did not close together: Newton–Raphson stopped after {iterations} iterations with residual {residual:.3e}"
+    )]
+    NoConvergence {
+        /// The block's loops.
+        loop_names: String,
+        /// Iterations made.
+        iterations: usize,
+        /// The residual |F| reached.
         residual: f64,
     },
     /// Occurs when an input or result is NaN or infinite.

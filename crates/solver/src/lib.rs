@@ -17,6 +17,7 @@
 //! assert!(p < 1e-12 && v < 1e-12 && a < 1e-12);
 //! ```
 
+mod block;
 pub mod cases;
 mod complex;
 pub mod contour;
@@ -33,6 +34,7 @@ mod plan;
 mod simulate;
 mod system;
 
+pub use block::{BLOCK_TOLERANCE, MAX_BLOCK_LOOPS, MAX_ITERATIONS};
 pub use error::{Error, ModelError, PlanError, SolveError, StuckLoop};
 pub use file::MechanismFile;
 pub use fourbar::{FourBar, Grashof, grashof};

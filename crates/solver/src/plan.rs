@@ -19,6 +19,7 @@ use std::fmt;
 
 use glam::DVec2;
 
+use crate::block::{Block, find_block};
 use crate::cases::{self, CaseFailure, PositionCase, Root};
 use crate::complex::{angle_between, cross, i_times, mul, unit};
 use crate::error::{PlanError, SolveError, StuckLoop};
@@ -53,7 +54,7 @@ struct PlanTerm {
 /// branches: r = scale · L[lslot] and θ = A[aslot] + offset, where slot 0 of both variable arrays is
 /// a constant (length 1, angle 0, rates 0) that fixed lengths and angles point to.
 #[derive(Debug, Clone, Copy)]
-struct Source {
+pub(crate) struct Source {
     lslot: usize,
     scale: f64,
     aslot: usize,
@@ -90,6 +91,9 @@ pub struct Step {
     pub unknowns: Vec<Unknown>,
     /// Its slot in a [`Configuration`], for a step with two roots.
     pub branch: Option<usize>,
+    /// For a block of loops solved together: their indices (else empty).
+    pub block_loops: Vec<usize>,
+    block: Option<usize>,
     angles: [usize; 2],
     lengths: [usize; 2],
     n_angles: u8,
@@ -180,9 +184,32 @@ pub struct State {
     pub configuration: Configuration,
     angles: Vec<VarState>,
     lengths: Vec<VarState>,
+    /// Working memory of the block solves, allocated once with the state.
+    pub(crate) scratch: Vec<f64>,
 }
 
 impl State {
+    pub(crate) fn set_angle(&mut self, var: usize, value: f64, unit: DVec2) {
+        let v = &mut self.angles[var + 1];
+        v.value = value;
+        v.unit = unit;
+    }
+    pub(crate) fn set_length(&mut self, var: usize, value: f64) {
+        self.lengths[var + 1].value = value;
+    }
+    pub(crate) fn set_angle_rate(&mut self, var: usize, x: f64) {
+        self.angles[var + 1].rate = x;
+    }
+    pub(crate) fn set_angle_accel(&mut self, var: usize, x: f64) {
+        self.angles[var + 1].accel = x;
+    }
+    pub(crate) fn set_length_rate(&mut self, var: usize, x: f64) {
+        self.lengths[var + 1].rate = x;
+    }
+    pub(crate) fn set_length_accel(&mut self, var: usize, x: f64) {
+        self.lengths[var + 1].accel = x;
+    }
+
     /// The angle variable's value, rate and acceleration.
     pub fn angle_var(&self, var: usize) -> (f64, f64, f64) {
         let s = self.angles[var + 1];
@@ -222,6 +249,7 @@ pub struct SolvePlan {
     loop_names: Vec<String>,
     size: f64,
     branches: usize,
+    blocks: Vec<Block>,
 }
 
 /// Relative tolerance of a closure check on a loop with fewer than two unknowns.
@@ -273,6 +301,7 @@ impl SolvePlan {
         let mut terms = Vec::new();
         let mut last: Vec<Unknown> = Vec::new();
         let mut branches = 0;
+        let mut blocks: Vec<Block> = Vec::new();
         while !remaining.is_empty() {
             let counts: Vec<(usize, Vec<Unknown>)> = remaining
                 .iter()
@@ -296,6 +325,37 @@ impl SolvePlan {
                     .or_else(|| with_n.first())
                     .map(|x| (*x).clone())
             });
+            if pick.is_none() {
+                if let Some((loops, unknowns)) = find_block(system, &remaining, &known_angle, &known_length) {
+                    for u in &unknowns {
+                        match *u {
+                            Unknown::Angle(a) => known_angle[a] = true,
+                            Unknown::Length(a) => known_length[a] = true,
+                        }
+                    }
+                    remaining.retain(|x| !loops.contains(x));
+                    last = unknowns.clone();
+                    blocks.push(Block::new(system, loops.clone(), unknowns.clone()));
+                    steps.push(Step {
+                        loop_index: loops[0],
+                        case: PositionCase::Block,
+                        unknowns,
+                        branch: None,
+                        block_loops: loops,
+                        block: Some(blocks.len() - 1),
+                        angles: [usize::MAX; 2],
+                        lengths: [usize::MAX; 2],
+                        n_angles: 0,
+                        n_lengths: 0,
+                        nonnegative: false,
+                        terms: (0, 0),
+                        k_const: DVec2::ZERO,
+                        a_const: None,
+                        prepared4: None,
+                    });
+                    continue;
+                }
+            }
             let Some((l, unknowns)) = pick else {
                 return Err(PlanError::NotSequential(
                     counts
@@ -412,6 +472,8 @@ impl SolvePlan {
                 case,
                 unknowns,
                 branch,
+                block_loops: Vec::new(),
+                block: None,
                 angles,
                 lengths,
                 n_angles: na,
@@ -468,6 +530,7 @@ impl SolvePlan {
             loop_names: system.loops.iter().map(|l| l.name.clone()).collect(),
             size: system.size(),
             branches,
+            blocks,
         })
     }
 
@@ -512,19 +575,25 @@ impl SolvePlan {
             configuration: Configuration(vec![0; self.branches]),
             angles,
             lengths,
+            scratch: vec![0.0; self.blocks.iter().map(|b| b.scratch_len()).max().unwrap_or(0)],
         };
         self.write_outputs(&mut state, true);
         state
     }
 
     #[inline]
-    fn r_of(&self, s: &Source, state: &State) -> (f64, f64, f64) {
+    pub(crate) fn source(&self, vector: usize) -> &Source {
+        &self.sources[vector]
+    }
+
+    #[inline]
+    pub(crate) fn r_of(&self, s: &Source, state: &State) -> (f64, f64, f64) {
         let v = state.lengths[s.lslot];
         (s.scale * v.value, s.scale * v.rate, s.scale * v.accel)
     }
 
     #[inline]
-    fn theta_of(&self, s: &Source, state: &State) -> (DVec2, f64, f64) {
+    pub(crate) fn theta_of(&self, s: &Source, state: &State) -> (DVec2, f64, f64) {
         let v = state.angles[s.aslot];
         (mul(v.unit, s.unit), v.rate, v.accel)
     }
@@ -595,6 +664,10 @@ impl SolvePlan {
             }
         }
         for step in &self.steps {
+            if let Some(b) = step.block {
+                self.block_step(&self.blocks[b], state, rates)?;
+                continue;
+            }
             self.position_step(step, branching, state)?;
             if rates {
                 self.rate_steps(step, state)?;
@@ -683,7 +756,8 @@ impl SolvePlan {
                 };
                 [r, r]
             }
-            PositionCase::Closure => {
+            // Blocks are solved by `block_step`; a plain loop never has this case.
+            PositionCase::Closure | PositionCase::Block => {
                 self.check_closure(step, k.length(), self.position_tolerance(step, state))?;
                 return Ok(());
             }

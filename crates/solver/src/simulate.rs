@@ -269,7 +269,8 @@ impl<'m> Simulation<'m> {
             Err(
                 e @ (SolveError::CannotClose { .. }
                 | SolveError::Singular { .. }
-                | SolveError::Degenerate { .. }),
+                | SolveError::Degenerate { .. }
+                | SolveError::NoConvergence { .. }),
             ) => self.at_limit(next, e),
             Err(e) => Err(e),
         }

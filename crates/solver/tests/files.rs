@@ -8,7 +8,7 @@ use common::{assert_closes, example};
 use nbar_solver::cases::PositionCase;
 use nbar_solver::{LoopFile, Mechanism, MechanismFile, Sketch, State};
 
-const SKETCHES: [&str; 7] = [
+const SKETCHES: [&str; 10] = [
     "fourbar-crank-rocker.json",
     "slider-crank.json",
     "quick-return.json",
@@ -16,6 +16,9 @@ const SKETCHES: [&str; 7] = [
     "jansen.json",
     "elliptical-trammel.json",
     "crank-cylinder.json",
+    "triple-rocker.json",
+    "stephenson3-sixbar.json",
+    "triad-tenbar.json",
 ];
 
 #[test]
@@ -116,7 +119,7 @@ fn sketch_to_loop_form_and_back_keeps_the_meaning() {
         let mut a = m.initial_state().unwrap();
         let mut b = again.initial_state().unwrap();
         for k in 0..20 {
-            let t = k as f64 * 0.08;
+            let t = k as f64 * 0.05; // 0.95 s: within the triple-rocker's ±68° swing
             m.plan
                 .solve(&m.input_at(t), nbar_solver::Branching::Nearest, &mut a)
                 .unwrap();

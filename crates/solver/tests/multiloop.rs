@@ -144,9 +144,9 @@ fn jansen_lists_all_eight_assemblies_and_each_closes() {
 }
 
 #[test]
-fn stephenson_iii_driven_from_its_five_link_loop_is_reported_unsolvable() {
+fn an_under_and_over_constrained_mechanism_is_reported_unsolvable() {
     let text = std::fs::read_to_string(format!(
-        "{}/../../tests/data/stephenson3.json",
+        "{}/../../tests/data/unsolvable.json",
         env!("CARGO_MANIFEST_DIR")
     ))
     .unwrap();
@@ -154,15 +154,10 @@ fn stephenson_iii_driven_from_its_five_link_loop_is_reported_unsolvable() {
     let Error::Plan(PlanError::NotSequential(stuck)) = &err else {
         panic!("expected NotSequential, got {err}");
     };
-    let mut counts: Vec<usize> = stuck.iter().map(|l| l.unknowns.len()).collect();
-    counts.sort();
-    assert_eq!(counts, [3, 4]);
+    assert_eq!(stuck.len(), 1);
     let msg = err.to_string();
-    assert!(
-        msg.contains("has 4 unknowns: θ(T1), θ(b1), θ(T2), θ(b2)"),
-        "{msg}"
-    );
-    assert!(msg.contains("has 3 unknowns"), "{msg}");
+    assert!(msg.contains("under-constrained"), "{msg}");
+    assert!(msg.contains("has 3 unknowns: θ(b), θ(c), θ(d)"), "{msg}");
 }
 
 #[test]

@@ -1,0 +1,365 @@
+//! Blocks of loops that close only together (non-dyadic mechanisms: triads and other class-III or
+//! higher Assur groups), solved simultaneously.
+//!
+//! A block of m loops has exactly 2m unknown scalars u (angles φ and lengths ρ). Its equations are the
+//! real and imaginary parts of every loop, F(u) = [Σ sₖ rₖ e^{iθₖ}]_loops = 0, and its Jacobian is exact:
+//! ∂/∂φ_g = Σ_{θₖ = φ_g + cₖ} i sₖ rₖ e^{iθₖ}, ∂/∂ρ_l = Σ_{rₖ = ρ_l} sₖ e^{iθₖ}. Positions come from
+//! damped Newton–Raphson, J Δ = −F with the step halved until |F| decreases, seeded from the state's
+//! current values (the previous step, or the sketch). Velocities and accelerations are linear in the
+//! unknown rates with the same Jacobian: J u̇ = −R_v and J ü = −R_a, where R_v and R_a are the velocity
+//! and acceleration loop sums with the unknowns' rates (or accelerations) left out.
+
+use glam::DVec2;
+
+use crate::complex::{i_times, mul, unit};
+use crate::error::SolveError;
+use crate::plan::{SolvePlan, State, Unknown};
+use crate::system::{Angle, Length, LoopSystem};
+
+/// Iterations of Newton–Raphson before giving up.
+pub const MAX_ITERATIONS: usize = 60;
+/// Convergence: |F| ≤ this × the mechanism's size.
+pub const BLOCK_TOLERANCE: f64 = 1e-13;
+/// The most loops a block may have (the search over loop subsets stops there).
+pub const MAX_BLOCK_LOOPS: usize = 8;
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BlockTerm {
+    row: usize,
+    sign: f64,
+    vector: usize,
+    angle_col: Option<usize>,
+    length_col: Option<usize>,
+}
+
+/// One block: its loops, its unknowns (the columns) and its terms.
+#[derive(Debug, Clone)]
+pub(crate) struct Block {
+    pub(crate) names: String,
+    pub(crate) unknowns: Vec<Unknown>,
+    terms: Vec<BlockTerm>,
+}
+
+impl Block {
+    pub(crate) fn new(system: &LoopSystem, loops: Vec<usize>, unknowns: Vec<Unknown>) -> Block {
+        let mut terms = Vec::new();
+        for (row, &l) in loops.iter().enumerate() {
+            for t in &system.loops[l].terms {
+                let v = &system.vectors[t.vector];
+                let angle_col = match v.theta {
+                    Angle::Var { var, .. } => unknowns.iter().position(|u| *u == Unknown::Angle(var)),
+                    Angle::Fixed(_) => None,
+                };
+                let length_col = match v.r {
+                    Length::Var(var) => unknowns.iter().position(|u| *u == Unknown::Length(var)),
+                    Length::Fixed(_) => None,
+                };
+                terms.push(BlockTerm {
+                    row,
+                    sign: t.sign,
+                    vector: t.vector,
+                    angle_col,
+                    length_col,
+                });
+            }
+        }
+        Block {
+            names: loops
+                .iter()
+                .map(|&l| system.loops[l].name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            unknowns,
+            terms,
+        }
+    }
+
+    /// Scratch doubles a solve of this block needs.
+    pub(crate) fn scratch_len(&self) -> usize {
+        let n = self.unknowns.len();
+        n * n + 4 * n
+    }
+}
+
+/// The unknowns of loop set `loops` not yet known, in order of first appearance.
+pub(crate) fn unknowns_of_loops(
+    system: &LoopSystem,
+    loops: &[usize],
+    known_angle: &[bool],
+    known_length: &[bool],
+) -> Vec<Unknown> {
+    let mut u = Vec::new();
+    for &l in loops {
+        for t in &system.loops[l].terms {
+            let v = &system.vectors[t.vector];
+            if let Angle::Var { var, .. } = v.theta {
+                if !known_angle[var] && !u.contains(&Unknown::Angle(var)) {
+                    u.push(Unknown::Angle(var));
+                }
+            }
+            if let Length::Var(var) = v.r {
+                if !known_length[var] && !u.contains(&Unknown::Length(var)) {
+                    u.push(Unknown::Length(var));
+                }
+            }
+        }
+    }
+    u
+}
+
+/// The smallest set of the remaining loops (2 to [`MAX_BLOCK_LOOPS`]) whose unknowns number exactly
+/// twice its loops, searched in order of size and then of loop index.
+pub(crate) fn find_block(
+    system: &LoopSystem,
+    remaining: &[usize],
+    known_angle: &[bool],
+    known_length: &[bool],
+) -> Option<(Vec<usize>, Vec<Unknown>)> {
+    let n = remaining.len();
+    let mut budget: usize = 200_000;
+    for k in 2..=n.min(MAX_BLOCK_LOOPS) {
+        // Combinations of k indices into `remaining`, in lexicographic order.
+        let mut idx: Vec<usize> = (0..k).collect();
+        loop {
+            budget = budget.checked_sub(1)?;
+            let loops: Vec<usize> = idx.iter().map(|&i| remaining[i]).collect();
+            let u = unknowns_of_loops(system, &loops, known_angle, known_length);
+            if u.len() == 2 * k {
+                return Some((loops, u));
+            }
+            // Next combination.
+            let mut i = k;
+            while i > 0 && idx[i - 1] == n - k + i - 1 {
+                i -= 1;
+            }
+            if i == 0 {
+                break;
+            }
+            idx[i - 1] += 1;
+            for j in i..k {
+                idx[j] = idx[j - 1] + 1;
+            }
+        }
+    }
+    None
+}
+
+/// LU factorisation with partial pivoting of the n×n row-major `a`, in place; false if singular
+/// (a pivot below 1e-12 × the largest entry).
+fn lu_factor(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
+    let scale = a[..n * n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return false;
+    }
+    for k in 0..n {
+        let (mut p, mut best) = (k, a[k * n + k].abs());
+        for i in k + 1..n {
+            if a[i * n + k].abs() > best {
+                (p, best) = (i, a[i * n + k].abs());
+            }
+        }
+        if !(best > 1e-12 * scale) {
+            return false;
+        }
+        piv[k] = p;
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+        }
+        for i in k + 1..n {
+            let f = a[i * n + k] / a[k * n + k];
+            a[i * n + k] = f;
+            for j in k + 1..n {
+                a[i * n + j] -= f * a[k * n + j];
+            }
+        }
+    }
+    true
+}
+
+/// Solves with the factors of [`lu_factor`]; `b` becomes x.
+fn lu_solve(n: usize, a: &[f64], piv: &[usize], b: &mut [f64]) {
+    for k in 0..n {
+        b.swap(k, piv[k]);
+        for i in k + 1..n {
+            b[i] -= a[i * n + k] * b[k];
+        }
+    }
+    for k in (0..n).rev() {
+        let mut s = b[k];
+        for j in k + 1..n {
+            s -= a[k * n + j] * b[j];
+        }
+        b[k] = s / a[k * n + k];
+    }
+}
+
+impl SolvePlan {
+    /// F and, if `jac`, J at the state's current values (row-major, 2m × 2m).
+    fn block_eval(&self, block: &Block, state: &State, f: &mut [f64], jac: Option<&mut [f64]>) {
+        let n = block.unknowns.len();
+        f[..n].fill(0.0);
+        let mut jac = jac;
+        if let Some(j) = jac.as_deref_mut() {
+            j[..n * n].fill(0.0);
+        }
+        for t in &block.terms {
+            let s = self.source(t.vector);
+            let (r, _, _) = self.r_of(s, state);
+            let (u, _, _) = self.theta_of(s, state);
+            let su = t.sign * u;
+            let z = su * r;
+            f[2 * t.row] += z.x;
+            f[2 * t.row + 1] += z.y;
+            if let Some(j) = jac.as_deref_mut() {
+                if let Some(c) = t.angle_col {
+                    let d = i_times(z);
+                    j[2 * t.row * n + c] += d.x;
+                    j[(2 * t.row + 1) * n + c] += d.y;
+                }
+                if let Some(c) = t.length_col {
+                    j[2 * t.row * n + c] += su.x;
+                    j[(2 * t.row + 1) * n + c] += su.y;
+                }
+            }
+        }
+    }
+
+    fn block_get(&self, block: &Block, state: &State, u: &mut [f64]) {
+        for (k, x) in block.unknowns.iter().enumerate() {
+            u[k] = match *x {
+                Unknown::Angle(a) => state.angle_var(a).0,
+                Unknown::Length(l) => state.length_var(l).0,
+            };
+        }
+    }
+
+    fn block_set(&self, block: &Block, state: &mut State, u: &[f64]) {
+        for (k, x) in block.unknowns.iter().enumerate() {
+            match *x {
+                Unknown::Angle(a) => state.set_angle(a, u[k], unit(u[k])),
+                Unknown::Length(l) => state.set_length(l, u[k]),
+            }
+        }
+    }
+
+    /// Solves a block's positions by damped Newton–Raphson from the state's current values, then (with
+    /// `rates`) its velocities and accelerations.
+    pub(crate) fn block_step(&self, block: &Block, state: &mut State, rates: bool) -> Result<(), SolveError> {
+        let n = block.unknowns.len();
+        let mut scratch = std::mem::take(&mut state.scratch);
+        if scratch.len() < block.scratch_len() {
+            scratch.resize(block.scratch_len(), 0.0);
+        }
+        let result = self.block_solve(block, state, &mut scratch, n, rates);
+        state.scratch = scratch;
+        result
+    }
+
+    fn block_solve(
+        &self,
+        block: &Block,
+        state: &mut State,
+        scratch: &mut [f64],
+        n: usize,
+        rates: bool,
+    ) -> Result<(), SolveError> {
+        let (jac, rest) = scratch.split_at_mut(n * n);
+        let (f, rest) = rest.split_at_mut(n);
+        let (delta, rest) = rest.split_at_mut(n);
+        let (u0, rest) = rest.split_at_mut(n);
+        let u1 = &mut rest[..n];
+        let mut piv = [0usize; 2 * MAX_BLOCK_LOOPS];
+        let tol = BLOCK_TOLERANCE * self.size();
+        let norm = |f: &[f64]| f.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let singular = || SolveError::Singular {
+            loop_name: block.names.clone(),
+        };
+        self.block_eval(block, state, f, Some(jac));
+        let mut residual = norm(f);
+        let mut iterations = 0;
+        while residual > tol {
+            if iterations == MAX_ITERATIONS || !residual.is_finite() {
+                return Err(SolveError::NoConvergence {
+                    loop_names: block.names.clone(),
+                    iterations,
+                    residual,
+                });
+            }
+            iterations += 1;
+            if !lu_factor(n, jac, &mut piv) {
+                return Err(singular());
+            }
+            for k in 0..n {
+                delta[k] = -f[k];
+            }
+            lu_solve(n, jac, &piv, delta);
+            self.block_get(block, state, u0);
+            let step_size = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+            // Backtracking: halve the step until |F| decreases.
+            let mut lambda = 1.0;
+            loop {
+                for k in 0..n {
+                    u1[k] = u0[k] + lambda * delta[k];
+                }
+                self.block_set(block, state, u1);
+                self.block_eval(block, state, f, None);
+                let r = norm(f);
+                if r < residual || lambda < 1e-6 {
+                    residual = r;
+                    break;
+                }
+                lambda *= 0.5;
+            }
+            // At the limit of double precision a step no longer changes u: accept a residual that is
+            // already at rounding level.
+            let scale = u0.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            if step_size <= 8.0 * f64::EPSILON * scale && residual <= 100.0 * tol {
+                break;
+            }
+            self.block_eval(block, state, f, Some(jac));
+        }
+        if !rates {
+            return Ok(());
+        }
+        // Velocities and accelerations: J u̇ = −R_v, J ü = −R_a at the converged pose.
+        self.block_eval(block, state, f, Some(jac));
+        if !lu_factor(n, jac, &mut piv) {
+            return Err(singular());
+        }
+        for pass in 0..2 {
+            delta[..n].fill(0.0);
+            for t in &block.terms {
+                let s = self.source(t.vector);
+                let (r, rdot, rddot) = self.r_of(s, state);
+                let (u, omega, alpha) = self.theta_of(s, state);
+                let su = t.sign * u;
+                let z = if pass == 0 {
+                    let rd = if t.length_col.is_some() { 0.0 } else { rdot };
+                    let w = if t.angle_col.is_some() { 0.0 } else { omega };
+                    mul(su, DVec2::new(rd, r * w))
+                } else {
+                    let rdd = if t.length_col.is_some() { 0.0 } else { rddot };
+                    let al = if t.angle_col.is_some() { 0.0 } else { alpha };
+                    mul(
+                        su,
+                        DVec2::new(rdd - r * omega * omega, 2.0 * rdot * omega + r * al),
+                    )
+                };
+                delta[2 * t.row] -= z.x;
+                delta[2 * t.row + 1] -= z.y;
+            }
+            lu_solve(n, jac, &piv, delta);
+            for (k, x) in block.unknowns.iter().enumerate() {
+                match (*x, pass) {
+                    (Unknown::Angle(a), 0) => state.set_angle_rate(a, delta[k]),
+                    (Unknown::Angle(a), _) => state.set_angle_accel(a, delta[k]),
+                    (Unknown::Length(l), 0) => state.set_length_rate(l, delta[k]),
+                    (Unknown::Length(l), _) => state.set_length_accel(l, delta[k]),
+                }
+            }
+        }
+        Ok(())
+    }
+}
