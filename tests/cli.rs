@@ -78,6 +78,21 @@ fn check_prints_the_default_four_bar_plan_and_values() {
 }
 
 #[test]
+fn check_shows_a_block_of_loops_solved_together() {
+    let o = nbar(&["check", "assets/examples/triad-tenbar.json"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        out.contains("2. loops 1, 2 together: position block of loops (Newton–Raphson)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("1. loop 3: position case 4") && out.contains("3. loop 4: position case 4"),
+        "{out}"
+    );
+}
+
+#[test]
 fn check_of_an_unsolvable_mechanism_fails_with_the_reason() {
     let o = nbar(&["check", "tests/data/unsolvable.json"]);
     let (_, err) = text(&o);

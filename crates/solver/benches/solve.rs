@@ -7,7 +7,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nbar_solver::{Branching, DriverValue, Mechanism};
 
-const EXAMPLES: [(&str, &str); 4] = [
+const EXAMPLES: [(&str, &str); 6] = [
     (
         "four-bar",
         include_str!("../../../assets/examples/fourbar-crank-rocker.json"),
@@ -21,6 +21,14 @@ const EXAMPLES: [(&str, &str); 4] = [
         include_str!("../../../assets/examples/watt2-sixbar.json"),
     ),
     ("jansen", include_str!("../../../assets/examples/jansen.json")),
+    (
+        "stephenson-iii",
+        include_str!("../../../assets/examples/stephenson3-sixbar.json"),
+    ),
+    (
+        "triad-ten-bar",
+        include_str!("../../../assets/examples/triad-tenbar.json"),
+    ),
 ];
 
 fn inputs(m: &Mechanism) -> Vec<Vec<DriverValue>> {

@@ -92,15 +92,17 @@ pub(crate) fn unknowns_of_loops(
     for &l in loops {
         for t in &system.loops[l].terms {
             let v = &system.vectors[t.vector];
-            if let Angle::Var { var, .. } = v.theta {
-                if !known_angle[var] && !u.contains(&Unknown::Angle(var)) {
-                    u.push(Unknown::Angle(var));
-                }
+            if let Angle::Var { var, .. } = v.theta
+                && !known_angle[var]
+                && !u.contains(&Unknown::Angle(var))
+            {
+                u.push(Unknown::Angle(var));
             }
-            if let Length::Var(var) = v.r {
-                if !known_length[var] && !u.contains(&Unknown::Length(var)) {
-                    u.push(Unknown::Length(var));
-                }
+            if let Length::Var(var) = v.r
+                && !known_length[var]
+                && !u.contains(&Unknown::Length(var))
+            {
+                u.push(Unknown::Length(var));
             }
         }
     }
@@ -196,6 +198,60 @@ fn lu_solve(n: usize, a: &[f64], piv: &[usize], b: &mut [f64]) {
 }
 
 impl SolvePlan {
+    /// Looks for the assemblies of the mechanism at `input` by solving from `tries` seeds: the sketch,
+    /// then the sketch with every unknown angle of each block turned by a different amount (a
+    /// low-discrepancy sequence over the full turn) and every unknown length scaled. Two-root loops
+    /// take the root nearest the seed. Returns the distinct poses found (positions only), the
+    /// sketch's first.
+    pub fn assemblies(
+        &self,
+        system: &LoopSystem,
+        input: &[crate::plan::DriverValue],
+        tries: usize,
+    ) -> Vec<State> {
+        const GOLDEN: f64 = 0.618_033_988_749_894_8;
+        let mut found: Vec<State> = Vec::new();
+        for i in 0..tries.max(1) {
+            let mut state = self.seed_state(system);
+            if i > 0 {
+                let mut k = 0usize;
+                for step in self.steps() {
+                    for u in &step.unknowns {
+                        k += 1;
+                        let f = ((i * k) as f64 * GOLDEN).fract();
+                        match *u {
+                            Unknown::Angle(a) => {
+                                let v = state.angle_var(a).0 + f * std::f64::consts::TAU;
+                                state.set_angle(a, v, unit(v));
+                            }
+                            Unknown::Length(l) => {
+                                let v = state.length_var(l).0 * (0.5 + f);
+                                state.set_length(l, v);
+                            }
+                        }
+                    }
+                }
+            }
+            if self
+                .solve_position(input, crate::plan::Branching::Nearest, &mut state)
+                .is_err()
+            {
+                continue;
+            }
+            let tol = 1e-9 * self.size();
+            let same = |a: &State, b: &State| {
+                a.joints
+                    .iter()
+                    .zip(&b.joints)
+                    .all(|(p, q)| (p.p - q.p).length() <= tol)
+            };
+            if !found.iter().any(|f| same(f, &state)) {
+                found.push(state);
+            }
+        }
+        found
+    }
+
     /// F and, if `jac`, J at the state's current values (row-major, 2m × 2m).
     fn block_eval(&self, block: &Block, state: &State, f: &mut [f64], jac: Option<&mut [f64]>) {
         let n = block.unknowns.len();
@@ -276,11 +332,43 @@ impl SolvePlan {
         let singular = || SolveError::Singular {
             loop_name: block.names.clone(),
         };
-        self.block_eval(block, state, f, Some(jac));
+        // Predict the pose from the previous one and its rates; keep the prediction only if it closes
+        // the loops better than the previous pose.
+        let tau = state.step_hint;
+        self.block_eval(block, state, f, None);
         let mut residual = norm(f);
+        if tau != 0.0 && tau.is_finite() {
+            self.block_get(block, state, u0);
+            for (k, x) in block.unknowns.iter().enumerate() {
+                let (_, rate, accel) = match *x {
+                    Unknown::Angle(a) => state.angle_var(a),
+                    Unknown::Length(l) => state.length_var(l),
+                };
+                u1[k] = u0[k] + tau * (rate + 0.5 * tau * accel);
+            }
+            self.block_set(block, state, u1);
+            self.block_eval(block, state, f, None);
+            let predicted = norm(f);
+            if predicted < residual {
+                residual = predicted;
+            } else {
+                self.block_set(block, state, u0);
+            }
+        }
+        self.block_eval(block, state, f, Some(jac));
         let mut iterations = 0;
-        while residual > tol {
+        // Past the tolerance, Newton is polished (twice at most) until at rounding level, so that
+        // positions are as exact as the closed forms' and the rates built on them too.
+        let rounding = 2.0 * f64::EPSILON * self.size();
+        let mut polish = 0;
+        while residual > tol || (polish < 2 && residual > rounding) {
+            if residual <= tol {
+                polish += 1;
+            }
             if iterations == MAX_ITERATIONS || !residual.is_finite() {
+                if residual <= tol {
+                    break;
+                }
                 return Err(SolveError::NoConvergence {
                     loop_names: block.names.clone(),
                     iterations,
@@ -289,6 +377,9 @@ impl SolvePlan {
             }
             iterations += 1;
             if !lu_factor(n, jac, &mut piv) {
+                if residual <= tol {
+                    break;
+                }
                 return Err(singular());
             }
             for k in 0..n {
@@ -299,6 +390,7 @@ impl SolvePlan {
             let step_size = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
             // Backtracking: halve the step until |F| decreases.
             let mut lambda = 1.0;
+            let before = residual;
             loop {
                 for k in 0..n {
                     u1[k] = u0[k] + lambda * delta[k];
@@ -311,6 +403,13 @@ impl SolvePlan {
                     break;
                 }
                 lambda *= 0.5;
+            }
+            if before <= tol && !(residual < 0.5 * before) {
+                // Polishing gained nothing: keep the better pose and stop.
+                if residual > before {
+                    self.block_set(block, state, u0);
+                }
+                break;
             }
             // At the limit of double precision a step no longer changes u: accept a residual that is
             // already at rounding level.

@@ -19,7 +19,7 @@ use std::fmt;
 
 use glam::DVec2;
 
-use crate::block::{Block, find_block};
+use crate::block::{Block, find_block, unknowns_of_loops};
 use crate::cases::{self, CaseFailure, PositionCase, Root};
 use crate::complex::{angle_between, cross, i_times, mul, unit};
 use crate::error::{PlanError, SolveError, StuckLoop};
@@ -186,6 +186,8 @@ pub struct State {
     lengths: Vec<VarState>,
     /// Working memory of the block solves, allocated once with the state.
     pub(crate) scratch: Vec<f64>,
+    /// The time the first driver advanced by in this solve, at its previous rate (0 when unknown).
+    pub(crate) step_hint: f64,
 }
 
 impl State {
@@ -276,22 +278,7 @@ impl SolvePlan {
             .map(|v| v.kind != VarKind::Unknown)
             .collect();
         let unknowns_of = |l: usize, ka: &[bool], kl: &[bool]| -> Vec<Unknown> {
-            let mut u = Vec::new();
-            for t in &system.loops[l].terms {
-                let v = &system.vectors[t.vector];
-                if let Angle::Var { var, .. } = v.theta
-                    && !ka[var]
-                    && !u.contains(&Unknown::Angle(var))
-                {
-                    u.push(Unknown::Angle(var));
-                }
-                if let Length::Var(var) = v.r
-                    && !kl[var]
-                    && !u.contains(&Unknown::Length(var))
-                {
-                    u.push(Unknown::Length(var));
-                }
-            }
+            let mut u = unknowns_of_loops(system, &[l], ka, kl);
             // Angles first, then lengths.
             u.sort_by_key(|x| matches!(x, Unknown::Length(_)));
             u
@@ -325,36 +312,36 @@ impl SolvePlan {
                     .or_else(|| with_n.first())
                     .map(|x| (*x).clone())
             });
-            if pick.is_none() {
-                if let Some((loops, unknowns)) = find_block(system, &remaining, &known_angle, &known_length) {
-                    for u in &unknowns {
-                        match *u {
-                            Unknown::Angle(a) => known_angle[a] = true,
-                            Unknown::Length(a) => known_length[a] = true,
-                        }
+            if pick.is_none()
+                && let Some((loops, unknowns)) = find_block(system, &remaining, &known_angle, &known_length)
+            {
+                for u in &unknowns {
+                    match *u {
+                        Unknown::Angle(a) => known_angle[a] = true,
+                        Unknown::Length(a) => known_length[a] = true,
                     }
-                    remaining.retain(|x| !loops.contains(x));
-                    last = unknowns.clone();
-                    blocks.push(Block::new(system, loops.clone(), unknowns.clone()));
-                    steps.push(Step {
-                        loop_index: loops[0],
-                        case: PositionCase::Block,
-                        unknowns,
-                        branch: None,
-                        block_loops: loops,
-                        block: Some(blocks.len() - 1),
-                        angles: [usize::MAX; 2],
-                        lengths: [usize::MAX; 2],
-                        n_angles: 0,
-                        n_lengths: 0,
-                        nonnegative: false,
-                        terms: (0, 0),
-                        k_const: DVec2::ZERO,
-                        a_const: None,
-                        prepared4: None,
-                    });
-                    continue;
                 }
+                remaining.retain(|x| !loops.contains(x));
+                last = unknowns.clone();
+                blocks.push(Block::new(system, loops.clone(), unknowns.clone()));
+                steps.push(Step {
+                    loop_index: loops[0],
+                    case: PositionCase::Block,
+                    unknowns,
+                    branch: None,
+                    block_loops: loops,
+                    block: Some(blocks.len() - 1),
+                    angles: [usize::MAX; 2],
+                    lengths: [usize::MAX; 2],
+                    n_angles: 0,
+                    n_lengths: 0,
+                    nonnegative: false,
+                    terms: (0, 0),
+                    k_const: DVec2::ZERO,
+                    a_const: None,
+                    prepared4: None,
+                });
+                continue;
             }
             let Some((l, unknowns)) = pick else {
                 return Err(PlanError::NotSequential(
@@ -576,6 +563,7 @@ impl SolvePlan {
             angles,
             lengths,
             scratch: vec![0.0; self.blocks.iter().map(|b| b.scratch_len()).max().unwrap_or(0)],
+            step_hint: 0.0,
         };
         self.write_outputs(&mut state, true);
         state
@@ -638,6 +626,27 @@ impl SolvePlan {
                 got: state.configuration.0.len(),
             });
         }
+        // How far the first driver moves, in time at its previous rate: the blocks predict their next
+        // pose from it (u + u̇·τ + ½ü·τ²), which saves Newton iterations when stepping.
+        state.step_hint = match (input.first(), self.drivers.first()) {
+            (Some(d), Some(DriverTarget::Angle(a))) => {
+                let old = state.angles[a + 1];
+                if old.rate != 0.0 {
+                    (d.value - old.value) / old.rate
+                } else {
+                    0.0
+                }
+            }
+            (Some(d), Some(DriverTarget::Length(l))) => {
+                let old = state.lengths[l + 1];
+                if old.rate != 0.0 {
+                    (d.value - old.value) / old.rate
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        };
         for (k, (d, target)) in input.iter().zip(&self.drivers).enumerate() {
             if !(d.value.is_finite() && d.rate.is_finite() && d.accel.is_finite()) {
                 return Err(SolveError::NonFinite {
