@@ -42,12 +42,29 @@ pub fn assert_close(what: &str, a: f64, b: f64, tol: f64) {
 
 /// Checks every vector's ṙ, ω, r̈, α and every joint's velocity and acceleration at time t against
 /// central differences of positions, D₁(h) = (q(t+h) − q(t−h))/2h and D₂(h) = (q(t+h) − 2q(t) + q(t−h))/h²,
-/// each Richardson-extrapolated, (4D(h/2) − D(h))/3, to cancel the h² term (h = 1e-4/ω_max for
-/// velocities, 1e-3/ω_max for accelerations). Agreement is relative to the largest value of each kind, ≤ `rel` (1e-6 in
+/// each Richardson-extrapolated, (4D(h/2) − D(h))/3, to cancel the h² term (h = 1e-4·T for
+/// velocities, 1e-3·T for accelerations, T the shortest of 1/|ω| and 1/√|α|). Agreement is relative to the largest value of each kind, ≤ `rel` (1e-6 in
 /// the tests: the remaining truncation is O(h⁴) and the rounding ~ε·|q|/h² ≈ 1e-9 relative).
 pub fn check_rates_by_finite_differences(m: &Mechanism, t: f64, at: &State, rel: f64) {
-    // Steps scale with the fastest rotation, so that ω·h stays small whatever the link ratios.
-    let fastest = at.vectors.iter().map(|v| v.omega.abs()).fold(1e-6, f64::max);
+    check_rates(m, t, at, rel, false)
+}
+
+/// As [`check_rates_by_finite_differences`], but the accelerations against central differences of the
+/// velocities (one derivative instead of two: accurate enough for poses where the motion is violent,
+/// |ω| or √|α| tens of times the driver's rate, where second differences of positions in doubles
+/// lose the 1e-6 — checked against 60-digit differences on such a case).
+pub fn check_rates_by_finite_differences_of_velocities(m: &Mechanism, t: f64, at: &State, rel: f64) {
+    check_rates(m, t, at, rel, true)
+}
+
+fn check_rates(m: &Mechanism, t: f64, at: &State, rel: f64, accel_from_velocities: bool) {
+    // Steps scale with the motion's shortest time scale, 1/|ω| or 1/√|α|, so that ω·h and α·h² stay
+    // small whatever the link ratios.
+    let fastest = at
+        .vectors
+        .iter()
+        .map(|v| v.omega.abs().max(v.alpha.abs().sqrt()))
+        .fold(1e-6, f64::max);
     let hv = 1e-4 / fastest;
     let ha = 1e-3 / fastest;
     let at_t = |dt: f64| state_at(m, t + dt, at);
@@ -83,11 +100,22 @@ pub fn check_rates_by_finite_differences(m: &Mechanism, t: f64, at: &State, rel:
         let th = |s: &State| s.vectors[k].theta;
         let dr = rich(d1(r(&v1p), r(&v1m), hv), d1(r(&v2p), r(&v2m), hv / 2.0));
         let dth = rich(d1(th(&v1p), th(&v1m), hv), d1(th(&v2p), th(&v2m), hv / 2.0));
-        let ddr = rich(d2(r(&a1p), v.r, r(&a1m), ha), d2(r(&a2p), v.r, r(&a2m), ha / 2.0));
-        let ddth = rich(
-            d2(th(&a1p), v.theta, th(&a1m), ha),
-            d2(th(&a2p), v.theta, th(&a2m), ha / 2.0),
-        );
+        let (ddr, ddth) = if accel_from_velocities {
+            let rd = |s: &State| s.vectors[k].v;
+            let w = |s: &State| s.vectors[k].omega;
+            (
+                rich(d1(rd(&v1p), rd(&v1m), hv), d1(rd(&v2p), rd(&v2m), hv / 2.0)),
+                rich(d1(w(&v1p), w(&v1m), hv), d1(w(&v2p), w(&v2m), hv / 2.0)),
+            )
+        } else {
+            (
+                rich(d2(r(&a1p), v.r, r(&a1m), ha), d2(r(&a2p), v.r, r(&a2m), ha / 2.0)),
+                rich(
+                    d2(th(&a1p), v.theta, th(&a1m), ha),
+                    d2(th(&a2p), v.theta, th(&a2m), ha / 2.0),
+                ),
+            )
+        };
         assert_close(&format!("t={t} {name} ṙ"), v.v, dr, rel * vel_scale);
         assert_close(&format!("t={t} {name} ω"), v.omega, dth, rel * omega_scale);
         assert_close(&format!("t={t} {name} r̈"), v.a, ddr, rel * acc_scale);
@@ -97,9 +125,14 @@ pub fn check_rates_by_finite_differences(m: &Mechanism, t: f64, at: &State, rel:
         let name = &m.system.joints[k].name;
         let p = |s: &State| s.joints[k].p;
         let dv = (4.0 * (p(&v2p) - p(&v2m)) / hv - (p(&v1p) - p(&v1m)) / (2.0 * hv)) / 3.0;
-        let da = (4.0 * (p(&a2p) - 2.0 * j.p + p(&a2m)) / (ha * ha / 4.0)
-            - (p(&a1p) - 2.0 * j.p + p(&a1m)) / (ha * ha))
-            / 3.0;
+        let da = if accel_from_velocities {
+            let q = |s: &State| s.joints[k].v;
+            (4.0 * (q(&v2p) - q(&v2m)) / hv - (q(&v1p) - q(&v1m)) / (2.0 * hv)) / 3.0
+        } else {
+            (4.0 * (p(&a2p) - 2.0 * j.p + p(&a2m)) / (ha * ha / 4.0)
+                - (p(&a1p) - 2.0 * j.p + p(&a1m)) / (ha * ha))
+                / 3.0
+        };
         assert!(
             (dv - j.v).length() <= rel * vel_scale,
             "t={t} joint {name} v {} vs {dv}",
