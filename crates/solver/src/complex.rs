@@ -33,9 +33,3 @@ pub(crate) fn unit(theta: f64) -> DVec2 {
     let (s, c) = theta.sin_cos();
     DVec2::new(c, s)
 }
-
-/// The angle from unit `from` to unit `to` in (−π, π]: atan2(from × to, from · to).
-#[inline]
-pub(crate) fn angle_between(from: DVec2, to: DVec2) -> f64 {
-    cross(from, to).atan2(from.dot(to))
-}

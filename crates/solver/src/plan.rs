@@ -21,7 +21,7 @@ use glam::DVec2;
 
 use crate::block::{Block, find_block, unknowns_of_loops};
 use crate::cases::{self, CaseFailure, PositionCase, Root};
-use crate::complex::{angle_between, cross, i_times, mul, unit};
+use crate::complex::{cross, i_times, mul, unit};
 use crate::error::{PlanError, SolveError, StuckLoop};
 use crate::system::{Angle, DriverTarget, JointPlacement, Length, LoopSystem, VarKind};
 
@@ -788,7 +788,12 @@ impl SolvePlan {
         for g in 0..step.n_angles as usize {
             let v = &mut state.angles[step.angles[g] + 1];
             let u = root.unit[g];
-            v.value += angle_between(v.unit, u);
+            // The continuous angle is the principal angle of u plus the whole turns that put it nearest
+            // the previous value: continuous for steps below half a turn, and exact however long the
+            // run (no increments accumulate).
+            let principal = u.y.atan2(u.x);
+            v.value =
+                principal + std::f64::consts::TAU * ((v.value - principal) / std::f64::consts::TAU).round();
             v.unit = u;
         }
         for l in 0..step.n_lengths as usize {

@@ -1,0 +1,135 @@
+//! Behaviour at and near toggle positions, and a long soak run (ignored by default: run it with
+//! `cargo test --release -p nbar-solver --test robustness -- --ignored`).
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use common::{assert_closes, example};
+use nbar_solver::{Event, Mechanism, OnLimit, Schedule, Simulation, SimulationOptions};
+
+fn triple_rocker() -> Mechanism {
+    example("triple-rocker.json")
+}
+
+/// The triple-rocker's input limit, |A − O4| = b + c: 9 + 16 − 24 cos θ = 16.
+fn limit() -> f64 {
+    (3.0f64 / 8.0).acos()
+}
+
+fn sweep(m: &Mechanism, from: f64, to: f64, steps: usize) -> (Vec<f64>, Vec<Event>) {
+    let options = SimulationOptions {
+        schedule: Schedule::Sweep { from, to, steps },
+        on_limit: OnLimit::Stop,
+        configuration: None,
+    };
+    let mut sim = Simulation::new(m, options).unwrap();
+    let mut seen = vec![sim.input()[0].value];
+    while sim.advance().unwrap() {
+        let s = sim.state();
+        assert!(
+            s.vectors
+                .iter()
+                .all(|v| v.theta.is_finite() && v.omega.is_finite() && v.alpha.is_finite())
+        );
+        assert!(
+            s.joints
+                .iter()
+                .all(|j| j.p.is_finite() && j.v.is_finite() && j.a.is_finite())
+        );
+        assert_closes(m, s, 1e-12);
+        seen.push(sim.input()[0].value);
+    }
+    (seen, sim.events().to_vec())
+}
+
+#[test]
+fn a_sweep_to_within_1e_9_rad_of_a_toggle_stays_finite_and_on_its_branch() {
+    let m = triple_rocker();
+    for gap in [1e-9, 1e-10] {
+        let (seen, events) = sweep(&m, 0.0, limit() - gap, 200);
+        assert_eq!(seen.len(), 201, "gap {gap}: {events:?}");
+        assert!(events.is_empty(), "gap {gap}: {events:?}");
+    }
+}
+
+#[test]
+fn a_sweep_across_a_toggle_stops_within_1e_9_rad_of_it() {
+    let m = triple_rocker();
+    for steps in [7, 100, 1000] {
+        let (seen, events) = sweep(&m, 0.0, limit() + 0.01, steps);
+        let Some(Event::Limit { value, .. }) = events.first() else {
+            panic!("{events:?}")
+        };
+        assert!(
+            (value - limit()).abs() <= 1e-9,
+            "{steps} steps: {value} vs {}",
+            limit()
+        );
+        assert!(seen.iter().all(|&x| x <= limit()));
+        assert!(!events.iter().any(|e| matches!(e, Event::BranchSwitch { .. })));
+    }
+}
+
+#[test]
+fn the_output_dead_point_of_a_crank_rocker_is_exact_and_finite() {
+    // Crank and coupler in line (extended): |O2 B| = 2 + 7 = 9 = |O4 B| with O4 = (6, 0), so
+    // B = (3, √72), the crank points at B: θ₂ = atan2(√72, 3), and there the rocker stops, ω₄ = 0.
+    let m = Mechanism::default_four_bar();
+    let th = 72f64.sqrt().atan2(3.0);
+    let (seen, events) = sweep(&m, 0.0, th, 90);
+    assert!(events.is_empty());
+    assert!((seen.last().unwrap() - th).abs() < 1e-15);
+    let mut s = m.initial_state().unwrap();
+    m.plan
+        .solve(
+            &[nbar_solver::DriverValue {
+                value: th,
+                rate: 1.0,
+                accel: 0.0,
+            }],
+            nbar_solver::Branching::Nearest,
+            &mut s,
+        )
+        .unwrap();
+    let w4 = s.vectors[m.system.vector_index("L4").unwrap()].omega;
+    assert!(w4.abs() < 1e-13, "ω₄ = {w4}");
+    let b = s.joints[m.system.joint_index("B").unwrap()].p;
+    assert!((b - glam::DVec2::new(3.0, 72f64.sqrt())).length() < 1e-13, "{b}");
+}
+
+#[test]
+#[ignore = "a long soak: run in release with --ignored"]
+fn soak_jansen_ten_million_steps() {
+    let m = example("jansen.json");
+    let dt = 1e-3;
+    let steps = 10_000_000;
+    let options = SimulationOptions {
+        schedule: Schedule::Time { dt, steps },
+        on_limit: OnLimit::Stop,
+        configuration: None,
+    };
+    let mut sim = Simulation::new(&m, options).unwrap();
+    let start = std::time::Instant::now();
+    while sim.advance().unwrap() {}
+    let elapsed = start.elapsed();
+    assert_eq!(sim.step(), steps);
+    assert!(sim.events().is_empty(), "{:?}", sim.events());
+    let t = steps as f64 * dt;
+    let expected = m.system.drivers[0].value + m.system.drivers[0].rate * t;
+    let got = sim.input()[0].value;
+    assert!(
+        (got - expected).abs() <= 1e-12 * expected.abs(),
+        "{got} vs {expected}"
+    );
+    let [p, v, a] = m.plan.residuals(&m.system, sim.state());
+    let size = m.system.size();
+    assert!(
+        p <= 1e-12 * size && v <= 1e-12 * size && a <= 1e-12 * size,
+        "{p:e} {v:e} {a:e}"
+    );
+    eprintln!(
+        "soak: {steps} steps in {:.2} s ({:.0} ns/step), driver {got} rad (expected {expected}), residuals {p:.1e} {v:.1e} {a:.1e}",
+        elapsed.as_secs_f64(),
+        elapsed.as_nanos() as f64 / steps as f64
+    );
+}
