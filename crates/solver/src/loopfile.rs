@@ -158,16 +158,17 @@ fn parse_theta(id: &str, v: &Value) -> Result<ThetaSpec, ModelError> {
     }
 }
 
-/// Splits `"+r2"`, `"-r2"`, `"r2"` into sign and id.
-fn parse_term(t: &str) -> (f64, &str) {
-    let t = t.trim();
-    if let Some(rest) = t.strip_prefix('-') {
-        (-1.0, rest.trim())
+/// Splits `"+r2"`, `"-r2"`, `"r2"` into sign and id. The id is what follows the sign exactly (ids may
+/// hold spaces), so a written file reads back; a hand-written `"+ r2"` falls back to the trimmed id.
+fn parse_term(t: &str) -> (f64, &str, &str) {
+    let (sign, rest) = if let Some(rest) = t.strip_prefix('-') {
+        (-1.0, rest)
     } else if let Some(rest) = t.strip_prefix('+') {
-        (1.0, rest.trim())
+        (1.0, rest)
     } else {
         (1.0, t)
-    }
+    };
+    (sign, rest, rest.trim())
 }
 
 impl LoopFile {
@@ -452,7 +453,8 @@ impl LoopFile {
             }
             let mut terms = Vec::with_capacity(l.terms.len());
             for t in &l.terms {
-                let (sign, id) = parse_term(t);
+                let (sign, exact, trimmed) = parse_term(t);
+                let id = if index.contains_key(exact) { exact } else { trimmed };
                 let Some(&vector) = index.get(id) else {
                     return Err(ModelError::UnknownId {
                         kind: "vector",

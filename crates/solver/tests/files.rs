@@ -239,3 +239,23 @@ fn the_examples_in_the_format_document_load_and_solve() {
     );
     assert_closes(&loops, &s, 1e-12);
 }
+
+/// Found by the `convert` fuzz target (fuzz/regressions/convert-id-with-space.json): a link id with a
+/// leading space was trimmed when the loop form was read back, and its vector was then not found.
+#[test]
+fn regression_ids_with_spaces_survive_the_loop_form() {
+    let m = sketch(
+        r#"{"joints":[{"id":"O2","x":0,"y":0,"ground":true},{"id":"O4","x":4,"y":0,"ground":true},
+            {"id":"A","x":3,"y":0},{"id":"B","x":3.5,"y":1.9364916731037085}],
+           "links":[{"id":"input","joints":["O2","A"]},{"id":" coupler","joints":["A","B"]},{"id":"output","joints":["O4","B"]}]}"#,
+    );
+    let text = MechanismFile::Loops(m.to_loop_file()).to_json();
+    let back = Mechanism::from_json(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert!(back.system.vector_index(" coupler").is_some());
+    same_motion(
+        &m,
+        &m.initial_state().unwrap(),
+        &back,
+        &back.initial_state().unwrap(),
+    );
+}
