@@ -171,6 +171,39 @@ fn parse_term(t: &str) -> (f64, &str, &str) {
     (sign, rest, rest.trim())
 }
 
+/// When every vector of a loop names its joints, the loop must walk them head to tail back to its
+/// start (Σ sᵢ rᵢ e^{iθᵢ} = 0 is then the closure of a real chain of links); otherwise the joints
+/// contradict the loop, and a sketch made from them would not be the same mechanism.
+fn check_closed_walk(system: &LoopSystem, loop_id: &str, terms: &[Term]) -> Result<(), ModelError> {
+    let ends: Option<Vec<(usize, usize)>> = terms
+        .iter()
+        .map(|t| {
+            let v = &system.vectors[t.vector];
+            let (a, b) = (v.from?, v.to?);
+            Some(if t.sign > 0.0 { (a, b) } else { (b, a) })
+        })
+        .collect();
+    let Some(ends) = ends else { return Ok(()) };
+    let name = |j: usize| system.joints[j].name.as_str();
+    for (k, pair) in ends.iter().enumerate() {
+        let next = ends[(k + 1) % ends.len()];
+        if pair.1 != next.0 {
+            let next_vector = &system.vectors[terms[(k + 1) % terms.len()].vector].name;
+            return Err(ModelError::BadValue {
+                item: format!("loop `{loop_id}`"),
+                field: "terms",
+                message: format!(
+                    "the vectors do not run head to tail: `{}` ends at joint `{}` but the next one, `{next_vector}`, starts at `{}`",
+                    system.vectors[terms[k].vector].name,
+                    name(pair.1),
+                    name(next.0)
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl LoopFile {
     /// Compiles the loop form into a loop system.
     pub fn compile(&self) -> Result<LoopSystem, ModelError> {
@@ -464,6 +497,7 @@ impl LoopFile {
                 };
                 terms.push(Term { sign, vector });
             }
+            check_closed_walk(&system, &l.id, &terms)?;
             system.loops.push(Loop {
                 name: l.id.clone(),
                 terms,
