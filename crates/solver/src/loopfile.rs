@@ -479,6 +479,44 @@ impl LoopFile {
                 seed_theta,
             });
         }
+        // Bodies named in the file must agree with the angles: the vectors of one body share one angle
+        // variable, and the ground's angles are fixed (a vector of variable length on the ground is the
+        // travel of a slider along a ground line).
+        let mut body_var: BTreeMap<&str, (Option<usize>, &str)> = BTreeMap::new();
+        for (v, spec) in system.vectors.iter().zip(&self.vectors) {
+            let Some(body) = spec.body.as_deref() else {
+                continue;
+            };
+            if spec.slider.is_some() {
+                continue;
+            }
+            let var = match v.theta {
+                Angle::Var { var, .. } => Some(var),
+                Angle::Fixed(_) => None,
+            };
+            if body == "ground" && !matches!(v.theta, Angle::Fixed(_)) {
+                return Err(bad(
+                    &spec.id,
+                    "theta_deg",
+                    "belongs to `ground` but its angle is not fixed",
+                ));
+            }
+            match body_var.get(body) {
+                Some(&(other, first)) if other != var => {
+                    return Err(ModelError::BadValue {
+                        item: format!("vector `{}`", spec.id),
+                        field: "body",
+                        message: format!(
+                            "it is on body `{body}` with `{first}`, but its angle is not tied to `{first}`'s: the vectors of one body share one angle"
+                        ),
+                    });
+                }
+                Some(_) => {}
+                None => {
+                    body_var.insert(body, (var, spec.id.as_str()));
+                }
+            }
+        }
         // Loops.
         for l in &self.loops {
             if l.terms.len() < 2 {
