@@ -1,6 +1,6 @@
 //! The bad-input corpus in `tests/bad-inputs/`: every file gives a typed error whose message names the
-//! problem (the text listed for it in `EXPECTED`), within 1 s, never a panic. Plus one generated file
-//! of 10⁵ links, too large to keep in the repository.
+//! problem (the text listed for it in `EXPECTED`), within 1 s, never a panic, with the process's peak
+//! memory bounded. Plus one generated file of 10⁵ links, too large to keep in the repository.
 #![allow(clippy::unwrap_used)]
 
 use std::time::{Duration, Instant};
@@ -65,6 +65,22 @@ fn every_bad_input_gives_a_clear_error() {
         .count();
     assert_eq!(count, files, "every corpus file is listed in EXPECTED");
     assert!(count >= 40, "{count} files");
+    assert_bounded_memory();
+}
+
+/// The process's peak resident memory stays far below what a runaway parse would take (the largest
+/// corpus file is 200 kB; 10⁵ links are 7.6 MB of text).
+fn assert_bounded_memory() {
+    #[cfg(target_os = "linux")]
+    {
+        let status = std::fs::read_to_string("/proc/self/status").unwrap();
+        let kb: u64 = status
+            .lines()
+            .find_map(|l| l.strip_prefix("VmHWM:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+            .unwrap();
+        assert!(kb < 512 * 1024, "peak memory {kb} kB");
+    }
 }
 
 #[test]
@@ -88,4 +104,5 @@ fn a_hundred_thousand_links_is_refused_quickly() {
     }
     text.push_str("]}");
     check("10⁵ links", text.as_bytes(), "too large: joints (100001 > 20000)");
+    assert_bounded_memory();
 }
