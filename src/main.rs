@@ -212,6 +212,26 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
         sys.loops.len(),
         sys.drivers.len()
     )?;
+    if let Some(sk) = &m.sketch {
+        // Grübler–Kutzbach over the sketch: n bodies (the ground and every link), j₁ pin joints (a joint
+        // shared by k bodies counts k − 1), j₂ sliders (a pin in a slot removes one freedom), and one
+        // freedom back per extensible link.
+        let bodies = sys.bodies();
+        let n = bodies.len() as i64;
+        let j1: i64 = (0..sys.joints.len())
+            .map(|j| (bodies.iter().filter(|b| b.joints.contains(&j)).count() as i64 - 1).max(0))
+            .sum();
+        let j2 = sk.sliders.len() as i64;
+        let x = sk.links.iter().filter(|l| l.extensible).count() as i64;
+        writeln!(
+            out,
+            "  Grübler–Kutzbach: 3(n − 1) − 2j₁ − j₂{} = 3·{} − 2·{j1} − {j2}{} = {}",
+            if x > 0 { " + extensible" } else { "" },
+            n - 1,
+            if x > 0 { format!(" + {x}") } else { String::new() },
+            3 * (n - 1) - 2 * j1 - j2 + x
+        )?;
+    }
     for d in &sys.drivers {
         match d.target {
             DriverTarget::Angle(a) => writeln!(

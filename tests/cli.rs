@@ -55,6 +55,10 @@ fn check_prints_the_default_four_bar_plan_and_values() {
     assert!(out.contains("loop 1: +L2 +L3 −L4 −ground:O4 = 0"), "{out}");
     assert!(out.contains("mobility: 1"), "{out}");
     assert!(
+        out.contains("Grübler–Kutzbach: 3(n − 1) − 2j₁ − j₂ = 3·3 − 2·4 − 0 = 1"),
+        "{out}"
+    );
+    assert!(
         out.contains("1. loop 1: position case 4 (θ_p, θ_q), velocity case 4 (ω_p, ω_q), acceleration case 4 (α_p, α_q); unknowns θ(L3), θ(L4)"),
         "{out}"
     );
