@@ -33,6 +33,11 @@ $nbar simulate assets/examples/triple-rocker.json --steps 500 --on-limit reverse
 $nbar simulate assets/examples/fourbar-loops.json --sweep 0:90 --steps 90 --mcap "$rec/sweep.mcap" 2>/dev/null
 python3 scripts/mcap-check/validate.py "$rec"/*.mcap
 node scripts/mcap-check/validate.mjs "$rec"/*.mcap
+echo "== SVG drawings parse as XML"
+$nbar render assets/examples/jansen.json --svg "$rec/jansen.svg" --trace H --contour v --gradient
+$nbar render assets/examples/watt2-sixbar.json --svg "$rec/watt.svg" --ground L4 --contour a --map turbo --theme dark
+$nbar render assets/examples/fourbar-crank-rocker.json --svg "$rec/four-bar.svg" --all-configurations --arrows
+python3 -c "import sys, xml.dom.minidom; [xml.dom.minidom.parse(f) for f in sys.argv[1:]]; print(len(sys.argv) - 1, 'SVG files parse')" "$rec"/*.svg
 echo "== the solver for wasm32-unknown-unknown"
 cargo clippy -p nbar-solver --target wasm32-unknown-unknown -- -D warnings
 echo "all tests passed"

@@ -30,6 +30,8 @@ enum Command {
     /// Runs the mechanism over time (or sweeps its first driver) and writes every vector's r, θ, v, ω,
     /// a, α and every joint's position, velocity and acceleration per step.
     Simulate(SimulateArgs),
+    /// Draws the mechanism at one step of a turn of its driver as an SVG vector drawing.
+    Render(RenderArgs),
     /// Converts a mechanism file between the sketch form and the loop form.
     Convert {
         /// The mechanism file.
@@ -41,6 +43,79 @@ enum Command {
         #[arg(long, short)]
         output: Option<PathBuf>,
     },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ContourChoice {
+    /// Angular velocity.
+    Omega,
+    /// Angular acceleration.
+    Alpha,
+    /// Speed |v|.
+    V,
+    /// Acceleration magnitude |a|.
+    A,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MapChoice {
+    /// The paper's scale: blue (low), green, orange, red (high).
+    Paper,
+    /// Turbo, a perceptual rainbow.
+    Turbo,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ThemeChoice {
+    /// Dark on white.
+    Light,
+    /// Light on near-black.
+    Dark,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// The mechanism file.
+    file: PathBuf,
+    /// Write the drawing here as SVG.
+    #[arg(long, value_name = "OUT")]
+    svg: PathBuf,
+    /// Image size in pixels, WxH.
+    #[arg(long, default_value = "800x600", value_name = "WxH")]
+    size: String,
+    /// Draw step K of a turn of the first driver in 360 steps (0 is the initial state).
+    #[arg(long, value_name = "K", conflicts_with = "angle")]
+    step: Option<usize>,
+    /// Draw the mechanism with its first driver at this angle (degrees).
+    #[arg(long, value_name = "DEG")]
+    angle: Option<f64>,
+    /// Colour the links by a quantity.
+    #[arg(long, value_enum)]
+    contour: Option<ContourChoice>,
+    /// One colour per link (the default with --contour).
+    #[arg(long, conflicts_with = "gradient")]
+    per_link: bool,
+    /// A gradient along each link from its joints' values (|v| and |a|).
+    #[arg(long)]
+    gradient: bool,
+    /// The colour map.
+    #[arg(long, value_enum, default_value = "paper")]
+    map: MapChoice,
+    /// Draw the other configurations at the same input as faint ghosts.
+    #[arg(long)]
+    all_configurations: bool,
+    /// Draw with this link as the ground (kinematic inversion).
+    #[arg(long, value_name = "LINK")]
+    ground: Option<String>,
+    /// Trace these joints over the turn.
+    #[arg(long, value_name = "JOINT", num_args = 1..)]
+    trace: Vec<String>,
+    /// Velocity arrows at the joints.
+    #[arg(long)]
+    arrows: bool,
+    /// Light or dark.
+    #[arg(long, value_enum, default_value = "light")]
+    theme: ThemeChoice,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -97,6 +172,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { file } => check(file.as_deref()).map(|()| ExitCode::SUCCESS),
         Command::Simulate(args) => simulate(&args),
+        Command::Render(args) => render(&args).map(|()| ExitCode::SUCCESS),
         Command::Convert { file, to, output } => {
             convert(&file, to, output.as_deref()).map(|()| ExitCode::SUCCESS)
         }
@@ -690,4 +766,188 @@ impl std::io::Seek for SharedCursor {
     fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
         self.0.borrow_mut().seek(pos)
     }
+}
+
+fn parse_size(s: &str) -> anyhow::Result<[u32; 2]> {
+    let Some((w, h)) = s.split_once(['x', 'X']) else {
+        bail!("--size wants WxH, got `{s}`");
+    };
+    let parse = |x: &str| -> anyhow::Result<u32> {
+        let v: u32 = x
+            .trim()
+            .parse()
+            .with_context(|| format!("--size: `{x}` is not a whole number"))?;
+        if !(16..=16384).contains(&v) {
+            bail!("--size: {v} is outside 16 to 16384 pixels");
+        }
+        Ok(v)
+    };
+    Ok([parse(w)?, parse(h)?])
+}
+
+fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    use nbar_app::render::{SceneOptions, Theme, build_scene, fit_camera, svg};
+    use nbar_solver::contour::{ColourMap, Quantity, Range};
+    let (label, m, _) = load(Some(&args.file))?;
+    let sys = &m.system;
+    let size = parse_size(&args.size)?;
+    let ground = match &args.ground {
+        None => None,
+        Some(name) => match sys.body(name) {
+            Some(b) if b.angle.is_some() => Some(b),
+            _ => bail!(
+                "--ground {name}: no such link; the links are {}",
+                sys.inversions()
+                    .iter()
+                    .map(|b| b.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        },
+    };
+    let traced: Vec<usize> = args
+        .trace
+        .iter()
+        .map(|name| {
+            sys.joint_index(name).with_context(|| {
+                format!(
+                    "--trace {name}: no such joint; the joints are {}",
+                    sys.joints
+                        .iter()
+                        .map(|j| j.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    // One turn of the first driver: the motion the camera must hold, and the traces.
+    let dt = match sys.drivers.first() {
+        Some(d) if matches!(d.target, DriverTarget::Angle(_)) && d.rate != 0.0 => {
+            std::f64::consts::TAU / 360.0 / d.rate.abs()
+        }
+        _ => 0.01,
+    };
+    let options = SimulationOptions {
+        schedule: Schedule::Time { dt, steps: 360 },
+        on_limit: OnLimit::Stop,
+        configuration: None,
+    };
+    let mut sim = Simulation::new(&m, options).with_context(|| format!("{label}: at the initial input"))?;
+    let mut run = vec![sim.state().clone()];
+    while sim.advance()? {
+        run.push(sim.state().clone());
+    }
+    let seen_from = |s: &State| -> State {
+        match &ground {
+            Some(g) => Frame::of(sys, g, s).invert(s),
+            None => s.clone(),
+        }
+    };
+    let run: Vec<State> = run.iter().map(seen_from).collect();
+    let state = match (args.step, args.angle) {
+        (Some(k), _) => match run.get(k) {
+            Some(s) => s.clone(),
+            None => bail!("--step {k}: the turn has steps 0 to {}", run.len() - 1),
+        },
+        (None, Some(deg)) => {
+            if !deg.is_finite() {
+                bail!("--angle must be a number of degrees");
+            }
+            let mut input = m.initial_input();
+            if let Some(first) = input.first_mut() {
+                first.value = deg.to_radians();
+            }
+            let mut s = m.initial_state()?;
+            m.plan
+                .solve(&input, nbar_solver::Branching::Nearest, &mut s)
+                .with_context(|| format!("{label}: at {deg}°"))?;
+            seen_from(&s)
+        }
+        (None, None) => run[0].clone(),
+    };
+    let ghosts: Vec<State> = if args.all_configurations {
+        let input: Vec<nbar_solver::DriverValue> = m.input_at(0.0);
+        let input = match args.angle {
+            Some(deg) => {
+                let mut i = input;
+                if let Some(first) = i.first_mut() {
+                    first.value = deg.to_radians();
+                }
+                i
+            }
+            None => m.input_at(args.step.unwrap_or(0) as f64 * dt),
+        };
+        m.configurations(&input)?
+            .iter()
+            .filter(|c| **c != state.configuration)
+            .filter_map(|c| {
+                let mut s = m.plan.seed_state(sys);
+                s.configuration = c.clone();
+                m.plan
+                    .solve_position(&input, nbar_solver::Branching::Keep, &mut s)
+                    .ok()
+                    .map(|()| seen_from(&s))
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let contour = args.contour.map(|c| nbar_app::render::scene::ContourOptions {
+        quantity: match c {
+            ContourChoice::Omega => Quantity::Omega,
+            ContourChoice::Alpha => Quantity::Alpha,
+            ContourChoice::V => Quantity::Speed,
+            ContourChoice::A => Quantity::Acceleration,
+        },
+        gradient: args.gradient,
+        map: match args.map {
+            MapChoice::Paper => ColourMap::Paper,
+            MapChoice::Turbo => ColourMap::Turbo,
+        },
+        range: Range::Auto,
+    });
+    let theme = match args.theme {
+        ThemeChoice::Light => Theme::Light,
+        ThemeChoice::Dark => Theme::Dark,
+    };
+    let traces: Vec<Vec<_>> = traced
+        .iter()
+        .map(|&j| run.iter().map(|s| s.joints[j].p).collect())
+        .collect();
+    let options = SceneOptions {
+        contour,
+        traces,
+        arrows: args.arrows,
+        theme,
+        ground: args.ground.clone(),
+    };
+    let scene = build_scene(&m, &state, &ghosts, &options);
+    // The camera holds the whole turn: the union of every step's scene.
+    let (mut lo, mut hi) = scene.bounds();
+    for s in &run {
+        let (a, b) = build_scene(
+            &m,
+            s,
+            &[],
+            &SceneOptions {
+                theme,
+                ground: args.ground.clone(),
+                ..Default::default()
+            },
+        )
+        .bounds();
+        lo = lo.min(a);
+        hi = hi.max(b);
+    }
+    let reserve = if scene.colour_bar.is_some() {
+        svg::COLOUR_BAR_WIDTH
+    } else {
+        0.0
+    };
+    let camera = fit_camera((lo, hi), size, 0.05, reserve);
+    let text = svg::to_svg(&scene, &camera);
+    record::write_atomic(&args.svg, text.as_bytes())
+        .with_context(|| format!("cannot write {}", args.svg.display()))?;
+    Ok(())
 }

@@ -1,0 +1,8 @@
+//! Drawing a mechanism: a [`Scene`] built on the CPU from a solved state (bars, plates, pins, ground
+//! symbols, sliders, contour colours, traces, ghosts, arrows, a colour bar), a [`Camera`] that fits a
+//! run's motion, and a vector writer ([`svg`]). The GPU renderer draws the same scene.
+
+pub mod scene;
+pub mod svg;
+
+pub use scene::{Camera, ColourBar, Scene, SceneOptions, Theme, build_scene, fit_camera};

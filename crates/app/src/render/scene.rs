@@ -1,0 +1,448 @@
+//! The scene: what to draw, in world coordinates (the mechanism's units, y up), with colours
+//! resolved. Built from one state of a mechanism; knows nothing of pixels or files.
+
+use glam::DVec2;
+use nbar_solver::contour::{ColourMap, Quantity, Range, contour};
+use nbar_solver::{Body, Mechanism, Role, State};
+
+/// An sRGB colour with alpha, components in [0, 1].
+pub type Rgba = [f32; 4];
+
+/// Light or dark drawing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Theme {
+    /// Dark lines on white.
+    #[default]
+    Light,
+    /// Light lines on near-black.
+    Dark,
+}
+
+impl Theme {
+    /// Background.
+    pub fn background(self) -> Rgba {
+        match self {
+            Theme::Light => [1.0, 1.0, 1.0, 1.0],
+            Theme::Dark => [0.09, 0.10, 0.12, 1.0],
+        }
+    }
+    /// Outlines, pins and text.
+    pub fn ink(self) -> Rgba {
+        match self {
+            Theme::Light => [0.12, 0.13, 0.15, 1.0],
+            Theme::Dark => [0.88, 0.89, 0.91, 1.0],
+        }
+    }
+    /// Links without contour colouring.
+    pub fn link(self) -> Rgba {
+        match self {
+            Theme::Light => [0.55, 0.68, 0.86, 1.0],
+            Theme::Dark => [0.33, 0.47, 0.68, 1.0],
+        }
+    }
+    /// Traces.
+    pub fn trace(self) -> Rgba {
+        match self {
+            Theme::Light => [0.80, 0.25, 0.45, 1.0],
+            Theme::Dark => [0.95, 0.45, 0.65, 1.0],
+        }
+    }
+}
+
+/// A link between two joints: a capsule of half-width `radius`, coloured `from` at `a` to `to` at `b`
+/// (equal for one colour per link).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bar {
+    /// One end.
+    pub a: DVec2,
+    /// The other end.
+    pub b: DVec2,
+    /// Half-width.
+    pub radius: f64,
+    /// Colour at `a`.
+    pub from: Rgba,
+    /// Colour at `b`.
+    pub to: Rgba,
+    /// Outline colour.
+    pub outline: Rgba,
+}
+
+/// A rigid plate over three or more joints: a filled polygon with rounded corners.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plate {
+    /// Corners, counter-clockwise (the convex hull of the joints).
+    pub corners: Vec<DVec2>,
+    /// Corner rounding.
+    pub radius: f64,
+    /// Fill.
+    pub fill: Rgba,
+    /// Outline.
+    pub outline: Rgba,
+}
+
+/// A joint pin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pin {
+    /// Centre.
+    pub at: DVec2,
+    /// Radius.
+    pub radius: f64,
+    /// Fixed to the frame (drawn with a ground symbol under it).
+    pub ground: bool,
+    /// The joint's id, for labels.
+    pub label: String,
+}
+
+/// A slider block on its rail.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SliderBlock {
+    /// The block's centre (the sliding joint).
+    pub at: DVec2,
+    /// The rail's direction (unit).
+    pub dir: DVec2,
+    /// Half length and half height of the block.
+    pub half: DVec2,
+    /// The rail's ends.
+    pub rail: [DVec2; 2],
+}
+
+/// A polyline (a trace).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polyline {
+    /// Points.
+    pub points: Vec<DVec2>,
+    /// Line half-width.
+    pub radius: f64,
+    /// Colour.
+    pub colour: Rgba,
+}
+
+/// An arrow from `from` to `to` (a velocity or acceleration at a joint).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arrow {
+    /// Tail.
+    pub from: DVec2,
+    /// Head.
+    pub to: DVec2,
+    /// Colour.
+    pub colour: Rgba,
+}
+
+/// The colour bar of a contour view.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColourBar {
+    /// The quantity shown.
+    pub quantity: Quantity,
+    /// Its colour map.
+    pub map: ColourMap,
+    /// The value at the bottom (blue) and at the top (red).
+    pub min: f64,
+    /// See `min`.
+    pub max: f64,
+}
+
+/// Everything to draw, in world coordinates.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Scene {
+    /// Other configurations, drawn faint and first.
+    pub ghosts: Vec<Bar>,
+    /// Traces.
+    pub traces: Vec<Polyline>,
+    /// Plates.
+    pub plates: Vec<Plate>,
+    /// Binary links.
+    pub bars: Vec<Bar>,
+    /// Sliders.
+    pub sliders: Vec<SliderBlock>,
+    /// Joints.
+    pub pins: Vec<Pin>,
+    /// The driven joint pairs (driver marks), as (pivot, moving joint).
+    pub drivers: Vec<(DVec2, DVec2)>,
+    /// Velocity and acceleration arrows.
+    pub arrows: Vec<Arrow>,
+    /// The colour bar, with a contour.
+    pub colour_bar: Option<ColourBar>,
+    /// Theme.
+    pub theme: Theme,
+    /// The size that sets line widths and pin radii (the mechanism's size).
+    pub unit: f64,
+}
+
+/// How a contour colours the links.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContourOptions {
+    /// The quantity.
+    pub quantity: Quantity,
+    /// A gradient along each link from its joints' values (|v| and |a| only), else one colour per link.
+    pub gradient: bool,
+    /// The colour map.
+    pub map: ColourMap,
+    /// The range.
+    pub range: Range,
+}
+
+/// What to put in a scene.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SceneOptions {
+    /// Contour colouring, if any.
+    pub contour: Option<ContourOptions>,
+    /// Paths to draw (traces), in world coordinates.
+    pub traces: Vec<Vec<DVec2>>,
+    /// Draw velocity (and acceleration) arrows at the joints.
+    pub arrows: bool,
+    /// Theme.
+    pub theme: Theme,
+    /// The link shown as the ground (an inversion): its joints get ground symbols and the original
+    /// ground is drawn as a link.
+    pub ground: Option<String>,
+}
+
+fn rgba([r, g, b]: [f64; 3], a: f32) -> Rgba {
+    [r as f32, g as f32, b as f32, a]
+}
+
+/// Convex hull of points, counter-clockwise (monotone chain).
+fn hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut lower: Vec<DVec2> = Vec::new();
+    for &p in &pts {
+        while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= 0.0 {
+            lower.pop();
+        }
+        lower.push(p);
+    }
+    let mut upper: Vec<DVec2> = Vec::new();
+    for &p in pts.iter().rev() {
+        while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], p) <= 0.0 {
+            upper.pop();
+        }
+        upper.push(p);
+    }
+    lower.pop();
+    upper.pop();
+    lower.extend(upper);
+    lower
+}
+
+/// Builds the scene of `state` (and of `ghosts`, other configurations at the same input).
+pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &SceneOptions) -> Scene {
+    let sys = &m.system;
+    let theme = options.theme;
+    let unit = sys.size();
+    let radius = 0.022 * unit;
+    let bodies: Vec<Body> = sys.bodies();
+    let contour_values = options
+        .contour
+        .map(|c| (c, contour(&bodies, state, c.quantity, c.range)));
+    let mut scene = Scene {
+        theme,
+        unit,
+        ..Default::default()
+    };
+    let p = |s: &State, j: usize| s.joints[j].p;
+    let ground_name = options.ground.as_deref().unwrap_or("ground");
+    for (bi, body) in bodies.iter().enumerate() {
+        if body.name == ground_name {
+            continue;
+        }
+        let (from_col, to_col, plate_col) = match &contour_values {
+            Some((c, values)) => {
+                let link = &values.links[bi];
+                let one = rgba(c.map.rgb(link.level.t), 1.0);
+                if c.gradient && link.joints.len() >= 2 {
+                    (
+                        rgba(c.map.rgb(link.joints[0].t), 1.0),
+                        rgba(c.map.rgb(link.joints[1].t), 1.0),
+                        one,
+                    )
+                } else {
+                    (one, one, one)
+                }
+            }
+            None => (theme.link(), theme.link(), theme.link()),
+        };
+        let joints = &body.joints;
+        if joints.len() == 2 {
+            scene.bars.push(Bar {
+                a: p(state, joints[0]),
+                b: p(state, joints[1]),
+                radius,
+                from: from_col,
+                to: to_col,
+                outline: theme.ink(),
+            });
+        } else if joints.len() > 2 {
+            let mut fill = plate_col;
+            fill[3] = 0.85;
+            scene.plates.push(Plate {
+                corners: hull(joints.iter().map(|&j| p(state, j)).collect()),
+                radius,
+                fill,
+                outline: theme.ink(),
+            });
+        }
+        for g in ghosts {
+            if joints.len() >= 2 {
+                for w in joints.windows(2) {
+                    let mut c = theme.ink();
+                    c[3] = 0.18;
+                    scene.ghosts.push(Bar {
+                        a: p(g, w[0]),
+                        b: p(g, w[1]),
+                        radius: radius * 0.6,
+                        from: c,
+                        to: c,
+                        outline: c,
+                    });
+                }
+            }
+        }
+    }
+    for (k, v) in sys.vectors.iter().enumerate() {
+        if let (Role::Slider { .. }, Some(from), Some(to)) = (&v.role, v.from, v.to) {
+            let s = state.vectors[k];
+            let dir = DVec2::new(s.theta.cos(), s.theta.sin());
+            let at = p(state, to);
+            let base = p(state, from);
+            // The rail runs from a little behind the line's point past the block.
+            let side = if s.r < 0.0 { -1.0 } else { 1.0 };
+            scene.sliders.push(SliderBlock {
+                at,
+                dir,
+                half: DVec2::new(0.06 * unit, 0.035 * unit),
+                rail: [
+                    base - dir * (0.1 * unit * side),
+                    base + dir * (s.r + 0.15 * unit * side),
+                ],
+            });
+        }
+    }
+    let ground_joints: Vec<usize> = bodies
+        .iter()
+        .find(|b| b.name == ground_name)
+        .map(|b| b.joints.clone())
+        .unwrap_or_default();
+    for (j, joint) in sys.joints.iter().enumerate() {
+        scene.pins.push(Pin {
+            at: p(state, j),
+            radius: radius * 0.55,
+            ground: ground_joints.contains(&j),
+            label: joint.name.clone(),
+        });
+    }
+    for d in &sys.drivers {
+        if let nbar_solver::DriverTarget::Angle(a) = d.target {
+            let root = &sys.vectors[sys.angles[a].root];
+            if let (Some(f), Some(t)) = (root.from, root.to) {
+                scene.drivers.push((p(state, f), p(state, t)));
+            }
+        }
+    }
+    for path in &options.traces {
+        scene.traces.push(Polyline {
+            points: path.clone(),
+            radius: radius * 0.25,
+            colour: theme.trace(),
+        });
+    }
+    if options.arrows {
+        // Scale so that the fastest joint's arrow is a quarter of the mechanism's size.
+        let vmax = state.joints.iter().map(|j| j.v.length()).fold(0.0, f64::max);
+        if vmax > 0.0 {
+            let k = 0.25 * unit / vmax;
+            for j in &state.joints {
+                if j.v.length() > 1e-12 * vmax {
+                    scene.arrows.push(Arrow {
+                        from: j.p,
+                        to: j.p + j.v * k,
+                        colour: [0.10, 0.55, 0.25, 1.0],
+                    });
+                }
+            }
+        }
+    }
+    if let Some((c, values)) = contour_values {
+        scene.colour_bar = Some(ColourBar {
+            quantity: c.quantity,
+            map: c.map,
+            min: values.min,
+            max: values.max,
+        });
+    }
+    scene
+}
+
+impl Scene {
+    /// The world box of everything drawn, grown by the line widths.
+    pub fn bounds(&self) -> (DVec2, DVec2) {
+        let mut lo = DVec2::splat(f64::INFINITY);
+        let mut hi = DVec2::splat(f64::NEG_INFINITY);
+        let mut add = |p: DVec2, r: f64| {
+            lo = lo.min(p - DVec2::splat(r));
+            hi = hi.max(p + DVec2::splat(r));
+        };
+        for b in self.bars.iter().chain(&self.ghosts) {
+            add(b.a, b.radius);
+            add(b.b, b.radius);
+        }
+        for pl in &self.plates {
+            pl.corners.iter().for_each(|&c| add(c, pl.radius));
+        }
+        for t in &self.traces {
+            t.points.iter().for_each(|&c| add(c, t.radius));
+        }
+        for s in &self.sliders {
+            s.rail.iter().for_each(|&c| add(c, s.half.y));
+            add(s.at, s.half.x);
+        }
+        for p in &self.pins {
+            // Room for the ground symbol under a ground pin.
+            add(p.at, if p.ground { p.radius * 4.0 } else { p.radius });
+        }
+        for a in &self.arrows {
+            add(a.from, 0.0);
+            add(a.to, 0.0);
+        }
+        if !lo.is_finite() {
+            return (DVec2::splat(-1.0), DVec2::splat(1.0));
+        }
+        (lo, hi)
+    }
+}
+
+/// Maps world coordinates (y up) to pixels (y down) with equal scales on both axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// The world point at the centre of the image.
+    pub centre: DVec2,
+    /// Pixels per world unit.
+    pub scale: f64,
+    /// Image size in pixels.
+    pub size: [u32; 2],
+}
+
+impl Camera {
+    /// The pixel position of a world point.
+    pub fn to_screen(&self, p: DVec2) -> DVec2 {
+        let half = DVec2::new(self.size[0] as f64, self.size[1] as f64) * 0.5;
+        let d = (p - self.centre) * self.scale;
+        DVec2::new(half.x + d.x, half.y - d.y)
+    }
+}
+
+/// A camera showing the world box `bounds` whole in an image of `size` pixels, with `margin` (a
+/// fraction of the image) on every side, and `reserve_right` pixels kept free (for a colour bar).
+pub fn fit_camera(bounds: (DVec2, DVec2), size: [u32; 2], margin: f64, reserve_right: f64) -> Camera {
+    let (lo, hi) = bounds;
+    let extent = (hi - lo).max(DVec2::splat(1e-9));
+    let w = (size[0] as f64 - reserve_right).max(1.0) * (1.0 - 2.0 * margin);
+    let h = size[1] as f64 * (1.0 - 2.0 * margin);
+    let scale = (w / extent.x).min(h / extent.y);
+    let centre = (lo + hi) * 0.5 + DVec2::new(reserve_right * 0.5 / scale, 0.0);
+    Camera { centre, scale, size }
+}
