@@ -355,7 +355,8 @@ impl SolvePlan {
                 self.block_set(block, state, u0);
             }
         }
-        self.block_eval(block, state, f, Some(jac));
+        self.block_eval(block, state, f, Some(&mut *jac));
+        let mut jac_current = true;
         let mut iterations = 0;
         // Past the tolerance, Newton is polished (twice at most) until at rounding level, so that
         // positions are as exact as the closed forms' and the rates built on them too.
@@ -378,6 +379,8 @@ impl SolvePlan {
             iterations += 1;
             if !lu_factor(n, jac, &mut piv) {
                 if residual <= tol {
+                    // The factorisation overwrote J: the rates must rebuild it.
+                    jac_current = false;
                     break;
                 }
                 return Err(singular());
@@ -388,7 +391,8 @@ impl SolvePlan {
             lu_solve(n, jac, &piv, delta);
             self.block_get(block, state, u0);
             let step_size = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-            // Backtracking: halve the step until |F| decreases.
+            // Backtracking: halve the step until |F| decreases. The full step evaluates F and J
+            // together, since it is almost always taken and the next iteration needs J there.
             let mut lambda = 1.0;
             let before = residual;
             loop {
@@ -396,7 +400,9 @@ impl SolvePlan {
                     u1[k] = u0[k] + lambda * delta[k];
                 }
                 self.block_set(block, state, u1);
-                self.block_eval(block, state, f, None);
+                let with_jac = lambda == 1.0;
+                self.block_eval(block, state, f, if with_jac { Some(&mut *jac) } else { None });
+                jac_current = with_jac;
                 let r = norm(f);
                 if r < residual || lambda < 1e-6 {
                     residual = r;
@@ -408,6 +414,7 @@ impl SolvePlan {
                 // Polishing gained nothing: keep the better pose and stop.
                 if residual > before {
                     self.block_set(block, state, u0);
+                    jac_current = false;
                 }
                 break;
             }
@@ -417,13 +424,18 @@ impl SolvePlan {
             if step_size <= 8.0 * f64::EPSILON * scale && residual <= 100.0 * tol {
                 break;
             }
-            self.block_eval(block, state, f, Some(jac));
+            if !jac_current {
+                self.block_eval(block, state, f, Some(&mut *jac));
+                jac_current = true;
+            }
         }
         if !rates {
             return Ok(());
         }
         // Velocities and accelerations: J u̇ = −R_v, J ü = −R_a at the converged pose.
-        self.block_eval(block, state, f, Some(jac));
+        if !jac_current {
+            self.block_eval(block, state, f, Some(&mut *jac));
+        }
         if !lu_factor(n, jac, &mut piv) {
             return Err(singular());
         }

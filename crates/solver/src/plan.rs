@@ -629,6 +629,7 @@ impl SolvePlan {
         // How far the first driver moves, in time at its previous rate: the blocks predict their next
         // pose from it (u + u̇·τ + ½ü·τ²), which saves Newton iterations when stepping.
         state.step_hint = match (input.first(), self.drivers.first()) {
+            _ if self.blocks.is_empty() => 0.0,
             (Some(d), Some(DriverTarget::Angle(a))) => {
                 let old = state.angles[a + 1];
                 if old.rate != 0.0 {
