@@ -397,45 +397,33 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// One row of a state table: a name and six right-aligned columns.
+fn table_row(
+    out: &mut impl std::io::Write,
+    width: usize,
+    name: &str,
+    cells: [&str; 6],
+) -> std::io::Result<()> {
+    write!(out, "  {name:<width$}")?;
+    for c in cells {
+        write!(out, " {c:>16}")?;
+    }
+    writeln!(out)
+}
+
 fn print_state(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> std::io::Result<()> {
     let sys = &m.system;
     writeln!(out, "vectors at t = 0 (θ in degrees, ω in rad/s, α in rad/s²):")?;
-    writeln!(
-        out,
-        "  {:<12} {:>16} {:>16} {:>16} {:>16} {:>16} {:>16}",
-        "vector", "r", "θ", "v", "ω", "a", "α"
-    )?;
+    table_row(out, 12, "vector", ["r", "θ", "v", "ω", "a", "α"])?;
     for (v, s) in sys.vectors.iter().zip(&state.vectors) {
-        writeln!(
-            out,
-            "  {:<12} {:>16} {:>16} {:>16} {:>16} {:>16} {:>16}",
-            v.name,
-            fmt(s.r),
-            fmt(s.theta.to_degrees()),
-            fmt(s.v),
-            fmt(s.omega),
-            fmt(s.a),
-            fmt(s.alpha)
-        )?;
+        let cells = [s.r, s.theta.to_degrees(), s.v, s.omega, s.a, s.alpha].map(fmt);
+        table_row(out, 12, &v.name, cells.each_ref().map(|c| c.as_str()))?;
     }
     writeln!(out, "joints at t = 0:")?;
-    writeln!(
-        out,
-        "  {:<10} {:>16} {:>16} {:>16} {:>16} {:>16} {:>16}",
-        "joint", "x", "y", "vx", "vy", "ax", "ay"
-    )?;
+    table_row(out, 10, "joint", ["x", "y", "vx", "vy", "ax", "ay"])?;
     for (j, s) in sys.joints.iter().zip(&state.joints) {
-        writeln!(
-            out,
-            "  {:<10} {:>16} {:>16} {:>16} {:>16} {:>16} {:>16}",
-            j.name,
-            fmt(s.p.x),
-            fmt(s.p.y),
-            fmt(s.v.x),
-            fmt(s.v.y),
-            fmt(s.a.x),
-            fmt(s.a.y)
-        )?;
+        let cells = [s.p.x, s.p.y, s.v.x, s.v.y, s.a.x, s.a.y].map(fmt);
+        table_row(out, 10, &j.name, cells.each_ref().map(|c| c.as_str()))?;
     }
     let [p, v, a] = m.plan.residuals(sys, state);
     writeln!(

@@ -1,22 +1,9 @@
 //! End-to-end tests of the `nbar` binary.
 #![allow(clippy::unwrap_used)]
 
-use std::process::{Command, Output};
+mod common;
 
-fn nbar(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nbar"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
-
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
+use common::{nbar, text};
 
 #[test]
 fn check_every_example() {

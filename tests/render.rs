@@ -2,18 +2,12 @@
 //! colours (the contour values through the colour map), its framing and its determinism.
 #![allow(clippy::unwrap_used)]
 
-use std::process::{Command, Output};
+mod common;
+
+use common::nbar;
 
 use nbar_app::render::{SceneOptions, build_scene, fit_camera};
 use nbar_solver::Mechanism;
-
-fn nbar(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nbar"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
 
 fn render(tag: &str, args: &[&str]) -> String {
     let out = std::env::temp_dir().join(format!("nbar-render-{tag}-{}.svg", std::process::id()));

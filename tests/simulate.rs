@@ -2,19 +2,15 @@
 //! closed forms, limits, inversion, and errors.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
+use common::nbar;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use glam::DVec2;
 use serde_json::Value;
-
-fn nbar(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nbar"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
