@@ -106,6 +106,8 @@ pub struct Step {
     a_const: Option<[DVec2; 2]>,
     /// Case 4's prepared constants, when `a_const` is known.
     prepared4: Option<cases::Prepared4>,
+    /// For a case-4 step with constant groups: its known terms that move (into `SolvePlan::known`).
+    fast: Option<(u32, u32)>,
 }
 
 /// Which root each two-root step takes: one assembly configuration of the mechanism.
@@ -252,6 +254,8 @@ pub struct SolvePlan {
     size: f64,
     branches: usize,
     blocks: Vec<Block>,
+    /// The moving known terms of the fast case-4 steps.
+    known: Vec<PlanTerm>,
 }
 
 /// Relative tolerance of a closure check on a loop with fewer than two unknowns.
@@ -289,6 +293,7 @@ impl SolvePlan {
         let mut last: Vec<Unknown> = Vec::new();
         let mut branches = 0;
         let mut blocks: Vec<Block> = Vec::new();
+        let mut known: Vec<PlanTerm> = Vec::new();
         while !remaining.is_empty() {
             let counts: Vec<(usize, Vec<Unknown>)> = remaining
                 .iter()
@@ -340,6 +345,7 @@ impl SolvePlan {
                     k_const: DVec2::ZERO,
                     a_const: None,
                     prepared4: None,
+                    fast: None,
                 });
                 continue;
             }
@@ -454,6 +460,16 @@ impl SolvePlan {
                 (PositionCase::Case4, Some(a)) => cases::Prepared4::new(a[0], a[1]).ok(),
                 _ => None,
             };
+            let fast = prepared4.map(|_| {
+                let from = known.len() as u32;
+                known.extend(
+                    terms[start as usize..end as usize]
+                        .iter()
+                        .filter(|t| t.class == Class::Known && !t.constant)
+                        .copied(),
+                );
+                (from, known.len() as u32)
+            });
             steps.push(Step {
                 loop_index: l,
                 case,
@@ -470,6 +486,7 @@ impl SolvePlan {
                 k_const,
                 a_const,
                 prepared4,
+                fast,
             });
         }
         let sources = system
@@ -518,6 +535,7 @@ impl SolvePlan {
             size: system.size(),
             branches,
             blocks,
+            known,
         })
     }
 
@@ -680,7 +698,10 @@ impl SolvePlan {
             }
             self.position_step(step, branching, state)?;
             if rates {
-                self.rate_steps(step, state)?;
+                match step.fast {
+                    Some(range) => self.rate_steps_fast4(step, range, state)?,
+                    None => self.rate_steps(step, state)?,
+                }
             }
         }
         // Never hand out a non-finite value.
@@ -708,6 +729,17 @@ impl SolvePlan {
 
     #[inline]
     fn position_step(&self, step: &Step, branching: Branching, state: &mut State) -> Result<(), SolveError> {
+        if let (Some((from, to)), Some(p)) = (step.fast, &step.prepared4) {
+            let mut k = step.k_const;
+            for t in &self.known[from as usize..to as usize] {
+                let s = &self.sources[t.vector as usize];
+                let (r, _, _) = self.r_of(s, state);
+                let (u, _, _) = self.theta_of(s, state);
+                k += t.sign * r * u;
+            }
+            let roots = cases::case4_prepared(k, p).map_err(|f| self.fail(step, f))?;
+            return self.take_root(step, &roots, branching, state);
+        }
         let mut k = step.k_const;
         let mut a = step.a_const.unwrap_or([DVec2::ZERO; 2]);
         let a_known = step.a_const.is_some();
@@ -772,6 +804,18 @@ impl SolvePlan {
                 return Ok(());
             }
         };
+        self.take_root(step, &roots, branching, state)
+    }
+
+    /// Takes the root of a two-root step that the branching asks for and writes the unknowns.
+    #[inline]
+    fn take_root(
+        &self,
+        step: &Step,
+        roots: &[Root; 2],
+        branching: Branching,
+        state: &mut State,
+    ) -> Result<(), SolveError> {
         let choice = match step.branch {
             None => 0,
             Some(slot) => match branching {
@@ -793,8 +837,13 @@ impl SolvePlan {
             // the previous value: continuous for steps below half a turn, and exact however long the
             // run (no increments accumulate).
             let principal = u.y.atan2(u.x);
-            v.value =
-                principal + std::f64::consts::TAU * ((v.value - principal) / std::f64::consts::TAU).round();
+            let d = v.value - principal;
+            let turns = if d.abs() < std::f64::consts::PI {
+                0.0
+            } else {
+                (d / std::f64::consts::TAU).round()
+            };
+            v.value = principal + std::f64::consts::TAU * turns;
             v.unit = u;
         }
         for l in 0..step.n_lengths as usize {
@@ -910,6 +959,45 @@ impl SolvePlan {
             ra += 2.0 * x[1] * x[0] * y;
         }
         let x = self.solve_linear(step, n, &col, ra, mag_a)?;
+        self.assign(step, &x, false, state);
+        Ok(())
+    }
+
+    /// Velocity and acceleration of a case-4 step whose two unknown-angle groups have fixed lengths:
+    /// with Pg = e^{iφg}·Ag (the groups' vector sums), the columns are i·Pg, the velocity right-hand
+    /// side is the known terms' Σ s(ṙ + i r ω)e^{iθ}, and the acceleration one adds −ωg²·Pg to the known
+    /// terms' sum — no pass over the unknown groups' terms is needed.
+    #[inline]
+    fn rate_steps_fast4(
+        &self,
+        step: &Step,
+        (from, to): (u32, u32),
+        state: &mut State,
+    ) -> Result<(), SolveError> {
+        let (Some(a), Some(_)) = (step.a_const, step.prepared4) else {
+            return self.rate_steps(step, state);
+        };
+        let pg = [
+            mul(state.angles[step.angles[0] + 1].unit, a[0]),
+            mul(state.angles[step.angles[1] + 1].unit, a[1]),
+        ];
+        let col = [i_times(pg[0]), i_times(pg[1])];
+        let (mut rv, mut ra) = (DVec2::ZERO, DVec2::ZERO);
+        for t in &self.known[from as usize..to as usize] {
+            let s = &self.sources[t.vector as usize];
+            let (r, rdot, rddot) = self.r_of(s, state);
+            let (u, omega, alpha) = self.theta_of(s, state);
+            let su = t.sign * u;
+            rv += mul(su, DVec2::new(rdot, r * omega));
+            ra += mul(
+                su,
+                DVec2::new(rddot - r * omega * omega, 2.0 * rdot * omega + r * alpha),
+            );
+        }
+        let x = self.solve_linear(step, 2, &col, rv, 0.0)?;
+        self.assign(step, &x, true, state);
+        ra -= x[0] * x[0] * pg[0] + x[1] * x[1] * pg[1];
+        let x = self.solve_linear(step, 2, &col, ra, 0.0)?;
         self.assign(step, &x, false, state);
         Ok(())
     }
