@@ -534,21 +534,11 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
             }
         }
     };
-    let ground = match &args.ground {
-        None => None,
-        Some(name) => match sys.body(name) {
-            Some(b) if b.angle.is_some() => Some(b),
-            Some(_) => None,
-            None => bail!(
-                "--ground {name}: no such link; the links are {}",
-                sys.inversions()
-                    .iter()
-                    .map(|b| b.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        },
-    };
+    let ground = args
+        .ground
+        .as_deref()
+        .map(|name| ground_link(sys, name))
+        .transpose()?;
     let on_limit = match args.on_limit {
         LimitChoice::Stop => OnLimit::Stop,
         LimitChoice::Reverse => OnLimit::Reverse,
@@ -779,20 +769,11 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let (label, m, _) = load(Some(&args.file))?;
     let sys = &m.system;
     let size = parse_size(&args.size)?;
-    let ground = match &args.ground {
-        None => None,
-        Some(name) => match sys.body(name) {
-            Some(b) if b.angle.is_some() => Some(b),
-            _ => bail!(
-                "--ground {name}: no such link; the links are {}",
-                sys.inversions()
-                    .iter()
-                    .map(|b| b.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        },
-    };
+    let ground = args
+        .ground
+        .as_deref()
+        .map(|name| ground_link(sys, name))
+        .transpose()?;
     let traced: Vec<usize> = args
         .trace
         .iter()
@@ -938,4 +919,19 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     record::write_atomic(&args.svg, text.as_bytes())
         .with_context(|| format!("cannot write {}", args.svg.display()))?;
     Ok(())
+}
+
+/// The link named by `--ground`, or an error listing the links.
+fn ground_link(sys: &nbar_solver::LoopSystem, name: &str) -> anyhow::Result<nbar_solver::Body> {
+    match sys.body(name) {
+        Some(b) if b.angle.is_some() => Ok(b),
+        _ => bail!(
+            "--ground {name}: no such link; the links are {}",
+            sys.inversions()
+                .iter()
+                .map(|b| b.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
 }
