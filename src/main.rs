@@ -921,10 +921,11 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The link named by `--ground`, or an error listing the links.
+/// The link named by `--ground` (`ground` itself leaves the frame as it is), or an error listing the
+/// links.
 fn ground_link(sys: &nbar_solver::LoopSystem, name: &str) -> anyhow::Result<nbar_solver::Body> {
     match sys.body(name) {
-        Some(b) if b.angle.is_some() => Ok(b),
+        Some(b) => Ok(b),
         _ => bail!(
             "--ground {name}: no such link; the links are {}",
             sys.inversions()
