@@ -13,6 +13,19 @@ if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
   rustup target add wasm32-unknown-unknown
 fi
 
+# Off-screen rendering on a machine without a GPU: Mesa's lavapipe (Vulkan on the CPU).
+if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
+  echo "== installing Mesa's lavapipe for off-screen rendering"
+  if [ "$(id -u)" = 0 ]; then sudo=""; else sudo="sudo"; fi
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq mesa-vulkan-drivers libegl1 libegl-mesa0 libgl1-mesa-dri >/dev/null
+fi
+# Mesa warns when XDG_RUNTIME_DIR is unset or invalid; give it a private one.
+if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR:-}" ]; then
+  export XDG_RUNTIME_DIR="$(mktemp -d)"
+  chmod 700 "$XDG_RUNTIME_DIR"
+fi
+
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy (native)"
@@ -36,7 +49,7 @@ node scripts/mcap-check/validate.mjs "$rec"/*.mcap
 echo "== SVG drawings parse as XML"
 $nbar render assets/examples/jansen.json --svg "$rec/jansen.svg" --trace H --contour v --gradient
 $nbar render assets/examples/watt2-sixbar.json --svg "$rec/watt.svg" --ground L4 --contour a --map turbo --theme dark
-$nbar render assets/examples/fourbar-crank-rocker.json --svg "$rec/four-bar.svg" --all-configurations --arrows
+$nbar render assets/examples/fourbar-crank-rocker.json --svg "$rec/four-bar.svg" --all-configurations --arrows --png "$rec/four-bar.png"
 python3 -c "import sys, xml.dom.minidom; [xml.dom.minidom.parse(f) for f in sys.argv[1:]]; print(len(sys.argv) - 1, 'SVG files parse')" "$rec"/*.svg
 echo "== the solver for wasm32-unknown-unknown"
 cargo clippy -p nbar-solver --target wasm32-unknown-unknown -- -D warnings

@@ -77,9 +77,12 @@ enum ThemeChoice {
 struct RenderArgs {
     /// The mechanism file.
     file: PathBuf,
-    /// Write the drawing here as SVG.
+    /// Write the drawing here as SVG (no GPU needed).
+    #[arg(long, value_name = "OUT", required_unless_present = "png")]
+    svg: Option<PathBuf>,
+    /// Write the drawing here as PNG, rendered off-screen on the GPU (or Mesa's lavapipe).
     #[arg(long, value_name = "OUT")]
-    svg: PathBuf,
+    png: Option<PathBuf>,
     /// Image size in pixels, WxH.
     #[arg(long, default_value = "800x600", value_name = "WxH")]
     size: String,
@@ -764,7 +767,7 @@ fn parse_size(s: &str) -> anyhow::Result<[u32; 2]> {
 }
 
 fn render(args: &RenderArgs) -> anyhow::Result<()> {
-    use nbar_app::render::{SceneOptions, Theme, build_scene, fit_camera, svg};
+    use nbar_app::render::{FrameOptions, Theme, frame, svg};
     use nbar_solver::contour::{ColourMap, Quantity, Range};
     let (label, m, _) = load(Some(&args.file))?;
     let sys = &m.system;
@@ -774,7 +777,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         .as_deref()
         .map(|name| ground_link(sys, name))
         .transpose()?;
-    let traced: Vec<usize> = args
+    let traces: Vec<usize> = args
         .trace
         .iter()
         .map(|name| {
@@ -790,78 +793,9 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
             })
         })
         .collect::<anyhow::Result<_>>()?;
-    // One turn of the first driver: the motion the camera must hold, and the traces.
-    let dt = match sys.drivers.first() {
-        Some(d) if matches!(d.target, DriverTarget::Angle(_)) && d.rate != 0.0 => {
-            std::f64::consts::TAU / 360.0 / d.rate.abs()
-        }
-        _ => 0.01,
-    };
-    let options = SimulationOptions {
-        schedule: Schedule::Time { dt, steps: 360 },
-        on_limit: OnLimit::Stop,
-        configuration: None,
-    };
-    let mut sim = Simulation::new(&m, options).with_context(|| format!("{label}: at the initial input"))?;
-    let mut run = vec![sim.state().clone()];
-    while sim.advance()? {
-        run.push(sim.state().clone());
+    if args.angle.is_some_and(|deg| !deg.is_finite()) {
+        bail!("--angle must be a number of degrees");
     }
-    let seen_from = |s: &State| -> State {
-        match &ground {
-            Some(g) => Frame::of(sys, g, s).invert(s),
-            None => s.clone(),
-        }
-    };
-    let run: Vec<State> = run.iter().map(seen_from).collect();
-    let state = match (args.step, args.angle) {
-        (Some(k), _) => match run.get(k) {
-            Some(s) => s.clone(),
-            None => bail!("--step {k}: the turn has steps 0 to {}", run.len() - 1),
-        },
-        (None, Some(deg)) => {
-            if !deg.is_finite() {
-                bail!("--angle must be a number of degrees");
-            }
-            let mut input = m.initial_input();
-            if let Some(first) = input.first_mut() {
-                first.value = deg.to_radians();
-            }
-            let mut s = m.initial_state()?;
-            m.plan
-                .solve(&input, nbar_solver::Branching::Nearest, &mut s)
-                .with_context(|| format!("{label}: at {deg}°"))?;
-            seen_from(&s)
-        }
-        (None, None) => run[0].clone(),
-    };
-    let ghosts: Vec<State> = if args.all_configurations {
-        let input: Vec<nbar_solver::DriverValue> = m.input_at(0.0);
-        let input = match args.angle {
-            Some(deg) => {
-                let mut i = input;
-                if let Some(first) = i.first_mut() {
-                    first.value = deg.to_radians();
-                }
-                i
-            }
-            None => m.input_at(args.step.unwrap_or(0) as f64 * dt),
-        };
-        m.configurations(&input)?
-            .iter()
-            .filter(|c| **c != state.configuration)
-            .filter_map(|c| {
-                let mut s = m.plan.seed_state(sys);
-                s.configuration = c.clone();
-                m.plan
-                    .solve_position(&input, nbar_solver::Branching::Keep, &mut s)
-                    .ok()
-                    .map(|()| seen_from(&s))
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
     let contour = args.contour.map(|c| nbar_app::render::scene::ContourOptions {
         quantity: match c {
             ContourChoice::Omega => Quantity::Omega,
@@ -880,44 +814,32 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         ThemeChoice::Light => Theme::Light,
         ThemeChoice::Dark => Theme::Dark,
     };
-    let traces: Vec<Vec<_>> = traced
-        .iter()
-        .map(|&j| run.iter().map(|s| s.joints[j].p).collect())
-        .collect();
-    let options = SceneOptions {
+    let options = FrameOptions {
+        size,
+        step: args.step,
+        angle: args.angle.map(f64::to_radians),
         contour,
+        all_configurations: args.all_configurations,
+        ground,
         traces,
         arrows: args.arrows,
         theme,
-        ground: args.ground.clone(),
     };
-    let scene = build_scene(&m, &state, &ghosts, &options);
-    // The camera holds the whole turn: the union of every step's scene.
-    let (mut lo, mut hi) = scene.bounds();
-    for s in &run {
-        let (a, b) = build_scene(
-            &m,
-            s,
-            &[],
-            &SceneOptions {
-                theme,
-                ground: args.ground.clone(),
-                ..Default::default()
-            },
-        )
-        .bounds();
-        lo = lo.min(a);
-        hi = hi.max(b);
+    let (scene, camera) = frame(&m, &options).with_context(|| label.clone())?;
+    if let Some(out) = &args.svg {
+        let text = svg::to_svg(&scene, &camera);
+        record::write_atomic(out, text.as_bytes())
+            .with_context(|| format!("cannot write {}", out.display()))?;
     }
-    let reserve = if scene.colour_bar.is_some() {
-        svg::COLOUR_BAR_WIDTH
-    } else {
-        0.0
-    };
-    let camera = fit_camera((lo, hi), size, 0.05, reserve);
-    let text = svg::to_svg(&scene, &camera);
-    record::write_atomic(&args.svg, text.as_bytes())
-        .with_context(|| format!("cannot write {}", args.svg.display()))?;
+    if let Some(out) = &args.png {
+        use nbar_app::render::gpu;
+        let device = gpu::Gpu::new()?;
+        eprintln!("{label}: rendering on {}", device.describe());
+        let renderer = gpu::Renderer::new(&device.device, gpu::OFFSCREEN_FORMAT);
+        let pixels = gpu::render_offscreen(&device, &renderer, &scene, &camera)?;
+        let bytes = gpu::encode_png(&pixels, camera.size)?;
+        record::write_atomic(out, &bytes).with_context(|| format!("cannot write {}", out.display()))?;
+    }
     Ok(())
 }
 

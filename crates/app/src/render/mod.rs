@@ -2,7 +2,10 @@
 //! symbols, sliders, contour colours, traces, ghosts, arrows, a colour bar), a [`Camera`] that fits a
 //! run's motion, and a vector writer ([`svg`]). The GPU renderer draws the same scene.
 
+pub mod frame;
+pub mod gpu;
 pub mod scene;
 pub mod svg;
 
+pub use frame::{FrameError, FrameOptions, frame};
 pub use scene::{Camera, ColourBar, Scene, SceneOptions, Theme, build_scene, fit_camera};

@@ -1,0 +1,592 @@
+//! The wgpu renderer: one `Renderer::render(target, scene, camera)` for any target view (a window's
+//! surface or an off-screen texture), drawing the scene as instanced signed-distance capsules (links,
+//! pins, traces, hatching, arrows) and vertex-coloured triangles (plates, blocks, ground symbols, the
+//! colour bar). Off-screen frames are read back into RGBA pixels and written as PNG.
+
+use std::borrow::Cow;
+
+use bytemuck::{Pod, Zeroable};
+use glam::DVec2;
+use thiserror::Error;
+
+use super::scene::{Camera, Rgba, Scene};
+
+/// The pixel format of off-screen frames (bytes are the scene's sRGB colours as they are).
+pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+/// Why a frame could not be drawn.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum RenderError {
+    /// Occurs when no adapter can be found.
+    #[error(
+        "no graphics adapter found ({0}): on a machine without a GPU install Mesa's lavapipe (`apt-get install mesa-vulkan-drivers`), or choose a backend with WGPU_BACKEND=vulkan|gl"
+    )]
+    NoAdapter(String),
+    /// Occurs when the adapter refuses a device.
+    #[error("the adapter {adapter} refused a device: {message}")]
+    NoDevice {
+        /// The adapter.
+        adapter: String,
+        /// Its reason.
+        message: String,
+    },
+    /// Occurs when the frame cannot be read back.
+    #[error("reading the frame back failed: {0}")]
+    Readback(String),
+    /// Occurs when a size is zero or too large for the adapter.
+    #[error("image size {0}×{1} is not supported by the adapter (1 to {2} pixels a side)")]
+    Size(u32, u32, u32),
+    /// Occurs when the PNG cannot be encoded.
+    #[error("PNG encoding failed: {0}")]
+    Png(String),
+}
+
+/// An adapter, its device and queue.
+pub struct Gpu {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// What the adapter is, for messages.
+    pub info: wgpu::AdapterInfo,
+}
+
+impl Gpu {
+    /// Opens the adapter wgpu prefers (a real GPU first, honouring `WGPU_BACKEND`), falling back to
+    /// any adapter, such as Mesa's lavapipe on a machine without a GPU.
+    pub fn new() -> Result<Gpu, RenderError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            ..Default::default()
+        }))
+        .or_else(|_| {
+            pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::None,
+                force_fallback_adapter: true,
+                compatible_surface: None,
+                ..Default::default()
+            }))
+        })
+        .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("nbar"),
+            required_features: wgpu::Features::empty(),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            experimental_features: wgpu::ExperimentalFeatures::default(),
+            memory_hints: wgpu::MemoryHints::default(),
+            trace: wgpu::Trace::default(),
+        }))
+        .map_err(|e| RenderError::NoDevice {
+            adapter: info.name.clone(),
+            message: e.to_string(),
+        })?;
+        Ok(Gpu { device, queue, info })
+    }
+
+    /// "llvmpipe (LLVM 15.0.6, 256 bits), Vulkan, Cpu".
+    pub fn describe(&self) -> String {
+        format!(
+            "{}, {:?}, {:?}",
+            self.info.name, self.info.backend, self.info.device_type
+        )
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct CapsuleInstance {
+    a: [f32; 2],
+    b: [f32; 2],
+    radius_outline: [f32; 2],
+    colour_a: [f32; 4],
+    colour_b: [f32; 4],
+    outline: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct TriVertex {
+    p: [f32; 2],
+    colour: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct ViewUniform {
+    size: [f32; 2],
+    pad: [f32; 2],
+}
+
+/// What one frame draws, in pixels, in three layers: capsules under, triangles, capsules over.
+#[derive(Default)]
+struct DrawLists {
+    under: Vec<CapsuleInstance>,
+    triangles: Vec<TriVertex>,
+    over: Vec<CapsuleInstance>,
+}
+
+fn f2(p: DVec2) -> [f32; 2] {
+    [p.x as f32, p.y as f32]
+}
+
+impl DrawLists {
+    fn capsule(
+        list: &mut Vec<CapsuleInstance>,
+        a: DVec2,
+        b: DVec2,
+        r: f64,
+        colours: (Rgba, Rgba),
+        outline: Option<(f64, Rgba)>,
+    ) {
+        let (w, oc) = outline.unwrap_or((0.0, [0.0; 4]));
+        list.push(CapsuleInstance {
+            a: f2(a),
+            b: f2(b),
+            radius_outline: [r as f32, w as f32],
+            colour_a: colours.0,
+            colour_b: colours.1,
+            outline: oc,
+        });
+    }
+
+    fn triangle(&mut self, p: [DVec2; 3], c: [Rgba; 3]) {
+        for k in 0..3 {
+            self.triangles.push(TriVertex {
+                p: f2(p[k]),
+                colour: c[k],
+            });
+        }
+    }
+
+    /// The scene through the camera, in drawing order.
+    fn of(scene: &Scene, camera: &Camera) -> DrawLists {
+        let mut d = DrawLists::default();
+        let px = camera.scale;
+        let s = |p: DVec2| camera.to_screen(p);
+        let ink = scene.theme.ink();
+        let bg = scene.theme.background();
+        for g in &scene.ghosts {
+            Self::capsule(&mut d.under, s(g.a), s(g.b), g.radius * px, (g.from, g.to), None);
+        }
+        for t in &scene.traces {
+            let r = (t.radius * px).max(0.75);
+            for w in t.points.windows(2) {
+                Self::capsule(&mut d.under, s(w[0]), s(w[1]), r, (t.colour, t.colour), None);
+            }
+        }
+        for sl in &scene.sliders {
+            let r = (0.002 * scene.unit * px).max(0.6);
+            Self::capsule(&mut d.under, s(sl.rail[0]), s(sl.rail[1]), r, (ink, ink), None);
+        }
+        for p in &scene.plates {
+            let c: Vec<DVec2> = p.corners.iter().map(|&c| s(c)).collect();
+            for k in 1..c.len().saturating_sub(1) {
+                d.triangle([c[0], c[k], c[k + 1]], [p.fill; 3]);
+            }
+            for k in 0..c.len() {
+                let w = (0.15 * p.radius * px).clamp(0.75, 1.5);
+                Self::capsule(
+                    &mut d.over,
+                    c[k],
+                    c[(k + 1) % c.len()],
+                    w,
+                    (p.outline, p.outline),
+                    None,
+                );
+            }
+        }
+        for b in &scene.bars {
+            let r = b.radius * px;
+            Self::capsule(
+                &mut d.over,
+                s(b.a),
+                s(b.b),
+                r + 1.0,
+                (b.from, b.to),
+                Some((1.2, b.outline)),
+            );
+        }
+        for sl in &scene.sliders {
+            let c = s(sl.at);
+            let dir = DVec2::new(sl.dir.x, -sl.dir.y);
+            let n = dir.perp();
+            let (hx, hy) = (sl.half.x * px, sl.half.y * px);
+            let q = [
+                c - dir * hx - n * hy,
+                c + dir * hx - n * hy,
+                c + dir * hx + n * hy,
+                c - dir * hx + n * hy,
+            ];
+            let fill = scene.theme.link();
+            d.triangles
+                .extend([q[0], q[1], q[2], q[0], q[2], q[3]].map(|p| TriVertex {
+                    p: f2(p),
+                    colour: fill,
+                }));
+            for k in 0..4 {
+                Self::capsule(&mut d.over, q[k], q[(k + 1) % 4], 0.75, (ink, ink), None);
+            }
+        }
+        for &(pivot, moving) in &scene.drivers {
+            let c = s(pivot);
+            let r = (0.08 * scene.unit * px).max(6.0);
+            let dir = moving - pivot;
+            let a0 = dir.y.atan2(dir.x) + 0.35;
+            let pts: Vec<DVec2> = (0..=12)
+                .map(|k| {
+                    let a = a0 + 1.2 * k as f64 / 12.0;
+                    DVec2::new(c.x + r * a.cos(), c.y - r * a.sin())
+                })
+                .collect();
+            let col = scene.theme.trace();
+            for w in pts.windows(2) {
+                Self::capsule(&mut d.over, w[0], w[1], 1.0, (col, col), None);
+            }
+        }
+        for p in &scene.pins {
+            let c = s(p.at);
+            let r = (p.radius * px).max(2.5);
+            if p.ground {
+                let (tw, th) = (2.2 * r, 2.6 * r);
+                d.triangle([c, c + DVec2::new(-tw, th), c + DVec2::new(tw, th)], [bg; 3]);
+                for (a, b) in [
+                    (c, c + DVec2::new(-tw, th)),
+                    (c, c + DVec2::new(tw, th)),
+                    (c + DVec2::new(-tw, th), c + DVec2::new(tw, th)),
+                ] {
+                    Self::capsule(&mut d.over, a, b, 0.75, (ink, ink), None);
+                }
+                for i in 0..5 {
+                    let x = c.x - tw + i as f64 * (2.0 * tw / 4.0);
+                    let top = DVec2::new(x, c.y + th);
+                    Self::capsule(
+                        &mut d.over,
+                        top,
+                        top + DVec2::new(-0.8 * r, 0.8 * r),
+                        0.5,
+                        (ink, ink),
+                        None,
+                    );
+                }
+            }
+            Self::capsule(&mut d.over, c, c, r, (bg, bg), Some((1.5, ink)));
+        }
+        for a in &scene.arrows {
+            let (f, t) = (s(a.from), s(a.to));
+            let dir = (t - f).normalize_or_zero();
+            let n = dir.perp();
+            let head = 8.0f64.min((t - f).length() * 0.4);
+            Self::capsule(
+                &mut d.over,
+                f,
+                t - dir * head * 0.8,
+                0.75,
+                (a.colour, a.colour),
+                None,
+            );
+            d.triangle(
+                [
+                    t,
+                    t - dir * head + n * head * 0.45,
+                    t - dir * head - n * head * 0.45,
+                ],
+                [a.colour; 3],
+            );
+        }
+        if let Some(cb) = &scene.colour_bar {
+            let (w, h) = (camera.size[0] as f64, camera.size[1] as f64);
+            let (x, y0, bw) = (w - super::svg::COLOUR_BAR_WIDTH + 20.0, 30.0, 16.0);
+            let bh = (h - 70.0).max(20.0);
+            for k in 0..20 {
+                let (t0, t1) = (k as f64 / 20.0, (k + 1) as f64 / 20.0);
+                let c0 = cb.map.rgb(1.0 - t0).map(|v| v as f32);
+                let c1 = cb.map.rgb(1.0 - t1).map(|v| v as f32);
+                let (c0, c1) = ([c0[0], c0[1], c0[2], 1.0], [c1[0], c1[1], c1[2], 1.0]);
+                let (ya, yb) = (y0 + t0 * bh, y0 + t1 * bh);
+                let q = [
+                    DVec2::new(x, ya),
+                    DVec2::new(x + bw, ya),
+                    DVec2::new(x + bw, yb),
+                    DVec2::new(x, yb),
+                ];
+                d.triangle([q[0], q[1], q[2]], [c0, c0, c1]);
+                d.triangle([q[0], q[2], q[3]], [c0, c1, c1]);
+            }
+        }
+        d
+    }
+}
+
+/// The long-lived part of drawing: pipelines and layouts, made once per device and target format.
+pub struct Renderer {
+    capsules: wgpu::RenderPipeline,
+    triangles: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl Renderer {
+    /// Builds the pipelines for targets of `format`.
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Renderer {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("nbar shapes"),
+            source: wgpu::ShaderSource::Wgsl(Cow::Borrowed(include_str!("shapes.wgsl"))),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("nbar view"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("nbar"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let blend = Some(wgpu::BlendState::ALPHA_BLENDING);
+        let targets = [Some(wgpu::ColorTargetState {
+            format,
+            blend,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let capsule_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x2, 2 => Float32x2, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4];
+        let tri_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
+        let make = |label: &str, vs: &str, fs: &str, layout: wgpu::VertexBufferLayout| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(layout)],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let capsules = make(
+            "nbar capsules",
+            "capsule_vs",
+            "capsule_fs",
+            wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<CapsuleInstance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &capsule_attrs,
+            },
+        );
+        let triangles = make(
+            "nbar triangles",
+            "tri_vs",
+            "tri_fs",
+            wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<TriVertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &tri_attrs,
+            },
+        );
+        Renderer {
+            capsules,
+            triangles,
+            layout,
+        }
+    }
+
+    /// Draws `scene` through `camera` into `target`, clearing it to the theme's background.
+    pub fn render(&self, gpu: &Gpu, target: &wgpu::TextureView, scene: &Scene, camera: &Camera) {
+        use wgpu::util::DeviceExt;
+        let lists = DrawLists::of(scene, camera);
+        let device = &gpu.device;
+        let view = ViewUniform {
+            size: [camera.size[0] as f32, camera.size[1] as f32],
+            pad: [0.0; 2],
+        };
+        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("nbar view"),
+            contents: bytemuck::bytes_of(&view),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("nbar view"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            }],
+        });
+        let buffer = |bytes: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: None,
+                contents: if bytes.is_empty() { &[0u8; 16] } else { bytes },
+                usage,
+            })
+        };
+        let under = buffer(bytemuck::cast_slice(&lists.under), wgpu::BufferUsages::VERTEX);
+        let tris = buffer(bytemuck::cast_slice(&lists.triangles), wgpu::BufferUsages::VERTEX);
+        let over = buffer(bytemuck::cast_slice(&lists.over), wgpu::BufferUsages::VERTEX);
+        let bg = scene.theme.background();
+        let mut encoder =
+            device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("nbar") });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("nbar"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: bg[0] as f64,
+                            g: bg[1] as f64,
+                            b: bg[2] as f64,
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &bind, &[]);
+            if !lists.under.is_empty() {
+                pass.set_pipeline(&self.capsules);
+                pass.set_vertex_buffer(0, under.slice(..));
+                pass.draw(0..6, 0..lists.under.len() as u32);
+            }
+            if !lists.triangles.is_empty() {
+                pass.set_pipeline(&self.triangles);
+                pass.set_vertex_buffer(0, tris.slice(..));
+                pass.draw(0..lists.triangles.len() as u32, 0..1);
+            }
+            if !lists.over.is_empty() {
+                pass.set_pipeline(&self.capsules);
+                pass.set_vertex_buffer(0, over.slice(..));
+                pass.draw(0..6, 0..lists.over.len() as u32);
+            }
+        }
+        gpu.queue.submit([encoder.finish()]);
+    }
+}
+
+/// Renders `scene` off-screen at the camera's size and returns the RGBA8 pixels, row by row.
+pub fn render_offscreen(
+    gpu: &Gpu,
+    renderer: &Renderer,
+    scene: &Scene,
+    camera: &Camera,
+) -> Result<Vec<u8>, RenderError> {
+    let [w, h] = camera.size;
+    let max = gpu.device.limits().max_texture_dimension_2d;
+    if w == 0 || h == 0 || w > max || h > max {
+        return Err(RenderError::Size(w, h, max));
+    }
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("nbar frame"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: OFFSCREEN_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    renderer.render(gpu, &view, scene, camera);
+    // Rows padded to 256 bytes for the copy.
+    let row = 4 * w;
+    let padded = row.div_ceil(256) * 256;
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("nbar readback"),
+        size: padded as u64 * h as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("nbar readback"),
+        });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: &texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(h),
+            },
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+    );
+    gpu.queue.submit([encoder.finish()]);
+    let slice = buffer.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| RenderError::Readback(e.to_string()))?
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let data = slice
+        .get_mapped_range()
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let mut pixels = Vec::with_capacity((row * h) as usize);
+    for y in 0..h as usize {
+        let start = y * padded as usize;
+        pixels.extend_from_slice(&data[start..start + row as usize]);
+    }
+    Ok(pixels)
+}
+
+/// Encodes RGBA8 pixels as a PNG.
+pub fn encode_png(pixels: &[u8], size: [u32; 2]) -> Result<Vec<u8>, RenderError> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, size[0], size[1]);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(|e| RenderError::Png(e.to_string()))?;
+        writer
+            .write_image_data(pixels)
+            .map_err(|e| RenderError::Png(e.to_string()))?;
+    }
+    Ok(out)
+}

@@ -1,0 +1,193 @@
+//! Off-screen render snapshots: each picture is rendered by the GPU renderer (Mesa's lavapipe on a
+//! machine without a GPU; the test command installs it) and compared with its golden in
+//! `tests/snapshots/`. A pixel differs when a channel is off by more than 16 of 255; up to 0.5 % of the
+//! pixels may differ (llvmpipe is deterministic on one machine — the same input gives the same bytes —
+//! and the slack covers another llvmpipe build's antialiasing). On a failure `NAME.new.png` and
+//! `NAME.diff.png` are written beside the golden; `UPDATE_SNAPSHOTS=1` rewrites the goldens. A missing
+//! golden fails unless updating; a missing adapter fails.
+#![allow(clippy::unwrap_used)]
+
+use std::path::PathBuf;
+
+use nbar_app::render::gpu::{Gpu, OFFSCREEN_FORMAT, Renderer, encode_png, render_offscreen};
+use nbar_app::render::scene::ContourOptions;
+use nbar_app::render::{FrameOptions, Theme, frame};
+use nbar_solver::Mechanism;
+use nbar_solver::contour::{ColourMap, Quantity, Range};
+
+const THRESHOLD: u8 = 16;
+const MAX_DIFFERING: f64 = 0.005;
+
+fn example(name: &str) -> Mechanism {
+    let path = format!("{}/assets/examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    Mechanism::from_json(&std::fs::read_to_string(&path).unwrap()).unwrap()
+}
+
+fn contour(quantity: Quantity, gradient: bool) -> Option<ContourOptions> {
+    Some(ContourOptions {
+        quantity,
+        gradient,
+        map: ColourMap::Paper,
+        range: Range::Auto,
+    })
+}
+
+fn decode(bytes: &[u8]) -> (Vec<u8>, [u32; 2]) {
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    (buf, [info.width, info.height])
+}
+
+#[test]
+fn render_snapshots() {
+    let gpu = match Gpu::new() {
+        Ok(g) => g,
+        Err(e) => panic!("{e}"),
+    };
+    eprintln!("snapshots rendered on {}", gpu.describe());
+    let renderer = Renderer::new(&gpu.device, OFFSCREEN_FORMAT);
+    let size = [320, 240];
+    let base = FrameOptions {
+        size,
+        ..Default::default()
+    };
+    let watt = example("watt2-sixbar.json");
+    let l4 = watt.system.body("L4").unwrap();
+    let jansen = example("jansen.json");
+    let foot = jansen.system.joint_index("H").unwrap();
+    let cases: Vec<(&str, Mechanism, FrameOptions)> = vec![
+        ("four-bar", Mechanism::default_four_bar(), base.clone()),
+        (
+            "four-bar-configurations",
+            Mechanism::default_four_bar(),
+            FrameOptions {
+                all_configurations: true,
+                ..base.clone()
+            },
+        ),
+        (
+            "four-bar-dark",
+            Mechanism::default_four_bar(),
+            FrameOptions {
+                theme: Theme::Dark,
+                arrows: true,
+                ..base.clone()
+            },
+        ),
+        ("slider-crank", example("slider-crank.json"), base.clone()),
+        (
+            "jansen-foot-trace",
+            example("jansen.json"),
+            FrameOptions {
+                traces: vec![foot],
+                ..base.clone()
+            },
+        ),
+        (
+            "watt-omega",
+            example("watt2-sixbar.json"),
+            FrameOptions {
+                contour: contour(Quantity::Omega, false),
+                ..base.clone()
+            },
+        ),
+        (
+            "watt-alpha",
+            example("watt2-sixbar.json"),
+            FrameOptions {
+                contour: contour(Quantity::Alpha, false),
+                ..base.clone()
+            },
+        ),
+        (
+            "watt-v-gradient",
+            example("watt2-sixbar.json"),
+            FrameOptions {
+                contour: contour(Quantity::Speed, true),
+                ..base.clone()
+            },
+        ),
+        (
+            "watt-a-gradient",
+            example("watt2-sixbar.json"),
+            FrameOptions {
+                contour: contour(Quantity::Acceleration, true),
+                ..base.clone()
+            },
+        ),
+        (
+            "watt-inverted-on-L4",
+            watt,
+            FrameOptions {
+                ground: Some(l4),
+                ..base.clone()
+            },
+        ),
+    ];
+    let update = std::env::var_os("UPDATE_SNAPSHOTS").is_some();
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots");
+    let mut failures = Vec::new();
+    for (name, m, options) in &cases {
+        let (scene, camera) = frame(m, options).unwrap();
+        let pixels = render_offscreen(&gpu, &renderer, &scene, &camera).unwrap();
+        // Deterministic: a second render gives the same bytes.
+        assert_eq!(
+            pixels,
+            render_offscreen(&gpu, &renderer, &scene, &camera).unwrap(),
+            "{name}: not deterministic"
+        );
+        let png = encode_png(&pixels, camera.size).unwrap();
+        let golden = dir.join(format!("{name}.png"));
+        if update {
+            std::fs::write(&golden, &png).unwrap();
+            continue;
+        }
+        let Ok(expected) = std::fs::read(&golden) else {
+            failures.push(format!(
+                "{name}: no golden {} (run with UPDATE_SNAPSHOTS=1 to create it)",
+                golden.display()
+            ));
+            std::fs::write(dir.join(format!("{name}.new.png")), &png).unwrap();
+            continue;
+        };
+        let (want, want_size) = decode(&expected);
+        if want_size != camera.size {
+            failures.push(format!(
+                "{name}: golden is {want_size:?}, rendered {:?}",
+                camera.size
+            ));
+            continue;
+        }
+        let mut diff = vec![0u8; pixels.len()];
+        let mut differing = 0usize;
+        for (k, (a, b)) in pixels.chunks(4).zip(want.chunks(4)).enumerate() {
+            if a.iter().zip(b).any(|(x, y)| x.abs_diff(*y) > THRESHOLD) {
+                differing += 1;
+                diff[4 * k..4 * k + 4].copy_from_slice(&[255, 0, 255, 255]);
+            } else {
+                diff[4 * k..4 * k + 4].copy_from_slice(&[
+                    a[0] / 3 + 170,
+                    a[1] / 3 + 170,
+                    a[2] / 3 + 170,
+                    255,
+                ]);
+            }
+        }
+        let total = pixels.len() / 4;
+        if differing as f64 > MAX_DIFFERING * total as f64 {
+            std::fs::write(dir.join(format!("{name}.new.png")), &png).unwrap();
+            std::fs::write(
+                dir.join(format!("{name}.diff.png")),
+                encode_png(&diff, camera.size).unwrap(),
+            )
+            .unwrap();
+            failures.push(format!(
+                "{name}: {differing} of {total} pixels differ by more than {THRESHOLD} (see {name}.new.png and {name}.diff.png; UPDATE_SNAPSHOTS=1 cargo test --test snapshots to accept)"
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
