@@ -835,8 +835,8 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         use nbar_app::render::gpu;
         let device = gpu::Gpu::new()?;
         eprintln!("{label}: rendering on {}", device.describe());
-        let renderer = gpu::Renderer::new(&device.device, gpu::OFFSCREEN_FORMAT);
-        let pixels = gpu::render_offscreen(&device, &renderer, &scene, &camera)?;
+        let mut renderer = gpu::Renderer::new(&device.device, &device.queue, gpu::OFFSCREEN_FORMAT);
+        let pixels = gpu::render_offscreen(&device, &mut renderer, &scene, &camera)?;
         let bytes = gpu::encode_png(&pixels, camera.size)?;
         record::write_atomic(out, &bytes).with_context(|| format!("cannot write {}", out.display()))?;
     }

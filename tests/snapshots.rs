@@ -48,7 +48,7 @@ fn render_snapshots() {
         Err(e) => panic!("{e}"),
     };
     eprintln!("snapshots rendered on {}", gpu.describe());
-    let renderer = Renderer::new(&gpu.device, OFFSCREEN_FORMAT);
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT);
     let size = [320, 240];
     let base = FrameOptions {
         size,
@@ -132,11 +132,11 @@ fn render_snapshots() {
     let mut failures = Vec::new();
     for (name, m, options) in &cases {
         let (scene, camera) = frame(m, options).unwrap();
-        let pixels = render_offscreen(&gpu, &renderer, &scene, &camera).unwrap();
+        let pixels = render_offscreen(&gpu, &mut renderer, &scene, &camera).unwrap();
         // Deterministic: a second render gives the same bytes.
         assert_eq!(
             pixels,
-            render_offscreen(&gpu, &renderer, &scene, &camera).unwrap(),
+            render_offscreen(&gpu, &mut renderer, &scene, &camera).unwrap(),
             "{name}: not deterministic"
         );
         let png = encode_png(&pixels, camera.size).unwrap();

@@ -61,7 +61,7 @@ fn bench(c: &mut Criterion) {
         Err(e) => panic!("{e}"),
     };
     eprintln!("rendering on {}", gpu.describe());
-    let renderer = Renderer::new(&gpu.device, OFFSCREEN_FORMAT);
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT);
     let jansen = match Mechanism::from_json(include_str!("../../../assets/examples/jansen.json")) {
         Ok(m) => m,
         Err(e) => panic!("{e}"),
@@ -77,7 +77,7 @@ fn bench(c: &mut Criterion) {
             c.bench_function(&format!("{name}/{}x{}", size[0], size[1]), |b| {
                 b.iter(|| {
                     let scene = build_scene(&m, black_box(&state), &[], &options);
-                    match render_offscreen(&gpu, &renderer, &scene, &camera) {
+                    match render_offscreen(&gpu, &mut renderer, &scene, &camera) {
                         Ok(px) => black_box(px.len()),
                         Err(e) => panic!("{e}"),
                     }

@@ -37,6 +37,9 @@ pub enum RenderError {
     /// Occurs when a size is zero or too large for the adapter.
     #[error("image size {0}×{1} is not supported by the adapter (1 to {2} pixels a side)")]
     Size(u32, u32, u32),
+    /// Occurs when text cannot be prepared or drawn.
+    #[error("drawing text failed: {0}")]
+    Text(String),
     /// Occurs when the PNG cannot be encoded.
     #[error("PNG encoding failed: {0}")]
     Png(String),
@@ -184,20 +187,22 @@ impl DrawLists {
             Self::capsule(&mut d.under, s(sl.rail[0]), s(sl.rail[1]), r, (ink, ink), None);
         }
         for p in &scene.plates {
+            // A rounded plate: each edge a capsule of the corner radius with the outline, then the
+            // polygon filled over them, which hides the capsules' inner halves.
             let c: Vec<DVec2> = p.corners.iter().map(|&c| s(c)).collect();
-            for k in 1..c.len().saturating_sub(1) {
-                d.triangle([c[0], c[k], c[k + 1]], [p.fill; 3]);
-            }
+            let r = p.radius * px + 1.0;
             for k in 0..c.len() {
-                let w = (0.15 * p.radius * px).clamp(0.75, 1.5);
                 Self::capsule(
-                    &mut d.over,
+                    &mut d.under,
                     c[k],
                     c[(k + 1) % c.len()],
-                    w,
-                    (p.outline, p.outline),
-                    None,
+                    r,
+                    (p.fill, p.fill),
+                    Some((1.2, p.outline)),
                 );
+            }
+            for k in 1..c.len().saturating_sub(1) {
+                d.triangle([c[0], c[k], c[k + 1]], [p.fill; 3]);
             }
         }
         for b in &scene.bars {
@@ -327,11 +332,83 @@ pub struct Renderer {
     capsules: wgpu::RenderPipeline,
     triangles: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+    text: Text,
+}
+
+/// Text with glyphon, from a font built into the binary (Ubuntu Light, as egui ships it), so that
+/// labels look the same on every machine.
+struct Text {
+    fonts: glyphon::FontSystem,
+    swash: glyphon::SwashCache,
+    viewport: glyphon::Viewport,
+    atlas: glyphon::TextAtlas,
+    renderer: glyphon::TextRenderer,
+}
+
+/// The font family of all text.
+const FONT: &str = "Ubuntu";
+
+impl Text {
+    fn new(device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat) -> Text {
+        let mut db = glyphon::fontdb::Database::new();
+        db.load_font_data(epaint_default_fonts::UBUNTU_LIGHT.to_vec());
+        let fonts = glyphon::FontSystem::new_with_locale_and_db("en-US".into(), db);
+        let cache = glyphon::Cache::new(device);
+        let viewport = glyphon::Viewport::new(device, &cache);
+        let mut atlas = glyphon::TextAtlas::new(device, queue, &cache, format);
+        let renderer =
+            glyphon::TextRenderer::new(&mut atlas, device, wgpu::MultisampleState::default(), None);
+        Text {
+            fonts,
+            swash: glyphon::SwashCache::new(),
+            viewport,
+            atlas,
+            renderer,
+        }
+    }
+}
+
+/// A text to draw: its top-left corner in pixels, size and colour.
+struct Label {
+    text: String,
+    at: DVec2,
+    size: f32,
+    colour: Rgba,
+}
+
+/// The texts of a scene: the colour bar's quantity, unit and range.
+fn labels(scene: &Scene, camera: &Camera) -> Vec<Label> {
+    let mut out = Vec::new();
+    if let Some(cb) = &scene.colour_bar {
+        let ink = scene.theme.ink();
+        let (w, h) = (camera.size[0] as f64, camera.size[1] as f64);
+        let (x, y0, bw) = (w - super::svg::COLOUR_BAR_WIDTH + 20.0, 30.0, 16.0);
+        let bh = (h - 70.0).max(20.0);
+        out.push(Label {
+            text: format!("{} ({})", cb.quantity.name(), cb.quantity.unit()),
+            at: DVec2::new(x - 14.0, y0 - 24.0),
+            size: 12.0,
+            colour: ink,
+        });
+        out.push(Label {
+            text: super::svg::bar_number(cb.max),
+            at: DVec2::new(x + bw + 4.0, y0 - 2.0),
+            size: 11.0,
+            colour: ink,
+        });
+        out.push(Label {
+            text: super::svg::bar_number(cb.min),
+            at: DVec2::new(x + bw + 4.0, y0 + bh - 11.0),
+            size: 11.0,
+            colour: ink,
+        });
+    }
+    out
 }
 
 impl Renderer {
     /// Builds the pipelines for targets of `format`.
-    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Renderer {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat) -> Renderer {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("nbar shapes"),
             source: wgpu::ShaderSource::Wgsl(Cow::Borrowed(include_str!("shapes.wgsl"))),
@@ -409,11 +486,18 @@ impl Renderer {
             capsules,
             triangles,
             layout,
+            text: Text::new(device, queue, format),
         }
     }
 
     /// Draws `scene` through `camera` into `target`, clearing it to the theme's background.
-    pub fn render(&self, gpu: &Gpu, target: &wgpu::TextureView, scene: &Scene, camera: &Camera) {
+    pub fn render(
+        &mut self,
+        gpu: &Gpu,
+        target: &wgpu::TextureView,
+        scene: &Scene,
+        camera: &Camera,
+    ) -> Result<(), RenderError> {
         use wgpu::util::DeviceExt;
         let lists = DrawLists::of(scene, camera);
         let device = &gpu.device;
@@ -445,6 +529,60 @@ impl Renderer {
         let tris = buffer(bytemuck::cast_slice(&lists.triangles), wgpu::BufferUsages::VERTEX);
         let over = buffer(bytemuck::cast_slice(&lists.over), wgpu::BufferUsages::VERTEX);
         let bg = scene.theme.background();
+        // Text: shaped on the CPU, glyphs cached in the atlas.
+        let text = &mut self.text;
+        let labels = labels(scene, camera);
+        let mut buffers: Vec<(glyphon::Buffer, &Label)> = Vec::new();
+        for l in &labels {
+            let mut b = glyphon::Buffer::new(&mut text.fonts, glyphon::Metrics::new(l.size, l.size * 1.25));
+            b.set_size(Some(camera.size[0] as f32), Some(l.size * 2.0));
+            b.set_text(
+                &l.text,
+                &glyphon::Attrs::new().family(glyphon::Family::Name(FONT)),
+                glyphon::Shaping::Advanced,
+                None,
+            );
+            b.shape_until_scroll(&mut text.fonts, false);
+            buffers.push((b, l));
+        }
+        text.viewport.update(
+            &gpu.queue,
+            glyphon::Resolution {
+                width: camera.size[0],
+                height: camera.size[1],
+            },
+        );
+        let to8 = |c: f32| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
+        let areas = buffers.iter().map(|(b, l)| glyphon::TextArea {
+            buffer: b,
+            left: l.at.x as f32,
+            top: l.at.y as f32,
+            scale: 1.0,
+            bounds: glyphon::TextBounds {
+                left: 0,
+                top: 0,
+                right: camera.size[0] as i32,
+                bottom: camera.size[1] as i32,
+            },
+            default_color: glyphon::Color::rgba(
+                to8(l.colour[0]),
+                to8(l.colour[1]),
+                to8(l.colour[2]),
+                to8(l.colour[3]),
+            ),
+            custom_glyphs: &[],
+        });
+        text.renderer
+            .prepare(
+                device,
+                &gpu.queue,
+                &mut text.fonts,
+                &mut text.atlas,
+                &text.viewport,
+                areas,
+                &mut text.swash,
+            )
+            .map_err(|e| RenderError::Text(e.to_string()))?;
         let mut encoder =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("nbar") });
         {
@@ -485,15 +623,20 @@ impl Renderer {
                 pass.set_vertex_buffer(0, over.slice(..));
                 pass.draw(0..6, 0..lists.over.len() as u32);
             }
+            text.renderer
+                .render(&text.atlas, &text.viewport, &mut pass)
+                .map_err(|e| RenderError::Text(e.to_string()))?;
         }
         gpu.queue.submit([encoder.finish()]);
+        text.atlas.trim();
+        Ok(())
     }
 }
 
 /// Renders `scene` off-screen at the camera's size and returns the RGBA8 pixels, row by row.
 pub fn render_offscreen(
     gpu: &Gpu,
-    renderer: &Renderer,
+    renderer: &mut Renderer,
     scene: &Scene,
     camera: &Camera,
 ) -> Result<Vec<u8>, RenderError> {
@@ -517,7 +660,7 @@ pub fn render_offscreen(
         view_formats: &[],
     });
     let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-    renderer.render(gpu, &view, scene, camera);
+    renderer.render(gpu, &view, scene, camera)?;
     // Rows padded to 256 bytes for the copy.
     let row = 4 * w;
     let padded = row.div_ceil(256) * 256;

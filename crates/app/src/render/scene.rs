@@ -277,8 +277,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
                 outline: theme.ink(),
             });
         } else if joints.len() > 2 {
-            let mut fill = plate_col;
-            fill[3] = 0.85;
+            let fill = plate_col;
             scene.plates.push(Plate {
                 corners: hull(joints.iter().map(|&j| p(state, j)).collect()),
                 radius,
