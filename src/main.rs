@@ -113,9 +113,12 @@ struct RenderArgs {
     /// Trace these joints over the turn.
     #[arg(long, value_name = "JOINT", num_args = 1..)]
     trace: Vec<String>,
-    /// Velocity arrows at the joints.
+    /// Velocity arrows at the joints (green), the fastest a quarter of the mechanism's size.
     #[arg(long)]
     arrows: bool,
+    /// Acceleration arrows at the joints (orange), scaled the same way.
+    #[arg(long)]
+    acceleration_arrows: bool,
     /// Light or dark.
     #[arg(long, value_enum, default_value = "light")]
     theme: ThemeChoice,
@@ -823,6 +826,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         ground,
         traces,
         arrows: args.arrows,
+        acceleration_arrows: args.acceleration_arrows,
         theme,
     };
     let (scene, camera) = frame(&m, &options).with_context(|| label.clone())?;

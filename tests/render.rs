@@ -232,3 +232,32 @@ fn bad_render_flags() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn png_rendering_is_byte_identical_across_runs() {
+    let out = |tag: &str| {
+        let p = std::env::temp_dir().join(format!("nbar-png-{tag}-{}.png", std::process::id()));
+        let o = nbar(&[
+            "render",
+            "assets/examples/jansen.json",
+            "--png",
+            p.to_str().unwrap(),
+            "--trace",
+            "H",
+            "--contour",
+            "a",
+            "--gradient",
+            "--size",
+            "200x160",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(err.contains("rendering on "), "the adapter is reported: {err}");
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::remove_file(&p).unwrap();
+        bytes
+    };
+    let (a, b) = (out("1"), out("2"));
+    assert!(a.starts_with(b"\x89PNG"));
+    assert_eq!(a, b);
+}

@@ -111,6 +111,31 @@ fn render_snapshots() {
             },
         ),
         (
+            "watt-v-per-link",
+            example("watt2-sixbar.json"),
+            FrameOptions {
+                contour: contour(Quantity::Speed, false),
+                ..base.clone()
+            },
+        ),
+        (
+            "watt-a-per-link",
+            example("watt2-sixbar.json"),
+            FrameOptions {
+                contour: contour(Quantity::Acceleration, false),
+                ..base.clone()
+            },
+        ),
+        (
+            "four-bar-acceleration-arrows",
+            Mechanism::default_four_bar(),
+            FrameOptions {
+                acceleration_arrows: true,
+                arrows: true,
+                ..base.clone()
+            },
+        ),
+        (
             "watt-a-gradient",
             example("watt2-sixbar.json"),
             FrameOptions {

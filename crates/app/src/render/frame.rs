@@ -29,6 +29,8 @@ pub struct FrameOptions {
     pub traces: Vec<usize>,
     /// Velocity arrows.
     pub arrows: bool,
+    /// Acceleration arrows.
+    pub acceleration_arrows: bool,
     /// Theme.
     pub theme: Theme,
 }
@@ -121,6 +123,7 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
         contour: options.contour,
         traces,
         arrows: options.arrows,
+        acceleration_arrows: options.acceleration_arrows,
         theme: options.theme,
         ground: ground.clone(),
     };

@@ -188,8 +188,10 @@ pub struct SceneOptions {
     pub contour: Option<ContourOptions>,
     /// Paths to draw (traces), in world coordinates.
     pub traces: Vec<Vec<DVec2>>,
-    /// Draw velocity (and acceleration) arrows at the joints.
+    /// Draw velocity arrows at the joints.
     pub arrows: bool,
+    /// Draw acceleration arrows at the joints.
+    pub acceleration_arrows: bool,
     /// Theme.
     pub theme: Theme,
     /// The link shown as the ground (an inversion): its joints get ground symbols and the original
@@ -349,19 +351,24 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
             colour: theme.trace(),
         });
     }
-    if options.arrows {
-        // Scale so that the fastest joint's arrow is a quarter of the mechanism's size.
-        let vmax = state.joints.iter().map(|j| j.v.length()).fold(0.0, f64::max);
-        if vmax > 0.0 {
-            let k = 0.25 * unit / vmax;
-            for j in &state.joints {
-                if j.v.length() > 1e-12 * vmax {
-                    scene.arrows.push(Arrow {
-                        from: j.p,
-                        to: j.p + j.v * k,
-                        colour: [0.10, 0.55, 0.25, 1.0],
-                    });
-                }
+    // Arrows: each kind scaled so that its longest is a quarter of the mechanism's size.
+    let kinds: [(bool, fn(&nbar_solver::JointState) -> DVec2, Rgba); 2] = [
+        (options.arrows, |j| j.v, [0.10, 0.55, 0.25, 1.0]),
+        (options.acceleration_arrows, |j| j.a, [0.85, 0.45, 0.05, 1.0]),
+    ];
+    for (wanted, of, colour) in kinds {
+        let max = state.joints.iter().map(|j| of(j).length()).fold(0.0, f64::max);
+        if !wanted || !(max > 0.0) {
+            continue;
+        }
+        let k = 0.25 * unit / max;
+        for j in &state.joints {
+            if of(j).length() > 1e-12 * max {
+                scene.arrows.push(Arrow {
+                    from: j.p,
+                    to: j.p + of(j) * k,
+                    colour,
+                });
             }
         }
     }
