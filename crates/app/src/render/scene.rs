@@ -352,7 +352,8 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         });
     }
     // Arrows: each kind scaled so that its longest is a quarter of the mechanism's size.
-    let kinds: [(bool, fn(&nbar_solver::JointState) -> DVec2, Rgba); 2] = [
+    type Of = fn(&nbar_solver::JointState) -> DVec2;
+    let kinds: [(bool, Of, Rgba); 2] = [
         (options.arrows, |j| j.v, [0.10, 0.55, 0.25, 1.0]),
         (options.acceleration_arrows, |j| j.a, [0.85, 0.45, 0.05, 1.0]),
     ];
