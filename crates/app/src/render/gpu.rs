@@ -304,9 +304,7 @@ impl DrawLists {
             );
         }
         if let Some(cb) = &scene.colour_bar {
-            let (w, h) = (camera.size[0] as f64, camera.size[1] as f64);
-            let (x, y0, bw) = (w - super::svg::COLOUR_BAR_WIDTH + 20.0, 30.0, 16.0);
-            let bh = (h - 70.0).max(20.0);
+            let (x, y0, bw, bh) = super::svg::colour_bar_rect(camera.size);
             for k in 0..20 {
                 let (t0, t1) = (k as f64 / 20.0, (k + 1) as f64 / 20.0);
                 let c0 = cb.map.rgb(1.0 - t0).map(|v| v as f32);
@@ -381,9 +379,7 @@ fn labels(scene: &Scene, camera: &Camera) -> Vec<Label> {
     let mut out = Vec::new();
     if let Some(cb) = &scene.colour_bar {
         let ink = scene.theme.ink();
-        let (w, h) = (camera.size[0] as f64, camera.size[1] as f64);
-        let (x, y0, bw) = (w - super::svg::COLOUR_BAR_WIDTH + 20.0, 30.0, 16.0);
-        let bh = (h - 70.0).max(20.0);
+        let (x, y0, bw, bh) = super::svg::colour_bar_rect(camera.size);
         out.push(Label {
             text: format!("{} ({})", cb.quantity.name(), cb.quantity.unit()),
             at: DVec2::new(x - 14.0, y0 - 24.0),

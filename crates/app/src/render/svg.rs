@@ -10,6 +10,12 @@ use super::scene::{Camera, Rgba, Scene};
 /// Width in pixels kept for the colour bar at the right.
 pub const COLOUR_BAR_WIDTH: f64 = 90.0;
 
+/// Where the colour bar sits in an image of `size` pixels: its left edge, top, width and height.
+pub fn colour_bar_rect(size: [u32; 2]) -> (f64, f64, f64, f64) {
+    let (w, h) = (size[0] as f64, size[1] as f64);
+    (w - COLOUR_BAR_WIDTH + 20.0, 30.0, 16.0, (h - 70.0).max(20.0))
+}
+
 fn colour(c: Rgba) -> String {
     let to = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
     format!("#{:02x}{:02x}{:02x}", to(c[0]), to(c[1]), to(c[2]))
@@ -275,8 +281,7 @@ pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
     }
     // The colour bar: eleven stops of the map, the quantity and its range.
     if let Some(cb) = &scene.colour_bar {
-        let (x, y0, bw) = (w as f64 - COLOUR_BAR_WIDTH + 20.0, 30.0, 16.0);
-        let bh = (h as f64 - 70.0).max(20.0);
+        let (x, y0, bw, bh) = colour_bar_rect(camera.size);
         let stops: String = (0..=10)
             .map(|i| {
                 let t = i as f64 / 10.0;
