@@ -15,12 +15,19 @@ use nbar_solver::{
 #[derive(Parser)]
 #[command(name = "nbar", version, about)]
 struct Cli {
+    /// Without a command: opens the sketcher.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Opens the interactive sketcher (the default): on FILE, else on the autosaved sketch, else on
+    /// the default four-bar.
+    Gui {
+        /// A mechanism file (sketch or loop form).
+        file: Option<PathBuf>,
+    },
     /// Reads a mechanism file and prints its joints, links, loops, mobility, solve plan and the state
     /// at the initial input; exits non-zero if it cannot be solved.
     Check {
@@ -175,7 +182,10 @@ struct SimulateArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let result = match cli.command.unwrap_or(Command::Gui { file: None }) {
+        Command::Gui { file } => nbar_app::ui::run_native(file.as_deref())
+            .map_err(anyhow::Error::msg)
+            .map(|()| ExitCode::SUCCESS),
         Command::Check { file } => check(file.as_deref()).map(|()| ExitCode::SUCCESS),
         Command::Simulate(args) => simulate(&args),
         Command::Render(args) => render(&args).map(|()| ExitCode::SUCCESS),

@@ -1,7 +1,9 @@
-//! The nbar application crate: recording runs (CSV, JSON, MCAP) and drawing mechanisms (the CPU
-//! scene and its SVG form); the GPU renderer and the sketcher build on them.
+//! The nbar application crate: recording runs (CSV, JSON, MCAP), drawing mechanisms (the CPU scene,
+//! its SVG form and the wgpu renderer) and the interactive sketcher ([`ui::NbarApp`]).
 
 pub mod record;
 pub mod render;
+pub mod ui;
 
 pub use nbar_solver as solver;
+pub use ui::NbarApp;

@@ -10,7 +10,7 @@ use crate::links::Body;
 use crate::plan::State;
 
 /// The quantity shown.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Quantity {
     /// Angular velocity ω (rad/s), signed.
     Omega,
@@ -45,7 +45,7 @@ impl Quantity {
 }
 
 /// The range values are normalised over.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Range {
     /// The values' own minimum and maximum.
     #[default]
@@ -165,7 +165,7 @@ pub fn normalise(x: f64, min: f64, max: f64) -> f64 {
 }
 
 /// A colour map from [0, 1] to sRGB.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum ColourMap {
     /// The paper's scale: blue (lowest) through green and orange to red (highest): hue (1 − t)·240°
     /// at full saturation and value.

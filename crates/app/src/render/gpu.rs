@@ -325,22 +325,72 @@ impl DrawLists {
     }
 }
 
-/// The long-lived part of drawing: pipelines and layouts, made once per device and target format.
+/// The long-lived part of drawing: pipelines and layouts, made once per device and target format,
+/// and one [`Slot`] of growable GPU buffers per view (the window's canvas, each small inversion
+/// view, the off-screen target), so a frame uploads into existing buffers instead of making new ones.
 pub struct Renderer {
     capsules: wgpu::RenderPipeline,
     triangles: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+    format: wgpu::TextureFormat,
     text: Text,
+    slots: std::collections::BTreeMap<u64, Slot>,
+}
+
+/// The view slot [`Renderer::render`] uses.
+pub const OFFSCREEN_SLOT: u64 = u64::MAX;
+
+/// The buffers of one view: the view uniform, the three draw lists (grown by doubling, never
+/// shrunk) and the view's text.
+struct Slot {
+    uniform: wgpu::Buffer,
+    bind: wgpu::BindGroup,
+    under: GrowBuffer,
+    triangles: GrowBuffer,
+    over: GrowBuffer,
+    counts: [u32; 3],
+    viewport: glyphon::Viewport,
+    text: glyphon::TextRenderer,
+}
+
+/// A vertex buffer that grows to fit.
+struct GrowBuffer {
+    buffer: wgpu::Buffer,
+    capacity: u64,
+}
+
+impl GrowBuffer {
+    fn new(device: &wgpu::Device, capacity: u64) -> GrowBuffer {
+        GrowBuffer {
+            buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("nbar shapes"),
+                size: capacity,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            capacity,
+        }
+    }
+
+    fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) {
+        let need = bytes.len() as u64;
+        if need > self.capacity {
+            *self = GrowBuffer::new(device, need.next_power_of_two().max(1024));
+        }
+        if !bytes.is_empty() {
+            queue.write_buffer(&self.buffer, 0, bytes);
+        }
+    }
 }
 
 /// Text with glyphon, from a font built into the binary (Ubuntu Light, as egui ships it), so that
-/// labels look the same on every machine.
+/// labels look the same on every machine. The font system, glyph cache and atlas are shared by all
+/// views.
 struct Text {
     fonts: glyphon::FontSystem,
     swash: glyphon::SwashCache,
-    viewport: glyphon::Viewport,
+    cache: glyphon::Cache,
     atlas: glyphon::TextAtlas,
-    renderer: glyphon::TextRenderer,
 }
 
 /// The font family of all text.
@@ -352,16 +402,12 @@ impl Text {
         db.load_font_data(epaint_default_fonts::UBUNTU_LIGHT.to_vec());
         let fonts = glyphon::FontSystem::new_with_locale_and_db("en-US".into(), db);
         let cache = glyphon::Cache::new(device);
-        let viewport = glyphon::Viewport::new(device, &cache);
-        let mut atlas = glyphon::TextAtlas::new(device, queue, &cache, format);
-        let renderer =
-            glyphon::TextRenderer::new(&mut atlas, device, wgpu::MultisampleState::default(), None);
+        let atlas = glyphon::TextAtlas::new(device, queue, &cache, format);
         Text {
             fonts,
             swash: glyphon::SwashCache::new(),
-            viewport,
+            cache,
             atlas,
-            renderer,
         }
     }
 }
@@ -482,52 +528,85 @@ impl Renderer {
             capsules,
             triangles,
             layout,
+            format,
             text: Text::new(device, queue, format),
+            slots: Default::default(),
         }
     }
 
-    /// Draws `scene` through `camera` into `target`, clearing it to the theme's background.
-    pub fn render(
+    /// The texture format this renderer draws to.
+    pub fn format(&self) -> wgpu::TextureFormat {
+        self.format
+    }
+
+    fn slot(&mut self, device: &wgpu::Device, id: u64) -> &mut Slot {
+        let (layout, text) = (&self.layout, &mut self.text);
+        self.slots.entry(id).or_insert_with(|| {
+            let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("nbar view"),
+                size: std::mem::size_of::<ViewUniform>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("nbar view"),
+                layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniform.as_entire_binding(),
+                }],
+            });
+            Slot {
+                uniform,
+                bind,
+                under: GrowBuffer::new(device, 4096),
+                triangles: GrowBuffer::new(device, 4096),
+                over: GrowBuffer::new(device, 4096),
+                counts: [0; 3],
+                viewport: glyphon::Viewport::new(device, &text.cache),
+                text: glyphon::TextRenderer::new(
+                    &mut text.atlas,
+                    device,
+                    wgpu::MultisampleState::default(),
+                    None,
+                ),
+            }
+        })
+    }
+
+    /// Uploads what `scene` through `camera` draws into the buffers of view `slot` (created on first
+    /// use); [`Renderer::paint`] then draws it into a render pass whose viewport is the camera's
+    /// image. The egui canvas calls this from its paint callback's `prepare`.
+    pub fn prepare(
         &mut self,
-        gpu: &Gpu,
-        target: &wgpu::TextureView,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        slot: u64,
         scene: &Scene,
         camera: &Camera,
     ) -> Result<(), RenderError> {
-        use wgpu::util::DeviceExt;
         let lists = DrawLists::of(scene, camera);
-        let device = &gpu.device;
         let view = ViewUniform {
             size: [camera.size[0] as f32, camera.size[1] as f32],
             pad: [0.0; 2],
         };
-        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("nbar view"),
-            contents: bytemuck::bytes_of(&view),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("nbar view"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform.as_entire_binding(),
-            }],
-        });
-        let buffer = |bytes: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: None,
-                contents: if bytes.is_empty() { &[0u8; 16] } else { bytes },
-                usage,
-            })
-        };
-        let under = buffer(bytemuck::cast_slice(&lists.under), wgpu::BufferUsages::VERTEX);
-        let tris = buffer(bytemuck::cast_slice(&lists.triangles), wgpu::BufferUsages::VERTEX);
-        let over = buffer(bytemuck::cast_slice(&lists.over), wgpu::BufferUsages::VERTEX);
-        let bg = scene.theme.background();
-        // Text: shaped on the CPU, glyphs cached in the atlas.
-        let text = &mut self.text;
         let labels = labels(scene, camera);
+        self.slot(device, slot);
+        let Some(s) = self.slots.get_mut(&slot) else {
+            return Ok(());
+        };
+        queue.write_buffer(&s.uniform, 0, bytemuck::bytes_of(&view));
+        s.under.write(device, queue, bytemuck::cast_slice(&lists.under));
+        s.triangles
+            .write(device, queue, bytemuck::cast_slice(&lists.triangles));
+        s.over.write(device, queue, bytemuck::cast_slice(&lists.over));
+        s.counts = [
+            lists.under.len() as u32,
+            lists.triangles.len() as u32,
+            lists.over.len() as u32,
+        ];
+        // Text: shaped on the CPU, glyphs cached in the shared atlas.
+        let text = &mut self.text;
         let mut buffers: Vec<(glyphon::Buffer, &Label)> = Vec::new();
         for l in &labels {
             let mut b = glyphon::Buffer::new(&mut text.fonts, glyphon::Metrics::new(l.size, l.size * 1.25));
@@ -541,8 +620,8 @@ impl Renderer {
             b.shape_until_scroll(&mut text.fonts, false);
             buffers.push((b, l));
         }
-        text.viewport.update(
-            &gpu.queue,
+        s.viewport.update(
+            queue,
             glyphon::Resolution {
                 width: camera.size[0],
                 height: camera.size[1],
@@ -568,19 +647,65 @@ impl Renderer {
             ),
             custom_glyphs: &[],
         });
-        text.renderer
+        s.text
             .prepare(
                 device,
-                &gpu.queue,
+                queue,
                 &mut text.fonts,
                 &mut text.atlas,
-                &text.viewport,
+                &s.viewport,
                 areas,
                 &mut text.swash,
             )
-            .map_err(|e| RenderError::Text(e.to_string()))?;
-        let mut encoder =
-            device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("nbar") });
+            .map_err(|e| RenderError::Text(e.to_string()))
+    }
+
+    /// Draws what [`Renderer::prepare`] uploaded for view `slot` into `pass` (nothing when the slot
+    /// was never prepared). The pass's viewport must be the camera's image.
+    pub fn paint(&self, slot: u64, pass: &mut wgpu::RenderPass<'_>) -> Result<(), RenderError> {
+        let Some(s) = self.slots.get(&slot) else {
+            return Ok(());
+        };
+        let [under, tris, over] = s.counts;
+        pass.set_bind_group(0, &s.bind, &[]);
+        if under > 0 {
+            pass.set_pipeline(&self.capsules);
+            pass.set_vertex_buffer(0, s.under.buffer.slice(..));
+            pass.draw(0..6, 0..under);
+        }
+        if tris > 0 {
+            pass.set_pipeline(&self.triangles);
+            pass.set_vertex_buffer(0, s.triangles.buffer.slice(..));
+            pass.draw(0..tris, 0..1);
+        }
+        if over > 0 {
+            pass.set_pipeline(&self.capsules);
+            pass.set_vertex_buffer(0, s.over.buffer.slice(..));
+            pass.draw(0..6, 0..over);
+        }
+        s.text
+            .render(&self.text.atlas, &s.viewport, pass)
+            .map_err(|e| RenderError::Text(e.to_string()))
+    }
+
+    /// Forgets the buffers of views no longer shown (all but `keep`).
+    pub fn retain_slots(&mut self, keep: impl Fn(u64) -> bool) {
+        self.slots.retain(|id, _| *id == OFFSCREEN_SLOT || keep(*id));
+    }
+
+    /// Draws `scene` through `camera` into `target`, clearing it to the theme's background.
+    pub fn render(
+        &mut self,
+        gpu: &Gpu,
+        target: &wgpu::TextureView,
+        scene: &Scene,
+        camera: &Camera,
+    ) -> Result<(), RenderError> {
+        self.prepare(&gpu.device, &gpu.queue, OFFSCREEN_SLOT, scene, camera)?;
+        let bg = scene.theme.background();
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("nbar") });
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("nbar"),
@@ -603,29 +728,16 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_bind_group(0, &bind, &[]);
-            if !lists.under.is_empty() {
-                pass.set_pipeline(&self.capsules);
-                pass.set_vertex_buffer(0, under.slice(..));
-                pass.draw(0..6, 0..lists.under.len() as u32);
-            }
-            if !lists.triangles.is_empty() {
-                pass.set_pipeline(&self.triangles);
-                pass.set_vertex_buffer(0, tris.slice(..));
-                pass.draw(0..lists.triangles.len() as u32, 0..1);
-            }
-            if !lists.over.is_empty() {
-                pass.set_pipeline(&self.capsules);
-                pass.set_vertex_buffer(0, over.slice(..));
-                pass.draw(0..6, 0..lists.over.len() as u32);
-            }
-            text.renderer
-                .render(&text.atlas, &text.viewport, &mut pass)
-                .map_err(|e| RenderError::Text(e.to_string()))?;
+            self.paint(OFFSCREEN_SLOT, &mut pass)?;
         }
         gpu.queue.submit([encoder.finish()]);
-        text.atlas.trim();
+        self.text.atlas.trim();
         Ok(())
+    }
+
+    /// Frees glyphs not used since the last call (once per displayed frame).
+    pub fn trim(&mut self) {
+        self.text.atlas.trim();
     }
 }
 

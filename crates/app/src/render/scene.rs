@@ -3,13 +3,13 @@
 
 use glam::DVec2;
 use nbar_solver::contour::{ColourMap, Quantity, Range, contour};
-use nbar_solver::{Body, Mechanism, Role, State};
+use nbar_solver::{Body, Mechanism, Role, Sketch, State};
 
 /// An sRGB colour with alpha, components in [0, 1].
 pub type Rgba = [f32; 4];
 
 /// Light or dark drawing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Theme {
     /// Dark lines on white.
     #[default]
@@ -169,7 +169,7 @@ pub struct Scene {
 }
 
 /// How a contour colours the links.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContourOptions {
     /// The quantity.
     pub quantity: Quantity,
@@ -379,6 +379,85 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
             map: c.map,
             min: values.min,
             max: values.max,
+        });
+    }
+    scene
+}
+
+/// The scene of a sketch as drawn, for a sketch that does not (yet) make a mechanism: its links as
+/// bars and plates and its joints as pins, at their sketched positions, without solving. `unit` sets
+/// the line widths (the mechanism's size; the sketch's span when 0).
+pub fn sketch_scene(sketch: &Sketch, theme: Theme, unit: f64) -> Scene {
+    let at = |id: &str| {
+        sketch
+            .joints
+            .iter()
+            .find(|j| j.id == id)
+            .map(|j| DVec2::new(j.x, j.y))
+    };
+    let span = sketch
+        .joints
+        .iter()
+        .map(|j| DVec2::new(j.x, j.y))
+        .fold(None, |acc: Option<(DVec2, DVec2)>, p| {
+            Some(acc.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
+        })
+        .map_or(1.0, |(lo, hi)| (hi - lo).max_element());
+    let unit = if unit > 0.0 {
+        unit
+    } else if span > 0.0 {
+        span
+    } else {
+        1.0
+    };
+    let radius = 0.022 * unit;
+    let mut scene = Scene {
+        theme,
+        unit,
+        ..Default::default()
+    };
+    for l in &sketch.links {
+        let pts: Vec<DVec2> = l.joints.iter().filter_map(|j| at(j)).collect();
+        if pts.len() == 2 {
+            scene.bars.push(Bar {
+                a: pts[0],
+                b: pts[1],
+                radius,
+                from: theme.link(),
+                to: theme.link(),
+                outline: theme.ink(),
+            });
+        } else if pts.len() > 2 {
+            scene.plates.push(Plate {
+                corners: hull(pts),
+                radius,
+                fill: theme.link(),
+                outline: theme.ink(),
+            });
+        }
+    }
+    for x in &sketch.sliders {
+        if let (Some(base), Some(p)) = (at(&x.through), at(&x.joint)) {
+            let dir = match (&x.toward, x.angle_deg) {
+                (Some(t), _) => at(t).map_or(DVec2::X, |t| (t - base).normalize_or(DVec2::X)),
+                (None, Some(deg)) => DVec2::from_angle(deg.to_radians()),
+                (None, None) => DVec2::X,
+            };
+            let r = (p - base).dot(dir);
+            scene.sliders.push(SliderBlock {
+                at: p,
+                dir,
+                half: DVec2::new(0.06 * unit, 0.035 * unit),
+                rail: [base - dir * 0.1 * unit, base + dir * (r + 0.15 * unit)],
+            });
+        }
+    }
+    for j in &sketch.joints {
+        scene.pins.push(Pin {
+            at: DVec2::new(j.x, j.y),
+            radius: radius * 0.55,
+            ground: j.ground,
+            label: j.id.clone(),
         });
     }
     scene

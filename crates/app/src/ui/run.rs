@@ -1,0 +1,193 @@
+//! Playback: a run of the mechanism computed ahead (every state of the schedule, as `nbar simulate`
+//! would step it), which the player then moves through. Recomputed only when the mechanism or the
+//! run's settings change, so playing, scrubbing and plotting never solve.
+
+use nbar_solver::{
+    Configuration, DriverTarget, DriverValue, Event, Mechanism, OnLimit, Schedule, Simulation,
+    SimulationOptions, SolveError, State,
+};
+use serde::{Deserialize, Serialize};
+
+/// The most states one run holds.
+pub const MAX_RUN_STEPS: usize = 100_000;
+
+/// How a run advances.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RunSettings {
+    /// Time step (s).
+    pub dt: f64,
+    /// Number of steps; 0: one turn of the first driver (360 steps when it is not an angle).
+    pub steps: usize,
+    /// Sweep the first driver from..to (degrees for an angle) instead of stepping time.
+    pub sweep: Option<(f64, f64)>,
+    /// Stop or reverse at a limit position.
+    pub reverse_at_limit: bool,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        RunSettings {
+            dt: 0.0,
+            steps: 0,
+            sweep: None,
+            reverse_at_limit: true,
+        }
+    }
+}
+
+/// A computed run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// The states, step 0 first.
+    pub states: Vec<State>,
+    /// The time of each state.
+    pub times: Vec<f64>,
+    /// The drivers' values at each state.
+    pub inputs: Vec<Vec<DriverValue>>,
+    /// Limits, reversals and branch switches.
+    pub events: Vec<Event>,
+    /// The time step used.
+    pub dt: f64,
+}
+
+/// The time step that makes one turn of the first driver 360 steps (0.01 s when it is not a turning
+/// angle).
+pub fn turn_dt(m: &Mechanism) -> f64 {
+    match m.system.drivers.first() {
+        Some(d) if matches!(d.target, DriverTarget::Angle(_)) && d.rate != 0.0 => {
+            std::f64::consts::TAU / 360.0 / d.rate.abs()
+        }
+        _ => 0.01,
+    }
+}
+
+impl Run {
+    /// Computes the run of `m` under `settings`, starting at time `t0` in `configuration` (default:
+    /// the one nearest the sketch). Starting at t₀ shifts every driver law θ(t) = θ₀ + ωt + ½αt² to
+    /// θ'(s) = θ(t₀) + (ω + αt₀)s + ½αs², s = t − t₀, which is the same motion.
+    pub fn compute(
+        m: &Mechanism,
+        settings: &RunSettings,
+        t0: f64,
+        configuration: Option<Configuration>,
+    ) -> Result<Run, SolveError> {
+        let dt = if settings.dt > 0.0 {
+            settings.dt
+        } else {
+            turn_dt(m)
+        };
+        let steps = match settings.steps {
+            0 => match m.system.drivers.first() {
+                Some(d) if matches!(d.target, DriverTarget::Angle(_)) && d.rate != 0.0 => {
+                    ((std::f64::consts::TAU / d.rate.abs() / dt).round() as usize).max(1)
+                }
+                _ => 360,
+            },
+            n => n,
+        }
+        .min(MAX_RUN_STEPS);
+        let shifted;
+        let m = if t0 != 0.0 {
+            let mut s = m.clone();
+            for d in &mut s.system.drivers {
+                let now = d.at(t0);
+                d.value = now.value;
+                d.rate = now.rate;
+            }
+            shifted = s;
+            &shifted
+        } else {
+            m
+        };
+        let angle = matches!(
+            m.system.drivers.first().map(|d| d.target),
+            Some(DriverTarget::Angle(_))
+        );
+        let schedule = match settings.sweep {
+            Some((from, to)) if angle => Schedule::Sweep {
+                from: from.to_radians(),
+                to: to.to_radians(),
+                steps,
+            },
+            Some((from, to)) => Schedule::Sweep { from, to, steps },
+            None => Schedule::Time { dt, steps },
+        };
+        let options = SimulationOptions {
+            schedule,
+            on_limit: if settings.reverse_at_limit {
+                OnLimit::Reverse
+            } else {
+                OnLimit::Stop
+            },
+            configuration,
+        };
+        let mut sim = Simulation::new(m, options)?;
+        let mut run = Run {
+            states: Vec::with_capacity(steps + 1),
+            times: Vec::with_capacity(steps + 1),
+            inputs: Vec::with_capacity(steps + 1),
+            events: Vec::new(),
+            dt,
+        };
+        run.states.push(sim.state().clone());
+        run.times.push(t0 + sim.time());
+        run.inputs.push(sim.input().to_vec());
+        // A failure that is not a limit ends the run where it is; the states so far stay playable.
+        while let Ok(true) = sim.advance() {
+            run.states.push(sim.state().clone());
+            run.times.push(t0 + sim.time());
+            run.inputs.push(sim.input().to_vec());
+        }
+        run.events = sim.events().to_vec();
+        Ok(run)
+    }
+
+    /// The first driver's value at step k (rad or length; 0 without drivers).
+    pub fn input(&self, k: usize) -> f64 {
+        self.inputs
+            .get(k)
+            .and_then(|i| i.first())
+            .map_or(0.0, |d| d.value)
+    }
+
+    /// The last step.
+    pub fn last(&self) -> usize {
+        self.states.len().saturating_sub(1)
+    }
+
+    /// The limit reached at or before `step`, if any: (step, driver value).
+    pub fn limit_before(&self, step: usize) -> Option<(usize, f64)> {
+        self.events.iter().rev().find_map(|e| match e {
+            Event::Limit { step: s, value, .. } if *s <= step => Some((*s, *value)),
+            _ => None,
+        })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_run_is_one_turn_of_the_crank() {
+        let m = Mechanism::default_four_bar();
+        let run = Run::compute(&m, &RunSettings::default(), 0.0, None).unwrap();
+        assert_eq!(run.states.len(), 361);
+        let turn = run.input(360) - run.input(0);
+        assert!((turn - std::f64::consts::TAU).abs() < 1e-12, "{turn}");
+    }
+
+    #[test]
+    fn shifted_start_is_the_same_motion() {
+        let m = Mechanism::default_four_bar();
+        let s = RunSettings::default();
+        let a = Run::compute(&m, &s, 0.0, None).unwrap();
+        let b = Run::compute(&m, &s, a.times[90], None).unwrap();
+        for k in 0..100 {
+            let (pa, pb) = (a.states[90 + k].joints[3].p, b.states[k].joints[3].p);
+            assert!((pa - pb).length() < 1e-12, "step {k}: {pa} vs {pb}");
+        }
+    }
+}

@@ -1,0 +1,337 @@
+//! The sketcher driven headless through egui_kittest, as a user would: simulated clicks, drags and
+//! keys on the real eframe app (with its wgpu renderer on whatever adapter wgpu finds — lavapipe on a
+//! machine without a GPU), asserting the model and its solution; and UI snapshots.
+//!
+//! Snapshots: goldens in `crates/app/tests/snapshots/`, rewritten with `UPDATE_SNAPSHOTS=1`; a failure
+//! writes `.new.png` and `.diff.png` beside the golden. Tolerance as for the renderer snapshots:
+//! at most 0.5 % of the pixels may differ (lavapipe and GPUs rasterise edges a little differently).
+
+#![allow(clippy::unwrap_used)]
+
+use eframe::egui;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use glam::DVec2;
+use nbar_app::NbarApp;
+use nbar_app::ui::document::Document;
+use nbar_app::ui::{EXAMPLES, Tool};
+
+const SIZE: egui::Vec2 = egui::vec2(1280.0, 800.0);
+
+fn harness() -> Harness<'static, NbarApp> {
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_pixels_per_point(1.0)
+        .with_theme(egui::Theme::Light)
+        .wgpu()
+        .build_eframe(|cc| NbarApp::new(cc));
+    h.run_steps(3);
+    h
+}
+
+/// A click at world point `p`.
+fn click(h: &mut Harness<'_, NbarApp>, p: DVec2) {
+    let s = h.state().screen_of(p);
+    h.hover_at(s);
+    h.step();
+    h.drag_at(s);
+    h.step();
+    h.drop_at(s);
+    h.run_steps(2);
+}
+
+/// A drag from world point `a` to `b` in steps.
+fn drag(h: &mut Harness<'_, NbarApp>, a: DVec2, b: DVec2) {
+    let (sa, sb) = (h.state().screen_of(a), h.state().screen_of(b));
+    h.hover_at(sa);
+    h.step();
+    h.drag_at(sa);
+    h.step();
+    for k in 1..=8 {
+        h.hover_at(sa + (sb - sa) * (k as f32 / 8.0));
+        h.step();
+    }
+    h.drop_at(sb);
+    h.run_steps(2);
+}
+
+fn key(h: &mut Harness<'_, NbarApp>, k: egui::Key) {
+    h.key_press(k);
+    h.run_steps(2);
+}
+
+fn new_empty(h: &mut Harness<'_, NbarApp>) {
+    let app = h.state_mut();
+    app.open_sketch(Document::empty().sketch, None, "new");
+    app.set_view(nbar_app::ui::canvas::View {
+        centre: [3.0, 2.0],
+        zoom: 50.0,
+    });
+    h.run_steps(2);
+}
+
+#[test]
+fn a_four_bar_drawn_from_empty_by_clicks_and_drags_solves() {
+    let mut h = harness();
+    new_empty(&mut h);
+    assert!(h.state().doc.sketch.joints.is_empty());
+    key(&mut h, egui::Key::J);
+    assert_eq!(h.state().tool, Tool::Joint);
+    let pts = [
+        DVec2::new(0.0, 0.0),
+        DVec2::new(1.0, 1.0),
+        DVec2::new(5.0, 3.0),
+        DVec2::new(6.0, 0.0),
+    ];
+    for p in pts {
+        click(&mut h, p);
+    }
+    assert_eq!(h.state().doc.sketch.joints.len(), 4);
+    key(&mut h, egui::Key::L);
+    for w in pts.windows(2) {
+        drag(&mut h, w[0], w[1]);
+    }
+    assert_eq!(h.state().doc.sketch.links.len(), 3, "{:?}", h.state().status);
+    key(&mut h, egui::Key::G);
+    click(&mut h, pts[0]);
+    click(&mut h, pts[3]);
+    let app = h.state();
+    let s = &app.doc.sketch;
+    let ground: Vec<&str> = s
+        .joints
+        .iter()
+        .filter(|j| j.ground)
+        .map(|j| j.id.as_str())
+        .collect();
+    assert_eq!(ground, ["J1", "J4"]);
+    for (j, p) in s.joints.iter().zip(pts) {
+        // Grid snapping puts clicks exactly on the grid.
+        assert_eq!(DVec2::new(j.x, j.y), p, "joint {}", j.id);
+    }
+    let links: Vec<Vec<String>> = s.links.iter().map(|l| l.joints.clone()).collect();
+    assert_eq!(links, [["J1", "J2"], ["J2", "J3"], ["J3", "J4"]]);
+    assert!(app.is_current(), "{:?}", app.error);
+    let solved = app.solved.as_ref().unwrap();
+    let m = &solved.mechanism;
+    assert_eq!(m.system.drivers.len(), 1, "the paper's default driver: the crank");
+    let d = &nbar_app::ui::document::effective_drivers(s)[0];
+    assert_eq!((d.link.as_deref(), d.about.as_deref()), (Some("L1"), Some("J1")));
+    // Grashof: 1.414 + 6 < 4.472 + 3.162, so the crank turns fully; every step closes its loop.
+    assert!(solved.run.states.len() > 300);
+    for st in &solved.run.states {
+        let [p, v, a] = m.plan.residuals(&m.system, st);
+        assert!(p < 1e-12 && v < 1e-12 && a < 1e-12, "{p} {v} {a}");
+    }
+}
+
+#[test]
+fn dragging_a_joint_resolves_live_and_undoes_in_one_step() {
+    let mut h = harness();
+    h.state_mut().set_view(nbar_app::ui::canvas::View {
+        centre: [3.0, 3.0],
+        zoom: 50.0,
+    });
+    h.run_steps(2);
+    let before = h.state().doc.sketch.clone();
+    key(&mut h, egui::Key::S);
+    drag(&mut h, DVec2::new(2.0, 0.0), DVec2::new(2.0, 1.0));
+    let app = h.state();
+    let a = app.doc.sketch.joints.iter().find(|j| j.id == "A").unwrap();
+    assert_eq!((a.x, a.y), (2.0, 1.0));
+    assert!(app.is_current());
+    // The solved state follows the sketch: joint A is where it was dragged.
+    let st = app.state().unwrap();
+    assert!((st.joints[2].p - DVec2::new(2.0, 1.0)).length() < 1e-12);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert_eq!(h.state().doc.sketch, before, "the whole drag is one undo step");
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    h.run_steps(2);
+    let a = h
+        .state()
+        .doc
+        .sketch
+        .joints
+        .iter()
+        .find(|j| j.id == "A")
+        .unwrap()
+        .clone();
+    assert_eq!((a.x, a.y), (2.0, 1.0));
+}
+
+#[test]
+fn switching_configuration_and_inverting() {
+    let mut h = harness();
+    let b0 = h.state().state().unwrap().joints[3].p;
+    assert!(b0.y > 0.0, "open assembly: B above the ground line");
+    h.get_by_label("#2 roots −").click();
+    h.run_steps(2);
+    let app = h.state();
+    let st = app.state().unwrap();
+    assert_eq!(st.configuration.to_string(), "−");
+    let b = st.joints[3].p;
+    // The crossed assembly at θ₂ = 0 is the mirror image of B in the line A–O4 (the x axis).
+    assert!((b - DVec2::new(b0.x, -b0.y)).length() < 1e-12, "{b} vs {b0}");
+    // Invert: the coupler L3 as ground.
+    h.get_by_label("L3 as ground").click();
+    h.run_steps(2);
+    let app = h.state();
+    assert_eq!(app.session.ground.as_deref(), Some("L3"));
+    // Seen from L3, its joints A and B stay where they are over the run while the real ground
+    // pivot O2 moves.
+    let first = app.joint_positions();
+    let mut o2_moved = 0.0f64;
+    for k in [45.0, 120.0, 250.0] {
+        h.state_mut().cursor = k;
+        let pos = h.state().joint_positions();
+        for j in [2, 3] {
+            assert!(
+                (pos[j].1 - first[j].1).length() < 1e-12,
+                "step {k}: {} moved",
+                pos[j].0
+            );
+        }
+        o2_moved = o2_moved.max((pos[0].1 - first[0].1).length());
+    }
+    assert!(o2_moved > 1.0, "{o2_moved}");
+}
+
+#[test]
+fn undo_and_redo_of_every_kind_of_edit() {
+    let mut h = harness();
+    new_empty(&mut h);
+    key(&mut h, egui::Key::J);
+    click(&mut h, DVec2::new(0.0, 0.0));
+    click(&mut h, DVec2::new(2.0, 0.0));
+    key(&mut h, egui::Key::L);
+    drag(&mut h, DVec2::new(0.0, 0.0), DVec2::new(2.0, 0.0));
+    key(&mut h, egui::Key::G);
+    click(&mut h, DVec2::new(0.0, 0.0));
+    let full = h.state().doc.sketch.clone();
+    assert_eq!((full.joints.len(), full.links.len()), (2, 1));
+    // Back through ground, link, second joint, first joint.
+    for (joints, links, grounds) in [(2, 1, 0), (2, 0, 0), (1, 0, 0), (0, 0, 0)] {
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+        h.run_steps(2);
+        let s = &h.state().doc.sketch;
+        let g = s.joints.iter().filter(|j| j.ground).count();
+        assert_eq!((s.joints.len(), s.links.len(), g), (joints, links, grounds));
+    }
+    for _ in 0..4 {
+        h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+        h.run_steps(2);
+    }
+    assert_eq!(h.state().doc.sketch, full);
+    // Delete the link with the delete tool; undo brings it back.
+    key(&mut h, egui::Key::X);
+    click(&mut h, DVec2::new(1.0, 0.0));
+    assert!(h.state().doc.sketch.links.is_empty());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    assert_eq!(h.state().doc.sketch, full);
+}
+
+#[test]
+fn every_example_opens_and_solves() {
+    let mut h = harness();
+    for (name, text) in EXAMPLES {
+        h.state_mut().open_example(name, text);
+        h.run_steps(2);
+        let app = h.state();
+        assert!(app.is_current(), "{name}: {:?}", app.error);
+        assert!(app.status.is_empty(), "{name}: {}", app.status);
+        let scene = app.build_scene();
+        assert!(!scene.pins.is_empty(), "{name}");
+    }
+}
+
+#[test]
+fn an_unsolvable_sketch_shows_why_and_keeps_the_last_good_state() {
+    let mut h = harness();
+    let good = h.state().solved.as_ref().unwrap().run.states[0].clone();
+    // Free the ground pivot O4: the four-bar becomes a chain with too few constraints.
+    h.state_mut().selection = Some(nbar_app::ui::document::Item::Joint("O4".into()));
+    h.run_steps(2);
+    h.get_by_label("Ground pivot").click();
+    h.run_steps(2);
+    let app = h.state();
+    assert!(!app.is_current());
+    let err = app.error.clone().unwrap();
+    assert!(
+        h.query_by_label_contains("Not solvable").is_some(),
+        "the canvas says why: {err}"
+    );
+    let app = h.state();
+    assert_eq!(
+        app.solved.as_ref().unwrap().run.states[0],
+        good,
+        "the last good state stays"
+    );
+    // The canvas draws the sketch as it is now.
+    assert_eq!(app.build_scene().pins.len(), 4);
+}
+
+#[test]
+fn a_bad_file_leaves_the_sketch_and_says_why() {
+    let mut h = harness();
+    let before = h.state().doc.sketch.clone();
+    let dir = std::env::temp_dir().join(format!("nbar-ui-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.json");
+    std::fs::write(
+        &bad,
+        "{\"joints\": [ {\"id\": \"A\", \"x\": 1 } ], \"links\": []}",
+    )
+    .unwrap();
+    h.state_mut().open_path(&bad);
+    h.run_steps(2);
+    let app = h.state();
+    assert_eq!(app.doc.sketch, before);
+    assert!(app.status.contains("bad.json"), "{}", app.status);
+    // Saving writes a file that opens back to the same sketch.
+    let good = dir.join("good.json");
+    h.state_mut().save_to(&good);
+    h.state_mut().open_sketch(Document::empty().sketch, None, "new");
+    h.state_mut().open_path(&good);
+    assert_eq!(h.state().doc.sketch, before);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn exports_of_the_run() {
+    let h = harness();
+    let csv = String::from_utf8(h.state().export_bytes("csv").unwrap()).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 361);
+    assert!(csv.starts_with("step,t,"));
+    let mcap = h.state().export_bytes("mcap").unwrap();
+    assert_eq!(&mcap[..8], b"\x89MCAP0\r\n");
+    let png = h.state().export_bytes("png").unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}
+
+fn snapshot_options() -> egui_kittest::SnapshotOptions {
+    // 0.5 % of 1280×800 pixels.
+    egui_kittest::SnapshotOptions::new().max_failed_pixels(5120)
+}
+
+#[test]
+fn snapshot_default_window() {
+    let mut h = harness();
+    h.run_steps(2);
+    h.snapshot_options("ui_default", &snapshot_options());
+}
+
+#[test]
+fn snapshot_contour_view() {
+    let mut h = harness();
+    {
+        let app = h.state_mut();
+        app.open_example("Watt II six-bar", EXAMPLES[7].1);
+        app.session.contour.on = true;
+        app.session.contour.options.quantity = nbar_app::solver::contour::Quantity::Omega;
+        app.session.traces = vec![nbar_app::ui::TraceSpec::Joint("D".into())];
+        app.cursor = 40.0;
+    }
+    h.run_steps(3);
+    h.snapshot_options("ui_contour", &snapshot_options());
+}
