@@ -335,6 +335,11 @@ impl NbarApp {
                 {
                     self.session.ground = None;
                 }
+                if self.plots.series.is_empty() || self.plots.for_sketch != self.doc.sketch.name {
+                    self.plots.series = panels::default_series(&s.mechanism);
+                    self.plots.for_sketch = self.doc.sketch.name.clone();
+                }
+                self.plots.series.retain(|v| v.fits(&s.mechanism));
                 self.solved = Some(s);
                 self.error = None;
             }

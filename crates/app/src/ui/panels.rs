@@ -93,6 +93,16 @@ pub enum Value {
 }
 
 impl Value {
+    /// Whether the value names a vector or joint of `m`.
+    pub fn fits(self, m: &Mechanism) -> bool {
+        match self {
+            Value::Theta(k) | Value::Omega(k) | Value::Alpha(k) | Value::R(k) | Value::V(k) | Value::A(k) => {
+                k < m.system.vectors.len()
+            }
+            Value::X(k) | Value::Y(k) => k < m.system.joints.len(),
+        }
+    }
+
     fn of(self, s: &nbar_solver::State) -> f64 {
         let vec = |k: usize| s.vectors.get(k).copied().unwrap_or_default();
         let joint = |k: usize| s.joints.get(k).copied().unwrap_or_default();
@@ -146,6 +156,31 @@ pub struct Plots {
     pub axis: Axis,
     /// The bottom panel shows the plot (else the loop table).
     pub show_plot: bool,
+    /// The sketch name the series were chosen for.
+    pub for_sketch: Option<String>,
+}
+
+/// The series a new mechanism starts with: the angles of its first two unknown-angle vectors (for a
+/// four-bar θ of the coupler and the rocker, as in the paper's Fig. 6).
+pub fn default_series(m: &Mechanism) -> Vec<Value> {
+    use nbar_solver::{Angle, VarKind};
+    m.system
+        .vectors
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| match v.theta {
+            Angle::Var { var, offset } => {
+                offset == 0.0
+                    && m.system
+                        .angles
+                        .get(var)
+                        .is_some_and(|a| a.kind == VarKind::Unknown)
+            }
+            Angle::Fixed(_) => false,
+        })
+        .take(2)
+        .map(|(k, _)| Value::Theta(k))
+        .collect()
 }
 
 impl Plots {
@@ -640,6 +675,7 @@ fn playback(app: &mut NbarApp, ui: &mut egui::Ui) {
 fn contours(app: &mut NbarApp, ui: &mut egui::Ui) {
     ui.heading("Contours");
     let before = app.session.contour;
+    let arrows_before = (app.session.arrows, app.session.acceleration_arrows);
     let c = &mut app.session.contour;
     ui.checkbox(&mut c.on, "Colour links by");
     ui.add_enabled_ui(c.on, |ui| {
@@ -690,7 +726,9 @@ fn contours(app: &mut NbarApp, ui: &mut egui::Ui) {
         }
         app.scene = None;
     }
-    app.scene = None;
+    if arrows_before != (app.session.arrows, app.session.acceleration_arrows) {
+        app.scene = None;
+    }
 }
 
 fn configurations(app: &mut NbarApp, ui: &mut egui::Ui) {

@@ -1,0 +1,53 @@
+//! Time from a joint drag event to the scene of the next frame, in the sketcher: the edit (one
+//! undoable, merged step), the rebuild (sketch → loops → solve plan → a full 360-step run) and the
+//! scene with a full trace of one joint over the run — everything the CPU does before the GPU
+//! draws. For the four-bar and Jansen's linkage. No GPU is involved.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use glam::DVec2;
+use nbar_app::ui::document::move_joint;
+use nbar_app::ui::{EXAMPLES, NbarApp, Session, TraceSpec};
+
+fn app_on(text: &str, trace: &str) -> NbarApp {
+    let mut app = NbarApp::with_session(Session::default());
+    app.open_example("bench", text);
+    app.session.traces = vec![TraceSpec::Joint(trace.into())];
+    assert!(app.is_current(), "{:?}", app.error);
+    app
+}
+
+fn drag(c: &mut Criterion) {
+    let cases = [
+        ("four-bar", EXAMPLES[0].1, "A", "B"),
+        ("jansen", EXAMPLES[9].1, "E", "H"),
+    ];
+    for (name, text, joint, trace) in cases {
+        let mut app = app_on(text, trace);
+        let start = app
+            .doc
+            .sketch
+            .joints
+            .iter()
+            .find(|j| j.id == joint)
+            .map(|j| DVec2::new(j.x, j.y))
+            .unwrap_or_default();
+        let mut k = 0u64;
+        c.bench_function(&format!("drag_to_scene/{name}"), |b| {
+            b.iter(|| {
+                // Alternate between two nearby positions so every event changes the sketch.
+                k += 1;
+                let p = start + DVec2::new(0.0, if k.is_multiple_of(2) { 0.01 } else { -0.01 });
+                app.apply("move", Some("drag"), |s| move_joint(s, joint, p));
+                let scene = app.build_scene();
+                black_box(scene.traces.len())
+            })
+        });
+        assert!(app.is_current(), "{name}: {:?}", app.error);
+        assert_eq!(app.solved.as_ref().map(|s| s.run.states.len()), Some(361));
+    }
+}
+
+criterion_group!(benches, drag);
+criterion_main!(benches);
