@@ -51,6 +51,18 @@ $nbar render assets/examples/jansen.json --svg "$rec/jansen.svg" --trace H --con
 $nbar render assets/examples/watt2-sixbar.json --svg "$rec/watt.svg" --ground L4 --contour a --map turbo --theme dark
 $nbar render assets/examples/fourbar-crank-rocker.json --svg "$rec/four-bar.svg" --all-configurations --arrows --png "$rec/four-bar.png"
 python3 -c "import sys, xml.dom.minidom; [xml.dom.minidom.parse(f) for f in sys.argv[1:]]; print(len(sys.argv) - 1, 'SVG files parse')" "$rec"/*.svg
-echo "== the solver for wasm32-unknown-unknown"
-cargo clippy -p nbar-solver --target wasm32-unknown-unknown -- -D warnings
+echo "== the solver and the sketcher for wasm32-unknown-unknown"
+cargo clippy -p nbar-solver -p nbar-app --target wasm32-unknown-unknown -- -D warnings
+echo "== the sketcher in the browser: bundle, then headless Chromium end to end (WebGL2 and WebGPU)"
+if ! command -v chromium >/dev/null; then
+  echo "== installing Debian's chromium"
+  if [ "$(id -u)" = 0 ]; then sudo=""; else sudo="sudo"; fi
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq chromium >/dev/null
+fi
+scripts/web.sh --build-only
+if [ ! -d scripts/web-e2e/node_modules/playwright-core ]; then
+  (cd scripts/web-e2e && npm install --no-audit --no-fund --silent)
+fi
+node scripts/web-e2e/e2e.mjs target/web
 echo "all tests passed"

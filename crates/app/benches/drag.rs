@@ -49,5 +49,12 @@ fn drag(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, drag);
+/// The same 360-step Jansen sweep the page times in the browser (`jansen_sweeps`).
+fn sweep(c: &mut Criterion) {
+    c.bench_function("jansen_sweep_360", |b| {
+        b.iter(|| black_box(nbar_app::ui::run::jansen_sweeps(1)))
+    });
+}
+
+criterion_group!(benches, drag, sweep);
 criterion_main!(benches);

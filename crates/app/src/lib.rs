@@ -4,6 +4,8 @@
 pub mod record;
 pub mod render;
 pub mod ui;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
 
 pub use nbar_solver as solver;
 pub use ui::NbarApp;

@@ -396,10 +396,19 @@ struct Text {
 /// The font family of all text.
 const FONT: &str = "Ubuntu";
 
+/// The bytes of Ubuntu Light, taken from egui's built-in fonts (so the binary holds the file once).
+fn ubuntu_light() -> Vec<u8> {
+    eframe::egui::FontDefinitions::default()
+        .font_data
+        .get("Ubuntu-Light")
+        .map(|f| (*f.font).as_ref().to_vec())
+        .unwrap_or_default()
+}
+
 impl Text {
     fn new(device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat) -> Text {
         let mut db = glyphon::fontdb::Database::new();
-        db.load_font_data(epaint_default_fonts::UBUNTU_LIGHT.to_vec());
+        db.load_font_data(ubuntu_light());
         let fonts = glyphon::FontSystem::new_with_locale_and_db("en-US".into(), db);
         let cache = glyphon::Cache::new(device);
         let atlas = glyphon::TextAtlas::new(device, queue, &cache, format);
@@ -741,90 +750,140 @@ impl Renderer {
     }
 }
 
-/// Renders `scene` off-screen at the camera's size and returns the RGBA8 pixels, row by row.
+/// A frame rendered off-screen and being copied back: the mapping is started; [`Readback::pixels`]
+/// reads it once the map has completed (at once after a blocking poll natively; a later frame in a
+/// browser, where the GPU cannot be waited on).
+pub struct Readback {
+    buffer: wgpu::Buffer,
+    padded: u32,
+    size: [u32; 2],
+    done: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
+}
+
+impl Readback {
+    /// Renders `scene` into a new texture at the camera's size, copies it into a mappable buffer and
+    /// starts mapping it.
+    pub fn start(
+        gpu: &Gpu,
+        renderer: &mut Renderer,
+        scene: &Scene,
+        camera: &Camera,
+    ) -> Result<Readback, RenderError> {
+        let [w, h] = camera.size;
+        let max = gpu.device.limits().max_texture_dimension_2d;
+        if w == 0 || h == 0 || w > max || h > max {
+            return Err(RenderError::Size(w, h, max));
+        }
+        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("nbar frame"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: OFFSCREEN_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        renderer.render(gpu, &view, scene, camera)?;
+        // Rows padded to 256 bytes for the copy.
+        let padded = (4 * w).div_ceil(256) * 256;
+        let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("nbar readback"),
+            size: padded as u64 * h as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("nbar readback"),
+            });
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        gpu.queue.submit([encoder.finish()]);
+        let done = std::sync::Arc::new(std::sync::Mutex::new(None));
+        let flag = done.clone();
+        buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            if let Ok(mut d) = flag.lock() {
+                *d = Some(r.map_err(|e| e.to_string()));
+            }
+        });
+        Ok(Readback {
+            buffer,
+            padded,
+            size: [w, h],
+            done,
+        })
+    }
+
+    /// The image size.
+    pub fn size(&self) -> [u32; 2] {
+        self.size
+    }
+
+    /// The RGBA8 pixels, row by row, once mapped; `Ok(None)` while the map is pending.
+    pub fn pixels(&self) -> Result<Option<Vec<u8>>, RenderError> {
+        let state = self.done.lock().map(|d| d.clone()).unwrap_or(None);
+        match state {
+            None => Ok(None),
+            Some(Err(e)) => Err(RenderError::Readback(e)),
+            Some(Ok(())) => {
+                let [w, h] = self.size;
+                let row = 4 * w as usize;
+                let slice = self.buffer.slice(..);
+                let data = slice
+                    .get_mapped_range()
+                    .map_err(|e| RenderError::Readback(e.to_string()))?;
+                let mut pixels = Vec::with_capacity(row * h as usize);
+                for y in 0..h as usize {
+                    let start = y * self.padded as usize;
+                    pixels.extend_from_slice(&data[start..start + row]);
+                }
+                Ok(Some(pixels))
+            }
+        }
+    }
+}
+
+/// Renders `scene` off-screen at the camera's size and returns the RGBA8 pixels, row by row, waiting
+/// for the GPU (native only: a browser cannot wait; use [`Readback`] there).
 pub fn render_offscreen(
     gpu: &Gpu,
     renderer: &mut Renderer,
     scene: &Scene,
     camera: &Camera,
 ) -> Result<Vec<u8>, RenderError> {
-    let [w, h] = camera.size;
-    let max = gpu.device.limits().max_texture_dimension_2d;
-    if w == 0 || h == 0 || w > max || h > max {
-        return Err(RenderError::Size(w, h, max));
-    }
-    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("nbar frame"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: OFFSCREEN_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
-    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-    renderer.render(gpu, &view, scene, camera)?;
-    // Rows padded to 256 bytes for the copy.
-    let row = 4 * w;
-    let padded = row.div_ceil(256) * 256;
-    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("nbar readback"),
-        size: padded as u64 * h as u64,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = gpu
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("nbar readback"),
-        });
-    encoder.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture: &texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
-        },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(h),
-            },
-        },
-        wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-    );
-    gpu.queue.submit([encoder.finish()]);
-    let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
+    let readback = Readback::start(gpu, renderer, scene, camera)?;
     gpu.device
         .poll(wgpu::PollType::wait_indefinitely())
         .map_err(|e| RenderError::Readback(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| RenderError::Readback(e.to_string()))?
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    let data = slice
-        .get_mapped_range()
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    let mut pixels = Vec::with_capacity((row * h) as usize);
-    for y in 0..h as usize {
-        let start = y * padded as usize;
-        pixels.extend_from_slice(&data[start..start + row as usize]);
-    }
-    Ok(pixels)
+    readback
+        .pixels()?
+        .ok_or_else(|| RenderError::Readback("the frame was not mapped after waiting".into()))
 }
 
 /// Encodes RGBA8 pixels as a PNG.

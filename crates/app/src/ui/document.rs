@@ -455,34 +455,30 @@ pub fn effective_drivers(s: &Sketch) -> Vec<DriverSpec> {
     s.with_default_drivers().map(|d| d.drivers).unwrap_or_default()
 }
 
-/// Drives link `id` about its joint `about` (or stops driving it, with `None`): the driver list
-/// becomes explicit, starting from the drivers in effect.
-pub fn set_link_driver(s: &mut Sketch, id: &str, driver: Option<DriverSpec>) -> Result<(), EditError> {
-    if !s.links.iter().any(|l| l.id == id) {
-        return Err(EditError::Missing {
-            kind: "link",
-            id: id.into(),
-        });
-    }
-    let mut drivers = effective_drivers(s);
-    drivers.retain(|d| d.link.as_deref() != Some(id));
-    if let Some(d) = driver {
-        drivers.push(d);
-    }
-    s.drivers = drivers;
-    Ok(())
+/// What a driver of the sketch acts on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Driven<'a> {
+    /// A link's angle, by link id.
+    Link(&'a str),
+    /// A slider's travel, by slider id.
+    Slider(&'a str),
 }
 
-/// Drives slider `id` at travel rate `v` (or stops driving it), as [`set_link_driver`].
-pub fn set_slider_driver(s: &mut Sketch, id: &str, driver: Option<DriverSpec>) -> Result<(), EditError> {
-    if !s.sliders.iter().any(|x| x.id == id) {
-        return Err(EditError::Missing {
-            kind: "slider",
-            id: id.into(),
-        });
+/// Sets the driver of a link or slider (or stops driving it, with `None`): the driver list becomes
+/// explicit, starting from the drivers in effect.
+pub fn set_driver(s: &mut Sketch, driven: Driven<'_>, driver: Option<DriverSpec>) -> Result<(), EditError> {
+    let (kind, id, exists) = match driven {
+        Driven::Link(id) => ("link", id, s.links.iter().any(|l| l.id == id)),
+        Driven::Slider(id) => ("slider", id, s.sliders.iter().any(|x| x.id == id)),
+    };
+    if !exists {
+        return Err(EditError::Missing { kind, id: id.into() });
     }
     let mut drivers = effective_drivers(s);
-    drivers.retain(|d| d.slider.as_deref() != Some(id));
+    drivers.retain(|d| match driven {
+        Driven::Link(id) => d.link.as_deref() != Some(id),
+        Driven::Slider(id) => d.slider.as_deref() != Some(id),
+    });
     if let Some(d) = driver {
         drivers.push(d);
     }
@@ -646,10 +642,15 @@ mod tests {
     #[test]
     fn explicit_drivers_start_from_the_defaults() {
         let mut s = four_bar_by_edits();
-        set_link_driver(&mut s, "L1", Some(DriverSpec::angle("L1", "J1", 2.0))).unwrap();
+        set_driver(
+            &mut s,
+            Driven::Link("L1"),
+            Some(DriverSpec::angle("L1", "J1", 2.0)),
+        )
+        .unwrap();
         assert_eq!(s.drivers.len(), 1);
         assert_eq!(s.drivers[0].omega, Some(2.0));
-        set_link_driver(&mut s, "L1", None).unwrap();
+        set_driver(&mut s, Driven::Link("L1"), None).unwrap();
         assert!(s.drivers.is_empty());
     }
 }

@@ -10,6 +10,7 @@ pub mod canvas;
 pub mod document;
 mod panels;
 pub mod run;
+pub mod share;
 
 pub use panels::{Axis, EXAMPLES, Plots, Value};
 
@@ -253,23 +254,45 @@ pub struct NbarApp {
     fit_pending: bool,
     gpu: bool,
     canvas_rect: egui::Rect,
-    /// The sketch the scene was last built from.
+    /// The scene of the current frame, built when something it shows changed.
     scene: Option<Arc<Scene>>,
+    /// The graphics backend in use ("Vulkan", "WebGPU", "WebGL2", …), for the status bar and the page.
+    pub backend: String,
+    /// The app's device and queue (from egui_wgpu), for PNG exports.
+    device: Option<crate::render::gpu::Gpu>,
+    /// Frames drawn so far.
+    pub frames: u64,
+    /// A PNG export waiting for its frame to come back from the GPU (in a browser).
+    pending_png: Option<crate::render::gpu::Readback>,
 }
 
 impl NbarApp {
     /// The app as eframe starts it: the renderer installed in egui_wgpu's callback resources, the
     /// autosaved session restored (else the default four-bar).
     pub fn new(cc: &eframe::CreationContext<'_>) -> NbarApp {
+        #[cfg(not(target_arch = "wasm32"))]
         let session = cc
             .storage
             .and_then(|s| eframe::get_value::<Session>(s, STORAGE_KEY))
             .unwrap_or_default();
+        #[cfg(target_arch = "wasm32")]
+        let session = crate::web::load_session().unwrap_or_default();
         let mut app = NbarApp::with_session(session);
         if let Some(rs) = &cc.wgpu_render_state {
             let renderer = Renderer::new(&rs.device, &rs.queue, rs.target_format);
             rs.renderer.write().callback_resources.insert(renderer);
             app.gpu = true;
+            let info = rs.adapter.get_info();
+            app.backend = match info.backend {
+                wgpu::Backend::BrowserWebGpu => "WebGPU".into(),
+                wgpu::Backend::Gl if cfg!(target_arch = "wasm32") => "WebGL2".into(),
+                b => format!("{b:?} ({})", info.name),
+            };
+            app.device = Some(crate::render::gpu::Gpu {
+                device: rs.device.clone(),
+                queue: rs.queue.clone(),
+                info,
+            });
         }
         cc.egui_ctx.set_theme(if app.session.dark {
             egui::Theme::Dark
@@ -302,6 +325,10 @@ impl NbarApp {
             gpu: false,
             canvas_rect: egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(800.0, 600.0)),
             scene: None,
+            backend: String::new(),
+            device: None,
+            pending_png: None,
+            frames: 0,
         };
         app.rebuild();
         app
@@ -647,6 +674,118 @@ impl NbarApp {
         }
     }
 
+    /// Opens a file dropped on the window (read at once natively; in a browser read asynchronously
+    /// and opened at a later frame).
+    fn dropped_files(&mut self, ctx: &egui::Context) {
+        let files = ctx.input(|i| i.raw.dropped_files.clone());
+        let Some(f) = files.into_iter().next() else { return };
+        let name = f.path().display().to_string();
+        #[cfg(not(target_arch = "wasm32"))]
+        match f.bytes().map(String::from_utf8) {
+            Ok(Ok(text)) => self.open_text(&name, &text),
+            Ok(Err(e)) => self.status = format!("{name}: not a text file ({e})"),
+            Err(e) => self.status = format!("cannot read {name}: {e}"),
+        }
+        #[cfg(target_arch = "wasm32")]
+        wasm_bindgen_futures::spawn_local(async move {
+            let text = match f.bytes_async().await.map(String::from_utf8) {
+                Ok(Ok(text)) => text,
+                // An unreadable file still reaches the app, which says why it cannot be opened.
+                Ok(Err(e)) => format!("not a text file: {e}"),
+                Err(e) => format!("cannot be read: {e}"),
+            };
+            crate::web::open_text(name, text);
+        });
+    }
+
+    /// Opens a mechanism file's text; a bad file leaves the current sketch and says why.
+    pub fn open_text(&mut self, name: &str, text: &str) {
+        match panels::sketch_of(text) {
+            Ok(s) => {
+                let path = (!cfg!(target_arch = "wasm32")).then(|| name.to_string());
+                self.open_sketch(s, path, &format!("open {name}"));
+                self.status.clear();
+            }
+            Err(e) => self.status = format!("{name}: {e}"),
+        }
+    }
+
+    /// Opens the sketch a share link's fragment carries; a damaged link says why.
+    pub fn open_share_link(&mut self, fragment: &str) {
+        match share::decode(fragment) {
+            Ok(s) => {
+                self.open_sketch(s, None, "open shared sketch");
+                self.status.clear();
+            }
+            Err(e) => self.status = e.to_string(),
+        }
+    }
+
+    /// The app's state for the page and its tests, as JSON.
+    pub fn status_json(&self) -> String {
+        serde_json::json!({
+            "solved": self.is_current(),
+            "error": self.error,
+            "status": self.status,
+            "backend": self.backend,
+            "joints": self.doc.sketch.joints.len(),
+            "links": self.doc.sketch.links.len(),
+            "ground": self.doc.sketch.joints.iter().filter(|j| j.ground).count(),
+            "drivers": self.solved.as_ref().filter(|_| self.is_current()).map_or(0, |s| s.mechanism.system.drivers.len()),
+            "step": self.step(),
+            "tool": self.tool.name(),
+            "frames": self.frames,
+        })
+        .to_string()
+    }
+
+    /// Starts a PNG export of the canvas as drawn (1280×800) on the app's own device; the file is
+    /// written (natively) or downloaded (in a browser) when the frame is back.
+    pub fn export_png(&mut self) {
+        let Some(gpu) = &self.device else {
+            // No window device (tests): the blocking off-screen path.
+            match self.export_bytes("png") {
+                Ok(b) => self.write_file("nbar.png", "PNG", "png", b),
+                Err(e) => self.status = e,
+            }
+            return;
+        };
+        let (scene, camera) = self.export_frame();
+        let mut r =
+            crate::render::gpu::Renderer::new(&gpu.device, &gpu.queue, crate::render::gpu::OFFSCREEN_FORMAT);
+        match crate::render::gpu::Readback::start(gpu, &mut r, &scene, &camera) {
+            Ok(rb) => {
+                #[cfg(not(target_arch = "wasm32"))]
+                let _ = gpu.device.poll(wgpu::PollType::wait_indefinitely());
+                self.pending_png = Some(rb);
+                self.poll_png();
+            }
+            Err(e) => self.status = e.to_string(),
+        }
+    }
+
+    fn poll_png(&mut self) {
+        let Some(rb) = &self.pending_png else { return };
+        if let Some(gpu) = &self.device {
+            let _ = gpu.device.poll(wgpu::PollType::Poll);
+        }
+        match rb.pixels() {
+            Ok(None) => {}
+            Ok(Some(px)) => {
+                let size = rb.size();
+                self.pending_png = None;
+                match crate::render::gpu::encode_png(&px, size) {
+                    Ok(b) => self.write_file("nbar.png", "PNG", "png", b),
+                    Err(e) => self.status = e.to_string(),
+                }
+            }
+            Err(e) => {
+                self.pending_png = None;
+                self.status = e.to_string();
+            }
+        }
+    }
+
     fn shortcuts(&mut self, ctx: &egui::Context) {
         use egui::{Key, KeyboardShortcut, Modifiers};
         let cmd = |k| KeyboardShortcut::new(Modifiers::COMMAND, k);
@@ -704,6 +843,11 @@ impl NbarApp {
 impl eframe::App for NbarApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
+        self.frames += 1;
+        #[cfg(target_arch = "wasm32")]
+        self.page_frame(&ctx);
+        self.dropped_files(&ctx);
+        self.poll_png();
         self.shortcuts(&ctx);
         if self.playing {
             let dt = ctx.input(|i| i.stable_dt).min(0.1) as f64;
@@ -719,6 +863,7 @@ impl eframe::App for NbarApp {
         }
     }
 
+    #[cfg(not(target_arch = "wasm32"))]
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         eframe::set_value(storage, STORAGE_KEY, &self.session_to_save());
     }
@@ -774,6 +919,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(not(target_arch = "wasm32"))]
     fn the_session_autosaves_and_restores_the_sketch() {
         let mut app = NbarApp::with_session(Session::default());
         app.apply("move", None, |s| {

@@ -268,6 +268,14 @@ pub fn menu_bar(app: &mut NbarApp, ui: &mut egui::Ui) {
                 if ui.button("Export run as MCAP…").clicked() {
                     app.export("mcap");
                 }
+                ui.separator();
+                if ui
+                    .button("Copy share link")
+                    .on_hover_text("A link that carries this sketch whole (in its #fragment)")
+                    .clicked()
+                {
+                    app.copy_share_link(ui.ctx());
+                }
             });
             ui.menu_button("Edit", |ui| {
                 let undo = app.doc.undo_label().map(|l| format!("Undo {l}"));
@@ -323,6 +331,11 @@ pub fn menu_bar(app: &mut NbarApp, ui: &mut egui::Ui) {
                 .or(app.doc.sketch.name.clone())
                 .unwrap_or_else(|| "untitled".into());
             ui.label(format!("{name}{}", if app.doc.dirty { " •" } else { "" }));
+            if !app.backend.is_empty() {
+                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                    ui.weak(format!("renderer: {}", app.backend));
+                });
+            }
         });
     });
 }
@@ -457,7 +470,9 @@ fn link_inspector(app: &mut NbarApp, ui: &mut egui::Ui, id: &str) {
             .cloned()
             .unwrap_or_default();
         let spec = driven.then(|| DriverSpec::angle(id, &about, 1.0));
-        app.apply("driver", None, |s| document::set_link_driver(s, id, spec));
+        app.apply("driver", None, |s| {
+            document::set_driver(s, document::Driven::Link(id), spec)
+        });
     }
     if let Some(d) = driver {
         driver_fields(app, ui, id, d, true);
@@ -472,11 +487,12 @@ fn driver_fields(app: &mut NbarApp, ui: &mut egui::Ui, id: &str, d: DriverSpec, 
     let set = |app: &mut NbarApp, d: DriverSpec| {
         let merge = format!("driver {id}");
         app.apply("driver value", Some(&merge), |s| {
-            if link {
-                document::set_link_driver(s, id, Some(d))
+            let driven = if link {
+                document::Driven::Link(id)
             } else {
-                document::set_slider_driver(s, id, Some(d))
-            }
+                document::Driven::Slider(id)
+            };
+            document::set_driver(s, driven, Some(d))
         });
     };
     let (rl, al) = if d.kind == DriverKind::Angle {
@@ -551,7 +567,9 @@ fn slider_inspector(app: &mut NbarApp, ui: &mut egui::Ui, id: &str) {
     let mut driven = driver.is_some();
     if ui.checkbox(&mut driven, "Driven (travel)").changed() {
         let spec = driven.then(|| document::slider_driver(id, 1.0));
-        app.apply("driver", None, |s| document::set_slider_driver(s, id, spec));
+        app.apply("driver", None, |s| {
+            document::set_driver(s, document::Driven::Slider(id), spec)
+        });
     }
     if let Some(d) = driver {
         driver_fields(app, ui, id, d, false);
@@ -1059,6 +1077,19 @@ fn colour_of(theme: Theme) -> egui::Color32 {
 }
 
 impl NbarApp {
+    /// Copies a link carrying the sketch: in a browser the page's address with the sketch in its
+    /// fragment (also put in the address bar); natively the fragment alone, to append to the web
+    /// app's address.
+    pub fn copy_share_link(&mut self, ctx: &egui::Context) {
+        let fragment = super::share::encode(&self.doc.sketch);
+        #[cfg(target_arch = "wasm32")]
+        let link = crate::web::set_fragment(&fragment).unwrap_or_else(|| format!("#{fragment}"));
+        #[cfg(not(target_arch = "wasm32"))]
+        let link = format!("#{fragment}");
+        self.status = format!("share link copied ({} characters)", link.len());
+        ctx.copy_text(link);
+    }
+
     /// Opens an example from the gallery.
     pub fn open_example(&mut self, name: &str, text: &str) {
         match sketch_of(text) {
@@ -1070,22 +1101,12 @@ impl NbarApp {
     /// Opens the mechanism file at `path`; a bad file leaves the current sketch and says why.
     pub fn open_path(&mut self, path: &std::path::Path) {
         let shown = path.display().to_string();
-        let text = match std::fs::read(path) {
-            Ok(b) => b,
-            Err(e) => {
-                self.status = format!("cannot read {shown}: {e}");
-                return;
-            }
-        };
-        match std::str::from_utf8(&text)
-            .map_err(|e| e.to_string())
-            .and_then(sketch_of)
-        {
-            Ok(s) => {
-                self.open_sketch(s, Some(shown.clone()), &format!("open {shown}"));
-                self.status.clear();
-            }
-            Err(e) => self.status = format!("{shown}: {e}"),
+        match std::fs::read(path) {
+            Ok(b) => match std::str::from_utf8(&b) {
+                Ok(text) => self.open_text(&shown, text),
+                Err(e) => self.status = format!("{shown}: not a text file ({e})"),
+            },
+            Err(e) => self.status = format!("cannot read {shown}: {e}"),
         }
     }
 
@@ -1121,6 +1142,24 @@ impl NbarApp {
 
     /// Saves to the document's file, or asks where (always with `ask`).
     pub fn save(&mut self, ask: bool) {
+        #[cfg(target_arch = "wasm32")]
+        {
+            let _ = ask;
+            let name = format!(
+                "{}.json",
+                self.doc
+                    .sketch
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| "mechanism".into())
+                    .replace(['/', '\\', ' '], "-")
+            );
+            let bytes = self.sketch_bytes();
+            self.write_file(&name, "mechanism", "json", bytes);
+            self.doc.dirty = false;
+            return;
+        }
+        #[allow(unreachable_code)]
         let path = match (&self.doc.path, ask) {
             (Some(p), false) => Some(std::path::PathBuf::from(p)),
             _ => self.pick_save("mechanism.json", "mechanism", "json"),
@@ -1145,14 +1184,41 @@ impl NbarApp {
         }
     }
 
-    /// Asks where to write `bytes` and writes them atomically.
+    /// Asks where to write `bytes` and writes them atomically (in a browser: downloads them).
     pub fn write_file(&mut self, name: &str, kind: &str, ext: &str, bytes: Vec<u8>) {
+        #[cfg(target_arch = "wasm32")]
+        {
+            let _ = kind;
+            let mime = match ext {
+                "png" => "image/png",
+                "json" => "application/json",
+                "csv" => "text/csv",
+                _ => "application/octet-stream",
+            };
+            if let Err(e) = crate::web::download(name, mime, &bytes) {
+                self.status = e;
+            }
+            return;
+        }
+        #[cfg(not(target_arch = "wasm32"))]
         if let Some(p) = self.pick_save(name, kind, ext) {
             self.status = match crate::record::write_atomic(&p, &bytes) {
                 Ok(()) => format!("wrote {}", p.display()),
                 Err(e) => format!("cannot write {}: {e}", p.display()),
             };
         }
+    }
+
+    /// The scene and camera of a PNG export: the canvas as drawn, framed on the whole run, 1280×800.
+    pub fn export_frame(&self) -> (crate::render::Scene, crate::render::Camera) {
+        let scene = self.build_scene();
+        let reserve = if scene.colour_bar.is_some() {
+            crate::render::svg::COLOUR_BAR_WIDTH
+        } else {
+            0.0
+        };
+        let camera = crate::render::fit_camera(self.run_bounds(), [1280, 800], 0.05, reserve);
+        (scene, camera)
     }
 
     /// The bytes of an export: "png" (the canvas as drawn, 1280×800, off-screen), "csv" or "mcap"
@@ -1218,6 +1284,10 @@ impl NbarApp {
 
     /// Exports the picture or the run, asking where.
     pub fn export(&mut self, kind: &str) {
+        if kind == "png" {
+            self.export_png();
+            return;
+        }
         match self.export_bytes(kind) {
             Ok(bytes) => {
                 let kind_name = kind.to_uppercase();

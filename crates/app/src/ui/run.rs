@@ -165,6 +165,28 @@ impl Run {
     }
 }
 
+/// Solves a full 360-step turn of Jansen's linkage `reps` times (positions, velocities and
+/// accelerations at every step, as the sketcher's run does), for comparing the browser with native;
+/// returns the last x of joint H so that the work is observable.
+pub fn jansen_sweeps(reps: u32) -> f64 {
+    let Ok(m) = Mechanism::from_json(super::EXAMPLES[9].1) else {
+        return f64::NAN;
+    };
+    let settings = RunSettings {
+        sweep: Some((0.0, 360.0)),
+        steps: 360,
+        ..RunSettings::default()
+    };
+    let h = m.system.joints.iter().position(|j| j.name == "H").unwrap_or(0);
+    let mut x = 0.0;
+    for _ in 0..reps {
+        if let Ok(run) = Run::compute(&m, &settings, 0.0, None) {
+            x = run.states.last().map_or(0.0, |s| s.joints[h].p.x);
+        }
+    }
+    x
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
@@ -177,6 +199,23 @@ mod tests {
         assert_eq!(run.states.len(), 361);
         let turn = run.input(360) - run.input(0);
         assert!((turn - std::f64::consts::TAU).abs() < 1e-12, "{turn}");
+    }
+
+    #[test]
+    fn jansen_sweep_turns_the_crank_once() {
+        let x = jansen_sweeps(1);
+        let m = Mechanism::from_json(crate::ui::EXAMPLES[9].1).unwrap();
+        let settings = RunSettings {
+            sweep: Some((0.0, 360.0)),
+            steps: 360,
+            ..RunSettings::default()
+        };
+        let run = Run::compute(&m, &settings, 0.0, None).unwrap();
+        assert_eq!(run.states.len(), 361);
+        let h = m.system.joints.iter().position(|j| j.name == "H").unwrap();
+        // A whole turn of the crank brings the foot back to where it started.
+        let x0 = run.states[0].joints[h].p.x;
+        assert!((x - x0).abs() < 1e-9, "{x} vs {x0}");
     }
 
     #[test]

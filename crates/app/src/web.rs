@@ -1,0 +1,204 @@
+//! The browser entry point: the same sketcher in a canvas, WebGPU where the browser has it and WebGL2
+//! otherwise (wgpu picks), plus the page's few hooks — open a file's text, download, share links,
+//! and a read-only view of the state for the page and its end-to-end test.
+
+use std::cell::RefCell;
+
+use eframe::egui;
+use wasm_bindgen::prelude::*;
+
+use crate::ui::NbarApp;
+
+/// What the page asked for, handled at the app's next frame.
+#[derive(Debug, Clone)]
+pub(crate) enum PageCommand {
+    /// Open a mechanism file's text (from the page's file picker).
+    Open { name: String, text: String },
+}
+
+/// What the page can read back: refreshed every frame.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Snapshot {
+    pub(crate) sketch_json: String,
+    pub(crate) status_json: String,
+    pub(crate) share: String,
+    /// World point → canvas CSS pixels: (centre x, centre y, zoom, rect x, rect y, rect w, rect h).
+    pub(crate) view: [f64; 7],
+}
+
+thread_local! {
+    /// The app's egui context, to wake it when the page queues a command.
+    static CONTEXT: RefCell<Option<egui::Context>> = const { RefCell::new(None) };
+    pub(crate) static PENDING: RefCell<Vec<PageCommand>> = const { RefCell::new(Vec::new()) };
+    pub(crate) static SNAPSHOT: RefCell<Snapshot> = RefCell::new(Snapshot::default());
+}
+
+/// Starts the sketcher in the canvas with id `canvas_id`. A sketch in the URL's fragment (a share
+/// link) opens over the autosaved one.
+#[wasm_bindgen]
+pub async fn start(canvas_id: String) -> Result<(), JsValue> {
+    let document = web_sys::window()
+        .and_then(|w| w.document())
+        .ok_or_else(|| JsValue::from_str("no document"))?;
+    let canvas = document
+        .get_element_by_id(&canvas_id)
+        .ok_or_else(|| JsValue::from_str(&format!("no element `{canvas_id}`")))?
+        .dyn_into::<web_sys::HtmlCanvasElement>()?;
+    let hash = web_sys::window()
+        .and_then(|w| w.location().hash().ok())
+        .unwrap_or_default();
+    eframe::WebRunner::new()
+        .start(
+            canvas,
+            eframe::WebOptions::default(),
+            Box::new(move |cc| {
+                CONTEXT.with(|c| *c.borrow_mut() = Some(cc.egui_ctx.clone()));
+                let mut app = NbarApp::new(cc);
+                if hash.len() > 1 {
+                    app.open_share_link(&hash);
+                }
+                Ok(Box::new(app))
+            }),
+        )
+        .await
+}
+
+/// Opens a mechanism file's text, as if picked in the app (a bad file leaves the sketch and says why).
+#[wasm_bindgen]
+pub fn open_text(name: String, text: String) {
+    PENDING.with(|p| p.borrow_mut().push(PageCommand::Open { name, text }));
+    // egui draws only when something happens: make the next frame come.
+    CONTEXT.with(|c| {
+        if let Some(ctx) = c.borrow().as_ref() {
+            ctx.request_repaint();
+        }
+    });
+}
+
+/// The current sketch, as its file's JSON.
+#[wasm_bindgen]
+pub fn sketch_json() -> String {
+    SNAPSHOT.with(|s| s.borrow().sketch_json.clone())
+}
+
+/// The app's state as JSON: `{"solved", "error", "status", "backend", "joints", "links", "step"}`.
+#[wasm_bindgen]
+pub fn status_json() -> String {
+    SNAPSHOT.with(|s| s.borrow().status_json.clone())
+}
+
+/// The share link's fragment for the current sketch (`s=…`).
+#[wasm_bindgen]
+pub fn share_fragment() -> String {
+    SNAPSHOT.with(|s| s.borrow().share.clone())
+}
+
+/// Where world point (x, y) is on the canvas, in CSS pixels from the canvas's top-left corner.
+#[wasm_bindgen]
+pub fn screen_of(x: f64, y: f64) -> Vec<f64> {
+    SNAPSHOT.with(|s| {
+        let [cx, cy, zoom, rx, ry, rw, rh] = s.borrow().view;
+        vec![rx + rw * 0.5 + (x - cx) * zoom, ry + rh * 0.5 - (y - cy) * zoom]
+    })
+}
+
+/// The session autosaved in the browser's localStorage, if any.
+pub(crate) fn load_session() -> Option<crate::ui::Session> {
+    let storage = web_sys::window()?.local_storage().ok()??;
+    let text = storage.get_item(crate::ui::STORAGE_KEY).ok()??;
+    serde_json::from_str(&text).ok()
+}
+
+/// Writes the session to localStorage (as JSON).
+fn store_session(json: &str) {
+    if let Some(Ok(Some(storage))) = web_sys::window().map(|w| w.local_storage()) {
+        let _ = storage.set_item(crate::ui::STORAGE_KEY, json);
+    }
+}
+
+thread_local! {
+    /// The session last written, and when (egui time, s).
+    static SAVED: RefCell<(String, f64)> = const { RefCell::new((String::new(), f64::NEG_INFINITY)) };
+}
+
+/// Offers `bytes` to the user as a download named `name`.
+pub(crate) fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), String> {
+    let err = |e: JsValue| format!("download of {name} failed: {e:?}");
+    let array = js_sys::Uint8Array::from(bytes);
+    let parts = js_sys::Array::of1(&array);
+    let options = web_sys::BlobPropertyBag::new();
+    options.set_type(mime);
+    let blob = web_sys::Blob::new_with_u8_array_sequence_and_options(&parts, &options).map_err(err)?;
+    let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(err)?;
+    let document = web_sys::window()
+        .and_then(|w| w.document())
+        .ok_or("no document")?;
+    let a = document
+        .create_element("a")
+        .map_err(err)?
+        .dyn_into::<web_sys::HtmlAnchorElement>()
+        .map_err(|e| err(e.into()))?;
+    a.set_href(&url);
+    a.set_download(name);
+    a.click();
+    web_sys::Url::revoke_object_url(&url).map_err(err)?;
+    Ok(())
+}
+
+/// Puts `fragment` in the address bar (without reloading) and returns the whole link.
+pub(crate) fn set_fragment(fragment: &str) -> Option<String> {
+    let window = web_sys::window()?;
+    let location = window.location();
+    location.set_hash(fragment).ok()?;
+    location.href().ok()
+}
+
+impl NbarApp {
+    /// Runs the page's commands and refreshes what the page can read.
+    pub(crate) fn page_frame(&mut self, ctx: &egui::Context) {
+        let commands: Vec<PageCommand> = PENDING.with(|p| p.borrow_mut().drain(..).collect());
+        for c in commands {
+            match c {
+                PageCommand::Open { name, text } => self.open_text(&name, &text),
+            }
+        }
+        // Autosave: at most every 2 s, when something changed.
+        let now = ctx.input(|i| i.time);
+        if SAVED.with(|s| now - s.borrow().1 >= 2.0) {
+            let json = serde_json::to_string(&self.session_to_save()).unwrap_or_default();
+            SAVED.with(|s| {
+                let mut s = s.borrow_mut();
+                if s.0 != json {
+                    store_session(&json);
+                    s.0 = json;
+                }
+                s.1 = now;
+            });
+        }
+        let rect = self.canvas_rect();
+        let view = self.session.view;
+        let snapshot = Snapshot {
+            sketch_json: String::from_utf8(self.sketch_bytes()).unwrap_or_default(),
+            status_json: self.status_json(),
+            share: crate::ui::share::encode(&self.doc.sketch),
+            view: [
+                view.centre[0],
+                view.centre[1],
+                view.zoom,
+                rect.min.x as f64,
+                rect.min.y as f64,
+                rect.width() as f64,
+                rect.height() as f64,
+            ],
+        };
+        SNAPSHOT.with(|s| *s.borrow_mut() = snapshot);
+    }
+}
+
+/// Runs the 360-step sweep of Jansen's linkage `reps` times (for timing from the page against the
+/// native benchmark of the same function); returns the foot's last x, so the work is not optimised
+/// away.
+#[wasm_bindgen]
+pub fn jansen_sweeps(reps: u32) -> f64 {
+    crate::ui::run::jansen_sweeps(reps)
+}

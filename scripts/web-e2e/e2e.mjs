@@ -1,0 +1,259 @@
+// End-to-end test of the web sketcher in Debian's headless Chromium, driven by playwright-core.
+//
+//   node e2e.mjs BUNDLE_DIR [--update]
+//
+// For each rendering path (WebGL2 through ANGLE/SwiftShader, and WebGPU on SwiftShader's Vulkan):
+// the page loads without console errors and says which renderer it uses; the four-bar is drawn (the
+// canvas compared with a golden PNG in tests/snapshots/, ≤ 1 % of pixels off by more than 16 in a
+// channel — SwiftShader's rasterisation is deterministic but fonts and edges may shift slightly
+// between Chromium builds; a blank canvas fails by far); a four-bar sketched by real mouse clicks
+// and drags on the canvas solves; the share link round-trips exactly; a bad uploaded file gives a
+// clear error and leaves the sketch. Prints the timings for docs/BENCHMARKS.md.
+import { chromium } from 'playwright-core';
+import { PNG } from 'pngjs';
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import net from 'node:net';
+import { fileURLToPath } from 'node:url';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const root = path.resolve(here, '../..');
+const bundle = path.resolve(process.argv[2] ?? path.join(root, 'target/web'));
+const update = process.argv.includes('--update') || process.env.UPDATE_SNAPSHOTS === '1';
+const goldens = path.join(root, 'tests/snapshots');
+
+const BASE_FLAGS = [
+  '--headless', '--no-sandbox', '--no-first-run', '--disable-background-networking',
+  '--disable-component-update', '--disable-sync', '--disable-quic',
+];
+const MODES = {
+  webgl: { flags: [], backend: 'WebGL2' },
+  webgpu: {
+    flags: ['--enable-unsafe-webgpu', '--enable-features=Vulkan', '--use-vulkan=swiftshader', '--use-angle=vulkan'],
+    backend: 'WebGPU',
+  },
+};
+
+let failures = 0;
+function check(cond, what) {
+  if (cond) {
+    console.log(`  ok   ${what}`);
+  } else {
+    console.log(`  FAIL ${what}`);
+    failures++;
+  }
+}
+
+async function freePort() {
+  return new Promise((resolve) => {
+    const s = net.createServer();
+    s.listen(0, '127.0.0.1', () => {
+      const { port } = s.address();
+      s.close(() => resolve(port));
+    });
+  });
+}
+
+async function serve(dir) {
+  const port = await freePort();
+  const proc = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', dir], {
+    stdio: 'ignore',
+  });
+  for (let i = 0; i < 100; i++) {
+    try {
+      const r = await fetch(`http://127.0.0.1:${port}/index.html`);
+      if (r.ok) return { proc, url: `http://127.0.0.1:${port}/` };
+    } catch { /* not up yet */ }
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  throw new Error('the static server did not start');
+}
+
+const status = (page) => page.evaluate(() => JSON.parse(window.nbar.status_json()));
+const sketch = (page) => page.evaluate(() => JSON.parse(window.nbar.sketch_json()));
+
+async function waitForApp(page) {
+  await page.waitForFunction(() => {
+    try {
+      const s = JSON.parse(window.nbar.status_json());
+      return s.frames >= 3 && s.backend;
+    } catch { return false; }
+  }, null, { timeout: 60000 });
+}
+
+/// Canvas pixels as {width, height, data} from a screenshot of the canvas element.
+async function canvasShot(page) {
+  const buf = await page.locator('#nbar').screenshot();
+  return PNG.sync.read(buf);
+}
+
+function compare(name, img) {
+  const file = path.join(goldens, `${name}.png`);
+  // Not blank: a good share of pixels are not the background (white) colour.
+  let ink = 0;
+  for (let i = 0; i < img.data.length; i += 4) {
+    if (img.data[i] < 200 || img.data[i + 1] < 200 || img.data[i + 2] < 200) ink++;
+  }
+  const inkShare = ink / (img.width * img.height);
+  check(inkShare > 0.01, `${name}: the canvas is drawn (${(inkShare * 100).toFixed(1)} % ink)`);
+  if (update || !fs.existsSync(file)) {
+    if (!update) {
+      check(false, `${name}: golden ${file} is missing (UPDATE_SNAPSHOTS=1 writes it)`);
+      return;
+    }
+    fs.writeFileSync(file, PNG.sync.write(img));
+    console.log(`  wrote ${file}`);
+    return;
+  }
+  const gold = PNG.sync.read(fs.readFileSync(file));
+  if (gold.width !== img.width || gold.height !== img.height) {
+    check(false, `${name}: size ${img.width}×${img.height} vs golden ${gold.width}×${gold.height}`);
+    return;
+  }
+  let bad = 0;
+  for (let i = 0; i < img.data.length; i += 4) {
+    for (let c = 0; c < 3; c++) {
+      if (Math.abs(img.data[i + c] - gold.data[i + c]) > 16) { bad++; break; }
+    }
+  }
+  const share = bad / (img.width * img.height);
+  if (share > 0.01) fs.writeFileSync(path.join(goldens, `${name}.new.png`), PNG.sync.write(img));
+  check(share <= 0.01, `${name}: matches the golden (${(share * 100).toFixed(3)} % of pixels differ)`);
+}
+
+async function clickWorld(page, x, y) {
+  const box = await page.locator('#nbar').boundingBox();
+  const [sx, sy] = await page.evaluate(([x, y]) => Array.from(window.nbar.screen_of(x, y)), [x, y]);
+  await page.mouse.click(box.x + sx, box.y + sy);
+  await page.waitForTimeout(120);
+}
+
+async function dragWorld(page, a, b) {
+  const box = await page.locator('#nbar').boundingBox();
+  const [ax, ay] = await page.evaluate(([x, y]) => Array.from(window.nbar.screen_of(x, y)), a);
+  const [bx, by] = await page.evaluate(([x, y]) => Array.from(window.nbar.screen_of(x, y)), b);
+  await page.mouse.move(box.x + ax, box.y + ay);
+  await page.mouse.down();
+  await page.mouse.move(box.x + bx, box.y + by, { steps: 10 });
+  await page.mouse.up();
+  await page.waitForTimeout(120);
+}
+
+async function press(page, key) {
+  await page.keyboard.press(key);
+  await page.waitForTimeout(80);
+}
+
+async function runMode(mode, url) {
+  console.log(`== ${mode}`);
+  const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'nbar-chromium-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: '/usr/bin/chromium',
+    headless: true,
+    args: [...BASE_FLAGS, ...MODES[mode].flags],
+    viewport: { width: 1280, height: 830 },
+  });
+  const timings = {};
+  try {
+    const page = context.pages()[0] ?? await context.newPage();
+    const errors = [];
+    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+    page.on('pageerror', (e) => errors.push(String(e)));
+    await page.goto(url);
+    await waitForApp(page);
+    timings.firstFrameMs = await page.evaluate(() => window.nbarFirstFrameMs ?? performance.now());
+    await page.waitForTimeout(500);
+    let s = await status(page);
+    check(s.backend === MODES[mode].backend, `renders with ${MODES[mode].backend} (page says ${s.backend})`);
+    const shown = await page.locator('#backend').textContent();
+    check(shown.includes(MODES[mode].backend), `the page shows the renderer: "${shown}"`);
+    check(s.solved && s.joints === 4, 'the default four-bar is open and solves');
+    // Move the pointer away so no hover highlight differs between runs.
+    await page.mouse.move(1270, 820);
+    await page.waitForTimeout(300);
+    compare(`web-${mode}-default`, await canvasShot(page));
+
+    // Sketch a four-bar by real clicks and drags, from an empty sketch.
+    await page.evaluate(() => window.nbar.open_text('empty.json', '{"joints": [], "links": []}'));
+    await page.waitForTimeout(300);
+    s = await status(page);
+    check(s.joints === 0 && !s.solved, 'an empty sketch opens (and does not solve yet)');
+    await page.locator('#nbar').click({ position: { x: 640, y: 300 } }); // focus the canvas
+    await page.waitForTimeout(200);
+    const pts = [[-0.6, -0.4], [-0.4, 0.0], [0.4, 0.4], [0.6, -0.4]];
+    await press(page, 'j');
+    for (const [x, y] of pts) await clickWorld(page, x, y);
+    await press(page, 'l');
+    for (let i = 0; i < 3; i++) await dragWorld(page, pts[i], pts[i + 1]);
+    await press(page, 'g');
+    await clickWorld(page, ...pts[0]);
+    await clickWorld(page, ...pts[3]);
+    await page.waitForTimeout(300);
+    s = await status(page);
+    const drawn = await sketch(page);
+    check(drawn.joints.length === 4 && drawn.links.length === 3, `4 joints and 3 links drawn (${drawn.joints.length}, ${drawn.links.length})`);
+    check(drawn.joints.filter((j) => j.ground).length === 2, 'two ground pivots');
+    const near = drawn.joints.every((j, k) => Math.hypot(j.x - pts[k][0], j.y - pts[k][1]) < 1e-9);
+    check(near, 'joints where clicked (snapped to the grid)');
+    check(s.solved && s.drivers === 1, `the drawn four-bar solves with one driver (${JSON.stringify(s)})`);
+
+    // The share link round-trips exactly.
+    const fragment = await page.evaluate(() => window.nbar.share_fragment());
+    const page2 = await context.newPage();
+    await page2.goto(`${url}#${fragment}`);
+    await waitForApp(page2);
+    const back = await sketch(page2);
+    check(JSON.stringify(back) === JSON.stringify(drawn), `the share link (${fragment.length} characters) restores the sketch exactly`);
+    await page2.close();
+
+    // A bad file: a clear error, and the sketch stays.
+    await page.setInputFiles('#open', {
+      name: 'broken.json',
+      mimeType: 'application/json',
+      buffer: Buffer.from('{"joints": [{"id": "A", "x": 1}], "links": []}'),
+    });
+    await page.waitForTimeout(400);
+    s = await status(page);
+    check(/broken\.json/.test(s.status) && /missing field `y`/.test(s.status), `a bad file says why: "${s.status}"`);
+    const after = await sketch(page);
+    check(JSON.stringify(after) === JSON.stringify(drawn), 'the previous sketch stays');
+
+    // A good file through the same picker.
+    const example = fs.readFileSync(path.join(root, 'assets/examples/jansen.json'));
+    await page.setInputFiles('#open', { name: 'jansen.json', mimeType: 'application/json', buffer: example });
+    await page.waitForTimeout(400);
+    s = await status(page);
+    check(s.solved && s.joints === 8, 'a good file opens and solves');
+
+    // Solve time of the 360-step Jansen sweep in WASM.
+    timings.jansenSweepMs = await page.evaluate(() => {
+      window.nbar.jansen_sweeps(3);
+      const t = performance.now();
+      const reps = 20;
+      window.nbar.jansen_sweeps(reps);
+      return (performance.now() - t) / reps;
+    });
+    check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
+  } finally {
+    await context.close();
+    fs.rmSync(profile, { recursive: true, force: true });
+  }
+  return timings;
+}
+
+const { proc, url } = await serve(bundle);
+const results = {};
+try {
+  for (const mode of Object.keys(MODES)) results[mode] = await runMode(mode, url);
+} finally {
+  proc.kill();
+}
+const wasm = fs.statSync(path.join(bundle, 'nbar_bg.wasm')).size;
+console.log(`timings: ${JSON.stringify(results)}; wasm ${wasm} bytes`);
+if (failures) {
+  console.log(`${failures} check(s) failed`);
+  process.exit(1);
+}
+console.log('web e2e: all checks passed');

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Builds the browser bundle of the sketcher and serves it on 127.0.0.1 (`--build-only`: just build).
+# Installs what it needs when missing: the wasm32 target and wasm-bindgen-cli at exactly the
+# wasm-bindgen version in Cargo.lock. The bundle (target/web/) is the page from assets/web/ with the
+# wasm-bindgen output; its size is printed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+out=target/web
+ver=$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/"/, "", $3); print $3; exit }' Cargo.lock)
+if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
+  rustup target add wasm32-unknown-unknown
+fi
+if ! wasm-bindgen --version 2>/dev/null | grep -qF " $ver"; then
+  echo "== installing wasm-bindgen-cli $ver"
+  cargo install wasm-bindgen-cli --version "=$ver"
+fi
+echo "== building the WASM bundle (profile web)"
+cargo build --profile web --target wasm32-unknown-unknown -p nbar-app
+rm -rf "$out"
+mkdir -p "$out"
+wasm-bindgen --target web --no-typescript --out-dir "$out" --out-name nbar \
+  target/wasm32-unknown-unknown/web/nbar_app.wasm
+cp assets/web/index.html "$out/"
+raw=$(stat -c %s "$out/nbar_bg.wasm")
+gz=$(gzip -9 -c "$out/nbar_bg.wasm" | wc -c)
+echo "nbar_bg.wasm: $raw bytes, $gz bytes gzipped"
+
+if [ "${1:-}" = "--build-only" ]; then
+  exit 0
+fi
+port="${PORT:-8080}"
+echo "== serving the sketcher on http://127.0.0.1:$port/"
+exec python3 -m http.server "$port" --bind 127.0.0.1 --directory "$out"
