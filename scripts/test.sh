@@ -52,7 +52,8 @@ $nbar render assets/examples/watt2-sixbar.json --svg "$rec/watt.svg" --ground L4
 $nbar render assets/examples/fourbar-crank-rocker.json --svg "$rec/four-bar.svg" --all-configurations --arrows --png "$rec/four-bar.png"
 python3 -c "import sys, xml.dom.minidom; [xml.dom.minidom.parse(f) for f in sys.argv[1:]]; print(len(sys.argv) - 1, 'SVG files parse')" "$rec"/*.svg
 echo "== the solver and the sketcher for wasm32-unknown-unknown"
-cargo clippy -p nbar-solver -p nbar-app --target wasm32-unknown-unknown -- -D warnings
+cargo clippy -p nbar-solver --target wasm32-unknown-unknown -- -D warnings
+cargo clippy -p nbar-app --no-default-features --target wasm32-unknown-unknown -- -D warnings
 echo "== the sketcher in the browser: bundle, then headless Chromium end to end (WebGL2 and WebGPU)"
 if ! command -v chromium >/dev/null; then
   echo "== installing Debian's chromium"

@@ -126,8 +126,13 @@ function compare(name, img) {
 async function clickWorld(page, x, y) {
   const box = await page.locator('#nbar').boundingBox();
   const [sx, sy] = await page.evaluate(([x, y]) => Array.from(window.nbar.screen_of(x, y)), [x, y]);
-  await page.mouse.click(box.x + sx, box.y + sy);
-  await page.waitForTimeout(120);
+  // As a hand would: move there, press, release, each seen by a frame of its own.
+  await page.mouse.move(box.x + sx, box.y + sy);
+  await page.waitForTimeout(150);
+  await page.mouse.down();
+  await page.waitForTimeout(80);
+  await page.mouse.up();
+  await page.waitForTimeout(250);
 }
 
 async function dragWorld(page, a, b) {
@@ -135,15 +140,18 @@ async function dragWorld(page, a, b) {
   const [ax, ay] = await page.evaluate(([x, y]) => Array.from(window.nbar.screen_of(x, y)), a);
   const [bx, by] = await page.evaluate(([x, y]) => Array.from(window.nbar.screen_of(x, y)), b);
   await page.mouse.move(box.x + ax, box.y + ay);
+  await page.waitForTimeout(150);
   await page.mouse.down();
+  await page.waitForTimeout(80);
   await page.mouse.move(box.x + bx, box.y + by, { steps: 10 });
+  await page.waitForTimeout(80);
   await page.mouse.up();
-  await page.waitForTimeout(120);
+  await page.waitForTimeout(250);
 }
 
 async function press(page, key) {
   await page.keyboard.press(key);
-  await page.waitForTimeout(80);
+  await page.waitForTimeout(200);
 }
 
 async function runMode(mode, url) {

@@ -333,7 +333,7 @@ pub struct Renderer {
     triangles: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     format: wgpu::TextureFormat,
-    text: Text,
+    text: super::text::SharedText,
     slots: std::collections::BTreeMap<u64, Slot>,
 }
 
@@ -349,8 +349,7 @@ struct Slot {
     triangles: GrowBuffer,
     over: GrowBuffer,
     counts: [u32; 3],
-    viewport: glyphon::Viewport,
-    text: glyphon::TextRenderer,
+    text: super::text::ViewText,
 }
 
 /// A vertex buffer that grows to fit.
@@ -383,54 +382,21 @@ impl GrowBuffer {
     }
 }
 
-/// Text with glyphon, from a font built into the binary (Ubuntu Light, as egui ships it), so that
-/// labels look the same on every machine. The font system, glyph cache and atlas are shared by all
-/// views.
-struct Text {
-    fonts: glyphon::FontSystem,
-    swash: glyphon::SwashCache,
-    cache: glyphon::Cache,
-    atlas: glyphon::TextAtlas,
-}
-
-/// The font family of all text.
-const FONT: &str = "Ubuntu";
-
-/// The bytes of Ubuntu Light, taken from egui's built-in fonts (so the binary holds the file once).
-fn ubuntu_light() -> Vec<u8> {
-    eframe::egui::FontDefinitions::default()
-        .font_data
-        .get("Ubuntu-Light")
-        .map(|f| (*f.font).as_ref().to_vec())
-        .unwrap_or_default()
-}
-
-impl Text {
-    fn new(device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat) -> Text {
-        let mut db = glyphon::fontdb::Database::new();
-        db.load_font_data(ubuntu_light());
-        let fonts = glyphon::FontSystem::new_with_locale_and_db("en-US".into(), db);
-        let cache = glyphon::Cache::new(device);
-        let atlas = glyphon::TextAtlas::new(device, queue, &cache, format);
-        Text {
-            fonts,
-            swash: glyphon::SwashCache::new(),
-            cache,
-            atlas,
-        }
-    }
-}
-
 /// A text to draw: its top-left corner in pixels, size and colour.
-struct Label {
-    text: String,
-    at: DVec2,
-    size: f32,
-    colour: Rgba,
+#[derive(Debug, Clone, PartialEq)]
+pub struct Label {
+    /// The text.
+    pub text: String,
+    /// Its top-left corner (pixels).
+    pub at: DVec2,
+    /// Font size (pixels).
+    pub size: f32,
+    /// Colour.
+    pub colour: Rgba,
 }
 
 /// The texts of a scene: the colour bar's quantity, unit and range.
-fn labels(scene: &Scene, camera: &Camera) -> Vec<Label> {
+pub fn labels(scene: &Scene, camera: &Camera) -> Vec<Label> {
     let mut out = Vec::new();
     if let Some(cb) = &scene.colour_bar {
         let ink = scene.theme.ink();
@@ -538,7 +504,7 @@ impl Renderer {
             triangles,
             layout,
             format,
-            text: Text::new(device, queue, format),
+            text: super::text::SharedText::new(device, queue, format),
             slots: Default::default(),
         }
     }
@@ -572,13 +538,7 @@ impl Renderer {
                 triangles: GrowBuffer::new(device, 4096),
                 over: GrowBuffer::new(device, 4096),
                 counts: [0; 3],
-                viewport: glyphon::Viewport::new(device, &text.cache),
-                text: glyphon::TextRenderer::new(
-                    &mut text.atlas,
-                    device,
-                    wgpu::MultisampleState::default(),
-                    None,
-                ),
+                text: super::text::ViewText::new(device, text),
             }
         })
     }
@@ -614,59 +574,9 @@ impl Renderer {
             lists.triangles.len() as u32,
             lists.over.len() as u32,
         ];
-        // Text: shaped on the CPU, glyphs cached in the shared atlas.
-        let text = &mut self.text;
-        let mut buffers: Vec<(glyphon::Buffer, &Label)> = Vec::new();
-        for l in &labels {
-            let mut b = glyphon::Buffer::new(&mut text.fonts, glyphon::Metrics::new(l.size, l.size * 1.25));
-            b.set_size(Some(camera.size[0] as f32), Some(l.size * 2.0));
-            b.set_text(
-                &l.text,
-                &glyphon::Attrs::new().family(glyphon::Family::Name(FONT)),
-                glyphon::Shaping::Advanced,
-                None,
-            );
-            b.shape_until_scroll(&mut text.fonts, false);
-            buffers.push((b, l));
-        }
-        s.viewport.update(
-            queue,
-            glyphon::Resolution {
-                width: camera.size[0],
-                height: camera.size[1],
-            },
-        );
-        let to8 = |c: f32| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
-        let areas = buffers.iter().map(|(b, l)| glyphon::TextArea {
-            buffer: b,
-            left: l.at.x as f32,
-            top: l.at.y as f32,
-            scale: 1.0,
-            bounds: glyphon::TextBounds {
-                left: 0,
-                top: 0,
-                right: camera.size[0] as i32,
-                bottom: camera.size[1] as i32,
-            },
-            default_color: glyphon::Color::rgba(
-                to8(l.colour[0]),
-                to8(l.colour[1]),
-                to8(l.colour[2]),
-                to8(l.colour[3]),
-            ),
-            custom_glyphs: &[],
-        });
         s.text
-            .prepare(
-                device,
-                queue,
-                &mut text.fonts,
-                &mut text.atlas,
-                &s.viewport,
-                areas,
-                &mut text.swash,
-            )
-            .map_err(|e| RenderError::Text(e.to_string()))
+            .prepare(device, queue, &mut self.text, &labels, camera.size)
+            .map_err(RenderError::Text)
     }
 
     /// Draws what [`Renderer::prepare`] uploaded for view `slot` into `pass` (nothing when the slot
@@ -692,9 +602,7 @@ impl Renderer {
             pass.set_vertex_buffer(0, s.over.buffer.slice(..));
             pass.draw(0..6, 0..over);
         }
-        s.text
-            .render(&self.text.atlas, &s.viewport, pass)
-            .map_err(|e| RenderError::Text(e.to_string()))
+        s.text.paint(&self.text, pass).map_err(RenderError::Text)
     }
 
     /// Forgets the buffers of views no longer shown (all but `keep`).
@@ -740,14 +648,18 @@ impl Renderer {
             self.paint(OFFSCREEN_SLOT, &mut pass)?;
         }
         gpu.queue.submit([encoder.finish()]);
-        self.text.atlas.trim();
+        self.text.trim();
         Ok(())
     }
 
     /// Frees glyphs not used since the last call (once per displayed frame).
     pub fn trim(&mut self) {
-        self.text.atlas.trim();
+        self.text.trim();
     }
+
+    /// Whether this build draws the scene's labels itself (feature `gpu-text`); when not, the window
+    /// draws them over the canvas.
+    pub const DRAWS_TEXT: bool = super::text::DRAWS_TEXT;
 }
 
 /// A frame rendered off-screen and being copied back: the mapping is started; [`Readback::pixels`]

@@ -6,6 +6,7 @@ pub mod frame;
 pub mod gpu;
 pub mod scene;
 pub mod svg;
+mod text;
 
 pub use frame::{FrameError, FrameOptions, frame};
 pub use scene::{Camera, ColourBar, Scene, SceneOptions, Theme, build_scene, fit_camera};

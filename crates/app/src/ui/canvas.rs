@@ -279,7 +279,20 @@ impl super::NbarApp {
             }
         };
         if self.gpu {
-            let camera = self.session.view.camera(rect, ui.ctx().pixels_per_point());
+            let ppp = ui.ctx().pixels_per_point();
+            let camera = self.session.view.camera(rect, ppp);
+            if !Renderer::DRAWS_TEXT {
+                // This build's renderer draws no text: the labels go over the canvas through egui.
+                for l in crate::render::gpu::labels(&scene, &camera) {
+                    painter.text(
+                        rect.min + egui::vec2(l.at.x as f32, l.at.y as f32) / ppp,
+                        egui::Align2::LEFT_TOP,
+                        l.text,
+                        egui::FontId::proportional(l.size / ppp),
+                        colour(l.colour),
+                    );
+                }
+            }
             paint_scene(ui, rect, 0, scene, camera);
         } else {
             painter.text(

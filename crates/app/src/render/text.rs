@@ -1,0 +1,187 @@
+//! The renderer's text: the scene's labels (the colour bar's quantity, unit and range) drawn with
+//! glyphon from a font built into the binary (Ubuntu Light, taken from egui's fonts so the file is
+//! there once), so that labels look the same on every machine. Without the `gpu-text` feature (the
+//! browser bundle, where glyphon would add a second font stack) these are no-ops and the window draws
+//! the labels with egui instead.
+
+/// Whether labels are drawn by the renderer.
+pub const DRAWS_TEXT: bool = cfg!(feature = "gpu-text");
+
+#[cfg(feature = "gpu-text")]
+mod imp {
+    use super::super::gpu::Label;
+
+    /// The font family of all text.
+    const FONT: &str = "Ubuntu";
+
+    /// The bytes of Ubuntu Light, from egui's built-in fonts.
+    fn ubuntu_light() -> Vec<u8> {
+        eframe::egui::FontDefinitions::default()
+            .font_data
+            .get("Ubuntu-Light")
+            .map(|f| (*f.font).as_ref().to_vec())
+            .unwrap_or_default()
+    }
+
+    /// The font system, glyph cache and atlas, shared by all views.
+    pub(crate) struct SharedText {
+        fonts: glyphon::FontSystem,
+        swash: glyphon::SwashCache,
+        cache: glyphon::Cache,
+        atlas: glyphon::TextAtlas,
+    }
+
+    impl SharedText {
+        pub(crate) fn new(device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat) -> Self {
+            let mut db = glyphon::fontdb::Database::new();
+            db.load_font_data(ubuntu_light());
+            let fonts = glyphon::FontSystem::new_with_locale_and_db("en-US".into(), db);
+            let cache = glyphon::Cache::new(device);
+            let atlas = glyphon::TextAtlas::new(device, queue, &cache, format);
+            SharedText {
+                fonts,
+                swash: glyphon::SwashCache::new(),
+                cache,
+                atlas,
+            }
+        }
+
+        /// Frees glyphs not used since the last call.
+        pub(crate) fn trim(&mut self) {
+            self.atlas.trim();
+        }
+    }
+
+    /// One view's text: its viewport and text renderer.
+    pub(crate) struct ViewText {
+        viewport: glyphon::Viewport,
+        renderer: glyphon::TextRenderer,
+    }
+
+    impl ViewText {
+        pub(crate) fn new(device: &wgpu::Device, shared: &mut SharedText) -> Self {
+            ViewText {
+                viewport: glyphon::Viewport::new(device, &shared.cache),
+                renderer: glyphon::TextRenderer::new(
+                    &mut shared.atlas,
+                    device,
+                    wgpu::MultisampleState::default(),
+                    None,
+                ),
+            }
+        }
+
+        /// Shapes `labels` on the CPU and uploads their glyphs for an image of `size` pixels.
+        pub(crate) fn prepare(
+            &mut self,
+            device: &wgpu::Device,
+            queue: &wgpu::Queue,
+            shared: &mut SharedText,
+            labels: &[Label],
+            size: [u32; 2],
+        ) -> Result<(), String> {
+            let mut buffers: Vec<(glyphon::Buffer, &Label)> = Vec::new();
+            for l in labels {
+                let mut b =
+                    glyphon::Buffer::new(&mut shared.fonts, glyphon::Metrics::new(l.size, l.size * 1.25));
+                b.set_size(Some(size[0] as f32), Some(l.size * 2.0));
+                b.set_text(
+                    &l.text,
+                    &glyphon::Attrs::new().family(glyphon::Family::Name(FONT)),
+                    glyphon::Shaping::Advanced,
+                    None,
+                );
+                b.shape_until_scroll(&mut shared.fonts, false);
+                buffers.push((b, l));
+            }
+            self.viewport.update(
+                queue,
+                glyphon::Resolution {
+                    width: size[0],
+                    height: size[1],
+                },
+            );
+            let to8 = |c: f32| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
+            let areas = buffers.iter().map(|(b, l)| glyphon::TextArea {
+                buffer: b,
+                left: l.at.x as f32,
+                top: l.at.y as f32,
+                scale: 1.0,
+                bounds: glyphon::TextBounds {
+                    left: 0,
+                    top: 0,
+                    right: size[0] as i32,
+                    bottom: size[1] as i32,
+                },
+                default_color: glyphon::Color::rgba(
+                    to8(l.colour[0]),
+                    to8(l.colour[1]),
+                    to8(l.colour[2]),
+                    to8(l.colour[3]),
+                ),
+                custom_glyphs: &[],
+            });
+            self.renderer
+                .prepare(
+                    device,
+                    queue,
+                    &mut shared.fonts,
+                    &mut shared.atlas,
+                    &self.viewport,
+                    areas,
+                    &mut shared.swash,
+                )
+                .map_err(|e| e.to_string())
+        }
+
+        /// Draws the prepared text.
+        pub(crate) fn paint(
+            &self,
+            shared: &SharedText,
+            pass: &mut wgpu::RenderPass<'_>,
+        ) -> Result<(), String> {
+            self.renderer
+                .render(&shared.atlas, &self.viewport, pass)
+                .map_err(|e| e.to_string())
+        }
+    }
+}
+
+#[cfg(not(feature = "gpu-text"))]
+mod imp {
+    use super::super::gpu::Label;
+
+    /// No text stack in this build.
+    pub(crate) struct SharedText;
+
+    impl SharedText {
+        pub(crate) fn new(_: &wgpu::Device, _: &wgpu::Queue, _: wgpu::TextureFormat) -> Self {
+            SharedText
+        }
+        pub(crate) fn trim(&mut self) {}
+    }
+
+    /// No text stack in this build.
+    pub(crate) struct ViewText;
+
+    impl ViewText {
+        pub(crate) fn new(_: &wgpu::Device, _: &mut SharedText) -> Self {
+            ViewText
+        }
+        pub(crate) fn prepare(
+            &mut self,
+            _: &wgpu::Device,
+            _: &wgpu::Queue,
+            _: &mut SharedText,
+            _: &[Label],
+            _: [u32; 2],
+        ) -> Result<(), String> {
+            Ok(())
+        }
+        pub(crate) fn paint(&self, _: &SharedText, _: &mut wgpu::RenderPass<'_>) -> Result<(), String> {
+            Ok(())
+        }
+    }
+}
+
+pub(crate) use imp::{SharedText, ViewText};
