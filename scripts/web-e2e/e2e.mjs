@@ -207,6 +207,12 @@ async function runMode(mode, url) {
     check(near, 'joints where clicked (snapped to the grid)');
     check(s.solved && s.drivers === 1, `the drawn four-bar solves with one driver (${JSON.stringify(s)})`);
 
+    // The autosave: a reload brings the drawn sketch back.
+    await page.reload();
+    await waitForApp(page);
+    const reloaded = await sketch(page);
+    check(JSON.stringify(reloaded) === JSON.stringify(drawn), 'a reload restores the sketch (autosave in browser storage)');
+
     // The share link round-trips exactly.
     const fragment = await page.evaluate(() => window.nbar.share_fragment());
     const page2 = await context.newPage();

@@ -49,10 +49,11 @@ fn drag(c: &mut Criterion) {
     }
 }
 
-/// The same 360-step Jansen sweep the page times in the browser (`jansen_sweeps`).
+/// The same call the page times in the browser: `jansen_sweeps(20)`, twenty 360-step turns of
+/// Jansen's linkage after one parse and plan (divide by 20 for one sweep).
 fn sweep(c: &mut Criterion) {
-    c.bench_function("jansen_sweep_360", |b| {
-        b.iter(|| black_box(nbar_app::ui::run::jansen_sweeps(1)))
+    c.bench_function("jansen_sweeps_20", |b| {
+        b.iter(|| black_box(nbar_app::ui::run::jansen_sweeps(20)))
     });
 }
 

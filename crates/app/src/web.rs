@@ -117,8 +117,21 @@ fn store_session(json: &str) {
 }
 
 thread_local! {
-    /// The session last written, and when (egui time, s).
-    static SAVED: RefCell<(String, f64)> = const { RefCell::new((String::new(), f64::NEG_INFINITY)) };
+    /// The session last written.
+    static SAVED: RefCell<String> = const { RefCell::new(String::new()) };
+}
+
+/// Opens the page's file picker (the `<input type="file" id="open">` beside the canvas).
+pub(crate) fn pick_file() -> Result<(), String> {
+    let input = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.get_element_by_id("open"))
+        .ok_or("the page has no file picker (#open)")?;
+    input
+        .dyn_into::<web_sys::HtmlElement>()
+        .map_err(|_| "#open is not an element that can be clicked".to_string())?
+        .click();
+    Ok(())
 }
 
 /// Offers `bytes` to the user as a download named `name`.
@@ -155,26 +168,23 @@ pub(crate) fn set_fragment(fragment: &str) -> Option<String> {
 
 impl NbarApp {
     /// Runs the page's commands and refreshes what the page can read.
-    pub(crate) fn page_frame(&mut self, ctx: &egui::Context) {
+    pub(crate) fn page_frame(&mut self) {
         let commands: Vec<PageCommand> = PENDING.with(|p| p.borrow_mut().drain(..).collect());
         for c in commands {
             match c {
                 PageCommand::Open { name, text } => self.open_text(&name, &text),
             }
         }
-        // Autosave: at most every 2 s, when something changed.
-        let now = ctx.input(|i| i.time);
-        if SAVED.with(|s| now - s.borrow().1 >= 2.0) {
-            let json = serde_json::to_string(&self.session_to_save()).unwrap_or_default();
-            SAVED.with(|s| {
-                let mut s = s.borrow_mut();
-                if s.0 != json {
-                    store_session(&json);
-                    s.0 = json;
-                }
-                s.1 = now;
-            });
-        }
+        // Autosave: whenever the session changed (a page may close at any moment, and egui draws
+        // no frames while nothing happens, so a timer would miss the last edit).
+        let json = serde_json::to_string(&self.session_to_save()).unwrap_or_default();
+        SAVED.with(|s| {
+            let mut s = s.borrow_mut();
+            if *s != json {
+                store_session(&json);
+                *s = json;
+            }
+        });
         let rect = self.canvas_rect();
         let view = self.session.view;
         let snapshot = Snapshot {

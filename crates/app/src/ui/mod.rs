@@ -845,7 +845,7 @@ impl eframe::App for NbarApp {
         let ctx = ui.ctx().clone();
         self.frames += 1;
         #[cfg(target_arch = "wasm32")]
-        self.page_frame(&ctx);
+        self.page_frame();
         self.dropped_files(&ctx);
         self.poll_png();
         self.shortcuts(&ctx);

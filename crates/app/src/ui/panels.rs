@@ -1112,6 +1112,10 @@ impl NbarApp {
 
     /// Asks for a file to open.
     pub fn open_dialog(&mut self) {
+        #[cfg(target_arch = "wasm32")]
+        if let Err(e) = crate::web::pick_file() {
+            self.status = e;
+        }
         #[cfg(not(target_arch = "wasm32"))]
         if let Some(p) = rfd::FileDialog::new()
             .add_filter("mechanism", &["json"])

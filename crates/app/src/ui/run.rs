@@ -165,26 +165,34 @@ impl Run {
     }
 }
 
-/// Solves a full 360-step turn of Jansen's linkage `reps` times (positions, velocities and
-/// accelerations at every step, as the sketcher's run does), for comparing the browser with native;
-/// returns the last x of joint H so that the work is observable.
+/// Solves a full turn of Jansen's linkage in 360 steps of its crank, `reps` times: positions,
+/// velocities and accelerations of every vector and joint at each step, into one state (the solve
+/// alone, no allocation per step), for comparing the browser with native on the same code. Returns
+/// the last x of joint H so that the work is observable.
 pub fn jansen_sweeps(reps: u32) -> f64 {
     let Ok(m) = Mechanism::from_json(super::EXAMPLES[9].1) else {
         return f64::NAN;
     };
-    let settings = RunSettings {
-        sweep: Some((0.0, 360.0)),
-        steps: 360,
-        ..RunSettings::default()
+    let Ok(mut state) = m.initial_state() else {
+        return f64::NAN;
     };
+    let mut input = m.initial_input();
+    let theta0 = input.first().map_or(0.0, |d| d.value);
     let h = m.system.joints.iter().position(|j| j.name == "H").unwrap_or(0);
-    let mut x = 0.0;
     for _ in 0..reps {
-        if let Ok(run) = Run::compute(&m, &settings, 0.0, None) {
-            x = run.states.last().map_or(0.0, |s| s.joints[h].p.x);
+        for k in 0..=360 {
+            if let Some(first) = input.first_mut() {
+                first.value = theta0 + std::f64::consts::TAU * k as f64 / 360.0;
+            }
+            if m.plan
+                .solve(&input, nbar_solver::Branching::Nearest, &mut state)
+                .is_err()
+            {
+                return f64::NAN;
+            }
         }
     }
-    x
+    state.joints.get(h).map_or(f64::NAN, |j| j.p.x)
 }
 
 #[cfg(test)]
@@ -203,18 +211,12 @@ mod tests {
 
     #[test]
     fn jansen_sweep_turns_the_crank_once() {
-        let x = jansen_sweeps(1);
+        let x = jansen_sweeps(2);
         let m = Mechanism::from_json(crate::ui::EXAMPLES[9].1).unwrap();
-        let settings = RunSettings {
-            sweep: Some((0.0, 360.0)),
-            steps: 360,
-            ..RunSettings::default()
-        };
-        let run = Run::compute(&m, &settings, 0.0, None).unwrap();
-        assert_eq!(run.states.len(), 361);
+        let s = m.initial_state().unwrap();
         let h = m.system.joints.iter().position(|j| j.name == "H").unwrap();
-        // A whole turn of the crank brings the foot back to where it started.
-        let x0 = run.states[0].joints[h].p.x;
+        // Whole turns of the crank bring the foot back to where it started.
+        let x0 = s.joints[h].p.x;
         assert!((x - x0).abs() < 1e-9, "{x} vs {x0}");
     }
 
