@@ -242,12 +242,16 @@ async function runMode(mode, url) {
     check(s.solved && s.joints === 8, 'a good file opens and solves');
 
     // Solve time of the 360-step Jansen sweep in WASM.
+    // The best of five rounds of the same call the native benchmark times (`jansen_sweeps(20)`).
     timings.jansenSweepMs = await page.evaluate(() => {
       window.nbar.jansen_sweeps(3);
-      const t = performance.now();
-      const reps = 20;
-      window.nbar.jansen_sweeps(reps);
-      return (performance.now() - t) / reps;
+      let best = Infinity;
+      for (let round = 0; round < 5; round++) {
+        const t = performance.now();
+        window.nbar.jansen_sweeps(20);
+        best = Math.min(best, (performance.now() - t) / 20);
+      }
+      return best;
     });
     check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
   } finally {
