@@ -1161,31 +1161,26 @@ impl NbarApp {
             let bytes = self.sketch_bytes();
             self.write_file(&name, "mechanism", "json", bytes);
             self.doc.dirty = false;
-            return;
         }
-        #[allow(unreachable_code)]
-        let path = match (&self.doc.path, ask) {
-            (Some(p), false) => Some(std::path::PathBuf::from(p)),
-            _ => self.pick_save("mechanism.json", "mechanism", "json"),
-        };
-        if let Some(p) = path {
-            self.save_to(&p);
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let path = match (&self.doc.path, ask) {
+                (Some(p), false) => Some(std::path::PathBuf::from(p)),
+                _ => self.pick_save("mechanism.json", "mechanism", "json"),
+            };
+            if let Some(p) = path {
+                self.save_to(&p);
+            }
         }
     }
 
+    /// Asks where to save a file (a native dialog).
+    #[cfg(not(target_arch = "wasm32"))]
     fn pick_save(&self, name: &str, kind: &str, ext: &str) -> Option<std::path::PathBuf> {
-        #[cfg(not(target_arch = "wasm32"))]
-        {
-            rfd::FileDialog::new()
-                .add_filter(kind, &[ext])
-                .set_file_name(name)
-                .save_file()
-        }
-        #[cfg(target_arch = "wasm32")]
-        {
-            let _ = (name, kind, ext);
-            None
-        }
+        rfd::FileDialog::new()
+            .add_filter(kind, &[ext])
+            .set_file_name(name)
+            .save_file()
     }
 
     /// Asks where to write `bytes` and writes them atomically (in a browser: downloads them).
@@ -1202,7 +1197,6 @@ impl NbarApp {
             if let Err(e) = crate::web::download(name, mime, &bytes) {
                 self.status = e;
             }
-            return;
         }
         #[cfg(not(target_arch = "wasm32"))]
         if let Some(p) = self.pick_save(name, kind, ext) {
