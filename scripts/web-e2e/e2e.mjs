@@ -241,6 +241,39 @@ async function runMode(mode, url) {
     s = await status(page);
     check(s.solved && s.joints === 8, 'a good file opens and solves');
 
+    // Downloads: the picture (rendered off-screen and read back asynchronously), the run, the sketch.
+    const download = async (kind) => {
+      const [dl] = await Promise.all([
+        page.waitForEvent('download', { timeout: 30000 }),
+        page.evaluate((k) => window.nbar.export(k), kind),
+      ]);
+      return { name: dl.suggestedFilename(), bytes: fs.readFileSync(await dl.path()) };
+    };
+    const png = await download('png');
+    const pic = PNG.sync.read(png.bytes);
+    let inked = 0;
+    for (let i = 0; i < pic.data.length; i += 4) if (pic.data[i] < 200) inked++;
+    check(pic.width === 1280 && pic.height === 800 && inked > 1000, `PNG download: ${png.name}, ${pic.width}×${pic.height}, ${inked} dark pixels`);
+    const csv = (await download('csv')).bytes.toString();
+    check(csv.startsWith('step,t,') && csv.trim().split('\n').length === 362, `CSV download of the run (${csv.trim().split('\n').length} lines)`);
+    const mcap = (await download('mcap')).bytes;
+    check(mcap.subarray(0, 8).equals(Buffer.from([0x89, 0x4d, 0x43, 0x41, 0x50, 0x30, 0x0d, 0x0a])), `MCAP download (${mcap.length} bytes)`);
+    const saved = JSON.parse((await download('json')).bytes.toString());
+    check(saved.joints.length === 8 && saved.form === 'sketch', 'sketch download (Save)');
+
+    // A file dropped on the canvas opens.
+    const four = fs.readFileSync(path.join(root, 'assets/examples/fourbar-crank-rocker.json'), 'utf8');
+    const transfer = await page.evaluateHandle((text) => {
+      const dt = new DataTransfer();
+      dt.items.add(new File([text], 'dropped.json', { type: 'application/json' }));
+      return dt;
+    }, four);
+    await page.dispatchEvent('#nbar', 'dragover', { dataTransfer: transfer });
+    await page.dispatchEvent('#nbar', 'drop', { dataTransfer: transfer });
+    await page.waitForTimeout(600);
+    s = await status(page);
+    check(s.solved && s.joints === 4 && s.links === 3, `a file dropped on the canvas opens (${s.status || 'ok'})`);
+
     // Solve time of the 360-step Jansen sweep in WASM.
     // The best of five rounds of the same call the native benchmark times (`jansen_sweeps(20)`).
     timings.jansenSweepMs = await page.evaluate(() => {

@@ -14,6 +14,8 @@ use crate::ui::NbarApp;
 pub(crate) enum PageCommand {
     /// Open a mechanism file's text (from the page's file picker).
     Open { name: String, text: String },
+    /// Export ("png", "csv", "mcap", "json": the sketch) as a download.
+    Export(String),
 }
 
 /// What the page can read back: refreshed every frame.
@@ -67,7 +69,19 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
 #[wasm_bindgen]
 pub fn open_text(name: String, text: String) {
     PENDING.with(|p| p.borrow_mut().push(PageCommand::Open { name, text }));
-    // egui draws only when something happens: make the next frame come.
+    wake();
+}
+
+/// Downloads an export of the current sketch: "png" (the picture), "csv" or "mcap" (the run), or
+/// "json" (the sketch file), as the File menu does.
+#[wasm_bindgen]
+pub fn export(kind: String) {
+    PENDING.with(|p| p.borrow_mut().push(PageCommand::Export(kind)));
+    wake();
+}
+
+/// Makes the app draw a frame soon (egui draws only when something happens).
+fn wake() {
     CONTEXT.with(|c| {
         if let Some(ctx) = c.borrow().as_ref() {
             ctx.request_repaint();
@@ -173,6 +187,8 @@ impl NbarApp {
         for c in commands {
             match c {
                 PageCommand::Open { name, text } => self.open_text(&name, &text),
+                PageCommand::Export(kind) if kind == "json" => self.save(false),
+                PageCommand::Export(kind) => self.export(&kind),
             }
         }
         // Autosave: whenever the session changed (a page may close at any moment, and egui draws

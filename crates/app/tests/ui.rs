@@ -335,3 +335,29 @@ fn snapshot_contour_view() {
     h.run_steps(3);
     h.snapshot_options("ui_contour", &snapshot_options());
 }
+
+#[test]
+fn a_limit_position_is_shown_where_the_driver_reverses() {
+    let mut h = harness();
+    h.state_mut().open_example("Triple rocker", EXAMPLES[2].1);
+    h.run_steps(2);
+    let (step, value) = {
+        let app = h.state();
+        assert!(app.is_current(), "{:?}", app.error);
+        let run = &app.solved.as_ref().unwrap().run;
+        run.limit_before(run.last())
+            .expect("a triple rocker reaches a limit")
+    };
+    assert!(
+        h.query_by_label_contains("Limit position").is_none(),
+        "not yet at step 0"
+    );
+    h.state_mut().cursor = (step + 1) as f64;
+    h.run_steps(2);
+    let text = format!("Limit position at {:.4}°", value.to_degrees());
+    assert!(
+        h.query_by_label_contains(&text).is_some(),
+        "the canvas shows `{text}`"
+    );
+    assert!(h.query_by_label_contains("the driver reversed there").is_some());
+}

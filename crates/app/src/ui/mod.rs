@@ -848,6 +848,10 @@ impl eframe::App for NbarApp {
         self.page_frame();
         self.dropped_files(&ctx);
         self.poll_png();
+        if self.pending_png.is_some() {
+            // The frame comes back from the GPU asynchronously in a browser: keep polling.
+            ctx.request_repaint();
+        }
         self.shortcuts(&ctx);
         if self.playing {
             let dt = ctx.input(|i| i.stable_dt).min(0.1) as f64;
