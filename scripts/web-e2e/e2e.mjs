@@ -245,7 +245,7 @@ async function runMode(mode, url) {
     const download = async (kind) => {
       const [dl] = await Promise.all([
         page.waitForEvent('download', { timeout: 30000 }),
-        page.evaluate((k) => window.nbar.export(k), kind),
+        page.evaluate((k) => window.nbar.export_file(k), kind),
       ]);
       return { name: dl.suggestedFilename(), bytes: fs.readFileSync(await dl.path()) };
     };

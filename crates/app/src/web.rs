@@ -75,7 +75,7 @@ pub fn open_text(name: String, text: String) {
 /// Downloads an export of the current sketch: "png" (the picture), "csv" or "mcap" (the run), or
 /// "json" (the sketch file), as the File menu does.
 #[wasm_bindgen]
-pub fn export(kind: String) {
+pub fn export_file(kind: String) {
     PENDING.with(|p| p.borrow_mut().push(PageCommand::Export(kind)));
     wake();
 }
