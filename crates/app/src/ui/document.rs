@@ -184,6 +184,35 @@ fn joint_mut<'a>(s: &'a mut Sketch, id: &str) -> Result<&'a mut SketchJoint, Edi
         })
 }
 
+fn link_mut<'a>(s: &'a mut Sketch, id: &str) -> Result<&'a mut SketchLink, EditError> {
+    s.links
+        .iter_mut()
+        .find(|l| l.id == id)
+        .ok_or_else(|| EditError::Missing {
+            kind: "link",
+            id: id.into(),
+        })
+}
+
+/// The two joints of binary link `id`; a plate is refused with `why` ("only a binary link can …").
+fn binary_joints(s: &Sketch, id: &str, why: &str) -> Result<(String, String), EditError> {
+    let link = s
+        .links
+        .iter()
+        .find(|l| l.id == id)
+        .ok_or_else(|| EditError::Missing {
+            kind: "link",
+            id: id.into(),
+        })?;
+    match link.joints.as_slice() {
+        [p, q] => Ok((p.clone(), q.clone())),
+        joints => Err(EditError::Invalid(format!(
+            "link `{id}` has {} joints; {why}",
+            joints.len()
+        ))),
+    }
+}
+
 fn joint_at(s: &Sketch, id: &str) -> Result<DVec2, EditError> {
     s.joints
         .iter()
@@ -264,21 +293,7 @@ pub fn set_ground(s: &mut Sketch, id: &str, ground: bool) -> Result<(), EditErro
 /// P belongs to (the ground when P is a ground pivot, else another link at P). Drivers of the link
 /// are dropped.
 pub fn make_slider(s: &mut Sketch, id: &str) -> Result<String, EditError> {
-    let link = s
-        .links
-        .iter()
-        .find(|l| l.id == id)
-        .cloned()
-        .ok_or_else(|| EditError::Missing {
-            kind: "link",
-            id: id.into(),
-        })?;
-    let [p, q] = link.joints.as_slice() else {
-        return Err(EditError::Invalid(format!(
-            "link `{id}` has {} joints; only a binary link can become a slider",
-            link.joints.len()
-        )));
-    };
+    let (p, q) = &binary_joints(s, id, "only a binary link can become a slider")?;
     let (pp, qp) = (joint_at(s, p)?, joint_at(s, q)?);
     let p_ground = s.joints.iter().any(|j| &j.id == p && j.ground);
     let carrier = if p_ground {
@@ -426,20 +441,7 @@ pub fn set_link_length(s: &mut Sketch, id: &str, length: f64) -> Result<(), Edit
             "link `{id}`: length must be a positive number, not {length}"
         )));
     }
-    let link = s
-        .links
-        .iter()
-        .find(|l| l.id == id)
-        .cloned()
-        .ok_or_else(|| EditError::Missing {
-            kind: "link",
-            id: id.into(),
-        })?;
-    let [a, b] = link.joints.as_slice() else {
-        return Err(EditError::Invalid(format!(
-            "link `{id}` is a plate; move its joints to change its shape"
-        )));
-    };
+    let (a, b) = &binary_joints(s, id, "move the joints of a plate to change its shape")?;
     let b_ground = s.joints.iter().any(|j| &j.id == b && j.ground);
     let (fixed, moving) = if b_ground { (b, a) } else { (a, b) };
     let (pf, pm) = (joint_at(s, fixed)?, joint_at(s, moving)?);
@@ -488,20 +490,10 @@ pub fn set_driver(s: &mut Sketch, driven: Driven<'_>, driver: Option<DriverSpec>
 
 /// Makes binary link `id` extensible (its length unknown) or rigid.
 pub fn set_extensible(s: &mut Sketch, id: &str, extensible: bool) -> Result<(), EditError> {
-    let link = s
-        .links
-        .iter_mut()
-        .find(|l| l.id == id)
-        .ok_or_else(|| EditError::Missing {
-            kind: "link",
-            id: id.into(),
-        })?;
-    if extensible && link.joints.len() != 2 {
-        return Err(EditError::Invalid(format!(
-            "only a binary link can be extensible (`{id}` is a plate)"
-        )));
+    if extensible {
+        binary_joints(s, id, "only a binary link can be extensible")?;
     }
-    link.extensible = extensible;
+    link_mut(s, id)?.extensible = extensible;
     Ok(())
 }
 
