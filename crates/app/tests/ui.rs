@@ -159,6 +159,59 @@ fn dragging_a_joint_resolves_live_and_undoes_in_one_step() {
     assert_eq!((a.x, a.y), (2.0, 1.0));
 }
 
+/// Storage in memory, standing in for eframe's file.
+#[derive(Default)]
+struct MemoryStorage(std::collections::BTreeMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.into(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+/// How long until the frame the app asked for (Duration::MAX: none asked for).
+fn repaint_delay(h: &Harness<'_, NbarApp>) -> std::time::Duration {
+    h.output().viewport_output[&egui::ViewportId::ROOT].repaint_delay
+}
+
+#[test]
+fn an_edit_asks_for_the_frame_that_autosaves_it() {
+    let mut h = harness();
+    let interval = eframe::App::auto_save_interval(h.state());
+    let mut storage = MemoryStorage::default();
+    eframe::App::save(h.state_mut(), &mut storage);
+    h.run_steps(2);
+    assert_eq!(
+        repaint_delay(&h),
+        std::time::Duration::MAX,
+        "nothing to save, no frame asked for"
+    );
+    h.state_mut().set_view(nbar_app::ui::canvas::View {
+        centre: [3.0, 3.0],
+        zoom: 50.0,
+    });
+    h.run_steps(2);
+    key(&mut h, egui::Key::S);
+    drag(&mut h, DVec2::new(2.0, 0.0), DVec2::new(2.0, 1.0));
+    h.run_steps(60); // past egui's own short-lived repaint requests (hover, tooltips)
+    // egui draws no more frames while the mouse rests, so eframe's timed autosave would never run:
+    // the app asks for one after the interval, until the save has happened.
+    assert!(repaint_delay(&h) <= interval, "{:?}", repaint_delay(&h));
+    eframe::App::save(h.state_mut(), &mut storage);
+    h.run_steps(2);
+    assert_eq!(repaint_delay(&h), std::time::Duration::MAX);
+    let saved: nbar_app::ui::Session = eframe::get_value(&storage, nbar_app::ui::STORAGE_KEY).unwrap();
+    let a = saved.sketch.joints.iter().find(|j| j.id == "A").unwrap();
+    assert_eq!((a.x, a.y), (2.0, 1.0));
+}
+
 #[test]
 fn switching_configuration_and_inverting() {
     let mut h = harness();

@@ -264,6 +264,9 @@ pub struct NbarApp {
     pub frames: u64,
     /// A PNG export waiting for its frame to come back from the GPU (in a browser).
     pending_png: Option<crate::render::gpu::Readback>,
+    /// The session as last autosaved (JSON), to see whether a save is due.
+    #[cfg(not(target_arch = "wasm32"))]
+    autosaved: String,
 }
 
 impl NbarApp {
@@ -328,6 +331,8 @@ impl NbarApp {
             backend: String::new(),
             device: None,
             pending_png: None,
+            #[cfg(not(target_arch = "wasm32"))]
+            autosaved: String::new(),
             frames: 0,
         };
         app.rebuild();
@@ -865,11 +870,20 @@ impl eframe::App for NbarApp {
         if self.session.all_inversions {
             panels::inversions_window(self, &ctx);
         }
+        // eframe autosaves only at the end of a frame, and egui draws none while nothing happens:
+        // while the session differs from the saved one, ask for a frame after the save interval so
+        // that the last edit reaches the disk even if the app is then killed.
+        #[cfg(not(target_arch = "wasm32"))]
+        if serde_json::to_string(&self.session_to_save()).is_ok_and(|j| j != self.autosaved) {
+            ctx.request_repaint_after(eframe::App::auto_save_interval(self));
+        }
     }
 
     #[cfg(not(target_arch = "wasm32"))]
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(storage, STORAGE_KEY, &self.session_to_save());
+        let session = self.session_to_save();
+        eframe::set_value(storage, STORAGE_KEY, &session);
+        self.autosaved = serde_json::to_string(&session).unwrap_or_default();
     }
 
     fn auto_save_interval(&self) -> std::time::Duration {

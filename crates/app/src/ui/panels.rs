@@ -650,9 +650,19 @@ fn playback(app: &mut NbarApp, ui: &mut egui::Ui) {
         let l = ui.label("steps");
         let mut steps = app.session.run.steps;
         if ui
-            .add(egui::DragValue::new(&mut steps).range(0..=super::run::MAX_RUN_STEPS))
+            .add(
+                egui::DragValue::new(&mut steps)
+                    .range(0..=super::run::MAX_RUN_STEPS)
+                    .custom_formatter(|n, _| {
+                        if n == 0.0 {
+                            "one turn".into()
+                        } else {
+                            format!("{n}")
+                        }
+                    }),
+            )
             .labelled_by(l.id)
-            .on_hover_text("0: one turn of the first driver")
+            .on_hover_text("0 (one turn): as many steps as one turn of the first driver takes")
             .changed()
         {
             app.session.run.steps = steps;
