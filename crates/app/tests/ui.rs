@@ -414,3 +414,42 @@ fn a_limit_position_is_shown_where_the_driver_reverses() {
     );
     assert!(h.query_by_label_contains("the driver reversed there").is_some());
 }
+
+#[test]
+fn typing_a_link_angle_and_length_in_the_inspector_reshapes_and_resolves() {
+    let mut h = harness();
+    h.state_mut().set_view(nbar_app::ui::canvas::View {
+        centre: [3.0, 3.0],
+        zoom: 50.0,
+    });
+    h.run_steps(2);
+    key(&mut h, egui::Key::S);
+    // The crank L2 runs from O2 (0, 0) to A (2, 0): click its middle to select it.
+    click(&mut h, DVec2::new(1.0, 0.0));
+    assert_eq!(
+        h.state().selection,
+        Some(nbar_app::ui::document::Item::Link("L2".into()))
+    );
+    let mut set = |h: &mut Harness<'_, NbarApp>, label: &str, value: &str| {
+        h.get_by_label(label).click();
+        h.run_steps(2);
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+        h.get_by_label(label).type_text(value);
+        h.key_press(egui::Key::Enter);
+        h.run_steps(3);
+    };
+    set(&mut h, "angle (°)", "30");
+    set(&mut h, "length", "2.5");
+    let app = h.state();
+    let a = app.doc.sketch.joints.iter().find(|j| j.id == "A").unwrap();
+    let want = DVec2::new(30f64.to_radians().cos(), 30f64.to_radians().sin()) * 2.5;
+    assert!(
+        (DVec2::new(a.x, a.y) - want).length() < 1e-9,
+        "A at ({}, {})",
+        a.x,
+        a.y
+    );
+    assert!(app.is_current(), "{:?}", app.error);
+    let st = app.state().unwrap();
+    assert!((st.joints[2].p - want).length() < 1e-9);
+}

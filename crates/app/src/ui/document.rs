@@ -433,6 +433,16 @@ fn prune_drivers(s: &mut Sketch) {
     });
 }
 
+/// The ends of binary link `id` as (fixed joint, moving joint, fixed position, moving position):
+/// the second joint moves, or the first when the second is a ground pivot.
+fn link_ends(s: &Sketch, id: &str) -> Result<(String, String, DVec2, DVec2), EditError> {
+    let (a, b) = binary_joints(s, id, "move the joints of a plate to change its shape")?;
+    let b_ground = s.joints.iter().any(|j| j.id == b && j.ground);
+    let (fixed, moving) = if b_ground { (b, a) } else { (a, b) };
+    let (pf, pm) = (joint_at(s, &fixed)?, joint_at(s, &moving)?);
+    Ok((fixed, moving, pf, pm))
+}
+
 /// Sets the length of binary link `id` by moving its second joint (its first when the second is a
 /// ground pivot) along the link's line; the other links at that joint change length with it.
 pub fn set_link_length(s: &mut Sketch, id: &str, length: f64) -> Result<(), EditError> {
@@ -441,12 +451,31 @@ pub fn set_link_length(s: &mut Sketch, id: &str, length: f64) -> Result<(), Edit
             "link `{id}`: length must be a positive number, not {length}"
         )));
     }
-    let (a, b) = &binary_joints(s, id, "move the joints of a plate to change its shape")?;
-    let b_ground = s.joints.iter().any(|j| &j.id == b && j.ground);
-    let (fixed, moving) = if b_ground { (b, a) } else { (a, b) };
-    let (pf, pm) = (joint_at(s, fixed)?, joint_at(s, moving)?);
+    let (_, moving, pf, pm) = link_ends(s, id)?;
     let dir = (pm - pf).try_normalize().unwrap_or(DVec2::X);
-    move_joint(s, moving, pf + dir * length)
+    move_joint(s, &moving, pf + dir * length)
+}
+
+/// The sketched angle of binary link `id` in degrees, from its fixed end to its moving end (as
+/// [`set_link_angle`] turns it), in (−180°, 180°].
+pub fn link_angle(s: &Sketch, id: &str) -> Result<f64, EditError> {
+    let (_, _, pf, pm) = link_ends(s, id)?;
+    let d = pm - pf;
+    Ok(d.y.atan2(d.x).to_degrees())
+}
+
+/// Sets the angle of binary link `id` (degrees from +x, counter-clockwise) by turning its moving
+/// end (the one [`set_link_length`] moves) about the fixed end, keeping the length.
+pub fn set_link_angle(s: &mut Sketch, id: &str, degrees: f64) -> Result<(), EditError> {
+    if !degrees.is_finite() {
+        return Err(EditError::Invalid(format!(
+            "link `{id}`: the angle must be a number, not {degrees}"
+        )));
+    }
+    let (_, moving, pf, pm) = link_ends(s, id)?;
+    let r = (pm - pf).length();
+    let (sin, cos) = degrees.to_radians().sin_cos();
+    move_joint(s, &moving, pf + DVec2::new(cos, sin) * r)
 }
 
 /// The drivers in effect: the sketch's own, or the paper's defaults when it lists none.
@@ -629,6 +658,27 @@ mod tests {
         assert!((j.x - 2.5).abs() < 1e-15 && j.y.abs() < 1e-15);
         assert!(set_link_length(&mut s, "L1", f64::NAN).is_err());
         assert!(set_link_length(&mut s, "L1", -1.0).is_err());
+    }
+
+    #[test]
+    fn link_angle_turns_the_free_end_and_keeps_the_length() {
+        let mut s = four_bar_by_edits();
+        let before = |s: &Sketch| {
+            let (a, b) = (&s.joints[0], &s.joints[1]);
+            (b.x - a.x).hypot(b.y - a.y)
+        };
+        let r = before(&s);
+        assert!(link_angle(&s, "L1").unwrap().abs() < 1e-12);
+        set_link_angle(&mut s, "L1", 90.0).unwrap();
+        let (a, b) = (&s.joints[0], &s.joints[1]);
+        assert!((b.x - a.x).abs() < 1e-12 && (b.y - a.y - r).abs() < 1e-12);
+        assert!((link_angle(&s, "L1").unwrap() - 90.0).abs() < 1e-12);
+        assert!((before(&s) - r).abs() < 1e-12);
+        assert!(set_link_angle(&mut s, "L1", f64::INFINITY).is_err());
+        assert!(matches!(
+            set_link_angle(&mut s, "nope", 10.0),
+            Err(EditError::Missing { kind: "link", .. })
+        ));
     }
 
     #[test]

@@ -445,6 +445,13 @@ fn link_inspector(app: &mut NbarApp, ui: &mut egui::Ui, id: &str) {
                 document::set_link_length(s, id, r)
             });
         }
+        if let Ok(deg) = document::link_angle(&app.doc.sketch, id)
+            && let Some(x) = number(ui, "angle (°)", deg)
+        {
+            app.apply(&format!("angle of {id}"), Some(&format!("angle {id}")), |s| {
+                document::set_link_angle(s, id, x)
+            });
+        }
         let mut ext = link.extensible;
         if ui
             .checkbox(&mut ext, "Length unknown (extensible)")
