@@ -430,7 +430,7 @@ fn typing_a_link_angle_and_length_in_the_inspector_reshapes_and_resolves() {
         h.state().selection,
         Some(nbar_app::ui::document::Item::Link("L2".into()))
     );
-    let mut set = |h: &mut Harness<'_, NbarApp>, label: &str, value: &str| {
+    let set = |h: &mut Harness<'_, NbarApp>, label: &str, value: &str| {
         h.get_by_label(label).click();
         h.run_steps(2);
         h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
