@@ -74,6 +74,18 @@ async function serve(dir) {
 const status = (page) => page.evaluate(() => JSON.parse(window.nbar.status_json()));
 const sketch = (page) => page.evaluate(() => JSON.parse(window.nbar.sketch_json()));
 
+/// The status once `done(status)` holds, polled every 100 ms for up to 20 s (the app handles page
+/// commands at its next frame and reads files asynchronously, so a fixed wait is a race on a busy
+/// machine); the last status when it never holds, for the check to report.
+async function until(page, done) {
+  let s = await status(page);
+  for (let t = 0; t < 200 && !done(s); t++) {
+    await page.waitForTimeout(100);
+    s = await status(page);
+  }
+  return s;
+}
+
 async function waitForApp(page) {
   await page.waitForFunction(() => {
     try {
@@ -172,6 +184,7 @@ async function runMode(mode, url) {
     await page.goto(url);
     await waitForApp(page);
     timings.firstFrameMs = await page.evaluate(() => window.nbarFirstFrameMs ?? performance.now());
+    Object.assign(timings, await page.evaluate(() => window.nbarTimes ?? {}));
     await page.waitForTimeout(500);
     let s = await status(page);
     check(s.backend === MODES[mode].backend, `renders with ${MODES[mode].backend} (page says ${s.backend})`);
@@ -185,8 +198,7 @@ async function runMode(mode, url) {
 
     // Sketch a four-bar by real clicks and drags, from an empty sketch.
     await page.evaluate(() => window.nbar.open_text('empty.json', '{"joints": [], "links": []}'));
-    await page.waitForTimeout(300);
-    s = await status(page);
+    s = await until(page, (s) => s.joints === 0);
     check(s.joints === 0 && !s.solved, 'an empty sketch opens (and does not solve yet)');
     await page.locator('#nbar').click({ position: { x: 640, y: 300 } }); // focus the canvas
     await page.waitForTimeout(200);
@@ -198,8 +210,7 @@ async function runMode(mode, url) {
     await press(page, 'g');
     await clickWorld(page, ...pts[0]);
     await clickWorld(page, ...pts[3]);
-    await page.waitForTimeout(300);
-    s = await status(page);
+    s = await until(page, (s) => s.solved);
     const drawn = await sketch(page);
     check(drawn.joints.length === 4 && drawn.links.length === 3, `4 joints and 3 links drawn (${drawn.joints.length}, ${drawn.links.length})`);
     check(drawn.joints.filter((j) => j.ground).length === 2, 'two ground pivots');
@@ -228,8 +239,7 @@ async function runMode(mode, url) {
       mimeType: 'application/json',
       buffer: Buffer.from('{"joints": [{"id": "A", "x": 1}], "links": []}'),
     });
-    await page.waitForTimeout(400);
-    s = await status(page);
+    s = await until(page, (s) => /broken\.json/.test(s.status));
     check(/broken\.json/.test(s.status) && /missing field `y`/.test(s.status), `a bad file says why: "${s.status}"`);
     const after = await sketch(page);
     check(JSON.stringify(after) === JSON.stringify(drawn), 'the previous sketch stays');
@@ -237,9 +247,8 @@ async function runMode(mode, url) {
     // A good file through the same picker.
     const example = fs.readFileSync(path.join(root, 'assets/examples/jansen.json'));
     await page.setInputFiles('#open', { name: 'jansen.json', mimeType: 'application/json', buffer: example });
-    await page.waitForTimeout(400);
-    s = await status(page);
-    check(s.solved && s.joints === 8, 'a good file opens and solves');
+    s = await until(page, (s) => s.joints === 8);
+    check(s.solved && s.joints === 8, `a good file opens and solves (${JSON.stringify(s)})`);
 
     // Downloads: the picture (rendered off-screen and read back asynchronously), the run, the sketch.
     const download = async (kind) => {
@@ -270,16 +279,17 @@ async function runMode(mode, url) {
     }, four);
     await page.dispatchEvent('#nbar', 'dragover', { dataTransfer: transfer });
     await page.dispatchEvent('#nbar', 'drop', { dataTransfer: transfer });
-    await page.waitForTimeout(600);
-    s = await status(page);
-    check(s.solved && s.joints === 4 && s.links === 3, `a file dropped on the canvas opens (${s.status || 'ok'})`);
+    s = await until(page, (s) => s.joints === 4);
+    check(s.solved && s.joints === 4 && s.links === 3, `a file dropped on the canvas opens (${JSON.stringify(s)})`);
 
     // Solve time of the 360-step Jansen sweep in WASM.
-    // The best of five rounds of the same call the native benchmark times (`jansen_sweeps(20)`).
+    // The best of fifteen rounds of the same call the native benchmark times (`jansen_sweeps(20)`),
+    // once the page is idle (the browser's GPU process shares the machine's two cores).
+    await page.waitForTimeout(500);
     timings.jansenSweepMs = await page.evaluate(() => {
       window.nbar.jansen_sweeps(3);
       let best = Infinity;
-      for (let round = 0; round < 5; round++) {
+      for (let round = 0; round < 15; round++) {
         const t = performance.now();
         window.nbar.jansen_sweeps(20);
         best = Math.min(best, (performance.now() - t) / 20);
