@@ -392,12 +392,7 @@ pub fn delete(s: &mut Sketch, item: &Item) -> Result<(), EditError> {
             prune_drivers(s);
         }
         Item::Link(id) => {
-            if !s.links.iter().any(|l| l.id == *id) {
-                return Err(EditError::Missing {
-                    kind: "link",
-                    id: id.clone(),
-                });
-            }
+            link_mut(s, id)?;
             s.links.retain(|l| l.id != *id);
             s.sliders.retain(|x| x.on != *id);
             prune_drivers(s);
