@@ -130,11 +130,6 @@ fn store_session(json: &str) {
     }
 }
 
-thread_local! {
-    /// The session last written.
-    static SAVED: RefCell<String> = const { RefCell::new(String::new()) };
-}
-
 /// Opens the page's file picker (the `<input type="file" id="open">` beside the canvas).
 pub(crate) fn pick_file() -> Result<(), String> {
     let input = web_sys::window()
@@ -193,14 +188,10 @@ impl NbarApp {
         }
         // Autosave: whenever the session changed (a page may close at any moment, and egui draws
         // no frames while nothing happens, so a timer would miss the last edit).
-        let json = serde_json::to_string(&self.session_to_save()).unwrap_or_default();
-        SAVED.with(|s| {
-            let mut s = s.borrow_mut();
-            if *s != json {
-                store_session(&json);
-                *s = json;
-            }
-        });
+        if self.autosave_due() {
+            let session = self.autosave();
+            store_session(&serde_json::to_string(&session).unwrap_or_default());
+        }
         let rect = self.canvas_rect();
         let view = self.session.view;
         let snapshot = Snapshot {

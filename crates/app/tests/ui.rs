@@ -182,6 +182,29 @@ fn repaint_delay(h: &Harness<'_, NbarApp>) -> std::time::Duration {
 }
 
 #[test]
+fn the_session_autosaves_and_restores_the_sketch() {
+    let mut app = NbarApp::with_session(nbar_app::ui::Session::default());
+    assert!(app.autosave_due(), "never saved yet");
+    let mut storage = MemoryStorage::default();
+    eframe::App::save(&mut app, &mut storage);
+    assert!(!app.autosave_due());
+    app.apply("move", None, |s| {
+        nbar_app::ui::document::move_joint(s, "A", DVec2::new(2.0, 0.5))
+    });
+    assert!(app.autosave_due(), "an edit of the sketch");
+    eframe::App::save(&mut app, &mut storage);
+    app.session.dark = true;
+    assert!(app.autosave_due(), "a change of a setting");
+    eframe::App::save(&mut app, &mut storage);
+    let back: nbar_app::ui::Session = eframe::get_value(&storage, nbar_app::ui::STORAGE_KEY).unwrap();
+    assert_eq!(back.sketch, app.doc.sketch);
+    assert!(back.dark);
+    let restored = NbarApp::with_session(back);
+    assert!(restored.is_current());
+    assert_eq!(restored.doc.sketch.joints[2].y, 0.5);
+}
+
+#[test]
 fn an_edit_asks_for_the_frame_that_autosaves_it() {
     let mut h = harness();
     let interval = eframe::App::auto_save_interval(h.state());

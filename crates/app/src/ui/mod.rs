@@ -264,9 +264,9 @@ pub struct NbarApp {
     pub frames: u64,
     /// A PNG export waiting for its frame to come back from the GPU (in a browser).
     pending_png: Option<crate::render::gpu::Readback>,
-    /// The session as last autosaved (JSON), to see whether a save is due.
-    #[cfg(not(target_arch = "wasm32"))]
-    autosaved: String,
+    /// What the last autosave wrote: the settings, the sketch and its path (kept apart because
+    /// `session.sketch` is only the sketch the app started with), to see whether a save is due.
+    autosaved: Option<(Session, Sketch, Option<String>)>,
 }
 
 impl NbarApp {
@@ -331,8 +331,7 @@ impl NbarApp {
             backend: String::new(),
             device: None,
             pending_png: None,
-            #[cfg(not(target_arch = "wasm32"))]
-            autosaved: String::new(),
+            autosaved: None,
             frames: 0,
         };
         app.rebuild();
@@ -679,6 +678,24 @@ impl NbarApp {
         }
     }
 
+    /// Whether the sketch or a setting changed since the last autosave. Compared in place, so it
+    /// can run every frame without copying or serialising anything.
+    pub fn autosave_due(&self) -> bool {
+        self.autosaved.as_ref().is_none_or(|(session, sketch, path)| {
+            *session != self.session || *sketch != self.doc.sketch || *path != self.doc.path
+        })
+    }
+
+    /// The session to write now, noted as autosaved.
+    pub fn autosave(&mut self) -> Session {
+        self.autosaved = Some((
+            self.session.clone(),
+            self.doc.sketch.clone(),
+            self.doc.path.clone(),
+        ));
+        self.session_to_save()
+    }
+
     /// Opens a file dropped on the window (read at once natively; in a browser read asynchronously
     /// and opened at a later frame).
     fn dropped_files(&mut self, ctx: &egui::Context) {
@@ -874,16 +891,14 @@ impl eframe::App for NbarApp {
         // while the session differs from the saved one, ask for a frame after the save interval so
         // that the last edit reaches the disk even if the app is then killed.
         #[cfg(not(target_arch = "wasm32"))]
-        if serde_json::to_string(&self.session_to_save()).is_ok_and(|j| j != self.autosaved) {
+        if self.autosave_due() {
             ctx.request_repaint_after(eframe::App::auto_save_interval(self));
         }
     }
 
     #[cfg(not(target_arch = "wasm32"))]
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        let session = self.session_to_save();
-        eframe::set_value(storage, STORAGE_KEY, &session);
-        self.autosaved = serde_json::to_string(&session).unwrap_or_default();
+        eframe::set_value(storage, STORAGE_KEY, &self.autosave());
     }
 
     fn auto_save_interval(&self) -> std::time::Duration {
@@ -914,41 +929,4 @@ pub fn run_native(file: Option<&std::path::Path>) -> Result<(), String> {
         }),
     )
     .map_err(|e| format!("cannot open the sketcher window: {e}"))
-}
-
-#[cfg(test)]
-#[allow(clippy::unwrap_used)]
-mod tests {
-    use super::*;
-
-    struct MemoryStorage(std::collections::BTreeMap<String, String>);
-
-    impl eframe::Storage for MemoryStorage {
-        fn get_string(&self, key: &str) -> Option<String> {
-            self.0.get(key).cloned()
-        }
-        fn set_string(&mut self, key: &str, value: String) {
-            self.0.insert(key.into(), value);
-        }
-        fn remove_string(&mut self, key: &str) {
-            self.0.remove(key);
-        }
-        fn flush(&mut self) {}
-    }
-
-    #[test]
-    #[cfg(not(target_arch = "wasm32"))]
-    fn the_session_autosaves_and_restores_the_sketch() {
-        let mut app = NbarApp::with_session(Session::default());
-        app.apply("move", None, |s| {
-            document::move_joint(s, "A", DVec2::new(2.0, 0.5))
-        });
-        let mut storage = MemoryStorage(Default::default());
-        eframe::App::save(&mut app, &mut storage);
-        let back: Session = eframe::get_value(&storage, STORAGE_KEY).unwrap();
-        assert_eq!(back.sketch, app.doc.sketch);
-        let restored = NbarApp::with_session(back);
-        assert!(restored.is_current());
-        assert_eq!(restored.doc.sketch.joints[2].y, 0.5);
-    }
 }
