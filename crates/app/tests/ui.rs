@@ -60,6 +60,16 @@ fn key(h: &mut Harness<'_, NbarApp>, k: egui::Key) {
     h.run_steps(2);
 }
 
+/// A fixed view of the default four-bar (50 points a unit about (3, 3)), so world points map to
+/// known screen points.
+fn four_bar_view(h: &mut Harness<'_, NbarApp>) {
+    h.state_mut().set_view(nbar_app::ui::canvas::View {
+        centre: [3.0, 3.0],
+        zoom: 50.0,
+    });
+    h.run_steps(2);
+}
+
 fn new_empty(h: &mut Harness<'_, NbarApp>) {
     let app = h.state_mut();
     app.open_sketch(Document::empty().sketch, None, "new");
@@ -127,11 +137,7 @@ fn a_four_bar_drawn_from_empty_by_clicks_and_drags_solves() {
 #[test]
 fn dragging_a_joint_resolves_live_and_undoes_in_one_step() {
     let mut h = harness();
-    h.state_mut().set_view(nbar_app::ui::canvas::View {
-        centre: [3.0, 3.0],
-        zoom: 50.0,
-    });
-    h.run_steps(2);
+    four_bar_view(&mut h);
     let before = h.state().doc.sketch.clone();
     key(&mut h, egui::Key::S);
     drag(&mut h, DVec2::new(2.0, 0.0), DVec2::new(2.0, 1.0));
@@ -216,11 +222,7 @@ fn an_edit_asks_for_the_frame_that_autosaves_it() {
         std::time::Duration::MAX,
         "nothing to save, no frame asked for"
     );
-    h.state_mut().set_view(nbar_app::ui::canvas::View {
-        centre: [3.0, 3.0],
-        zoom: 50.0,
-    });
-    h.run_steps(2);
+    four_bar_view(&mut h);
     key(&mut h, egui::Key::S);
     drag(&mut h, DVec2::new(2.0, 0.0), DVec2::new(2.0, 1.0));
     h.run_steps(60); // past egui's own short-lived repaint requests (hover, tooltips)
@@ -441,11 +443,7 @@ fn a_limit_position_is_shown_where_the_driver_reverses() {
 #[test]
 fn typing_a_link_angle_and_length_in_the_inspector_reshapes_and_resolves() {
     let mut h = harness();
-    h.state_mut().set_view(nbar_app::ui::canvas::View {
-        centre: [3.0, 3.0],
-        zoom: 50.0,
-    });
-    h.run_steps(2);
+    four_bar_view(&mut h);
     key(&mut h, egui::Key::S);
     // The crank L2 runs from O2 (0, 0) to A (2, 0): click its middle to select it.
     click(&mut h, DVec2::new(1.0, 0.0));
