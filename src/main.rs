@@ -7,7 +7,7 @@ use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
 use nbar_solver::{
-    DriverTarget, Event, Frame, Mechanism, MechanismFile, OnLimit, Schedule, Simulation, SimulationOptions,
+    AtChangePoint, DriverTarget, Event, Frame, Mechanism, MechanismFile, OnLimit, Schedule, Simulation, SimulationOptions,
     State, Unknown,
 };
 
@@ -563,6 +563,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         schedule,
         on_limit,
         configuration,
+        ..Default::default()
     };
     let mut sim = Simulation::new(&m, options).with_context(|| format!("{label}: at the initial input"))?;
 
@@ -684,8 +685,32 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 }
             }
             Event::Reversed { step } => eprintln!("{label}: reversed the driver after step {step}"),
-            Event::BranchSwitch { step, from, to } => {
-                eprintln!("{label}: at step {step} the mechanism switched configuration from {from} to {to}")
+            Event::ChangePoint {
+                step,
+                value,
+                from,
+                to,
+                taken,
+                ..
+            } => {
+                let value = match first.target {
+                    DriverTarget::Angle(_) => format!("θ = {:.9}°", value.to_degrees()),
+                    DriverTarget::Length(_) => format!("s = {value:.9}"),
+                };
+                let branch = match taken {
+                    AtChangePoint::Continue => "following the branch on which the velocities are continuous",
+                    AtChangePoint::Switch => "taking the other branch (--at-change-point switch)",
+                };
+                eprintln!(
+                    "{label}: change point at {value} before step {step}: two branches meet; {branch} (configuration {from} → {to})"
+                )
+            }
+            Event::Failed { value, reason, .. } => {
+                let value = match first.target {
+                    DriverTarget::Angle(_) => format!("θ = {:.9}°", value.to_degrees()),
+                    DriverTarget::Length(_) => format!("s = {value:.9}"),
+                };
+                eprintln!("{label}: failed at {value}: {reason}")
             }
             _ => {}
         }

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::io::{self, Seek, Write};
 use std::path::{Path, PathBuf};
 
-use nbar_solver::{Body, DriverValue, Event, LoopSystem, Mechanism, State};
+use nbar_solver::{AtChangePoint, Body, DriverValue, Event, LoopSystem, Mechanism, State};
 use serde_json::{Value, json};
 
 /// A destination of per-step records.
@@ -234,8 +234,22 @@ pub fn events_json(system: &LoopSystem, events: &[Event]) -> Value {
                     json!({"event": "limit", "step": step, "t": t, "driver": driver, "value": value, "reason": reason.to_string()})
                 }
                 Event::Reversed { step } => json!({"event": "reversed", "step": step}),
-                Event::BranchSwitch { step, from, to } => {
-                    json!({"event": "branch-switch", "step": step, "from": from.to_string(), "to": to.to_string()})
+                Event::ChangePoint {
+                    step,
+                    t,
+                    value,
+                    from,
+                    to,
+                    taken,
+                } => {
+                    let taken = match taken {
+                        AtChangePoint::Continue => "continue",
+                        AtChangePoint::Switch => "switch",
+                    };
+                    json!({"event": "change-point", "step": step, "t": t, "driver": driver, "value": value, "from": from.to_string(), "to": to.to_string(), "taken": taken})
+                }
+                Event::Failed { step, t, value, reason } => {
+                    json!({"event": "failed", "step": step, "t": t, "driver": driver, "value": value, "reason": reason.to_string()})
                 }
                 _ => json!({"event": "other"}),
             })

@@ -146,9 +146,12 @@ pub(crate) fn find_block(
     None
 }
 
-/// LU factorisation with partial pivoting of the n×n row-major `a`, in place; false if singular
-/// (a pivot below 1e-12 × the largest entry).
-fn lu_factor(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
+/// LU factorisation with partial pivoting of the n×n row-major `a`, in place: P·A = L·U with L unit
+/// lower triangular (its multipliers stored below the diagonal) and U on and above it. Row swaps
+/// exchange whole rows, stored multipliers included (the LAPACK `getrf` convention), and `piv[k]` is the
+/// row swapped with row k at column k. Returns false if singular (a pivot below 1e-12 × the largest
+/// entry of A, so the test is independent of the system's scale).
+pub fn lu_factor(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
     let scale = a[..n * n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
     if !(scale > 0.0 && scale.is_finite()) {
         return false;
@@ -180,12 +183,16 @@ fn lu_factor(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
     true
 }
 
-/// Solves with the factors of [`lu_factor`]; `b` becomes x.
-fn lu_solve(n: usize, a: &[f64], piv: &[usize], b: &mut [f64]) {
+/// Solves A·x = b with the factors of [`lu_factor`]; `b` becomes x. Since the factorisation swapped
+/// whole rows, P is applied to b first (all swaps, in order), then L·y = P·b forward and U·x = y back.
+pub fn lu_solve(n: usize, a: &[f64], piv: &[usize], b: &mut [f64]) {
     for k in 0..n {
         b.swap(k, piv[k]);
+    }
+    for k in 0..n {
+        let bk = b[k];
         for i in k + 1..n {
-            b[i] -= a[i * n + k] * b[k];
+            b[i] -= a[i * n + k] * bk;
         }
     }
     for k in (0..n).rev() {
@@ -250,6 +257,28 @@ impl SolvePlan {
             }
         }
         found
+    }
+
+    /// The worst conditioning of the blocks' Jacobians at `state`: the smallest ratio of the
+    /// factorisation's smallest to largest pivot (1 for a plan without blocks, 0 where a Jacobian is
+    /// singular). A block whose Newton fails where this is tiny is at a fold of its solution — a limit
+    /// of the drivers — rather than failing to converge.
+    pub fn block_conditioning(&self, state: &State) -> f64 {
+        let mut worst = 1.0f64;
+        for block in &self.blocks {
+            let n = block.unknowns.len();
+            let mut jac = vec![0.0; n * n];
+            let mut f = vec![0.0; n];
+            let mut piv = vec![0usize; n];
+            self.block_eval(block, state, &mut f, Some(&mut jac));
+            if !lu_factor(n, &mut jac, &mut piv) {
+                return 0.0;
+            }
+            let pivots = (0..n).map(|k| jac[k * n + k].abs());
+            let (lo, hi) = pivots.fold((f64::INFINITY, 0.0f64), |(lo, hi), p| (lo.min(p), hi.max(p)));
+            worst = worst.min(lo / hi);
+        }
+        worst
     }
 
     /// F and, if `jac`, J at the state's current values (row-major, 2m × 2m).

@@ -255,6 +255,21 @@ pub enum SolveError {
         /// The residual |F| reached.
         residual: f64,
     },
+    /// Occurs when a solved state fails its own check: a loop's position, velocity or acceleration
+    /// sum is not zero to the tolerance (relative to the loop's terms). Such a state is never output.
+    #[error(
+        "loop {loop_name} fails its {level} check at this input: residual {residual:.3e} exceeds the tolerance {tolerance:.3e}"
+    )]
+    Residual {
+        /// The loop.
+        loop_name: String,
+        /// `position`, `velocity` or `acceleration`.
+        level: &'static str,
+        /// |Σ| of the loop at that level.
+        residual: f64,
+        /// The tolerance it was held to.
+        tolerance: f64,
+    },
     /// Occurs when an input or result is NaN or infinite.
     #[error("{what} is not finite")]
     NonFinite {

@@ -34,7 +34,7 @@ mod plan;
 mod simulate;
 mod system;
 
-pub use block::{BLOCK_TOLERANCE, MAX_BLOCK_LOOPS, MAX_ITERATIONS};
+pub use block::{BLOCK_TOLERANCE, MAX_BLOCK_LOOPS, MAX_ITERATIONS, lu_factor, lu_solve};
 pub use error::{Error, ModelError, PlanError, SolveError, StuckLoop};
 pub use file::MechanismFile;
 pub use fourbar::{FourBar, Grashof, grashof};
@@ -44,11 +44,11 @@ pub use loopfile::{LoopFile, LoopSpec, LoopVector, Origin};
 pub use mechanism::Mechanism;
 pub use model::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
 pub use plan::{
-    Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, SolvePlan, State, Step,
+    Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, RESIDUAL_TOL, SolvePlan, State, Step,
     Unknown, VectorState,
 };
 pub use simulate::{
-    Event, LIMIT_TOLERANCE, OnLimit, Schedule, Simulation, SimulationOptions, TracePoint, trace,
+    AtChangePoint, Event, LIMIT_TOLERANCE, OnLimit, Schedule, Simulation, SimulationOptions, TracePoint, trace,
 };
 pub use system::{
     Angle, Driver, DriverTarget, Joint, JointPlacement, Length, Loop, LoopSystem, Role, Term, Var, VarKind,

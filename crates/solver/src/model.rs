@@ -495,6 +495,14 @@ impl Sketch {
             }
             link_joints.push(js);
         }
+        // A link whose joints are all ground joints is part of the ground (the paper draws the frame
+        // as link 1, and so do users): it is neither a moving link nor a candidate for a driver.
+        let ground_link: Vec<bool> = self
+            .links
+            .iter()
+            .zip(&link_joints)
+            .map(|(l, js)| l.ground || (!l.extensible && js.iter().all(|&k| joints[k].ground)))
+            .collect();
         let grounds: Vec<usize> = (0..joints.len()).filter(|&k| joints[k].ground).collect();
         if grounds.is_empty() {
             return Err(ModelError::NoGround);
@@ -554,6 +562,11 @@ impl Sketch {
                     if self.links[li].ground {
                         return Err(bad(format!(
                             "link `{link_id}` is the ground and cannot be driven"
+                        )));
+                    }
+                    if ground_link[li] {
+                        return Err(bad(format!(
+                            "link `{link_id}` joins only ground joints, so it is part of the ground and cannot be driven"
                         )));
                     }
                     let js = &link_joints[li];
@@ -655,6 +668,13 @@ impl Sketch {
         for (li, l) in self.links.iter().enumerate() {
             let js = &link_joints[li];
             if l.ground {
+                continue;
+            }
+            if ground_link[li] {
+                // Between ground pivots: fixed, and a slider may run along it as along the ground.
+                if let Some(g) = bodies.get("ground").cloned() {
+                    bodies.insert(l.id.clone(), g);
+                }
                 continue;
             }
             let item = format!("link `{}`", l.id);

@@ -190,6 +190,9 @@ pub struct State {
     pub(crate) scratch: Vec<f64>,
     /// The time the first driver advanced by in this solve, at its previous rate (0 when unknown).
     pub(crate) step_hint: f64,
+    /// The time to the next solve's input, when the caller knows it (a run does): used instead of the
+    /// estimate from the first driver, then cleared.
+    pub(crate) step_time: Option<f64>,
 }
 
 impl State {
@@ -237,6 +240,21 @@ pub enum Branching {
     Keep,
 }
 
+/// e^{iδ}, by its Taylor series for the small turns of one step (a prediction needs no more than
+/// that) and by `sin_cos` beyond.
+#[inline]
+fn turn(delta: f64) -> DVec2 {
+    if delta.abs() < 0.25 {
+        let d2 = delta * delta;
+        DVec2::new(
+            1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0)),
+            delta * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0)),
+        )
+    } else {
+        unit(delta)
+    }
+}
+
 /// The solve plan of one mechanism.
 #[derive(Debug, Clone)]
 pub struct SolvePlan {
@@ -253,10 +271,18 @@ pub struct SolvePlan {
     loop_names: Vec<String>,
     size: f64,
     branches: usize,
-    blocks: Vec<Block>,
+    pub(crate) blocks: Vec<Block>,
     /// The moving known terms of the fast case-4 steps.
     known: Vec<PlanTerm>,
+    /// Every loop's terms (sign, vector), for the check of each solved state: loop l is
+    /// `check_terms[check_loops[l].0..check_loops[l].1]`.
+    check_terms: Vec<(f64, u32)>,
+    check_loops: Vec<(u32, u32)>,
 }
+
+/// Relative tolerance of the check every solved state passes: each loop's position, velocity and
+/// acceleration sums must vanish to this fraction of the sum of their terms' magnitudes.
+pub const RESIDUAL_TOL: f64 = 1e-10;
 
 /// Relative tolerance of a closure check on a loop with fewer than two unknowns.
 const CLOSURE_TOL: f64 = 1e-9;
@@ -536,6 +562,20 @@ impl SolvePlan {
             branches,
             blocks,
             known,
+            check_terms: system
+                .loops
+                .iter()
+                .flat_map(|l| l.terms.iter().map(|t| (t.sign, t.vector as u32)))
+                .collect(),
+            check_loops: system
+                .loops
+                .iter()
+                .scan(0u32, |start, l| {
+                    let from = *start;
+                    *start += l.terms.len() as u32;
+                    Some((from, *start))
+                })
+                .collect(),
         })
     }
 
@@ -582,6 +622,7 @@ impl SolvePlan {
             lengths,
             scratch: vec![0.0; self.blocks.iter().map(|b| b.scratch_len()).max().unwrap_or(0)],
             step_hint: 0.0,
+            step_time: None,
         };
         self.write_outputs(&mut state, true);
         state
@@ -644,28 +685,25 @@ impl SolvePlan {
                 got: state.configuration.0.len(),
             });
         }
-        // How far the first driver moves, in time at its previous rate: the blocks predict their next
-        // pose from it (u + u̇·τ + ½ü·τ²), which saves Newton iterations when stepping.
-        state.step_hint = match (input.first(), self.drivers.first()) {
-            _ if self.blocks.is_empty() => 0.0,
-            (Some(d), Some(DriverTarget::Angle(a))) => {
-                let old = state.angles[a + 1];
+        // How long the drivers take to move to `input` at their previous rates: the time over which a
+        // two-root step predicts its unknowns (u + u̇·τ + ½ü·τ²) to choose the root that continues the
+        // motion, and from which the blocks start Newton. From the first driver that was moving.
+        state.step_hint = 0.0;
+        if let Some(tau) = state.step_time.take() {
+            state.step_hint = if tau.is_finite() { tau } else { 0.0 };
+        } else {
+            for (d, target) in input.iter().zip(&self.drivers) {
+                let old = match *target {
+                    DriverTarget::Angle(a) => state.angles[a + 1],
+                    DriverTarget::Length(l) => state.lengths[l + 1],
+                };
                 if old.rate != 0.0 {
-                    (d.value - old.value) / old.rate
-                } else {
-                    0.0
+                    let tau = (d.value - old.value) / old.rate;
+                    state.step_hint = if tau.is_finite() { tau } else { 0.0 };
+                    break;
                 }
             }
-            (Some(d), Some(DriverTarget::Length(l))) => {
-                let old = state.lengths[l + 1];
-                if old.rate != 0.0 {
-                    (d.value - old.value) / old.rate
-                } else {
-                    0.0
-                }
-            }
-            _ => 0.0,
-        };
+        }
         for (k, (d, target)) in input.iter().zip(&self.drivers).enumerate() {
             if !(d.value.is_finite() && d.rate.is_finite() && d.accel.is_finite()) {
                 return Err(SolveError::NonFinite {
@@ -715,6 +753,76 @@ impl SolvePlan {
                 what: format!("solved variable {}", bad + 1),
             });
         }
+        self.verify(state, rates)?;
+        self.write_outputs(state, false);
+        Ok(())
+    }
+
+    /// The check every solved state passes before it leaves the solver: for each loop the position
+    /// sum Σ sₖ rₖ e^{iθₖ}, and with `rates` the velocity sum Σ sₖ(ṙₖ + i rₖωₖ)e^{iθₖ} and the
+    /// acceleration sum Σ sₖ((r̈ₖ − rₖωₖ²) + i(2ṙₖωₖ + rₖαₖ))e^{iθₖ}, evaluated from the solved variables
+    /// over every term of the loop (the closed forms and the blocks only ever see their own unknowns'
+    /// equations, so this also checks the plan's bookkeeping). Each must be at most [`RESIDUAL_TOL`] ×
+    /// the sum of its terms' magnitudes — a scale-free bound, since the sums' rounding error is
+    /// proportional to those magnitudes — else the state is a [`SolveError::Residual`].
+    fn verify(&self, state: &State, rates: bool) -> Result<(), SolveError> {
+        for (l, &(from, to)) in self.check_loops.iter().enumerate() {
+            let (mut p, mut v, mut a) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
+            let (mut mp, mut mv, mut ma) = (0.0f64, 0.0f64, 0.0f64);
+            for &(sign, k) in &self.check_terms[from as usize..to as usize] {
+                let s = &self.sources[k as usize];
+                let (r, rdot, rddot) = self.r_of(s, state);
+                let (u, omega, alpha) = self.theta_of(s, state);
+                let su = sign * u;
+                p += r * su;
+                mp += r.abs();
+                if rates {
+                    let rw = r * omega;
+                    v += mul(su, DVec2::new(rdot, rw));
+                    mv += rdot.abs() + rw.abs();
+                    let (n, t) = (rddot - rw * omega, 2.0 * rdot * omega + r * alpha);
+                    a += mul(su, DVec2::new(n, t));
+                    ma += rddot.abs() + (rw * omega).abs() + (2.0 * rdot * omega).abs() + (r * alpha).abs();
+                }
+            }
+            let levels: [(&'static str, DVec2, f64); 3] =
+                [("position", p, mp), ("velocity", v, mv), ("acceleration", a, ma)];
+            for (level, sum, magnitude) in levels.into_iter().take(if rates { 3 } else { 1 }) {
+                let residual = sum.length();
+                let tolerance = RESIDUAL_TOL * magnitude;
+                if !(residual <= tolerance) {
+                    return Err(SolveError::Residual {
+                        loop_name: self.loop_names[l].clone(),
+                        level,
+                        residual,
+                        tolerance,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets every variable's rate and acceleration in `state` to Σ wᵢ·(that of `parts[i]`), keeping its
+    /// positions, then checks the loops and writes the outputs as a solve does. This gives a singular
+    /// pose (a change point, where the loops' velocity equations do not determine the rates) the
+    /// rates of the branch through it, from states solved on either side.
+    pub fn blend_rates(&self, state: &mut State, parts: &[(f64, &State)]) -> Result<(), SolveError> {
+        for k in 1..state.angles.len() {
+            let (rate, accel) = parts.iter().fold((0.0, 0.0), |(r, a), (w, p)| {
+                (r + w * p.angles[k].rate, a + w * p.angles[k].accel)
+            });
+            state.angles[k].rate = rate;
+            state.angles[k].accel = accel;
+        }
+        for k in 1..state.lengths.len() {
+            let (rate, accel) = parts.iter().fold((0.0, 0.0), |(r, a), (w, p)| {
+                (r + w * p.lengths[k].rate, a + w * p.lengths[k].accel)
+            });
+            state.lengths[k].rate = rate;
+            state.lengths[k].accel = accel;
+        }
+        self.verify(state, true)?;
         self.write_outputs(state, false);
         Ok(())
     }
@@ -821,8 +929,9 @@ impl SolvePlan {
             Some(slot) => match branching {
                 Branching::Keep => state.configuration.0[slot].min(1) as usize,
                 Branching::Nearest => {
-                    let d0 = self.distance(step, &roots[0], state);
-                    let d1 = self.distance(step, &roots[1], state);
+                    let tau = state.step_hint;
+                    let d0 = self.distance(step, &roots[0], state, tau);
+                    let d1 = self.distance(step, &roots[1], state, tau);
                     let c = usize::from(d1 < d0);
                     state.configuration.0[slot] = c as u8;
                     c
@@ -872,15 +981,28 @@ impl SolvePlan {
         Ok(())
     }
 
-    /// How far a root is from the state's current values: Σ |e^{iφ} − e^{iφ_prev}|² + Σ ((ρ − ρ_prev)/size)².
+    /// How far a root is from where the motion so far predicts the step's unknowns, τ later:
+    /// Σ |e^{iφ} − e^{iφ̂}|² + Σ ((ρ − ρ̂)/size)² with φ̂ = φ + ωτ + ½ατ² and ρ̂ = ρ + ṙτ + ½r̈τ² (the
+    /// previous values themselves when τ = 0 or the rates are unknown). Away from a singular pose the
+    /// root that continues the motion is O(τ³) from the prediction and the other root a finite distance;
+    /// at a change point, where both roots meet and cross, the prediction still tells the branch whose
+    /// velocity is continuous (O(τ²) away) from the one that turns off (O(τ) away).
     #[inline]
-    fn distance(&self, step: &Step, root: &Root, state: &State) -> f64 {
+    fn distance(&self, step: &Step, root: &Root, state: &State, tau: f64) -> f64 {
         let mut d = 0.0;
         for g in 0..step.n_angles as usize {
-            d += (root.unit[g] - state.angles[step.angles[g] + 1].unit).length_squared();
+            let v = &state.angles[step.angles[g] + 1];
+            let predicted = if tau == 0.0 {
+                v.unit
+            } else {
+                mul(v.unit, turn(tau * (v.rate + 0.5 * tau * v.accel)))
+            };
+            d += (root.unit[g] - predicted).length_squared();
         }
         for l in 0..step.n_lengths as usize {
-            let e = (root.len[l] - state.lengths[step.lengths[l] + 1].value) / self.size;
+            let v = &state.lengths[step.lengths[l] + 1];
+            let predicted = v.value + tau * (v.rate + 0.5 * tau * v.accel);
+            let e = (root.len[l] - predicted) / self.size;
             d += e * e;
         }
         d

@@ -14,6 +14,10 @@ use crate::system::DriverTarget;
 /// Bisection stops when the driver's interval is this small (rad, or length × the mechanism's size).
 pub const LIMIT_TOLERANCE: f64 = 1e-9;
 
+/// Below this ratio of a block Jacobian's smallest to largest pivot, a block that stops converging is
+/// at a fold (a limit) rather than failing.
+const FOLD_CONDITIONING: f64 = 1e-4;
+
 /// What a run does when the next driver value has no assembly.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum OnLimit {
@@ -55,6 +59,21 @@ pub struct SimulationOptions {
     pub on_limit: OnLimit,
     /// The configuration to start in (default: the one nearest the sketch).
     pub configuration: Option<Configuration>,
+    /// Which branch to follow where two branches meet (a change point).
+    pub at_change_point: AtChangePoint,
+}
+
+/// What a run does at a change point, where two assembly branches meet and cross (a parallelogram or
+/// a kite with all its links in line, a block at a bifurcation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AtChangePoint {
+    /// Follow the branch on which the velocities are continuous: the motion the mechanism makes
+    /// (a parallelogram stays a parallelogram).
+    #[default]
+    Continue,
+    /// Take the other branch there (the velocities jump: a parallelogram turns into an
+    /// anti-parallelogram).
+    Switch,
 }
 
 impl Default for SimulationOptions {
@@ -63,6 +82,7 @@ impl Default for SimulationOptions {
             schedule: Schedule::Time { dt: 0.01, steps: 100 },
             on_limit: OnLimit::Stop,
             configuration: None,
+            at_change_point: AtChangePoint::Continue,
         }
     }
 }
@@ -87,14 +107,34 @@ pub enum Event {
         /// The step after which it reversed.
         step: usize,
     },
-    /// The nearest root changed: the mechanism moved to another configuration.
-    BranchSwitch {
-        /// The step at which it happened.
+    /// The run passed a change point: two assembly branches met and crossed, and the run took the
+    /// branch `taken` (the configuration's roots are named by the sign of their loops' triangles, so a
+    /// branch that is continuous through the change point changes its configuration there).
+    ChangePoint {
+        /// The step whose interval holds the change point (the step reached after it).
         step: usize,
-        /// Before.
+        /// The time of the change point.
+        t: f64,
+        /// The first driver's value there (rad or length), to [`LIMIT_TOLERANCE`].
+        value: f64,
+        /// The configuration before.
         from: Configuration,
-        /// After.
+        /// The configuration after.
         to: Configuration,
+        /// Which branch the run followed.
+        taken: AtChangePoint,
+    },
+    /// The solve failed at a value where the mechanism is not at a limit (a block of loops that did
+    /// not converge however small the step): the run ends with this error.
+    Failed {
+        /// The step the run had reached.
+        step: usize,
+        /// The time where it failed.
+        t: f64,
+        /// The first driver's value there.
+        value: f64,
+        /// The failure.
+        reason: SolveError,
     },
 }
 
@@ -126,6 +166,10 @@ pub struct Simulation<'m> {
     input: Vec<DriverValue>,
     state: State,
     trial: State,
+    /// The last state reached inside the current step while it is subdivided.
+    base: State,
+    /// Neighbours of a singular pose, whose rates give the pose's by continuity.
+    near: [State; 4],
     step: usize,
     t: f64,
     finished: bool,
@@ -161,6 +205,8 @@ impl<'m> Simulation<'m> {
             input: Vec::new(),
             state: mechanism.plan.seed_state(sys),
             trial: mechanism.plan.seed_state(sys),
+            base: mechanism.plan.seed_state(sys),
+            near: std::array::from_fn(|_| mechanism.plan.seed_state(sys)),
             step: 0,
             t: 0.0,
             finished: false,
@@ -253,90 +299,234 @@ impl<'m> Simulation<'m> {
 
     /// Advances one step. Returns `Ok(true)` with a new state, `Ok(false)` when the run has ended
     /// (all steps done, or stopped at a limit: see [`Simulation::events`]), or the error of a failure
-    /// that is not a limit.
+    /// that is not a limit (also recorded as [`Event::Failed`]).
     pub fn advance(&mut self) -> Result<bool, SolveError> {
         if self.finished || self.step >= self.planned_steps() {
             self.finished = true;
             return Ok(false);
         }
         let next = self.step + 1;
-        let input = self.input_for(next);
-        match self.try_solve(&input, Branching::Nearest) {
-            Ok(()) => {
-                self.accept(next, input);
+        match self.reach(next) {
+            Ok(Reached::Step) => {
+                self.accept(next);
                 Ok(true)
             }
-            Err(
-                e @ (SolveError::CannotClose { .. }
-                | SolveError::Singular { .. }
-                | SolveError::Degenerate { .. }
-                | SolveError::NoConvergence { .. }),
-            ) => self.at_limit(next, e),
-            Err(e) => Err(e),
+            Ok(Reached::Limit { f, reason }) => self.at_limit(next, f, reason),
+            Err(reason) => {
+                self.finished = true;
+                let input = self.value_at(next, 1.0);
+                self.events.push(Event::Failed {
+                    step: self.step,
+                    t: self.time_at(next, 1.0),
+                    value: input.first().map_or(0.0, |d| d.value),
+                    reason: reason.clone(),
+                });
+                Err(reason)
+            }
         }
     }
 
-    fn try_solve(&mut self, input: &[DriverValue], branching: Branching) -> Result<(), SolveError> {
-        self.trial.clone_from(&self.state);
-        self.mechanism.plan.solve(input, branching, &mut self.trial)
+    /// The time a fraction `f` of the way from the current step to step `next`.
+    fn time_at(&self, next: usize, f: f64) -> f64 {
+        self.t + f * (self.time_of(next) - self.t)
     }
 
-    fn accept(&mut self, step: usize, input: Vec<DriverValue>) {
-        if self.trial.configuration != self.state.configuration {
-            self.events.push(Event::BranchSwitch {
-                step,
-                from: self.state.configuration.clone(),
+    /// The drivers a fraction `f` of the way from the current step to step `next` (f may pass 1, to
+    /// look beyond the step).
+    fn value_at(&self, next: usize, f: f64) -> Vec<DriverValue> {
+        match self.options.schedule {
+            Schedule::Time { .. } => self.input_at(self.time_at(next, f)),
+            Schedule::Sweep { .. } => {
+                let here = self.input.first().map_or(0.0, |d| d.value);
+                let there = self.input_for(next).first().map_or(0.0, |d| d.value);
+                self.sweep_input(here + f * (there - here))
+            }
+        }
+    }
+
+    /// The time from fraction `lo` to fraction `hi` of the step: for a sweep, the time the first
+    /// driver takes at its (constant) rate, 0 when it has none.
+    fn span(&self, next: usize, lo: f64, hi: f64) -> f64 {
+        match self.options.schedule {
+            Schedule::Time { .. } => self.time_at(next, hi) - self.time_at(next, lo),
+            Schedule::Sweep { .. } => {
+                let a = self.value_at(next, lo);
+                let b = self.value_at(next, hi);
+                match (a.first(), b.first()) {
+                    (Some(a), Some(b)) if a.rate != 0.0 => (b.value - a.value) / a.rate,
+                    _ => 0.0,
+                }
+            }
+        }
+    }
+
+    /// Whether the drivers at fractions `lo` and `hi` of the step differ by no more than the limit
+    /// tolerance: the interval can no longer be told apart.
+    fn tiny(&self, next: usize, lo: f64, hi: f64) -> bool {
+        self.value_at(next, lo)
+            .iter()
+            .zip(self.value_at(next, hi))
+            .zip(&self.tolerance)
+            .all(|((a, b), tol)| (a.value - b.value).abs() <= *tol)
+    }
+
+    /// Moves from the current state to step `next`, leaving the result in `self.trial`.
+    ///
+    /// Each two-root loop keeps its assembly — the sign of its triangle, which cannot change away from a
+    /// singular pose — and takes the root nearest the motion's prediction. When a loop's sign changes
+    /// within the step, the step is halved until either the change goes away (the step was too coarse:
+    /// the finer steps stay on the branch, so the motion does not depend on the step size) or the
+    /// interval is below [`LIMIT_TOLERANCE`]: then two branches meet there, a change point, reported as
+    /// [`Event::ChangePoint`]. A failure halves the step too (the predictor then starts nearer): at a
+    /// pose with no assembly beyond, located to the tolerance, it is a limit; a block of loops that
+    /// does not converge even so is an error, never a limit.
+    fn reach(&mut self, next: usize) -> Result<Reached, SolveError> {
+        let plan = &self.mechanism.plan;
+        self.base.clone_from(&self.state);
+        let (mut f0, mut f) = (0.0f64, 1.0f64);
+        // A bound on the solves of one step, so a pathological input cannot hang the run.
+        let mut budget = 4096usize;
+        loop {
+            budget = budget.saturating_sub(1);
+            let input = self.value_at(next, f);
+            self.trial.clone_from(&self.base);
+            let tau = self.span(next, f0, f);
+            self.trial.step_time = Some(tau);
+            let result = plan.solve(&input, Branching::Nearest, &mut self.trial);
+            let tiny = self.tiny(next, f0, f) || budget == 0;
+            match result {
+                Ok(()) => {
+                    let flipped = self.trial.configuration != self.base.configuration;
+                    if (flipped || !consistent(&self.base, &self.trial, tau, plan.size())) && !tiny {
+                        f = 0.5 * (f0 + f);
+                        continue;
+                    }
+                    if flipped {
+                        self.change_point(next, f, &input)?;
+                    }
+                    std::mem::swap(&mut self.base, &mut self.trial);
+                    f0 = f;
+                }
+                Err(e @ SolveError::Singular { .. }) if tiny => {
+                    // Within the tolerance of a singular pose: a change point if the mechanism
+                    // assembles beyond it, else a limit.
+                    let h = 1e-3;
+                    if !self.assembles(next, f + h) {
+                        return Ok(Reached::Limit { f: f0, reason: e });
+                    }
+                    self.through_singular(next, f, h)?;
+                    std::mem::swap(&mut self.base, &mut self.trial);
+                    f0 = f;
+                }
+                Err(
+                    e @ (SolveError::CannotClose { .. }
+                    | SolveError::Degenerate { .. }
+                    | SolveError::Singular { .. }
+                    | SolveError::NoConvergence { .. }),
+                ) => {
+                    if !tiny {
+                        f = 0.5 * (f0 + f);
+                        continue;
+                    }
+                    // A block that does not converge however near the last pose: a limit if its
+                    // Jacobian is singular there (a fold: no assembly beyond), else a failure.
+                    if matches!(e, SolveError::NoConvergence { .. })
+                        && plan.block_conditioning(&self.base) > FOLD_CONDITIONING
+                    {
+                        return Err(e);
+                    }
+                    return Ok(Reached::Limit { f: f0, reason: e });
+                }
+                Err(e) => return Err(e),
+            }
+            if f0 >= 1.0 {
+                std::mem::swap(&mut self.base, &mut self.trial);
+                return Ok(Reached::Step);
+            }
+            f = 1.0;
+        }
+    }
+
+    /// Whether the mechanism assembles at fraction `f` of the step, continuing from `self.base`.
+    fn assembles(&mut self, next: usize, f: f64) -> bool {
+        let input = self.value_at(next, f);
+        self.near[0].clone_from(&self.base);
+        self.mechanism
+            .plan
+            .solve_position(&input, Branching::Nearest, &mut self.near[0])
+            .is_ok()
+    }
+
+    /// The state at fraction `f` of the step, a singular pose the branch passes through, into
+    /// `self.trial`: positions solved there, rates by continuity — the Richardson combination
+    /// (4·(x(f+h) + x(f−h))/2 − (x(f+2h) + x(f−2h))/2)/3 of the rates on either side (truncation
+    /// O(h⁴); h is a fraction of the step), which the loops' own check then verifies.
+    fn through_singular(&mut self, next: usize, f: f64, h: f64) -> Result<(), SolveError> {
+        let plan = &self.mechanism.plan;
+        // Before: f − 2h, then f − h; after: f + h, then f + 2h, continuing from f − h across the pose.
+        let fractions = [f - 2.0 * h, f - h, f + h, f + 2.0 * h];
+        for (k, &at) in fractions.iter().enumerate() {
+            let input = self.value_at(next, at);
+            let (done, rest) = self.near.split_at_mut(k);
+            let target = &mut rest[0];
+            target.clone_from(done.last().unwrap_or(&self.base));
+            plan.solve(&input, Branching::Nearest, target)?;
+        }
+        let input = self.value_at(next, f);
+        self.trial.clone_from(&self.near[2]);
+        plan.solve_position(&input, Branching::Keep, &mut self.trial)?;
+        let before = self.base.configuration.clone();
+        let [m2, m1, p1, p2] = &self.near;
+        plan.blend_rates(
+            &mut self.trial,
+            &[(-1.0 / 6.0, m2), (2.0 / 3.0, m1), (2.0 / 3.0, p1), (-1.0 / 6.0, p2)],
+        )?;
+        if self.trial.configuration != before {
+            self.events.push(Event::ChangePoint {
+                step: next,
+                t: self.time_at(next, f),
+                value: input.first().map_or(0.0, |d| d.value),
+                from: before,
                 to: self.trial.configuration.clone(),
+                taken: AtChangePoint::Continue,
             });
         }
+        Ok(())
+    }
+
+    /// Records the change point found between `self.base` and `self.trial` (at fraction `f`), and
+    /// with [`AtChangePoint::Switch`] re-solves there on the other branch (the base's roots kept).
+    fn change_point(&mut self, next: usize, f: f64, input: &[DriverValue]) -> Result<(), SolveError> {
+        let taken = self.options.at_change_point;
+        if taken == AtChangePoint::Switch {
+            self.trial.clone_from(&self.base);
+            self.mechanism
+                .plan
+                .solve(input, Branching::Keep, &mut self.trial)?;
+        }
+        self.events.push(Event::ChangePoint {
+            step: next,
+            t: self.time_at(next, f),
+            value: input.first().map_or(0.0, |d| d.value),
+            from: self.base.configuration.clone(),
+            to: self.trial.configuration.clone(),
+            taken,
+        });
+        Ok(())
+    }
+
+    fn accept(&mut self, step: usize) {
         std::mem::swap(&mut self.state, &mut self.trial);
-        self.input = input;
+        self.input = self.input_for(step);
         self.step = step;
         self.t = self.time_of(step);
     }
 
-    /// Locates the limit between the current step (assembles) and `next` (does not) by bisection on
-    /// the schedule's parameter, then stops or reverses.
-    fn at_limit(&mut self, next: usize, reason: SolveError) -> Result<bool, SolveError> {
-        let (mut lo, mut hi) = (0.0f64, 1.0f64); // fraction of the way from this step to the next
-        let here = self.input.clone();
-        let there = self.input_for(next);
-        let value_at = |sim: &Self, f: f64| -> Vec<DriverValue> {
-            match sim.options.schedule {
-                Schedule::Time { .. } => {
-                    let t = sim.t + f * (sim.time_of(next) - sim.t);
-                    sim.input_at(t)
-                }
-                Schedule::Sweep { .. } => {
-                    sim.sweep_input(here[0].value + f * (there[0].value - here[0].value))
-                }
-            }
-        };
-        let mut probe = self.state.clone();
-        for _ in 0..200 {
-            let spread = value_at(self, hi)
-                .iter()
-                .zip(value_at(self, lo))
-                .zip(&self.tolerance)
-                .all(|((a, b), tol)| (a.value - b.value).abs() <= *tol);
-            if spread {
-                break;
-            }
-            let mid = 0.5 * (lo + hi);
-            probe.clone_from(&self.state);
-            if self
-                .mechanism
-                .plan
-                .solve_position(&value_at(self, mid), Branching::Nearest, &mut probe)
-                .is_ok()
-            {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        let limit = value_at(self, lo);
-        let t_limit = self.t + lo * (self.time_of(next) - self.t);
+    /// Handles the limit found a fraction `f` of the way to step `next` (the state there is
+    /// `self.base`): stops, or reverses the drivers there.
+    fn at_limit(&mut self, next: usize, f: f64, reason: SolveError) -> Result<bool, SolveError> {
+        let limit = self.value_at(next, f);
+        let t_limit = self.time_at(next, f);
         self.events.push(Event::Limit {
             step: self.step,
             t: t_limit,
@@ -356,9 +546,10 @@ impl<'m> Simulation<'m> {
                 self.events.push(Event::Reversed { step: self.step });
                 // Leaving the limit, both roots nearly coincide: keep the configuration explicitly.
                 let input = self.input_for(next);
-                match self.try_solve(&input, Branching::Keep) {
+                self.trial.clone_from(&self.state);
+                match self.mechanism.plan.solve(&input, Branching::Keep, &mut self.trial) {
                     Ok(()) => {
-                        self.accept(next, input);
+                        self.accept(next);
                         Ok(true)
                     }
                     Err(e) => {
@@ -373,6 +564,38 @@ impl<'m> Simulation<'m> {
             }
         }
     }
+}
+
+/// Largest mismatch between a step's end and the motion predicted from either end, relative to how
+/// far the joints moved in the step (see [`consistent`]).
+const STEP_TOLERANCE: f64 = 0.1;
+
+/// Whether the state `b`, reached a time `tau` after `a`, continues `a`'s motion: every joint within
+/// [`STEP_TOLERANCE`] × the step's largest joint displacement (plus rounding) of the second-order
+/// prediction from `a` (p + vτ + ½aτ²), and `a` within it of the prediction back from `b`. On a smooth
+/// branch the mismatch is O(τ³) against a displacement O(τ), so a small enough step passes; a step
+/// that jumps to another branch (near a fold, where two branches come close, or across a gap where
+/// the mechanism does not assemble) mismatches by as much as it moves, and is subdivided.
+fn consistent(a: &State, b: &State, tau: f64, size: f64) -> bool {
+    if tau == 0.0 {
+        return true;
+    }
+    let (mut moved, mut miss) = (0.0f64, 0.0f64);
+    for (x, y) in a.joints.iter().zip(&b.joints) {
+        let ahead = x.p + tau * (x.v + 0.5 * tau * x.a);
+        let back = y.p - tau * (y.v - 0.5 * tau * y.a);
+        moved = moved.max((y.p - x.p).length());
+        miss = miss.max((ahead - y.p).length()).max((back - x.p).length());
+    }
+    miss <= STEP_TOLERANCE * moved + 1e-9 * size
+}
+
+/// How a step ended.
+enum Reached {
+    /// At the step, in `trial`.
+    Step,
+    /// At a limit a fraction `f` of the way (the state there in `base`).
+    Limit { f: f64, reason: SolveError },
 }
 
 /// A point whose path a run traces: a joint, or a point fixed on a link (a coupler point), given in

@@ -21,6 +21,7 @@ fn sweep(m: &Mechanism, from: f64, to: f64, steps: usize) -> (Vec<f64>, Vec<Even
         schedule: Schedule::Sweep { from, to, steps },
         on_limit: OnLimit::Stop,
         configuration: None,
+        ..Default::default()
     };
     let mut sim = Simulation::new(m, options).unwrap();
     let mut seen = vec![sim.input()[0].value];
@@ -66,7 +67,7 @@ fn a_sweep_across_a_toggle_stops_within_1e_9_rad_of_it() {
             limit()
         );
         assert!(seen.iter().all(|&x| x <= limit()));
-        assert!(!events.iter().any(|e| matches!(e, Event::BranchSwitch { .. })));
+        assert!(!events.iter().any(|e| matches!(e, Event::ChangePoint { .. })));
     }
 }
 
@@ -107,6 +108,7 @@ fn soak_jansen_ten_million_steps() {
         schedule: Schedule::Time { dt, steps },
         on_limit: OnLimit::Stop,
         configuration: None,
+        ..Default::default()
     };
     let mut sim = Simulation::new(&m, options).unwrap();
     let start = std::time::Instant::now();

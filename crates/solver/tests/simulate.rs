@@ -99,6 +99,7 @@ fn triple_rocker_reverses_and_rocks_between_its_limits() {
         },
         on_limit: OnLimit::Reverse,
         configuration: None,
+        ..Default::default()
     };
     let mut sim = Simulation::new(&m, options).unwrap();
     let lim = triple_rocker_limit();
@@ -130,7 +131,7 @@ fn triple_rocker_reverses_and_rocks_between_its_limits() {
     assert!(
         !sim.events()
             .iter()
-            .any(|e| matches!(e, Event::BranchSwitch { .. })),
+            .any(|e| matches!(e, Event::ChangePoint { .. })),
         "{:?}",
         sim.events()
     );

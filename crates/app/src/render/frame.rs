@@ -68,6 +68,7 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
         schedule: Schedule::Time { dt, steps: 360 },
         on_limit: OnLimit::Stop,
         configuration: None,
+        ..Default::default()
     };
     let mut sim = Simulation::new(m, run_options)?;
     let mut run = vec![sim.state().clone()];

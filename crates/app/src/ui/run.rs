@@ -121,6 +121,7 @@ impl Run {
                 OnLimit::Stop
             },
             configuration,
+            ..Default::default()
         };
         let mut sim = Simulation::new(m, options)?;
         let mut run = Run {

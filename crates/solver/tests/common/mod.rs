@@ -2,6 +2,8 @@
 //! branch continuity, and central finite differences as an independent check of rates.
 #![allow(dead_code, clippy::unwrap_used)]
 
+pub mod natural;
+
 use nbar_solver::{Branching, Mechanism, State};
 
 /// Loads `assets/examples/<name>` from the workspace.

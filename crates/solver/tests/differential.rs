@@ -1,0 +1,423 @@
+//! Differential tests: nbar's loop solver against the independent natural-coordinate solver of
+//! `common/natural.rs`, on random mechanisms of every class — four-bars of every Grashof class and
+//! with change points, offset and inverted slider-cranks, Watt I and II, Stephenson I, II and III
+//! (its block of loops), Jansen-like legs and triad ten-bars — in sketch form and in loop form.
+//!
+//! Each mechanism runs a time schedule; at every step the positions, velocities and accelerations
+//! of every joint agree with the natural solver's to 1e-10 relative (to the mechanism's size, and to
+//! the largest joint speed and acceleration of the step), and where nbar stops at a limit the natural
+//! solver finds no assembly just beyond it either. The normal run checks `CASES` geometries per
+//! class; `cargo test --release -p nbar-solver --test differential -- --ignored` runs `LONG_CASES`
+//! (documented in docs/ACCURACY.md).
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use common::natural::{Natural, Solution, march};
+use glam::DVec2;
+use nbar_solver::{Event, Mechanism, Schedule, Simulation, SimulationOptions};
+use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
+use serde_json::{Value, json};
+
+/// Geometries per class in the normal run.
+const CASES: u32 = 96;
+/// Geometries per class in the long (ignored) run.
+const LONG_CASES: u32 = 2000;
+/// Agreement with the natural solver, relative.
+const REL: f64 = 1e-10;
+
+/// What one comparison found.
+#[derive(Debug, Default, Clone, Copy)]
+struct Worst {
+    p: f64,
+    v: f64,
+    a: f64,
+    steps: usize,
+}
+
+fn joint(id: &str, p: DVec2, ground: bool) -> Value {
+    json!({"id": id, "x": p.x, "y": p.y, "ground": ground})
+}
+
+fn link(id: &str, joints: &[&str]) -> Value {
+    json!({"id": id, "joints": joints})
+}
+
+fn crank_driver(link: &str, about: &str, omega: f64, alpha: f64) -> Value {
+    json!({"kind": "angle", "link": link, "about": about, "omega": omega, "alpha": alpha})
+}
+
+fn pt(c: &[f64], k: usize) -> DVec2 {
+    DVec2::new(c[2 * k], c[2 * k + 1])
+}
+
+/// Runs the mechanism (sketch JSON) in both file forms against the natural solver. Geometries that
+/// nbar refuses at the initial input (the sketch does not assemble, links of zero length) are
+/// rejected, not failed.
+fn check(sketch: Value, steps: usize, dt: f64) -> Result<Worst, TestCaseError> {
+    let text = sketch.to_string();
+    // Joints of one link closer than 1 % of the mechanism's size make a degenerate body; reject them.
+    let at = |id: &Value| {
+        let j = sketch["joints"].as_array().unwrap().iter().find(|j| &j["id"] == id).unwrap();
+        DVec2::new(j["x"].as_f64().unwrap(), j["y"].as_f64().unwrap())
+    };
+    let all: Vec<DVec2> = sketch["joints"].as_array().unwrap().iter().map(|j| at(&j["id"])).collect();
+    let extent = all.iter().fold(0.0f64, |m, p| all.iter().fold(m, |m, q| m.max((*p - *q).length())));
+    for l in sketch["links"].as_array().unwrap() {
+        let js: Vec<DVec2> = l["joints"].as_array().unwrap().iter().map(at).collect();
+        for (i, p) in js.iter().enumerate() {
+            for q in &js[i + 1..] {
+                if (*p - *q).length() < 1e-2 * extent {
+                    return Err(TestCaseError::reject("degenerate link"));
+                }
+            }
+        }
+    }
+    let Ok(m) = Mechanism::from_json(&text) else {
+        return Err(TestCaseError::reject("not a mechanism"));
+    };
+    let loop_form = serde_json::to_string(&m.to_loop_file()).unwrap();
+    let m2 = Mechanism::from_json(&loop_form)
+        .map_err(|e| TestCaseError::fail(format!("loop form of {text}: {e}")))?;
+    let a = compare(&m, steps, dt, &text)?;
+    let b = compare(&m2, steps, dt, &text)?;
+    Ok(Worst {
+        p: a.p.max(b.p),
+        v: a.v.max(b.v),
+        a: a.a.max(b.a),
+        steps: a.steps + b.steps,
+    })
+}
+
+fn compare(m: &Mechanism, steps: usize, dt: f64, text: &str) -> Result<Worst, TestCaseError> {
+    let sketch = m.to_sketch().map_err(|e| TestCaseError::fail(format!("{e}")))?;
+    let sketch = sketch.with_default_drivers().unwrap();
+    let natural = Natural::new(&sketch);
+    let options = SimulationOptions {
+        schedule: Schedule::Time { dt, steps },
+        ..Default::default()
+    };
+    let Ok(mut sim) = Simulation::new(m, options) else {
+        return Err(TestCaseError::reject("no initial assembly"));
+    };
+    let order: Vec<usize> = natural
+        .ids
+        .iter()
+        .map(|id| m.system.joint_index(id).unwrap())
+        .collect();
+    let size = m.system.size();
+    let guess: Vec<DVec2> = sketch.joints.iter().map(|j| DVec2::new(j.x, j.y)).collect();
+    let input_at = |t: f64| m.input_at(t);
+    let mut last: Option<(f64, Solution)> = None;
+    let mut worst = Worst::default();
+    loop {
+        let state = sim.state();
+        let t = sim.time();
+        let sol = match &last {
+            None => natural.solve(sim.input(), &guess),
+            Some((t0, prev)) => march(&natural, &input_at, prev, *t0, t, size),
+        };
+        let Some(sol) = sol else {
+            if last.is_none() {
+                return Err(TestCaseError::reject("singular at the sketch"));
+            }
+            return Err(TestCaseError::fail(format!(
+                "step {}: the natural solver finds no assembly where nbar has one\n{text}",
+                sim.step()
+            )));
+        };
+        if last.is_none() && sol.cond > 1e8 {
+            return Err(TestCaseError::reject("near-singular at the sketch"));
+        }
+        // 1e-10 relative, or what the pose's conditioning allows both solvers in doubles.
+        let (tol_p, tol_v, tol_a) = (REL.max(1e-15 * sol.cond), REL.max(1e-14 * sol.cond), REL.max(1e-12 * sol.cond));
+        let vmax = order.iter().map(|&j| state.joints[j].v.length()).fold(1e-300, f64::max);
+        let amax = order.iter().map(|&j| state.joints[j].a.length()).fold(1e-300, f64::max);
+        for (k, &j) in order.iter().enumerate() {
+            let s = state.joints[j];
+            let (dp, dv, da) = (
+                (s.p - sol.p[k]).length() / size,
+                (s.v - sol.v[k]).length() / vmax,
+                (s.a - sol.a[k]).length() / amax,
+            );
+            worst.p = worst.p.max(dp);
+            worst.v = worst.v.max(dv);
+            worst.a = worst.a.max(da);
+            if !(dp <= tol_p && dv <= tol_v && da <= tol_a) {
+                return Err(TestCaseError::fail(format!(
+                    "step {} joint {}: nbar p {} v {} a {}, natural p {} v {} a {} (relative {dp:e} {dv:e} {da:e}, cond {:e})\n{text}",
+                    sim.step(),
+                    natural.ids[k],
+                    s.p,
+                    s.v,
+                    s.a,
+                    sol.p[k],
+                    sol.v[k],
+                    sol.a[k],
+                    sol.cond
+                )));
+            }
+        }
+        worst.steps += 1;
+        last = Some((t, sol));
+        match sim.advance() {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => {
+                return Err(TestCaseError::fail(format!(
+                    "step {}: nbar failed: {e}\n{text}",
+                    sim.step()
+                )));
+            }
+        }
+    }
+    // At a limit, the natural solver reaches it too, and finds no assembly just beyond it.
+    if let Some(Event::Limit { t: t_limit, .. }) = sim.events().iter().find(|e| matches!(e, Event::Limit { .. })) {
+        let (t0, prev) = last.unwrap();
+        let before = march(&natural, &input_at, &prev, t0, t_limit - 1e-7, size);
+        prop_assert!(before.is_some(), "the natural solver stops before nbar's limit at t = {t_limit}\n{text}");
+        let beyond = march(&natural, &input_at, &before.unwrap(), t_limit - 1e-7, t_limit + 1e-6, size);
+        prop_assert!(beyond.is_none(), "nbar stops at a limit at t = {t_limit} but the natural solver continues\n{text}");
+    }
+    Ok(worst)
+}
+
+// ---- generators: a JSON sketch from random coordinates, or `None` when they make no mechanism ----
+
+fn four_bar(c: &[f64]) -> Value {
+    json!({
+        "joints": [joint("O2", pt(c, 0), true), joint("O4", pt(c, 1), true), joint("A", pt(c, 2), false), joint("B", pt(c, 3), false)],
+        "links": [link("crank", &["O2", "A"]), link("coupler", &["A", "B"]), link("rocker", &["O4", "B"])],
+        "drivers": [crank_driver("crank", "O2", 1.0, c[8])],
+    })
+}
+
+/// A four-bar with a change point: lengths x + y = z + w assigned to the links in random order,
+/// assembled by intersecting circles.
+fn change_point_four_bar(x: f64, y: f64, z: f64, perm: usize, theta: f64, root: bool) -> Option<Value> {
+    let w = x + y - z;
+    if w < 0.2 {
+        return None;
+    }
+    let mut l = [x, y, z, w];
+    // Rotate the assignment: ground, crank, coupler, rocker.
+    l.rotate_left(perm % 4);
+    if perm / 4 % 2 == 1 {
+        l.swap(1, 3);
+    }
+    let [g, a, b, r] = l;
+    let o2 = DVec2::ZERO;
+    let o4 = DVec2::new(g, 0.0);
+    let pa = a * DVec2::from_angle(theta);
+    let d = o4 - pa;
+    let dl = d.length();
+    let xx = (dl * dl + b * b - r * r) / (2.0 * dl);
+    let h2 = b * b - xx * xx;
+    if !(h2 > 1e-6 * b * b) {
+        return None;
+    }
+    let e = d / dl;
+    let h = h2.sqrt() * if root { 1.0 } else { -1.0 };
+    let pb = pa + e * xx + e.perp() * h;
+    Some(json!({
+        "joints": [joint("O2", o2, true), joint("O4", o4, true), joint("A", pa, false), joint("B", pb, false)],
+        "links": [link("crank", &["O2", "A"]), link("coupler", &["A", "B"]), link("rocker", &["O4", "B"])],
+        "drivers": [crank_driver("crank", "O2", 1.0, 0.0)],
+    }))
+}
+
+fn slider_crank(c: &[f64]) -> Value {
+    let o = pt(c, 0);
+    let p = pt(c, 1);
+    let dir = DVec2::from_angle(c[4]);
+    let b = p + c[5] * dir;
+    json!({
+        "joints": [joint("O", o, true), joint("P", p, true), joint("A", pt(c, 3), false), joint("B", b, false)],
+        "links": [link("crank", &["O", "A"]), link("rod", &["A", "B"])],
+        "sliders": [{"id": "s", "joint": "B", "on": "ground", "through": "P", "angle_deg": c[4].to_degrees()}],
+        "drivers": [crank_driver("crank", "O", 1.0, c[8])],
+    })
+}
+
+/// An inverted slider-crank (the quick return's core): the crank's end slides along the rocker.
+fn inverted_slider_crank(c: &[f64]) -> Value {
+    let o2 = pt(c, 0);
+    let o4 = pt(c, 1);
+    let a = pt(c, 2);
+    let k = 1.2 + c[5].abs();
+    let cpt = o4 + k * (a - o4);
+    json!({
+        "joints": [joint("O2", o2, true), joint("O4", o4, true), joint("A", a, false), joint("C", cpt, false)],
+        "links": [link("crank", &["O2", "A"]), link("rocker", &["O4", "C"])],
+        "sliders": [{"id": "s", "joint": "A", "on": "rocker", "through": "O4", "toward": "C"}],
+        "drivers": [crank_driver("crank", "O2", 1.0, c[8])],
+    })
+}
+
+fn watt1(c: &[f64]) -> Value {
+    let ids = ["O2", "O4", "A", "B", "C", "D", "E"];
+    json!({
+        "joints": ids.iter().enumerate().map(|(k, id)| joint(id, pt(c, k), k < 2)).collect::<Vec<_>>(),
+        "links": [link("crank", &["O2", "A"]), link("coupler", &["A", "B", "C"]), link("rocker", &["O4", "B", "D"]),
+                  link("CE", &["C", "E"]), link("ED", &["E", "D"])],
+        "drivers": [crank_driver("crank", "O2", 1.0, 0.0)],
+    })
+}
+
+fn watt2(c: &[f64]) -> Value {
+    let ids = ["O2", "O4", "O6", "A", "B", "C", "D"];
+    json!({
+        "joints": ids.iter().enumerate().map(|(k, id)| joint(id, pt(c, k), k < 3)).collect::<Vec<_>>(),
+        "links": [link("crank", &["O2", "A"]), link("coupler", &["A", "B"]), link("rocker", &["O4", "B", "C"]),
+                  link("CD", &["C", "D"]), link("out", &["O6", "D"])],
+        "drivers": [crank_driver("crank", "O2", 1.0, 0.0)],
+    })
+}
+
+/// Stephenson I: the ground is a ternary link (a four-bar whose coupler plate drives a dyad to a third
+/// ground pivot).
+fn stephenson1(c: &[f64]) -> Value {
+    let ids = ["O2", "O4", "O6", "A", "B", "C", "D"];
+    json!({
+        "joints": ids.iter().enumerate().map(|(k, id)| joint(id, pt(c, k), k < 3)).collect::<Vec<_>>(),
+        "links": [link("crank", &["O2", "A"]), link("coupler", &["A", "B", "C"]), link("rocker", &["O4", "B"]),
+                  link("CD", &["C", "D"]), link("out", &["O6", "D"])],
+        "drivers": [crank_driver("crank", "O2", 1.0, 0.0)],
+    })
+}
+
+/// Stephenson II: the ground is the binary link between the two ternary links; driven by one of them.
+fn stephenson2(c: &[f64]) -> Value {
+    let ids = ["Oa", "Ob", "P", "Q", "S", "U", "X"];
+    json!({
+        "joints": ids.iter().enumerate().map(|(k, id)| joint(id, pt(c, k), k < 2)).collect::<Vec<_>>(),
+        "links": [link("T1", &["Oa", "P", "Q"]), link("T2", &["Ob", "S", "U"]), link("PS", &["P", "S"]),
+                  link("QX", &["Q", "X"]), link("XU", &["X", "U"])],
+        "drivers": [crank_driver("T1", "Oa", 1.0, 0.0)],
+    })
+}
+
+/// Stephenson III: the ground is a binary link of the two-binary chain; driven from the crank, its two
+/// loops close only together (a block).
+fn stephenson3(c: &[f64]) -> Value {
+    let ids = ["Oa", "Ob", "R", "P", "Q", "S", "U"];
+    json!({
+        "joints": ids.iter().enumerate().map(|(k, id)| joint(id, pt(c, k), k < 2)).collect::<Vec<_>>(),
+        "links": [link("crank", &["Ob", "R"]), link("T1", &["Oa", "P", "Q"]), link("T2", &["R", "S", "U"]),
+                  link("B1", &["P", "S"]), link("B2", &["Q", "U"])],
+        "drivers": [crank_driver("crank", "Ob", 1.0, 0.0)],
+    })
+}
+
+/// A shipped example with every joint moved at random by up to `spread` × its size.
+fn perturbed(name: &str, c: &[f64], spread: f64) -> Value {
+    let path = format!("{}/../../assets/examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let joints = v["joints"].as_array_mut().unwrap();
+    let (lo, hi) = joints.iter().fold((f64::MAX, f64::MIN), |(lo, hi), j| {
+        let (x, y) = (j["x"].as_f64().unwrap(), j["y"].as_f64().unwrap());
+        (lo.min(x).min(y), hi.max(x).max(y))
+    });
+    let size = hi - lo;
+    for (k, j) in joints.iter_mut().enumerate() {
+        let x = j["x"].as_f64().unwrap() + spread * size * c[(2 * k) % c.len()];
+        let y = j["y"].as_f64().unwrap() + spread * size * c[(2 * k + 1) % c.len()];
+        j["x"] = json!(x);
+        j["y"] = json!(y);
+    }
+    v
+}
+
+fn coords(n: usize) -> impl Strategy<Value = Vec<f64>> {
+    proptest::collection::vec(-5.0..5.0f64, n)
+}
+
+fn unit_coords(n: usize) -> impl Strategy<Value = Vec<f64>> {
+    proptest::collection::vec(-1.0..1.0f64, n)
+}
+
+/// One turn of the crank in 96 steps (a few tens when a limit comes first).
+const STEPS: usize = 96;
+const DT: f64 = std::f64::consts::TAU / STEPS as f64;
+
+macro_rules! classes {
+    ($($name:ident, $long:ident: $strategy:expr => $make:expr;)*) => {
+        $(
+            proptest! {
+                #![proptest_config(ProptestConfig { cases: CASES, max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
+                #[test]
+                fn $name(c in $strategy) {
+                    let sketch: Option<Value> = $make(&c);
+                    prop_assume!(sketch.is_some());
+                    check(sketch.unwrap(), STEPS, DT)?;
+                }
+            }
+            proptest! {
+                #![proptest_config(ProptestConfig { cases: LONG_CASES, max_global_rejects: 1 << 22, ..ProptestConfig::default() })]
+                #[test]
+                #[ignore = "long: thousands of geometries (docs/ACCURACY.md)"]
+                fn $long(c in $strategy) {
+                    let sketch: Option<Value> = $make(&c);
+                    prop_assume!(sketch.is_some());
+                    check(sketch.unwrap(), STEPS, DT)?;
+                }
+            }
+        )*
+    };
+}
+
+classes! {
+    four_bars, four_bars_long: coords(9) => |c: &Vec<f64>| Some(four_bar(c));
+    change_point_four_bars, change_point_four_bars_long: (0.3..5.0f64, 0.3..5.0f64, 0.3..5.0f64, 0usize..8, 0.0..std::f64::consts::TAU, any::<bool>())
+        => |c: &(f64, f64, f64, usize, f64, bool)| change_point_four_bar(c.0, c.1, c.2, c.3, c.4, c.5);
+    slider_cranks, slider_cranks_long: coords(9) => |c: &Vec<f64>| Some(slider_crank(c));
+    inverted_slider_cranks, inverted_slider_cranks_long: coords(9) => |c: &Vec<f64>| Some(inverted_slider_crank(c));
+    watt1_six_bars, watt1_six_bars_long: coords(14) => |c: &Vec<f64>| Some(watt1(c));
+    watt2_six_bars, watt2_six_bars_long: coords(14) => |c: &Vec<f64>| Some(watt2(c));
+    stephenson1_six_bars, stephenson1_six_bars_long: coords(14) => |c: &Vec<f64>| Some(stephenson1(c));
+    stephenson2_six_bars, stephenson2_six_bars_long: coords(14) => |c: &Vec<f64>| Some(stephenson2(c));
+    stephenson3_six_bars, stephenson3_six_bars_long: coords(14) => |c: &Vec<f64>| Some(stephenson3(c));
+    jansen_legs, jansen_legs_long: unit_coords(16) => |c: &Vec<f64>| Some(perturbed("jansen.json", c, 0.03));
+    triad_ten_bars, triad_ten_bars_long: unit_coords(26) => |c: &Vec<f64>| Some(perturbed("triad-tenbar.json", c, 0.02));
+}
+
+/// The Stephenson III six-bar that was solved with wrong velocities: every rigid link stays rigid
+/// (relative d·ḋ ≤ 1e-12) over a full turn, and the natural solver agrees.
+#[test]
+fn the_reported_stephenson3_keeps_its_links_rigid() {
+    let text = r#"{"form":"sketch","name":"st3","joints":[{"id":"Oa","x":0,"y":0,"ground":true},{"id":"Ob","x":4,"y":0,"ground":true},{"id":"R","x":4.8,"y":-0.3},{"id":"P","x":-0.7,"y":2.1},{"id":"Q","x":1.3,"y":2.9},{"id":"S","x":2.6,"y":5.8},{"id":"U","x":-0.9,"y":4.7}],"links":[{"id":"crank","joints":["Ob","R"]},{"id":"T1","joints":["Oa","P","Q"]},{"id":"T2","joints":["R","S","U"]},{"id":"B1","joints":["P","S"]},{"id":"B2","joints":["Q","U"]}],"drivers":[{"kind":"angle","link":"crank","about":"Ob","omega":1.0,"alpha":0.0}]}"#;
+    let m = Mechanism::from_json(text).unwrap();
+    let sketch = m.sketch.clone().unwrap();
+    let mut sim = Simulation::new(
+        &m,
+        SimulationOptions {
+            schedule: Schedule::Time { dt: DT, steps: STEPS },
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut n = 0;
+    loop {
+        let s = sim.state();
+        for l in &sketch.links {
+            let js: Vec<usize> = l.joints.iter().map(|j| m.system.joint_index(j).unwrap()).collect();
+            for (i, &a) in js.iter().enumerate() {
+                for &b in &js[i + 1..] {
+                    let d = s.joints[b].p - s.joints[a].p;
+                    let dd = s.joints[b].v - s.joints[a].v;
+                    let vmax = s.joints.iter().map(|j| j.v.length()).fold(1e-300, f64::max);
+                    let rel = d.dot(dd).abs() / (d.length() * vmax);
+                    assert!(rel <= 1e-12, "step {}: link {} stretches at {rel:e}", sim.step(), l.id);
+                }
+            }
+        }
+        n += 1;
+        if !sim.advance().unwrap() {
+            break;
+        }
+    }
+    assert_eq!(n, STEPS + 1, "{:?}", sim.events());
+    let w = check(serde_json::from_str(text).unwrap(), STEPS, DT).unwrap();
+    assert!(w.v <= REL, "{w:?}");
+}
