@@ -7,8 +7,8 @@ use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
 use nbar_solver::{
-    AtChangePoint, DriverTarget, Event, Frame, Mechanism, MechanismFile, OnLimit, Schedule, Simulation, SimulationOptions,
-    State, Unknown,
+    AtChangePoint, DriverTarget, Event, Frame, Mechanism, MechanismFile, OnLimit, Schedule, Simulation,
+    SimulationOptions, State, Unknown,
 };
 
 /// Planar-linkage kinematics by closed-loop vector equations.

@@ -186,8 +186,8 @@ pub fn lu_factor(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
 /// Solves A·x = b with the factors of [`lu_factor`]; `b` becomes x. Since the factorisation swapped
 /// whole rows, P is applied to b first (all swaps, in order), then L·y = P·b forward and U·x = y back.
 pub fn lu_solve(n: usize, a: &[f64], piv: &[usize], b: &mut [f64]) {
-    for k in 0..n {
-        b.swap(k, piv[k]);
+    for (k, &p) in piv.iter().enumerate().take(n) {
+        b.swap(k, p);
     }
     for k in 0..n {
         let bk = b[k];
@@ -468,6 +468,10 @@ impl SolvePlan {
         if !lu_factor(n, jac, &mut piv) {
             return Err(singular());
         }
+        let (lo, hi) = (0..n)
+            .map(|k| jac[k * n + k].abs())
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), p| (lo.min(p), hi.max(p)));
+        state.conditioning = state.conditioning.min((lo / hi) * (lo / hi));
         for pass in 0..2 {
             delta[..n].fill(0.0);
             for t in &block.terms {

@@ -44,11 +44,12 @@ pub use loopfile::{LoopFile, LoopSpec, LoopVector, Origin};
 pub use mechanism::Mechanism;
 pub use model::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
 pub use plan::{
-    Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, RESIDUAL_TOL, SolvePlan, State, Step,
-    Unknown, VectorState,
+    Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, RESIDUAL_TOL, SolvePlan,
+    State, Step, Unknown, VectorState,
 };
 pub use simulate::{
-    AtChangePoint, Event, LIMIT_TOLERANCE, OnLimit, Schedule, Simulation, SimulationOptions, TracePoint, trace,
+    AtChangePoint, Event, LIMIT_TOLERANCE, OnLimit, Schedule, Simulation, SimulationOptions, TracePoint,
+    trace,
 };
 pub use system::{
     Angle, Driver, DriverTarget, Joint, JointPlacement, Length, Loop, LoopSystem, Role, Term, Var, VarKind,

@@ -193,6 +193,10 @@ pub struct State {
     /// The time to the next solve's input, when the caller knows it (a run does): used instead of the
     /// estimate from the first driver, then cleared.
     pub(crate) step_time: Option<f64>,
+    /// The worst conditioning of the last solve's linear rate systems, squared: det²/(|c₀|²|c₁|²) of
+    /// the 2×2 steps and (smallest/largest pivot)² of the blocks; 1 for none. Near 0 the pose is
+    /// nearly singular and its rates carry few correct digits.
+    pub(crate) conditioning: f64,
 }
 
 impl State {
@@ -239,6 +243,9 @@ pub enum Branching {
     /// The roots of the state's configuration.
     Keep,
 }
+
+/// The largest turn (rad; for lengths, this fraction of the size) a root choice predicts over.
+const MAX_PREDICTED_TURN: f64 = 0.5;
 
 /// e^{iδ}, by its Taylor series for the small turns of one step (a prediction needs no more than
 /// that) and by `sin_cos` beyond.
@@ -623,6 +630,7 @@ impl SolvePlan {
             scratch: vec![0.0; self.blocks.iter().map(|b| b.scratch_len()).max().unwrap_or(0)],
             step_hint: 0.0,
             step_time: None,
+            conditioning: 1.0,
         };
         self.write_outputs(&mut state, true);
         state
@@ -689,6 +697,7 @@ impl SolvePlan {
         // two-root step predicts its unknowns (u + u̇·τ + ½ü·τ²) to choose the root that continues the
         // motion, and from which the blocks start Newton. From the first driver that was moving.
         state.step_hint = 0.0;
+        state.conditioning = 1.0;
         if let Some(tau) = state.step_time.take() {
             state.step_hint = if tau.is_finite() { tau } else { 0.0 };
         } else {
@@ -753,7 +762,7 @@ impl SolvePlan {
                 what: format!("solved variable {}", bad + 1),
             });
         }
-        self.verify(state, rates)?;
+        self.verify(state, rates, RESIDUAL_TOL)?;
         self.write_outputs(state, false);
         Ok(())
     }
@@ -764,8 +773,9 @@ impl SolvePlan {
     /// over every term of the loop (the closed forms and the blocks only ever see their own unknowns'
     /// equations, so this also checks the plan's bookkeeping). Each must be at most [`RESIDUAL_TOL`] ×
     /// the sum of its terms' magnitudes — a scale-free bound, since the sums' rounding error is
-    /// proportional to those magnitudes — else the state is a [`SolveError::Residual`].
-    fn verify(&self, state: &State, rates: bool) -> Result<(), SolveError> {
+    /// proportional to those magnitudes — else the state is a [`SolveError::Residual`]. (`tol` is
+    /// [`RESIDUAL_TOL`] but for rates obtained by continuity, see [`SolvePlan::blend_rates`].)
+    fn verify(&self, state: &State, rates: bool, tol: f64) -> Result<(), SolveError> {
         for (l, &(from, to)) in self.check_loops.iter().enumerate() {
             let (mut p, mut v, mut a) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
             let (mut mp, mut mv, mut ma) = (0.0f64, 0.0f64, 0.0f64);
@@ -789,7 +799,7 @@ impl SolvePlan {
                 [("position", p, mp), ("velocity", v, mv), ("acceleration", a, ma)];
             for (level, sum, magnitude) in levels.into_iter().take(if rates { 3 } else { 1 }) {
                 let residual = sum.length();
-                let tolerance = RESIDUAL_TOL * magnitude;
+                let tolerance = tol * magnitude;
                 if !(residual <= tolerance) {
                     return Err(SolveError::Residual {
                         loop_name: self.loop_names[l].clone(),
@@ -803,26 +813,39 @@ impl SolvePlan {
         Ok(())
     }
 
-    /// Sets every variable's rate and acceleration in `state` to Σ wᵢ·(that of `parts[i]`), keeping its
-    /// positions, then checks the loops and writes the outputs as a solve does. This gives a singular
-    /// pose (a change point, where the loops' velocity equations do not determine the rates) the
-    /// rates of the branch through it, from states solved on either side.
+    /// Sets every variable's value, rate and acceleration in `state` to Σ wᵢ·(that of `parts[i]`), then
+    /// checks the loops and writes the outputs as a solve does. This gives a pose at or next to a
+    /// change point — where the loops do not determine the rates, and determine the positions only to
+    /// ~√ε — the positions and rates of the branch through it, from states solved on either side
+    /// (weights of a central difference stencil, Σ wᵢ = 1).
     pub fn blend_rates(&self, state: &mut State, parts: &[(f64, &State)]) -> Result<(), SolveError> {
+        let blend = |pick: &dyn Fn(&State) -> VarState| {
+            parts.iter().fold((0.0, 0.0, 0.0), |(x, r, a), (w, p)| {
+                let v = pick(p);
+                (x + w * v.value, r + w * v.rate, a + w * v.accel)
+            })
+        };
         for k in 1..state.angles.len() {
-            let (rate, accel) = parts.iter().fold((0.0, 0.0), |(r, a), (w, p)| {
-                (r + w * p.angles[k].rate, a + w * p.angles[k].accel)
-            });
-            state.angles[k].rate = rate;
-            state.angles[k].accel = accel;
+            let (value, rate, accel) = blend(&|p: &State| p.angles[k]);
+            state.angles[k] = VarState {
+                value,
+                unit: unit(value),
+                rate,
+                accel,
+            };
         }
         for k in 1..state.lengths.len() {
-            let (rate, accel) = parts.iter().fold((0.0, 0.0), |(r, a), (w, p)| {
-                (r + w * p.lengths[k].rate, a + w * p.lengths[k].accel)
-            });
-            state.lengths[k].rate = rate;
-            state.lengths[k].accel = accel;
+            let (value, rate, accel) = blend(&|p: &State| p.lengths[k]);
+            state.lengths[k] = VarState {
+                value,
+                unit: DVec2::X,
+                rate,
+                accel,
+            };
         }
-        self.verify(state, true)?;
+        // The combination is exact to O(h⁴) and to the neighbours' own accuracy, not to rounding: it
+        // is held to a hundred times the solver's tolerance.
+        self.verify(state, true, 100.0 * RESIDUAL_TOL)?;
         self.write_outputs(state, false);
         Ok(())
     }
@@ -992,16 +1015,24 @@ impl SolvePlan {
         let mut d = 0.0;
         for g in 0..step.n_angles as usize {
             let v = &state.angles[step.angles[g] + 1];
-            let predicted = if tau == 0.0 {
+            let delta = tau * (v.rate + 0.5 * tau * v.accel);
+            // A prediction over more than a fraction of a turn means nothing (the input jumped):
+            // then the previous value is the reference.
+            let predicted = if tau == 0.0 || !(delta.abs() < MAX_PREDICTED_TURN) {
                 v.unit
             } else {
-                mul(v.unit, turn(tau * (v.rate + 0.5 * tau * v.accel)))
+                mul(v.unit, turn(delta))
             };
             d += (root.unit[g] - predicted).length_squared();
         }
         for l in 0..step.n_lengths as usize {
             let v = &state.lengths[step.lengths[l] + 1];
-            let predicted = v.value + tau * (v.rate + 0.5 * tau * v.accel);
+            let change = tau * (v.rate + 0.5 * tau * v.accel);
+            let predicted = if change.abs() < MAX_PREDICTED_TURN * self.size {
+                v.value + change
+            } else {
+                v.value
+            };
             let e = (root.len[l] - predicted) / self.size;
             d += e * e;
         }
@@ -1069,7 +1100,7 @@ impl SolvePlan {
                 mag_a += rddot.abs() + (r * omega * omega).abs() + (rdot * omega).abs() + (r * alpha).abs();
             }
         }
-        let x = self.solve_linear(step, n, &col, rv, mag_v)?;
+        let x = self.solve_linear(step, n, &col, rv, mag_v, &mut state.conditioning)?;
         self.assign(step, &x, true, state);
         for g in 0..na {
             ra += 2.0 * x[g] * q[g] - x[g] * x[g] * p[g];
@@ -1080,7 +1111,7 @@ impl SolvePlan {
         if step.case == PositionCase::Case1 {
             ra += 2.0 * x[1] * x[0] * y;
         }
-        let x = self.solve_linear(step, n, &col, ra, mag_a)?;
+        let x = self.solve_linear(step, n, &col, ra, mag_a, &mut state.conditioning)?;
         self.assign(step, &x, false, state);
         Ok(())
     }
@@ -1116,10 +1147,10 @@ impl SolvePlan {
                 DVec2::new(rddot - r * omega * omega, 2.0 * rdot * omega + r * alpha),
             );
         }
-        let x = self.solve_linear(step, 2, &col, rv, 0.0)?;
+        let x = self.solve_linear(step, 2, &col, rv, 0.0, &mut state.conditioning)?;
         self.assign(step, &x, true, state);
         ra -= x[0] * x[0] * pg[0] + x[1] * x[1] * pg[1];
-        let x = self.solve_linear(step, 2, &col, ra, 0.0)?;
+        let x = self.solve_linear(step, 2, &col, ra, 0.0, &mut state.conditioning)?;
         self.assign(step, &x, false, state);
         Ok(())
     }
@@ -1133,12 +1164,15 @@ impl SolvePlan {
         col: &[DVec2; 2],
         rhs: DVec2,
         magnitude: f64,
+        conditioning: &mut f64,
     ) -> Result<[f64; 2], SolveError> {
         let tol = CLOSURE_TOL * magnitude;
         match n {
             2 => {
                 let det = cross(col[0], col[1]);
-                let limit = SINGULAR_TOL * SINGULAR_TOL * col[0].length_squared() * col[1].length_squared();
+                let norms = col[0].length_squared() * col[1].length_squared();
+                *conditioning = conditioning.min(det * det / norms);
+                let limit = SINGULAR_TOL * SINGULAR_TOL * norms;
                 if !(det * det > limit) {
                     return Err(SolveError::Singular {
                         loop_name: self.loop_names[step.loop_index].clone(),

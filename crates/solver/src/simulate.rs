@@ -14,9 +14,33 @@ use crate::system::DriverTarget;
 /// Bisection stops when the driver's interval is this small (rad, or length × the mechanism's size).
 pub const LIMIT_TOLERANCE: f64 = 1e-9;
 
+/// A change point is bracketed to this fraction of a step before the branch through it is taken: far
+/// enough from the pose itself that the positions on either side are accurate (within ~1e-6 rad of a
+/// change point the two roots are too close to tell apart in doubles), near enough to place it.
+const CHANGE_BRACKET: f64 = 1e-4;
+
 /// Below this ratio of a block Jacobian's smallest to largest pivot, a block that stops converging is
 /// at a fold (a limit) rather than failing.
 const FOLD_CONDITIONING: f64 = 1e-4;
+
+/// A solved pose whose rate systems are conditioned worse than this (squared ratio, see
+/// `State::conditioning`: a relative determinant below 1e-3) is next to a change point, unless it
+/// is a fold.
+const NEAR_SINGULAR: f64 = 1e-6;
+
+/// The spacing of the neighbours that give a pose next to a change point its values by continuity
+/// (rad, or the mechanism's size): far enough out that their own solves keep ~10 digits of their
+/// rates, near enough that the sixth-order combination's truncation, ~h⁶, is at rounding level.
+const CONTINUITY_SPACING: f64 = 5e-3;
+
+/// The largest joint speed of a state.
+fn speed(s: &State) -> f64 {
+    s.joints.iter().map(|j| j.v.length()).fold(0.0, f64::max)
+}
+
+/// A block that stops converging where the joints move this many times faster than at the start of
+/// the step is at a fold (its speeds grow as 1/√δ at a distance δ from it): a limit.
+const FOLD_SPEEDUP: f64 = 30.0;
 
 /// What a run does when the next driver value has no assembly.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -169,7 +193,7 @@ pub struct Simulation<'m> {
     /// The last state reached inside the current step while it is subdivided.
     base: State,
     /// Neighbours of a singular pose, whose rates give the pose's by continuity.
-    near: [State; 4],
+    near: [State; 6],
     step: usize,
     t: f64,
     finished: bool,
@@ -395,14 +419,49 @@ impl<'m> Simulation<'m> {
             let result = plan.solve(&input, Branching::Nearest, &mut self.trial);
             let tiny = self.tiny(next, f0, f) || budget == 0;
             match result {
+                Ok(())
+                    if self.trial.conditioning < NEAR_SINGULAR
+                        && speed(&self.trial) <= FOLD_SPEEDUP * speed(&self.state).max(f64::MIN_POSITIVE)
+                        && self.assembles(next, f + self.continuity_spacing(next))
+                        && self.through_singular(next, f0, f).is_ok() =>
+                {
+                    // Next to a change point (nearly singular, yet moving at its usual speed and
+                    // assembling on either side): positions and rates solved here have lost
+                    // digits, so they come from the branch on either side instead. (Where the
+                    // neighbours do not all assemble, the solve stands, as near a fold.)
+                    std::mem::swap(&mut self.base, &mut self.trial);
+                    f0 = f;
+                }
                 Ok(()) => {
+                    if self.trial.conditioning < NEAR_SINGULAR {
+                        // The continuity attempt above may have overwritten the trial: solve again.
+                        self.trial.clone_from(&self.base);
+                        self.trial.step_time = Some(tau);
+                        plan.solve(&input, Branching::Nearest, &mut self.trial)?;
+                    }
                     let flipped = self.trial.configuration != self.base.configuration;
-                    if (flipped || !consistent(&self.base, &self.trial, tau, plan.size())) && !tiny {
+                    let continues = consistent(&self.base, &self.trial, tau, plan.size());
+                    if !continues && !tiny {
                         f = 0.5 * (f0 + f);
                         continue;
                     }
+                    if !continues && flipped {
+                        // However small the step, the only assembly ahead is the other branch
+                        // turning back: the two branches meet at a fold, a limit of the drivers.
+                        return Ok(Reached::Limit {
+                            f: f0,
+                            reason: self.fold_reason(),
+                        });
+                    }
                     if flipped {
-                        self.change_point(next, f, &input)?;
+                        // Two branches cross in (f0, f]: bracket the crossing to CHANGE_BRACKET by
+                        // bisection, every probe solved from the base (which stays clear of the
+                        // crossing, where the roots cannot be told apart), then step across it.
+                        let (lo, hi) = self.bracket_crossing(next, f0, f);
+                        if hi < f {
+                            f = hi;
+                        }
+                        self.change_point(next, lo, hi)?;
                     }
                     std::mem::swap(&mut self.base, &mut self.trial);
                     f0 = f;
@@ -410,11 +469,11 @@ impl<'m> Simulation<'m> {
                 Err(e @ SolveError::Singular { .. }) if tiny => {
                     // Within the tolerance of a singular pose: a change point if the mechanism
                     // assembles beyond it, else a limit.
-                    let h = 1e-3;
+                    let h = self.continuity_spacing(next);
                     if !self.assembles(next, f + h) {
                         return Ok(Reached::Limit { f: f0, reason: e });
                     }
-                    self.through_singular(next, f, h)?;
+                    self.through_singular(next, f0, f)?;
                     std::mem::swap(&mut self.base, &mut self.trial);
                     f0 = f;
                 }
@@ -428,11 +487,12 @@ impl<'m> Simulation<'m> {
                         f = 0.5 * (f0 + f);
                         continue;
                     }
-                    // A block that does not converge however near the last pose: a limit if its
-                    // Jacobian is singular there (a fold: no assembly beyond), else a failure.
-                    if matches!(e, SolveError::NoConvergence { .. })
-                        && plan.block_conditioning(&self.base) > FOLD_CONDITIONING
-                    {
+                    // A block that does not converge however near the last pose: a limit if that
+                    // pose is a fold (no assembly beyond) — its Jacobian singular, the joints' speeds
+                    // blowing up as they approach it — else a failure.
+                    let fold = plan.block_conditioning(&self.base) < FOLD_CONDITIONING
+                        || speed(&self.base) > FOLD_SPEEDUP * speed(&self.state);
+                    if matches!(e, SolveError::NoConvergence { .. }) && !fold {
                         return Err(e);
                     }
                     return Ok(Reached::Limit { f: f0, reason: e });
@@ -447,6 +507,22 @@ impl<'m> Simulation<'m> {
         }
     }
 
+    /// The reason for a fold between `self.base` and `self.trial`: the first two-root loop whose root
+    /// differs is at its toggle.
+    fn fold_reason(&self) -> SolveError {
+        let plan = &self.mechanism.plan;
+        let slot = (self.base.configuration.0.iter())
+            .zip(&self.trial.configuration.0)
+            .position(|(a, b)| a != b);
+        let loop_name = plan
+            .steps()
+            .iter()
+            .find(|s| s.branch.is_some() && s.branch == slot)
+            .map(|s| self.mechanism.system.loops[s.loop_index].name.clone())
+            .unwrap_or_default();
+        SolveError::Singular { loop_name }
+    }
+
     /// Whether the mechanism assembles at fraction `f` of the step, continuing from `self.base`.
     fn assembles(&mut self, next: usize, f: f64) -> bool {
         let input = self.value_at(next, f);
@@ -457,29 +533,77 @@ impl<'m> Simulation<'m> {
             .is_ok()
     }
 
-    /// The state at fraction `f` of the step, a singular pose the branch passes through, into
-    /// `self.trial`: positions solved there, rates by continuity — the Richardson combination
-    /// (4·(x(f+h) + x(f−h))/2 − (x(f+2h) + x(f−2h))/2)/3 of the rates on either side (truncation
-    /// O(h⁴); h is a fraction of the step), which the loops' own check then verifies.
-    fn through_singular(&mut self, next: usize, f: f64, h: f64) -> Result<(), SolveError> {
+    /// Spacing, as a fraction of the step, of the neighbours that give a pose near a change point its
+    /// values by continuity: [`CONTINUITY_SPACING`] in the first driver's units (rad, or lengths of the
+    /// mechanism's size).
+    fn continuity_spacing(&self, next: usize) -> f64 {
+        let (a, b) = (self.value_at(next, 0.0), self.value_at(next, 1.0));
+        let span = match (a.first(), b.first(), self.mechanism.system.drivers.first()) {
+            (Some(a), Some(b), Some(d)) => {
+                let unit = match d.target {
+                    DriverTarget::Angle(_) => 1.0,
+                    DriverTarget::Length(_) => self.mechanism.system.size(),
+                };
+                (b.value - a.value).abs() / unit
+            }
+            _ => 0.0,
+        };
+        if span > 0.0 {
+            CONTINUITY_SPACING / span
+        } else {
+            0.05
+        }
+    }
+
+    /// The state at fraction `f` of the step, a pose at or next to a change point that the branch
+    /// passes through, into `self.trial`: every variable's value, rate and acceleration from the
+    /// states at f ± h, f ± 2h, f ± 3h on the branch, by the sixth-order central combination
+    /// x(f) = 1.5·S₁ − 0.6·S₂ + 0.1·S₃ with Sₖ = (x(f + kh) + x(f − kh))/2 (truncation O(h⁶)), which
+    /// the loops' own check then verifies. The neighbours lie far enough out that their own solves
+    /// are well conditioned; the ones before are solved from the base going back, the ones after by
+    /// continuing across the pose from f − h.
+    fn through_singular(&mut self, next: usize, f0: f64, f: f64) -> Result<(), SolveError> {
         let plan = &self.mechanism.plan;
-        // Before: f − 2h, then f − h; after: f + h, then f + 2h, continuing from f − h across the pose.
-        let fractions = [f - 2.0 * h, f - h, f + h, f + 2.0 * h];
-        for (k, &at) in fractions.iter().enumerate() {
+        let h = self.continuity_spacing(next);
+        // near[0..3] at f − h, f − 2h, f − 3h; near[3..6] at f + h, f + 2h, f + 3h.
+        for k in 0..6 {
+            let at = if k < 3 {
+                f - (k + 1) as f64 * h
+            } else {
+                f + (k - 2) as f64 * h
+            };
+            let from_f = match k {
+                0 => f0,
+                3 => f - h,
+                _ => at - if k < 3 { -h } else { h },
+            };
             let input = self.value_at(next, at);
+            let tau = self.span(next, from_f, at);
             let (done, rest) = self.near.split_at_mut(k);
             let target = &mut rest[0];
-            target.clone_from(done.last().unwrap_or(&self.base));
+            match k {
+                0 => target.clone_from(&self.base),
+                3 => target.clone_from(&done[0]),
+                _ => target.clone_from(&done[k - 1]),
+            }
+            target.step_time = Some(tau);
             plan.solve(&input, Branching::Nearest, target)?;
         }
         let input = self.value_at(next, f);
-        self.trial.clone_from(&self.near[2]);
+        self.trial.clone_from(&self.near[3]);
         plan.solve_position(&input, Branching::Keep, &mut self.trial)?;
         let before = self.base.configuration.clone();
-        let [m2, m1, p1, p2] = &self.near;
+        let [m1, m2, m3, p1, p2, p3] = &self.near;
         plan.blend_rates(
             &mut self.trial,
-            &[(-1.0 / 6.0, m2), (2.0 / 3.0, m1), (2.0 / 3.0, p1), (-1.0 / 6.0, p2)],
+            &[
+                (0.75, m1),
+                (0.75, p1),
+                (-0.3, m2),
+                (-0.3, p2),
+                (0.05, m3),
+                (0.05, p3),
+            ],
         )?;
         if self.trial.configuration != before {
             self.events.push(Event::ChangePoint {
@@ -494,20 +618,54 @@ impl<'m> Simulation<'m> {
         Ok(())
     }
 
-    /// Records the change point found between `self.base` and `self.trial` (at fraction `f`), and
-    /// with [`AtChangePoint::Switch`] re-solves there on the other branch (the base's roots kept).
-    fn change_point(&mut self, next: usize, f: f64, input: &[DriverValue]) -> Result<(), SolveError> {
+    /// Narrows the interval (lo, hi] in which the configuration changes from the base's, probing from
+    /// `self.base` each time, until it is [`CHANGE_BRACKET`] wide or stops narrowing. `self.trial`
+    /// holds the changed state at `hi` on entry and on return.
+    fn bracket_crossing(&mut self, next: usize, lo: f64, hi: f64) -> (f64, f64) {
+        let from = lo;
+        let (mut lo, mut hi) = (lo, hi);
+        for _ in 0..64 {
+            if hi - lo <= CHANGE_BRACKET {
+                break;
+            }
+            let mid = 0.5 * (lo + hi);
+            let input = self.value_at(next, mid);
+            let tau = self.span(next, from, mid);
+            let probe = &mut self.near[0];
+            probe.clone_from(&self.base);
+            probe.step_time = Some(tau);
+            let ok = self
+                .mechanism
+                .plan
+                .solve(&input, Branching::Nearest, probe)
+                .is_ok();
+            if ok && probe.configuration != self.base.configuration {
+                hi = mid;
+                std::mem::swap(&mut self.trial, &mut self.near[0]);
+            } else {
+                lo = mid;
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Records the change point found between `self.base` and `self.trial`, in the bracket (f0, f],
+    /// at its middle, and with [`AtChangePoint::Switch`] re-solves at `f` on the other branch (the
+    /// base's roots kept).
+    fn change_point(&mut self, next: usize, f0: f64, f: f64) -> Result<(), SolveError> {
+        let at = 0.5 * (f0 + f);
+        let input = self.value_at(next, f);
         let taken = self.options.at_change_point;
         if taken == AtChangePoint::Switch {
             self.trial.clone_from(&self.base);
             self.mechanism
                 .plan
-                .solve(input, Branching::Keep, &mut self.trial)?;
+                .solve(&input, Branching::Keep, &mut self.trial)?;
         }
         self.events.push(Event::ChangePoint {
             step: next,
-            t: self.time_at(next, f),
-            value: input.first().map_or(0.0, |d| d.value),
+            t: self.time_at(next, at),
+            value: self.value_at(next, at).first().map_or(0.0, |d| d.value),
             from: self.base.configuration.clone(),
             to: self.trial.configuration.clone(),
             taken,
@@ -547,7 +705,11 @@ impl<'m> Simulation<'m> {
                 // Leaving the limit, both roots nearly coincide: keep the configuration explicitly.
                 let input = self.input_for(next);
                 self.trial.clone_from(&self.state);
-                match self.mechanism.plan.solve(&input, Branching::Keep, &mut self.trial) {
+                match self
+                    .mechanism
+                    .plan
+                    .solve(&input, Branching::Keep, &mut self.trial)
+                {
                     Ok(()) => {
                         self.accept(next);
                         Ok(true)
@@ -570,24 +732,37 @@ impl<'m> Simulation<'m> {
 /// far the joints moved in the step (see [`consistent`]).
 const STEP_TOLERANCE: f64 = 0.1;
 
-/// Whether the state `b`, reached a time `tau` after `a`, continues `a`'s motion: every joint within
-/// [`STEP_TOLERANCE`] × the step's largest joint displacement (plus rounding) of the second-order
-/// prediction from `a` (p + vτ + ½aτ²), and `a` within it of the prediction back from `b`. On a smooth
-/// branch the mismatch is O(τ³) against a displacement O(τ), so a small enough step passes; a step
-/// that jumps to another branch (near a fold, where two branches come close, or across a gap where
-/// the mechanism does not assemble) mismatches by as much as it moves, and is subdivided.
+/// Whether the state `b`, reached a time `tau` after `a`, continues `a`'s motion. For every joint, the
+/// misses of the second-order prediction from `a` (p + vτ + ½aτ²), of the prediction back from `b`,
+/// and of the velocities (v + aτ, times τ to make it a length) must stay within [`STEP_TOLERANCE`] ×
+/// what that joint moved, plus a hundredth of what the fastest joint moved. On a smooth branch the
+/// misses are O(τ³) against displacements O(τ), so a small enough step passes; a step that jumps to
+/// another branch — near a fold, where two branches come close; at a change point, onto the branch
+/// whose velocity jumps; across a gap where the mechanism does not assemble — misses by as much as
+/// it moves, and is subdivided.
 fn consistent(a: &State, b: &State, tau: f64, size: f64) -> bool {
     if tau == 0.0 {
         return true;
     }
-    let (mut moved, mut miss) = (0.0f64, 0.0f64);
-    for (x, y) in a.joints.iter().zip(&b.joints) {
+    let moved_most = a
+        .joints
+        .iter()
+        .zip(&b.joints)
+        .map(|(x, y)| (y.p - x.p).length())
+        .fold(0.0f64, f64::max);
+    let floor = 0.01 * moved_most + 1e-9 * size;
+    a.joints.iter().zip(&b.joints).all(|(x, y)| {
         let ahead = x.p + tau * (x.v + 0.5 * tau * x.a);
         let back = y.p - tau * (y.v - 0.5 * tau * y.a);
-        moved = moved.max((y.p - x.p).length());
-        miss = miss.max((ahead - y.p).length()).max((back - x.p).length());
-    }
-    miss <= STEP_TOLERANCE * moved + 1e-9 * size
+        let speed_ahead = (x.v + tau * x.a - y.v) * tau;
+        let speed_back = (y.v - tau * y.a - x.v) * tau;
+        let miss = (ahead - y.p)
+            .length()
+            .max((back - x.p).length())
+            .max(speed_ahead.length())
+            .max(speed_back.length());
+        miss <= STEP_TOLERANCE * (y.p - x.p).length() + floor
+    })
 }
 
 /// How a step ended.

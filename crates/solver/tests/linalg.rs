@@ -115,7 +115,9 @@ proptest! {
 fn second_column_pivot() {
     let a = [1.0, 2.0, 3.0, 2.0, 4.0 + 1e-3, 1.0, 0.5, 7.0, 2.0];
     let x = [1.0, -2.0, 0.5];
-    let mut b: Vec<f64> = (0..3).map(|i| (0..3).map(|j| a[i * 3 + j] * x[j]).sum()).collect();
+    let mut b: Vec<f64> = (0..3)
+        .map(|i| (0..3).map(|j| a[i * 3 + j] * x[j]).sum())
+        .collect();
     let mut lu = a.to_vec();
     let mut piv = [0usize; 3];
     assert!(lu_factor(3, &mut lu, &mut piv));

@@ -144,11 +144,35 @@ enum Direction {
 enum Constraint {
     Fix(usize, DVec2),
     Distance(usize, usize, f64),
-    Plate { j0: usize, j1: usize, k: usize, a: f64, b: f64 },
-    OnLine { joint: usize, point: Fixed, dir: Direction },
-    Angle { about: usize, toward: usize, driver: usize },
-    SliderTravel { joint: usize, point: Fixed, dir: Direction, norm: f64, driver: usize },
-    LinkLength { a: usize, b: usize, driver: usize },
+    Plate {
+        j0: usize,
+        j1: usize,
+        k: usize,
+        a: f64,
+        b: f64,
+    },
+    OnLine {
+        joint: usize,
+        point: Fixed,
+        dir: Direction,
+    },
+    Angle {
+        about: usize,
+        toward: usize,
+        driver: usize,
+    },
+    SliderTravel {
+        joint: usize,
+        point: Fixed,
+        dir: Direction,
+        norm: f64,
+        driver: usize,
+    },
+    LinkLength {
+        a: usize,
+        b: usize,
+        driver: usize,
+    },
 }
 
 /// The natural-coordinate model of a sketch.
@@ -189,7 +213,11 @@ impl Natural {
     /// Builds the model; the sketch must list its drivers (see `Sketch::with_default_drivers`).
     pub fn new(sketch: &Sketch) -> Natural {
         let ids: Vec<String> = sketch.joints.iter().map(|j| j.id.clone()).collect();
-        let ix = |id: &str| ids.iter().position(|x| x == id).unwrap_or_else(|| panic!("joint {id}"));
+        let ix = |id: &str| {
+            ids.iter()
+                .position(|x| x == id)
+                .unwrap_or_else(|| panic!("joint {id}"))
+        };
         let seed: Vec<DVec2> = sketch.joints.iter().map(|j| DVec2::new(j.x, j.y)).collect();
         let mut ground: Vec<bool> = sketch.joints.iter().map(|j| j.ground).collect();
         for l in &sketch.links {
@@ -216,7 +244,11 @@ impl Natural {
             }
             frame.push((l.id.clone(), Some((js[0], js[1]))));
             if !l.extensible {
-                c.push(Constraint::Distance(js[0], js[1], (seed[js[1]] - seed[js[0]]).length()));
+                c.push(Constraint::Distance(
+                    js[0],
+                    js[1],
+                    (seed[js[1]] - seed[js[0]]).length(),
+                ));
             }
             for &k in &js[2..] {
                 let (a, b) = local(seed[js[0]], seed[js[1]], seed[k]);
@@ -229,7 +261,13 @@ impl Natural {
                 });
             }
         }
-        let body = |id: &str| frame.iter().find(|(f, _)| f == id).unwrap_or_else(|| panic!("body {id}")).1;
+        let body = |id: &str| {
+            frame
+                .iter()
+                .find(|(f, _)| f == id)
+                .unwrap_or_else(|| panic!("body {id}"))
+                .1
+        };
         let mut sliders = Vec::new();
         for s in &sketch.sliders {
             let joint = ix(&s.joint);
@@ -246,7 +284,10 @@ impl Natural {
                     // Direction d = α e + β i e with e = p1 − p0 in the sketch.
                     let e = seed[j1] - seed[j0];
                     let e2 = e.length_squared();
-                    let (da, db) = (dir_world.dot(e) / e2, (e.x * dir_world.y - e.y * dir_world.x) / e2);
+                    let (da, db) = (
+                        dir_world.dot(e) / e2,
+                        (e.x * dir_world.y - e.y * dir_world.x) / e2,
+                    );
                     (Fixed::On { j0, j1, a, b }, Direction::On { j0, j1, a: da, b: db })
                 }
             };
@@ -350,7 +391,11 @@ impl Natural {
                 Constraint::OnLine { joint, point, dir } => {
                     out.push(p(joint).sub(fixed(point)).cross(direction(dir)));
                 }
-                Constraint::Angle { about, toward, driver } => {
+                Constraint::Angle {
+                    about,
+                    toward,
+                    driver,
+                } => {
                     let e = p(toward).sub(p(about));
                     let u = P {
                         x: d[driver].cos(),
@@ -421,7 +466,12 @@ impl Natural {
         }
         // Keep the driven edges pointing along e^{iθ}, not against it.
         for c in &self.constraints {
-            if let Constraint::Angle { about, toward, driver } = *c {
+            if let Constraint::Angle {
+                about,
+                toward,
+                driver,
+            } = *c
+            {
                 let e = DVec2::new(q[2 * toward] - q[2 * about], q[2 * toward + 1] - q[2 * about + 1]);
                 if e.dot(DVec2::from_angle(input[driver].value)) < 0.0 {
                     return None;
@@ -525,7 +575,7 @@ pub fn det_sign(n: usize, a: &[f64]) -> f64 {
 }
 
 /// Solves A x = b (row-major n×n) by Gaussian elimination with full pivoting; `b` becomes x. False if
-/// singular (a pivot below 1e-13 of the largest entry).
+/// singular.
 pub fn gauss(n: usize, a: &mut [f64], b: &mut [f64]) -> bool {
     let big = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let mut col: Vec<usize> = (0..n).collect();
@@ -539,7 +589,9 @@ pub fn gauss(n: usize, a: &mut [f64], b: &mut [f64]) -> bool {
                 }
             }
         }
-        if !(best > 1e-13 * big) {
+        // Only an exactly singular matrix is refused: the march steps close to singular poses (within
+        // 1e-9 of a change point), where a solution of condition 1e9 is still a good continuation.
+        if !(best > 1e-300 * big) {
             return false;
         }
         if pr != k {
@@ -610,10 +662,21 @@ pub fn march(
                 let ahead = from.p[k] + h * (from.v[k] + 0.5 * h * from.a[k]);
                 let back = sol.p[k] - h * (sol.v[k] - 0.5 * h * sol.a[k]);
                 moved = moved.max((sol.p[k] - from.p[k]).length());
-                miss = miss.max((ahead - sol.p[k]).length()).max((back - from.p[k]).length());
+                miss = miss
+                    .max((ahead - sol.p[k]).length())
+                    .max((back - from.p[k]).length());
             }
-            let same_branch = sol.det_sign == from.det_sign || depth == 0;
-            if same_branch && miss <= 0.05 * moved + 1e-12 * size {
+            let same_branch = sol.det_sign == from.det_sign;
+            let fits = miss <= 0.05 * moved + 1e-12 * size;
+            // A change of branch is taken only across a change point, in one step short enough for the
+            // prediction to tell the branch whose velocity is continuous (it misses by O(h²), the other
+            // by O(1)) and long enough to clear the poses next to it, where the constraints are too
+            // ill-conditioned to tell the branches apart.
+            let vmax = from.v.iter().fold(1e-300f64, |m, v| m.max(v.length()));
+            let velocity_fits =
+                (0..sol.v.len()).all(|k| (sol.v[k] - from.v[k] - h * from.a[k]).length() <= 0.02 * vmax);
+            let crossing = depth <= 18 && fits && velocity_fits;
+            if (same_branch && fits) || crossing {
                 return Some(sol);
             }
         }
