@@ -170,8 +170,10 @@ fn newton_failure_is_a_clear_bounded_error() {
     let Some(nbar_solver::Event::Limit { value, .. }) = sim.events().first() else {
         panic!("{:?}", sim.events())
     };
+    // The fold at 114.7286°: the natural-coordinate solver of the differential tests stops there too
+    // (the 251.6° found before the factorisation was fixed was a false limit).
     assert!(
-        (value.to_degrees() - 251.565).abs() < 0.01,
+        (value.to_degrees() - 114.7286).abs() < 0.001,
         "{}",
         value.to_degrees()
     );

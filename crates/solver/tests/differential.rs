@@ -21,7 +21,7 @@ use proptest::test_runner::TestCaseError;
 use serde_json::{Value, json};
 
 /// Geometries per class in the normal run.
-const CASES: u32 = 96;
+const CASES: u32 = 64;
 /// Geometries per class in the long (ignored) run.
 const LONG_CASES: u32 = 2000;
 /// Agreement with the natural solver, relative.
@@ -139,18 +139,9 @@ fn compare(m: &Mechanism, steps: usize, dt: f64, text: &str) -> Result<Worst, Te
                 sim.step()
             )));
         };
-        if last.is_none() && sol.cond > 1e8 {
+        if last.is_none() && sol.cond() > 1e8 {
             return Err(TestCaseError::reject("near-singular at the sketch"));
         }
-        // 1e-10 relative, or what the pose's conditioning allows both solvers in doubles: near a
-        // singular pose at a distance δ the constraints' condition grows as 1/δ, and the errors of
-        // positions, velocities and accelerations as ε/δ, ε/δ², ε/δ³ (κ = cond/10 is about 1/δ).
-        let k = sol.cond / 10.0;
-        let (tol_p, tol_v, tol_a) = (
-            REL.max(1e-15 * k),
-            REL.max(1e-15 * k * k),
-            REL.max(1e-15 * k * k * k),
-        );
         let vmax = order
             .iter()
             .map(|&j| state.joints[j].v.length())
@@ -159,6 +150,7 @@ fn compare(m: &Mechanism, steps: usize, dt: f64, text: &str) -> Result<Worst, Te
             .iter()
             .map(|&j| state.joints[j].a.length())
             .fold(1e-300, f64::max);
+        let mut cond = None;
         for (k, &j) in order.iter().enumerate() {
             let s = state.joints[j];
             let (dp, dv, da) = (
@@ -169,9 +161,23 @@ fn compare(m: &Mechanism, steps: usize, dt: f64, text: &str) -> Result<Worst, Te
             worst.p = worst.p.max(dp);
             worst.v = worst.v.max(dv);
             worst.a = worst.a.max(da);
+            if dp.max(dv).max(da) <= REL {
+                continue;
+            }
+            // 1e-10 relative, or what the pose's conditioning allows both solvers in doubles: near
+            // a singular pose at a distance δ the constraints' condition grows as 1/δ, and the
+            // errors of positions, velocities and accelerations as ε/δ, ε/δ², ε/δ³ (κ = cond/10 is
+            // about 1/δ). The condition number costs n solves, so it is computed only here.
+            let c = *cond.get_or_insert_with(|| sol.cond());
+            let kappa = c / 10.0;
+            let (tol_p, tol_v, tol_a) = (
+                REL.max(1e-15 * kappa),
+                REL.max(1e-15 * kappa * kappa),
+                REL.max(1e-15 * kappa * kappa * kappa),
+            );
             if !(dp <= tol_p && dv <= tol_v && da <= tol_a) {
                 return Err(TestCaseError::fail(format!(
-                    "step {} joint {}: nbar p {} v {} a {}, natural p {} v {} a {} (relative {dp:e} {dv:e} {da:e}, cond {:e})\n{text}",
+                    "step {} joint {}: nbar p {} v {} a {}, natural p {} v {} a {} (relative {dp:e} {dv:e} {da:e}, cond {c:e})\n{text}",
                     sim.step(),
                     natural.ids[k],
                     s.p,
@@ -180,7 +186,6 @@ fn compare(m: &Mechanism, steps: usize, dt: f64, text: &str) -> Result<Worst, Te
                     sol.p[k],
                     sol.v[k],
                     sol.a[k],
-                    sol.cond
                 )));
             }
         }

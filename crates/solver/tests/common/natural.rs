@@ -193,9 +193,8 @@ pub struct Solution {
     pub v: Vec<DVec2>,
     /// Accelerations.
     pub a: Vec<DVec2>,
-    /// The condition number ‖Φ_q‖∞·‖Φ_q⁻¹‖∞ of the constraints there: the solution's accuracy is
-    /// about ε times it.
-    pub cond: f64,
+    /// Φ_q there (row-major), for [`Solution::cond`].
+    jac: Vec<f64>,
     /// The sign of det Φ_q: constant along a branch, it changes only where the branch passes a
     /// singular pose, so a step that changes it has jumped branches or crossed a change point.
     pub det_sign: f64,
@@ -505,26 +504,12 @@ impl Natural {
             return None;
         }
         let pts = |x: &[f64]| (0..n / 2).map(|k| DVec2::new(x[2 * k], x[2 * k + 1])).collect();
-        let norm = |m: &[f64]| {
-            (0..n)
-                .map(|r| m[r * n..r * n + n].iter().map(|x| x.abs()).sum::<f64>())
-                .fold(0.0, f64::max)
-        };
-        let mut inv = vec![0.0; n * n];
-        for c in 0..n {
-            let mut e = vec![0.0; n];
-            e[c] = 1.0;
-            gauss(n, &mut jac.clone(), &mut e);
-            for r in 0..n {
-                inv[r * n + c] = e[r];
-            }
-        }
         Some(Solution {
             p: pts(&q),
             v: pts(&qd),
             a: pts(&qdd),
-            cond: norm(&jac) * norm(&inv),
             det_sign: det_sign(n, &jac),
+            jac,
         })
     }
 
@@ -628,6 +613,31 @@ pub fn gauss(n: usize, a: &mut [f64], b: &mut [f64]) -> bool {
         b[col[k]] = x[k];
     }
     true
+}
+
+impl Solution {
+    /// The condition number ‖Φ_q‖∞·‖Φ_q⁻¹‖∞ of the constraints there: the solution's accuracy is
+    /// about ε times it. (Computed on demand: n solves.)
+    pub fn cond(&self) -> f64 {
+        let n = 2 * self.p.len();
+        let norm = |m: &[f64]| {
+            (0..n)
+                .map(|r| m[r * n..r * n + n].iter().map(|x| x.abs()).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        let mut inv = vec![0.0; n * n];
+        for c in 0..n {
+            let mut e = vec![0.0; n];
+            e[c] = 1.0;
+            if !gauss(n, &mut self.jac.clone(), &mut e) {
+                return f64::INFINITY;
+            }
+            for r in 0..n {
+                inv[r * n + c] = e[r];
+            }
+        }
+        norm(&self.jac) * norm(&inv)
+    }
 }
 
 /// Marches the natural solution from `from` at time `t0` to time `t1` (`input_at` gives the drivers),
