@@ -474,3 +474,44 @@ fn typing_a_link_angle_and_length_in_the_inspector_reshapes_and_resolves() {
     let st = app.state().unwrap();
     assert!((st.joints[2].p - want).length() < 1e-9);
 }
+
+/// The paper draws the frame as link 1, and so do users: a four-bar drawn with its ground link too
+/// (J4–J1), every click a little off the joint it means, solves with the crank driven and turns.
+#[test]
+fn a_four_bar_drawn_with_its_ground_link_solves() {
+    let mut h = harness();
+    new_empty(&mut h);
+    key(&mut h, egui::Key::J);
+    let pts = [
+        DVec2::new(0.0, 0.0),
+        DVec2::new(1.0, 1.0),
+        DVec2::new(5.0, 3.0),
+        DVec2::new(6.0, 0.0),
+    ];
+    for p in pts {
+        click(&mut h, p);
+    }
+    // Near, not on: a tenth of a unit (5 px) off.
+    let off = DVec2::new(0.08, -0.06);
+    key(&mut h, egui::Key::L);
+    for k in 0..4 {
+        drag(&mut h, pts[k] + off, pts[(k + 1) % 4] - off);
+    }
+    assert_eq!(
+        h.state().doc.sketch.joints.len(),
+        4,
+        "no joint stacked on another"
+    );
+    assert_eq!(h.state().doc.sketch.links.len(), 4, "{:?}", h.state().status);
+    key(&mut h, egui::Key::G);
+    click(&mut h, pts[0] - off);
+    click(&mut h, pts[3] + off);
+    let app = h.state();
+    assert!(app.is_current(), "{:?}", app.error);
+    let solved = app.solved.as_ref().unwrap();
+    let m = &solved.mechanism;
+    assert_eq!(m.system.loops.len(), 1, "the ground link is part of the frame");
+    let d = &nbar_app::ui::document::effective_drivers(&app.doc.sketch)[0];
+    assert_eq!((d.link.as_deref(), d.about.as_deref()), (Some("L1"), Some("J1")));
+    assert!(solved.run.states.len() > 300, "{}", solved.run.states.len());
+}

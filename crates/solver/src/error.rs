@@ -162,6 +162,16 @@ pub struct StuckLoop {
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum PlanError {
+    /// Occurs when the mechanism is smaller than the range solved to full accuracy.
+    #[error(
+        "the mechanism's largest link is {size:.3e} long, below {min:e}: scale it up (sizes from 1e-100 to 1e100 are solved to full accuracy)"
+    )]
+    TooSmall {
+        /// Its largest vector length.
+        size: f64,
+        /// The smallest size accepted.
+        min: f64,
+    },
     /// Occurs when the number of drivers differs from the mobility.
     #[error(
         "mobility is {mobility} (degrees of freedom: {variables} free variables − 2 × {loops} loop equations) but there {} {drivers} driver{}",

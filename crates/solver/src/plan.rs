@@ -293,12 +293,23 @@ pub const RESIDUAL_TOL: f64 = 1e-10;
 
 /// Relative tolerance of a closure check on a loop with fewer than two unknowns.
 const CLOSURE_TOL: f64 = 1e-9;
+/// The smallest mechanism solved (its largest vector length); the largest is bounded by the file
+/// format's 1e100.
+pub const MIN_SIZE: f64 = 1e-100;
+
 /// Relative size of c₀ × c₁ below which the velocity equations count as singular.
 const SINGULAR_TOL: f64 = 1e-12;
 
 impl SolvePlan {
     /// Builds the plan: checks mobility against the drivers, then orders the loops.
     pub fn new(system: &LoopSystem) -> Result<SolvePlan, PlanError> {
+        // Below this the squares the closed forms take (|A|², |K|²) leave the normal range of doubles.
+        if system.size() < MIN_SIZE {
+            return Err(PlanError::TooSmall {
+                size: system.size(),
+                min: MIN_SIZE,
+            });
+        }
         let mobility = system.mobility();
         if mobility != system.drivers.len() as i64 {
             return Err(PlanError::Mobility {
@@ -1170,10 +1181,11 @@ impl SolvePlan {
         match n {
             2 => {
                 let det = cross(col[0], col[1]);
-                let norms = col[0].length_squared() * col[1].length_squared();
-                *conditioning = conditioning.min(det * det / norms);
-                let limit = SINGULAR_TOL * SINGULAR_TOL * norms;
-                if !(det * det > limit) {
+                // Relative to the columns' lengths (not their squares' product, which overflows for
+                // a mechanism of size 1e77 and underflows for one of 1e-77): scale-free.
+                let rel = det / (col[0].length() * col[1].length());
+                *conditioning = conditioning.min(rel * rel);
+                if !(rel.abs() > SINGULAR_TOL) {
                     return Err(SolveError::Singular {
                         loop_name: self.loop_names[step.loop_index].clone(),
                     });

@@ -619,8 +619,9 @@ impl<'m> Simulation<'m> {
     }
 
     /// Narrows the interval (lo, hi] in which the configuration changes from the base's, probing from
-    /// `self.base` each time, until it is [`CHANGE_BRACKET`] wide or stops narrowing. `self.trial`
-    /// holds the changed state at `hi` on entry and on return.
+    /// `self.base` each time, until it is [`CHANGE_BRACKET`] wide, or a probe comes so near the
+    /// crossing that it is nearly singular (there the roots cannot be told apart). `self.trial` holds
+    /// the changed state at `hi` on entry and on return.
     fn bracket_crossing(&mut self, next: usize, lo: f64, hi: f64) -> (f64, f64) {
         let from = lo;
         let (mut lo, mut hi) = (lo, hi);
@@ -639,6 +640,11 @@ impl<'m> Simulation<'m> {
                 .plan
                 .solve(&input, Branching::Nearest, probe)
                 .is_ok();
+            if ok && probe.conditioning < NEAR_SINGULAR {
+                // Next to the crossing the roots cannot be told apart: the bracket stops here, its
+                // end clear of it.
+                break;
+            }
             if ok && probe.configuration != self.base.configuration {
                 hi = mid;
                 std::mem::swap(&mut self.trial, &mut self.near[0]);

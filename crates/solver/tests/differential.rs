@@ -166,10 +166,11 @@ fn compare(m: &Mechanism, steps: usize, dt: f64, text: &str) -> Result<Worst, Te
             }
             // 1e-10 relative, or what the pose's conditioning allows both solvers in doubles: near
             // a singular pose at a distance δ the constraints' condition grows as 1/δ, and the
-            // errors of positions, velocities and accelerations as ε/δ, ε/δ², ε/δ³ (κ = cond/10 is
-            // about 1/δ). The condition number costs n solves, so it is computed only here.
+            // errors of positions, velocities and accelerations as ε/δ, ε/δ², ε/δ³ (κ, the
+            // equilibrated condition number, is about 1/δ). It costs n solves, so it is computed
+            // only here.
             let c = *cond.get_or_insert_with(|| sol.cond());
-            let kappa = c / 10.0;
+            let kappa = c;
             let (tol_p, tol_v, tol_a) = (
                 REL.max(1e-15 * kappa),
                 REL.max(1e-15 * kappa * kappa),
@@ -501,7 +502,6 @@ fn parallelogram_chain(n: usize) -> Value {
 /// at the driver's angle to 1e-9; a change point is reported at each, and a single parallelogram
 /// does the same in 5°, 0.5° and 0.1° steps.
 #[test]
-#[ignore = "known failing: the branch taken at a parallelogram's change point (issue 12 open, docs/ACCURACY.md)"]
 fn parallelogram_chains_turn_through_their_change_points() {
     for (n, step_deg) in [(40usize, 1.0f64), (1, 5.0), (1, 0.5), (1, 0.1)] {
         let m = Mechanism::from_json(&parallelogram_chain(n).to_string()).unwrap();
@@ -553,10 +553,36 @@ proptest! {
     /// Four-bars of the change-point class (s + l = p + q: parallelograms, deltoids and the general
     /// case), assembled at random.
     #[test]
-    #[ignore = "known failing: the branch taken at some change points (issue 12 open, docs/ACCURACY.md)"]
     fn change_point_four_bars(c in (0.3..5.0f64, 0.3..5.0f64, 0.3..5.0f64, 0usize..8, 0.0..std::f64::consts::TAU, any::<bool>())) {
         let sketch = change_point_four_bar(c.0, c.1, c.2, c.3, c.4, c.5);
         prop_assume!(sketch.is_some());
         check(sketch.unwrap(), STEPS, DT)?;
     }
+}
+
+/// Every scale the format allows: the reported Stephenson III and a four-bar, scaled by 1e-99 to 1e98,
+/// agree with the natural solver (no false toggle, no false coincidence); below 1e-100 the mechanism
+/// is refused with a message that says so.
+#[test]
+fn every_documented_scale_solves() {
+    let st3: Value = serde_json::from_str(r#"{"joints":[{"id":"Oa","x":0,"y":0,"ground":true},{"id":"Ob","x":4,"y":0,"ground":true},{"id":"R","x":4.8,"y":-0.3},{"id":"P","x":-0.7,"y":2.1},{"id":"Q","x":1.3,"y":2.9},{"id":"S","x":2.6,"y":5.8},{"id":"U","x":-0.9,"y":4.7}],"links":[{"id":"crank","joints":["Ob","R"]},{"id":"T1","joints":["Oa","P","Q"]},{"id":"T2","joints":["R","S","U"]},{"id":"B1","joints":["P","S"]},{"id":"B2","joints":["Q","U"]}],"drivers":[{"kind":"angle","link":"crank","about":"Ob","omega":1.0,"alpha":0.0}]}"#).unwrap();
+    let fb = four_bar(&[0.0, 0.0, 6.0, 0.0, 0.0, 2.0, 2.5, 6.5, 0.0]);
+    let scaled = |v: &Value, k: f64| {
+        let mut v = v.clone();
+        for j in v["joints"].as_array_mut().unwrap() {
+            j["x"] = json!(j["x"].as_f64().unwrap() * k);
+            j["y"] = json!(j["y"].as_f64().unwrap() * k);
+        }
+        v
+    };
+    for k in [1e-99, 1e-60, 1e-20, 1e20, 1e60, 1e98] {
+        for m in [&st3, &fb] {
+            let w = check(scaled(m, k), STEPS, DT).unwrap_or_else(|e| panic!("scale {k:e}: {e}"));
+            assert!(w.steps > 2 * STEPS, "scale {k:e}: {w:?}");
+        }
+    }
+    let err = Mechanism::from_json(&scaled(&fb, 1e-101).to_string())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("scale it up"), "{err}");
 }

@@ -259,3 +259,28 @@ fn regression_ids_with_spaces_survive_the_loop_form() {
         &back.initial_state().unwrap(),
     );
 }
+
+/// A link between two ground joints is part of the ground: a four-bar with its frame drawn as a link
+/// solves like one without, and driving that link is refused by name.
+#[test]
+fn a_link_between_ground_joints_is_ground() {
+    let with = r#"{"joints":[{"id":"J1","x":0,"y":0,"ground":true},{"id":"J2","x":1,"y":1},{"id":"J3","x":5,"y":3},{"id":"J4","x":6,"y":0,"ground":true}],
+      "links":[{"id":"L1","joints":["J1","J2"]},{"id":"L2","joints":["J2","J3"]},{"id":"L3","joints":["J3","J4"]},{"id":"L4","joints":["J4","J1"]}]}"#;
+    let without = r#"{"joints":[{"id":"J1","x":0,"y":0,"ground":true},{"id":"J2","x":1,"y":1},{"id":"J3","x":5,"y":3},{"id":"J4","x":6,"y":0,"ground":true}],
+      "links":[{"id":"L1","joints":["J1","J2"]},{"id":"L2","joints":["J2","J3"]},{"id":"L3","joints":["J3","J4"]}]}"#;
+    let a = nbar_solver::Mechanism::from_json(with).unwrap();
+    let b = nbar_solver::Mechanism::from_json(without).unwrap();
+    assert_eq!(a.system.loops.len(), 1);
+    let (sa, sb) = (a.initial_state().unwrap(), b.initial_state().unwrap());
+    for (p, q) in sa.joints.iter().zip(&sb.joints) {
+        assert!((p.p - q.p).length() < 1e-15 && (p.v - q.v).length() < 1e-15);
+    }
+    let driven = with.replace(
+        r#"]}]}"#,
+        r#"]}],"drivers":[{"kind":"angle","link":"L4","about":"J4"}]}"#,
+    );
+    let err = nbar_solver::Mechanism::from_json(&driven)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("L4") && err.contains("ground"), "{err}");
+}

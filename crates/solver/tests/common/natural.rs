@@ -620,6 +620,17 @@ impl Solution {
     /// about ε times it. (Computed on demand: n solves.)
     pub fn cond(&self) -> f64 {
         let n = 2 * self.p.len();
+        // Rows equilibrated (each scaled to a largest entry of 1), so that the number does not depend
+        // on the mechanism's scale: fixed-joint rows have entries 1, distance rows 2L.
+        let mut jac = self.jac.clone();
+        for r in 0..n {
+            let big = jac[r * n..r * n + n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if big > 0.0 {
+                for x in &mut jac[r * n..r * n + n] {
+                    *x /= big;
+                }
+            }
+        }
         let norm = |m: &[f64]| {
             (0..n)
                 .map(|r| m[r * n..r * n + n].iter().map(|x| x.abs()).sum::<f64>())
@@ -629,14 +640,14 @@ impl Solution {
         for c in 0..n {
             let mut e = vec![0.0; n];
             e[c] = 1.0;
-            if !gauss(n, &mut self.jac.clone(), &mut e) {
+            if !gauss(n, &mut jac.clone(), &mut e) {
                 return f64::INFINITY;
             }
             for r in 0..n {
                 inv[r * n + c] = e[r];
             }
         }
-        norm(&self.jac) * norm(&inv)
+        norm(&jac) * norm(&inv)
     }
 }
 
