@@ -586,3 +586,73 @@ fn every_documented_scale_solves() {
         .to_string();
     assert!(err.contains("scale it up"), "{err}");
 }
+
+/// The motion does not depend on the step: swept in 5°, 0.5° and 0.1° steps, the reported
+/// Stephenson III, the shipped one, a Stephenson II and Jansen's leg pass the same poses at every 5°
+/// (to 1e-9 of their size) and end at the same place (a full turn, or the same limit to 1e-7 rad).
+#[test]
+fn the_motion_does_not_depend_on_the_step() {
+    let path = |n: &str| format!("{}/../../assets/examples/{n}", env!("CARGO_MANIFEST_DIR"));
+    let st3 = r#"{"form":"sketch","name":"st3","joints":[{"id":"Oa","x":0,"y":0,"ground":true},{"id":"Ob","x":4,"y":0,"ground":true},{"id":"R","x":4.8,"y":-0.3},{"id":"P","x":-0.7,"y":2.1},{"id":"Q","x":1.3,"y":2.9},{"id":"S","x":2.6,"y":5.8},{"id":"U","x":-0.9,"y":4.7}],"links":[{"id":"crank","joints":["Ob","R"]},{"id":"T1","joints":["Oa","P","Q"]},{"id":"T2","joints":["R","S","U"]},{"id":"B1","joints":["P","S"]},{"id":"B2","joints":["Q","U"]}],"drivers":[{"kind":"angle","link":"crank","about":"Ob","omega":1.0,"alpha":0.0}]}"#.to_string();
+    let st2 = stephenson2(&[
+        0.0, 0.0, 4.0, 0.5, 1.0, 0.0, 0.6, 1.8, 5.0, 2.0, 4.6, 3.2, 2.4, 3.4,
+    ])
+    .to_string();
+    let texts = [
+        st3,
+        st2,
+        std::fs::read_to_string(path("stephenson3-sixbar.json")).unwrap(),
+        std::fs::read_to_string(path("jansen.json")).unwrap(),
+    ];
+    for text in &texts {
+        let m = Mechanism::from_json(text).unwrap();
+        let size = m.system.size();
+        let theta0 = m.system.drivers[0].value;
+        let run = |step_deg: f64| {
+            let steps = (360.0 / step_deg).round() as usize;
+            let mut sim = Simulation::new(
+                &m,
+                SimulationOptions {
+                    schedule: Schedule::Sweep {
+                        from: theta0,
+                        to: theta0 + std::f64::consts::TAU,
+                        steps,
+                    },
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let every = (5.0 / step_deg).round() as usize;
+            let mut poses = vec![sim.state().joints.iter().map(|j| j.p).collect::<Vec<_>>()];
+            while sim.advance().unwrap() {
+                if sim.step() % every == 0 {
+                    poses.push(sim.state().joints.iter().map(|j| j.p).collect());
+                }
+            }
+            let limit = sim.events().iter().find_map(|e| match e {
+                Event::Limit { value, .. } => Some(*value),
+                _ => None,
+            });
+            (poses, limit)
+        };
+        let (coarse, limit5) = run(5.0);
+        for step in [0.5, 0.1] {
+            let (fine, limit) = run(step);
+            assert_eq!(fine.len(), coarse.len(), "{step}°: {:?} vs {:?}", limit, limit5);
+            for (k, (a, b)) in coarse.iter().zip(&fine).enumerate() {
+                for (p, q) in a.iter().zip(b) {
+                    assert!(
+                        (*p - *q).length() <= 1e-9 * size,
+                        "{}: pose {k} ({step}°): {p} vs {q}",
+                        m.system.name.clone().unwrap_or_default()
+                    );
+                }
+            }
+            match (limit5, limit) {
+                (None, None) => {}
+                (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-7, "limits {a} vs {b}"),
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+}
