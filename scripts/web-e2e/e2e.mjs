@@ -206,13 +206,15 @@ async function runMode(mode, url) {
     await press(page, 'j');
     for (const [x, y] of pts) await clickWorld(page, x, y);
     await press(page, 'l');
-    for (let i = 0; i < 3; i++) await dragWorld(page, pts[i], pts[i + 1]);
+    // The ground link too (J4–J1), as the paper draws the frame: it is part of the ground.
+    for (let i = 0; i < 4; i++) await dragWorld(page, pts[i], pts[(i + 1) % 4]);
     await press(page, 'g');
     await clickWorld(page, ...pts[0]);
+    await until(page, (s) => s.ground === 1);
     await clickWorld(page, ...pts[3]);
-    s = await until(page, (s) => s.solved);
+    s = await until(page, (s) => s.ground === 2 && s.solved);
     const drawn = await sketch(page);
-    check(drawn.joints.length === 4 && drawn.links.length === 3, `4 joints and 3 links drawn (${drawn.joints.length}, ${drawn.links.length})`);
+    check(drawn.joints.length === 4 && drawn.links.length === 4, `4 joints and 4 links, the ground link too, drawn (${drawn.joints.length}, ${drawn.links.length})`);
     check(drawn.joints.filter((j) => j.ground).length === 2, 'two ground pivots');
     const near = drawn.joints.every((j, k) => Math.hypot(j.x - pts[k][0], j.y - pts[k][1]) < 1e-9);
     check(near, 'joints where clicked (snapped to the grid)');

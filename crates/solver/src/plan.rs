@@ -281,10 +281,19 @@ pub struct SolvePlan {
     pub(crate) blocks: Vec<Block>,
     /// The moving known terms of the fast case-4 steps.
     known: Vec<PlanTerm>,
-    /// Every loop's terms (sign, vector), for the check of each solved state: loop l is
-    /// `check_terms[check_loops[l].0..check_loops[l].1]`.
+    /// Every loop's moving terms (sign, vector), for the check of each solved state: loop l's are
+    /// `check_terms[check_loops[l].terms.0..check_loops[l].terms.1]`.
     check_terms: Vec<(f64, u32)>,
-    check_loops: Vec<(u32, u32)>,
+    check_loops: Vec<CheckLoop>,
+}
+
+/// One loop of the state check: its moving terms (a range of `check_terms`) and the sum and
+/// magnitude of its constant terms, folded when the plan is built.
+#[derive(Debug, Clone, Copy)]
+struct CheckLoop {
+    terms: (u32, u32),
+    sum: DVec2,
+    magnitude: f64,
 }
 
 /// Relative tolerance of the check every solved state passes: each loop's position, velocity and
@@ -554,6 +563,10 @@ impl SolvePlan {
                 }
             })
             .collect();
+        let constant = |k: usize| {
+            let v = &system.vectors[k];
+            matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)))
+        };
         Ok(SolvePlan {
             steps,
             terms,
@@ -583,15 +596,32 @@ impl SolvePlan {
             check_terms: system
                 .loops
                 .iter()
-                .flat_map(|l| l.terms.iter().map(|t| (t.sign, t.vector as u32)))
+                .flat_map(|l| l.terms.iter().filter(|t| !constant(t.vector)))
+                .map(|t| (t.sign, t.vector as u32))
                 .collect(),
             check_loops: system
                 .loops
                 .iter()
                 .scan(0u32, |start, l| {
                     let from = *start;
-                    *start += l.terms.len() as u32;
-                    Some((from, *start))
+                    *start += l.terms.iter().filter(|t| !constant(t.vector)).count() as u32;
+                    let (sum, magnitude) = l.terms.iter().filter(|t| constant(t.vector)).fold(
+                        (DVec2::ZERO, 0.0),
+                        |(s, m), t| {
+                            let v = &system.vectors[t.vector];
+                            match (v.r, v.theta) {
+                                (Length::Fixed(r), Angle::Fixed(th)) => {
+                                    (s + t.sign * r * unit(th), m + r.abs())
+                                }
+                                _ => (s, m),
+                            }
+                        },
+                    );
+                    Some(CheckLoop {
+                        terms: (from, *start),
+                        sum,
+                        magnitude,
+                    })
                 })
                 .collect(),
         })
@@ -787,9 +817,10 @@ impl SolvePlan {
     /// proportional to those magnitudes — else the state is a [`SolveError::Residual`]. (`tol` is
     /// [`RESIDUAL_TOL`] but for rates obtained by continuity, see [`SolvePlan::blend_rates`].)
     fn verify(&self, state: &State, rates: bool, tol: f64) -> Result<(), SolveError> {
-        for (l, &(from, to)) in self.check_loops.iter().enumerate() {
-            let (mut p, mut v, mut a) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
-            let (mut mp, mut mv, mut ma) = (0.0f64, 0.0f64, 0.0f64);
+        for (l, check) in self.check_loops.iter().enumerate() {
+            let (from, to) = check.terms;
+            let (mut p, mut v, mut a) = (check.sum, DVec2::ZERO, DVec2::ZERO);
+            let (mut mp, mut mv, mut ma) = (check.magnitude, 0.0f64, 0.0f64);
             for &(sign, k) in &self.check_terms[from as usize..to as usize] {
                 let s = &self.sources[k as usize];
                 let (r, rdot, rddot) = self.r_of(s, state);
