@@ -669,10 +669,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     for e in sim.events() {
         match e {
             Event::Limit { step, value, .. } => {
-                let value = match first.target {
-                    DriverTarget::Angle(_) => format!("θ = {:.9}°", value.to_degrees()),
-                    DriverTarget::Length(_) => format!("s = {value:.9}"),
-                };
+                let value = driver_value(first.target, *value);
                 eprintln!(
                     "{label}: after step {step}, driver {} reached its limit at {value}",
                     first.name
@@ -693,10 +690,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 taken,
                 ..
             } => {
-                let value = match first.target {
-                    DriverTarget::Angle(_) => format!("θ = {:.9}°", value.to_degrees()),
-                    DriverTarget::Length(_) => format!("s = {value:.9}"),
-                };
+                let value = driver_value(first.target, *value);
                 let branch = match taken {
                     AtChangePoint::Continue => "following the branch on which the velocities are continuous",
                     AtChangePoint::Switch => "taking the other branch (--at-change-point switch)",
@@ -706,10 +700,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 )
             }
             Event::Failed { value, reason, .. } => {
-                let value = match first.target {
-                    DriverTarget::Angle(_) => format!("θ = {:.9}°", value.to_degrees()),
-                    DriverTarget::Length(_) => format!("s = {value:.9}"),
-                };
+                let value = driver_value(first.target, *value);
                 eprintln!("{label}: failed at {value}: {reason}")
             }
             _ => {}
@@ -717,6 +708,14 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!("{label}: {} steps", sim.step());
     Ok(code)
+}
+
+/// A driver's value for a message: `θ = …°` for an angle, `s = …` for a length.
+fn driver_value(target: DriverTarget, value: f64) -> String {
+    match target {
+        DriverTarget::Angle(_) => format!("θ = {:.9}°", value.to_degrees()),
+        DriverTarget::Length(_) => format!("s = {value:.9}"),
+    }
 }
 
 fn open_output<'a>(

@@ -80,6 +80,14 @@ fn new_empty(h: &mut Harness<'_, NbarApp>) {
     h.run_steps(2);
 }
 
+/// Where the drawing tests place a four-bar's joints (world units): a Grashof crank-rocker.
+const FOUR_BAR_JOINTS: [DVec2; 4] = [
+    DVec2::new(0.0, 0.0),
+    DVec2::new(1.0, 1.0),
+    DVec2::new(5.0, 3.0),
+    DVec2::new(6.0, 0.0),
+];
+
 #[test]
 fn a_four_bar_drawn_from_empty_by_clicks_and_drags_solves() {
     let mut h = harness();
@@ -87,12 +95,7 @@ fn a_four_bar_drawn_from_empty_by_clicks_and_drags_solves() {
     assert!(h.state().doc.sketch.joints.is_empty());
     key(&mut h, egui::Key::J);
     assert_eq!(h.state().tool, Tool::Joint);
-    let pts = [
-        DVec2::new(0.0, 0.0),
-        DVec2::new(1.0, 1.0),
-        DVec2::new(5.0, 3.0),
-        DVec2::new(6.0, 0.0),
-    ];
+    let pts = FOUR_BAR_JOINTS;
     for p in pts {
         click(&mut h, p);
     }
@@ -482,12 +485,7 @@ fn a_four_bar_drawn_with_its_ground_link_solves() {
     let mut h = harness();
     new_empty(&mut h);
     key(&mut h, egui::Key::J);
-    let pts = [
-        DVec2::new(0.0, 0.0),
-        DVec2::new(1.0, 1.0),
-        DVec2::new(5.0, 3.0),
-        DVec2::new(6.0, 0.0),
-    ];
+    let pts = FOUR_BAR_JOINTS;
     for p in pts {
         click(&mut h, p);
     }
