@@ -397,13 +397,14 @@ impl<'m> Simulation<'m> {
     /// Moves from the current state to step `next`, leaving the result in `self.trial`.
     ///
     /// Each two-root loop keeps its assembly — the sign of its triangle, which cannot change away from a
-    /// singular pose — and takes the root nearest the motion's prediction. When a loop's sign changes
-    /// within the step, the step is halved until either the change goes away (the step was too coarse:
-    /// the finer steps stay on the branch, so the motion does not depend on the step size) or the
-    /// interval is below [`LIMIT_TOLERANCE`]: then two branches meet there, a change point, reported as
-    /// [`Event::ChangePoint`]. A failure halves the step too (the predictor then starts nearer): at a
-    /// pose with no assembly beyond, located to the tolerance, it is a limit; a block of loops that
-    /// does not converge even so is an error, never a limit.
+    /// singular pose — and takes the root nearest the motion's prediction. A result that does not
+    /// continue the motion (see [`consistent`]) halves the step, so the motion does not depend on the
+    /// step size. A change of sign that does continue it is a change point: bracketed to
+    /// [`CHANGE_BRACKET`] of a step from a pose clear of it, stepped across and reported as
+    /// [`Event::ChangePoint`]; a pose next to one takes its values from the branch on either side
+    /// ([`Self::through_singular`]). A failure halves the step too (the predictor then starts nearer):
+    /// at a pose with no assembly beyond, located to [`LIMIT_TOLERANCE`], it is a limit; a block of
+    /// loops that does not converge even so, away from a fold, is an error, never a limit.
     fn reach(&mut self, next: usize) -> Result<Reached, SolveError> {
         let plan = &self.mechanism.plan;
         self.base.clone_from(&self.state);
@@ -419,22 +420,26 @@ impl<'m> Simulation<'m> {
             let result = plan.solve(&input, Branching::Nearest, &mut self.trial);
             let tiny = self.tiny(next, f0, f) || budget == 0;
             match result {
-                Ok(())
-                    if self.trial.conditioning < NEAR_SINGULAR
-                        && speed(&self.trial) <= FOLD_SPEEDUP * speed(&self.state).max(f64::MIN_POSITIVE)
-                        && self.assembles(next, f + self.continuity_spacing(next))
-                        && self.through_singular(next, f0, f).is_ok() =>
-                {
-                    // Next to a change point (nearly singular, yet moving at its usual speed and
-                    // assembling on either side): positions and rates solved here have lost
-                    // digits, so they come from the branch on either side instead. (Where the
-                    // neighbours do not all assemble, the solve stands, as near a fold.)
-                    std::mem::swap(&mut self.base, &mut self.trial);
-                    f0 = f;
-                }
                 Ok(()) => {
-                    if self.trial.conditioning < NEAR_SINGULAR {
-                        // The continuity attempt above may have overwritten the trial: solve again.
+                    // Next to a change point (nearly singular, yet moving at its usual speed and
+                    // assembling on either side) positions and rates solved here have lost digits:
+                    // they come from the branch on either side instead. Where that fails (the
+                    // neighbours do not all assemble, as near a fold) the solve stands.
+                    let next_to_change = self.trial.conditioning < NEAR_SINGULAR
+                        && speed(&self.trial) <= FOLD_SPEEDUP * speed(&self.state).max(f64::MIN_POSITIVE)
+                        && self.assembles(next, f + self.continuity_spacing(next));
+                    if next_to_change {
+                        if self.through_singular(next, f0, f).is_ok() {
+                            std::mem::swap(&mut self.base, &mut self.trial);
+                            f0 = f;
+                            if f0 >= 1.0 {
+                                std::mem::swap(&mut self.base, &mut self.trial);
+                                return Ok(Reached::Step);
+                            }
+                            f = 1.0;
+                            continue;
+                        }
+                        // The attempt may have overwritten the trial: solve it again.
                         self.trial.clone_from(&self.base);
                         self.trial.step_time = Some(tau);
                         plan.solve(&input, Branching::Nearest, &mut self.trial)?;
@@ -565,27 +570,21 @@ impl<'m> Simulation<'m> {
     fn through_singular(&mut self, next: usize, f0: f64, f: f64) -> Result<(), SolveError> {
         let plan = &self.mechanism.plan;
         let h = self.continuity_spacing(next);
-        // near[0..3] at f − h, f − 2h, f − 3h; near[3..6] at f + h, f + 2h, f + 3h.
+        // near[0..3] at f − h, f − 2h, f − 3h, each from the one before (the first from the base);
+        // near[3..6] at f + h, f + 2h, f + 3h, the first continuing across the pose from f − h.
+        let offsets = [-1.0, -2.0, -3.0, 1.0, 2.0, 3.0];
         for k in 0..6 {
-            let at = if k < 3 {
-                f - (k + 1) as f64 * h
-            } else {
-                f + (k - 2) as f64 * h
-            };
-            let from_f = match k {
-                0 => f0,
-                3 => f - h,
-                _ => at - if k < 3 { -h } else { h },
+            let at = f + offsets[k] * h;
+            let (from_f, from) = match k {
+                0 => (f0, None),
+                3 => (f - h, Some(0)),
+                _ => (f + offsets[k - 1] * h, Some(k - 1)),
             };
             let input = self.value_at(next, at);
             let tau = self.span(next, from_f, at);
             let (done, rest) = self.near.split_at_mut(k);
             let target = &mut rest[0];
-            match k {
-                0 => target.clone_from(&self.base),
-                3 => target.clone_from(&done[0]),
-                _ => target.clone_from(&done[k - 1]),
-            }
+            target.clone_from(from.map_or(&self.base, |j| &done[j]));
             target.step_time = Some(tau);
             plan.solve(&input, Branching::Nearest, target)?;
         }
@@ -606,14 +605,7 @@ impl<'m> Simulation<'m> {
             ],
         )?;
         if self.trial.configuration != before {
-            self.events.push(Event::ChangePoint {
-                step: next,
-                t: self.time_at(next, f),
-                value: input.first().map_or(0.0, |d| d.value),
-                from: before,
-                to: self.trial.configuration.clone(),
-                taken: AtChangePoint::Continue,
-            });
+            self.record_change_point(next, f, before, AtChangePoint::Continue);
         }
         Ok(())
     }
@@ -660,23 +652,29 @@ impl<'m> Simulation<'m> {
     /// base's roots kept).
     fn change_point(&mut self, next: usize, f0: f64, f: f64) -> Result<(), SolveError> {
         let at = 0.5 * (f0 + f);
-        let input = self.value_at(next, f);
         let taken = self.options.at_change_point;
         if taken == AtChangePoint::Switch {
+            let input = self.value_at(next, f);
             self.trial.clone_from(&self.base);
             self.mechanism
                 .plan
                 .solve(&input, Branching::Keep, &mut self.trial)?;
         }
+        self.record_change_point(next, at, self.base.configuration.clone(), taken);
+        Ok(())
+    }
+
+    /// Records a change point at fraction `at` of the step, from configuration `from` to the
+    /// trial's.
+    fn record_change_point(&mut self, next: usize, at: f64, from: Configuration, taken: AtChangePoint) {
         self.events.push(Event::ChangePoint {
             step: next,
             t: self.time_at(next, at),
             value: self.value_at(next, at).first().map_or(0.0, |d| d.value),
-            from: self.base.configuration.clone(),
+            from,
             to: self.trial.configuration.clone(),
             taken,
         });
-        Ok(())
     }
 
     fn accept(&mut self, step: usize) {
