@@ -147,13 +147,21 @@ enum LimitChoice {
     Reverse,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum ChangePointChoice {
+    /// Follow the branch on which the velocities are continuous (a parallelogram stays one).
+    Continue,
+    /// Take the other branch (a parallelogram turns into an anti-parallelogram).
+    Switch,
+}
+
 #[derive(clap::Args)]
 struct SimulateArgs {
     /// The mechanism file (sketch or loop form).
     file: PathBuf,
-    /// Steps after the initial state.
-    #[arg(long, default_value_t = 360)]
-    steps: usize,
+    /// Steps after the initial state (default 360).
+    #[arg(long)]
+    steps: Option<usize>,
     /// Time step in seconds (default: 1/360 of a turn of the first driver, or 0.01 s).
     #[arg(long, conflicts_with = "sweep")]
     dt: Option<f64>,
@@ -166,9 +174,21 @@ struct SimulateArgs {
     /// Report the motion with this link as the ground (kinematic inversion).
     #[arg(long, value_name = "LINK")]
     ground: Option<String>,
+    /// Solve at these times only (seconds, comma-separated, increasing): step k is at the k-th. The
+    /// run starts from the sketch at t = 0 and follows the branch to the first time.
+    #[arg(long, value_name = "T1,T2,…", conflicts_with_all = ["dt", "sweep", "steps", "times_file"])]
+    times: Option<String>,
+    /// As --times, the times read from a file (separated by commas, spaces or new lines; `#` starts a
+    /// comment that runs to the end of its line).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["dt", "sweep", "steps"])]
+    times_file: Option<PathBuf>,
     /// What to do when the driver reaches a limit (toggle) position.
     #[arg(long, value_enum, default_value = "stop")]
     on_limit: LimitChoice,
+    /// Which branch to take where two branches meet (a change point: a parallelogram or kite with
+    /// all its links in line).
+    #[arg(long, value_enum, default_value = "continue")]
+    at_change_point: ChangePointChoice,
     /// Write CSV here (`-`: standard output).
     #[arg(long, value_name = "OUT")]
     csv: Option<PathBuf>,
@@ -501,27 +521,31 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     let Some(first) = sys.drivers.first() else {
         bail!("{label}: the mechanism has no driver to run");
     };
+    let steps = args.steps.unwrap_or(360);
+    let times = match (&args.times, &args.times_file) {
+        (Some(list), _) => Some(parse_times(list).context("--times")?),
+        (None, Some(path)) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("--times-file: cannot read {}", path.display()))?;
+            Some(parse_times(&text).with_context(|| format!("--times-file {}", path.display()))?)
+        }
+        (None, None) => None,
+    };
     let schedule = match (&args.sweep, args.dt) {
+        _ if times.is_some() => Schedule::Times(times.unwrap_or_default()),
         (Some(s), _) => {
             let (from, to) = parse_sweep(s)?;
             let (from, to) = match first.target {
                 DriverTarget::Angle(_) => (from.to_radians(), to.to_radians()),
                 DriverTarget::Length(_) => (from, to),
             };
-            Schedule::Sweep {
-                from,
-                to,
-                steps: args.steps,
-            }
+            Schedule::Sweep { from, to, steps }
         }
         (None, Some(dt)) => {
             if !(dt.is_finite() && dt > 0.0) {
                 bail!("--dt must be a positive number of seconds, got {dt}");
             }
-            Schedule::Time {
-                dt,
-                steps: args.steps,
-            }
+            Schedule::Time { dt, steps }
         }
         (None, None) => {
             let dt = match first.target {
@@ -530,10 +554,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 }
                 _ => 0.01,
             };
-            Schedule::Time {
-                dt,
-                steps: args.steps,
-            }
+            Schedule::Time { dt, steps }
         }
     };
     let configuration = match args.configuration {
@@ -559,11 +580,16 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         LimitChoice::Stop => OnLimit::Stop,
         LimitChoice::Reverse => OnLimit::Reverse,
     };
+    let at_change_point = match args.at_change_point {
+        ChangePointChoice::Continue => AtChangePoint::Continue,
+        ChangePointChoice::Switch => AtChangePoint::Switch,
+    };
+    let sweep = matches!(schedule, Schedule::Sweep { .. });
     let options = SimulationOptions {
         schedule,
         on_limit,
         configuration,
-        ..Default::default()
+        at_change_point,
     };
     let mut sim = Simulation::new(&m, options).with_context(|| format!("{label}: at the initial input"))?;
 
@@ -574,7 +600,6 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let sweep = matches!(schedule, Schedule::Sweep { .. });
     let mut outputs: Vec<Output<'_>> = Vec::new();
     let stdout_count = [&args.csv, &args.json, &args.mcap]
         .iter()
@@ -624,8 +649,8 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         }
     }
 
-    let progress = if std::io::IsTerminal::is_terminal(&std::io::stderr()) && args.steps >= 10_000 {
-        indicatif::ProgressBar::new(args.steps as u64)
+    let progress = if std::io::IsTerminal::is_terminal(&std::io::stderr()) && sim.planned_steps() >= 10_000 {
+        indicatif::ProgressBar::new(sim.planned_steps() as u64)
     } else {
         indicatif::ProgressBar::hidden()
     };
@@ -695,8 +720,13 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                     AtChangePoint::Continue => "following the branch on which the velocities are continuous",
                     AtChangePoint::Switch => "taking the other branch (--at-change-point switch)",
                 };
+                let configuration = if from == to {
+                    format!("configuration {from} kept")
+                } else {
+                    format!("configuration {from} → {to}")
+                };
                 eprintln!(
-                    "{label}: change point at {value} before step {step}: two branches meet; {branch} (configuration {from} → {to})"
+                    "{label}: change point at {value} before step {step}: two branches meet; {branch} ({configuration})"
                 )
             }
             Event::Failed { value, reason, .. } => {
@@ -708,6 +738,26 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!("{label}: {} steps", sim.step());
     Ok(code)
+}
+
+/// The times of `--times` or `--times-file`: numbers separated by commas, spaces or new lines, `#`
+/// to the end of a line a comment; they must increase (see [`nbar_solver::check_times`]).
+fn parse_times(text: &str) -> anyhow::Result<Vec<f64>> {
+    let mut times = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("");
+        for word in line.split(|c: char| c == ',' || c.is_whitespace()) {
+            if word.is_empty() {
+                continue;
+            }
+            let t: f64 = word
+                .parse()
+                .map_err(|_| anyhow::anyhow!("line {}: `{word}` is not a number of seconds", n + 1))?;
+            times.push(t);
+        }
+    }
+    nbar_solver::check_times(&times).map_err(anyhow::Error::msg)?;
+    Ok(times)
 }
 
 /// A driver's value for a message: `θ = …°` for an angle, `s = …` for a length.

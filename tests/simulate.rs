@@ -37,13 +37,20 @@ impl Drop for TempDir {
 
 /// A CSV table: header and rows of numbers.
 struct Table {
+    /// The `#` lines before the header, without their `# `.
+    comments: Vec<String>,
     header: Vec<String>,
     rows: Vec<Vec<f64>>,
 }
 
 impl Table {
     fn parse(text: &str) -> Table {
-        let mut lines = text.lines();
+        let comments = text
+            .lines()
+            .take_while(|l| l.starts_with('#'))
+            .map(|l| l.trim_start_matches('#').trim_start().to_string())
+            .collect::<Vec<_>>();
+        let mut lines = text.lines().skip(comments.len());
         let header = lines
             .next()
             .unwrap()
@@ -61,7 +68,11 @@ impl Table {
             assert_eq!(r.len(), header.len());
             assert!(r.iter().all(|x| x.is_finite()), "non-finite value in {r:?}");
         }
-        Table { header, rows }
+        Table {
+            comments,
+            header,
+            rows,
+        }
     }
     fn col(&self, name: &str) -> usize {
         self.header
@@ -251,6 +262,220 @@ fn csv_json_and_mcap_agree() {
             .iter()
             .any(|m| m.name == "nbar" && m.metadata["version"] == env!("CARGO_PKG_VERSION"))
     );
+}
+
+/// Every output says what each vector stands for (tail and head joints, body, slider, kind), the same
+/// in CSV, JSON and MCAP, and it is true: at every step of a run of each example, each vector that
+/// names its joints runs from its tail to its head (to 1e-12 of the mechanism's size), and a link
+/// vector turns with its body's other vectors.
+#[test]
+fn outputs_name_what_each_vector_stands_for() {
+    let dir = TempDir::new("vector-info");
+    let examples: Vec<_> = std::fs::read_dir("assets/examples")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert!(examples.len() >= 10);
+    for path in examples {
+        let file = path.to_str().unwrap();
+        let (csv, json, mcap) = (dir.file("v.csv"), dir.file("v.json"), dir.file("v.mcap"));
+        let o = nbar(&[
+            "simulate", file, "--steps", "40", "--csv", &csv, "--json", &json, "--mcap", &mcap,
+        ]);
+        assert!(o.status.code() != Some(1), "{file}: {}", stderr(&o));
+        let table = Table::parse(&std::fs::read_to_string(&csv).unwrap());
+        let doc: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let info = doc["vectors"].as_array().unwrap();
+        let bytes = std::fs::read(&mcap).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let meta = summary
+            .metadata_indexes
+            .iter()
+            .map(|i| mcap::read::metadata(&bytes, i).unwrap())
+            .find(|m| m.name == "nbar")
+            .unwrap();
+        let from_mcap: Value = serde_json::from_str(&meta.metadata["vectors"]).unwrap();
+        assert_eq!(&from_mcap, &doc["vectors"], "{file}");
+        // The CSV's comment lines: the mechanism, then one per vector in the same order.
+        assert!(
+            table.comments[0].starts_with("nbar "),
+            "{file}: {:?}",
+            table.comments
+        );
+        assert_eq!(table.comments.len(), 1 + info.len(), "{file}");
+        let size = doc["steps"][0]["joints"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|j| j["x"].as_f64().unwrap().abs().max(j["y"].as_f64().unwrap().abs()))
+            .fold(0.0f64, f64::max);
+        for (v, line) in info.iter().zip(&table.comments[1..]) {
+            let name = v["name"].as_str().unwrap();
+            let field = |k: &str| v[k].as_str().unwrap_or("-").to_string();
+            assert_eq!(
+                line,
+                &format!(
+                    "vector {name}: from {} to {}, body {}, slider {}, kind {}",
+                    field("from"),
+                    field("to"),
+                    field("body"),
+                    field("slider"),
+                    field("kind")
+                ),
+                "{file}"
+            );
+            assert!(["ground", "link", "slider", "extensible"].contains(&v["kind"].as_str().unwrap()));
+            assert_eq!(v["slider"].is_null(), v["kind"] != "slider", "{file}: {v}");
+            let (Some(a), Some(b)) = (v["from"].as_str(), v["to"].as_str()) else {
+                continue;
+            };
+            for k in 0..table.rows.len() {
+                let (r, th) = (
+                    table.get(k, &format!("{name}.r")),
+                    table.get(k, &format!("{name}.theta")),
+                );
+                let dx = table.get(k, &format!("{b}.x")) - table.get(k, &format!("{a}.x"));
+                let dy = table.get(k, &format!("{b}.y")) - table.get(k, &format!("{a}.y"));
+                let miss = (dx - r * th.cos()).hypot(dy - r * th.sin());
+                assert!(
+                    miss <= 1e-12 * size.max(1.0),
+                    "{file} step {k}: {name} from {a} to {b} misses by {miss:e}"
+                );
+            }
+        }
+        // Link vectors of one body turn together.
+        for (i, v) in info.iter().enumerate() {
+            for w in &info[i + 1..] {
+                if v["kind"] == "link" && w["kind"] == "link" && v["body"] == w["body"] {
+                    let (p, q) = (v["name"].as_str().unwrap(), w["name"].as_str().unwrap());
+                    for k in 0..table.rows.len() {
+                        let (a, b) = (
+                            table.get(k, &format!("{p}.omega")),
+                            table.get(k, &format!("{q}.omega")),
+                        );
+                        assert!(
+                            (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
+                            "{file} step {k}: {p} and {q}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// `--times` solves at the times given, uneven ones included, and agrees with a uniform run where the
+/// times coincide; it starts from the sketch at t = 0 when the first time is later; bad lists are
+/// refused by position; `--times-file` reads the same list with comments.
+#[test]
+fn explicit_times() {
+    let file = "assets/examples/stephenson3-sixbar.json";
+    let uniform = run_csv(&[file, "--dt", "0.05", "--steps", "100"]);
+    let picked = [3usize, 4, 17, 40, 41, 99];
+    let list: Vec<String> = picked
+        .iter()
+        .map(|k| format!("{}", uniform.get(*k, "t")))
+        .collect();
+    let t = run_csv(&[file, "--times", &list.join(",")]);
+    assert_eq!(t.rows.len(), picked.len());
+    for (row, &k) in picked.iter().enumerate() {
+        assert_eq!(t.get(row, "step"), row as f64);
+        assert_eq!(t.get(row, "t"), uniform.get(k, "t"));
+        for c in &uniform.header[2..] {
+            let (a, b) = (t.get(row, c), uniform.get(k, c));
+            assert!(
+                (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+                "t = {}: {c} {a} vs {b}",
+                list[row]
+            );
+        }
+    }
+    let dir = TempDir::new("times");
+    let path = dir.file("times.txt");
+    std::fs::write(
+        &path,
+        format!(
+            "# picked steps\n{}\n{}  # the rest\n",
+            list[0],
+            list[1..].join(" , ")
+        ),
+    )
+    .unwrap();
+    let f = run_csv(&[file, "--times-file", &path]);
+    assert_eq!(f.rows, t.rows);
+    for (bad, says) in [
+        ("0.1,0.1", "time 1 (0.1 s) is not after time 0"),
+        ("0.2,x", "`x` is not a number"),
+        ("", "no times given"),
+        ("1,inf", "time 1 is inf"),
+    ] {
+        let o = nbar(&["simulate", file, "--times", bad, "--csv", "-"]);
+        assert_eq!(o.status.code(), Some(1), "{bad}");
+        assert!(stderr(&o).contains(says), "{bad}: {}", stderr(&o));
+    }
+    let o = nbar(&["simulate", file, "--times", "1", "--steps", "3"]);
+    assert!(!o.status.success());
+}
+
+/// At a parallelogram's change points `--at-change-point continue` (the default) keeps the
+/// parallelogram — the coupler stays parallel to the ground — and `switch` takes the other branch
+/// there: after the first change point the coupler turns (an anti-parallelogram); both are reported.
+#[test]
+fn at_change_point_continue_or_switch() {
+    let dir = TempDir::new("change-point");
+    let path = dir.file("parallelogram.json");
+    std::fs::write(
+        &path,
+        r#"{"form":"sketch","name":"parallelogram","joints":[{"id":"O2","x":0,"y":0,"ground":true},{"id":"O4","x":4,"y":0,"ground":true},{"id":"A","x":0,"y":1.5},{"id":"B","x":4,"y":1.5}],"links":[{"id":"crank","joints":["O2","A"]},{"id":"coupler","joints":["A","B"]},{"id":"rocker","joints":["O4","B"]}],"drivers":[{"kind":"angle","link":"crank","about":"O2","omega":1.0,"alpha":0.0}]}"#,
+    )
+    .unwrap();
+    let coupler_turn = |t: &Table, k: usize| {
+        let dy = t.get(k, "B.y") - t.get(k, "A.y");
+        let dx = t.get(k, "B.x") - t.get(k, "A.x");
+        dy.atan2(dx).abs()
+    };
+    for (choice, says) in [
+        (
+            "continue",
+            "following the branch on which the velocities are continuous",
+        ),
+        ("switch", "taking the other branch"),
+    ] {
+        let o = nbar(&[
+            "simulate",
+            &path,
+            "--steps",
+            "360",
+            "--at-change-point",
+            choice,
+            "--csv",
+            "-",
+        ]);
+        assert!(o.status.success(), "{choice}: {}", stderr(&o));
+        let t = Table::parse(&String::from_utf8(o.stdout.clone()).unwrap());
+        assert_eq!(t.rows.len(), 361, "{choice}");
+        assert!(stderr(&o).contains(says), "{choice}: {}", stderr(&o));
+        // Two change points in the turn (at 180° and 360°), placed to 1e-6°.
+        let at: Vec<f64> = stderr(&o)
+            .lines()
+            .filter_map(|l| l.split("change point at θ = ").nth(1))
+            .map(|r| r.split('°').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(at.len(), 2, "{choice}: {}", stderr(&o));
+        for (k, a) in at.iter().enumerate() {
+            assert!(
+                (a - 180.0 * (k + 1) as f64).abs() <= 1e-6,
+                "{choice}: change point at {a}°"
+            );
+        }
+        let turned = (0..t.rows.len())
+            .map(|k| coupler_turn(&t, k))
+            .fold(0.0f64, f64::max);
+        match choice {
+            "continue" => assert!(turned <= 1e-9, "continue: the coupler turned {turned}"),
+            _ => assert!(turned > 0.5, "switch: the coupler stayed parallel ({turned})"),
+        }
+    }
 }
 
 #[test]

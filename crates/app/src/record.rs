@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::io::{self, Seek, Write};
 use std::path::{Path, PathBuf};
 
-use nbar_solver::{AtChangePoint, Body, DriverValue, Event, LoopSystem, Mechanism, State};
+use nbar_solver::{AtChangePoint, Body, DriverValue, Event, LoopSystem, Mechanism, Role, State};
 use serde_json::{Value, json};
 
 /// A destination of per-step records.
@@ -40,6 +40,40 @@ pub fn columns(system: &LoopSystem) -> Vec<String> {
     c
 }
 
+/// What each vector of a run stands for, so that outputs map to the mechanism's links without a
+/// conversion: `{"name", "from", "to", "body", "slider", "kind"}` — its tail and head joints (`null`
+/// where a loop-form file names none), the body it belongs to (a link's id, or `ground`; a slider's
+/// travel belongs to its carrier), the slider it is the travel of (or `null`), and its kind
+/// (`ground`, `link`, `slider` or `extensible`).
+pub fn vector_info(system: &LoopSystem) -> Value {
+    let joint = |j: Option<usize>| j.map(|j| system.joints[j].name.clone());
+    let list: Vec<Value> = system
+        .vectors
+        .iter()
+        .map(|v| {
+            let (body, slider, kind) = match &v.role {
+                Role::Ground => ("ground".to_string(), None, "ground"),
+                Role::Link { link } => (link.clone(), None, "link"),
+                Role::Extensible { link } => (link.clone(), None, "extensible"),
+                Role::Slider { slider, on } => (
+                    on.clone().unwrap_or_else(|| "ground".into()),
+                    Some(slider.clone()),
+                    "slider",
+                ),
+            };
+            json!({
+                "name": v.name,
+                "from": joint(v.from),
+                "to": joint(v.to),
+                "body": body,
+                "slider": slider,
+                "kind": kind,
+            })
+        })
+        .collect();
+    Value::Array(list)
+}
+
 /// Quotes a CSV field when it needs it (RFC 4180).
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
@@ -49,8 +83,9 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-/// CSV: one header row of [`columns`], one row per step; numbers in the shortest form that reads back
-/// to the same double.
+/// CSV: comment lines (`#`) naming the mechanism and, per vector, what [`vector_info`] gives; one
+/// header row of [`columns`]; one row per step. Numbers in the shortest form that reads back to the
+/// same double.
 pub struct CsvRecorder<W: Write> {
     out: W,
     line: String,
@@ -59,6 +94,27 @@ pub struct CsvRecorder<W: Write> {
 impl<W: Write> CsvRecorder<W> {
     /// Writes the header.
     pub fn new(mut out: W, system: &LoopSystem) -> io::Result<Self> {
+        // One line each; a name cannot break out of its comment line.
+        let one_line = |s: &str| s.replace(['\n', '\r'], " ");
+        writeln!(
+            out,
+            "# nbar {}: {}",
+            env!("CARGO_PKG_VERSION"),
+            one_line(system.name.as_deref().unwrap_or("unnamed mechanism"))
+        )?;
+        for v in vector_info(system).as_array().into_iter().flatten() {
+            let field = |k: &str| one_line(v[k].as_str().unwrap_or("-"));
+            writeln!(
+                out,
+                "# vector {}: from {} to {}, body {}, slider {}, kind {}",
+                field("name"),
+                field("from"),
+                field("to"),
+                field("body"),
+                field("slider"),
+                field("kind")
+            )?;
+        }
         let header: Vec<String> = columns(system).iter().map(|c| csv_field(c)).collect();
         writeln!(out, "{}", header.join(","))?;
         Ok(CsvRecorder {
@@ -271,7 +327,7 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
     pub fn new(mut out: W, system: &'s LoopSystem) -> io::Result<Self> {
         let head = json!({
             "mechanism": system.name,
-            "vectors": system.vectors.iter().map(|v| &v.name).collect::<Vec<_>>(),
+            "vectors": vector_info(system),
             "joints": system.joints.iter().map(|j| &j.name).collect::<Vec<_>>(),
             "drivers": system.drivers.iter().map(|d| &d.name).collect::<Vec<_>>(),
         });
@@ -500,6 +556,7 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
         let mut meta = BTreeMap::new();
         meta.insert("version".to_string(), env!("CARGO_PKG_VERSION").to_string());
         meta.insert("mechanism".to_string(), system.name.clone().unwrap_or_default());
+        meta.insert("vectors".to_string(), vector_info(system).to_string());
         writer
             .write_metadata(&mcap::records::Metadata {
                 name: "nbar".into(),

@@ -861,6 +861,23 @@ impl SolvePlan {
     /// ~√ε — the positions and rates of the branch through it, from states solved on either side
     /// (weights of a central difference stencil, Σ wᵢ = 1).
     pub fn blend_rates(&self, state: &mut State, parts: &[(f64, &State)]) -> Result<(), SolveError> {
+        self.blend(state, parts);
+        // The combination is exact to its order and to the neighbours' own accuracy, not to rounding:
+        // it is held to a hundred times the solver's tolerance.
+        self.verify(state, true, 100.0 * RESIDUAL_TOL)?;
+        self.write_outputs(state, false);
+        Ok(())
+    }
+
+    /// [`Self::blend_rates`] without the loops' check: a lower-order combination whose difference from
+    /// the checked one estimates that one's error. Its outputs are written, never returned to a caller
+    /// of the crate.
+    pub(crate) fn blend_unchecked(&self, state: &mut State, parts: &[(f64, &State)]) {
+        self.blend(state, parts);
+        self.write_outputs(state, false);
+    }
+
+    fn blend(&self, state: &mut State, parts: &[(f64, &State)]) {
         let blend = |pick: &dyn Fn(&State) -> VarState| {
             parts.iter().fold((0.0, 0.0, 0.0), |(x, r, a), (w, p)| {
                 let v = pick(p);
@@ -885,11 +902,6 @@ impl SolvePlan {
                 accel,
             };
         }
-        // The combination is exact to O(h⁴) and to the neighbours' own accuracy, not to rounding: it
-        // is held to a hundred times the solver's tolerance.
-        self.verify(state, true, 100.0 * RESIDUAL_TOL)?;
-        self.write_outputs(state, false);
-        Ok(())
     }
 
     fn fail(&self, step: &Step, f: CaseFailure) -> SolveError {

@@ -10,6 +10,7 @@ use crate::error::SolveError;
 use crate::mechanism::Mechanism;
 use crate::plan::{Branching, Configuration, DriverValue, State};
 use crate::system::DriverTarget;
+use glam::DVec2;
 
 /// Bisection stops when the driver's interval is this small (rad, or length × the mechanism's size).
 pub const LIMIT_TOLERANCE: f64 = 1e-9;
@@ -33,6 +34,15 @@ const NEAR_SINGULAR: f64 = 1e-6;
 /// rates, near enough that the sixth-order combination's truncation, ~h⁶, is at rounding level.
 const CONTINUITY_SPACING: f64 = 5e-3;
 
+/// How closely the fourth- and sixth-order combinations of a continuity stencil must agree: positions
+/// relative to the mechanism's size, velocities and accelerations relative to the fastest joint's
+/// (the fourth-order error, O(h⁴), bounds the sixth-order one's, O(h⁶), many times over).
+const STENCIL_AGREEMENT: [f64; 3] = [1e-11, 1e-9, 1e-7];
+
+/// The narrowest spacing [`Simulation::through_singular`] tries (rad, or the mechanism's size): at
+/// 1/4096 of [`CONTINUITY_SPACING`], branches that bend faster than this are beyond doubles anyway.
+const MIN_CONTINUITY_SPACING: f64 = CONTINUITY_SPACING / 4096.0;
+
 /// The largest joint speed of a state.
 fn speed(s: &State) -> f64 {
     s.joints.iter().map(|j| j.v.length()).fold(0.0, f64::max)
@@ -53,7 +63,7 @@ pub enum OnLimit {
 }
 
 /// How the drivers advance.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Schedule {
     /// `steps` steps of `dt` seconds: step k is at t = k·dt.
     Time {
@@ -72,6 +82,39 @@ pub enum Schedule {
         /// How many steps after the first.
         steps: usize,
     },
+    /// Step k at the k-th of these times (s), which increase strictly (see [`check_times`]): the
+    /// explicit, uneven times a comparison with other software asks for. The run starts from the
+    /// sketch at t = 0 and follows the branch from there to the first time.
+    Times(Vec<f64>),
+}
+
+/// The most times a [`Schedule::Times`] may list.
+pub const MAX_TIMES: usize = 10_000_000;
+
+/// Checks the times of a [`Schedule::Times`]: at least one, at most [`MAX_TIMES`], each finite and
+/// each after the one before. The error names the first time that is not (0-based index).
+pub fn check_times(times: &[f64]) -> Result<(), String> {
+    if times.is_empty() {
+        return Err("no times given".into());
+    }
+    if times.len() > MAX_TIMES {
+        return Err(format!("{} times given; at most {MAX_TIMES}", times.len()));
+    }
+    for (k, &t) in times.iter().enumerate() {
+        if !t.is_finite() {
+            return Err(format!(
+                "time {k} is {t}: times must be finite numbers of seconds"
+            ));
+        }
+        if k > 0 && t <= times[k - 1] {
+            return Err(format!(
+                "time {k} ({t} s) is not after time {} ({} s): times must increase",
+                k - 1,
+                times[k - 1]
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Options of a run.
@@ -194,6 +237,8 @@ pub struct Simulation<'m> {
     base: State,
     /// Neighbours of a singular pose, whose rates give the pose's by continuity.
     near: [State; 6],
+    /// The lower-order combination of the same neighbours, whose difference estimates the error.
+    lower: State,
     step: usize,
     t: f64,
     finished: bool,
@@ -231,6 +276,7 @@ impl<'m> Simulation<'m> {
             trial: mechanism.plan.seed_state(sys),
             base: mechanism.plan.seed_state(sys),
             near: std::array::from_fn(|_| mechanism.plan.seed_state(sys)),
+            lower: mechanism.plan.seed_state(sys),
             step: 0,
             t: 0.0,
             finished: false,
@@ -238,7 +284,15 @@ impl<'m> Simulation<'m> {
             tolerance,
             options,
         };
-        sim.input = sim.input_for(0);
+        // A list of times starts from the sketch at t = 0, and follows the branch to the first.
+        let lead_in = match &sim.options.schedule {
+            Schedule::Times(times) => times.first().copied().filter(|&t| t != 0.0),
+            _ => None,
+        };
+        sim.input = match lead_in {
+            Some(_) => sim.input_at(0.0),
+            None => sim.input_for(0),
+        };
         match &sim.options.configuration {
             Some(c) => {
                 sim.state.configuration = c.clone();
@@ -249,6 +303,12 @@ impl<'m> Simulation<'m> {
             None => mechanism
                 .plan
                 .solve(&sim.input, Branching::Nearest, &mut sim.state)?,
+        }
+        if lead_in.is_some() {
+            match sim.reach(0)? {
+                Reached::Step => sim.accept(0),
+                Reached::Limit { reason, .. } => return Err(reason),
+            }
         }
         Ok(sim)
     }
@@ -280,8 +340,9 @@ impl<'m> Simulation<'m> {
 
     /// The total number of steps the schedule asks for.
     pub fn planned_steps(&self) -> usize {
-        match self.options.schedule {
-            Schedule::Time { steps, .. } | Schedule::Sweep { steps, .. } => steps,
+        match &self.options.schedule {
+            Schedule::Time { steps, .. } | Schedule::Sweep { steps, .. } => *steps,
+            Schedule::Times(times) => times.len().saturating_sub(1),
         }
     }
 
@@ -292,16 +353,17 @@ impl<'m> Simulation<'m> {
     }
 
     fn time_of(&self, k: usize) -> f64 {
-        match self.options.schedule {
+        match &self.options.schedule {
             Schedule::Time { dt, .. } => k as f64 * dt,
             Schedule::Sweep { .. } => 0.0,
+            Schedule::Times(times) => times.get(k).copied().unwrap_or(0.0),
         }
     }
 
     /// The drivers at step k (and, for a time schedule, at any time t via [`Self::input_at`]).
     fn input_for(&self, k: usize) -> Vec<DriverValue> {
         match self.options.schedule {
-            Schedule::Time { .. } => self.input_at(self.time_of(k)),
+            Schedule::Time { .. } | Schedule::Times(_) => self.input_at(self.time_of(k)),
             Schedule::Sweep { from, to, steps } => {
                 let f = if steps == 0 { 0.0 } else { k as f64 / steps as f64 };
                 self.sweep_input(from + (to - from) * f)
@@ -359,7 +421,7 @@ impl<'m> Simulation<'m> {
     /// look beyond the step).
     fn value_at(&self, next: usize, f: f64) -> Vec<DriverValue> {
         match self.options.schedule {
-            Schedule::Time { .. } => self.input_at(self.time_at(next, f)),
+            Schedule::Time { .. } | Schedule::Times(_) => self.input_at(self.time_at(next, f)),
             Schedule::Sweep { .. } => {
                 let here = self.input.first().map_or(0.0, |d| d.value);
                 let there = self.input_for(next).first().map_or(0.0, |d| d.value);
@@ -372,7 +434,7 @@ impl<'m> Simulation<'m> {
     /// driver takes at its (constant) rate, 0 when it has none.
     fn span(&self, next: usize, lo: f64, hi: f64) -> f64 {
         match self.options.schedule {
-            Schedule::Time { .. } => self.time_at(next, hi) - self.time_at(next, lo),
+            Schedule::Time { .. } | Schedule::Times(_) => self.time_at(next, hi) - self.time_at(next, lo),
             Schedule::Sweep { .. } => {
                 let a = self.value_at(next, lo);
                 let b = self.value_at(next, hi);
@@ -429,9 +491,9 @@ impl<'m> Simulation<'m> {
                         && speed(&self.trial) <= FOLD_SPEEDUP * speed(&self.state).max(f64::MIN_POSITIVE)
                         && self.assembles(next, f + self.continuity_spacing(next));
                     if next_to_change {
-                        if self.through_singular(next, f0, f).is_ok() {
+                        if let Ok(reached) = self.through_singular(next, f0, f) {
                             std::mem::swap(&mut self.base, &mut self.trial);
-                            f0 = f;
+                            f0 = reached;
                             if f0 >= 1.0 {
                                 std::mem::swap(&mut self.base, &mut self.trial);
                                 return Ok(Reached::Step);
@@ -462,11 +524,26 @@ impl<'m> Simulation<'m> {
                         // Two branches cross in (f0, f]: bracket the crossing to CHANGE_BRACKET by
                         // bisection, every probe solved from the base (which stays clear of the
                         // crossing, where the roots cannot be told apart), then step across it.
-                        let (lo, hi) = self.bracket_crossing(next, f0, f);
-                        if hi < f {
-                            f = hi;
+                        let (_, hi, at, crosses) = self.bracket_crossing(next, f0, f);
+                        if crosses {
+                            if hi < f {
+                                f = hi;
+                            }
+                            self.change_point(next, at, hi)?;
+                        } else {
+                            // The branches come close without meeting: the root on the base's
+                            // branch continues the motion, or the step is halved.
+                            self.trial.clone_from(&self.base);
+                            self.trial.step_time = Some(tau);
+                            let kept = plan.solve(&input, Branching::Keep, &mut self.trial);
+                            if kept.is_err() || !consistent(&self.base, &self.trial, tau, plan.size()) {
+                                if tiny {
+                                    return Err(kept.err().unwrap_or_else(|| self.fold_reason()));
+                                }
+                                f = 0.5 * (f0 + f);
+                                continue;
+                            }
                         }
-                        self.change_point(next, lo, hi)?;
                     }
                     std::mem::swap(&mut self.base, &mut self.trial);
                     f0 = f;
@@ -478,9 +555,9 @@ impl<'m> Simulation<'m> {
                     if !self.assembles(next, f + h) {
                         return Ok(Reached::Limit { f: f0, reason: e });
                     }
-                    self.through_singular(next, f0, f)?;
+                    let reached = self.through_singular(next, f0, f)?;
                     std::mem::swap(&mut self.base, &mut self.trial);
-                    f0 = f;
+                    f0 = reached;
                 }
                 Err(
                     e @ (SolveError::CannotClose { .. }
@@ -513,16 +590,17 @@ impl<'m> Simulation<'m> {
     }
 
     /// The reason for a fold between `self.base` and `self.trial`: the first two-root loop whose root
-    /// differs is at its toggle.
+    /// differs is at its toggle (the first two-root loop, when none differs).
     fn fold_reason(&self) -> SolveError {
         let plan = &self.mechanism.plan;
         let slot = (self.base.configuration.0.iter())
             .zip(&self.trial.configuration.0)
-            .position(|(a, b)| a != b);
+            .position(|(a, b)| a != b)
+            .unwrap_or(0);
         let loop_name = plan
             .steps()
             .iter()
-            .find(|s| s.branch.is_some() && s.branch == slot)
+            .find(|s| s.branch == Some(slot))
             .map(|s| self.mechanism.system.loops[s.loop_index].name.clone())
             .unwrap_or_default();
         SolveError::Singular { loop_name }
@@ -567,9 +645,110 @@ impl<'m> Simulation<'m> {
     /// the loops' own check then verifies. The neighbours lie far enough out that their own solves
     /// are well conditioned; the ones before are solved from the base going back, the ones after by
     /// continuing across the pose from f − h.
-    fn through_singular(&mut self, next: usize, f0: f64, f: f64) -> Result<(), SolveError> {
+    ///
+    /// The branches near a change point bend on a scale of their own — a kite whose crank nearly
+    /// reaches the rocker's pivot whips its coupler round within a few milliradians — so the spacing
+    /// starts at [`CONTINUITY_SPACING`] and is quartered, down to [`MIN_CONTINUITY_SPACING`], until the
+    /// stencil is one smooth motion and accurate:
+    /// - from the base to f − h, from each neighbour to the next and across the pose from f − h to
+    ///   f + h, every step continues the one before ([`consistent`]) — a stencil wider than the bend
+    ///   could otherwise pass on the other branch, the one whose velocities jump;
+    /// - the fourth-order combination of the same neighbours, x(f) = (4·S₁ − S₂)/3, agrees with the
+    ///   sixth-order one to [`STENCIL_AGREEMENT`] (positions to the mechanism's size, velocities and
+    ///   accelerations to the fastest joint's): its error, O(h⁴), bounds the sixth-order one's. Where
+    ///   quartering the spacing no longer shrinks that difference eightfold, rounding in the
+    ///   neighbours dominates it, and the best spacing found stands;
+    /// - the combination passes the loops' check.
+    ///
+    /// Where the branches cross between f − h and f + h, the crossing is placed by the rate systems'
+    /// determinants, which pass through zero linearly: at f + h·(d₋ − d₊)/(d₋ + d₊), d∓ their
+    /// relative sizes at f ∓ h. A crossing at or before f is a change point (the pose at f is on the
+    /// branch beyond it), one after f is left to the next stretch. With [`AtChangePoint::Switch`] the
+    /// run takes the other branch past the crossing: the pose at f + 2h solved with the assembly
+    /// before it kept (when f + 2h lies beyond the step, in the next step). Returns the fraction of
+    /// the step reached.
+    fn through_singular(&mut self, next: usize, f0: f64, f: f64) -> Result<f64, SolveError> {
+        let mut h = self.continuity_spacing(next);
+        let floor = h * MIN_CONTINUITY_SPACING / CONTINUITY_SPACING;
+        let mut best: Option<(f64, f64)> = None;
+        loop {
+            match self.stencil(next, f0, f, h) {
+                Ok(Some(error)) if error <= 1.0 => return self.keep_stencil(next, f, h),
+                // Rounding, not truncation, now dominates: the wider spacing was the better one.
+                Ok(Some(error)) if best.is_some_and(|(_, e)| error > e / 8.0) => break,
+                Ok(Some(error)) => best = Some((h, error)),
+                Ok(None) | Err(_) if h > floor => {}
+                Ok(None) => break,
+                Err(e) => return Err(e),
+            }
+            if h <= floor {
+                break;
+            }
+            h *= 0.25;
+        }
+        match best {
+            Some((h, _)) if matches!(self.stencil(next, f0, f, h), Ok(Some(_))) => {
+                self.keep_stencil(next, f, h)
+            }
+            _ => Err(self.fold_reason()),
+        }
+    }
+
+    /// Records the change point, if the stencil just kept in `self.trial` crossed one, and with
+    /// [`AtChangePoint::Switch`] takes the other branch beyond it (see [`Self::through_singular`]).
+    fn keep_stencil(&mut self, next: usize, f: f64, h: f64) -> Result<f64, SolveError> {
+        if self.trial.configuration == self.base.configuration {
+            return Ok(f);
+        }
+        let at = f + self.crossing_offset(h);
+        let before = self.base.configuration.clone();
+        if self.options.at_change_point == AtChangePoint::Continue {
+            self.record_change_point(next, at, before, AtChangePoint::Continue);
+            return Ok(f);
+        }
+        let beyond = f + 2.0 * h;
+        if beyond > 1.0 {
+            // Too near the step's end to leave the crossing behind within it: the pose keeps the
+            // assembly before the crossing, and the next step takes the other branch beyond it
+            // (the crossing is then found again, bracketed, and switched by `change_point`).
+            self.trial.configuration = before;
+            return Ok(f);
+        }
+        let input = self.value_at(next, beyond);
+        self.trial.clone_from(&self.near[0]);
+        self.trial.step_time = Some(self.span(next, f - h, beyond));
+        self.mechanism
+            .plan
+            .solve(&input, Branching::Keep, &mut self.trial)?;
+        self.events.push(Event::ChangePoint {
+            step: next,
+            t: self.time_at(next, at),
+            value: self.value_at(next, at).first().map_or(0.0, |d| d.value),
+            to: self.base.configuration.clone(),
+            from: before,
+            taken: AtChangePoint::Switch,
+        });
+        Ok(beyond)
+    }
+
+    /// Where the branches cross, as an offset from the middle of the stencil of spacing `h` whose
+    /// neighbours at ∓h are `near[0]` and `near[3]`: the rate systems' relative determinants (the
+    /// square roots of [`State::conditioning`]) shrink linearly towards the crossing.
+    fn crossing_offset(&self, h: f64) -> f64 {
+        let (dm, dp) = (self.near[0].conditioning.sqrt(), self.near[3].conditioning.sqrt());
+        if dm + dp > 0.0 {
+            (h * (dm - dp) / (dm + dp)).clamp(-h, h)
+        } else {
+            0.0
+        }
+    }
+
+    /// One try of [`Self::through_singular`] at spacing `h`, into `self.trial`: `None` when the stencil
+    /// is not one smooth motion or its combination fails the loops' check, else its estimated error
+    /// as a multiple of [`STENCIL_AGREEMENT`].
+    fn stencil(&mut self, next: usize, f0: f64, f: f64, h: f64) -> Result<Option<f64>, SolveError> {
         let plan = &self.mechanism.plan;
-        let h = self.continuity_spacing(next);
+        let size = plan.size();
         // near[0..3] at f − h, f − 2h, f − 3h, each from the one before (the first from the base);
         // near[3..6] at f + h, f + 2h, f + 3h, the first continuing across the pose from f − h.
         let offsets = [-1.0, -2.0, -3.0, 1.0, 2.0, 3.0];
@@ -584,39 +763,74 @@ impl<'m> Simulation<'m> {
             let tau = self.span(next, from_f, at);
             let (done, rest) = self.near.split_at_mut(k);
             let target = &mut rest[0];
-            target.clone_from(from.map_or(&self.base, |j| &done[j]));
+            let from = from.map_or(&self.base, |j| &done[j]);
+            target.clone_from(from);
             target.step_time = Some(tau);
             plan.solve(&input, Branching::Nearest, target)?;
+            if !consistent(from, target, tau, size) {
+                return Ok(None);
+            }
         }
+        // The pose at f takes the assembly of the side of the crossing it lies on.
         let input = self.value_at(next, f);
-        self.trial.clone_from(&self.near[3]);
+        let side = if self.crossing_offset(h) > 0.0 { 0 } else { 3 };
+        self.trial.clone_from(&self.near[side]);
         plan.solve_position(&input, Branching::Keep, &mut self.trial)?;
-        let before = self.base.configuration.clone();
+        self.lower.clone_from(&self.trial);
         let [m1, m2, m3, p1, p2, p3] = &self.near;
-        plan.blend_rates(
-            &mut self.trial,
-            &[
-                (0.75, m1),
-                (0.75, p1),
-                (-0.3, m2),
-                (-0.3, p2),
-                (0.05, m3),
-                (0.05, p3),
-            ],
-        )?;
-        if self.trial.configuration != before {
-            self.record_change_point(next, f, before, AtChangePoint::Continue);
+        let sixth = [
+            (0.75, m1),
+            (0.75, p1),
+            (-0.3, m2),
+            (-0.3, p2),
+            (0.05, m3),
+            (0.05, p3),
+        ];
+        let fourth = [
+            (2.0 / 3.0, m1),
+            (2.0 / 3.0, p1),
+            (-1.0 / 6.0, m2),
+            (-1.0 / 6.0, p2),
+        ];
+        if plan.blend_rates(&mut self.trial, &sixth).is_err() {
+            return Ok(None);
         }
-        Ok(())
+        // The pose's own conditioning, from the neighbours' by the same linear law.
+        let (dm, dp) = (self.near[0].conditioning.sqrt(), self.near[3].conditioning.sqrt());
+        let d = 0.5 * (dm + dp) * (self.crossing_offset(h) / h).abs();
+        self.trial.conditioning = d * d;
+        plan.blend_unchecked(&mut self.lower, &fourth);
+        let (a, b) = (&self.trial.joints, &self.lower.joints);
+        let most = |pick: &dyn Fn(&crate::plan::JointState) -> DVec2| {
+            a.iter()
+                .map(|j| pick(j).length())
+                .fold(f64::MIN_POSITIVE, f64::max)
+        };
+        let (vmax, amax) = (most(&|j| j.v), most(&|j| j.a));
+        let error = a.iter().zip(b).fold(0.0f64, |e, (x, y)| {
+            e.max((x.p - y.p).length() / (STENCIL_AGREEMENT[0] * size))
+                .max((x.v - y.v).length() / (STENCIL_AGREEMENT[1] * vmax))
+                .max((x.a - y.a).length() / (STENCIL_AGREEMENT[2] * amax))
+        });
+        Ok(Some(error))
     }
 
     /// Narrows the interval (lo, hi] in which the configuration changes from the base's, probing from
     /// `self.base` each time, until it is [`CHANGE_BRACKET`] wide, or a probe comes so near the
     /// crossing that it is nearly singular (there the roots cannot be told apart). `self.trial` holds
-    /// the changed state at `hi` on entry and on return.
-    fn bracket_crossing(&mut self, next: usize, lo: f64, hi: f64) -> (f64, f64) {
+    /// the changed state at `hi` on entry and on return. Returns the bracket's ends, the crossing
+    /// placed in it by the rate systems' relative determinants (which pass through zero linearly
+    /// there), and whether the branches really cross: the assembly changes only through a singular
+    /// pose, so a change across a narrow bracket whose ends are well conditioned and do not continue
+    /// one another is a jump to the other root where the branches come close without meeting.
+    fn bracket_crossing(&mut self, next: usize, lo: f64, hi: f64) -> (f64, f64, f64, bool) {
         let from = lo;
         let (mut lo, mut hi) = (lo, hi);
+        // The rate systems' relative determinants at the bracket's ends.
+        let mut d_lo = self.base.conditioning.sqrt();
+        // Whether near[1] holds the state at `lo` (else the base does).
+        let mut lo_probed = false;
+        let mut singular = false;
         for _ in 0..64 {
             if hi - lo <= CHANGE_BRACKET {
                 break;
@@ -635,23 +849,42 @@ impl<'m> Simulation<'m> {
             if ok && probe.conditioning < NEAR_SINGULAR {
                 // Next to the crossing the roots cannot be told apart: the bracket stops here, its
                 // end clear of it.
+                singular = true;
                 break;
             }
             if ok && probe.configuration != self.base.configuration {
                 hi = mid;
                 std::mem::swap(&mut self.trial, &mut self.near[0]);
             } else {
+                if ok {
+                    d_lo = probe.conditioning.sqrt();
+                    self.near.swap(0, 1);
+                    lo_probed = true;
+                }
                 lo = mid;
             }
         }
-        (lo, hi)
+        let d_hi = self.trial.conditioning.sqrt();
+        let at = if d_lo + d_hi > 0.0 {
+            lo + (hi - lo) * d_lo / (d_lo + d_hi)
+        } else {
+            0.5 * (lo + hi)
+        };
+        let low = if lo_probed { &self.near[1] } else { &self.base };
+        let crosses = singular
+            || consistent(
+                low,
+                &self.trial,
+                self.span(next, lo, hi),
+                self.mechanism.plan.size(),
+            );
+        (lo, hi, at, crosses)
     }
 
-    /// Records the change point found between `self.base` and `self.trial`, in the bracket (f0, f],
-    /// at its middle, and with [`AtChangePoint::Switch`] re-solves at `f` on the other branch (the
-    /// base's roots kept).
-    fn change_point(&mut self, next: usize, f0: f64, f: f64) -> Result<(), SolveError> {
-        let at = 0.5 * (f0 + f);
+    /// Records the change point found between `self.base` and `self.trial`, at fraction `at` of the
+    /// step, and with [`AtChangePoint::Switch`] re-solves at `f` on the other branch (the base's roots
+    /// kept).
+    fn change_point(&mut self, next: usize, at: f64, f: f64) -> Result<(), SolveError> {
         let taken = self.options.at_change_point;
         if taken == AtChangePoint::Switch {
             let input = self.value_at(next, f);
@@ -695,8 +928,8 @@ impl<'m> Simulation<'m> {
             value: limit.first().map_or(0.0, |d| d.value),
             reason,
         });
-        match (self.options.on_limit, self.options.schedule) {
-            (OnLimit::Reverse, Schedule::Time { .. }) => {
+        match (self.options.on_limit, &self.options.schedule) {
+            (OnLimit::Reverse, Schedule::Time { .. } | Schedule::Times(_)) => {
                 for (seg, d) in self.segments.iter_mut().zip(&limit) {
                     *seg = Segment {
                         t0: t_limit,

@@ -17,7 +17,7 @@ use common::natural::{Natural, Solution, march};
 use glam::DVec2;
 use nbar_solver::{Event, Mechanism, Schedule, Simulation, SimulationOptions};
 use proptest::prelude::*;
-use proptest::test_runner::TestCaseError;
+use proptest::test_runner::{RngSeed, TestCaseError};
 use serde_json::{Value, json};
 
 /// Geometries per class in the normal run.
@@ -395,7 +395,7 @@ macro_rules! classes {
     ($($name:ident, $long:ident: $strategy:expr => $make:expr;)*) => {
         $(
             proptest! {
-                #![proptest_config(ProptestConfig { cases: CASES, max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
+                #![proptest_config(normal_run())]
                 #[test]
                 fn $name(c in $strategy) {
                     let sketch: Option<Value> = $make(&c);
@@ -404,7 +404,7 @@ macro_rules! classes {
                 }
             }
             proptest! {
-                #![proptest_config(ProptestConfig { cases: LONG_CASES, max_global_rejects: 1 << 22, ..ProptestConfig::default() })]
+                #![proptest_config(long_run(LONG_CASES))]
                 #[test]
                 #[ignore = "long: thousands of geometries (docs/ACCURACY.md)"]
                 fn $long(c in $strategy) {
@@ -428,6 +428,42 @@ classes! {
     stephenson3_six_bars, stephenson3_six_bars_long: coords(14) => |c: &Vec<f64>| Some(stephenson3(c));
     jansen_legs, jansen_legs_long: unit_coords(16) => |c: &Vec<f64>| Some(perturbed("jansen.json", c, 0.03));
     triad_ten_bars, triad_ten_bars_long: unit_coords(26) => |c: &Vec<f64>| Some(perturbed("triad-tenbar.json", c, 0.02));
+    // Four-bars of the change-point class (s + l = p + q: parallelograms, kites and the general
+    // case), assembled at random.
+    change_point_four_bars, change_point_four_bars_long: change_point_coords() => |c: &(f64, f64, f64, usize, f64, bool)| change_point_four_bar(c.0, c.1, c.2, c.3, c.4, c.5);
+}
+
+/// The lengths (three free, the fourth closing s + l = p + q), their assignment to the links, the
+/// crank's angle and the assembly of a change-point four-bar.
+fn change_point_coords() -> impl Strategy<Value = (f64, f64, f64, usize, f64, bool)> {
+    (
+        0.3..5.0f64,
+        0.3..5.0f64,
+        0.3..5.0f64,
+        0usize..8,
+        0.0..std::f64::consts::TAU,
+        any::<bool>(),
+    )
+}
+
+/// The normal run: `CASES` geometries per class, drawn from a fixed seed so that every run (and CI)
+/// checks the same ones; a geometry found failing elsewhere is added as a named case.
+fn normal_run() -> ProptestConfig {
+    ProptestConfig {
+        cases: CASES,
+        max_global_rejects: 1 << 20,
+        rng_seed: RngSeed::Fixed(0x6e62_6172),
+        ..ProptestConfig::default()
+    }
+}
+
+/// A long run: `cases` geometries per class, new ones every run.
+fn long_run(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases,
+        max_global_rejects: 1 << 22,
+        ..ProptestConfig::default()
+    }
 }
 
 /// The Stephenson III six-bar that was solved with wrong velocities: every rigid link stays rigid
@@ -552,15 +588,24 @@ fn parallelogram_chains_turn_through_their_change_points() {
     }
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: CASES, max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
-    /// Four-bars of the change-point class (s + l = p + q: parallelograms, deltoids and the general
-    /// case), assembled at random.
-    #[test]
-    fn change_point_four_bars(c in (0.3..5.0f64, 0.3..5.0f64, 0.3..5.0f64, 0usize..8, 0.0..std::f64::consts::TAU, any::<bool>())) {
-        let sketch = change_point_four_bar(c.0, c.1, c.2, c.3, c.4, c.5);
-        prop_assume!(sketch.is_some());
-        check(sketch.unwrap(), STEPS, DT)?;
+/// Geometries found failing, kept as cases:
+/// - a near-kite (crank 2.78 against ground 2.80, coupler 3.859 against rocker 3.835) whose coupler
+///   whips round within ~0.01 rad of the crank's line, narrower than the stencil that takes a pose
+///   next to the change point its values by continuity: it followed the branch whose velocities jump;
+/// - a wider kite (crank 1.87 against ground 1.78) whose stencil was smooth but too wide for its
+///   bend, off by 2e-10 of its size;
+/// - a drag link 2.6e-4 short of a change point (s + l < p + q), whose rocker passes its coupler's
+///   line 0.03 away at speed: a coarse step took the mirrored root and called it a change point.
+#[test]
+fn geometries_found_failing() {
+    let cases = [
+        r#"{"drivers":[{"about":"O2","alpha":0.0,"kind":"angle","link":"crank","omega":1.0}],"joints":[{"ground":true,"id":"O2","x":0.0,"y":0.0},{"ground":true,"id":"O4","x":2.804265636530895,"y":0.0},{"ground":false,"id":"A","x":0.7731725057652457,"y":-2.6707832155526035},{"ground":false,"id":"B","x":-0.9501540248106894,"y":0.7817918623940929}],"links":[{"id":"crank","joints":["O2","A"]},{"id":"coupler","joints":["A","B"]},{"id":"rocker","joints":["O4","B"]}]}"#,
+        r#"{"drivers":[{"about":"O2","alpha":0.05452082070867495,"kind":"angle","link":"crank","omega":1.0}],"joints":[{"ground":true,"id":"O2","x":4.456943727879224,"y":2.061915055854817},{"ground":true,"id":"O4","x":4.872627347996069,"y":0.8224396506758678},{"ground":false,"id":"A","x":-3.599127304830148,"y":-0.6476741753087586},{"ground":false,"id":"B","x":-2.4828975266462074,"y":1.5000268082443604}],"links":[{"id":"crank","joints":["O2","A"]},{"id":"coupler","joints":["A","B"]},{"id":"rocker","joints":["O4","B"]}]}"#,
+        r#"{"drivers":[{"about":"O2","alpha":0.0,"kind":"angle","link":"crank","omega":1.0}],"joints":[{"ground":true,"id":"O2","x":0.0,"y":0.0},{"ground":true,"id":"O4","x":1.780758225217569,"y":0.0},{"ground":false,"id":"A","x":0.6006061358633824,"y":-1.772518134412136},{"ground":false,"id":"B","x":-1.320705525265486,"y":0.6261633596390291}],"links":[{"id":"crank","joints":["O2","A"]},{"id":"coupler","joints":["A","B"]},{"id":"rocker","joints":["O4","B"]}]}"#,
+    ];
+    for text in cases {
+        let w = check(serde_json::from_str(text).unwrap(), STEPS, DT).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(w.steps, 2 * (STEPS + 1), "{w:?}");
     }
 }
 
@@ -662,7 +707,7 @@ fn the_motion_does_not_depend_on_the_step() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 500, max_global_rejects: 1 << 22, ..ProptestConfig::default() })]
+    #![proptest_config(long_run(500))]
     /// Four-bars whose crank accelerates or decelerates hard (|α| ≤ 5 rad/s²: up to 2 rad a step,
     /// reversing): about one geometry in a few hundred takes another branch than the natural solver
     /// in the fastest steps.

@@ -8,6 +8,7 @@
 
 use nbar_solver::{lu_factor, lu_solve};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 /// A⁻¹ by Gauss–Jordan with full pivoting (row-major n×n), or `None` if singular.
 fn inverse(n: usize, a: &[f64]) -> Option<Vec<f64>> {
@@ -70,7 +71,7 @@ fn max_abs(x: &[f64]) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 10_000, max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 10_000, max_global_rejects: 1 << 20, rng_seed: RngSeed::Fixed(0x6e62_6172), ..ProptestConfig::default() })]
 
     /// 10⁴ random systems of 3 to 16 unknowns that need pivoting beyond the first column: the solution agrees with the
     /// known one to 1e-12·cond(A) and the residual is at rounding level (≤ 1e-12·‖A‖·‖x‖).

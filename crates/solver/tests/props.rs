@@ -8,6 +8,7 @@ use common::assert_closes;
 use glam::DVec2;
 use nbar_solver::{DriverSpec, Mechanism, Sketch, SketchJoint, SketchLink, SketchSlider};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 fn j(id: &str, p: DVec2, ground: bool) -> SketchJoint {
     SketchJoint {
@@ -40,7 +41,7 @@ fn check_pose(m: &Mechanism, sketch: &Sketch) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { max_global_rejects: 1 << 20, rng_seed: RngSeed::Fixed(0x6e62_6172), ..ProptestConfig::default() })]
 
     #[test]
     fn random_four_bars(g in 1.0..10.0f64, a in 0.2..10.0f64, theta in 0.0..std::f64::consts::TAU,
@@ -112,7 +113,7 @@ fn ratio_ok(lengths: &[f64]) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { max_global_rejects: 1 << 20, rng_seed: RngSeed::Fixed(0x6e62_6172), ..ProptestConfig::default() })]
 
     /// Random Watt II six-bars in any assembled pose.
     #[test]
