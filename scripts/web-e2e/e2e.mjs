@@ -266,7 +266,8 @@ async function runMode(mode, url) {
     for (let i = 0; i < pic.data.length; i += 4) if (pic.data[i] < 200) inked++;
     check(pic.width === 1280 && pic.height === 800 && inked > 1000, `PNG download: ${png.name}, ${pic.width}×${pic.height}, ${inked} dark pixels`);
     const csv = (await download('csv')).bytes.toString();
-    check(csv.startsWith('step,t,') && csv.trim().split('\n').length === 362, `CSV download of the run (${csv.trim().split('\n').length} lines)`);
+    const rows = csv.trim().split('\n').filter((l) => !l.startsWith('#'));
+    check(csv.startsWith('# nbar ') && csv.includes('# vector ') && rows[0].startsWith('step,t,') && rows.length === 362, `CSV download of the run (${rows.length} rows after its comment lines)`);
     const mcap = (await download('mcap')).bytes;
     check(mcap.subarray(0, 8).equals(Buffer.from([0x89, 0x4d, 0x43, 0x41, 0x50, 0x30, 0x0d, 0x0a])), `MCAP download (${mcap.length} bytes)`);
     const saved = JSON.parse((await download('json')).bytes.toString());

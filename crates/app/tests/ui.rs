@@ -382,8 +382,16 @@ fn a_bad_file_leaves_the_sketch_and_says_why() {
 fn exports_of_the_run() {
     let h = harness();
     let csv = String::from_utf8(h.state().export_bytes("csv").unwrap()).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 361);
-    assert!(csv.starts_with("step,t,"));
+    // The comment lines naming the mechanism and its vectors, the header, one row per step.
+    assert!(csv.starts_with("# nbar "));
+    let table: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(table.len(), 1 + 361);
+    assert!(table[0].starts_with("step,t,"));
+    assert!(
+        csv.contains("# vector L2: from O2 to A, body L2, slider -, kind link"),
+        "{}",
+        &csv[..400]
+    );
     let mcap = h.state().export_bytes("mcap").unwrap();
     assert_eq!(&mcap[..8], b"\x89MCAP0\r\n");
     let png = h.state().export_bytes("png").unwrap();
@@ -512,4 +520,53 @@ fn a_four_bar_drawn_with_its_ground_link_solves() {
     let d = &nbar_app::ui::document::effective_drivers(&app.doc.sketch)[0];
     assert_eq!((d.link.as_deref(), d.about.as_deref()), (Some("L1"), Some("J1")));
     assert!(solved.run.states.len() > 300, "{}", solved.run.states.len());
+}
+
+/// A parallelogram turns through its change points on the parallelogram branch, and the canvas says
+/// so once the cursor has passed one; choosing Play → At a change point: switch re-runs it on the
+/// other branch (the coupler turns: an anti-parallelogram), and the canvas says that instead.
+#[test]
+fn a_change_point_is_shown_and_the_other_branch_can_be_chosen() {
+    let mut h = harness();
+    let text = r#"{"form":"sketch","name":"parallelogram","joints":[{"id":"O2","x":0,"y":0,"ground":true},{"id":"O4","x":4,"y":0,"ground":true},{"id":"A","x":0,"y":1.5},{"id":"B","x":4,"y":1.5}],"links":[{"id":"crank","joints":["O2","A"]},{"id":"coupler","joints":["A","B"]},{"id":"rocker","joints":["O4","B"]}],"drivers":[{"kind":"angle","link":"crank","about":"O2","omega":1.0,"alpha":0.0}]}"#;
+    h.state_mut().open_text("parallelogram.json", text);
+    h.run_steps(2);
+    let coupler_turn = |app: &NbarApp| {
+        let solved = app.solved.as_ref().unwrap();
+        let sys = &solved.mechanism.system;
+        let (a, b) = (sys.joint_index("A").unwrap(), sys.joint_index("B").unwrap());
+        solved
+            .run
+            .states
+            .iter()
+            .map(|s| {
+                let d = s.joints[b].p - s.joints[a].p;
+                d.y.atan2(d.x).abs()
+            })
+            .fold(0.0f64, f64::max)
+    };
+    assert!(h.state().is_current(), "{:?}", h.state().error);
+    assert!(coupler_turn(h.state()) <= 1e-9, "the parallelogram stays one");
+    assert!(
+        h.query_by_label_contains("Change point at").is_none(),
+        "not yet at step 0"
+    );
+    h.state_mut().cursor = 200.0;
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("Change point at 180.0000° (before step 90): two branches meet; following")
+            .is_some(),
+        "the canvas names the change point"
+    );
+    h.get_by_label("switch").click();
+    h.run_steps(3);
+    assert!(h.state().session.run.switch_at_change_point);
+    assert!(h.state().is_current(), "{:?}", h.state().error);
+    assert!(
+        coupler_turn(h.state()) > 0.5,
+        "the other branch: the coupler turns"
+    );
+    h.state_mut().cursor = 200.0;
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("took the other branch").is_some());
 }

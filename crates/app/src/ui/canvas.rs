@@ -660,6 +660,25 @@ impl super::NbarApp {
                 ink,
             ));
         }
+        if self.error.is_none()
+            && let Some(solved) = &self.solved
+            && let Some((step, value, taken)) = solved.run.change_point_before(self.step())
+        {
+            let v = match solved.mechanism.system.drivers.first().map(|d| d.target) {
+                Some(nbar_solver::DriverTarget::Angle(_)) => format!("{:.4}°", value.to_degrees()),
+                _ => format!("{value:.6}"),
+            };
+            let what = match taken {
+                nbar_solver::AtChangePoint::Continue => {
+                    "following the branch on which the velocities are continuous"
+                }
+                _ => "took the other branch (Play panel, At a change point: switch)",
+            };
+            lines.push((
+                format!("Change point at {v} (before step {step}): two branches meet; {what}."),
+                ink,
+            ));
+        }
         if !self.status.is_empty() {
             lines.push((self.status.clone(), ui.visuals().warn_fg_color));
         }

@@ -702,6 +702,19 @@ fn playback(app: &mut NbarApp, ui: &mut egui::Ui) {
             .radio_value(&mut app.session.run.reverse_at_limit, true, "reverse")
             .changed();
     });
+    ui.horizontal(|ui| {
+        ui.label("At a change point:");
+        changed |= ui
+            .radio_value(&mut app.session.run.switch_at_change_point, false, "continue")
+            .on_hover_text(
+                "Follow the branch on which the velocities are continuous (a parallelogram stays one)",
+            )
+            .changed();
+        changed |= ui
+            .radio_value(&mut app.session.run.switch_at_change_point, true, "switch")
+            .on_hover_text("Take the other branch (a parallelogram turns into an anti-parallelogram)")
+            .changed();
+    });
     if changed {
         app.run_changed();
     }

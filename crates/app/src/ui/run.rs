@@ -3,7 +3,7 @@
 //! run's settings change, so playing, scrubbing and plotting never solve.
 
 use nbar_solver::{
-    Configuration, DriverTarget, DriverValue, Event, Mechanism, OnLimit, Schedule, Simulation,
+    AtChangePoint, Configuration, DriverTarget, DriverValue, Event, Mechanism, OnLimit, Schedule, Simulation,
     SimulationOptions, SolveError, State,
 };
 use serde::{Deserialize, Serialize};
@@ -23,6 +23,8 @@ pub struct RunSettings {
     pub sweep: Option<(f64, f64)>,
     /// Stop or reverse at a limit position.
     pub reverse_at_limit: bool,
+    /// At a change point, take the other branch (the velocities jump) instead of the continuous one.
+    pub switch_at_change_point: bool,
 }
 
 impl Default for RunSettings {
@@ -32,6 +34,7 @@ impl Default for RunSettings {
             steps: 0,
             sweep: None,
             reverse_at_limit: true,
+            switch_at_change_point: false,
         }
     }
 }
@@ -121,7 +124,11 @@ impl Run {
                 OnLimit::Stop
             },
             configuration,
-            ..Default::default()
+            at_change_point: if settings.switch_at_change_point {
+                AtChangePoint::Switch
+            } else {
+                AtChangePoint::Continue
+            },
         };
         let mut sim = Simulation::new(m, options)?;
         let mut run = Run {
@@ -161,6 +168,20 @@ impl Run {
     pub fn limit_before(&self, step: usize) -> Option<(usize, f64)> {
         self.events.iter().rev().find_map(|e| match e {
             Event::Limit { step: s, value, .. } if *s <= step => Some((*s, *value)),
+            _ => None,
+        })
+    }
+
+    /// The last change point the run passed by `step`: the step reached after it, the first driver's
+    /// value there and the branch taken.
+    pub fn change_point_before(&self, step: usize) -> Option<(usize, f64, AtChangePoint)> {
+        self.events.iter().rev().find_map(|e| match e {
+            Event::ChangePoint {
+                step: s,
+                value,
+                taken,
+                ..
+            } if *s <= step => Some((*s, *value, *taken)),
             _ => None,
         })
     }
