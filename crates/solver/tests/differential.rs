@@ -26,7 +26,7 @@ const CASES: u32 = 64;
 const LONG_CASES: u32 = 2000;
 /// The crank's angular acceleration is this × a coordinate in [−5, 5]: |α| ≤ 0.1 rad/s², so that ω
 /// stays within 1 ± 0.63 over the turn. (With |α| up to 5 the crank turns up to 2 rad a step and
-/// reverses; `fast_cranks_long` runs those, known failing — docs/ACCURACY.md.)
+/// reverses; `fast_cranks_long` runs those in the long run — docs/ACCURACY.md.)
 const ACCEL: f64 = 0.02;
 /// Agreement with the natural solver, relative.
 const REL: f64 = 1e-10;
@@ -709,10 +709,10 @@ fn the_motion_does_not_depend_on_the_step() {
 proptest! {
     #![proptest_config(long_run(500))]
     /// Four-bars whose crank accelerates or decelerates hard (|α| ≤ 5 rad/s²: up to 2 rad a step,
-    /// reversing): about one geometry in a few hundred takes another branch than the natural solver
-    /// in the fastest steps.
+    /// reversing). A first run found a few geometries in a thousand on another branch than the
+    /// natural solver in the fastest steps; since the change-point fixes two runs passed.
     #[test]
-    #[ignore = "known failing: fast, reversing cranks (docs/ACCURACY.md)"]
+    #[ignore = "long: fast, reversing cranks (docs/ACCURACY.md)"]
     fn fast_cranks_long(c in coords(9)) {
         let mut sketch = four_bar(&c);
         sketch["drivers"][0]["alpha"] = json!(c[8]);
