@@ -5,7 +5,11 @@ use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
-use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
+use nbar_app::record::{AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
+use safety::{check_interrupt, check_outputs, is_stdout};
+
+mod safety;
+
 use nbar_solver::{
     AtChangePoint, DriverTarget, Event, Frame, Mechanism, MechanismFile, OnLimit, Schedule, Simulation,
     SimulationOptions, State, Unknown,
@@ -46,9 +50,13 @@ enum Command {
         /// The form to write.
         #[arg(long, value_enum)]
         to: Form,
-        /// Where to write it (default: standard output; `-` is standard output too).
+        /// Where to write it (default: standard output; `-` is standard output too). Never the input
+        /// file itself: see --in-place.
         #[arg(long, short)]
         output: Option<PathBuf>,
+        /// Replace the input file with the converted one (atomically).
+        #[arg(long)]
+        in_place: bool,
     },
 }
 
@@ -84,7 +92,7 @@ enum ThemeChoice {
 struct RenderArgs {
     /// The mechanism file.
     file: PathBuf,
-    /// Write the drawing here as SVG (no GPU needed).
+    /// Write the drawing here as SVG (no GPU needed; `-`: standard output).
     #[arg(long, value_name = "OUT", required_unless_present = "png")]
     svg: Option<PathBuf>,
     /// Write the drawing here as PNG, rendered off-screen on the GPU (or Mesa's lavapipe).
@@ -166,7 +174,7 @@ struct SimulateArgs {
     #[arg(long, conflicts_with = "sweep")]
     dt: Option<f64>,
     /// Sweep the first driver from FROM to TO (degrees, or length for a length driver) in the steps.
-    #[arg(long, value_name = "FROM:TO")]
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
     sweep: Option<String>,
     /// Start in the K-th configuration listed by `nbar check` (0-based).
     #[arg(long, value_name = "K")]
@@ -202,6 +210,9 @@ struct SimulateArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if !matches!(cli.command, None | Some(Command::Gui { .. })) {
+        safety::catch_interrupts();
+    }
     let result = match cli.command.unwrap_or(Command::Gui { file: None }) {
         Command::Gui { file } => nbar_app::ui::run_native(file.as_deref())
             .map_err(anyhow::Error::msg)
@@ -209,9 +220,12 @@ fn main() -> ExitCode {
         Command::Check { file } => check(file.as_deref()).map(|()| ExitCode::SUCCESS),
         Command::Simulate(args) => simulate(&args),
         Command::Render(args) => render(&args).map(|()| ExitCode::SUCCESS),
-        Command::Convert { file, to, output } => {
-            convert(&file, to, output.as_deref()).map(|()| ExitCode::SUCCESS)
-        }
+        Command::Convert {
+            file,
+            to,
+            output,
+            in_place,
+        } => convert(&file, to, output.as_deref(), in_place).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,
@@ -221,6 +235,10 @@ fn main() -> ExitCode {
                 .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
             {
                 return ExitCode::SUCCESS;
+            }
+            if e.downcast_ref::<safety::Interrupted>().is_some() {
+                eprintln!("nbar: {e}");
+                return ExitCode::from(130);
             }
             eprint!("error: {e}");
             for cause in e.chain().skip(1) {
@@ -232,12 +250,15 @@ fn main() -> ExitCode {
     }
 }
 
-fn load(path: Option<&Path>) -> anyhow::Result<(String, Mechanism, &'static str)> {
+/// Reads and builds a mechanism (the default four-bar without a path): its label for messages, the
+/// mechanism, its form, and the file's bytes, read once (a FIFO cannot be read twice).
+fn load(path: Option<&Path>) -> anyhow::Result<(String, Mechanism, &'static str, Vec<u8>)> {
     let Some(path) = path else {
         return Ok((
             "(default four-bar)".into(),
             Mechanism::default_four_bar(),
             "sketch",
+            Vec::new(),
         ));
     };
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
@@ -247,7 +268,7 @@ fn load(path: Option<&Path>) -> anyhow::Result<(String, Mechanism, &'static str)
         MechanismFile::Loops(_) => "loop",
     };
     let mechanism = Mechanism::from_file(&file).with_context(|| format!("{}", path.display()))?;
-    Ok((path.display().to_string(), mechanism, form))
+    Ok((path.display().to_string(), mechanism, form, bytes))
 }
 
 fn fmt(x: f64) -> String {
@@ -258,7 +279,7 @@ fn fmt(x: f64) -> String {
 
 fn check(path: Option<&Path>) -> anyhow::Result<()> {
     use std::io::Write;
-    let (label, m, form) = load(path)?;
+    let (label, m, form, _) = load(path)?;
     let sys = &m.system;
     let mut out = std::io::stdout().lock();
     writeln!(
@@ -469,26 +490,23 @@ fn print_state(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> s
     Ok(())
 }
 
-fn is_stdout(path: &Path) -> bool {
-    path.as_os_str() == "-"
-}
-
-fn convert(path: &Path, to: Form, output: Option<&Path>) -> anyhow::Result<()> {
-    let (_, m, _) = load(Some(path))?;
+fn convert(path: &Path, to: Form, output: Option<&Path>, in_place: bool) -> anyhow::Result<()> {
+    let output = match (output, in_place) {
+        (Some(_), true) => bail!("--in-place writes the input file itself; leave out --output"),
+        (None, true) => Some(path),
+        (Some(out), false) => {
+            check_outputs(&[path], &[("--output", out)])?;
+            Some(out)
+        }
+        (None, false) => None,
+    };
+    let (_, m, _, _) = load(Some(path))?;
     let file = match to {
         Form::Loop => MechanismFile::Loops(m.to_loop_file()),
         Form::Sketch => MechanismFile::Sketch(m.to_sketch().with_context(|| format!("{}", path.display()))?),
     };
     let text = file.to_json();
-    match output {
-        Some(out) if !is_stdout(out) => record::write_atomic(out, text.as_bytes())
-            .with_context(|| format!("cannot write {}", out.display())),
-        _ => {
-            use std::io::Write;
-            std::io::stdout().lock().write_all(text.as_bytes())?;
-            Ok(())
-        }
-    }
+    write_all_or_nothing(&[(output.unwrap_or(Path::new("-")), text.into_bytes())])
 }
 
 /// Parses `FROM:TO`.
@@ -509,14 +527,53 @@ fn parse_sweep(s: &str) -> anyhow::Result<(f64, f64)> {
     Ok((parse(a)?, parse(b)?))
 }
 
-/// An output in progress: its recorder and, for a file, how to commit it.
+/// An output in progress: its recorder and, for a file, how to prepare it (flush and sync) and commit
+/// it (rename it over its target). Every output of a command is prepared before any is committed.
 struct Output<'a> {
     recorder: Box<dyn Recorder + 'a>,
+    prepare: Option<Box<dyn FnMut() -> std::io::Result<()> + 'a>>,
     commit: Option<Box<dyn FnOnce() -> std::io::Result<()> + 'a>>,
 }
 
+/// An atomic file at `path` for a recorder: the writer, and the output's prepare and commit steps.
+#[allow(clippy::type_complexity)]
+fn file_output<'a>(
+    path: &Path,
+) -> anyhow::Result<(
+    SharedFile,
+    Box<dyn FnMut() -> std::io::Result<()> + 'a>,
+    Box<dyn FnOnce() -> std::io::Result<()> + 'a>,
+)> {
+    let file = AtomicFile::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let cell = std::rc::Rc::new(std::cell::RefCell::new(Some(file)));
+    let prepared = cell.clone();
+    let committed = cell.clone();
+    Ok((
+        SharedFile(cell),
+        Box::new(move || match prepared.borrow_mut().as_mut() {
+            Some(f) => f.prepare(),
+            None => Ok(()),
+        }),
+        Box::new(move || match committed.borrow_mut().take() {
+            Some(f) => f.commit(),
+            None => Ok(()),
+        }),
+    ))
+}
+
 fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
-    let (label, m, _) = load(Some(&args.file))?;
+    let mut inputs = vec![args.file.as_path()];
+    inputs.extend(args.times_file.as_deref());
+    let outputs: Vec<(&str, &Path)> = [
+        ("--csv", &args.csv),
+        ("--json", &args.json),
+        ("--mcap", &args.mcap),
+    ]
+    .into_iter()
+    .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+    .collect();
+    check_outputs(&inputs, &outputs)?;
+    let (label, m, _, file_bytes) = load(Some(&args.file))?;
     let sys = &m.system;
     let Some(first) = sys.drivers.first() else {
         bail!("{label}: the mechanism has no driver to run");
@@ -593,21 +650,12 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     };
     let mut sim = Simulation::new(&m, options).with_context(|| format!("{label}: at the initial input"))?;
 
-    let file_bytes =
-        std::fs::read(&args.file).with_context(|| format!("cannot read {}", args.file.display()))?;
     let file_name = args
         .file
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let mut outputs: Vec<Output<'_>> = Vec::new();
-    let stdout_count = [&args.csv, &args.json, &args.mcap]
-        .iter()
-        .filter(|o| o.as_deref().is_some_and(is_stdout))
-        .count();
-    if stdout_count > 1 {
-        bail!("only one output can go to standard output");
-    }
     let m_ref = &m;
     if let Some(path) = &args.csv {
         outputs.push(open_output(path, |w| {
@@ -628,23 +676,19 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
             let recorder = McapRecorder::new(shared, m_ref, (&file_name, &file_bytes), sweep, bodies)?;
             outputs.push(Output {
                 recorder: Box::new(recorder),
+                prepare: None,
                 commit: Some(Box::new(move || {
                     use std::io::Write;
                     std::io::stdout().lock().write_all(buf.borrow().get_ref())
                 })),
             });
         } else {
-            let file =
-                AtomicFile::create(path).with_context(|| format!("cannot write {}", path.display()))?;
-            let cell = std::rc::Rc::new(std::cell::RefCell::new(Some(file)));
-            let writer = SharedFile(cell.clone());
+            let (writer, prepare, commit) = file_output(path)?;
             let recorder = McapRecorder::new(writer, m_ref, (&file_name, &file_bytes), sweep, bodies)?;
             outputs.push(Output {
                 recorder: Box::new(recorder),
-                commit: Some(Box::new(move || match cell.borrow_mut().take() {
-                    Some(f) => f.commit(),
-                    None => Ok(()),
-                })),
+                prepare: Some(prepare),
+                commit: Some(commit),
             });
         }
     }
@@ -670,6 +714,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     let failure = loop {
         match sim.advance() {
             Ok(true) => {
+                check_interrupt()?;
                 write_step(&sim, &mut outputs)?;
                 if sim.step() % 1024 == 0 {
                     progress.set_position(sim.step() as u64);
@@ -684,11 +729,17 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         // Outputs are dropped uncommitted: their temporary files are removed.
         return Err(anyhow::Error::new(e).context(format!("{label}: at step {}", sim.step() + 1)));
     }
+    // All or nothing: every output finished and synced before any replaces its target.
+    let mut commits = Vec::new();
     for o in outputs {
         o.recorder.finish(sim.events())?;
-        if let Some(commit) = o.commit {
-            commit()?;
+        if let Some(mut prepare) = o.prepare {
+            prepare()?;
         }
+        commits.extend(o.commit);
+    }
+    for commit in commits {
+        commit()?;
     }
     let mut code = ExitCode::SUCCESS;
     for e in sim.events() {
@@ -702,6 +753,11 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 if matches!(on_limit, OnLimit::Stop) {
                     eprintln!(
                         "{label}: stopped at the limit (use --on-limit reverse to rock the driver back)"
+                    );
+                    code = ExitCode::from(2);
+                } else if sweep {
+                    eprintln!(
+                        "{label}: stopped at the limit (a sweep always stops there; --on-limit reverse rocks the driver back in a run over time)"
                     );
                     code = ExitCode::from(2);
                 }
@@ -776,18 +832,15 @@ fn open_output<'a>(
         let out: Box<dyn std::io::Write> = Box::new(std::io::BufWriter::new(std::io::stdout()));
         return Ok(Output {
             recorder: make(out)?,
+            prepare: None,
             commit: None,
         });
     }
-    let file = AtomicFile::create(path).with_context(|| format!("cannot write {}", path.display()))?;
-    let cell = std::rc::Rc::new(std::cell::RefCell::new(Some(file)));
-    let recorder = make(Box::new(SharedFile(cell.clone())))?;
+    let (writer, prepare, commit) = file_output(path)?;
     Ok(Output {
-        recorder,
-        commit: Some(Box::new(move || match cell.borrow_mut().take() {
-            Some(f) => f.commit(),
-            None => Ok(()),
-        })),
+        recorder: make(Box::new(writer))?,
+        prepare: Some(prepare),
+        commit: Some(commit),
     })
 }
 
@@ -853,10 +906,42 @@ fn parse_size(s: &str) -> anyhow::Result<[u32; 2]> {
     Ok([parse(w)?, parse(h)?])
 }
 
+/// Writes each (path, bytes) — `-` is standard output — so that either every file is replaced or
+/// none is: all are written and synced under temporary names first, then renamed.
+fn write_all_or_nothing(outputs: &[(&Path, Vec<u8>)]) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut files = Vec::new();
+    for (path, bytes) in outputs {
+        if is_stdout(path) {
+            continue;
+        }
+        let mut f = AtomicFile::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+        f.write_all(bytes)
+            .and_then(|()| f.prepare())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        files.push((path, f));
+    }
+    for (path, bytes) in outputs {
+        if is_stdout(path) {
+            std::io::stdout().lock().write_all(bytes)?;
+        }
+    }
+    for (path, f) in files {
+        f.commit()
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
 fn render(args: &RenderArgs) -> anyhow::Result<()> {
     use nbar_app::render::{FrameOptions, Theme, frame, svg};
     use nbar_solver::contour::{ColourMap, Quantity, Range};
-    let (label, m, _) = load(Some(&args.file))?;
+    let outputs: Vec<(&str, &Path)> = [("--svg", &args.svg), ("--png", &args.png)]
+        .into_iter()
+        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+        .collect();
+    check_outputs(&[args.file.as_path()], &outputs)?;
+    let (label, m, _, _) = load(Some(&args.file))?;
     let sys = &m.system;
     let size = parse_size(&args.size)?;
     let ground = args
@@ -914,10 +999,10 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         theme,
     };
     let (scene, camera) = frame(&m, &options).with_context(|| label.clone())?;
+    // Both drawings are made before either is written, and written before either replaces its target.
+    let mut drawings: Vec<(&Path, Vec<u8>)> = Vec::new();
     if let Some(out) = &args.svg {
-        let text = svg::to_svg(&scene, &camera);
-        record::write_atomic(out, text.as_bytes())
-            .with_context(|| format!("cannot write {}", out.display()))?;
+        drawings.push((out, svg::to_svg(&scene, &camera).into_bytes()));
     }
     if let Some(out) = &args.png {
         use nbar_app::render::gpu;
@@ -925,10 +1010,10 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         eprintln!("{label}: rendering on {}", device.describe());
         let mut renderer = gpu::Renderer::new(&device.device, &device.queue, gpu::OFFSCREEN_FORMAT);
         let pixels = gpu::render_offscreen(&device, &mut renderer, &scene, &camera)?;
-        let bytes = gpu::encode_png(&pixels, camera.size)?;
-        record::write_atomic(out, &bytes).with_context(|| format!("cannot write {}", out.display()))?;
+        drawings.push((out, gpu::encode_png(&pixels, camera.size)?));
     }
-    Ok(())
+    check_interrupt()?;
+    write_all_or_nothing(&drawings)
 }
 
 /// The link named by `--ground` (`ground` itself leaves the frame as it is), or an error listing the

@@ -579,3 +579,35 @@ fn convert_round_trips_through_the_command_line() {
         }
     }
 }
+
+/// `--sweep` takes negative values as values (`--sweep -30:60`, not only `--sweep=-30:60`); a sweep
+/// that reaches a limit stops there with status 2 and says so, whatever `--on-limit` asks.
+#[test]
+fn sweeps_from_negative_values_and_their_limits() {
+    let t = run_csv(&["assets/examples/jansen.json", "--sweep", "-30:60", "--steps", "9"]);
+    assert_eq!(t.rows.len(), 10);
+    assert!((t.get(0, "driver.crank.value") + 30f64.to_radians()).abs() <= 1e-12);
+    for limit in ["stop", "reverse"] {
+        let o = nbar(&[
+            "simulate",
+            "assets/examples/triple-rocker.json",
+            "--sweep",
+            "-10:180",
+            "--steps",
+            "10",
+            "--on-limit",
+            limit,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{limit}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("reached its limit at θ = 67.97"),
+            "{limit}: {}",
+            stderr(&o)
+        );
+        assert!(
+            stderr(&o).contains("stopped at the limit"),
+            "{limit}: {}",
+            stderr(&o)
+        );
+    }
+}

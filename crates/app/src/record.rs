@@ -632,6 +632,11 @@ impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
 /// A file written under a temporary name beside its target and renamed over it by [`commit`]; dropped
 /// without a commit, the temporary file is removed and the target is untouched.
 ///
+/// The temporary name is `.STEM.nbar-PID.tmp` in the target's folder, STEM the target's name (cut,
+/// with a hash of the whole name, where it would not fit the 255 bytes a name may have), so that a
+/// temporary left by a killed run is recognisable: creating an atomic file removes the temporaries of
+/// the same target whose process no longer runs.
+///
 /// [`commit`]: AtomicFile::commit
 pub struct AtomicFile {
     target: PathBuf,
@@ -639,18 +644,78 @@ pub struct AtomicFile {
     file: Option<io::BufWriter<std::fs::File>>,
 }
 
+/// The longest target name kept whole in a temporary's name (bytes): with the dot, `.nbar-`, a
+/// process id and `.tmp` it stays within the 255 bytes of a file name.
+const TEMP_STEM_MAX: usize = 200;
+
+/// The STEM of a target's temporary names (see [`AtomicFile`]).
+fn temp_stem(name: &str) -> String {
+    if name.len() <= TEMP_STEM_MAX {
+        return name.to_string();
+    }
+    let mut cut = TEMP_STEM_MAX - 17;
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    // FNV-1a: stable across runs and platforms, so a later run finds the same stem.
+    let hash = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    format!("{}~{hash:016x}", &name[..cut])
+}
+
+/// Whether process `pid` still runs (where that cannot be known, a temporary younger than a day is
+/// taken to be in use).
+fn process_runs(pid: u32, temp: &Path) -> bool {
+    if cfg!(target_os = "linux") {
+        return Path::new(&format!("/proc/{pid}")).exists();
+    }
+    std::fs::metadata(temp)
+        .and_then(|m| m.modified())
+        .ok()
+        .and_then(|t| t.elapsed().ok())
+        .is_none_or(|age| age.as_secs() < 86_400)
+}
+
+/// Removes the temporaries of `stem` in `dir` left by runs that no longer run.
+fn remove_stale(dir: &Path, stem: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let prefix = format!(".{stem}.nbar-");
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(&prefix))
+            .and_then(|n| n.strip_suffix(".tmp"))
+            .and_then(|n| n.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let path = entry.path();
+        if pid != std::process::id() && !process_runs(pid, &path) {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
+}
+
 impl AtomicFile {
-    /// Creates the temporary file in the target's directory.
+    /// Creates the temporary file in the target's folder (removing stale ones of the same target).
     pub fn create(target: &Path) -> io::Result<AtomicFile> {
         let dir = target
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let temp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+        let Some(name) = target.file_name() else {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "not a file name (a folder, or `..`)",
+            ));
+        };
+        let stem = temp_stem(&name.to_string_lossy());
+        remove_stale(dir, &stem);
+        let temp = dir.join(format!(".{stem}.nbar-{}.tmp", std::process::id()));
         let file = std::fs::File::create(&temp)?;
         Ok(AtomicFile {
             target: target.to_path_buf(),
@@ -659,13 +724,24 @@ impl AtomicFile {
         })
     }
 
+    /// Flushes and syncs the temporary file, so that only the rename is left to [`Self::commit`]: a
+    /// command with several outputs prepares them all before it renames any.
+    pub fn prepare(&mut self) -> io::Result<()> {
+        if let Some(f) = &mut self.file {
+            f.flush()?;
+            f.get_ref().sync_all()?;
+        }
+        Ok(())
+    }
+
     /// Flushes, syncs and renames the temporary file over the target.
     pub fn commit(mut self) -> io::Result<()> {
-        if let Some(f) = self.file.take() {
-            let file = f.into_inner().map_err(|e| e.into_error())?;
-            file.sync_all()?;
-        }
-        std::fs::rename(&self.temp, &self.target)
+        self.prepare()?;
+        // Closed before the rename (some systems refuse to rename an open file).
+        drop(self.file.take());
+        std::fs::rename(&self.temp, &self.target).inspect_err(|_| {
+            let _ = std::fs::remove_file(&self.temp);
+        })
     }
 }
 

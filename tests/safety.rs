@@ -1,0 +1,267 @@
+//! Nothing the user made is lost: an output is never an input or another output, a command's
+//! outputs are replaced all together or not at all, and an interrupted or killed run leaves no
+//! temporary file behind (or one the next run on that target removes).
+#![allow(clippy::unwrap_used)]
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{nbar, text};
+
+/// A fresh folder holding a copy of Jansen's linkage as `m.json`, removed at the end.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str) -> Scratch {
+        let d = std::env::temp_dir().join(format!("nbar-safety-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::copy(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/assets/examples/jansen.json"),
+            d.join("m.json"),
+        )
+        .unwrap();
+        Scratch(d)
+    }
+    fn path(&self, name: &str) -> String {
+        self.0.join(name).to_str().unwrap().to_string()
+    }
+    /// The names in the folder, sorted.
+    fn names(&self) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(&self.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+    /// Temporary files (`.NAME.nbar-PID.tmp`) in the folder.
+    fn temporaries(&self) -> Vec<String> {
+        self.names()
+            .into_iter()
+            .filter(|n| n.starts_with('.') && n.ends_with(".tmp"))
+            .collect()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn jansen() -> Vec<u8> {
+    std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/examples/jansen.json"
+    ))
+    .unwrap()
+}
+
+/// Every way of naming the input as an output is refused, by flag and path, and the input is kept.
+#[test]
+fn an_output_that_is_the_input_is_refused() {
+    let s = Scratch::new("input");
+    let m = s.path("m.json");
+    std::os::unix::fs::symlink(&m, s.path("link.json")).unwrap();
+    std::fs::hard_link(&m, s.path("hard.json")).unwrap();
+    let dot = format!("{}/./m.json", s.0.display());
+    let cases: Vec<Vec<String>> = vec![
+        vec!["simulate".into(), m.clone(), "--csv".into(), m.clone()],
+        vec!["simulate".into(), m.clone(), "--json".into(), dot.clone()],
+        vec!["simulate".into(), m.clone(), "--mcap".into(), s.path("link.json")],
+        vec![
+            "simulate".into(),
+            m.clone(),
+            "--steps".into(),
+            "3".into(),
+            "--csv".into(),
+            s.path("hard.json"),
+        ],
+        vec!["render".into(), m.clone(), "--svg".into(), m.clone()],
+        vec![
+            "convert".into(),
+            m.clone(),
+            "--to".into(),
+            "loop".into(),
+            "-o".into(),
+            m.clone(),
+        ],
+        vec![
+            "convert".into(),
+            s.path("link.json"),
+            "--to".into(),
+            "loop".into(),
+            "-o".into(),
+            s.path("hard.json"),
+        ],
+    ];
+    for args in &cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = nbar(&args);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("is the input file") && err.contains("never writes over its input"),
+            "{args:?}: {err}"
+        );
+        assert_eq!(std::fs::read(&m).unwrap(), jansen(), "{args:?} changed the input");
+    }
+    assert!(s.temporaries().is_empty(), "{:?}", s.names());
+    // Converting in place is a flag of its own, and atomic.
+    let o = nbar(&["convert", &m, "--to", "loop", "--in-place"]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let converted = std::fs::read_to_string(&m).unwrap();
+    assert!(converted.contains("\"form\": \"loops\""), "{converted}");
+    let o = nbar(&["check", &m]);
+    assert!(o.status.success(), "{}", text(&o).1);
+}
+
+/// Two outputs to one file, an output that is a folder or in a folder that does not exist, two to
+/// standard output: refused before anything runs, naming the flags and paths; the files already
+/// there are kept as they were.
+#[test]
+fn outputs_are_checked_before_the_run() {
+    let s = Scratch::new("outputs");
+    let m = s.path("m.json");
+    std::fs::write(s.path("x"), "old x").unwrap();
+    std::fs::write(s.path("good.csv"), "old good").unwrap();
+    std::fs::create_dir(s.path("somedir")).unwrap();
+    let missing = s.path("nodir/a.csv");
+    for (args, says) in [
+        (
+            vec!["--csv", &s.path("x"), "--json", &s.path("x")],
+            "are the same file".to_string(),
+        ),
+        (
+            vec!["--csv", &s.path("good.csv"), "--json", &s.path("somedir")],
+            format!("--json {}: is a folder", s.path("somedir")),
+        ),
+        (
+            vec!["--csv", &s.path("good.csv"), "--mcap", &missing],
+            format!("the folder {} does not exist", s.path("nodir")),
+        ),
+        (
+            vec!["--csv", "-", "--json", "-"],
+            "both write to standard output".to_string(),
+        ),
+    ] {
+        let mut all = vec!["simulate", m.as_str()];
+        all.extend(args.iter().copied());
+        let o = nbar(&all);
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(1), "{all:?}: {err}");
+        assert!(err.contains(&says), "{all:?}: {err}");
+        assert!(out.is_empty(), "{all:?}: nothing runs");
+    }
+    assert_eq!(std::fs::read_to_string(s.path("x")).unwrap(), "old x");
+    assert_eq!(std::fs::read_to_string(s.path("good.csv")).unwrap(), "old good");
+    let o = nbar(&["render", &m, "--svg", &s.path("x"), "--png", &s.path("x")]);
+    assert!(text(&o).1.contains("are the same file"), "{}", text(&o).1);
+    assert!(s.temporaries().is_empty(), "{:?}", s.names());
+}
+
+/// A target name of 250 characters (the temporary's name is cut to fit, with a hash) is written,
+/// and nothing else is left in its folder.
+#[test]
+fn a_long_target_name_is_written() {
+    let s = Scratch::new("long");
+    let name = format!("{}.csv", "a".repeat(246));
+    let o = nbar(&[
+        "simulate",
+        &s.path("m.json"),
+        "--steps",
+        "3",
+        "--csv",
+        &s.path(&name),
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    assert_eq!(s.names(), vec![name, "m.json".to_string()]);
+}
+
+/// Waits until a temporary file appears in the folder (the run has started writing).
+fn wait_for_temporary(s: &Scratch) -> String {
+    let start = Instant::now();
+    loop {
+        if let Some(t) = s.temporaries().into_iter().next() {
+            return t;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no temporary appeared: {:?}",
+            s.names()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// A long run started on `out.csv` (which holds "old"), with its pid.
+fn long_run(s: &Scratch) -> std::process::Child {
+    std::fs::write(s.path("out.csv"), "old").unwrap();
+    Command::new(env!("CARGO_BIN_EXE_nbar"))
+        .args([
+            "simulate",
+            &s.path("m.json"),
+            "--steps",
+            "100000000",
+            "--csv",
+            &s.path("out.csv"),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// SIGINT or SIGTERM mid-run: the run stops with status 130 and says so, its temporary file is
+/// removed, and the old output is untouched.
+#[test]
+fn an_interrupted_run_leaves_nothing_behind() {
+    for signal in ["INT", "TERM"] {
+        let s = Scratch::new(&format!("signal-{signal}"));
+        let child = long_run(&s);
+        let temp = wait_for_temporary(&s);
+        assert!(temp.starts_with(".out.csv.nbar-"), "{temp}");
+        let status = Command::new("sh")
+            .args(["-c", &format!("kill -{signal} {}", child.id())])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(130), "{signal}: {}", text(&o).1);
+        assert!(text(&o).1.contains("interrupted"), "{}", text(&o).1);
+        assert_eq!(std::fs::read_to_string(s.path("out.csv")).unwrap(), "old");
+        assert!(s.temporaries().is_empty(), "{signal}: {:?}", s.names());
+    }
+}
+
+/// SIGKILL cannot be caught: the temporary stays, recognisable by its name, and the next run on the
+/// same target removes it.
+#[test]
+fn a_killed_runs_temporary_is_removed_by_the_next_run() {
+    let s = Scratch::new("kill");
+    let mut child = long_run(&s);
+    let temp = wait_for_temporary(&s);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(Path::new(&s.path(&temp)).exists());
+    assert_eq!(std::fs::read_to_string(s.path("out.csv")).unwrap(), "old");
+    let o = nbar(&[
+        "simulate",
+        &s.path("m.json"),
+        "--steps",
+        "3",
+        "--csv",
+        &s.path("out.csv"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    assert!(s.temporaries().is_empty(), "{:?}", s.names());
+    assert!(
+        std::fs::read_to_string(s.path("out.csv"))
+            .unwrap()
+            .starts_with("# nbar")
+    );
+}
