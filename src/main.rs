@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
-use nbar_app::record::{AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
+use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
 use safety::{check_interrupt, check_outputs, is_stdout};
 
 mod safety;
@@ -261,7 +261,7 @@ fn load(path: Option<&Path>) -> anyhow::Result<(String, Mechanism, &'static str,
             Vec::new(),
         ));
     };
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let bytes = record::read_input(path).with_context(|| format!("cannot read {}", path.display()))?;
     let file = MechanismFile::from_bytes(&bytes).with_context(|| format!("{}", path.display()))?;
     let form = match file {
         MechanismFile::Sketch(_) => "sketch",
@@ -582,8 +582,10 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     let times = match (&args.times, &args.times_file) {
         (Some(list), _) => Some(parse_times(list).context("--times")?),
         (None, Some(path)) => {
-            let text = std::fs::read_to_string(path)
+            let bytes = record::read_input(path)
                 .with_context(|| format!("--times-file: cannot read {}", path.display()))?;
+            let text = String::from_utf8(bytes)
+                .with_context(|| format!("--times-file {}: not a text file", path.display()))?;
             Some(parse_times(&text).with_context(|| format!("--times-file {}", path.display()))?)
         }
         (None, None) => None,

@@ -265,3 +265,56 @@ fn a_killed_runs_temporary_is_removed_by_the_next_run() {
             .starts_with("# nbar")
     );
 }
+
+/// A PNG larger than the adapter can read back is refused with the largest size it allows, not a
+/// panic, and the SVG asked for in the same command is not written either (all or nothing).
+#[test]
+fn a_png_too_large_for_the_adapter_is_refused() {
+    let s = Scratch::new("png");
+    std::fs::write(s.path("o.svg"), "old").unwrap();
+    let o = nbar(&[
+        "render",
+        &s.path("m.json"),
+        "--svg",
+        &s.path("o.svg"),
+        "--png",
+        &s.path("o.png"),
+        "--size",
+        "16384x16384",
+    ]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("image size 16384×16384") && err.contains("at most about"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(s.path("o.svg")).unwrap(), "old");
+    assert_eq!(s.names(), vec!["m.json".to_string(), "o.svg".to_string()]);
+}
+
+/// Reading is bounded: an endless input (`/dev/zero`) is refused after 64 MiB and one byte, quickly,
+/// by every command and by `--times-file`.
+#[test]
+fn an_endless_input_is_refused() {
+    for args in [
+        vec!["check", "/dev/zero"],
+        vec!["simulate", "/dev/zero"],
+        vec!["convert", "/dev/zero", "--to", "loop"],
+        vec![
+            "simulate",
+            "assets/examples/jansen.json",
+            "--times-file",
+            "/dev/zero",
+        ],
+    ] {
+        let start = Instant::now();
+        let o = nbar(&args);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("cannot read /dev/zero: larger than 64 MiB"),
+            "{args:?}: {err}"
+        );
+        assert!(start.elapsed() < Duration::from_secs(20), "{args:?}");
+    }
+}

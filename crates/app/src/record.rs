@@ -778,6 +778,28 @@ impl Drop for AtomicFile {
     }
 }
 
+/// Reads a mechanism file, at most [`nbar_solver::MAX_FILE_BYTES`] of it (a larger file, or an endless
+/// one such as `/dev/zero`, is refused after reading one byte more), opening it once (a FIFO can be
+/// read only once).
+pub fn read_input(path: &Path) -> io::Result<Vec<u8>> {
+    use std::io::Read;
+    let limit = nbar_solver::MAX_FILE_BYTES as u64;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(limit + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "larger than {} MiB, the most a mechanism file may hold",
+                limit >> 20
+            ),
+        ));
+    }
+    Ok(bytes)
+}
+
 /// Writes `bytes` to `target` atomically.
 pub fn write_atomic(target: &Path, bytes: &[u8]) -> io::Result<()> {
     let mut f = AtomicFile::create(target)?;

@@ -7,6 +7,11 @@ use crate::error::ModelError;
 use crate::loopfile::LoopFile;
 use crate::model::Sketch;
 
+/// The largest mechanism file read (bytes): 64 MiB, far above the 20 000 items a file may hold, so
+/// that reading stays bounded on any input (`/dev/zero`, a runaway generator). Readers of files read
+/// at most one byte more, and refuse the file when they get it.
+pub const MAX_FILE_BYTES: usize = 64 << 20;
+
 /// A mechanism file in one of its two forms.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MechanismFile {
@@ -42,6 +47,13 @@ impl MechanismFile {
     /// Reads a file's bytes: UTF-8 JSON, either form (a `"form"` field, else the presence of `"loops"`,
     /// decides).
     pub fn from_bytes(bytes: &[u8]) -> Result<MechanismFile, ModelError> {
+        if bytes.len() > MAX_FILE_BYTES {
+            return Err(ModelError::TooLarge {
+                what: "file bytes",
+                count: bytes.len(),
+                limit: MAX_FILE_BYTES,
+            });
+        }
         match std::str::from_utf8(bytes) {
             Ok(text) => MechanismFile::from_json(text),
             Err(e) => Err(ModelError::NotUtf8(e.valid_up_to())),
@@ -50,6 +62,13 @@ impl MechanismFile {
 
     /// Reads JSON text, either form.
     pub fn from_json(text: &str) -> Result<MechanismFile, ModelError> {
+        if text.len() > MAX_FILE_BYTES {
+            return Err(ModelError::TooLarge {
+                what: "file bytes",
+                count: text.len(),
+                limit: MAX_FILE_BYTES,
+            });
+        }
         let trimmed = text.trim_start_matches('\u{feff}');
         if trimmed.trim().is_empty() {
             return Err(ModelError::Empty);

@@ -36,7 +36,7 @@ mod system;
 
 pub use block::{BLOCK_TOLERANCE, MAX_BLOCK_LOOPS, MAX_ITERATIONS, lu_factor, lu_solve};
 pub use error::{Error, ModelError, PlanError, SolveError, StuckLoop};
-pub use file::MechanismFile;
+pub use file::{MAX_FILE_BYTES, MechanismFile};
 pub use fourbar::{FourBar, Grashof, grashof};
 pub use invert::Frame;
 pub use links::Body;

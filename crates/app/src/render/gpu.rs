@@ -37,6 +37,22 @@ pub enum RenderError {
     /// Occurs when a size is zero or too large for the adapter.
     #[error("image size {0}×{1} is not supported by the adapter (1 to {2} pixels a side)")]
     Size(u32, u32, u32),
+    /// Occurs when a frame is too large to read back through one buffer of the adapter.
+    #[error(
+        "image size {width}×{height} needs {bytes} bytes to read back; this adapter allows {max} (at most about {side}×{side} pixels)"
+    )]
+    TooLarge {
+        /// Width asked for.
+        width: u32,
+        /// Height asked for.
+        height: u32,
+        /// The readback buffer it needs.
+        bytes: u64,
+        /// The adapter's largest buffer.
+        max: u64,
+        /// The side of the largest square frame that fits.
+        side: u64,
+    },
     /// Occurs when text cannot be prepared or drawn.
     #[error("drawing text failed: {0}")]
     Text(String),
@@ -682,9 +698,23 @@ impl Readback {
         camera: &Camera,
     ) -> Result<Readback, RenderError> {
         let [w, h] = camera.size;
-        let max = gpu.device.limits().max_texture_dimension_2d;
+        let limits = gpu.device.limits();
+        let max = limits.max_texture_dimension_2d;
         if w == 0 || h == 0 || w > max || h > max {
             return Err(RenderError::Size(w, h, max));
+        }
+        // The frame is read back through one buffer of padded rows, which the adapter bounds too.
+        let bytes = u64::from((4 * w).div_ceil(256) * 256) * u64::from(h);
+        if bytes > limits.max_buffer_size {
+            // The largest square whose padded rows fit (4 bytes a pixel, rows padded to 256).
+            let side = ((limits.max_buffer_size / 4) as f64).sqrt() as u64 / 64 * 64;
+            return Err(RenderError::TooLarge {
+                width: w,
+                height: h,
+                bytes,
+                max: limits.max_buffer_size,
+                side: side.min(u64::from(max)),
+            });
         }
         let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("nbar frame"),

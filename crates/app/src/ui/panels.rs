@@ -1131,7 +1131,7 @@ impl NbarApp {
     /// Opens the mechanism file at `path`; a bad file leaves the current sketch and says why.
     pub fn open_path(&mut self, path: &std::path::Path) {
         let shown = path.display().to_string();
-        match std::fs::read(path) {
+        match crate::record::read_input(path) {
             Ok(b) => match std::str::from_utf8(&b) {
                 Ok(text) => self.open_text(&shown, text),
                 Err(e) => self.status = format!("{shown}: not a text file ({e})"),
