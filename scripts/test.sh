@@ -20,6 +20,12 @@ if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq mesa-vulkan-drivers libegl1 libegl-mesa0 libgl1-mesa-dri >/dev/null
 fi
+# GNU time measures the peak memory of a streamed recording (tests/safety.rs).
+if [ ! -x /usr/bin/time ]; then
+  if [ "$(id -u)" = 0 ]; then sudo=""; else sudo="sudo"; fi
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq time >/dev/null
+fi
 # Mesa warns when XDG_RUNTIME_DIR is unset or invalid; give it a private one.
 if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR:-}" ]; then
   export XDG_RUNTIME_DIR="$(mktemp -d)"
@@ -44,6 +50,8 @@ $nbar simulate assets/examples/jansen.json --steps 360 --mcap "$rec/jansen.mcap"
 $nbar simulate assets/examples/quick-return.json --steps 100 --ground rocker --mcap "$rec/quick-return.mcap" 2>/dev/null
 $nbar simulate assets/examples/triple-rocker.json --steps 500 --on-limit reverse --mcap "$rec/triple-rocker.mcap" 2>/dev/null
 $nbar simulate assets/examples/fourbar-loops.json --sweep 0:90 --steps 90 --mcap "$rec/sweep.mcap" 2>/dev/null
+# Streamed to standard output (a pipe cannot seek).
+$nbar simulate assets/examples/jansen.json --steps 360 --mcap - 2>/dev/null | cat > "$rec/streamed.mcap"
 python3 scripts/mcap-check/validate.py "$rec"/*.mcap
 node scripts/mcap-check/validate.mjs "$rec"/*.mcap
 echo "== SVG drawings parse as XML"

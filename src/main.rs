@@ -672,17 +672,13 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.mcap {
         let bodies = sys.bodies();
         if is_stdout(path) {
-            // MCAP needs to seek: build it in memory, then copy it out.
-            let buf = std::rc::Rc::new(std::cell::RefCell::new(std::io::Cursor::new(Vec::new())));
-            let shared = SharedCursor(buf.clone());
-            let recorder = McapRecorder::new(shared, m_ref, (&file_name, &file_bytes), sweep, bodies)?;
+            // Standard output cannot seek: the recording streams, chunk by chunk.
+            let out = std::io::BufWriter::new(std::io::stdout());
+            let recorder = McapRecorder::streaming(out, m_ref, (&file_name, &file_bytes), sweep, bodies)?;
             outputs.push(Output {
                 recorder: Box::new(recorder),
                 prepare: None,
-                commit: Some(Box::new(move || {
-                    use std::io::Write;
-                    std::io::stdout().lock().write_all(buf.borrow().get_ref())
-                })),
+                commit: None,
             });
         } else {
             let (writer, prepare, commit) = file_output(path)?;
@@ -870,24 +866,6 @@ impl std::io::Seek for SharedFile {
             Some(f) => f.seek(pos),
             None => Err(std::io::Error::other("output already committed")),
         }
-    }
-}
-
-/// An in-memory buffer shared between its recorder and the copy to standard output.
-struct SharedCursor(std::rc::Rc<std::cell::RefCell<std::io::Cursor<Vec<u8>>>>);
-
-impl std::io::Write for SharedCursor {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.0.borrow_mut().write(buf)
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
-impl std::io::Seek for SharedCursor {
-    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
-        self.0.borrow_mut().seek(pos)
     }
 }
 

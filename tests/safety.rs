@@ -318,3 +318,53 @@ fn an_endless_input_is_refused() {
         assert!(start.elapsed() < Duration::from_secs(20), "{args:?}");
     }
 }
+
+/// `--mcap -` streams: a recording of 20 000 steps to a pipe holds the process's memory to what a
+/// short one takes (within 40 MB), where keeping it whole would take hundreds, and reads back with
+/// every message.
+#[test]
+fn an_mcap_recording_to_standard_output_streams() {
+    let peak = |steps: &str| {
+        let o = Command::new("sh")
+            .args([
+                "-c",
+                &format!(
+                    "/usr/bin/time -f %M {} simulate assets/examples/jansen.json --steps {steps} --mcap - 2>/tmp/nbar-mem-$$ | wc -c; tail -1 /tmp/nbar-mem-$$; rm -f /tmp/nbar-mem-$$",
+                    env!("CARGO_BIN_EXE_nbar")
+                ),
+            ])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        let out = String::from_utf8(o.stdout).unwrap();
+        let mut lines = out.lines();
+        let bytes: u64 = lines.next().unwrap().trim().parse().unwrap();
+        let kb: u64 = lines.next().unwrap_or("0").trim().parse().unwrap_or(0);
+        (bytes, kb)
+    };
+    // scripts/test.sh installs GNU time.
+    assert!(
+        Path::new("/usr/bin/time").exists(),
+        "GNU time (/usr/bin/time) is needed"
+    );
+    let (short_bytes, short_kb) = peak("100");
+    let (long_bytes, long_kb) = peak("20000");
+    assert!(
+        long_bytes > 100 * short_bytes,
+        "{short_bytes} vs {long_bytes} bytes"
+    );
+    assert!(
+        long_kb < short_kb + 40_000,
+        "peak memory {short_kb} kB for 100 steps, {long_kb} kB for 20 000"
+    );
+    let o = nbar(&[
+        "simulate",
+        "assets/examples/jansen.json",
+        "--steps",
+        "300",
+        "--mcap",
+        "-",
+    ]);
+    let messages = mcap::MessageStream::new(&o.stdout).unwrap().count();
+    assert_eq!(messages, 2 * 301);
+}

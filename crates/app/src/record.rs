@@ -519,8 +519,20 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
         sweep: bool,
         bodies: Vec<Body>,
     ) -> io::Result<Self> {
+        Self::start(out, mechanism, file, sweep, bodies, true)
+    }
+
+    fn start(
+        out: W,
+        mechanism: &'m Mechanism,
+        file: (&str, &[u8]),
+        sweep: bool,
+        bodies: Vec<Body>,
+        seek: bool,
+    ) -> io::Result<Self> {
         let options = mcap::WriteOptions::new()
             .profile("")
+            .disable_seeking(!seek)
             .library(format!("nbar {}", env!("CARGO_PKG_VERSION")));
         let mut writer = options.create(out).map_err(mcap_error)?;
         let system = &mechanism.system;
@@ -572,6 +584,28 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
             sweep,
             buf: String::new(),
         })
+    }
+}
+
+impl<'m, W: Write> McapRecorder<'m, mcap::write::NoSeek<W>> {
+    /// Starts a recording to an output that cannot seek (standard output, a pipe): it is written as
+    /// it goes, each chunk buffered until it is complete, so memory stays bounded by a chunk and the
+    /// summary, however long the run.
+    pub fn streaming(
+        out: W,
+        mechanism: &'m Mechanism,
+        file: (&str, &[u8]),
+        sweep: bool,
+        bodies: Vec<Body>,
+    ) -> io::Result<Self> {
+        Self::start(
+            mcap::write::NoSeek::new(out),
+            mechanism,
+            file,
+            sweep,
+            bodies,
+            false,
+        )
     }
 }
 
