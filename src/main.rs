@@ -657,6 +657,18 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
+    // What the outputs will take, against the free space where they go.
+    let columns = record::columns(sys).len() as u64;
+    let rows = sim.planned_steps() as u64 + 1;
+    let estimates: Vec<(&str, &Path, u64)> = [(&args.csv, 0), (&args.json, 1), (&args.mcap, 2)]
+        .into_iter()
+        .filter_map(|(p, k)| {
+            let (flag, per_column) = safety::BYTES_PER_COLUMN[k];
+            p.as_deref()
+                .map(|p| (flag, p, rows.saturating_mul(columns).saturating_mul(per_column)))
+        })
+        .collect();
+    safety::check_space(&estimates)?;
     let mut outputs: Vec<Output<'_>> = Vec::new();
     let m_ref = &m;
     if let Some(path) = &args.csv {
@@ -692,7 +704,13 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     }
 
     let progress = if std::io::IsTerminal::is_terminal(&std::io::stderr()) && sim.planned_steps() >= 10_000 {
-        indicatif::ProgressBar::new(sim.planned_steps() as u64)
+        let bar = indicatif::ProgressBar::new(sim.planned_steps() as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{wide_bar}] {pos}/{len} steps, {eta} left",
+        ) {
+            bar.set_style(style);
+        }
+        bar
     } else {
         indicatif::ProgressBar::hidden()
     };

@@ -120,3 +120,72 @@ pub fn check_interrupt() -> Result<(), Interrupted> {
         _ => Ok(()),
     }
 }
+
+/// Bytes a step takes in each output, per column of [`nbar_app::record::columns`]: CSV writes a
+/// shortest-round-trip number and a comma (≤ 24 bytes), JSON adds each field's name, MCAP holds the
+/// JSON state and a scene besides. Over-estimates, so that a run refused for space surely would not
+/// have fit.
+pub const BYTES_PER_COLUMN: [(&str, u64); 3] = [("--csv", 24), ("--json", 40), ("--mcap", 90)];
+
+/// The free space of the file system that holds `path` (its folder), when the system says.
+fn free_space(path: &Path) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        use std::os::unix::fs::MetadataExt;
+        let device = std::fs::metadata(dir).ok()?.dev();
+        let stat = rustix::fs::statvfs(dir).ok()?;
+        Some((device, stat.f_bavail.saturating_mul(stat.f_frsize)))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
+}
+
+/// Refuses a run whose outputs (flag, path, estimated bytes) would not fit the free space of the
+/// file systems that hold them, saying both figures; standard output is not counted.
+pub fn check_space(outputs: &[(&str, &Path, u64)]) -> anyhow::Result<()> {
+    let mut by_device: Vec<(u64, u64, u64, Vec<String>)> = Vec::new();
+    for &(flag, path, bytes) in outputs {
+        if is_stdout(path) {
+            continue;
+        }
+        let Some((device, free)) = free_space(path) else {
+            continue;
+        };
+        let named = format!("{flag} {}", path.display());
+        match by_device.iter_mut().find(|(d, ..)| *d == device) {
+            Some((_, _, total, names)) => {
+                *total = total.saturating_add(bytes);
+                names.push(named);
+            }
+            None => by_device.push((device, free, bytes, vec![named])),
+        }
+    }
+    for (_, free, total, names) in by_device {
+        if total > free {
+            bail!(
+                "{}: the run would write about {}, and the file system there has {} free; write fewer steps or elsewhere",
+                names.join(", "),
+                human(total),
+                human(free)
+            );
+        }
+    }
+    Ok(())
+}
+
+/// A byte count for a message: `61.2 GB`.
+pub fn human(bytes: u64) -> String {
+    let b = bytes as f64;
+    match bytes {
+        0..1_000_000 => format!("{:.1} kB", b / 1e3),
+        1_000_000..1_000_000_000 => format!("{:.1} MB", b / 1e6),
+        _ => format!("{:.1} GB", b / 1e9),
+    }
+}

@@ -368,3 +368,30 @@ fn an_mcap_recording_to_standard_output_streams() {
     let messages = mcap::MessageStream::new(&o.stdout).unwrap().count();
     assert_eq!(messages, 2 * 301);
 }
+
+/// A run whose outputs cannot fit the free space where they go is refused before it writes, with
+/// both figures (10¹² steps of Jansen's linkage: petabytes).
+#[test]
+fn a_run_too_large_for_the_disk_is_refused() {
+    let s = Scratch::new("space");
+    let start = Instant::now();
+    let o = nbar(&[
+        "simulate",
+        &s.path("m.json"),
+        "--steps",
+        "1000000000000",
+        "--csv",
+        &s.path("big.csv"),
+        "--mcap",
+        &s.path("big.mcap"),
+    ]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the run would write about") && err.contains("GB free"),
+        "{err}"
+    );
+    assert!(err.contains("--csv") && err.contains("--mcap"), "{err}");
+    assert!(start.elapsed() < Duration::from_secs(10));
+    assert_eq!(s.names(), vec!["m.json".to_string()]);
+}
