@@ -423,18 +423,33 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
         )?;
     }
     let state = m.initial_state().context("at the initial input")?;
-    let configs = m.configurations(&m.initial_input())?;
-    writeln!(
-        out,
-        "configurations at the start: {} [{}]; chosen: {}",
-        configs.len(),
+    let list = |configs: &[nbar_solver::Configuration]| {
         configs
             .iter()
             .map(|c| c.to_string())
             .collect::<Vec<_>>()
-            .join(", "),
-        state.configuration
-    )?;
+            .join(", ")
+    };
+    match m.configurations(&m.initial_input()) {
+        Ok(configs) => writeln!(
+            out,
+            "configurations at the start: {} [{}]; chosen: {}",
+            configs.len(),
+            list(&configs),
+            state.configuration
+        )?,
+        Err(nbar_solver::PlanError::TooManyBranches(_)) => {
+            let (first, n) = m.first_configurations(&m.initial_input(), 8);
+            writeln!(
+                out,
+                "configurations at the start: up to 2^{n} ({n} two-root loops, too many to list); the first {}: [{}]; chosen: {}",
+                first.len(),
+                list(&first),
+                state.configuration
+            )?
+        }
+        Err(e) => return Err(e.into()),
+    }
     for fb in sys.four_bars() {
         writeln!(
             out,
@@ -613,6 +628,13 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 }
                 _ => 0.01,
             };
+            if !(dt.is_finite() && dt > 0.0) {
+                bail!(
+                    "{label}: driver {} turns at ω = {:e} rad/s: a 360th of its turn takes {dt:e} s, which cannot be stepped; give --dt",
+                    first.name,
+                    first.rate
+                );
+            }
             Schedule::Time { dt, steps }
         }
     };

@@ -119,3 +119,74 @@ fn bad_flags_are_refused() {
     let o = nbar(&["launch"]);
     assert!(!o.status.success());
 }
+
+/// A chain of 17 dyads (2¹⁷ root choices, more than are enumerated) is checked, not refused: `check`
+/// lists the first configurations and says how many there can be, as `simulate` runs it.
+#[test]
+fn check_lists_the_first_configurations_of_a_long_dyad_chain() {
+    let mut joints = vec![
+        serde_json::json!({"id": "O", "x": 0.0, "y": 0.0, "ground": true}),
+        serde_json::json!({"id": "J0", "x": 1.0, "y": 0.2}),
+    ];
+    let mut links = vec![serde_json::json!({"id": "crank", "joints": ["O", "J0"]})];
+    for k in 1..=17 {
+        let x = 2.0 * k as f64;
+        joints.push(serde_json::json!({"id": format!("G{k}"), "x": x + 0.3, "y": -2.0, "ground": true}));
+        joints.push(serde_json::json!({"id": format!("J{k}"), "x": x, "y": 0.5 + 0.1 * (k % 3) as f64}));
+        links.push(
+            serde_json::json!({"id": format!("a{k}"), "joints": [format!("J{}", k - 1), format!("J{k}")]}),
+        );
+        links.push(serde_json::json!({"id": format!("b{k}"), "joints": [format!("G{k}"), format!("J{k}")]}));
+    }
+    let sketch = serde_json::json!({"form": "sketch", "name": "17 dyads", "joints": joints, "links": links});
+    let path = std::env::temp_dir().join(format!("nbar-dyads-{}.json", std::process::id()));
+    std::fs::write(&path, sketch.to_string()).unwrap();
+    let p = path.to_str().unwrap();
+    let o = nbar(&["check", p]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        out.contains(
+            "configurations at the start: up to 2^17 (17 two-root loops, too many to list); the first 8: ["
+        ),
+        "{out}"
+    );
+    let o = nbar(&["simulate", p, "--steps", "2"]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    std::fs::remove_file(&path).unwrap();
+}
+
+/// Driver rates that doubles cannot follow are refused naming the driver and the cause: ω = 1e99
+/// (accelerations ω²·size past 1e100); a subnormal ω makes the default time step infinite.
+#[test]
+fn driver_rates_beyond_doubles_are_refused_by_name() {
+    let base: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/assets/examples/fourbar-crank-rocker.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    for (omega, command, says) in [
+        (
+            1e99,
+            "check",
+            "driver `L2`: ω = 1e99 moves a mechanism of size 9.000e0 at 9.000e198",
+        ),
+        (1e99, "simulate", "give it a smaller rate"),
+        (5e-324, "simulate", "driver L2 turns at ω = 5e-324 rad/s"),
+    ] {
+        let mut m = base.clone();
+        m["drivers"] =
+            serde_json::json!([{"kind": "angle", "link": "L2", "about": "O2", "omega": omega, "alpha": 0.0}]);
+        let path = std::env::temp_dir().join(format!("nbar-rates-{}-{omega:e}.json", std::process::id()));
+        std::fs::write(&path, m.to_string()).unwrap();
+        let o = nbar(&[command, path.to_str().unwrap()]);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(1), "{omega} {command}: {err}");
+        assert!(err.contains(says), "{omega} {command}: {err}");
+        assert!(err.starts_with(&format!("error: {}", path.display())), "{err}");
+        std::fs::remove_file(&path).unwrap();
+    }
+}

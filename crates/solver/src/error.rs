@@ -172,6 +172,25 @@ pub enum PlanError {
         /// The smallest size accepted.
         min: f64,
     },
+    /// Occurs when a driver's rate or acceleration moves the mechanism faster than doubles can follow
+    /// (its speeds, or its accelerations ω²·size, would reach 1e100).
+    #[error(
+        "driver `{driver}`: {what} = {value:e} moves a mechanism of size {size:.3e} at {reached:.3e} (speeds and accelerations must stay below {limit:e}); give it a smaller rate"
+    )]
+    RatesTooLarge {
+        /// The driver.
+        driver: String,
+        /// `ω`, `α`, `v` or `a`.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// The mechanism's size.
+        size: f64,
+        /// The speed or acceleration it gives.
+        reached: f64,
+        /// The limit.
+        limit: f64,
+    },
     /// Occurs when the number of drivers differs from the mobility.
     #[error(
         "mobility is {mobility} (degrees of freedom: {variables} free variables − 2 × {loops} loop equations) but there {} {drivers} driver{}",

@@ -116,6 +116,12 @@ impl Mechanism {
         self.plan.configurations(&self.system, input)
     }
 
+    /// The first `limit` configurations at `input`, and the number of two-root loops (see
+    /// [`SolvePlan::first_configurations`]).
+    pub fn first_configurations(&self, input: &[DriverValue], limit: usize) -> (Vec<Configuration>, usize) {
+        self.plan.first_configurations(&self.system, input, limit)
+    }
+
     /// The mechanism in loop form.
     pub fn to_loop_file(&self) -> LoopFile {
         let mut file = self.system.to_loop_file();

@@ -319,6 +319,37 @@ impl SolvePlan {
                 min: MIN_SIZE,
             });
         }
+        // Speeds |ω|·size and accelerations ω²·size, |α|·size (angle drivers), |v|, |a| (lengths)
+        // below the format's 1e100, so that no rate of the solve overflows.
+        let size = system.size();
+        for d in &system.drivers {
+            let (scale, names) = match d.target {
+                crate::system::DriverTarget::Angle(_) => (size, ("ω", "α")),
+                crate::system::DriverTarget::Length(_) => (1.0, ("v", "a")),
+            };
+            let speed = d.rate.abs() * scale;
+            let accel = (d.accel.abs() * scale).max(d.rate * d.rate * size);
+            let too_large = |reached: f64| !(reached < crate::model::MAX_MAGNITUDE);
+            let (what, value, reached) = if too_large(speed) {
+                (names.0, d.rate, speed)
+            } else if too_large(accel) {
+                if d.accel.abs() * scale >= d.rate * d.rate * size {
+                    (names.1, d.accel, accel)
+                } else {
+                    (names.0, d.rate, accel)
+                }
+            } else {
+                continue;
+            };
+            return Err(PlanError::RatesTooLarge {
+                driver: d.name.clone(),
+                what,
+                value,
+                size,
+                reached,
+                limit: crate::model::MAX_MAGNITUDE,
+            });
+        }
         let mobility = system.mobility();
         if mobility != system.drivers.len() as i64 {
             return Err(PlanError::Mobility {
@@ -1349,6 +1380,48 @@ impl SolvePlan {
             }
         }
         Ok(found.into_iter().map(|(c, _)| c).collect())
+    }
+
+    /// The first `limit` distinct configurations that assemble at `input`, trying the choices of roots
+    /// in order (the last two-root loop solved varying fastest) — at most 64 × `limit` solves,
+    /// however many two-root loops there are — and the number of two-root loops, n: there are at
+    /// most 2ⁿ configurations. For mechanisms with more than [`MAX_ENUMERATED_BRANCHES`] two-root
+    /// loops, whose configurations are too many to list.
+    pub fn first_configurations(
+        &self,
+        system: &LoopSystem,
+        input: &[DriverValue],
+        limit: usize,
+    ) -> (Vec<Configuration>, usize) {
+        let n = self.branches;
+        let mut found: Vec<(Configuration, Vec<DVec2>)> = Vec::new();
+        let mut state = self.seed_state(system);
+        let mut choice = vec![0u8; n];
+        for _ in 0..64 * limit.max(1) {
+            if found.len() >= limit {
+                break;
+            }
+            state.configuration = Configuration(choice.clone());
+            if self.solve_position(input, Branching::Keep, &mut state).is_ok() {
+                let pose: Vec<DVec2> = state.vectors.iter().map(|v| v.r * unit(v.theta)).collect();
+                let same = found.iter().any(|(_, p)| {
+                    p.iter()
+                        .zip(&pose)
+                        .all(|(a, b)| (*a - *b).length() <= 1e-9 * self.size)
+                });
+                if !same {
+                    found.push((Configuration(choice.clone()), pose));
+                }
+            }
+            // The next choice, counting in binary with the last loop solved as the lowest digit:
+            // the loops solved last change no other loop's pose, so their choices assemble most often.
+            let Some(k) = choice.iter().rposition(|&c| c == 0) else {
+                break;
+            };
+            choice[k + 1..].fill(0);
+            choice[k] = 1;
+        }
+        (found.into_iter().map(|(c, _)| c).collect(), n)
     }
 
     /// The largest loop-closure residuals |Σ sₖ rₖ e^{iθₖ}| at position, velocity and acceleration level.
