@@ -422,7 +422,9 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
             if step.branch.is_some() { "; two roots" } else { "" }
         )?;
     }
-    let state = m.initial_state().context("at the initial input")?;
+    let state = m
+        .initial_state()
+        .with_context(|| format!("{label}: at the initial input"))?;
     let list = |configs: &[nbar_solver::Configuration]| {
         configs
             .iter()
@@ -448,7 +450,7 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
                 state.configuration
             )?
         }
-        Err(e) => return Err(e.into()),
+        Err(e) => return Err(anyhow::Error::new(e).context(label.clone())),
     }
     for fb in sys.four_bars() {
         writeln!(
@@ -987,6 +989,14 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         .collect::<anyhow::Result<_>>()?;
     if args.angle.is_some_and(|deg| !deg.is_finite()) {
         bail!("--angle must be a number of degrees");
+    }
+    if let (Some(_), Some(d)) = (args.angle, sys.drivers.first())
+        && matches!(d.target, DriverTarget::Length(_))
+    {
+        bail!(
+            "--angle is in degrees, for an angle driver; {label}'s first driver {} is a length: use --step",
+            d.name
+        );
     }
     let contour = args.contour.map(|c| nbar_app::render::scene::ContourOptions {
         quantity: match c {

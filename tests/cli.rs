@@ -190,3 +190,36 @@ fn driver_rates_beyond_doubles_are_refused_by_name() {
         std::fs::remove_file(&path).unwrap();
     }
 }
+
+/// `render --angle` on a mechanism driven by a length is refused with the unit (a length is not
+/// degrees); `--step` draws it.
+#[test]
+fn render_angle_needs_an_angle_driver() {
+    let mut m: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/assets/examples/slider-crank.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    m["drivers"] = serde_json::json!([{"kind": "length", "slider": "slider_B", "v": -0.5, "a": 0.0}]);
+    let dir = std::env::temp_dir();
+    let path = dir.join(format!("nbar-length-driven-{}.json", std::process::id()));
+    let svg = dir.join(format!("nbar-length-driven-{}.svg", std::process::id()));
+    std::fs::write(&path, m.to_string()).unwrap();
+    let (p, s) = (path.to_str().unwrap(), svg.to_str().unwrap());
+    let o = nbar(&["render", p, "--svg", s, "--angle", "500"]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("--angle is in degrees, for an angle driver") && err.contains("slider_B is a length"),
+        "{err}"
+    );
+    assert!(!svg.exists());
+    let o = nbar(&["render", p, "--svg", s, "--step", "3"]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    std::fs::remove_file(&path).unwrap();
+    std::fs::remove_file(&svg).unwrap();
+}
