@@ -47,10 +47,12 @@ pub enum ModelError {
         referrer: String,
     },
     /// Occurs when an id is empty.
-    #[error("a {kind} has an empty id")]
+    #[error("{entry} has an empty id (a {kind} needs a name)")]
     EmptyId {
         /// The kind of item.
         kind: &'static str,
+        /// Where it is in the file: `joints[3]`.
+        entry: String,
     },
     /// Occurs when a number is NaN or infinite (for example a value too large for a double).
     #[error("{item}: {field} is not a finite number ({value:e})")]

@@ -215,8 +215,20 @@ impl LoopFile {
         check_count("vectors", self.vectors.len())?;
         check_count("loops", self.loops.len())?;
         check_count("drivers", self.drivers.len())?;
-        check_ids("vector", self.vectors.iter().map(|v| v.id.as_str()))?;
-        check_ids("loop", self.loops.iter().map(|l| l.id.as_str()))?;
+        check_ids(
+            "vector",
+            self.vectors
+                .iter()
+                .enumerate()
+                .map(|(k, v)| ("vectors", k, v.id.as_str())),
+        )?;
+        check_ids(
+            "loop",
+            self.loops
+                .iter()
+                .enumerate()
+                .map(|(k, l)| ("loops", k, l.id.as_str())),
+        )?;
         let index: BTreeMap<&str, usize> = self
             .vectors
             .iter()

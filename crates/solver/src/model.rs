@@ -212,20 +212,53 @@ pub(crate) fn check_number(item: &str, field: &'static str, value: f64) -> Resul
 }
 
 /// Checks ids of one kind: non-empty, unique.
+/// `ids` are (list, index, id): an empty one is named by its list and index (`joints[3]`).
 pub(crate) fn check_ids<'a>(
     kind: &'static str,
-    ids: impl Iterator<Item = &'a str>,
+    ids: impl Iterator<Item = (&'static str, usize, &'a str)>,
 ) -> Result<(), ModelError> {
     let mut seen = BTreeSet::new();
-    for id in ids {
+    for (list, index, id) in ids {
         if id.trim().is_empty() {
-            return Err(ModelError::EmptyId { kind });
+            return Err(ModelError::EmptyId {
+                kind,
+                entry: format!("{list}[{index}]"),
+            });
         }
         if !seen.insert(id) {
             return Err(ModelError::DuplicateId { kind, id: id.into() });
         }
     }
     Ok(())
+}
+
+/// Makes the names nbar gives vectors (`ground:J`, `LINK:J`) unique against every id of the sketch
+/// and each other: a vector named after its own link or slider keeps the name; a made-up name that
+/// an id of the user's (or an earlier vector) already has gets `~2`, `~3`, … (a link the user named
+/// `ground:O4` keeps that name, and the ground's vector to O4 becomes `ground:O4~2`).
+fn unique_vector_names(vectors: &mut [Vector], sketch: &Sketch) {
+    let mut taken: BTreeSet<String> = (sketch.links.iter().map(|l| l.id.clone()))
+        .chain(sketch.sliders.iter().map(|s| s.id.clone()))
+        .collect();
+    for v in vectors.iter_mut() {
+        let owned = match &v.role {
+            Role::Link { link } | Role::Extensible { link } => *link == v.name,
+            Role::Slider { slider, .. } => *slider == v.name,
+            Role::Ground => false,
+        };
+        if owned {
+            continue;
+        }
+        if taken.contains(&v.name) {
+            let base = v.name.clone();
+            let mut k = 2;
+            while taken.contains(&format!("{base}~{k}")) {
+                k += 1;
+            }
+            v.name = format!("{base}~{k}");
+        }
+        taken.insert(v.name.clone());
+    }
 }
 
 pub(crate) fn check_count(what: &'static str, count: usize) -> Result<(), ModelError> {
@@ -408,13 +441,18 @@ impl Sketch {
         check_count("links", self.links.len())?;
         check_count("sliders", self.sliders.len())?;
         check_count("drivers", self.drivers.len())?;
-        check_ids("joint", self.joints.iter().map(|j| j.id.as_str()))?;
+        check_ids(
+            "joint",
+            self.joints
+                .iter()
+                .enumerate()
+                .map(|(k, j)| ("joints", k, j.id.as_str())),
+        )?;
         check_ids(
             "link or slider",
-            self.links
-                .iter()
-                .map(|l| l.id.as_str())
-                .chain(self.sliders.iter().map(|s| s.id.as_str())),
+            (self.links.iter().enumerate())
+                .map(|(k, l)| ("links", k, l.id.as_str()))
+                .chain((self.sliders.iter().enumerate()).map(|(k, s)| ("sliders", k, s.id.as_str()))),
         )?;
         let joint_of: BTreeMap<&str, usize> = self
             .joints
@@ -883,7 +921,7 @@ impl Sketch {
                 seed_theta: dir,
             });
         }
-        check_ids("vector", system.vectors.iter().map(|v| v.name.as_str()))?;
+        unique_vector_names(&mut system.vectors, self);
         system.drivers = drivers.into_iter().flatten().collect();
         let unreached = system.place_joints(None);
         if let Some(&j) = unreached.first() {

@@ -284,3 +284,43 @@ fn a_link_between_ground_joints_is_ground() {
         .to_string();
     assert!(err.contains("L4") && err.contains("ground"), "{err}");
 }
+
+/// Ids of the user's that look like the names nbar makes up for vectors (`ground:O4`, `L3:C`) do not
+/// collide with them: the user's link keeps its name, the made-up one gets `~2`, and the mechanism
+/// solves, converts to loop form and back, and gives the same motion. An empty id is named by its
+/// place in the file.
+#[test]
+fn ids_like_made_up_vector_names_and_empty_ids() {
+    let four_bar = |coupler: &str, rocker: &str| {
+        format!(
+            r#"{{"joints":[{{"id":"O2","x":0,"y":0,"ground":true}},{{"id":"O4","x":6,"y":0,"ground":true}},{{"id":"A","x":2,"y":0}},{{"id":"B","x":0,"y":6.708203932499369}},{{"id":"C","x":1,"y":4}}],"links":[{{"id":"L2","joints":["O2","A"]}},{{"id":"{coupler}","joints":["A","B","C"]}},{{"id":"{rocker}","joints":["O4","B"]}}]}}"#
+        )
+    };
+    let plain = Mechanism::from_json(&four_bar("L3", "L4")).unwrap();
+    for (coupler, rocker) in [("ground:O4", "L4"), ("L3", "L3:C"), ("ground:O4", "ground:O4~2")] {
+        let m = Mechanism::from_json(&four_bar(coupler, rocker))
+            .unwrap_or_else(|e| panic!("{coupler}, {rocker}: {e}"));
+        let names: Vec<&str> = m.system.vectors.iter().map(|v| v.name.as_str()).collect();
+        let mut unique = names.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), names.len(), "{names:?}");
+        assert!(names.contains(&coupler) && names.contains(&rocker), "{names:?}");
+        let back = Mechanism::from_json(&serde_json::to_string(&m.to_loop_file()).unwrap()).unwrap();
+        let (a, b, c) = (
+            plain.initial_state().unwrap(),
+            m.initial_state().unwrap(),
+            back.initial_state().unwrap(),
+        );
+        for k in 0..a.joints.len() {
+            assert!((a.joints[k].p - b.joints[k].p).length() < 1e-12);
+            assert!((a.joints[k].v - c.joints[k].v).length() < 1e-12);
+        }
+    }
+    let empty = four_bar("L3", "L4").replace(r#"{"id":"C","x":1"#, r#"{"id":"","x":1"#);
+    let err = Mechanism::from_json(&empty).unwrap_err().to_string();
+    assert!(err.contains("joints[4] has an empty id"), "{err}");
+    let empty = four_bar("L3", " ");
+    let err = Mechanism::from_json(&empty).unwrap_err().to_string();
+    assert!(err.contains("links[2] has an empty id"), "{err}");
+}
