@@ -351,9 +351,13 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
         // freedom back per extensible link.
         let bodies = sys.bodies();
         let n = bodies.len() as i64;
-        let j1: i64 = (0..sys.joints.len())
-            .map(|j| (bodies.iter().filter(|b| b.joints.contains(&j)).count() as i64 - 1).max(0))
-            .sum();
+        let mut bodies_at = vec![0i64; sys.joints.len()];
+        for b in &bodies {
+            for &j in &b.joints {
+                bodies_at[j] += 1;
+            }
+        }
+        let j1: i64 = bodies_at.iter().map(|&k| (k - 1).max(0)).sum();
         let j2 = sk.sliders.len() as i64;
         let x = sk.links.iter().filter(|l| l.extensible).count() as i64;
         writeln!(

@@ -198,7 +198,8 @@ fn wait_for_temporary(s: &Scratch) -> String {
     }
 }
 
-/// A long run started on `out.csv` (which holds "old"), with its pid.
+/// A long run (200 000 steps: tens of seconds, about 0.5 GB by the space estimate) started on
+/// `out.csv` (which holds "old").
 fn long_run(s: &Scratch) -> std::process::Child {
     std::fs::write(s.path("out.csv"), "old").unwrap();
     Command::new(env!("CARGO_BIN_EXE_nbar"))
@@ -206,7 +207,7 @@ fn long_run(s: &Scratch) -> std::process::Child {
             "simulate",
             &s.path("m.json"),
             "--steps",
-            "100000000",
+            "200000",
             "--csv",
             &s.path("out.csv"),
         ])

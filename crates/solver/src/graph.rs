@@ -104,15 +104,13 @@ pub(crate) fn cycle_basis(
     if rank == 0 {
         return Vec::new();
     }
+    if n.saturating_mul(m) > HORTON_LIMIT {
+        return fundamental_cycles(edges, &adjacency, &components, start_pref, edge_late, rank);
+    }
     let words = m.div_ceil(64);
     let mut candidates: Vec<(usize, Bits)> = Vec::new();
-    // Every vertex roots candidates; for very large graphs one root per component gives the
-    // fundamental cycles only.
-    let roots: Vec<usize> = if n.saturating_mul(m) <= HORTON_LIMIT {
-        (0..n).collect()
-    } else {
-        components
-    };
+    // Every vertex roots candidates.
+    let roots: Vec<usize> = (0..n).collect();
     let mut mark = vec![NONE; n];
     for &root in &roots {
         let t = bfs(root, &adjacency);
@@ -189,9 +187,88 @@ pub(crate) fn cycle_basis(
         .collect()
 }
 
+/// For graphs too large for Horton's candidates: the fundamental cycles of a breadth-first forest
+/// (one tree per component, from its root), each non-tree edge closed through the lowest common
+/// ancestor of its ends. They are independent by construction (each holds one non-tree edge), so no
+/// elimination is needed, and the work is the sum of the cycles' lengths — near-linear for the
+/// chains and ladders mechanisms are, where bit sets of every edge and an elimination over them would
+/// be quadratic. Shortest first, as Horton's are.
+fn fundamental_cycles(
+    edges: &[(usize, usize)],
+    adjacency: &[Vec<(usize, usize)>],
+    roots: &[usize],
+    start_pref: &[bool],
+    edge_late: &[bool],
+    rank: usize,
+) -> Vec<Vec<(usize, f64)>> {
+    let n = adjacency.len();
+    let mut t = Bfs {
+        parent_edge: vec![NONE; n],
+        parent: vec![NONE; n],
+        dist: vec![NONE; n],
+    };
+    for &root in roots {
+        t.dist[root] = 0;
+        let mut queue = VecDeque::from([root]);
+        while let Some(v) = queue.pop_front() {
+            for &(w, e) in &adjacency[v] {
+                if t.dist[w] == NONE {
+                    t.dist[w] = t.dist[v] + 1;
+                    t.parent[w] = v;
+                    t.parent_edge[w] = e;
+                    queue.push_back(w);
+                }
+            }
+        }
+    }
+    let mut cycles: Vec<Vec<usize>> = Vec::new();
+    for (e, &(x, y)) in edges.iter().enumerate() {
+        if x == y || t.dist[x] == NONE || t.dist[y] == NONE || t.parent_edge[x] == e || t.parent_edge[y] == e
+        {
+            continue;
+        }
+        let mut members = vec![e];
+        let (mut a, mut b) = (x, y);
+        while t.dist[a] > t.dist[b] {
+            members.push(t.parent_edge[a]);
+            a = t.parent[a];
+        }
+        while t.dist[b] > t.dist[a] {
+            members.push(t.parent_edge[b]);
+            b = t.parent[b];
+        }
+        while a != b {
+            members.push(t.parent_edge[a]);
+            members.push(t.parent_edge[b]);
+            a = t.parent[a];
+            b = t.parent[b];
+        }
+        cycles.push(members);
+    }
+    cycles.sort_by_key(Vec::len);
+    cycles.truncate(rank);
+    cycles
+        .into_iter()
+        .map(|mut members| {
+            members.sort_unstable();
+            walk_members(&members, edges, start_pref, edge_late)
+        })
+        .collect()
+}
+
 /// Orders the edges of one simple cycle into a walk.
 fn walk(bits: &Bits, edges: &[(usize, usize)], start_pref: &[bool], edge_late: &[bool]) -> Vec<(usize, f64)> {
     let members: Vec<usize> = (0..edges.len()).filter(|&e| bit_get(bits, e)).collect();
+    walk_members(&members, edges, start_pref, edge_late)
+}
+
+/// Orders `members`, the edges of one simple cycle in increasing order, into a walk.
+fn walk_members(
+    members: &[usize],
+    edges: &[(usize, usize)],
+    start_pref: &[bool],
+    edge_late: &[bool],
+) -> Vec<(usize, f64)> {
     let vertices: Vec<usize> = {
         let mut v: Vec<usize> = members.iter().flat_map(|&e| [edges[e].0, edges[e].1]).collect();
         v.sort_unstable();

@@ -27,6 +27,8 @@ impl LoopSystem {
             angle: None,
             reference: None,
         }];
+        // Bodies by name: linear in the vectors however many links there are.
+        let mut index: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
         for (k, v) in self.vectors.iter().enumerate() {
             let (Role::Link { link } | Role::Extensible { link }) = &v.role else {
                 continue;
@@ -35,8 +37,8 @@ impl LoopSystem {
                 Angle::Var { var, .. } => Some(var),
                 Angle::Fixed(_) => None,
             };
-            let at = match bodies.iter().position(|b| &b.name == link) {
-                Some(at) => at,
+            let at = match index.get(link.as_str()) {
+                Some(&at) => at,
                 None => {
                     bodies.push(Body {
                         name: link.clone(),
@@ -44,6 +46,7 @@ impl LoopSystem {
                         angle: var,
                         reference: var.map(|a| self.angles[a].root).or(Some(k)),
                     });
+                    index.insert(link.as_str(), bodies.len() - 1);
                     bodies.len() - 1
                 }
             };

@@ -348,11 +348,16 @@ impl LoopFile {
                 nonnegative: false,
             });
         }
-        // Resolve ties to a root: fixed angle or variable, plus the accumulated offset.
+        // Resolve ties to a root: fixed angle or variable, plus the accumulated offset. Each chain of
+        // ties is walked once: every vector on it is resolved with it (linear in the vectors), and a
+        // vector met again on the chain being walked closes a cycle.
         let mut angles: Vec<Option<Angle>> = vec![None; self.vectors.len()];
+        let mut on_chain = vec![false; self.vectors.len()];
+        let mut chain: Vec<(usize, f64)> = Vec::new();
         for k in 0..self.vectors.len() {
-            let mut chain = Vec::new();
+            chain.clear();
             let mut at = k;
+            // The sum of the offsets from k to `at`.
             let mut offset = 0.0;
             let resolved = loop {
                 if let Some(a) = angles[at] {
@@ -367,10 +372,14 @@ impl LoopFile {
                         };
                     }
                     ThetaSpec::Tie(target, plus) => {
-                        if chain.contains(&at) || chain.len() > self.vectors.len() {
+                        if on_chain[at] {
+                            for &(c, _) in &chain {
+                                on_chain[c] = false;
+                            }
                             return Err(ModelError::TieCycle(self.vectors[k].id.clone()));
                         }
-                        chain.push(at);
+                        on_chain[at] = true;
+                        chain.push((at, offset));
                         let Some(&next) = index.get(target.as_str()) else {
                             return Err(ModelError::UnknownId {
                                 kind: "vector",
@@ -383,13 +392,18 @@ impl LoopFile {
                     }
                 }
             };
-            angles[k] = Some(match resolved {
-                Angle::Fixed(t) => Angle::Fixed(t + offset),
-                Angle::Var { var, offset: o } => Angle::Var {
-                    var,
-                    offset: o + offset,
-                },
-            });
+            let shifted = |by: f64| match resolved {
+                Angle::Fixed(t) => Angle::Fixed(t + by),
+                Angle::Var { var, offset: o } => Angle::Var { var, offset: o + by },
+            };
+            // The root itself (reached untied) keeps its own angle.
+            if angles[at].is_none() {
+                angles[at] = Some(resolved);
+            }
+            for &(c, before) in &chain {
+                on_chain[c] = false;
+                angles[c] = Some(shifted(offset - before));
+            }
         }
         // Joints by name, in order of first appearance.
         let mut joint_of: BTreeMap<String, usize> = BTreeMap::new();

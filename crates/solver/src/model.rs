@@ -388,10 +388,11 @@ impl Sketch {
         let mut system = sketch.compile_as_is()?;
         let moving_links = |system: &LoopSystem| -> Vec<String> {
             let mut order: Vec<String> = Vec::new();
+            let mut seen: std::collections::HashSet<&str> = std::collections::HashSet::new();
             for lp in &system.loops {
                 for t in &lp.terms {
                     if let Role::Link { link } = &system.vectors[t.vector].role
-                        && !order.contains(link)
+                        && seen.insert(link.as_str())
                     {
                         order.push(link.clone());
                     }

@@ -17,6 +17,8 @@
 
 use std::fmt;
 
+use std::collections::BTreeSet;
+
 use glam::DVec2;
 
 use crate::block::{Block, find_block, unknowns_of_loops};
@@ -309,6 +311,119 @@ pub const MIN_SIZE: f64 = 1e-100;
 /// Relative size of c₀ × c₁ below which the velocity equations count as singular.
 const SINGULAR_TOL: f64 = 1e-12;
 
+/// Chooses the next loop to solve as the plan is built: one with two unknowns not yet known, else
+/// one, else none (a check) — among those, the first (by index) that shares a variable the last step
+/// solved, else the first. The loops' counts of unknowns are kept up to date as variables become
+/// known (each variable lists its loops), so building a plan is near-linear in the mechanism's size
+/// rather than quadratic in its loops.
+struct Picker {
+    /// Each remaining loop's number of distinct variables not yet known; `None` once it is solved.
+    count: Vec<Option<usize>>,
+    /// The remaining loops with 0, 1 and 2 unknowns, by index.
+    with: [BTreeSet<usize>; 3],
+    /// The loops each angle variable, and each length variable, appears in (each loop once).
+    angle_loops: Vec<Vec<usize>>,
+    length_loops: Vec<Vec<usize>>,
+}
+
+impl Picker {
+    fn new(system: &LoopSystem, known_angle: &[bool], known_length: &[bool]) -> Picker {
+        let mut angle_loops = vec![Vec::new(); system.angles.len()];
+        let mut length_loops = vec![Vec::new(); system.lengths.len()];
+        let mut picker = Picker {
+            count: vec![Some(0); system.loops.len()],
+            with: Default::default(),
+            angle_loops: Vec::new(),
+            length_loops: Vec::new(),
+        };
+        for (l, lp) in system.loops.iter().enumerate() {
+            let mut n = 0;
+            for t in &lp.terms {
+                let v = &system.vectors[t.vector];
+                if let Angle::Var { var, .. } = v.theta
+                    && angle_loops[var].last() != Some(&l)
+                {
+                    angle_loops[var].push(l);
+                    n += usize::from(!known_angle[var]);
+                }
+                if let Length::Var(var) = v.r
+                    && length_loops[var].last() != Some(&l)
+                {
+                    length_loops[var].push(l);
+                    n += usize::from(!known_length[var]);
+                }
+            }
+            picker.count[l] = Some(n);
+            if n <= 2 {
+                picker.with[n].insert(l);
+            }
+        }
+        picker.angle_loops = angle_loops;
+        picker.length_loops = length_loops;
+        picker
+    }
+
+    fn loops_of(&self, u: Unknown) -> &[usize] {
+        match u {
+            Unknown::Angle(a) => &self.angle_loops[a],
+            Unknown::Length(a) => &self.length_loops[a],
+        }
+    }
+
+    /// The next loop to solve, given the unknowns the last step solved.
+    fn pick(&self, last: &[Unknown]) -> Option<usize> {
+        for n in [2usize, 1, 0] {
+            if n > 0 {
+                let sharing = last
+                    .iter()
+                    .flat_map(|&u| self.loops_of(u).iter().copied())
+                    .filter(|l| self.with[n].contains(l))
+                    .min();
+                if sharing.is_some() {
+                    return sharing;
+                }
+            }
+            if let Some(&l) = self.with[n].first() {
+                return Some(l);
+            }
+        }
+        None
+    }
+
+    /// Takes loop `l` out (solved).
+    fn remove(&mut self, l: usize) {
+        if let Some(n) = self.count[l].take()
+            && n <= 2
+        {
+            self.with[n].remove(&l);
+        }
+    }
+
+    /// Variable `u` is now known: each remaining loop it appears in has one unknown fewer.
+    fn now_known(&mut self, u: Unknown) {
+        let loops = match u {
+            Unknown::Angle(a) => std::mem::take(&mut self.angle_loops[a]),
+            Unknown::Length(a) => std::mem::take(&mut self.length_loops[a]),
+        };
+        for &l in &loops {
+            if let Some(n) = self.count[l] {
+                if n <= 2 {
+                    self.with[n].remove(&l);
+                }
+                let n = n.saturating_sub(1);
+                self.count[l] = Some(n);
+                if n <= 2 {
+                    self.with[n].insert(l);
+                }
+            }
+        }
+        match u {
+            Unknown::Angle(a) => self.angle_loops[a] = loops,
+            Unknown::Length(a) => self.length_loops[a] = loops,
+        }
+    }
+}
+
 impl SolvePlan {
     /// Builds the plan: checks mobility against the drivers, then orders the loops.
     pub fn new(system: &LoopSystem) -> Result<SolvePlan, PlanError> {
@@ -378,29 +493,11 @@ impl SolvePlan {
         let mut branches = 0;
         let mut blocks: Vec<Block> = Vec::new();
         let mut known: Vec<PlanTerm> = Vec::new();
+        let mut picker = Picker::new(system, &known_angle, &known_length);
         while !remaining.is_empty() {
-            let counts: Vec<(usize, Vec<Unknown>)> = remaining
-                .iter()
-                .map(|&l| (l, unknowns_of(l, &known_angle, &known_length)))
-                .collect();
-            let shares = |u: &[Unknown], l: usize| {
-                system.loops[l].terms.iter().any(|t| {
-                    let v = &system.vectors[t.vector];
-                    last.iter().any(|x| match *x {
-                        Unknown::Angle(a) => matches!(v.theta, Angle::Var { var, .. } if var == a),
-                        Unknown::Length(a) => v.r == Length::Var(a),
-                    })
-                }) && !u.is_empty()
-            };
-            let pick = [2usize, 1, 0].iter().find_map(|&n| {
-                let with_n: Vec<&(usize, Vec<Unknown>)> =
-                    counts.iter().filter(|(_, u)| u.len() == n).collect();
-                with_n
-                    .iter()
-                    .find(|(l, u)| shares(u, *l))
-                    .or_else(|| with_n.first())
-                    .map(|x| (*x).clone())
-            });
+            let pick = picker
+                .pick(&last)
+                .map(|l| (l, unknowns_of(l, &known_angle, &known_length)));
             if pick.is_none()
                 && let Some((loops, unknowns)) = find_block(system, &remaining, &known_angle, &known_length)
             {
@@ -409,6 +506,10 @@ impl SolvePlan {
                         Unknown::Angle(a) => known_angle[a] = true,
                         Unknown::Length(a) => known_length[a] = true,
                     }
+                    picker.now_known(*u);
+                }
+                for &l in &loops {
+                    picker.remove(l);
                 }
                 remaining.retain(|x| !loops.contains(x));
                 last = unknowns.clone();
@@ -435,8 +536,9 @@ impl SolvePlan {
             }
             let Some((l, unknowns)) = pick else {
                 return Err(PlanError::NotSequential(
-                    counts
-                        .into_iter()
+                    remaining
+                        .iter()
+                        .map(|&l| (l, unknowns_of(l, &known_angle, &known_length)))
                         .map(|(l, u)| StuckLoop {
                             name: system.loops[l].name.clone(),
                             unknowns: u
@@ -451,6 +553,7 @@ impl SolvePlan {
                 ));
             };
             remaining.retain(|&x| x != l);
+            picker.remove(l);
             let mut angles = [usize::MAX; 2];
             let mut lengths = [usize::MAX; 2];
             let (mut na, mut nl) = (0u8, 0u8);
@@ -523,6 +626,7 @@ impl SolvePlan {
                     Unknown::Angle(a) => known_angle[a] = true,
                     Unknown::Length(a) => known_length[a] = true,
                 }
+                picker.now_known(*u);
             }
             last = unknowns.clone();
             let mut k_const = DVec2::ZERO;
@@ -1383,7 +1487,7 @@ impl SolvePlan {
     }
 
     /// The first `limit` distinct configurations that assemble at `input`, trying the choices of roots
-    /// in order (the last two-root loop solved varying fastest) — at most 64 × `limit` solves,
+    /// in order (the last two-root loop solved varying fastest) — at most 16 × `limit` solves,
     /// however many two-root loops there are — and the number of two-root loops, n: there are at
     /// most 2ⁿ configurations. For mechanisms with more than [`MAX_ENUMERATED_BRANCHES`] two-root
     /// loops, whose configurations are too many to list.
@@ -1397,7 +1501,7 @@ impl SolvePlan {
         let mut found: Vec<(Configuration, Vec<DVec2>)> = Vec::new();
         let mut state = self.seed_state(system);
         let mut choice = vec![0u8; n];
-        for _ in 0..64 * limit.max(1) {
+        for _ in 0..16 * limit.max(1) {
             if found.len() >= limit {
                 break;
             }

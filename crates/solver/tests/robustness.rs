@@ -135,3 +135,60 @@ fn soak_jansen_ten_million_steps() {
         elapsed.as_nanos() as f64 / steps as f64
     );
 }
+
+/// Worst cases within the item limit are built in near-linear time: a loop-form file whose extra
+/// vectors form one chain of 19 990 angle ties (each walked once), and a chain of 5 000 dyads (plan
+/// built by counts kept up to date, loops from a breadth-first forest), each in a few seconds even in
+/// a debug build (release: 0.1 s and 0.2 s), where they took minutes.
+#[test]
+fn worst_cases_within_the_limits_are_built_in_near_linear_time() {
+    let base: serde_json::Value =
+        serde_json::from_str(include_str!("../../../assets/examples/fourbar-loops.json")).unwrap();
+    let mut ties = base.clone();
+    let n = 19_990;
+    for i in 0..n {
+        let target = if i + 1 < n {
+            format!("t{}", i + 1)
+        } else {
+            "r3".into()
+        };
+        ties["vectors"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({"id": format!("t{i}"), "r": 1, "theta_deg": {"tie": target, "plus_deg": 0.001}}));
+    }
+    let start = std::time::Instant::now();
+    let m = Mechanism::from_json(&ties.to_string()).unwrap();
+    assert!(start.elapsed().as_secs_f64() < 10.0, "{:?}", start.elapsed());
+    // The first of the chain is tied to r3 through all the others: its offset is their sum.
+    let s = m.initial_state().unwrap();
+    let (t0, r3) = (
+        m.system.vector_index("t0").unwrap(),
+        m.system.vector_index("r3").unwrap(),
+    );
+    let d = (s.vectors[t0].theta - s.vectors[r3].theta).to_degrees();
+    assert!((d - 0.001 * n as f64).abs() < 1e-6, "{d}");
+
+    let mut joints = vec![
+        serde_json::json!({"id": "O", "x": 0.0, "y": 0.0, "ground": true}),
+        serde_json::json!({"id": "J0", "x": 1.0, "y": 0.2}),
+    ];
+    let mut links = vec![serde_json::json!({"id": "crank", "joints": ["O", "J0"]})];
+    for k in 1..=5000 {
+        let x = 2.0 * k as f64;
+        joints.push(serde_json::json!({"id": format!("G{k}"), "x": x + 0.3, "y": -2.0, "ground": true}));
+        joints.push(serde_json::json!({"id": format!("J{k}"), "x": x, "y": 0.5 + 0.1 * (k % 3) as f64}));
+        links.push(
+            serde_json::json!({"id": format!("a{k}"), "joints": [format!("J{}", k - 1), format!("J{k}")]}),
+        );
+        links.push(serde_json::json!({"id": format!("b{k}"), "joints": [format!("G{k}"), format!("J{k}")]}));
+    }
+    let text = serde_json::json!({"joints": joints, "links": links}).to_string();
+    let start = std::time::Instant::now();
+    let m = Mechanism::from_json(&text).unwrap();
+    let s = m.initial_state().unwrap();
+    assert!(start.elapsed().as_secs_f64() < 20.0, "{:?}", start.elapsed());
+    assert_eq!(m.system.loops.len(), 5000);
+    assert!(m.system.loops.iter().all(|l| l.terms.len() <= 5), "short loops");
+    assert!(m.plan.residuals(&m.system, &s).iter().all(|r| *r < 1e-9));
+}
