@@ -170,16 +170,21 @@ fn outputs_are_checked_before_the_run() {
 fn a_long_target_name_is_written() {
     let s = Scratch::new("long");
     let name = format!("{}.csv", "a".repeat(246));
-    let o = nbar(&[
+    let o = short_run(&s, &name);
+    assert!(o.status.success(), "{}", text(&o).1);
+    assert_eq!(s.names(), vec![name, "m.json".to_string()]);
+}
+
+/// A run of 3 steps of the scratch mechanism, its CSV to `target` in the scratch folder.
+fn short_run(s: &Scratch, target: &str) -> std::process::Output {
+    nbar(&[
         "simulate",
         &s.path("m.json"),
         "--steps",
         "3",
         "--csv",
-        &s.path(&name),
-    ]);
-    assert!(o.status.success(), "{}", text(&o).1);
-    assert_eq!(s.names(), vec![name, "m.json".to_string()]);
+        &s.path(target),
+    ])
 }
 
 /// Waits until a temporary file appears in the folder (the run has started writing).
@@ -250,14 +255,7 @@ fn a_killed_runs_temporary_is_removed_by_the_next_run() {
     child.wait().unwrap();
     assert!(Path::new(&s.path(&temp)).exists());
     assert_eq!(std::fs::read_to_string(s.path("out.csv")).unwrap(), "old");
-    let o = nbar(&[
-        "simulate",
-        &s.path("m.json"),
-        "--steps",
-        "3",
-        "--csv",
-        &s.path("out.csv"),
-    ]);
+    let o = short_run(&s, "out.csv");
     assert!(o.status.success(), "{}", text(&o).1);
     assert!(s.temporaries().is_empty(), "{:?}", s.names());
     assert!(
@@ -389,7 +387,8 @@ fn a_run_too_large_for_the_disk_is_refused() {
     let (_, err) = text(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("the run would write about") && err.contains("GB free"),
+        // "… has 55.0 GB free": the unit is whatever the free space is.
+        err.contains("the run would write about") && err.contains(" free;"),
         "{err}"
     );
     assert!(err.contains("--csv") && err.contains("--mcap"), "{err}");

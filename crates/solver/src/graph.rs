@@ -60,22 +60,26 @@ struct Bfs {
 
 const NONE: usize = usize::MAX;
 
-fn bfs(root: usize, adjacency: &[Vec<(usize, usize)>]) -> Bfs {
+/// A breadth-first forest: one tree from each of `roots` (over the vertices the earlier trees did not
+/// reach).
+fn bfs(roots: &[usize], adjacency: &[Vec<(usize, usize)>]) -> Bfs {
     let n = adjacency.len();
     let mut t = Bfs {
         parent_edge: vec![NONE; n],
         parent: vec![NONE; n],
         dist: vec![NONE; n],
     };
-    t.dist[root] = 0;
-    let mut queue = VecDeque::from([root]);
-    while let Some(v) = queue.pop_front() {
-        for &(w, e) in &adjacency[v] {
-            if t.dist[w] == NONE {
-                t.dist[w] = t.dist[v] + 1;
-                t.parent[w] = v;
-                t.parent_edge[w] = e;
-                queue.push_back(w);
+    for &root in roots {
+        t.dist[root] = 0;
+        let mut queue = VecDeque::from([root]);
+        while let Some(v) = queue.pop_front() {
+            for &(w, e) in &adjacency[v] {
+                if t.dist[w] == NONE {
+                    t.dist[w] = t.dist[v] + 1;
+                    t.parent[w] = v;
+                    t.parent_edge[w] = e;
+                    queue.push_back(w);
+                }
             }
         }
     }
@@ -113,7 +117,7 @@ pub(crate) fn cycle_basis(
     let roots: Vec<usize> = (0..n).collect();
     let mut mark = vec![NONE; n];
     for &root in &roots {
-        let t = bfs(root, &adjacency);
+        let t = bfs(&[root], &adjacency);
         for (e, &(x, y)) in edges.iter().enumerate() {
             if t.dist[x] == NONE || t.dist[y] == NONE || x == y {
                 continue;
@@ -201,26 +205,7 @@ fn fundamental_cycles(
     edge_late: &[bool],
     rank: usize,
 ) -> Vec<Vec<(usize, f64)>> {
-    let n = adjacency.len();
-    let mut t = Bfs {
-        parent_edge: vec![NONE; n],
-        parent: vec![NONE; n],
-        dist: vec![NONE; n],
-    };
-    for &root in roots {
-        t.dist[root] = 0;
-        let mut queue = VecDeque::from([root]);
-        while let Some(v) = queue.pop_front() {
-            for &(w, e) in &adjacency[v] {
-                if t.dist[w] == NONE {
-                    t.dist[w] = t.dist[v] + 1;
-                    t.parent[w] = v;
-                    t.parent_edge[w] = e;
-                    queue.push_back(w);
-                }
-            }
-        }
-    }
+    let t = bfs(roots, adjacency);
     let mut cycles: Vec<Vec<usize>> = Vec::new();
     for (e, &(x, y)) in edges.iter().enumerate() {
         if x == y || t.dist[x] == NONE || t.dist[y] == NONE || t.parent_edge[x] == e || t.parent_edge[y] == e

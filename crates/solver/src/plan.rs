@@ -1469,21 +1469,33 @@ impl SolvePlan {
         let mut state = self.seed_state(system);
         for mask in 0u32..(1u32 << self.branches) {
             let config = Configuration((0..self.branches).map(|b| ((mask >> b) & 1) as u8).collect());
-            state.configuration = config.clone();
-            if self.solve_position(input, Branching::Keep, &mut state).is_err() {
-                continue;
-            }
-            let pose: Vec<DVec2> = state.vectors.iter().map(|v| v.r * unit(v.theta)).collect();
-            let same = found.iter().any(|(_, p)| {
-                p.iter()
-                    .zip(&pose)
-                    .all(|(a, b)| (*a - *b).length() <= 1e-9 * self.size)
-            });
-            if !same {
-                found.push((config, pose));
-            }
+            self.add_if_new(input, config, &mut state, &mut found);
         }
         Ok(found.into_iter().map(|(c, _)| c).collect())
+    }
+
+    /// Solves the positions at `input` in `config` and adds it to `found` if it assembles into a pose
+    /// (every vector to 1e-9 of the size) that no configuration found so far gives.
+    fn add_if_new(
+        &self,
+        input: &[DriverValue],
+        config: Configuration,
+        state: &mut State,
+        found: &mut Vec<(Configuration, Vec<DVec2>)>,
+    ) {
+        state.configuration = config.clone();
+        if self.solve_position(input, Branching::Keep, state).is_err() {
+            return;
+        }
+        let pose: Vec<DVec2> = state.vectors.iter().map(|v| v.r * unit(v.theta)).collect();
+        let same = found.iter().any(|(_, p)| {
+            p.iter()
+                .zip(&pose)
+                .all(|(a, b)| (*a - *b).length() <= 1e-9 * self.size)
+        });
+        if !same {
+            found.push((config, pose));
+        }
     }
 
     /// The first `limit` distinct configurations that assemble at `input`, trying the choices of roots
@@ -1505,18 +1517,7 @@ impl SolvePlan {
             if found.len() >= limit {
                 break;
             }
-            state.configuration = Configuration(choice.clone());
-            if self.solve_position(input, Branching::Keep, &mut state).is_ok() {
-                let pose: Vec<DVec2> = state.vectors.iter().map(|v| v.r * unit(v.theta)).collect();
-                let same = found.iter().any(|(_, p)| {
-                    p.iter()
-                        .zip(&pose)
-                        .all(|(a, b)| (*a - *b).length() <= 1e-9 * self.size)
-                });
-                if !same {
-                    found.push((Configuration(choice.clone()), pose));
-                }
-            }
+            self.add_if_new(input, Configuration(choice.clone()), &mut state, &mut found);
             // The next choice, counting in binary with the last loop solved as the lowest digit:
             // the loops solved last change no other loop's pose, so their choices assemble most often.
             let Some(k) = choice.iter().rposition(|&c| c == 0) else {

@@ -720,14 +720,8 @@ impl<'m> Simulation<'m> {
         self.mechanism
             .plan
             .solve(&input, Branching::Keep, &mut self.trial)?;
-        self.events.push(Event::ChangePoint {
-            step: next,
-            t: self.time_at(next, at),
-            value: self.value_at(next, at).first().map_or(0.0, |d| d.value),
-            to: self.base.configuration.clone(),
-            from: before,
-            taken: AtChangePoint::Switch,
-        });
+        // Kept through the crossing: the trial's configuration is the one before it.
+        self.record_change_point(next, at, before, AtChangePoint::Switch);
         Ok(beyond)
     }
 
