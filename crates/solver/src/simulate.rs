@@ -43,6 +43,19 @@ const STENCIL_AGREEMENT: [f64; 3] = [1e-11, 1e-9, 1e-7];
 /// 1/4096 of [`CONTINUITY_SPACING`], branches that bend faster than this are beyond doubles anyway.
 const MIN_CONTINUITY_SPACING: f64 = CONTINUITY_SPACING / 4096.0;
 
+/// The estimated error of a pose solved directly at `conditioning` (the squared relative determinant
+/// d² of its rate systems, [`State::conditioning`]), as a multiple of [`STENCIL_AGREEMENT`]: a root
+/// that is nearly double is found to ~ε/d of the size, its rates to ~ε/d², its accelerations to
+/// ~ε/d³ (with a safety factor of 10), so that [`Simulation::through_singular`] can tell whether a
+/// continuity stencil that does not meet its agreement is still the better value.
+fn direct_error(conditioning: f64) -> f64 {
+    let d = conditioning.sqrt().max(f64::MIN_POSITIVE);
+    let eps = 10.0 * f64::EPSILON;
+    (eps / d / STENCIL_AGREEMENT[0])
+        .max(eps / (d * d) / STENCIL_AGREEMENT[1])
+        .max(eps / (d * d * d) / STENCIL_AGREEMENT[2])
+}
+
 /// The largest joint speed of a state.
 fn speed(s: &State) -> f64 {
     s.joints.iter().map(|j| j.v.length()).fold(0.0, f64::max)
@@ -491,7 +504,8 @@ impl<'m> Simulation<'m> {
                         && speed(&self.trial) <= FOLD_SPEEDUP * speed(&self.state).max(f64::MIN_POSITIVE)
                         && self.assembles(next, f + self.continuity_spacing(next));
                     if next_to_change {
-                        if let Ok(reached) = self.through_singular(next, f0, f) {
+                        let direct = direct_error(self.trial.conditioning);
+                        if let Ok(reached) = self.through_singular(next, f0, f, direct) {
                             std::mem::swap(&mut self.base, &mut self.trial);
                             f0 = reached;
                             if f0 >= 1.0 {
@@ -555,7 +569,7 @@ impl<'m> Simulation<'m> {
                     if !self.assembles(next, f + h) {
                         return Ok(Reached::Limit { f: f0, reason: e });
                     }
-                    let reached = self.through_singular(next, f0, f)?;
+                    let reached = self.through_singular(next, f0, f, f64::INFINITY)?;
                     std::mem::swap(&mut self.base, &mut self.trial);
                     f0 = reached;
                 }
@@ -667,7 +681,13 @@ impl<'m> Simulation<'m> {
     /// run takes the other branch past the crossing: the pose at f + 2h solved with the assembly
     /// before it kept (when f + 2h lies beyond the step, in the next step). Returns the fraction of
     /// the step reached.
-    fn through_singular(&mut self, next: usize, f0: f64, f: f64) -> Result<f64, SolveError> {
+    ///
+    /// `direct` is the estimated error of the pose's own solve, in the same units as the stencil's
+    /// ([`direct_error`]; infinite when it failed). Where no spacing meets the agreement, the best
+    /// stencil stands only if it beats that: a few milliradians from a crossing the branch can bend
+    /// so sharply that no stencil resolves it while the pose's own solve is still good to ~1e-13 of
+    /// the size. The pose's own solve then stands (an error is returned).
+    fn through_singular(&mut self, next: usize, f0: f64, f: f64, direct: f64) -> Result<f64, SolveError> {
         let mut h = self.continuity_spacing(next);
         let floor = h * MIN_CONTINUITY_SPACING / CONTINUITY_SPACING;
         let mut best: Option<(f64, f64)> = None;
@@ -687,7 +707,7 @@ impl<'m> Simulation<'m> {
             h *= 0.25;
         }
         match best {
-            Some((h, _)) if matches!(self.stencil(next, f0, f, h), Ok(Some(_))) => {
+            Some((h, error)) if error < direct && matches!(self.stencil(next, f0, f, h), Ok(Some(_))) => {
                 self.keep_stencil(next, f, h)
             }
             _ => Err(self.fold_reason()),

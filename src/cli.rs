@@ -1,0 +1,1094 @@
+//! The `nbar` command line: its arguments ([`Cli`]), the commands, and [`run`], which carries one
+//! out in-process (so that the CLI fuzz test can call it a million times without a process each).
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
+use crate::safety::{self, check_interrupt, check_outputs, is_stdout};
+
+use nbar_solver::{
+    AtChangePoint, DriverTarget, Event, Frame, Mechanism, MechanismFile, OnLimit, Schedule, Simulation,
+    SimulationOptions, State, Unknown,
+};
+
+/// Planar-linkage kinematics by closed-loop vector equations.
+#[derive(Parser)]
+#[command(name = "nbar", version, about)]
+pub struct Cli {
+    /// Without a command: opens the sketcher.
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Opens the interactive sketcher (the default): on FILE, else on the autosaved sketch, else on
+    /// the default four-bar.
+    Gui {
+        /// A mechanism file (sketch or loop form).
+        file: Option<PathBuf>,
+    },
+    /// Reads a mechanism file and prints its joints, links, loops, mobility, solve plan and the state
+    /// at the initial input; exits non-zero if it cannot be solved.
+    Check {
+        /// A mechanism file (sketch or loop form); omit for the default four-bar.
+        file: Option<PathBuf>,
+    },
+    /// Runs the mechanism over time (or sweeps its first driver) and writes every vector's r, θ, v, ω,
+    /// a, α and every joint's position, velocity and acceleration per step.
+    Simulate(SimulateArgs),
+    /// Draws the mechanism at one step of a turn of its driver as an SVG vector drawing.
+    Render(RenderArgs),
+    /// Converts a mechanism file between the sketch form and the loop form.
+    Convert {
+        /// The mechanism file.
+        file: PathBuf,
+        /// The form to write.
+        #[arg(long, value_enum)]
+        to: Form,
+        /// Where to write it (default: standard output; `-` is standard output too). Never the input
+        /// file itself: see --in-place.
+        #[arg(long, short)]
+        output: Option<PathBuf>,
+        /// Replace the input file with the converted one (atomically).
+        #[arg(long)]
+        in_place: bool,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ContourChoice {
+    /// Angular velocity.
+    Omega,
+    /// Angular acceleration.
+    Alpha,
+    /// Speed |v|.
+    V,
+    /// Acceleration magnitude |a|.
+    A,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MapChoice {
+    /// The paper's scale: blue (low), green, orange, red (high).
+    Paper,
+    /// Turbo, a perceptual rainbow.
+    Turbo,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ThemeChoice {
+    /// Dark on white.
+    Light,
+    /// Light on near-black.
+    Dark,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// The mechanism file.
+    file: PathBuf,
+    /// Write the drawing here as SVG (no GPU needed; `-`: standard output).
+    #[arg(long, value_name = "OUT", required_unless_present = "png")]
+    svg: Option<PathBuf>,
+    /// Write the drawing here as PNG, rendered off-screen on the GPU (or Mesa's lavapipe).
+    #[arg(long, value_name = "OUT")]
+    png: Option<PathBuf>,
+    /// Image size in pixels, WxH.
+    #[arg(long, default_value = "800x600", value_name = "WxH")]
+    size: String,
+    /// Draw step K of a turn of the first driver in 360 steps (0 is the initial state).
+    #[arg(long, value_name = "K", conflicts_with = "angle")]
+    step: Option<usize>,
+    /// Draw the mechanism with its first driver at this angle (degrees).
+    #[arg(long, value_name = "DEG")]
+    angle: Option<f64>,
+    /// Colour the links by a quantity.
+    #[arg(long, value_enum)]
+    contour: Option<ContourChoice>,
+    /// One colour per link (the default with --contour).
+    #[arg(long, conflicts_with = "gradient")]
+    per_link: bool,
+    /// A gradient along each link from its joints' values (|v| and |a|).
+    #[arg(long)]
+    gradient: bool,
+    /// The colour map.
+    #[arg(long, value_enum, default_value = "paper")]
+    map: MapChoice,
+    /// Draw the other configurations at the same input as faint ghosts.
+    #[arg(long)]
+    all_configurations: bool,
+    /// Draw with this link as the ground (kinematic inversion).
+    #[arg(long, value_name = "LINK")]
+    ground: Option<String>,
+    /// Trace these joints over the turn.
+    #[arg(long, value_name = "JOINT", num_args = 1..)]
+    trace: Vec<String>,
+    /// Velocity arrows at the joints (green), the fastest a quarter of the mechanism's size.
+    #[arg(long)]
+    arrows: bool,
+    /// Acceleration arrows at the joints (orange), scaled the same way.
+    #[arg(long)]
+    acceleration_arrows: bool,
+    /// Light or dark.
+    #[arg(long, value_enum, default_value = "light")]
+    theme: ThemeChoice,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Form {
+    /// Joints, links, sliders, drivers.
+    Sketch,
+    /// Vectors and loops.
+    Loop,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LimitChoice {
+    /// End the run at the limit with a message (exit status 2).
+    Stop,
+    /// Rock the driver back.
+    Reverse,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ChangePointChoice {
+    /// Follow the branch on which the velocities are continuous (a parallelogram stays one).
+    Continue,
+    /// Take the other branch (a parallelogram turns into an anti-parallelogram).
+    Switch,
+}
+
+#[derive(clap::Args)]
+struct SimulateArgs {
+    /// The mechanism file (sketch or loop form).
+    file: PathBuf,
+    /// Steps after the initial state (default 360).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Time step in seconds (default: 1/360 of a turn of the first driver, or 0.01 s).
+    #[arg(long, conflicts_with = "sweep")]
+    dt: Option<f64>,
+    /// Sweep the first driver from FROM to TO (degrees, or length for a length driver) in the steps.
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
+    sweep: Option<String>,
+    /// Start in the K-th configuration listed by `nbar check` (0-based).
+    #[arg(long, value_name = "K")]
+    configuration: Option<usize>,
+    /// Report the motion with this link as the ground (kinematic inversion).
+    #[arg(long, value_name = "LINK")]
+    ground: Option<String>,
+    /// Solve at these times only (seconds, comma-separated, increasing): step k is at the k-th. The
+    /// run starts from the sketch at t = 0 and follows the branch to the first time.
+    #[arg(long, value_name = "T1,T2,…", conflicts_with_all = ["dt", "sweep", "steps", "times_file"])]
+    times: Option<String>,
+    /// As --times, the times read from a file (separated by commas, spaces or new lines; `#` starts a
+    /// comment that runs to the end of its line).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["dt", "sweep", "steps"])]
+    times_file: Option<PathBuf>,
+    /// What to do when the driver reaches a limit (toggle) position.
+    #[arg(long, value_enum, default_value = "stop")]
+    on_limit: LimitChoice,
+    /// Which branch to take where two branches meet (a change point: a parallelogram or kite with
+    /// all its links in line).
+    #[arg(long, value_enum, default_value = "continue")]
+    at_change_point: ChangePointChoice,
+    /// Write CSV here (`-`: standard output).
+    #[arg(long, value_name = "OUT")]
+    csv: Option<PathBuf>,
+    /// Write JSON here (`-`: standard output).
+    #[arg(long, value_name = "OUT")]
+    json: Option<PathBuf>,
+    /// Write an MCAP recording here (`-`: standard output).
+    #[arg(long, value_name = "OUT")]
+    mcap: Option<PathBuf>,
+}
+
+/// The process's entry: parses the arguments (clap prints usage errors and exits 2), catches
+/// SIGINT/SIGTERM for the commands that write files, runs the command and prints its error with the
+/// whole cause chain. Exit status: 0, 1 on an error, 2 for a run stopped at a limit, 130 when
+/// interrupted.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if !matches!(cli.command, None | Some(Command::Gui { .. })) {
+        safety::catch_interrupts();
+    }
+    report(execute(cli))
+}
+
+/// Parses `args` (the first is the program's name) and carries out the command in this process,
+/// as `main` does but without exiting on a usage error and without catching signals: what the CLI
+/// fuzz test calls. The sketcher (`gui`, or no command) is refused here: it opens a window.
+pub fn run<I, T>(args: I) -> anyhow::Result<ExitCode>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = Cli::try_parse_from(args)?;
+    if matches!(cli.command, None | Some(Command::Gui { .. })) {
+        bail!("the sketcher is not run in-process");
+    }
+    execute(cli)
+}
+
+fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command.unwrap_or(Command::Gui { file: None }) {
+        Command::Gui { file } => nbar_app::ui::run_native(file.as_deref())
+            .map_err(anyhow::Error::msg)
+            .map(|()| ExitCode::SUCCESS),
+        Command::Check { file } => check(file.as_deref()).map(|()| ExitCode::SUCCESS),
+        Command::Simulate(args) => simulate(&args),
+        Command::Render(args) => render(&args).map(|()| ExitCode::SUCCESS),
+        Command::Convert {
+            file,
+            to,
+            output,
+            in_place,
+        } => convert(&file, to, output.as_deref(), in_place).map(|()| ExitCode::SUCCESS),
+    }
+}
+
+/// The exit status of a command's result, its error printed to standard error.
+fn report(result: anyhow::Result<ExitCode>) -> ExitCode {
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            // Print the whole cause chain; a closed pipe is not worth a message.
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            {
+                return ExitCode::SUCCESS;
+            }
+            if e.downcast_ref::<safety::Interrupted>().is_some() {
+                eprintln!("nbar: {e}");
+                return ExitCode::from(130);
+            }
+            eprint!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprint!(": {cause}");
+            }
+            eprintln!();
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Reads and builds a mechanism (the default four-bar without a path): its label for messages, the
+/// mechanism, its form, and the file's bytes, read once (a FIFO cannot be read twice).
+fn load(path: Option<&Path>) -> anyhow::Result<(String, Mechanism, &'static str, Vec<u8>)> {
+    let Some(path) = path else {
+        return Ok((
+            "(default four-bar)".into(),
+            Mechanism::default_four_bar(),
+            "sketch",
+            Vec::new(),
+        ));
+    };
+    let bytes = record::read_input(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let file = MechanismFile::from_bytes(&bytes).with_context(|| format!("{}", path.display()))?;
+    let form = match file {
+        MechanismFile::Sketch(_) => "sketch",
+        MechanismFile::Loops(_) => "loop",
+    };
+    let mechanism = Mechanism::from_file(&file).with_context(|| format!("{}", path.display()))?;
+    Ok((path.display().to_string(), mechanism, form, bytes))
+}
+
+fn fmt(x: f64) -> String {
+    // Trim −0 and tiny rounding residue for reading; the numbers keep 10 significant digits.
+    let x = if x.abs() < 1e-13 { 0.0 } else { x };
+    format!("{x:.10}")
+}
+
+fn check(path: Option<&Path>) -> anyhow::Result<()> {
+    use std::io::Write;
+    let (label, m, form, _) = load(path)?;
+    let sys = &m.system;
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "{label}: {} ({form} form)",
+        sys.name.as_deref().unwrap_or("unnamed mechanism")
+    )?;
+    let grounds = sys.joints.iter().filter(|j| j.ground).count();
+    writeln!(out, "joints: {} ({} ground)", sys.joints.len(), grounds)?;
+    for j in &sys.joints {
+        writeln!(
+            out,
+            "  {:<10} ({}, {}){}",
+            j.name,
+            fmt(j.seed.x),
+            fmt(j.seed.y),
+            if j.ground { "  ground" } else { "" }
+        )?;
+    }
+    if let Some(s) = &m.sketch {
+        writeln!(out, "links: {}", s.links.len())?;
+        for l in &s.links {
+            writeln!(
+                out,
+                "  {:<10} {}{}{}",
+                l.id,
+                l.joints.join("–"),
+                if l.ground { "  ground" } else { "" },
+                if l.extensible { "  extensible" } else { "" }
+            )?;
+        }
+        if !s.sliders.is_empty() {
+            writeln!(out, "sliders: {}", s.sliders.len())?;
+            for sl in &s.sliders {
+                writeln!(
+                    out,
+                    "  {:<10} joint {} on {} through {}",
+                    sl.id, sl.joint, sl.on, sl.through
+                )?;
+            }
+        }
+    }
+    writeln!(out, "loops: {}", sys.loops.len())?;
+    for l in &sys.loops {
+        let terms: Vec<String> = l
+            .terms
+            .iter()
+            .map(|t| {
+                format!(
+                    "{}{}",
+                    if t.sign < 0.0 { "−" } else { "+" },
+                    sys.vectors[t.vector].name
+                )
+            })
+            .collect();
+        writeln!(out, "  loop {}: {} = 0", l.name, terms.join(" "))?;
+    }
+    writeln!(
+        out,
+        "mobility: {} ({} free variables − 2 × {} loops); drivers: {}",
+        sys.mobility(),
+        sys.free_variables(),
+        sys.loops.len(),
+        sys.drivers.len()
+    )?;
+    if let Some(sk) = &m.sketch {
+        // Grübler–Kutzbach over the sketch: n bodies (the ground and every link), j₁ pin joints (a joint
+        // shared by k bodies counts k − 1), j₂ sliders (a pin in a slot removes one freedom), and one
+        // freedom back per extensible link.
+        let bodies = sys.bodies();
+        let n = bodies.len() as i64;
+        let mut bodies_at = vec![0i64; sys.joints.len()];
+        for b in &bodies {
+            for &j in &b.joints {
+                bodies_at[j] += 1;
+            }
+        }
+        let j1: i64 = bodies_at.iter().map(|&k| (k - 1).max(0)).sum();
+        let j2 = sk.sliders.len() as i64;
+        let x = sk.links.iter().filter(|l| l.extensible).count() as i64;
+        writeln!(
+            out,
+            "  Grübler–Kutzbach: 3(n − 1) − 2j₁ − j₂{} = 3·{} − 2·{j1} − {j2}{} = {}",
+            if x > 0 { " + extensible" } else { "" },
+            n - 1,
+            if x > 0 { format!(" + {x}") } else { String::new() },
+            3 * (n - 1) - 2 * j1 - j2 + x
+        )?;
+    }
+    for d in &sys.drivers {
+        match d.target {
+            DriverTarget::Angle(a) => writeln!(
+                out,
+                "  driver {}: {} from {}°, ω = {} rad/s, α = {} rad/s²",
+                d.name,
+                sys.angles[a].name,
+                fmt(d.value.to_degrees()),
+                fmt(d.rate),
+                fmt(d.accel)
+            )?,
+            DriverTarget::Length(l) => writeln!(
+                out,
+                "  driver {}: {} from {}, v = {}/s, a = {}/s²",
+                d.name,
+                sys.lengths[l].name,
+                fmt(d.value),
+                fmt(d.rate),
+                fmt(d.accel)
+            )?,
+        }
+    }
+    writeln!(out, "solve plan:")?;
+    for (k, step) in m.plan.steps().iter().enumerate() {
+        let unknowns: Vec<&str> = step
+            .unknowns
+            .iter()
+            .map(|u| match *u {
+                Unknown::Angle(a) => sys.angles[a].name.as_str(),
+                Unknown::Length(l) => sys.lengths[l].name.as_str(),
+            })
+            .collect();
+        let which = if step.block_loops.is_empty() {
+            format!("loop {}", sys.loops[step.loop_index].name)
+        } else {
+            let names: Vec<&str> = step
+                .block_loops
+                .iter()
+                .map(|&l| sys.loops[l].name.as_str())
+                .collect();
+            format!("loops {} together", names.join(", "))
+        };
+        writeln!(
+            out,
+            "  {}. {which}: position {}, velocity {}, acceleration {}; unknowns {}{}",
+            k + 1,
+            step.case.position_name(),
+            step.case.velocity_name(),
+            step.case.acceleration_name(),
+            if unknowns.is_empty() {
+                "none".to_string()
+            } else {
+                unknowns.join(", ")
+            },
+            if step.branch.is_some() { "; two roots" } else { "" }
+        )?;
+    }
+    let state = m
+        .initial_state()
+        .with_context(|| format!("{label}: at the initial input"))?;
+    let list = |configs: &[nbar_solver::Configuration]| {
+        configs
+            .iter()
+            .map(|c| c.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match m.configurations(&m.initial_input()) {
+        Ok(configs) => writeln!(
+            out,
+            "configurations at the start: {} [{}]; chosen: {}",
+            configs.len(),
+            list(&configs),
+            state.configuration
+        )?,
+        Err(nbar_solver::PlanError::TooManyBranches(_)) => {
+            let (first, n) = m.first_configurations(&m.initial_input(), 8);
+            writeln!(
+                out,
+                "configurations at the start: up to 2^{n} ({n} two-root loops, too many to list); the first {}: [{}]; chosen: {}",
+                first.len(),
+                list(&first),
+                state.configuration
+            )?
+        }
+        Err(e) => return Err(anyhow::Error::new(e).context(label.clone())),
+    }
+    for fb in sys.four_bars() {
+        writeln!(
+            out,
+            "four-bar loop {}: {} (ground {}, input {}, coupler {}, output {}); transmission angle at the start {:.6}°",
+            sys.loops[fb.loop_index].name,
+            fb.class,
+            fmt(fb.lengths[0]),
+            fmt(fb.lengths[1]),
+            fmt(fb.lengths[2]),
+            fmt(fb.lengths[3]),
+            fb.transmission_angle(&state).to_degrees()
+        )?;
+    }
+    let inversions: Vec<String> = sys.inversions().into_iter().map(|b| b.name).collect();
+    writeln!(out, "inversions (--ground LINK): {}", inversions.join(", "))?;
+    print_state(&mut out, &m, &state)?;
+    Ok(())
+}
+
+/// One row of a state table: a name and six right-aligned columns.
+fn table_row(
+    out: &mut impl std::io::Write,
+    width: usize,
+    name: &str,
+    cells: [&str; 6],
+) -> std::io::Result<()> {
+    write!(out, "  {name:<width$}")?;
+    for c in cells {
+        write!(out, " {c:>16}")?;
+    }
+    writeln!(out)
+}
+
+fn print_state(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> std::io::Result<()> {
+    let sys = &m.system;
+    writeln!(out, "vectors at t = 0 (θ in degrees, ω in rad/s, α in rad/s²):")?;
+    table_row(out, 12, "vector", ["r", "θ", "v", "ω", "a", "α"])?;
+    for (v, s) in sys.vectors.iter().zip(&state.vectors) {
+        let cells = [s.r, s.theta.to_degrees(), s.v, s.omega, s.a, s.alpha].map(fmt);
+        table_row(out, 12, &v.name, cells.each_ref().map(|c| c.as_str()))?;
+    }
+    writeln!(out, "joints at t = 0:")?;
+    table_row(out, 10, "joint", ["x", "y", "vx", "vy", "ax", "ay"])?;
+    for (j, s) in sys.joints.iter().zip(&state.joints) {
+        let cells = [s.p.x, s.p.y, s.v.x, s.v.y, s.a.x, s.a.y].map(fmt);
+        table_row(out, 10, &j.name, cells.each_ref().map(|c| c.as_str()))?;
+    }
+    let [p, v, a] = m.plan.residuals(sys, state);
+    writeln!(
+        out,
+        "loop-closure residuals: position {p:.2e}, velocity {v:.2e}, acceleration {a:.2e}"
+    )?;
+    Ok(())
+}
+
+fn convert(path: &Path, to: Form, output: Option<&Path>, in_place: bool) -> anyhow::Result<()> {
+    let output = match (output, in_place) {
+        (Some(_), true) => bail!("--in-place writes the input file itself; leave out --output"),
+        (None, true) => Some(path),
+        (Some(out), false) => {
+            check_outputs(&[path], &[("--output", out)])?;
+            Some(out)
+        }
+        (None, false) => None,
+    };
+    let (_, m, _, _) = load(Some(path))?;
+    let file = match to {
+        Form::Loop => MechanismFile::Loops(m.to_loop_file()),
+        Form::Sketch => MechanismFile::Sketch(m.to_sketch().with_context(|| format!("{}", path.display()))?),
+    };
+    let text = file.to_json();
+    write_all_or_nothing(&[(output.unwrap_or(Path::new("-")), text.into_bytes())])
+}
+
+/// Parses `FROM:TO`.
+fn parse_sweep(s: &str) -> anyhow::Result<(f64, f64)> {
+    let Some((a, b)) = s.split_once(':') else {
+        bail!("--sweep wants FROM:TO, got `{s}`");
+    };
+    let parse = |x: &str| -> anyhow::Result<f64> {
+        let v: f64 = x
+            .trim()
+            .parse()
+            .with_context(|| format!("--sweep: `{x}` is not a number"))?;
+        if !v.is_finite() {
+            bail!("--sweep: `{x}` is not finite");
+        }
+        Ok(v)
+    };
+    Ok((parse(a)?, parse(b)?))
+}
+
+/// An output in progress: its recorder and, for a file, how to prepare it (flush and sync) and commit
+/// it (rename it over its target). Every output of a command is prepared before any is committed.
+struct Output<'a> {
+    recorder: Box<dyn Recorder + 'a>,
+    prepare: Option<Box<dyn FnMut() -> std::io::Result<()> + 'a>>,
+    commit: Option<Box<dyn FnOnce() -> std::io::Result<()> + 'a>>,
+}
+
+/// An atomic file at `path` for a recorder: the writer, and the output's prepare and commit steps.
+#[allow(clippy::type_complexity)]
+fn file_output<'a>(
+    path: &Path,
+) -> anyhow::Result<(
+    SharedFile,
+    Box<dyn FnMut() -> std::io::Result<()> + 'a>,
+    Box<dyn FnOnce() -> std::io::Result<()> + 'a>,
+)> {
+    let file = AtomicFile::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let cell = std::rc::Rc::new(std::cell::RefCell::new(Some(file)));
+    let prepared = cell.clone();
+    let committed = cell.clone();
+    Ok((
+        SharedFile(cell),
+        Box::new(move || match prepared.borrow_mut().as_mut() {
+            Some(f) => f.prepare(),
+            None => Ok(()),
+        }),
+        Box::new(move || match committed.borrow_mut().take() {
+            Some(f) => f.commit(),
+            None => Ok(()),
+        }),
+    ))
+}
+
+fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
+    let mut inputs = vec![args.file.as_path()];
+    inputs.extend(args.times_file.as_deref());
+    let outputs: Vec<(&str, &Path)> = [
+        ("--csv", &args.csv),
+        ("--json", &args.json),
+        ("--mcap", &args.mcap),
+    ]
+    .into_iter()
+    .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+    .collect();
+    check_outputs(&inputs, &outputs)?;
+    let (label, m, _, file_bytes) = load(Some(&args.file))?;
+    let sys = &m.system;
+    let Some(first) = sys.drivers.first() else {
+        bail!("{label}: the mechanism has no driver to run");
+    };
+    let steps = args.steps.unwrap_or(360);
+    let times = match (&args.times, &args.times_file) {
+        (Some(list), _) => Some(parse_times(list).context("--times")?),
+        (None, Some(path)) => {
+            let bytes = record::read_input(path)
+                .with_context(|| format!("--times-file: cannot read {}", path.display()))?;
+            let text = String::from_utf8(bytes)
+                .with_context(|| format!("--times-file {}: not a text file", path.display()))?;
+            Some(parse_times(&text).with_context(|| format!("--times-file {}", path.display()))?)
+        }
+        (None, None) => None,
+    };
+    let schedule = match (&args.sweep, args.dt) {
+        _ if times.is_some() => Schedule::Times(times.unwrap_or_default()),
+        (Some(s), _) => {
+            let (from, to) = parse_sweep(s)?;
+            let (from, to) = match first.target {
+                DriverTarget::Angle(_) => (from.to_radians(), to.to_radians()),
+                DriverTarget::Length(_) => (from, to),
+            };
+            Schedule::Sweep { from, to, steps }
+        }
+        (None, Some(dt)) => {
+            if !(dt.is_finite() && dt > 0.0) {
+                bail!("--dt must be a positive number of seconds, got {dt}");
+            }
+            Schedule::Time { dt, steps }
+        }
+        (None, None) => {
+            let dt = match first.target {
+                DriverTarget::Angle(_) if first.rate != 0.0 => {
+                    std::f64::consts::TAU / 360.0 / first.rate.abs()
+                }
+                _ => 0.01,
+            };
+            if !(dt.is_finite() && dt > 0.0) {
+                bail!(
+                    "{label}: driver {} turns at ω = {:e} rad/s: a 360th of its turn takes {dt:e} s, which cannot be stepped; give --dt",
+                    first.name,
+                    first.rate
+                );
+            }
+            Schedule::Time { dt, steps }
+        }
+    };
+    let configuration = match args.configuration {
+        None => None,
+        Some(k) => {
+            let all = m.configurations(&m.initial_input())?;
+            match all.get(k) {
+                Some(c) => Some(c.clone()),
+                None => bail!(
+                    "--configuration {k}: the mechanism has {} configurations at the start (0 to {})",
+                    all.len(),
+                    all.len().saturating_sub(1)
+                ),
+            }
+        }
+    };
+    let ground = args
+        .ground
+        .as_deref()
+        .map(|name| ground_link(sys, name))
+        .transpose()?;
+    let on_limit = match args.on_limit {
+        LimitChoice::Stop => OnLimit::Stop,
+        LimitChoice::Reverse => OnLimit::Reverse,
+    };
+    let at_change_point = match args.at_change_point {
+        ChangePointChoice::Continue => AtChangePoint::Continue,
+        ChangePointChoice::Switch => AtChangePoint::Switch,
+    };
+    let sweep = matches!(schedule, Schedule::Sweep { .. });
+    let options = SimulationOptions {
+        schedule,
+        on_limit,
+        configuration,
+        at_change_point,
+    };
+    let mut sim = Simulation::new(&m, options).with_context(|| format!("{label}: at the initial input"))?;
+
+    let file_name = args
+        .file
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    // What the outputs will take, against the free space where they go.
+    let columns = record::columns(sys).len() as u64;
+    let rows = sim.planned_steps() as u64 + 1;
+    let estimates: Vec<(&str, &Path, u64)> = [(&args.csv, 0), (&args.json, 1), (&args.mcap, 2)]
+        .into_iter()
+        .filter_map(|(p, k)| {
+            let (flag, per_column) = safety::BYTES_PER_COLUMN[k];
+            p.as_deref()
+                .map(|p| (flag, p, rows.saturating_mul(columns).saturating_mul(per_column)))
+        })
+        .collect();
+    safety::check_space(&estimates)?;
+    let mut outputs: Vec<Output<'_>> = Vec::new();
+    let m_ref = &m;
+    if let Some(path) = &args.csv {
+        outputs.push(open_output(path, |w| {
+            Ok(Box::new(CsvRecorder::new(w, &m_ref.system)?))
+        })?);
+    }
+    if let Some(path) = &args.json {
+        outputs.push(open_output(path, |w| {
+            Ok(Box::new(JsonRecorder::new(w, &m_ref.system)?))
+        })?);
+    }
+    if let Some(path) = &args.mcap {
+        let bodies = sys.bodies();
+        if is_stdout(path) {
+            // Standard output cannot seek: the recording streams, chunk by chunk.
+            let out = std::io::BufWriter::new(std::io::stdout());
+            let recorder = McapRecorder::streaming(out, m_ref, (&file_name, &file_bytes), sweep, bodies)?;
+            outputs.push(Output {
+                recorder: Box::new(recorder),
+                prepare: None,
+                commit: None,
+            });
+        } else {
+            let (writer, prepare, commit) = file_output(path)?;
+            let recorder = McapRecorder::new(writer, m_ref, (&file_name, &file_bytes), sweep, bodies)?;
+            outputs.push(Output {
+                recorder: Box::new(recorder),
+                prepare: Some(prepare),
+                commit: Some(commit),
+            });
+        }
+    }
+
+    let progress = if std::io::IsTerminal::is_terminal(&std::io::stderr()) && sim.planned_steps() >= 10_000 {
+        let bar = indicatif::ProgressBar::new(sim.planned_steps() as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{wide_bar}] {pos}/{len} steps, {eta} left",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let frame_of = |s: &State| ground.as_ref().map(|g| Frame::of(sys, g, s));
+    let write_step = |sim: &Simulation, outputs: &mut Vec<Output>| -> anyhow::Result<()> {
+        let state = sim.state();
+        let shown = match frame_of(state) {
+            Some(f) => std::borrow::Cow::Owned(f.invert(state)),
+            None => std::borrow::Cow::Borrowed(state),
+        };
+        for o in outputs.iter_mut() {
+            o.recorder.record(sim.step(), sim.time(), sim.input(), &shown)?;
+        }
+        Ok(())
+    };
+    write_step(&sim, &mut outputs)?;
+    let failure = loop {
+        match sim.advance() {
+            Ok(true) => {
+                check_interrupt()?;
+                write_step(&sim, &mut outputs)?;
+                if sim.step() % 1024 == 0 {
+                    progress.set_position(sim.step() as u64);
+                }
+            }
+            Ok(false) => break None,
+            Err(e) => break Some(e),
+        }
+    };
+    progress.finish_and_clear();
+    if let Some(e) = failure {
+        // Outputs are dropped uncommitted: their temporary files are removed.
+        return Err(anyhow::Error::new(e).context(format!("{label}: at step {}", sim.step() + 1)));
+    }
+    // All or nothing: every output finished and synced before any replaces its target.
+    let mut commits = Vec::new();
+    for o in outputs {
+        o.recorder.finish(sim.events())?;
+        if let Some(mut prepare) = o.prepare {
+            prepare()?;
+        }
+        commits.extend(o.commit);
+    }
+    for commit in commits {
+        commit()?;
+    }
+    let mut code = ExitCode::SUCCESS;
+    for e in sim.events() {
+        match e {
+            Event::Limit { step, value, .. } => {
+                let value = driver_value(first.target, *value);
+                eprintln!(
+                    "{label}: after step {step}, driver {} reached its limit at {value}",
+                    first.name
+                );
+                if matches!(on_limit, OnLimit::Stop) {
+                    eprintln!(
+                        "{label}: stopped at the limit (use --on-limit reverse to rock the driver back)"
+                    );
+                    code = ExitCode::from(2);
+                } else if sweep {
+                    eprintln!(
+                        "{label}: stopped at the limit (a sweep always stops there; --on-limit reverse rocks the driver back in a run over time)"
+                    );
+                    code = ExitCode::from(2);
+                }
+            }
+            Event::Reversed { step } => eprintln!("{label}: reversed the driver after step {step}"),
+            Event::ChangePoint {
+                step,
+                value,
+                from,
+                to,
+                taken,
+                ..
+            } => {
+                let value = driver_value(first.target, *value);
+                let branch = match taken {
+                    AtChangePoint::Continue => "following the branch on which the velocities are continuous",
+                    AtChangePoint::Switch => "taking the other branch (--at-change-point switch)",
+                };
+                let configuration = if from == to {
+                    format!("configuration {from} kept")
+                } else {
+                    format!("configuration {from} → {to}")
+                };
+                eprintln!(
+                    "{label}: change point at {value} before step {step}: two branches meet; {branch} ({configuration})"
+                )
+            }
+            Event::Failed { value, reason, .. } => {
+                let value = driver_value(first.target, *value);
+                eprintln!("{label}: failed at {value}: {reason}")
+            }
+            _ => {}
+        }
+    }
+    eprintln!("{label}: {} steps", sim.step());
+    Ok(code)
+}
+
+/// The times of `--times` or `--times-file`: numbers separated by commas, spaces or new lines, `#`
+/// to the end of a line a comment; they must increase (see [`nbar_solver::check_times`]).
+fn parse_times(text: &str) -> anyhow::Result<Vec<f64>> {
+    let mut times = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("");
+        for word in line.split(|c: char| c == ',' || c.is_whitespace()) {
+            if word.is_empty() {
+                continue;
+            }
+            let t: f64 = word
+                .parse()
+                .map_err(|_| anyhow::anyhow!("line {}: `{word}` is not a number of seconds", n + 1))?;
+            times.push(t);
+        }
+    }
+    nbar_solver::check_times(&times).map_err(anyhow::Error::msg)?;
+    Ok(times)
+}
+
+/// A driver's value for a message: `θ = …°` for an angle, `s = …` for a length.
+fn driver_value(target: DriverTarget, value: f64) -> String {
+    match target {
+        DriverTarget::Angle(_) => format!("θ = {:.9}°", value.to_degrees()),
+        DriverTarget::Length(_) => format!("s = {value:.9}"),
+    }
+}
+
+fn open_output<'a>(
+    path: &Path,
+    make: impl FnOnce(Box<dyn std::io::Write>) -> std::io::Result<Box<dyn Recorder + 'a>>,
+) -> anyhow::Result<Output<'a>> {
+    if is_stdout(path) {
+        let out: Box<dyn std::io::Write> = Box::new(std::io::BufWriter::new(std::io::stdout()));
+        return Ok(Output {
+            recorder: make(out)?,
+            prepare: None,
+            commit: None,
+        });
+    }
+    let (writer, prepare, commit) = file_output(path)?;
+    Ok(Output {
+        recorder: make(Box::new(writer))?,
+        prepare: Some(prepare),
+        commit: Some(commit),
+    })
+}
+
+/// An atomic file shared between its recorder (which writes) and the commit (which renames it).
+struct SharedFile(std::rc::Rc<std::cell::RefCell<Option<AtomicFile>>>);
+
+impl std::io::Write for SharedFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self.0.borrow_mut().as_mut() {
+            Some(f) => f.write(buf),
+            None => Err(std::io::Error::other("output already committed")),
+        }
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self.0.borrow_mut().as_mut() {
+            Some(f) => f.flush(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl std::io::Seek for SharedFile {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        match self.0.borrow_mut().as_mut() {
+            Some(f) => f.seek(pos),
+            None => Err(std::io::Error::other("output already committed")),
+        }
+    }
+}
+
+fn parse_size(s: &str) -> anyhow::Result<[u32; 2]> {
+    let Some((w, h)) = s.split_once(['x', 'X']) else {
+        bail!("--size wants WxH, got `{s}`");
+    };
+    let parse = |x: &str| -> anyhow::Result<u32> {
+        let v: u32 = x
+            .trim()
+            .parse()
+            .with_context(|| format!("--size: `{x}` is not a whole number"))?;
+        if !(16..=16384).contains(&v) {
+            bail!("--size: {v} is outside 16 to 16384 pixels");
+        }
+        Ok(v)
+    };
+    Ok([parse(w)?, parse(h)?])
+}
+
+/// Writes each (path, bytes) — `-` is standard output — so that either every file is replaced or
+/// none is: all are written and synced under temporary names first, then renamed.
+fn write_all_or_nothing(outputs: &[(&Path, Vec<u8>)]) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut files = Vec::new();
+    for (path, bytes) in outputs {
+        if is_stdout(path) {
+            continue;
+        }
+        let mut f = AtomicFile::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+        f.write_all(bytes)
+            .and_then(|()| f.prepare())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        files.push((path, f));
+    }
+    for (path, bytes) in outputs {
+        if is_stdout(path) {
+            std::io::stdout().lock().write_all(bytes)?;
+        }
+    }
+    for (path, f) in files {
+        f.commit()
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    use nbar_app::render::{FrameOptions, Theme, frame, svg};
+    use nbar_solver::contour::{ColourMap, Quantity, Range};
+    let outputs: Vec<(&str, &Path)> = [("--svg", &args.svg), ("--png", &args.png)]
+        .into_iter()
+        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+        .collect();
+    check_outputs(&[args.file.as_path()], &outputs)?;
+    let (label, m, _, _) = load(Some(&args.file))?;
+    let sys = &m.system;
+    let size = parse_size(&args.size)?;
+    let ground = args
+        .ground
+        .as_deref()
+        .map(|name| ground_link(sys, name))
+        .transpose()?;
+    let traces: Vec<usize> = args
+        .trace
+        .iter()
+        .map(|name| {
+            sys.joint_index(name).with_context(|| {
+                format!(
+                    "--trace {name}: no such joint; the joints are {}",
+                    sys.joints
+                        .iter()
+                        .map(|j| j.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    if args.angle.is_some_and(|deg| !deg.is_finite()) {
+        bail!("--angle must be a number of degrees");
+    }
+    if let (Some(_), Some(d)) = (args.angle, sys.drivers.first())
+        && matches!(d.target, DriverTarget::Length(_))
+    {
+        bail!(
+            "--angle is in degrees, for an angle driver; {label}'s first driver {} is a length: use --step",
+            d.name
+        );
+    }
+    let contour = args.contour.map(|c| nbar_app::render::scene::ContourOptions {
+        quantity: match c {
+            ContourChoice::Omega => Quantity::Omega,
+            ContourChoice::Alpha => Quantity::Alpha,
+            ContourChoice::V => Quantity::Speed,
+            ContourChoice::A => Quantity::Acceleration,
+        },
+        gradient: args.gradient,
+        map: match args.map {
+            MapChoice::Paper => ColourMap::Paper,
+            MapChoice::Turbo => ColourMap::Turbo,
+        },
+        range: Range::Auto,
+    });
+    let theme = match args.theme {
+        ThemeChoice::Light => Theme::Light,
+        ThemeChoice::Dark => Theme::Dark,
+    };
+    let options = FrameOptions {
+        size,
+        step: args.step,
+        angle: args.angle.map(f64::to_radians),
+        contour,
+        all_configurations: args.all_configurations,
+        ground,
+        traces,
+        arrows: args.arrows,
+        acceleration_arrows: args.acceleration_arrows,
+        theme,
+    };
+    let (scene, camera) = frame(&m, &options).with_context(|| label.clone())?;
+    // Both drawings are made before either is written, and written before either replaces its target.
+    let mut drawings: Vec<(&Path, Vec<u8>)> = Vec::new();
+    if let Some(out) = &args.svg {
+        drawings.push((out, svg::to_svg(&scene, &camera).into_bytes()));
+    }
+    if let Some(out) = &args.png {
+        use nbar_app::render::gpu;
+        let device = gpu::Gpu::new()?;
+        eprintln!("{label}: rendering on {}", device.describe());
+        let mut renderer = gpu::Renderer::new(&device.device, &device.queue, gpu::OFFSCREEN_FORMAT);
+        let pixels = gpu::render_offscreen(&device, &mut renderer, &scene, &camera)?;
+        drawings.push((out, gpu::encode_png(&pixels, camera.size)?));
+    }
+    check_interrupt()?;
+    write_all_or_nothing(&drawings)
+}
+
+/// The link named by `--ground` (`ground` itself leaves the frame as it is), or an error listing the
+/// links.
+fn ground_link(sys: &nbar_solver::LoopSystem, name: &str) -> anyhow::Result<nbar_solver::Body> {
+    match sys.body(name) {
+        Some(b) => Ok(b),
+        _ => bail!(
+            "--ground {name}: no such link; the links are {}",
+            sys.inversions()
+                .iter()
+                .map(|b| b.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
