@@ -5,10 +5,10 @@ use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use crate::safety::{self, check_interrupt, check_outputs, is_stdout};
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
-use crate::safety::{self, check_interrupt, check_outputs, is_stdout};
 
 use nbar_solver::{
     AtChangePoint, DriverTarget, Event, Frame, Mechanism, MechanismFile, OnLimit, Schedule, Simulation,
