@@ -89,20 +89,31 @@ pub(crate) fn unknowns_of_loops(
     known_length: &[bool],
 ) -> Vec<Unknown> {
     let mut u = Vec::new();
+    // Long loops (the fundamental cycles of a large graph) are deduplicated by a set, short ones by
+    // a scan.
+    let terms: usize = loops.iter().map(|&l| system.loops[l].terms.len()).sum();
+    let mut seen = (terms > 32).then(std::collections::HashSet::new);
+    let mut add = |x: Unknown, u: &mut Vec<Unknown>| {
+        let new = match &mut seen {
+            Some(set) => set.insert(x),
+            None => !u.contains(&x),
+        };
+        if new {
+            u.push(x);
+        }
+    };
     for &l in loops {
         for t in &system.loops[l].terms {
             let v = &system.vectors[t.vector];
             if let Angle::Var { var, .. } = v.theta
                 && !known_angle[var]
-                && !u.contains(&Unknown::Angle(var))
             {
-                u.push(Unknown::Angle(var));
+                add(Unknown::Angle(var), &mut u);
             }
             if let Length::Var(var) = v.r
                 && !known_length[var]
-                && !u.contains(&Unknown::Length(var))
             {
-                u.push(Unknown::Length(var));
+                add(Unknown::Length(var), &mut u);
             }
         }
     }
@@ -110,7 +121,14 @@ pub(crate) fn unknowns_of_loops(
 }
 
 /// The smallest set of the remaining loops (2 to [`MAX_BLOCK_LOOPS`]) whose unknowns number exactly
-/// twice its loops, searched in order of size and then of loop index.
+/// twice its loops, searched in order of size and, within a size, from the lowest loop index.
+///
+/// Only sets that hang together are tried — each loop shares an unknown with another of the set — since
+/// a smallest block is always connected (a part that shared nothing with the rest would be a smaller
+/// block itself, or leave the rest over- or under-determined). The sets are enumerated without
+/// repeats by extending from their lowest loop only to higher ones that border the set (Wernicke's
+/// ESU), so a chain or ladder of loops costs a few sets per loop, not every pair and triple of them;
+/// at most 200 000 sets are tried in all.
 pub(crate) fn find_block(
     system: &LoopSystem,
     remaining: &[usize],
@@ -118,32 +136,129 @@ pub(crate) fn find_block(
     known_length: &[bool],
 ) -> Option<(Vec<usize>, Vec<Unknown>)> {
     let n = remaining.len();
-    let mut budget: usize = 200_000;
+    // The remaining loops by position 0..n, and their neighbours: loops sharing an unknown.
+    let unknowns: Vec<Vec<Unknown>> = remaining
+        .iter()
+        .map(|&l| unknowns_of_loops(system, &[l], known_angle, known_length))
+        .collect();
+    let mut by_unknown: std::collections::HashMap<Unknown, Vec<usize>> = std::collections::HashMap::new();
+    for (i, us) in unknowns.iter().enumerate() {
+        for u in us {
+            by_unknown.entry(*u).or_default().push(i);
+        }
+    }
+    let neighbours: Vec<Vec<usize>> = unknowns
+        .iter()
+        .enumerate()
+        .map(|(i, us)| {
+            let mut v: Vec<usize> = us
+                .iter()
+                .flat_map(|u| by_unknown[u].iter().copied())
+                .filter(|&j| j != i)
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        })
+        .collect();
+    let mut search = Esu {
+        neighbours: &neighbours,
+        budget: 200_000,
+        in_set: vec![false; n],
+        bordering: vec![0; n],
+    };
     for k in 2..=n.min(MAX_BLOCK_LOOPS) {
-        // Combinations of k indices into `remaining`, in lexicographic order.
-        let mut idx: Vec<usize> = (0..k).collect();
-        loop {
-            budget = budget.checked_sub(1)?;
-            let loops: Vec<usize> = idx.iter().map(|&i| remaining[i]).collect();
-            let u = unknowns_of_loops(system, &loops, known_angle, known_length);
-            if u.len() == 2 * k {
-                return Some((loops, u));
+        for (v, around) in neighbours.iter().enumerate() {
+            let mut found = None;
+            let mut check = |set: &[usize]| {
+                let loops: Vec<usize> = set.iter().map(|&i| remaining[i]).collect();
+                let u = unknowns_of_loops(system, &loops, known_angle, known_length);
+                if u.len() == 2 * k {
+                    found = Some((loops, u));
+                    true
+                } else {
+                    false
+                }
+            };
+            let extension: Vec<usize> = around.iter().copied().filter(|&w| w > v).collect();
+            search.enter(v);
+            let stop = search.extend(&mut vec![v], extension, v, k, &mut check);
+            search.leave(v);
+            if found.is_some() {
+                return found;
             }
-            // Next combination.
-            let mut i = k;
-            while i > 0 && idx[i - 1] == n - k + i - 1 {
-                i -= 1;
-            }
-            if i == 0 {
-                break;
-            }
-            idx[i - 1] += 1;
-            for j in i..k {
-                idx[j] = idx[j - 1] + 1;
+            if stop {
+                return None;
             }
         }
     }
     None
+}
+
+/// The enumeration of connected sets of loops behind [`find_block`].
+struct Esu<'a> {
+    neighbours: &'a [Vec<usize>],
+    /// Sets still to try.
+    budget: usize,
+    /// Whether each loop is in the current set.
+    in_set: Vec<bool>,
+    /// How many members of the current set each loop is in or borders.
+    bordering: Vec<usize>,
+}
+
+impl Esu<'_> {
+    fn enter(&mut self, w: usize) {
+        self.in_set[w] = true;
+        self.bordering[w] += 1;
+        for &u in &self.neighbours[w] {
+            self.bordering[u] += 1;
+        }
+    }
+
+    fn leave(&mut self, w: usize) {
+        self.in_set[w] = false;
+        self.bordering[w] -= 1;
+        for &u in &self.neighbours[w] {
+            self.bordering[u] -= 1;
+        }
+    }
+
+    /// Extends `set` (lowest member `v`) by the loops of `extension` to size `k`, calling `check` on
+    /// each set of that size; true when `check` accepted one or the budget ran out.
+    fn extend(
+        &mut self,
+        set: &mut Vec<usize>,
+        mut extension: Vec<usize>,
+        v: usize,
+        k: usize,
+        check: &mut dyn FnMut(&[usize]) -> bool,
+    ) -> bool {
+        if set.len() == k {
+            if self.budget == 0 {
+                return true;
+            }
+            self.budget -= 1;
+            return check(set);
+        }
+        while let Some(w) = extension.pop() {
+            // Loops beyond v that border w but neither the set nor its border so far.
+            let mut next = extension.clone();
+            for &u in &self.neighbours[w] {
+                if u > v && self.bordering[u] == 0 && !next.contains(&u) {
+                    next.push(u);
+                }
+            }
+            set.push(w);
+            self.enter(w);
+            let stop = self.extend(set, next, v, k, check);
+            self.leave(w);
+            set.pop();
+            if stop {
+                return true;
+            }
+        }
+        false
+    }
 }
 
 /// LU factorisation with partial pivoting of the n×n row-major `a`, in place: P·A = L·U with L unit

@@ -8,8 +8,10 @@
 
 use std::collections::VecDeque;
 
-/// Above this many (vertex × edge) pairs the candidate enumeration is skipped.
-const HORTON_LIMIT: usize = 4_000_000;
+/// The work (vertices and edges visited by the candidates' searches) after which Horton's method
+/// gives way to the fundamental cycles: graphs whose loops are long (one big polygon) would take
+/// time quadratic in their size to search.
+const HORTON_WORK: usize = 20_000_000;
 
 type Bits = Vec<u64>;
 
@@ -21,11 +23,18 @@ fn bit_get(b: &Bits, i: usize) -> bool {
     b[i / 64] >> (i % 64) & 1 == 1
 }
 
-fn lowest_bit(b: &Bits) -> Option<usize> {
-    b.iter()
+/// The lowest set bit at or above `from`.
+fn lowest_bit_from(b: &Bits, from: usize) -> Option<usize> {
+    let first = from / 64;
+    let head = b.get(first)? & (!0u64 << (from % 64));
+    if head != 0 {
+        return Some(first * 64 + head.trailing_zeros() as usize);
+    }
+    b[first + 1..]
+        .iter()
         .enumerate()
         .find(|(_, w)| **w != 0)
-        .map(|(k, w)| k * 64 + w.trailing_zeros() as usize)
+        .map(|(k, w)| (first + 1 + k) * 64 + w.trailing_zeros() as usize)
 }
 
 /// One vertex of each connected component.
@@ -108,82 +117,133 @@ pub(crate) fn cycle_basis(
     if rank == 0 {
         return Vec::new();
     }
-    if n.saturating_mul(m) > HORTON_LIMIT {
-        return fundamental_cycles(edges, &adjacency, &components, start_pref, edge_late, rank);
-    }
+    // Horton's candidates in rounds of growing length, (lo, hi], each from breadth-first searches cut
+    // off at depth hi − 1: a mechanism's loops are short, so the first round or two usually reach
+    // the rank and the searches stay local, instead of every vertex's whole tree and every candidate
+    // of every length (quadratic in time, and in memory for their bit sets). Within and across the
+    // rounds candidates are taken in order of (length, bit set), exactly as one sorted list would be.
     let words = m.div_ceil(64);
-    let mut candidates: Vec<(usize, Bits)> = Vec::new();
-    // Every vertex roots candidates.
-    let roots: Vec<usize> = (0..n).collect();
+    // The kept candidates reduced to echelon form, by pivot (each row's lowest edge).
+    let mut rows: std::collections::HashMap<usize, Bits> = std::collections::HashMap::new();
+    let mut chosen: Vec<Bits> = Vec::new();
+    let mut work = 0usize;
+    let mut dist = vec![NONE; n];
+    let mut parent = vec![NONE; n];
+    let mut parent_edge = vec![NONE; n];
     let mut mark = vec![NONE; n];
-    for &root in &roots {
-        let t = bfs(&[root], &adjacency);
-        for (e, &(x, y)) in edges.iter().enumerate() {
-            if t.dist[x] == NONE || t.dist[y] == NONE || x == y {
-                continue;
+    let mut stamp = 0usize;
+    let mut touched: Vec<usize> = Vec::new();
+    let (mut lo, mut hi) = (0usize, 4usize);
+    loop {
+        let mut candidates: Vec<(usize, Bits)> = Vec::new();
+        for root in 0..n {
+            // Breadth-first from the root to depth hi − 1.
+            touched.clear();
+            dist[root] = 0;
+            touched.push(root);
+            let mut head = 0;
+            while head < touched.len() {
+                let v = touched[head];
+                head += 1;
+                work += 1 + adjacency[v].len();
+                if dist[v] + 1 >= hi {
+                    continue;
+                }
+                for &(w, e) in &adjacency[v] {
+                    if dist[w] == NONE {
+                        dist[w] = dist[v] + 1;
+                        parent[w] = v;
+                        parent_edge[w] = e;
+                        touched.push(w);
+                    }
+                }
             }
-            if t.parent_edge[x] == e || t.parent_edge[y] == e {
-                continue;
+            for &x in &touched {
+                for &(y, e) in &adjacency[x] {
+                    // Each edge once, from its tail.
+                    if edges[e].0 != x || x == y || dist[y] == NONE {
+                        continue;
+                    }
+                    let len = dist[x] + dist[y] + 1;
+                    if len <= lo || len > hi || parent_edge[x] == e || parent_edge[y] == e {
+                        continue;
+                    }
+                    // Paths x → root and y → root must meet only at the root.
+                    stamp += 1;
+                    let mut v = x;
+                    while v != root {
+                        mark[v] = stamp;
+                        v = parent[v];
+                    }
+                    let mut ok = true;
+                    let mut v = y;
+                    while v != root {
+                        if mark[v] == stamp {
+                            ok = false;
+                            break;
+                        }
+                        v = parent[v];
+                    }
+                    if !ok {
+                        continue;
+                    }
+                    let mut bits = vec![0u64; words];
+                    bit_set(&mut bits, e);
+                    for start in [x, y] {
+                        let mut v = start;
+                        while v != root {
+                            bit_set(&mut bits, parent_edge[v]);
+                            v = parent[v];
+                        }
+                    }
+                    candidates.push((len, bits));
+                }
             }
-            // Paths x → root and y → root must meet only at the root.
-            let stamp = e;
-            let mut v = x;
-            while v != root {
-                mark[v] = stamp;
-                v = t.parent[v];
+            for &v in &touched {
+                dist[v] = NONE;
+                parent[v] = NONE;
+                parent_edge[v] = NONE;
             }
-            let mut ok = true;
-            let mut v = y;
-            while v != root {
-                if mark[v] == stamp {
-                    ok = false;
+            if work > HORTON_WORK {
+                return fundamental_cycles(edges, &adjacency, &components, start_pref, edge_late, rank);
+            }
+        }
+        candidates.sort();
+        candidates.dedup();
+        // Independent candidates, shortest first: each is reduced by the rows whose pivots it holds,
+        // lowest first (a row changes only edges above its pivot), until it vanishes (dependent) or
+        // its lowest edge is no row's pivot (independent: a new row). Cycles are sparse, so this
+        // touches a few rows, not all of them.
+        for (_, cand) in candidates {
+            let mut c = cand.clone();
+            let mut from = 0;
+            let pivot = loop {
+                match lowest_bit_from(&c, from) {
+                    None => break None,
+                    Some(p) => match rows.get(&p) {
+                        Some(row) => {
+                            for (a, b) in c.iter_mut().zip(row) {
+                                *a ^= *b;
+                            }
+                            from = p + 1;
+                        }
+                        None => break Some(p),
+                    },
+                }
+            };
+            if let Some(p) = pivot {
+                rows.insert(p, c);
+                chosen.push(cand);
+                if chosen.len() == rank {
                     break;
                 }
-                v = t.parent[v];
-            }
-            // Reset marks so a later edge with the same stamp cannot be confused.
-            let mut v = x;
-            while v != root {
-                mark[v] = NONE;
-                v = t.parent[v];
-            }
-            if !ok {
-                continue;
-            }
-            let mut bits = vec![0u64; words];
-            bit_set(&mut bits, e);
-            for start in [x, y] {
-                let mut v = start;
-                while v != root {
-                    bit_set(&mut bits, t.parent_edge[v]);
-                    v = t.parent[v];
-                }
-            }
-            candidates.push((t.dist[x] + t.dist[y] + 1, bits));
-        }
-    }
-    candidates.sort();
-    candidates.dedup();
-    // Independent candidates, shortest first.
-    let mut rows: Vec<(usize, Bits)> = Vec::new();
-    let mut chosen: Vec<Bits> = Vec::new();
-    for (_, cand) in candidates {
-        let mut c = cand.clone();
-        for (pivot, row) in &rows {
-            if bit_get(&c, *pivot) {
-                for (a, b) in c.iter_mut().zip(row) {
-                    *a ^= *b;
-                }
             }
         }
-        if let Some(p) = lowest_bit(&c) {
-            let at = rows.partition_point(|(q, _)| *q < p);
-            rows.insert(at, (p, c));
-            chosen.push(cand);
-            if chosen.len() == rank {
-                break;
-            }
+        // A simple cycle has at most n edges.
+        if chosen.len() == rank || hi > n {
+            break;
         }
+        (lo, hi) = (hi, 2 * hi);
     }
     chosen
         .iter()

@@ -375,11 +375,17 @@ impl Sketch {
         self.with_default_drivers()?.compile_as_is()
     }
 
-    /// The sketch with the paper's default drivers (§3.1.2) when it has none: the moving rigid links
-    /// are taken in loop order from the ground, and the first M of them (M the mobility) are driven
-    /// about their first joint at 1 rad/s, from their sketched angle. For a single loop of n rigid
-    /// links that is all moving links but the last two. A three-link loop of rigid links has mobility 0:
-    /// its last moving link becomes the variable-length link, whose length is then unknown.
+    /// The sketch with the paper's default drivers (§3.1.2) when it has none: M links (M the
+    /// mobility) driven at 1 rad/s from their sketched angle, about a ground joint of theirs if they
+    /// have one, else their first joint. The links are chosen so that every part of the mechanism is
+    /// driven, the paper's rule per independent part: the loops are taken in the solve plan's order,
+    /// and wherever that order sticks (no loop with at most two unknowns, no block) the next driver
+    /// goes to the first unknown angle, in loop order from the ground, of the stuck loop with the
+    /// fewest unknowns (see `plan::default_driven_angles`). For a single loop of n rigid links that is
+    /// all moving links but the last two; on a ladder of cells, one link of each cell. Drivers the loops do not place
+    /// (links outside every loop) go to the first undriven moving links in loop order. A three-link
+    /// loop of rigid links has mobility 0: its last moving link becomes the variable-length link,
+    /// whose length is then unknown.
     pub fn with_default_drivers(&self) -> Result<Sketch, ModelError> {
         let mut sketch = self.clone();
         if !sketch.drivers.is_empty() {
@@ -413,21 +419,48 @@ impl Sketch {
             }
         }
         let mobility = system.mobility().max(0) as usize;
-        for link in moving_links(&system).into_iter().take(mobility) {
-            let about = sketch
-                .links
-                .iter()
-                .find(|l| l.id == link)
+        // Each angle variable's link (the first vector of a link that carries it).
+        let ground_joint: std::collections::HashSet<&str> = (sketch.joints.iter())
+            .filter(|j| j.ground)
+            .map(|j| j.id.as_str())
+            .collect();
+        let mut link_of_angle: Vec<Option<&str>> = vec![None; system.angles.len()];
+        for v in &system.vectors {
+            if let (Role::Link { link }, Angle::Var { var, .. }) = (&v.role, v.theta)
+                && link_of_angle[var].is_none()
+            {
+                link_of_angle[var] = Some(link.as_str());
+            }
+        }
+        let mut driven: Vec<String> = crate::plan::default_driven_angles(&system, mobility)
+            .into_iter()
+            .filter_map(|a| link_of_angle[a].map(str::to_owned))
+            .collect();
+        let mut is_driven: std::collections::HashSet<String> = driven.iter().cloned().collect();
+        for link in moving_links(&system) {
+            if driven.len() >= mobility {
+                break;
+            }
+            if is_driven.insert(link.clone()) {
+                driven.push(link);
+            }
+        }
+        let link_by_id: std::collections::HashMap<&str, &SketchLink> =
+            sketch.links.iter().map(|l| (l.id.as_str(), l)).collect();
+        let mut drivers = Vec::with_capacity(driven.len());
+        for link in driven {
+            let about = link_by_id
+                .get(link.as_str())
                 .and_then(|l| {
-                    l.joints
-                        .iter()
-                        .find(|j| sketch.joints.iter().any(|s| &s.id == *j && s.ground))
+                    (l.joints.iter())
+                        .find(|j| ground_joint.contains(j.as_str()))
                         .or_else(|| l.joints.first())
                 })
                 .cloned()
                 .unwrap_or_default();
-            sketch.drivers.push(DriverSpec::angle(&link, &about, 1.0));
+            drivers.push(DriverSpec::angle(&link, &about, 1.0));
         }
+        sketch.drivers = drivers;
         Ok(sketch)
     }
 
@@ -455,6 +488,11 @@ impl Sketch {
                 .map(|(k, l)| ("links", k, l.id.as_str()))
                 .chain((self.sliders.iter().enumerate()).map(|(k, s)| ("sliders", k, s.id.as_str()))),
         )?;
+        let link_index: std::collections::HashMap<&str, usize> = (self.links.iter().enumerate())
+            .map(|(k, l)| (l.id.as_str(), k))
+            .collect();
+        let slider_ids: std::collections::HashSet<&str> =
+            self.sliders.iter().map(|x| x.id.as_str()).collect();
         let joint_of: BTreeMap<&str, usize> = self
             .joints
             .iter()
@@ -591,7 +629,7 @@ impl Sketch {
                     let Some(link_id) = &spec.link else {
                         return Err(bad("an angle driver needs a `link`".into()));
                     };
-                    let Some(li) = self.links.iter().position(|l| &l.id == link_id) else {
+                    let Some(&li) = link_index.get(link_id.as_str()) else {
                         return Err(ModelError::UnknownId {
                             kind: "link",
                             id: link_id.clone(),
@@ -641,7 +679,7 @@ impl Sketch {
                 DriverKind::Length => {
                     let target = match (&spec.slider, &spec.link) {
                         (Some(s), None) => {
-                            if !self.sliders.iter().any(|x| &x.id == s) {
+                            if !slider_ids.contains(s.as_str()) {
                                 return Err(ModelError::UnknownId {
                                     kind: "slider",
                                     id: s.clone(),
@@ -650,7 +688,7 @@ impl Sketch {
                             }
                             s.clone()
                         }
-                        (None, Some(l)) => match self.links.iter().find(|x| &x.id == l) {
+                        (None, Some(l)) => match link_index.get(l.as_str()).map(|&k| &self.links[k]) {
                             None => {
                                 return Err(ModelError::UnknownId {
                                     kind: "link",

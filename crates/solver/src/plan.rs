@@ -319,11 +319,16 @@ const SINGULAR_TOL: f64 = 1e-12;
 struct Picker {
     /// Each remaining loop's number of distinct variables not yet known; `None` once it is solved.
     count: Vec<Option<usize>>,
-    /// The remaining loops with 0, 1 and 2 unknowns, by index.
-    with: [BTreeSet<usize>; 3],
+    /// The remaining loops with 0, 1, 2 and 3 unknowns, by index (3: where a default driver goes
+    /// when the order sticks).
+    with: [BTreeSet<usize>; 4],
     /// The loops each angle variable, and each length variable, appears in (each loop once).
     angle_loops: Vec<Vec<usize>>,
     length_loops: Vec<Vec<usize>>,
+    /// The remaining loops whose unknowns changed since the last block search that found none, and
+    /// whether that search must look everywhere (at the start, and after one found a block).
+    changed: Vec<usize>,
+    search_all: bool,
 }
 
 impl Picker {
@@ -335,6 +340,8 @@ impl Picker {
             with: Default::default(),
             angle_loops: Vec::new(),
             length_loops: Vec::new(),
+            changed: Vec::new(),
+            search_all: true,
         };
         for (l, lp) in system.loops.iter().enumerate() {
             let mut n = 0;
@@ -354,7 +361,7 @@ impl Picker {
                 }
             }
             picker.count[l] = Some(n);
-            if n <= 2 {
+            if n <= 3 {
                 picker.with[n].insert(l);
             }
         }
@@ -390,10 +397,69 @@ impl Picker {
         None
     }
 
+    /// A block of the remaining loops ([`find_block`]), searched only where one can have appeared:
+    /// a block that none of the loops changed since the last search that found none belongs to
+    /// was not there then either, and a block of at most [`crate::block::MAX_BLOCK_LOOPS`] loops
+    /// that holds a changed loop lies within that many steps of it (through shared unknowns). So a
+    /// chain or ladder that sticks at every cell costs a search near that cell, not one over all its
+    /// loops.
+    fn block(
+        &mut self,
+        system: &LoopSystem,
+        known_angle: &[bool],
+        known_length: &[bool],
+    ) -> Option<(Vec<usize>, Vec<Unknown>)> {
+        let candidates = if self.search_all {
+            self.remaining()
+        } else {
+            let mut seen: BTreeSet<usize> = BTreeSet::new();
+            let mut frontier: Vec<usize> = std::mem::take(&mut self.changed)
+                .into_iter()
+                .filter(|&l| self.count[l].is_some() && seen.insert(l))
+                .collect();
+            for _ in 1..crate::block::MAX_BLOCK_LOOPS {
+                let mut next = Vec::new();
+                for &l in &frontier {
+                    for u in unknowns_of_loops(system, &[l], known_angle, known_length) {
+                        for &m in self.loops_of(u) {
+                            if self.count[m].is_some() && seen.insert(m) {
+                                next.push(m);
+                            }
+                        }
+                    }
+                }
+                frontier = next;
+            }
+            seen.into_iter().collect()
+        };
+        self.changed.clear();
+        let found = find_block(system, &candidates, known_angle, known_length);
+        self.search_all = found.is_some();
+        found
+    }
+
+    /// The loops not yet solved, by index.
+    fn remaining(&self) -> Vec<usize> {
+        (0..self.count.len())
+            .filter(|&l| self.count[l].is_some())
+            .collect()
+    }
+
+    /// The remaining loop with the fewest unknowns (the lowest index among them).
+    fn fewest_unknowns(&self) -> Option<usize> {
+        if let Some(l) = self.with.iter().find_map(|w| w.first()) {
+            return Some(*l);
+        }
+        (0..self.count.len())
+            .filter_map(|l| self.count[l].map(|n| (n, l)))
+            .min()
+            .map(|(_, l)| l)
+    }
+
     /// Takes loop `l` out (solved).
     fn remove(&mut self, l: usize) {
         if let Some(n) = self.count[l].take()
-            && n <= 2
+            && n <= 3
         {
             self.with[n].remove(&l);
         }
@@ -407,12 +473,13 @@ impl Picker {
         };
         for &l in &loops {
             if let Some(n) = self.count[l] {
-                if n <= 2 {
+                if n <= 3 {
                     self.with[n].remove(&l);
                 }
                 let n = n.saturating_sub(1);
                 self.count[l] = Some(n);
-                if n <= 2 {
+                self.changed.push(l);
+                if n <= 3 {
                     self.with[n].insert(l);
                 }
             }
@@ -422,6 +489,80 @@ impl Picker {
             Unknown::Length(a) => self.length_loops[a] = loops,
         }
     }
+}
+
+/// The angle variables that `count` default drivers should drive so that every part of the
+/// mechanism is driven: the loops are taken in the plan's order (a loop with at most two unknowns,
+/// else a block of loops with two unknowns a loop), and wherever that order sticks, the next driver
+/// goes to the remaining loop with the fewest unknowns, to its first unknown angle in the loop's
+/// order (loops are walked from the ground, so that is a crank where the loop has one). A single
+/// loop of n links gets its first n − 3 moving links, the paper's rule; a ladder of cells, one link
+/// of each cell, instead of every driver landing in the first cell.
+///
+/// Returns at most `count` variables, fewer where the loops are all solved first (a part outside
+/// every loop) or a stuck loop has no unknown angle.
+pub(crate) fn default_driven_angles(system: &LoopSystem, count: usize) -> Vec<usize> {
+    let mut known_angle: Vec<bool> = system.angles.iter().map(|v| v.kind != VarKind::Unknown).collect();
+    let mut known_length: Vec<bool> = system
+        .lengths
+        .iter()
+        .map(|v| v.kind != VarKind::Unknown)
+        .collect();
+    let mut picker = Picker::new(system, &known_angle, &known_length);
+    let mut solved = vec![false; system.loops.len()];
+    let mut left = system.loops.len();
+    let mut chosen = Vec::new();
+    let mut last: Vec<Unknown> = Vec::new();
+    let learn = |u: &[Unknown], picker: &mut Picker, ka: &mut [bool], kl: &mut [bool]| {
+        for &x in u {
+            match x {
+                Unknown::Angle(a) => ka[a] = true,
+                Unknown::Length(a) => kl[a] = true,
+            }
+            picker.now_known(x);
+        }
+    };
+    while left > 0 {
+        if let Some(l) = picker.pick(&last) {
+            let u = unknowns_of_loops(system, &[l], &known_angle, &known_length);
+            learn(&u, &mut picker, &mut known_angle, &mut known_length);
+            picker.remove(l);
+            solved[l] = true;
+            left -= 1;
+            last = u;
+            continue;
+        }
+        if let Some((loops, u)) = picker.block(system, &known_angle, &known_length) {
+            learn(&u, &mut picker, &mut known_angle, &mut known_length);
+            for &l in &loops {
+                picker.remove(l);
+                solved[l] = true;
+                left -= 1;
+            }
+            last = u;
+            continue;
+        }
+        if chosen.len() == count {
+            break;
+        }
+        let angle = picker.fewest_unknowns().and_then(|l| {
+            let u = unknowns_of_loops(system, &[l], &known_angle, &known_length);
+            u.iter().find_map(|x| match *x {
+                Unknown::Angle(a) => Some(a),
+                Unknown::Length(_) => None,
+            })
+        });
+        let Some(a) = angle else { break };
+        chosen.push(a);
+        learn(
+            &[Unknown::Angle(a)],
+            &mut picker,
+            &mut known_angle,
+            &mut known_length,
+        );
+        last = vec![Unknown::Angle(a)];
+    }
+    chosen
 }
 
 impl SolvePlan {
@@ -499,7 +640,7 @@ impl SolvePlan {
                 .pick(&last)
                 .map(|l| (l, unknowns_of(l, &known_angle, &known_length)));
             if pick.is_none()
-                && let Some((loops, unknowns)) = find_block(system, &remaining, &known_angle, &known_length)
+                && let Some((loops, unknowns)) = picker.block(system, &known_angle, &known_length)
             {
                 for u in &unknowns {
                     match *u {

@@ -191,4 +191,78 @@ fn worst_cases_within_the_limits_are_built_in_near_linear_time() {
     assert_eq!(m.system.loops.len(), 5000);
     assert!(m.system.loops.iter().all(|l| l.terms.len() <= 5), "short loops");
     assert!(m.plan.residuals(&m.system, &s).iter().all(|r| *r < 1e-9));
+
+    // A ladder of 3 990 cells (19 962 items), drawn without drivers: its mobility is one a cell,
+    // and the default drivers go one to each cell (not all into the first, which left the rest
+    // "needing another driver"). Its loops come from Horton's candidates in rounds of growing
+    // length (all of length 4 here), its blocks are searched only near the loops that changed.
+    let text = ladder(3990);
+    let start = std::time::Instant::now();
+    let m = Mechanism::from_json(&text).unwrap();
+    let s = m.initial_state().unwrap();
+    assert!(start.elapsed().as_secs_f64() < 20.0, "{:?}", start.elapsed());
+    assert_eq!(m.system.loops.len(), 3990);
+    assert!(m.system.loops.iter().all(|l| l.terms.len() == 4), "short loops");
+    assert!(m.plan.residuals(&m.system, &s).iter().all(|r| *r < 1e-9));
+    assert_each_cell_is_driven(&m, 3990);
+}
+
+/// A ladder of `cells` irregular four-bar cells along two rails, its first rung the ground, no
+/// drivers: mobility `cells`.
+fn ladder(cells: usize) -> String {
+    let b = |i: f64| (i + 0.15 * (1.3 * i).cos(), 0.1 * (0.7 * i).sin());
+    let t = |i: f64| (i + 0.1 * (1.1 * i).sin() + 0.2, 1.0 + 0.2 * (0.9 * i).cos());
+    let mut joints = Vec::new();
+    let mut links = Vec::new();
+    for i in 0..=cells {
+        let (bx, by) = b(i as f64);
+        let (tx, ty) = t(i as f64);
+        joints.push(serde_json::json!({"id": format!("B{i}"), "x": bx, "y": by, "ground": i == 0}));
+        joints.push(serde_json::json!({"id": format!("T{i}"), "x": tx, "y": ty, "ground": i == 0}));
+        if i > 0 {
+            links.push(serde_json::json!({"id": format!("bot{i}"), "joints": [format!("B{}", i - 1), format!("B{i}")]}));
+            links.push(serde_json::json!({"id": format!("top{i}"), "joints": [format!("T{}", i - 1), format!("T{i}")]}));
+            links.push(
+                serde_json::json!({"id": format!("rung{i}"), "joints": [format!("B{i}"), format!("T{i}")]}),
+            );
+        }
+    }
+    serde_json::json!({"joints": joints, "links": links}).to_string()
+}
+
+/// One default driver in each cell of a ladder.
+fn assert_each_cell_is_driven(m: &Mechanism, cells: usize) {
+    let drivers = &m.sketch.as_ref().unwrap().drivers;
+    assert_eq!(drivers.len(), cells);
+    let mut cell_of: Vec<usize> = drivers
+        .iter()
+        .map(|d| {
+            let link = d.link.as_deref().unwrap();
+            link.trim_start_matches(|c: char| c.is_ascii_alphabetic())
+                .parse()
+                .unwrap()
+        })
+        .collect();
+    cell_of.sort_unstable();
+    assert_eq!(cell_of, (1..=cells).collect::<Vec<_>>());
+}
+
+/// A small ladder with its default drivers runs: every cell moves, every step closes.
+#[test]
+fn a_ladder_of_cells_gets_a_default_driver_in_each_cell_and_runs() {
+    let m = Mechanism::from_json(&ladder(4)).unwrap();
+    assert_each_cell_is_driven(&m, 4);
+    let mut sim = Simulation::new(
+        &m,
+        SimulationOptions {
+            schedule: Schedule::Time { dt: 0.01, steps: 20 },
+            ..SimulationOptions::default()
+        },
+    )
+    .unwrap();
+    while sim.advance().unwrap() {
+        let r = m.plan.residuals(&m.system, sim.state());
+        assert!(r.iter().all(|x| *x < 1e-10), "{r:?}");
+    }
+    assert_eq!(sim.step(), 20);
 }
