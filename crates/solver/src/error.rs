@@ -193,11 +193,14 @@ pub enum PlanError {
         /// The limit.
         limit: f64,
     },
-    /// Occurs when the number of drivers differs from the mobility.
+    /// Occurs when the number of drivers differs from the mobility. `culprits` names what makes the
+    /// count wrong where it can be found: a variable in no loop's equations, a loop that solves
+    /// nothing.
     #[error(
-        "mobility is {mobility} (degrees of freedom: {variables} free variables − 2 × {loops} loop equations) but there {} {drivers} driver{}",
+        "mobility is {mobility} (degrees of freedom: {variables} free variables − 2 × {loops} loop equations) but there {} {drivers} driver{}{}",
         if *drivers == 1 { "is" } else { "are" },
-        if *drivers == 1 { "" } else { "s" }
+        if *drivers == 1 { "" } else { "s" },
+        culprits.iter().map(|c| format!("; {c}")).collect::<String>()
     )]
     Mobility {
         /// Degrees of freedom: free (unknown or driven) scalars minus two per loop.
@@ -208,6 +211,8 @@ pub enum PlanError {
         loops: usize,
         /// Drivers given.
         drivers: usize,
+        /// What makes the count wrong, where it can be named (see [`crate::SolvePlan::new`]).
+        culprits: Vec<String>,
     },
     /// Occurs when no remaining loop has at most two unknowns and no set of remaining loops has exactly
     /// two unknowns per loop (the paper's "configuration cannot be solved"): with the mobility matching

@@ -265,3 +265,40 @@ fn deeply_nested_json_is_an_error_not_a_stack_overflow() {
         expect(text.as_bytes(), &["line 1, column"]);
     }
 }
+
+/// A loop-form mobility error names what makes the count wrong: an unknown in no loop, a vector
+/// whose +v and −v cancel, a loop of fixed vectors that does not close, a loop with one unknown.
+#[test]
+fn loop_form_mobility_errors_name_the_culprit() {
+    let loops = r#"[{"id":"1","terms":["+r2","+r3","-r4","-r1"]}]"#;
+    let extra = VECTORS.replace(
+        r#"{"id":"r1""#,
+        r#"{"id":"r5","r":2,"theta_deg":"unknown"},{"id":"r1""#,
+    );
+    expect(
+        loops_with(&extra, loops).as_bytes(),
+        &["mobility is 2", "r5", "is in no loop"],
+    );
+    expect(
+        loops_with(
+            &extra,
+            r#"[{"id":"1","terms":["+r2","+r3","-r4","-r1","+r5","-r5"]}]"#,
+        )
+        .as_bytes(),
+        &["mobility is 2", "(of r5)", "loop 1 has +r5 and −r5, which cancel"],
+    );
+    let closed_by_r6 = VECTORS.replace(r#"{"id":"r1""#, r#"{"id":"r6","r":5,"theta_deg":180},{"id":"r1""#);
+    expect(
+        loops_with(
+            &closed_by_r6,
+            r#"[{"id":"1","terms":["+r2","+r3","-r4","-r1"]},{"id":"2","terms":["+r1","+r6"]}]"#,
+        )
+        .as_bytes(),
+        &["mobility is -1", "loop 2 has no unknown", "miss closing by 1.0"],
+    );
+    let one_unknown = VECTORS.replace(r#""theta_deg":"unknown"}]"#, r#""theta_deg":131.8}]"#);
+    expect(
+        loops_with(&one_unknown, loops).as_bytes(),
+        &["mobility is 0", "loop 1 has one unknown"],
+    );
+}
