@@ -291,6 +291,16 @@ pub enum SolveError {
         /// The residual |F| reached.
         residual: f64,
     },
+    /// Occurs when one step of a `reverse` run would take the drivers from limit to limit more
+    /// often than [`crate::simulate::MAX_REVERSALS`]: the time step is far longer than the motion
+    /// between the limits.
+    #[error(
+        "the drivers reached their limits {reversals} times within one step: the time step is too long for this motion; take a shorter one"
+    )]
+    TooManyReversals {
+        /// Reversals made within the step.
+        reversals: usize,
+    },
     /// Occurs when a solved state fails its own check: a loop's position, velocity or acceleration
     /// sum is not zero to the tolerance (relative to the loop's terms). Such a state is never output.
     #[error(

@@ -104,6 +104,10 @@ pub enum Schedule {
 /// The most times a [`Schedule::Times`] may list.
 pub const MAX_TIMES: usize = 10_000_000;
 
+/// The most limits one step of a `reverse` run may reverse at (a time step that spans the motion
+/// between its limits thousands of times over is refused rather than walked through).
+pub const MAX_REVERSALS: usize = 1000;
+
 /// Checks the times of a [`Schedule::Times`]: at least one, at most [`MAX_TIMES`], each finite and
 /// each after the one before. The error names the first time that is not (0-based index).
 pub fn check_times(times: &[f64]) -> Result<(), String> {
@@ -405,12 +409,24 @@ impl<'m> Simulation<'m> {
             return Ok(false);
         }
         let next = self.step + 1;
-        match self.reach(next) {
+        let mut reversals = 0;
+        let reached = loop {
+            match self.reach(next) {
+                Ok(Reached::Limit { f, reason }) => match self.at_limit(next, f, reason, reversals) {
+                    // The step ran on past the other limit: go on from where it now stands.
+                    Ok(None) => reversals += 1,
+                    Ok(Some(done)) => return Ok(done),
+                    Err(e) => break Err(e),
+                },
+                other => break other,
+            }
+        };
+        match reached {
             Ok(Reached::Step) => {
                 self.accept(next);
                 Ok(true)
             }
-            Ok(Reached::Limit { f, reason }) => self.at_limit(next, f, reason),
+            Ok(Reached::Limit { .. }) => unreachable!("limits are handled above"),
             Err(reason) => {
                 self.finished = true;
                 let input = self.value_at(next, 1.0);
@@ -932,8 +948,17 @@ impl<'m> Simulation<'m> {
     }
 
     /// Handles the limit found a fraction `f` of the way to step `next` (the state there is
-    /// `self.base`): stops, or reverses the drivers there.
-    fn at_limit(&mut self, next: usize, f: f64, reason: SolveError) -> Result<bool, SolveError> {
+    /// `self.base`): stops, or reverses the drivers there. Returns whether the run goes on, or `None`
+    /// when the reversed motion runs past the other limit before step `next`: the run then stands
+    /// between steps (its state and time moved to a pose on the way back) and the step is reached
+    /// from there, limit by limit — at most [`MAX_REVERSALS`] of them.
+    fn at_limit(
+        &mut self,
+        next: usize,
+        f: f64,
+        reason: SolveError,
+        reversals: usize,
+    ) -> Result<Option<bool>, SolveError> {
         let limit = self.value_at(next, f);
         let t_limit = self.time_at(next, f);
         self.events.push(Event::Limit {
@@ -954,7 +979,17 @@ impl<'m> Simulation<'m> {
                 }
                 self.events.push(Event::Reversed { step: self.step });
                 // Leaving the limit, both roots nearly coincide: keep the configuration explicitly.
+                // A step whose drivers turn half a turn or more from the limit could land, modulo a
+                // turn, back inside the range it has run past: it is taken from a pose on the way.
                 let input = self.input_for(next);
+                if self.turns_far(&limit, &input) {
+                    return self.leave_limit(
+                        next,
+                        t_limit,
+                        reversals,
+                        SolveError::TooManyReversals { reversals },
+                    );
+                }
                 self.trial.clone_from(&self.state);
                 match self
                     .mechanism
@@ -963,19 +998,72 @@ impl<'m> Simulation<'m> {
                 {
                     Ok(()) => {
                         self.accept(next);
-                        Ok(true)
+                        Ok(Some(true))
                     }
-                    Err(e) => {
-                        self.finished = true;
-                        Err(e)
-                    }
+                    Err(e) => self.leave_limit(next, t_limit, reversals, e),
                 }
             }
             _ => {
                 self.finished = true;
-                Ok(false)
+                Ok(Some(false))
             }
         }
+    }
+
+    /// After a reversal at time `t_limit` whose step does not end within the assembly (the motion
+    /// back reaches the other limit first): moves the run to the limit, then along the reversed
+    /// motion to the farthest of t_limit + (t_next − t_limit)/2ᵏ that assembles with the assembly
+    /// kept, so that the step can be reached from there (`Ok(None)`). `failed` is the error of the
+    /// solve at the step itself, returned when no such pose is found.
+    fn leave_limit(
+        &mut self,
+        next: usize,
+        t_limit: f64,
+        reversals: usize,
+        failed: SolveError,
+    ) -> Result<Option<bool>, SolveError> {
+        if reversals + 1 >= MAX_REVERSALS {
+            self.finished = true;
+            return Err(SolveError::TooManyReversals {
+                reversals: reversals + 1,
+            });
+        }
+        std::mem::swap(&mut self.state, &mut self.base);
+        self.t = t_limit;
+        self.input = self.input_at(t_limit);
+        let t_next = self.time_of(next);
+        let mut f = 0.5;
+        for _ in 0..1100 {
+            let t = t_limit + f * (t_next - t_limit);
+            let input = self.input_at(t);
+            f *= 0.5;
+            if self.turns_far(&self.input, &input) {
+                continue;
+            }
+            self.trial.clone_from(&self.state);
+            if (self.mechanism.plan)
+                .solve(&input, Branching::Keep, &mut self.trial)
+                .is_ok()
+            {
+                std::mem::swap(&mut self.state, &mut self.trial);
+                self.t = t;
+                self.input = input;
+                return Ok(None);
+            }
+        }
+        self.finished = true;
+        Err(failed)
+    }
+
+    /// Whether an angle driver turns half a turn or more from `a` to `b`, where a pose solved at `b`
+    /// directly could be another than the motion reaches.
+    fn turns_far(&self, a: &[DriverValue], b: &[DriverValue]) -> bool {
+        (self.mechanism.system.drivers.iter())
+            .zip(a.iter().zip(b))
+            .any(|(d, (a, b))| {
+                matches!(d.target, DriverTarget::Angle(_))
+                    && !((b.value - a.value).abs() < std::f64::consts::PI)
+            })
     }
 }
 

@@ -137,6 +137,66 @@ fn triple_rocker_reverses_and_rocks_between_its_limits() {
     );
 }
 
+/// A time step longer than the whole swing between the limits: each step reverses at one limit and
+/// then the other (several times for the longest), every limit located to 1e-9, and the driver at
+/// every step where the triangle wave between ±acos(3/8) puts it (computed here). A step that would
+/// reverse more than a thousand times is refused with its own error.
+#[test]
+fn reverse_runs_whose_steps_jump_over_both_limits() {
+    let m = Mechanism::from_json(TRIPLE_ROCKER).unwrap();
+    let lim = triple_rocker_limit();
+    let swing = 2.0 * lim;
+    // θ(t) from 0 at 1 rad/s, bouncing between −lim and lim.
+    let wave = |t: f64| {
+        let x = (t + lim).rem_euclid(2.0 * swing);
+        if x <= swing {
+            -lim + x
+        } else {
+            -lim + 2.0 * swing - x
+        }
+    };
+    for dt in [2.0, 3.0, 10.0, 100.0] {
+        let options = SimulationOptions {
+            schedule: Schedule::Time { dt, steps: 8 },
+            on_limit: OnLimit::Reverse,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(&m, options).unwrap();
+        while sim.advance().unwrap_or_else(|e| panic!("dt {dt}: {e}")) {
+            let (t, th) = (sim.time(), sim.input()[0].value);
+            assert!(th.abs() <= lim + 1e-9, "dt {dt}: θ = {th} beyond ±{lim}");
+            // Each reversal is located to 1e-9 rad; the wave's phase carries their errors.
+            let reversals = (t / swing).ceil();
+            assert!(
+                (th - wave(t)).abs() <= 1e-8 * reversals,
+                "dt {dt}, t {t}: θ = {th}, wave {}",
+                wave(t)
+            );
+            assert_closes(&m, sim.state(), 1e-12);
+        }
+        assert_eq!(sim.step(), 8, "dt {dt}");
+        let limits = (sim.events().iter())
+            .filter(|e| matches!(e, Event::Limit { .. }))
+            .count();
+        assert!(
+            limits as f64 >= (8.0 * dt / swing).floor(),
+            "dt {dt}: {limits} limits"
+        );
+    }
+    let options = SimulationOptions {
+        schedule: Schedule::Time { dt: 1e4, steps: 2 },
+        on_limit: OnLimit::Reverse,
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(&m, options).unwrap();
+    let err = sim.advance().unwrap_err();
+    assert!(
+        matches!(err, nbar_solver::SolveError::TooManyReversals { .. }),
+        "{err}"
+    );
+    assert!(err.to_string().contains("take a shorter one"), "{err}");
+}
+
 #[test]
 fn sweep_covers_the_range_in_equal_steps() {
     let m = Mechanism::default_four_bar();
