@@ -473,6 +473,12 @@ impl Sketch {
         }
         check_count("joints", self.joints.len())?;
         check_count("links", self.links.len())?;
+        // Each joint a link lists is a vector to solve (and edges for loop finding): counted before
+        // anything is built, so 100 plates over the same 1 000 joints are refused at once.
+        check_count(
+            "joints listed by the links (each a vector)",
+            self.links.iter().map(|l| l.joints.len()).sum(),
+        )?;
         check_count("sliders", self.sliders.len())?;
         check_count("drivers", self.drivers.len())?;
         check_ids(

@@ -302,3 +302,34 @@ fn loop_form_mobility_errors_name_the_culprit() {
         &["mobility is 0", "loop 1 has one unknown"],
     );
 }
+
+/// 100 plates over the same 1 000 joints (0.9 MB, 100 000 vectors to be) are refused at once, by
+/// the joints the links list, before any vector or loop is built (they took 2 GB and 15 s).
+#[test]
+fn plates_listing_more_joints_than_the_item_limit_are_refused_at_once() {
+    let joints: Vec<String> = (0..1000)
+        .map(|i| {
+            format!(
+                r#"{{"id":"J{i}","x":{},"y":{},"ground":{}}}"#,
+                i as f64 * 0.5,
+                (i % 7) as f64,
+                i < 2
+            )
+        })
+        .collect();
+    let list: Vec<String> = (0..1000).map(|i| format!("\"J{i}\"")).collect();
+    let links: Vec<String> = (0..100)
+        .map(|k| format!(r#"{{"id":"P{k}","joints":[{}]}}"#, list.join(",")))
+        .collect();
+    let text = format!(
+        r#"{{"joints":[{}],"links":[{}]}}"#,
+        joints.join(","),
+        links.join(",")
+    );
+    let start = std::time::Instant::now();
+    expect(
+        text.as_bytes(),
+        &["too large", "joints listed by the links", "100000 > 20000"],
+    );
+    assert!(start.elapsed().as_secs_f64() < 5.0, "{:?}", start.elapsed());
+}
