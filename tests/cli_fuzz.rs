@@ -491,7 +491,10 @@ fn run_case(root: &Path, seeds: &[Vec<u8>], case: &Case) -> Result<(), TestCaseE
         })
         .collect();
     let result = nbar::cli::run(args.clone());
-    RAN.fetch_add(1, Ordering::Relaxed);
+    let ran = RAN.fetch_add(1, Ordering::Relaxed) + 1;
+    if ran % 10_000 == 0 {
+        eprintln!("cli fuzz: {ran} command lines");
+    }
     if result.is_ok() {
         SUCCEEDED.fetch_add(1, Ordering::Relaxed);
     }

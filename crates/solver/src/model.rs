@@ -473,11 +473,14 @@ impl Sketch {
         }
         check_count("joints", self.joints.len())?;
         check_count("links", self.links.len())?;
-        // Each joint a link lists is a vector to solve (and edges for loop finding): counted before
+        // A link over k joints makes k − 1 vectors to solve (edges for loop finding): counted before
         // anything is built, so 100 plates over the same 1 000 joints are refused at once.
         check_count(
-            "joints listed by the links (each a vector)",
-            self.links.iter().map(|l| l.joints.len()).sum(),
+            "vectors the links make (one per joint a link lists beyond its first)",
+            self.links
+                .iter()
+                .map(|l| l.joints.len().saturating_sub(1).max(1))
+                .sum(),
         )?;
         check_count("sliders", self.sliders.len())?;
         check_count("drivers", self.drivers.len())?;

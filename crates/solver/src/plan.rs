@@ -491,6 +491,15 @@ impl Picker {
     }
 }
 
+/// Which angle and length variables are known before any loop is solved (fixed or driven).
+fn known_variables(system: &LoopSystem) -> (Vec<bool>, Vec<bool>) {
+    let known = |kind: VarKind| kind != VarKind::Unknown;
+    (
+        system.angles.iter().map(|v| known(v.kind)).collect(),
+        system.lengths.iter().map(|v| known(v.kind)).collect(),
+    )
+}
+
 /// What makes a mobility count wrong, where it can be named (at most 8 items):
 /// - an unknown variable in no loop's equations — its vectors appear in no loop, or only as +v and
 ///   −v in one loop, which cancel — counts as a degree of freedom that nothing fixes;
@@ -562,12 +571,7 @@ fn mobility_culprits(system: &LoopSystem) -> Vec<String> {
         }
     }
     // Only the unknowns count as not known.
-    let no_angle: Vec<bool> = system.angles.iter().map(|v| v.kind != VarKind::Unknown).collect();
-    let no_length: Vec<bool> = system
-        .lengths
-        .iter()
-        .map(|v| v.kind != VarKind::Unknown)
-        .collect();
+    let (no_angle, no_length) = known_variables(system);
     for (l, lp) in system.loops.iter().enumerate() {
         if out.len() >= MOST {
             break;
@@ -633,12 +637,7 @@ fn mobility_culprits(system: &LoopSystem) -> Vec<String> {
 /// Returns at most `count` variables, fewer where the loops are all solved first (a part outside
 /// every loop) or a stuck loop has no unknown angle.
 pub(crate) fn default_driven_angles(system: &LoopSystem, count: usize) -> Vec<usize> {
-    let mut known_angle: Vec<bool> = system.angles.iter().map(|v| v.kind != VarKind::Unknown).collect();
-    let mut known_length: Vec<bool> = system
-        .lengths
-        .iter()
-        .map(|v| v.kind != VarKind::Unknown)
-        .collect();
+    let (mut known_angle, mut known_length) = known_variables(system);
     let mut picker = Picker::new(system, &known_angle, &known_length);
     let mut solved = vec![false; system.loops.len()];
     let mut left = system.loops.len();
@@ -747,12 +746,7 @@ impl SolvePlan {
                 culprits: mobility_culprits(system),
             });
         }
-        let mut known_angle: Vec<bool> = system.angles.iter().map(|v| v.kind != VarKind::Unknown).collect();
-        let mut known_length: Vec<bool> = system
-            .lengths
-            .iter()
-            .map(|v| v.kind != VarKind::Unknown)
-            .collect();
+        let (mut known_angle, mut known_length) = known_variables(system);
         let unknowns_of = |l: usize, ka: &[bool], kl: &[bool]| -> Vec<Unknown> {
             let mut u = unknowns_of_loops(system, &[l], ka, kl);
             // Angles first, then lengths.

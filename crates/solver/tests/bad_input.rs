@@ -329,7 +329,7 @@ fn plates_listing_more_joints_than_the_item_limit_are_refused_at_once() {
     let start = std::time::Instant::now();
     expect(
         text.as_bytes(),
-        &["too large", "joints listed by the links", "100000 > 20000"],
+        &["too large", "vectors the links make", "99900 > 20000"],
     );
     assert!(start.elapsed().as_secs_f64() < 5.0, "{:?}", start.elapsed());
 }

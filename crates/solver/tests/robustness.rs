@@ -159,6 +159,7 @@ fn worst_cases_within_the_limits_are_built_in_near_linear_time() {
     }
     let start = std::time::Instant::now();
     let m = Mechanism::from_json(&ties.to_string()).unwrap();
+    eprintln!("19 990 ties: built in {:?}", start.elapsed());
     assert!(start.elapsed().as_secs_f64() < 10.0, "{:?}", start.elapsed());
     // The first of the chain is tied to r3 through all the others: its offset is their sum.
     let s = m.initial_state().unwrap();
@@ -187,6 +188,7 @@ fn worst_cases_within_the_limits_are_built_in_near_linear_time() {
     let start = std::time::Instant::now();
     let m = Mechanism::from_json(&text).unwrap();
     let s = m.initial_state().unwrap();
+    eprintln!("5 000 dyads: built and solved in {:?}", start.elapsed());
     assert!(start.elapsed().as_secs_f64() < 20.0, "{:?}", start.elapsed());
     assert_eq!(m.system.loops.len(), 5000);
     assert!(m.system.loops.iter().all(|l| l.terms.len() <= 5), "short loops");
@@ -200,6 +202,7 @@ fn worst_cases_within_the_limits_are_built_in_near_linear_time() {
     let start = std::time::Instant::now();
     let m = Mechanism::from_json(&text).unwrap();
     let s = m.initial_state().unwrap();
+    eprintln!("ladder of 3 990 cells: built and solved in {:?}", start.elapsed());
     assert!(start.elapsed().as_secs_f64() < 20.0, "{:?}", start.elapsed());
     assert_eq!(m.system.loops.len(), 3990);
     assert!(m.system.loops.iter().all(|l| l.terms.len() == 4), "short loops");
