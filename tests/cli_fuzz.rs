@@ -492,7 +492,7 @@ fn run_case(root: &Path, seeds: &[Vec<u8>], case: &Case) -> Result<(), TestCaseE
         .collect();
     let result = nbar::cli::run(args.clone());
     let ran = RAN.fetch_add(1, Ordering::Relaxed) + 1;
-    if ran % 10_000 == 0 {
+    if ran.is_multiple_of(10_000) {
         eprintln!("cli fuzz: {ran} command lines");
     }
     if result.is_ok() {
