@@ -965,7 +965,7 @@ impl<'m> Simulation<'m> {
             step: self.step,
             t: t_limit,
             value: limit.first().map_or(0.0, |d| d.value),
-            reason,
+            reason: reason.clone(),
         });
         match (self.options.on_limit, &self.options.schedule) {
             (OnLimit::Reverse, Schedule::Time { .. } | Schedule::Times(_)) => {
@@ -983,12 +983,7 @@ impl<'m> Simulation<'m> {
                 // turn, back inside the range it has run past: it is taken from a pose on the way.
                 let input = self.input_for(next);
                 if self.turns_far(&limit, &input) {
-                    return self.leave_limit(
-                        next,
-                        t_limit,
-                        reversals,
-                        SolveError::TooManyReversals { reversals },
-                    );
+                    return self.leave_limit(next, t_limit, reversals, reason);
                 }
                 self.trial.clone_from(&self.state);
                 match self
