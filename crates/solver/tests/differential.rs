@@ -606,6 +606,11 @@ fn geometries_found_failing() {
         // point B whips round at 800 × the crank's speed; no continuity stencil resolves that bend,
         // while the pose's own solve is good to 1e-13 (checked against 50 digits).
         r#"{"drivers":[{"about":"O2","alpha":0.0,"kind":"angle","link":"crank","omega":1.0}],"joints":[{"ground":true,"id":"O2","x":0.0,"y":0.0},{"ground":true,"id":"O4","x":0.3089622193694699,"y":0.0},{"ground":false,"id":"A","x":0.03732163075720415,"y":0.29766944061764705},{"ground":false,"id":"B","x":2.9337961881746244,"y":2.5576153057110615}],"links":[{"id":"crank","joints":["O2","A"]},{"id":"coupler","joints":["A","B"]},{"id":"rocker","joints":["O4","B"]}]}"#,
+        // Crank 0.3, ground 3.635, coupler 7.146, rocker 3.811: all four collinear at θ = 0. The
+        // natural solver's bisection ended a half-step 4e-7 before the change point, where its
+        // accelerations are good only to ε·κ³, and every later prediction missed; its splits now
+        // step off such poses.
+        r#"{"drivers":[{"about":"O2","alpha":0.0,"kind":"angle","link":"crank","omega":1.0}],"joints":[{"ground":true,"id":"O2","x":0.0,"y":0.0},{"ground":true,"id":"O4","x":3.6353201538821915,"y":0.0},{"ground":false,"id":"A","x":-0.28317951382741297,"y":-0.0990422281073585},{"ground":false,"id":"B","x":6.404270914672493,"y":-2.618487145495922}],"links":[{"id":"crank","joints":["O2","A"]},{"id":"coupler","joints":["A","B"]},{"id":"rocker","joints":["O4","B"]}]}"#,
     ];
     for text in cases {
         let w = check(serde_json::from_str(text).unwrap(), STEPS, DT).unwrap_or_else(|e| panic!("{e}"));
@@ -723,3 +728,4 @@ proptest! {
         check(sketch, STEPS, DT)?;
     }
 }
+

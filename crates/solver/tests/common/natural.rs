@@ -424,6 +424,14 @@ impl Natural {
     /// positions). `None` when Newton does not converge (no assembly near the guess) or the
     /// constraints are singular there.
     pub fn solve(&self, input: &[DriverValue], guess: &[DVec2]) -> Option<Solution> {
+        self.solve_within(input, guess, f64::INFINITY)
+    }
+
+    /// [`Natural::solve`], with each Newton step cut to at most `radius` (largest coordinate
+    /// change): near a singular pose Φ_q is nearly singular at the guess, and a full step can throw
+    /// the iterate onto another branch however good the guess; a capped step keeps it on the branch
+    /// nearest the guess.
+    pub fn solve_within(&self, input: &[DriverValue], guess: &[DVec2], radius: f64) -> Option<Solution> {
         let n = 2 * guess.len();
         assert_eq!(self.rows, n, "the natural model must be square");
         let scale = guess.iter().fold(1e-300f64, |m, p| m.max(p.abs().max_element()));
@@ -441,9 +449,11 @@ impl Natural {
             if !gauss(n, &mut jac.clone(), &mut dq) {
                 return None;
             }
-            let step = dq.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let mut step = dq.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let cut = if step > radius { radius / step } else { 1.0 };
+            step *= cut;
             for (x, d) in q.iter_mut().zip(&dq) {
-                *x += d;
+                *x += cut * d;
             }
             // Converged once a step is at rounding level; two more steps polish it.
             if step <= 1e-12 * scale || norm <= 1e-300 {
@@ -704,8 +714,25 @@ pub fn march(
         if depth == 0 {
             return None;
         }
+        // Split the step at its middle, unless that lands next to a singular pose (κ > 1e5, and a
+        // hundred times the start's) and a split at 0.3 or 0.7 of the step lands a hundred times
+        // better conditioned: next to a
+        // change point the accelerations are good only to ε·κ³, and the next half's predictions
+        // would miss.
         let mid = 0.5 * (t0 + t1);
         let half = go(n, input_at, from, t0, mid, size, depth - 1)?;
+        let kappa = half.cond();
+        if kappa > 1e5 && kappa > 100.0 * from.cond() {
+            for frac in [0.3, 0.7] {
+                let other_mid = t0 + frac * h;
+                if let Some(other) = go(n, input_at, from, t0, other_mid, size, depth - 1)
+                    && other.cond() < 1e-2 * kappa
+                    && let Some(end) = go(n, input_at, &other, other_mid, t1, size, depth - 1)
+                {
+                    return Some(end);
+                }
+            }
+        }
         go(n, input_at, &half, mid, t1, size, depth - 1)
     }
     go(natural, input_at, from, t0, t1, size, 24)
