@@ -28,8 +28,10 @@ use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
 
 /// Cases of the normal run.
 const CASES: u32 = 3000;
-/// Cases of the long run.
+/// Cases of the long run, unless `NBAR_FUZZ_CASES` says how many.
 const LONG_CASES: u32 = 1_000_000;
+/// A case that takes longer than this many seconds is reported.
+const SLOW_S: f64 = 1.0;
 
 /// The files mutated into inputs: the shipped examples (first) and the bad-input corpus, and how
 /// many of them are examples.
@@ -490,10 +492,22 @@ fn run_case(root: &Path, seeds: &[Vec<u8>], case: &Case) -> Result<(), TestCaseE
             Arg::Times => dir.join("times.txt").into(),
         })
         .collect();
+    let started = std::time::Instant::now();
     let result = nbar::cli::run(args.clone());
+    let took = started.elapsed();
     let ran = RAN.fetch_add(1, Ordering::Relaxed) + 1;
     if ran.is_multiple_of(10_000) {
         eprintln!("cli fuzz: {ran} command lines");
+    }
+    // A slow case is named, so that the long run shows which inputs cost the most.
+    if took.as_secs_f64() > SLOW_S {
+        eprintln!(
+            "cli fuzz: slow case ({:.1} s): seed file {}, mutations {:?}, args {:?}",
+            took.as_secs_f64(),
+            case.seed,
+            case.mutations,
+            &args[1..]
+        );
     }
     if result.is_ok() {
         SUCCEEDED.fetch_add(1, Ordering::Relaxed);
@@ -517,6 +531,7 @@ fn run_case(root: &Path, seeds: &[Vec<u8>], case: &Case) -> Result<(), TestCaseE
 }
 
 fn fuzz(cases: u32, rng_seed: RngSeed) {
+    let started = std::time::Instant::now();
     let (seeds, examples) = seeds();
     let root = std::env::temp_dir().join(format!("nbar-cli-fuzz-{}", std::process::id()));
     fs::create_dir_all(&root).unwrap();
@@ -537,7 +552,10 @@ fn fuzz(cases: u32, rng_seed: RngSeed) {
     }
     // Not a test of nothing: a fair share of the command lines must run through to their outputs.
     let (ran, ok) = (RAN.load(Ordering::Relaxed), SUCCEEDED.load(Ordering::Relaxed));
-    eprintln!("{ran} command lines, {ok} succeeded");
+    eprintln!(
+        "{ran} command lines, {ok} succeeded, in {:.0} s",
+        started.elapsed().as_secs_f64()
+    );
     assert!(ok * 10 >= ran, "only {ok} of {ran} command lines succeeded");
 }
 
@@ -549,5 +567,9 @@ fn any_command_line_over_any_file_returns_and_loses_nothing() {
 #[test]
 #[ignore = "long: a million command lines (docs/ROBUSTNESS.md)"]
 fn any_command_line_long() {
-    fuzz(LONG_CASES, RngSeed::Random);
+    let cases = std::env::var("NBAR_FUZZ_CASES")
+        .ok()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(LONG_CASES);
+    fuzz(cases, RngSeed::Random);
 }

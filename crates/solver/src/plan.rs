@@ -283,19 +283,76 @@ pub struct SolvePlan {
     pub(crate) blocks: Vec<Block>,
     /// The moving known terms of the fast case-4 steps.
     known: Vec<PlanTerm>,
-    /// Every loop's moving terms (sign, vector), for the check of each solved state: loop l's are
-    /// `check_terms[check_loops[l].terms.0..check_loops[l].terms.1]`.
-    check_terms: Vec<(f64, u32)>,
+    /// Every loop's moving terms, for the check of each solved state: loop l's are
+    /// `check_terms[check_loops[l].terms.0..check_loops[l].terms.2]`, those of fixed length first
+    /// (up to `terms.1`).
+    check_terms: Vec<CheckTerm>,
     check_loops: Vec<CheckLoop>,
 }
 
-/// One loop of the state check: its moving terms (a range of `check_terms`) and the sum and
-/// magnitude of its constant terms, folded when the plan is built.
+/// One moving term of the state check, with its constant factors folded when the plan is built:
+/// the term is `w · L[lslot] · e^{i·A[aslot]}`, where `w = sign · scale · e^{i·offset}`.
+#[derive(Debug, Clone, Copy)]
+struct CheckTerm {
+    w: DVec2,
+    /// |scale|: the term's magnitude per unit of `L[lslot]`.
+    scale: f64,
+    lslot: u32,
+    aslot: u32,
+}
+
+/// One loop of the state check: its moving terms (a range of `check_terms`, split where the terms
+/// of variable length begin) and the sum and magnitude of its constant terms, folded when the plan
+/// is built; the magnitude also holds the fixed lengths of the terms that only turn.
 #[derive(Debug, Clone, Copy)]
 struct CheckLoop {
-    terms: (u32, u32),
+    terms: (u32, u32, u32),
     sum: DVec2,
     magnitude: f64,
+}
+
+/// The state check's terms and loops (see [`SolvePlan::verify`]): each loop's moving terms, those of
+/// fixed length first, with their constant factors folded, and its constant terms summed.
+fn check_of(
+    system: &LoopSystem,
+    sources: &[Source],
+    constant: &dyn Fn(usize) -> bool,
+) -> (Vec<CheckTerm>, Vec<CheckLoop>) {
+    let mut terms = Vec::new();
+    let mut loops = Vec::with_capacity(system.loops.len());
+    for l in &system.loops {
+        let from = terms.len() as u32;
+        let (mut sum, mut magnitude) = (DVec2::ZERO, 0.0f64);
+        for t in l.terms.iter().filter(|t| constant(t.vector)) {
+            let v = &system.vectors[t.vector];
+            if let (Length::Fixed(r), Angle::Fixed(th)) = (v.r, v.theta) {
+                sum += t.sign * r * unit(th);
+                magnitude += r.abs();
+            }
+        }
+        let term = |t: &crate::system::Term| {
+            let s = &sources[t.vector];
+            CheckTerm {
+                w: t.sign * s.scale * s.unit,
+                scale: s.scale.abs(),
+                lslot: s.lslot as u32,
+                aslot: s.aslot as u32,
+            }
+        };
+        let moving = || l.terms.iter().filter(|t| !constant(t.vector));
+        for t in moving().filter(|t| sources[t.vector].lslot == 0) {
+            terms.push(term(t));
+            magnitude += sources[t.vector].scale.abs();
+        }
+        let split = terms.len() as u32;
+        terms.extend(moving().filter(|t| sources[t.vector].lslot != 0).map(term));
+        loops.push(CheckLoop {
+            terms: (from, split, terms.len() as u32),
+            sum,
+            magnitude,
+        });
+    }
+    (terms, loops)
 }
 
 /// Relative tolerance of the check every solved state passes: each loop's position, velocity and
@@ -944,7 +1001,7 @@ impl SolvePlan {
                 fast,
             });
         }
-        let sources = system
+        let sources: Vec<Source> = system
             .vectors
             .iter()
             .map(|v| {
@@ -969,6 +1026,7 @@ impl SolvePlan {
             let v = &system.vectors[k];
             matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)))
         };
+        let (check_terms, check_loops) = check_of(system, &sources, &constant);
         Ok(SolvePlan {
             steps,
             terms,
@@ -995,37 +1053,8 @@ impl SolvePlan {
             branches,
             blocks,
             known,
-            check_terms: system
-                .loops
-                .iter()
-                .flat_map(|l| l.terms.iter().filter(|t| !constant(t.vector)))
-                .map(|t| (t.sign, t.vector as u32))
-                .collect(),
-            check_loops: system
-                .loops
-                .iter()
-                .scan(0u32, |start, l| {
-                    let from = *start;
-                    *start += l.terms.iter().filter(|t| !constant(t.vector)).count() as u32;
-                    let (sum, magnitude) = l.terms.iter().filter(|t| constant(t.vector)).fold(
-                        (DVec2::ZERO, 0.0),
-                        |(s, m), t| {
-                            let v = &system.vectors[t.vector];
-                            match (v.r, v.theta) {
-                                (Length::Fixed(r), Angle::Fixed(th)) => {
-                                    (s + t.sign * r * unit(th), m + r.abs())
-                                }
-                                _ => (s, m),
-                            }
-                        },
-                    );
-                    Some(CheckLoop {
-                        terms: (from, *start),
-                        sum,
-                        magnitude,
-                    })
-                })
-                .collect(),
+            check_terms,
+            check_loops,
         })
     }
 
@@ -1220,38 +1249,71 @@ impl SolvePlan {
     /// [`RESIDUAL_TOL`] but for rates obtained by continuity, see [`SolvePlan::blend_rates`].)
     fn verify(&self, state: &State, rates: bool, tol: f64) -> Result<(), SolveError> {
         for (l, check) in self.check_loops.iter().enumerate() {
-            let (from, to) = check.terms;
+            let (from, split, to) = (
+                check.terms.0 as usize,
+                check.terms.1 as usize,
+                check.terms.2 as usize,
+            );
             let (mut p, mut v, mut a) = (check.sum, DVec2::ZERO, DVec2::ZERO);
             let (mut mp, mut mv, mut ma) = (check.magnitude, 0.0f64, 0.0f64);
-            for &(sign, k) in &self.check_terms[from as usize..to as usize] {
-                let s = &self.sources[k as usize];
-                let (r, rdot, rddot) = self.r_of(s, state);
-                let (u, omega, alpha) = self.theta_of(s, state);
-                let su = sign * u;
-                p += r * su;
-                mp += r.abs();
+            // Terms of fixed length r that turn: z = r e^{iθ}, ż = iωz, z̈ = (iα − ω²)z, so that
+            // Σż = iΣωz and Σz̈ = iΣαz − Σω²z, the factors i applied once per loop; their position
+            // magnitudes are folded into the loop's.
+            let (mut zw, mut za, mut zww) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
+            for t in &self.check_terms[from..split] {
+                let angle = &state.angles[t.aslot as usize];
+                let z = mul(angle.unit, t.w);
+                p += z;
                 if rates {
-                    let rw = r * omega;
-                    v += mul(su, DVec2::new(rdot, rw));
-                    mv += rdot.abs() + rw.abs();
-                    let (n, t) = (rddot - rw * omega, 2.0 * rdot * omega + r * alpha);
-                    a += mul(su, DVec2::new(n, t));
-                    ma += rddot.abs() + (rw * omega).abs() + (2.0 * rdot * omega).abs() + (r * alpha).abs();
+                    let (omega, alpha) = (angle.rate, angle.accel);
+                    let ww = omega * omega;
+                    zw += omega * z;
+                    za += alpha * z;
+                    zww += ww * z;
+                    mv += t.scale * omega.abs();
+                    ma += t.scale * (ww + alpha.abs());
                 }
             }
-            let levels: [(&'static str, DVec2, f64); 3] =
-                [("position", p, mp), ("velocity", v, mv), ("acceleration", a, ma)];
-            for (level, sum, magnitude) in levels.into_iter().take(if rates { 3 } else { 1 }) {
+            v += i_times(zw);
+            a += i_times(za) - zww;
+            // Terms of variable length: the full expressions, with e = w e^{iθ}.
+            for t in &self.check_terms[split..to] {
+                let angle = &state.angles[t.aslot as usize];
+                let length = &state.lengths[t.lslot as usize];
+                let e = mul(angle.unit, t.w);
+                let (r, rdot, rddot) = (length.value, length.rate, length.accel);
+                p += r * e;
+                mp += t.scale * r.abs();
+                if rates {
+                    let (omega, alpha) = (angle.rate, angle.accel);
+                    let ie = i_times(e);
+                    let rw = r * omega;
+                    v += rdot * e + rw * ie;
+                    mv += t.scale * (rdot.abs() + rw.abs());
+                    let tangential = 2.0 * rdot * omega + r * alpha;
+                    a += (rddot - rw * omega) * e + tangential * ie;
+                    ma += t.scale
+                        * (rddot.abs() + (rw * omega).abs() + (2.0 * rdot * omega).abs() + (r * alpha).abs());
+                }
+            }
+            let check_level = |level: &'static str, sum: DVec2, magnitude: f64| {
                 let residual = sum.length();
                 let tolerance = tol * magnitude;
-                if !(residual <= tolerance) {
-                    return Err(SolveError::Residual {
+                if residual <= tolerance {
+                    Ok(())
+                } else {
+                    Err(SolveError::Residual {
                         loop_name: self.loop_names[l].clone(),
                         level,
                         residual,
                         tolerance,
-                    });
+                    })
                 }
+            };
+            check_level("position", p, mp)?;
+            if rates {
+                check_level("velocity", v, mv)?;
+                check_level("acceleration", a, ma)?;
             }
         }
         Ok(())
@@ -1821,5 +1883,74 @@ impl SolvePlan {
     /// The mechanism's size used by the relative tolerances.
     pub fn size(&self) -> f64 {
         self.size
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::Mechanism;
+
+    /// The state check is not a check that cannot fail: a solved state with one variable's value,
+    /// rate or acceleration moved by a part in 10⁶ is refused, naming the loop and the level — for
+    /// terms that only turn (the four-bar, Jansen's plates) and for terms that also slide (the
+    /// slider-crank's slider, the quick-return's sliding block).
+    #[test]
+    fn the_state_check_refuses_a_state_that_does_not_close() {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/examples/");
+        for name in ["fourbar-crank-rocker", "jansen", "slider-crank", "quick-return"] {
+            let text = std::fs::read_to_string(format!("{root}{name}.json")).unwrap();
+            let m = Mechanism::from_json(&text).unwrap();
+            let plan = &m.plan;
+            let mut good = m.initial_state().unwrap();
+            plan.solve(&m.input_at(0.3), Branching::Nearest, &mut good)
+                .unwrap();
+            assert!(plan.verify(&good, true, RESIDUAL_TOL).is_ok(), "{name}");
+            // Every unknown angle and length, at every level.
+            let mut refused = 0;
+            let angles = (0..m.system.angles.len())
+                .filter(|&k| m.system.angles[k].kind == VarKind::Unknown)
+                .map(|k| (true, k));
+            let lengths = (0..m.system.lengths.len())
+                .filter(|&k| m.system.lengths[k].kind == VarKind::Unknown)
+                .map(|k| (false, k));
+            for (angle, k) in angles.chain(lengths) {
+                for level in ["position", "velocity", "acceleration"] {
+                    let mut bad = good.clone();
+                    let var = if angle {
+                        &mut bad.angles[k + 1]
+                    } else {
+                        &mut bad.lengths[k + 1]
+                    };
+                    let nudge = |x: &mut f64| *x += 1e-6 * x.abs().max(1.0);
+                    match level {
+                        "position" => {
+                            nudge(&mut var.value);
+                            if angle {
+                                var.unit = unit(var.value);
+                            }
+                        }
+                        "velocity" => nudge(&mut var.rate),
+                        _ => nudge(&mut var.accel),
+                    }
+                    match plan.verify(&bad, true, RESIDUAL_TOL) {
+                        Err(SolveError::Residual {
+                            loop_name,
+                            level: found,
+                            residual,
+                            tolerance,
+                        }) => {
+                            assert_eq!(found, level, "{name}: variable {k} (angle {angle})");
+                            assert!(residual > tolerance, "{name}");
+                            assert!(plan.loop_names.contains(&loop_name), "{name}: {loop_name}");
+                            refused += 1;
+                        }
+                        other => panic!("{name}: {level} of variable {k} (angle {angle}) moved: {other:?}"),
+                    }
+                }
+            }
+            assert!(refused >= 3, "{name}: {refused}");
+        }
     }
 }

@@ -728,4 +728,3 @@ proptest! {
         check(sketch, STEPS, DT)?;
     }
 }
-
