@@ -570,3 +570,48 @@ fn a_change_point_is_shown_and_the_other_branch_can_be_chosen() {
     h.run_steps(2);
     assert!(h.query_by_label_contains("took the other branch").is_some());
 }
+
+/// A frame during playback solves nothing: the run is computed ahead, and with ghosts on the other
+/// configurations of every step are solved once, before the first frame of play; paused, a step's
+/// configurations are solved when it is first shown and not again.
+#[test]
+fn a_frame_during_playback_solves_nothing() {
+    let mut h = harness();
+    for ghosts in [false, true] {
+        if ghosts {
+            h.get_by_label("Show the others ghosted").click();
+            h.run_steps(2);
+        }
+        h.get_by_role_and_label(egui::accesskit::Role::Button, "Play")
+            .click();
+        h.run_steps(2);
+        let (before, from) = (h.state().solves(), h.state().cursor);
+        for _ in 0..40 {
+            h.step();
+        }
+        let app = h.state();
+        assert!(app.playing);
+        assert!(
+            (app.cursor - from).abs() > 5.0,
+            "it played: {from} → {}",
+            app.cursor
+        );
+        assert_eq!(app.solves(), before, "ghosts {ghosts}: frames of playback solved");
+        // Playing, the configurations panel shows the step's list (solved ahead) or says why not.
+        if ghosts {
+            assert!(h.query_by_label("#2 roots −").is_some() || h.query_by_label("#2 roots +").is_some());
+        } else {
+            assert!(
+                h.query_by_label("Pause to list the configurations here.")
+                    .is_some()
+            );
+        }
+        h.get_by_label("Pause").click();
+        h.run_steps(2);
+        // Paused on a step, its configurations are listed (solved once), then frames solve nothing.
+        assert!(h.query_by_label_contains("#1 roots").is_some());
+        let paused = h.state().solves();
+        h.run_steps(5);
+        assert_eq!(h.state().solves(), paused);
+    }
+}

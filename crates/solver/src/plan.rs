@@ -1880,6 +1880,11 @@ impl SolvePlan {
         worst
     }
 
+    /// The number of two-root steps, n: there are at most 2ⁿ configurations.
+    pub fn branches(&self) -> usize {
+        self.branches
+    }
+
     /// The mechanism's size used by the relative tolerances.
     pub fn size(&self) -> f64 {
         self.size

@@ -201,12 +201,27 @@ impl Default for Session {
     }
 }
 
-/// The mechanism built from the sketch, and its run.
+/// The mechanism built from the sketch, its run, and the configurations at the run's steps as they
+/// are solved.
 pub struct Solved {
     /// The mechanism (loops and plan).
     pub mechanism: Mechanism,
     /// Its run.
     pub run: Run,
+    /// The configurations at each step, solved once each.
+    pub listings: run::Listings,
+}
+
+impl Solved {
+    /// Step k's configurations: solved now unless `playing` (a frame during playback solves
+    /// nothing; what was solved before, or ahead by [`run::Listings::prepare_all`], is shown).
+    pub fn listing(&self, k: usize, playing: bool) -> Option<std::rc::Rc<run::Listing>> {
+        if playing {
+            self.listings.cached(k)
+        } else {
+            self.listings.at(&self.mechanism, &self.run, k)
+        }
+    }
 }
 
 /// A drag in progress on the canvas.
@@ -262,6 +277,8 @@ pub struct NbarApp {
     device: Option<crate::render::gpu::Gpu>,
     /// Frames drawn so far.
     pub frames: u64,
+    /// Solves made so far: the runs' states and the configurations listed (see [`NbarApp::solves`]).
+    solves: std::rc::Rc<std::cell::Cell<u64>>,
     /// A PNG export waiting for its frame to come back from the GPU (in a browser).
     pending_png: Option<crate::render::gpu::Readback>,
     /// What the last autosave wrote: the settings, the sketch and its path (kept apart because
@@ -333,6 +350,7 @@ impl NbarApp {
             pending_png: None,
             autosaved: None,
             frames: 0,
+            solves: std::rc::Rc::default(),
         };
         app.rebuild();
         app
@@ -355,7 +373,15 @@ impl NbarApp {
             .map_err(|e| e.to_string())
             .and_then(|m| {
                 Run::compute(&m, &self.session.run, self.anchor.0, self.anchor.1.clone())
-                    .map(|run| Solved { mechanism: m, run })
+                    .map(|run| {
+                        self.solves.set(self.solves.get() + run.states.len() as u64);
+                        let listings = run::Listings::new(run.states.len(), self.solves.clone());
+                        Solved {
+                            mechanism: m,
+                            run,
+                            listings,
+                        }
+                    })
                     .map_err(|e| e.to_string())
             });
         match built {
@@ -379,6 +405,13 @@ impl NbarApp {
                 self.playing = false;
             }
         }
+    }
+
+    /// How many solves the app has made: one per state of every run computed, and those of the
+    /// configurations listed (2ⁿ position solves and one per configuration). Frames that only show
+    /// a computed run — playback above all — add none.
+    pub fn solves(&self) -> u64 {
+        self.solves.get()
     }
 
     /// Whether the mechanism on show is built from the current sketch.
@@ -469,15 +502,9 @@ impl NbarApp {
         let k = self.step().min(solved.run.last());
         let seen = self.seen(state);
         let ghosts: Vec<State> = if self.session.ghosts {
-            let input = &solved.run.inputs[k];
-            m.configurations(input)
-                .map(|cs| {
-                    cs.iter()
-                        .filter(|c| **c != state.configuration)
-                        .filter_map(|c| m.solve_configuration(input, c).ok())
-                        .map(|s| self.seen(&s))
-                        .collect()
-                })
+            solved
+                .listing(k, self.playing)
+                .map(|l| l.others(&state.configuration).map(|s| self.seen(s)).collect())
                 .unwrap_or_default()
         } else {
             Vec::new()
@@ -876,6 +903,12 @@ impl eframe::App for NbarApp {
         }
         self.shortcuts(&ctx);
         if self.playing {
+            // Ghosts over a whole run are solved once, before its first frame of playback.
+            if self.session.ghosts
+                && let Some(s) = &self.solved
+            {
+                s.listings.prepare_all(&s.mechanism, &s.run);
+            }
             let dt = ctx.input(|i| i.stable_dt).min(0.1) as f64;
             self.advance(dt);
             ctx.request_repaint();

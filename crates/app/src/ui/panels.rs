@@ -790,8 +790,15 @@ fn configurations(app: &mut NbarApp, ui: &mut egui::Ui) {
     let Some(solved) = &app.solved else { return };
     let Some(state) = app.state() else { return };
     let k = app.step().min(solved.run.last());
-    let input = solved.run.inputs[k].clone();
-    match solved.mechanism.configurations(&input) {
+    let Some(listing) = solved.listing(k, app.playing) else {
+        ui.label(if app.session.ghosts {
+            "Too many configurations to solve ahead: pause to list them and see the ghosts."
+        } else {
+            "Pause to list the configurations here."
+        });
+        return;
+    };
+    match &listing.list {
         Ok(list) => {
             let current = state.configuration.clone();
             let mut pick = None;

@@ -187,6 +187,98 @@ impl Run {
     }
 }
 
+/// The configurations that assemble at one step of a run, and each one's state there (the others
+/// are drawn as ghosts): solved once, when first asked for, and kept with the run.
+#[derive(Debug)]
+pub struct Listing {
+    /// The configurations, or why they cannot be listed.
+    pub list: Result<Vec<Configuration>, String>,
+    /// Each listed configuration's state (`None` where its rates do not solve).
+    pub states: Vec<Option<State>>,
+}
+
+impl Listing {
+    /// The states of the configurations other than `current`.
+    pub fn others<'a>(&'a self, current: &'a Configuration) -> impl Iterator<Item = &'a State> + 'a {
+        let list = self.list.as_deref().unwrap_or(&[]);
+        list.iter()
+            .zip(&self.states)
+            .filter(move |(c, _)| *c != current)
+            .filter_map(|(_, s)| s.as_ref())
+    }
+}
+
+/// The most configurations solved ahead at every step of a run (see [`Listings::prepare_all`]).
+pub const MAX_PREPARED_CONFIGURATIONS: usize = 64;
+
+/// The [`Listing`] of each step of a run, solved on first sight, so that a frame that shows a step
+/// again — the configurations panel, the ghosts — solves nothing; `prepare_all` solves every step
+/// ahead before playback with ghosts. Counts its solves into a shared counter (the app's, which a
+/// test reads to check that frames during playback solve nothing).
+#[derive(Debug)]
+pub struct Listings {
+    steps: std::cell::RefCell<Vec<Option<std::rc::Rc<Listing>>>>,
+    solves: std::rc::Rc<std::cell::Cell<u64>>,
+}
+
+impl Listings {
+    /// Empty listings for a run of `steps` states, counting solves into `solves`.
+    pub fn new(steps: usize, solves: std::rc::Rc<std::cell::Cell<u64>>) -> Listings {
+        Listings {
+            steps: std::cell::RefCell::new(vec![None; steps]),
+            solves,
+        }
+    }
+
+    /// Step k's listing if it was solved already.
+    pub fn cached(&self, k: usize) -> Option<std::rc::Rc<Listing>> {
+        self.steps.borrow().get(k).cloned().flatten()
+    }
+
+    /// Step k's listing, solved now if it was not yet (2ⁿ position solves for n two-root loops, and
+    /// one full solve per configuration found).
+    pub fn at(&self, m: &Mechanism, run: &Run, k: usize) -> Option<std::rc::Rc<Listing>> {
+        if let Some(l) = self.cached(k) {
+            return Some(l);
+        }
+        let input = run.inputs.get(k)?;
+        let list = m.configurations(input).map_err(|e| e.to_string());
+        let states: Vec<Option<State>> = list
+            .as_deref()
+            .unwrap_or(&[])
+            .iter()
+            .map(|c| m.solve_configuration(input, c).ok())
+            .collect();
+        let tried = if list.is_ok() {
+            1u64 << m.plan.branches()
+        } else {
+            0
+        };
+        self.solves.set(self.solves.get() + tried + states.len() as u64);
+        let listing = std::rc::Rc::new(Listing { list, states });
+        if let Some(slot) = self.steps.borrow_mut().get_mut(k) {
+            *slot = Some(listing.clone());
+        }
+        Some(listing)
+    }
+
+    /// Solves every step's listing ahead (once), when there are at most
+    /// [`MAX_PREPARED_CONFIGURATIONS`] configurations to try at each; returns whether every step is
+    /// listed.
+    pub fn prepare_all(&self, m: &Mechanism, run: &Run) -> bool {
+        if 1usize
+            .checked_shl(m.plan.branches() as u32)
+            .is_none_or(|n| n > MAX_PREPARED_CONFIGURATIONS)
+        {
+            return false;
+        }
+        for k in 0..run.states.len() {
+            self.at(m, run, k);
+        }
+        true
+    }
+}
+
 /// Solves a full turn of Jansen's linkage in 360 steps of its crank, `reps` times: positions,
 /// velocities and accelerations of every vector and joint at each step, into one state (the solve
 /// alone, no allocation per step), for comparing the browser with native on the same code. Returns
