@@ -655,12 +655,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
             Schedule::Time { dt, steps }
         }
         (None, None) => {
-            let dt = match first.target {
-                DriverTarget::Angle(_) if first.rate != 0.0 => {
-                    std::f64::consts::TAU / 360.0 / first.rate.abs()
-                }
-                _ => 0.01,
-            };
+            let dt = m.turn_dt();
             if !(dt.is_finite() && dt > 0.0) {
                 bail!(
                     "{label}: driver {} turns at ω = {:e} rad/s: a 360th of its turn takes {dt:e} s, which cannot be stepped; give --dt",

@@ -41,7 +41,7 @@ pub use fourbar::{FourBar, Grashof, grashof};
 pub use invert::Frame;
 pub use links::Body;
 pub use loopfile::{LoopFile, LoopSpec, LoopVector, Origin};
-pub use mechanism::Mechanism;
+pub use mechanism::{DEFAULT_DT, Mechanism};
 pub use model::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
 pub use plan::{
     Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, RESIDUAL_TOL, SolvePlan,

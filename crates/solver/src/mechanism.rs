@@ -30,9 +30,48 @@ impl Driver {
             accel: self.accel,
         }
     }
+
+    /// Whether it drives an angle (else a length).
+    pub fn is_angle(&self) -> bool {
+        matches!(self.target, DriverTarget::Angle(_))
+    }
+
+    /// The time of one turn, 2π/|ω|, for an angle driver that turns; `None` for a length driver or
+    /// one at rest.
+    pub fn turn_time(&self) -> Option<f64> {
+        (self.is_angle() && self.rate != 0.0).then(|| std::f64::consts::TAU / self.rate.abs())
+    }
 }
 
+/// The time step of the default run when the first driver is not a turning angle (s).
+pub const DEFAULT_DT: f64 = 0.01;
+
 impl Mechanism {
+    /// Whether its first driver drives an angle (the sweep and the plots' axis are then in degrees).
+    pub fn first_driver_is_angle(&self) -> bool {
+        self.system.drivers.first().is_some_and(Driver::is_angle)
+    }
+
+    /// The default time step: a 360th of a turn of the first driver, or [`DEFAULT_DT`] when it is not
+    /// a turning angle. (Infinite for a driver turning at a subnormal rate: callers refuse that.)
+    pub fn turn_dt(&self) -> f64 {
+        self.system
+            .drivers
+            .first()
+            .and_then(Driver::turn_time)
+            .map_or(DEFAULT_DT, |t| t / 360.0)
+    }
+
+    /// The steps of one turn of the first driver at time step `dt` (at least 1), or 360 when it is
+    /// not a turning angle.
+    pub fn turn_steps(&self, dt: f64) -> usize {
+        self.system
+            .drivers
+            .first()
+            .and_then(Driver::turn_time)
+            .map_or(360, |t| ((t / dt).round() as usize).max(1))
+    }
+
     /// Reads a mechanism file (either form) and builds its plan.
     pub fn from_json(text: &str) -> Result<Mechanism, Error> {
         Mechanism::from_file(&MechanismFile::from_json(text)?)
@@ -244,5 +283,40 @@ impl Mechanism {
             sliders,
             drivers,
         })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// One turn of the first driver: a 360th of 2π/|ω| a step and 360 steps; a length driver or one
+    /// at rest steps [`DEFAULT_DT`] 360 times; a subnormal ω gives an infinite step, which the
+    /// callers refuse.
+    #[test]
+    fn one_turn_of_the_first_driver() {
+        let mut m = Mechanism::default_four_bar();
+        assert!(m.first_driver_is_angle());
+        for omega in [1.0, -2.0, 1e-3, 250.0] {
+            m.system.drivers[0].rate = omega;
+            let dt = m.turn_dt();
+            assert!((dt - std::f64::consts::TAU / 360.0 / omega.abs()).abs() <= 1e-15 * dt, "{omega}");
+            assert_eq!(m.turn_steps(dt), 360, "{omega}");
+            assert_eq!(m.turn_steps(dt / 2.0), 720, "{omega}");
+            assert_eq!(m.turn_steps(1e9), 1, "{omega}");
+        }
+        m.system.drivers[0].rate = 0.0;
+        assert_eq!((m.turn_dt(), m.turn_steps(0.5)), (DEFAULT_DT, 360));
+        m.system.drivers[0].rate = 5e-324;
+        assert!(m.turn_dt().is_infinite());
+        m.system.drivers[0].rate = 1.0;
+        m.system.drivers[0].target = DriverTarget::Length(0);
+        assert!(!m.first_driver_is_angle());
+        assert_eq!(m.system.drivers[0].turn_time(), None);
+        assert_eq!((m.turn_dt(), m.turn_steps(0.5)), (DEFAULT_DT, 360));
+        m.system.drivers.clear();
+        assert!(!m.first_driver_is_angle());
+        assert_eq!(m.turn_dt(), DEFAULT_DT);
     }
 }

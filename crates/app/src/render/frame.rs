@@ -3,8 +3,8 @@
 //! `nbar render` and by the snapshot tests, so both draw the same thing.
 
 use nbar_solver::{
-    Body, Branching, DriverTarget, DriverValue, Frame, Mechanism, OnLimit, Schedule, Simulation,
-    SimulationOptions, SolveError, State,
+    Body, Branching, DriverValue, Frame, Mechanism, OnLimit, Schedule, Simulation, SimulationOptions,
+    SolveError, State,
 };
 
 use super::scene::{Camera, ContourOptions, Scene, SceneOptions, Theme, build_scene, fit_camera};
@@ -50,20 +50,10 @@ pub enum FrameError {
     Plan(#[from] nbar_solver::PlanError),
 }
 
-/// The time step of one turn of the first driver in 360 steps.
-fn turn_dt(m: &Mechanism) -> f64 {
-    match m.system.drivers.first() {
-        Some(d) if matches!(d.target, DriverTarget::Angle(_)) && d.rate != 0.0 => {
-            std::f64::consts::TAU / 360.0 / d.rate.abs()
-        }
-        _ => 0.01,
-    }
-}
-
 /// Builds the scene and the camera of one picture.
 pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), FrameError> {
     let sys = &m.system;
-    let dt = turn_dt(m);
+    let dt = m.turn_dt();
     let run_options = SimulationOptions {
         schedule: Schedule::Time { dt, steps: 360 },
         on_limit: OnLimit::Stop,

@@ -641,11 +641,7 @@ impl super::NbarApp {
         } else if let Some(solved) = &self.solved
             && let Some((step, value)) = solved.run.limit_before(self.step())
         {
-            let angle = matches!(
-                solved.mechanism.system.drivers.first().map(|d| d.target),
-                Some(nbar_solver::DriverTarget::Angle(_))
-            );
-            let v = if angle {
+            let v = if solved.mechanism.first_driver_is_angle() {
                 format!("{:.4}°", value.to_degrees())
             } else {
                 format!("{value:.6}")
@@ -664,9 +660,10 @@ impl super::NbarApp {
             && let Some(solved) = &self.solved
             && let Some((step, value, taken)) = solved.run.change_point_before(self.step())
         {
-            let v = match solved.mechanism.system.drivers.first().map(|d| d.target) {
-                Some(nbar_solver::DriverTarget::Angle(_)) => format!("{:.4}°", value.to_degrees()),
-                _ => format!("{value:.6}"),
+            let v = if solved.mechanism.first_driver_is_angle() {
+                format!("{:.4}°", value.to_degrees())
+            } else {
+                format!("{value:.6}")
             };
             let what = match taken {
                 nbar_solver::AtChangePoint::Continue => {

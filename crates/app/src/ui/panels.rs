@@ -6,7 +6,7 @@ use std::sync::Arc;
 use eframe::egui;
 use glam::DVec2;
 use nbar_solver::contour::{ColourMap, Quantity, Range};
-use nbar_solver::{DriverKind, DriverSpec, DriverTarget, Mechanism, MechanismFile, Sketch};
+use nbar_solver::{DriverKind, DriverSpec, Mechanism, MechanismFile, Sketch};
 
 use super::document::{self, Item};
 use super::{NbarApp, Tool};
@@ -186,10 +186,7 @@ pub fn default_series(m: &Mechanism) -> Vec<Value> {
 impl Plots {
     /// The x values of the run.
     pub fn xs(&self, m: &Mechanism, run: &super::Run) -> Vec<f64> {
-        let angle = matches!(
-            m.system.drivers.first().map(|d| d.target),
-            Some(DriverTarget::Angle(_))
-        );
+        let angle = m.first_driver_is_angle();
         (0..run.states.len())
             .map(|k| match self.axis {
                 Axis::Time => run.times[k],
@@ -225,13 +222,6 @@ impl Plots {
         }
         out
     }
-}
-
-fn driver_is_angle(m: &Mechanism) -> bool {
-    matches!(
-        m.system.drivers.first().map(|d| d.target),
-        Some(DriverTarget::Angle(_))
-    )
 }
 
 /// The menu bar: files, examples, exports, edit, view.
@@ -595,7 +585,7 @@ fn playback(app: &mut NbarApp, ui: &mut egui::Ui) {
         return;
     };
     let last = solved.run.last();
-    let angle = driver_is_angle(&solved.mechanism);
+    let angle = solved.mechanism.first_driver_is_angle();
     let k = app.step().min(last);
     let (t, input) = (solved.run.times[k], solved.run.input(k));
     let run_dt = solved.run.dt;

@@ -3,7 +3,7 @@
 //! run's settings change, so playing, scrubbing and plotting never solve.
 
 use nbar_solver::{
-    AtChangePoint, Configuration, DriverTarget, DriverValue, Event, Mechanism, OnLimit, Schedule, Simulation,
+    AtChangePoint, Configuration, DriverValue, Event, Mechanism, OnLimit, Schedule, Simulation,
     SimulationOptions, SolveError, State,
 };
 use serde::{Deserialize, Serialize};
@@ -54,17 +54,6 @@ pub struct Run {
     pub dt: f64,
 }
 
-/// The time step that makes one turn of the first driver 360 steps (0.01 s when it is not a turning
-/// angle).
-pub fn turn_dt(m: &Mechanism) -> f64 {
-    match m.system.drivers.first() {
-        Some(d) if matches!(d.target, DriverTarget::Angle(_)) && d.rate != 0.0 => {
-            std::f64::consts::TAU / 360.0 / d.rate.abs()
-        }
-        _ => 0.01,
-    }
-}
-
 impl Run {
     /// Computes the run of `m` under `settings`, starting at time `t0` in `configuration` (default:
     /// the one nearest the sketch). Starting at t₀ shifts every driver law θ(t) = θ₀ + ωt + ½αt² to
@@ -78,15 +67,10 @@ impl Run {
         let dt = if settings.dt > 0.0 {
             settings.dt
         } else {
-            turn_dt(m)
+            m.turn_dt()
         };
         let steps = match settings.steps {
-            0 => match m.system.drivers.first() {
-                Some(d) if matches!(d.target, DriverTarget::Angle(_)) && d.rate != 0.0 => {
-                    ((std::f64::consts::TAU / d.rate.abs() / dt).round() as usize).max(1)
-                }
-                _ => 360,
-            },
+            0 => m.turn_steps(dt),
             n => n,
         }
         .min(MAX_RUN_STEPS);
@@ -103,12 +87,8 @@ impl Run {
         } else {
             m
         };
-        let angle = matches!(
-            m.system.drivers.first().map(|d| d.target),
-            Some(DriverTarget::Angle(_))
-        );
         let schedule = match settings.sweep {
-            Some((from, to)) if angle => Schedule::Sweep {
+            Some((from, to)) if m.first_driver_is_angle() => Schedule::Sweep {
                 from: from.to_radians(),
                 to: to.to_radians(),
                 steps,
