@@ -59,9 +59,14 @@ $nbar render assets/examples/jansen.json --svg "$rec/jansen.svg" --trace H --con
 $nbar render assets/examples/watt2-sixbar.json --svg "$rec/watt.svg" --ground L4 --contour a --map turbo --theme dark
 $nbar render assets/examples/fourbar-crank-rocker.json --svg "$rec/four-bar.svg" --all-configurations --arrows --png "$rec/four-bar.png"
 python3 -c "import sys, xml.dom.minidom; [xml.dom.minidom.parse(f) for f in sys.argv[1:]]; print(len(sys.argv) - 1, 'SVG files parse')" "$rec"/*.svg
+echo "== the batch commands without the sketcher: neither eframe nor rfd linked"
+if cargo tree -q -p nbar --no-default-features -e normal | grep -E " (eframe|egui|egui-winit|rfd|winit) v"; then
+  echo "a build without the gui feature still depends on the crates above"; exit 1
+fi
+cargo clippy -p nbar --no-default-features -- -D warnings
 echo "== the solver and the sketcher for wasm32-unknown-unknown"
 cargo clippy -p nbar-solver --target wasm32-unknown-unknown -- -D warnings
-cargo clippy -p nbar-app --no-default-features --target wasm32-unknown-unknown -- -D warnings
+cargo clippy -p nbar-app --no-default-features --features gui --target wasm32-unknown-unknown -- -D warnings
 echo "== the sketcher in the browser: bundle, then headless Chromium end to end (WebGL2 and WebGPU)"
 if ! command -v chromium >/dev/null; then
   echo "== installing Debian's chromium"

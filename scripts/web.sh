@@ -16,7 +16,7 @@ if ! wasm-bindgen --version 2>/dev/null | grep -qF " $ver"; then
   cargo install wasm-bindgen-cli --version "=$ver"
 fi
 echo "== building the WASM bundle (profile web)"
-cargo build --profile web --target wasm32-unknown-unknown -p nbar-app --no-default-features
+cargo build --profile web --target wasm32-unknown-unknown -p nbar-app --no-default-features --features gui
 rm -rf "$out"
 mkdir -p "$out"
 wasm-bindgen --target web --no-typescript --out-dir "$out" --out-name nbar \

@@ -237,9 +237,16 @@ where
 
 fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command.unwrap_or(Command::Gui { file: None }) {
+        #[cfg(feature = "gui")]
         Command::Gui { file } => nbar_app::ui::run_native(file.as_deref())
             .map_err(anyhow::Error::msg)
             .map(|()| ExitCode::SUCCESS),
+        #[cfg(not(feature = "gui"))]
+        Command::Gui { .. } => {
+            bail!(
+                "this nbar was built without the sketcher (the `gui` feature): use check, simulate, render or convert"
+            )
+        }
         Command::Check { file } => check(file.as_deref()).map(|()| ExitCode::SUCCESS),
         Command::Simulate(args) => simulate(&args),
         Command::Render(args) => render(&args).map(|()| ExitCode::SUCCESS),

@@ -1,11 +1,15 @@
 //! The nbar application crate: recording runs (CSV, JSON, MCAP), drawing mechanisms (the CPU scene,
-//! its SVG form and the wgpu renderer) and the interactive sketcher ([`ui::NbarApp`]).
+//! its SVG form and the wgpu renderer) and, with the `gui` feature (on by default), the interactive
+//! sketcher (`ui::NbarApp`). `record` and `render` need no egui: a build without `gui` links neither
+//! eframe nor rfd.
 
 pub mod record;
 pub mod render;
+#[cfg(feature = "gui")]
 pub mod ui;
-#[cfg(target_arch = "wasm32")]
+#[cfg(all(feature = "gui", target_arch = "wasm32"))]
 pub mod web;
 
 pub use nbar_solver as solver;
+#[cfg(feature = "gui")]
 pub use ui::NbarApp;

@@ -301,7 +301,10 @@ mod tests {
         for omega in [1.0, -2.0, 1e-3, 250.0] {
             m.system.drivers[0].rate = omega;
             let dt = m.turn_dt();
-            assert!((dt - std::f64::consts::TAU / 360.0 / omega.abs()).abs() <= 1e-15 * dt, "{omega}");
+            assert!(
+                (dt - std::f64::consts::TAU / 360.0 / omega.abs()).abs() <= 1e-15 * dt,
+                "{omega}"
+            );
             assert_eq!(m.turn_steps(dt), 360, "{omega}");
             assert_eq!(m.turn_steps(dt / 2.0), 720, "{omega}");
             assert_eq!(m.turn_steps(1e9), 1, "{omega}");

@@ -14,13 +14,10 @@ mod imp {
     /// The font family of all text.
     const FONT: &str = "Ubuntu";
 
-    /// The bytes of Ubuntu Light, from egui's built-in fonts.
+    /// The bytes of Ubuntu Light, egui's built-in font (from its font crate, so that the renderer
+    /// needs no egui).
     fn ubuntu_light() -> Vec<u8> {
-        eframe::egui::FontDefinitions::default()
-            .font_data
-            .get("Ubuntu-Light")
-            .map(|f| (*f.font).as_ref().to_vec())
-            .unwrap_or_default()
+        epaint_default_fonts::UBUNTU_LIGHT.to_vec()
     }
 
     /// The font system, glyph cache and atlas, shared by all views.
