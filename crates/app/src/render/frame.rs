@@ -8,7 +8,6 @@ use nbar_solver::{
 };
 
 use super::scene::{Camera, ContourOptions, Scene, SceneOptions, Theme, build_scene, fit_camera};
-use super::svg::COLOUR_BAR_WIDTH;
 
 /// What to draw.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -132,7 +131,7 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
         hi = hi.max(b);
     }
     let reserve = if scene.colour_bar.is_some() {
-        COLOUR_BAR_WIDTH
+        super::scene::ColourBar::WIDTH
     } else {
         0.0
     };

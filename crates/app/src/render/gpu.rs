@@ -320,7 +320,7 @@ impl DrawLists {
             );
         }
         if let Some(cb) = &scene.colour_bar {
-            let (x, y0, bw, bh) = super::svg::colour_bar_rect(camera.size);
+            let (x, y0, bw, bh) = super::scene::ColourBar::rect(camera.size);
             for k in 0..20 {
                 let (t0, t1) = (k as f64 / 20.0, (k + 1) as f64 / 20.0);
                 let c0 = cb.map.rgb(1.0 - t0).map(|v| v as f32);
@@ -416,7 +416,7 @@ pub fn labels(scene: &Scene, camera: &Camera) -> Vec<Label> {
     let mut out = Vec::new();
     if let Some(cb) = &scene.colour_bar {
         let ink = scene.theme.ink();
-        let (x, y0, bw, bh) = super::svg::colour_bar_rect(camera.size);
+        let (x, y0, bw, bh) = super::scene::ColourBar::rect(camera.size);
         out.push(Label {
             text: format!("{} ({})", cb.quantity.name(), cb.quantity.unit()),
             at: DVec2::new(x - 14.0, y0 - 24.0),
@@ -424,13 +424,13 @@ pub fn labels(scene: &Scene, camera: &Camera) -> Vec<Label> {
             colour: ink,
         });
         out.push(Label {
-            text: super::svg::bar_number(cb.max),
+            text: super::scene::ColourBar::label(cb.max),
             at: DVec2::new(x + bw + 4.0, y0 - 2.0),
             size: 11.0,
             colour: ink,
         });
         out.push(Label {
-            text: super::svg::bar_number(cb.min),
+            text: super::scene::ColourBar::label(cb.min),
             at: DVec2::new(x + bw + 4.0, y0 + bh - 11.0),
             size: 11.0,
             colour: ink,

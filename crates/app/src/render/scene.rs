@@ -141,6 +141,33 @@ pub struct ColourBar {
     pub max: f64,
 }
 
+impl ColourBar {
+    /// Width in pixels kept for the colour bar at the right of a picture (the camera fits the
+    /// mechanism in the rest).
+    pub const WIDTH: f64 = 90.0;
+
+    /// Where the colour bar sits in a picture of `size` pixels: its left edge, top, width and height
+    /// (the same for the GPU renderer and the SVG writer).
+    pub fn rect(size: [u32; 2]) -> (f64, f64, f64, f64) {
+        let (w, h) = (size[0] as f64, size[1] as f64);
+        (w - Self::WIDTH + 20.0, 30.0, 16.0, (h - 70.0).max(20.0))
+    }
+
+    /// A number at an end of the bar, with four significant digits.
+    pub fn label(x: f64) -> String {
+        if x == 0.0 {
+            return "0".into();
+        }
+        let a = x.abs();
+        if (1e-3..1e4).contains(&a) {
+            let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+            format!("{x:.digits$}")
+        } else {
+            format!("{x:.3e}")
+        }
+    }
+}
+
 /// Everything to draw, in world coordinates.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {

@@ -5,16 +5,7 @@ use std::fmt::Write as _;
 
 use glam::DVec2;
 
-use super::scene::{Camera, Rgba, Scene};
-
-/// Width in pixels kept for the colour bar at the right.
-pub const COLOUR_BAR_WIDTH: f64 = 90.0;
-
-/// Where the colour bar sits in an image of `size` pixels: its left edge, top, width and height.
-pub fn colour_bar_rect(size: [u32; 2]) -> (f64, f64, f64, f64) {
-    let (w, h) = (size[0] as f64, size[1] as f64);
-    (w - COLOUR_BAR_WIDTH + 20.0, 30.0, 16.0, (h - 70.0).max(20.0))
-}
+use super::scene::{Camera, ColourBar, Rgba, Scene};
 
 fn colour(c: Rgba) -> String {
     let to = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
@@ -40,20 +31,6 @@ fn escape(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
-}
-
-/// Formats a colour-bar number with four significant digits.
-pub fn bar_number(x: f64) -> String {
-    if x == 0.0 {
-        return "0".into();
-    }
-    let a = x.abs();
-    if (1e-3..1e4).contains(&a) {
-        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
-        format!("{x:.digits$}")
-    } else {
-        format!("{x:.3e}")
-    }
 }
 
 /// Writes `scene` through `camera` as an SVG document.
@@ -281,7 +258,7 @@ pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
     }
     // The colour bar: eleven stops of the map, the quantity and its range.
     if let Some(cb) = &scene.colour_bar {
-        let (x, y0, bw, bh) = colour_bar_rect(camera.size);
+        let (x, y0, bw, bh) = ColourBar::rect(camera.size);
         let stops: String = (0..=10)
             .map(|i| {
                 let t = i as f64 / 10.0;
@@ -320,8 +297,8 @@ pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
             y0 - 14.0,
             &format!("{} ({})", cb.quantity.name(), cb.quantity.unit()),
         );
-        text(&mut body, x + bw + 4.0, y0 + 8.0, &bar_number(cb.max));
-        text(&mut body, x + bw + 4.0, y0 + bh, &bar_number(cb.min));
+        text(&mut body, x + bw + 4.0, y0 + 8.0, &ColourBar::label(cb.max));
+        text(&mut body, x + bw + 4.0, y0 + bh, &ColourBar::label(cb.min));
     }
     if !defs.is_empty() {
         let _ = writeln!(out, "<defs>\n{defs}</defs>");

@@ -1238,7 +1238,7 @@ impl NbarApp {
     pub fn export_frame(&self) -> (crate::render::Scene, crate::render::Camera) {
         let scene = self.build_scene();
         let reserve = if scene.colour_bar.is_some() {
-            crate::render::svg::COLOUR_BAR_WIDTH
+            crate::render::ColourBar::WIDTH
         } else {
             0.0
         };
@@ -1255,7 +1255,7 @@ impl NbarApp {
                 let scene = self.build_scene();
                 let size = [1280, 800];
                 let reserve = if scene.colour_bar.is_some() {
-                    crate::render::svg::COLOUR_BAR_WIDTH
+                    crate::render::ColourBar::WIDTH
                 } else {
                     0.0
                 };
