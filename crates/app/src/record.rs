@@ -74,8 +74,8 @@ pub fn vector_info(system: &LoopSystem) -> Value {
     Value::Array(list)
 }
 
-/// Quotes a CSV field when it needs it (RFC 4180).
-fn csv_field(s: &str) -> String {
+/// Quotes a CSV field when it needs it (RFC 4180): for the recorders and the sketcher's plot export.
+pub fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

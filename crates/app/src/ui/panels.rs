@@ -205,11 +205,10 @@ impl Plots {
             Axis::Step => "step",
             Axis::Driver => "driver",
         };
-        let quote = |s: String| format!("\"{}\"", s.replace('"', "\"\""));
-        let mut out = quote(axis.into());
+        let mut out = crate::record::csv_field(axis);
         for s in &self.series {
             out.push(',');
-            out.push_str(&quote(s.label(m)));
+            out.push_str(&crate::record::csv_field(&s.label(m)));
         }
         out.push('\n');
         for (k, x) in self.xs(m, run).into_iter().enumerate() {
@@ -1320,5 +1319,43 @@ impl NbarApp {
             }
             Err(e) => self.status = e,
         }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// The plot export: a header of the axis and the series' labels, quoted where a field needs it
+    /// (a link named with a comma or a quote), and one row per step whose numbers read back exactly.
+    #[test]
+    fn the_plot_csv_quotes_fields_that_need_it_and_reads_back() {
+        let mut sketch = Sketch::default_four_bar();
+        let old = sketch.links[1].id.clone();
+        let new = "coupler, \"long\"".to_string();
+        sketch.links[1].id = new.clone();
+        for d in &mut sketch.drivers {
+            if d.link.as_deref() == Some(old.as_str()) {
+                d.link = Some(new.clone());
+            }
+        }
+        let m = Mechanism::from_sketch(&sketch).unwrap();
+        let run = super::super::Run::compute(&m, &super::super::RunSettings::default(), 0.0, None).unwrap();
+        let plots = Plots {
+            series: default_series(&m),
+            ..Plots::default()
+        };
+        let csv = plots.csv(&m, &run);
+        let mut lines = csv.lines();
+        let header = lines.next().unwrap();
+        assert!(header.starts_with("t (s),"), "{header}");
+        assert!(header.contains("\"θ(coupler, \"\"long\"\") (°)\""), "{header}");
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), run.states.len());
+        let first: Vec<f64> = rows[1].split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(first.len(), plots.series.len() + 1);
+        assert_eq!(first[0], run.times[1]);
+        assert_eq!(first[1], plots.series[0].of(&run.states[1]));
     }
 }
