@@ -18,12 +18,15 @@ pub(crate) enum PageCommand {
     Export(String),
 }
 
-/// What the page can read back: refreshed every frame.
+/// What the page can read back: the status and the view refreshed every frame, the sketch's JSON
+/// and share link only when the sketch changed (the link deflates and encodes the whole sketch).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Snapshot {
     pub(crate) sketch_json: String,
     pub(crate) status_json: String,
     pub(crate) share: String,
+    /// The sketch `sketch_json` and `share` were made from.
+    of: Option<nbar_solver::Sketch>,
     /// World point → canvas CSS pixels: (centre x, centre y, zoom, rect x, rect y, rect w, rect h).
     pub(crate) view: [f64; 7],
 }
@@ -194,11 +197,15 @@ impl NbarApp {
         }
         let rect = self.canvas_rect();
         let view = self.session.view;
-        let snapshot = Snapshot {
-            sketch_json: String::from_utf8(self.sketch_bytes()).unwrap_or_default(),
-            status_json: self.status_json(),
-            share: crate::ui::share::encode(&self.doc.sketch),
-            view: [
+        SNAPSHOT.with(|s| {
+            let mut s = s.borrow_mut();
+            if s.of.as_ref() != Some(&self.doc.sketch) {
+                s.sketch_json = String::from_utf8(self.sketch_bytes()).unwrap_or_default();
+                s.share = crate::ui::share::encode(&self.doc.sketch);
+                s.of = Some(self.doc.sketch.clone());
+            }
+            s.status_json = self.status_json();
+            s.view = [
                 view.centre[0],
                 view.centre[1],
                 view.zoom,
@@ -206,9 +213,8 @@ impl NbarApp {
                 rect.min.y as f64,
                 rect.width() as f64,
                 rect.height() as f64,
-            ],
-        };
-        SNAPSHOT.with(|s| *s.borrow_mut() = snapshot);
+            ];
+        });
     }
 }
 
