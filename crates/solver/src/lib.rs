@@ -48,8 +48,8 @@ pub use plan::{
     State, Step, Unknown, VectorState,
 };
 pub use simulate::{
-    AtChangePoint, Event, LIMIT_TOLERANCE, MAX_TIMES, OnLimit, Schedule, Simulation, SimulationOptions,
-    TracePoint, check_times, trace,
+    AtChangePoint, Event, LIMIT_TOLERANCE, MAX_REVERSALS, MAX_TIMES, OnLimit, Schedule, Simulation,
+    SimulationOptions, TracePoint, check_times, trace,
 };
 pub use system::{
     Angle, Driver, DriverTarget, Joint, JointPlacement, Length, Loop, LoopSystem, Role, Term, Var, VarKind,

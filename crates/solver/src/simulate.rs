@@ -105,8 +105,9 @@ pub enum Schedule {
 pub const MAX_TIMES: usize = 10_000_000;
 
 /// The most limits one step of a `reverse` run may reverse at (a time step that spans the motion
-/// between its limits thousands of times over is refused rather than walked through).
-pub const MAX_REVERSALS: usize = 1000;
+/// between its limits many times over samples a blur of whole strokes: it is refused at once rather
+/// than walked through, limit by limit).
+pub const MAX_REVERSALS: usize = 32;
 
 /// Checks the times of a [`Schedule::Times`]: at least one, at most [`MAX_TIMES`], each finite and
 /// each after the one before. The error names the first time that is not (0-based index).

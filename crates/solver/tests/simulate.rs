@@ -155,7 +155,7 @@ fn reverse_runs_whose_steps_jump_over_both_limits() {
             -lim + 2.0 * swing - x
         }
     };
-    for dt in [2.0, 3.0, 10.0, 100.0] {
+    for dt in [2.0, 3.0, 10.0, 50.0] {
         let options = SimulationOptions {
             schedule: Schedule::Time { dt, steps: 8 },
             on_limit: OnLimit::Reverse,
@@ -183,18 +183,28 @@ fn reverse_runs_whose_steps_jump_over_both_limits() {
             "dt {dt}: {limits} limits"
         );
     }
-    let options = SimulationOptions {
-        schedule: Schedule::Time { dt: 1e4, steps: 2 },
-        on_limit: OnLimit::Reverse,
-        ..Default::default()
-    };
-    let mut sim = Simulation::new(&m, options).unwrap();
-    let err = sim.advance().unwrap_err();
-    assert!(
-        matches!(err, nbar_solver::SolveError::TooManyReversals { .. }),
-        "{err}"
-    );
-    assert!(err.to_string().contains("take a shorter one"), "{err}");
+    // A step that would pass more than MAX_REVERSALS limits (its samples would skip whole strokes)
+    // is refused at once, however long.
+    for dt in [100.0, 720.0, 1e4] {
+        let options = SimulationOptions {
+            schedule: Schedule::Time { dt, steps: 2 },
+            on_limit: OnLimit::Reverse,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(&m, options).unwrap();
+        let started = std::time::Instant::now();
+        let err = sim.advance().unwrap_err();
+        assert!(
+            matches!(err, nbar_solver::SolveError::TooManyReversals { reversals } if reversals <= nbar_solver::MAX_REVERSALS),
+            "dt {dt}: {err}"
+        );
+        assert!(err.to_string().contains("take a shorter one"), "{err}");
+        assert!(
+            started.elapsed().as_secs_f64() < 5.0,
+            "dt {dt}: {:?}",
+            started.elapsed()
+        );
+    }
 }
 
 #[test]
