@@ -8,7 +8,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec2;
 use nbar_app::ui::document::move_joint;
-use nbar_app::ui::{EXAMPLES, NbarApp, Session, TraceSpec};
+use nbar_app::ui::{NbarApp, Session, TraceSpec};
 
 fn app_on(text: &str, trace: &str) -> NbarApp {
     let mut app = NbarApp::with_session(Session::default());
@@ -20,10 +20,11 @@ fn app_on(text: &str, trace: &str) -> NbarApp {
 
 fn drag(c: &mut Criterion) {
     let cases = [
-        ("four-bar", EXAMPLES[0].1, "A", "B"),
-        ("jansen", EXAMPLES[9].1, "E", "H"),
+        ("four-bar", "Four-bar crank-rocker", "A", "B"),
+        ("jansen", "Jansen linkage", "E", "H"),
     ];
-    for (name, text, joint, trace) in cases {
+    for (name, example, joint, trace) in cases {
+        let text = nbar_app::ui::example(example).expect("a shipped example");
         let mut app = app_on(text, trace);
         let start = app
             .doc

@@ -14,7 +14,7 @@ use egui_kittest::kittest::Queryable;
 use glam::DVec2;
 use nbar_app::NbarApp;
 use nbar_app::ui::document::Document;
-use nbar_app::ui::{EXAMPLES, Tool};
+use nbar_app::ui::{EXAMPLES, Tool, example};
 
 const SIZE: egui::Vec2 = egui::vec2(1280.0, 800.0);
 
@@ -415,7 +415,7 @@ fn snapshot_contour_view() {
     let mut h = harness();
     {
         let app = h.state_mut();
-        app.open_example("Watt II six-bar", EXAMPLES[7].1);
+        app.open_example("Watt II six-bar", example("Watt II six-bar").unwrap());
         app.session.contour.on = true;
         app.session.contour.options.quantity = nbar_app::solver::contour::Quantity::Omega;
         app.session.traces = vec![nbar_app::ui::TraceSpec::Joint("D".into())];
@@ -428,7 +428,8 @@ fn snapshot_contour_view() {
 #[test]
 fn a_limit_position_is_shown_where_the_driver_reverses() {
     let mut h = harness();
-    h.state_mut().open_example("Triple rocker", EXAMPLES[2].1);
+    h.state_mut()
+        .open_example("Triple rocker", example("Triple rocker").unwrap());
     h.run_steps(2);
     let (step, value) = {
         let app = h.state();

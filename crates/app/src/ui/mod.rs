@@ -12,7 +12,7 @@ mod panels;
 pub mod run;
 pub mod share;
 
-pub use panels::{Axis, EXAMPLES, Plots, Value};
+pub use panels::{Axis, EXAMPLES, Plots, Value, example};
 
 use std::sync::Arc;
 

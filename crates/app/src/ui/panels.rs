@@ -60,6 +60,11 @@ pub const EXAMPLES: [(&str, &str); 11] = [
     ),
 ];
 
+/// The text of the example named `name` in [`EXAMPLES`].
+pub fn example(name: &str) -> Option<&'static str> {
+    EXAMPLES.iter().find(|(n, _)| *n == name).map(|(_, text)| *text)
+}
+
 /// A mechanism file's text as a sketch (a loop-form file is converted).
 pub fn sketch_of(text: &str) -> Result<Sketch, String> {
     let file = MechanismFile::from_json(text).map_err(|e| e.to_string())?;

@@ -264,7 +264,7 @@ impl Listings {
 /// alone, no allocation per step), for comparing the browser with native on the same code. Returns
 /// the last x of joint H so that the work is observable.
 pub fn jansen_sweeps(reps: u32) -> f64 {
-    let Ok(m) = Mechanism::from_json(super::EXAMPLES[9].1) else {
+    let Some(Ok(m)) = super::example("Jansen linkage").map(Mechanism::from_json) else {
         return f64::NAN;
     };
     let Ok(mut state) = m.initial_state() else {
@@ -306,7 +306,7 @@ mod tests {
     #[test]
     fn jansen_sweep_turns_the_crank_once() {
         let x = jansen_sweeps(2);
-        let m = Mechanism::from_json(crate::ui::EXAMPLES[9].1).unwrap();
+        let m = Mechanism::from_json(crate::ui::example("Jansen linkage").unwrap()).unwrap();
         let s = m.initial_state().unwrap();
         let h = m.system.joints.iter().position(|j| j.name == "H").unwrap();
         // Whole turns of the crank bring the foot back to where it started.
