@@ -616,3 +616,34 @@ fn a_frame_during_playback_solves_nothing() {
         assert_eq!(h.state().solves(), paused);
     }
 }
+
+/// A failure of the canvas's paint callback (which has no caller to return it to) reaches the
+/// status line on the next frame, once.
+#[test]
+fn a_canvas_that_cannot_be_drawn_says_so_in_the_status_line() {
+    use egui_kittest::wgpu::{WgpuTestRenderer, create_render_state, default_wgpu_setup};
+    use nbar_app::render::gpu::{RenderError, Renderer};
+    let rs = create_render_state(default_wgpu_setup(), Default::default());
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_pixels_per_point(1.0)
+        .renderer(WgpuTestRenderer::from_render_state(rs.clone()))
+        .build_eframe(|cc| NbarApp::new(cc));
+    h.run_steps(3);
+    assert_eq!(h.state().status, "");
+    rs.renderer
+        .read()
+        .callback_resources
+        .get::<Renderer>()
+        .expect("the app installs its renderer")
+        .note_failure(&RenderError::Readback("lost".into()));
+    h.run_steps(1);
+    assert!(
+        h.state().status.contains("the canvas could not be drawn") && h.state().status.contains("lost"),
+        "{}",
+        h.state().status
+    );
+    h.state_mut().status.clear();
+    h.run_steps(2);
+    assert_eq!(h.state().status, "", "a failure is reported once");
+}

@@ -351,6 +351,9 @@ pub struct Renderer {
     format: wgpu::TextureFormat,
     text: super::text::SharedText,
     slots: std::collections::BTreeMap<u64, Slot>,
+    /// The last failure of a frame drawn from a paint callback, which has no one to return it to:
+    /// kept here until the app takes it for its status line.
+    failure: std::sync::Mutex<Option<String>>,
 }
 
 /// The view slot [`Renderer::render`] uses.
@@ -522,6 +525,7 @@ impl Renderer {
             format,
             text: super::text::SharedText::new(device, queue, format),
             slots: Default::default(),
+            failure: std::sync::Mutex::new(None),
         }
     }
 
@@ -666,6 +670,19 @@ impl Renderer {
         gpu.queue.submit([encoder.finish()]);
         self.text.trim();
         Ok(())
+    }
+
+    /// Keeps `e`, a failure of a frame drawn from a paint callback, for [`Renderer::take_failure`]
+    /// (a later one replaces an earlier one not yet taken).
+    pub fn note_failure(&self, e: &RenderError) {
+        if let Ok(mut f) = self.failure.lock() {
+            *f = Some(e.to_string());
+        }
+    }
+
+    /// The failure noted since the last call, if any.
+    pub fn take_failure(&self) -> Option<String> {
+        self.failure.lock().ok().and_then(|mut f| f.take())
     }
 
     /// Frees glyphs not used since the last call (once per displayed frame).

@@ -163,8 +163,11 @@ impl egui_wgpu::CallbackTrait for CanvasCallback {
             if self.slot == 0 {
                 r.trim();
             }
-            // A failure here (text shaping) leaves the previous picture; the UI stays responsive.
-            let _ = r.prepare(device, queue, self.slot, &self.scene, &self.camera);
+            // A failure here (text shaping) leaves the previous picture; the app puts it in the
+            // status line on its next frame.
+            if let Err(e) = r.prepare(device, queue, self.slot, &self.scene, &self.camera) {
+                r.note_failure(&e);
+            }
         }
         Vec::new()
     }
@@ -175,8 +178,10 @@ impl egui_wgpu::CallbackTrait for CanvasCallback {
         pass: &mut wgpu::RenderPass<'static>,
         resources: &egui_wgpu::CallbackResources,
     ) {
-        if let Some(r) = resources.get::<Renderer>() {
-            let _ = r.paint(self.slot, pass);
+        if let Some(r) = resources.get::<Renderer>()
+            && let Err(e) = r.paint(self.slot, pass)
+        {
+            r.note_failure(&e);
         }
     }
 }

@@ -805,7 +805,9 @@ impl NbarApp {
         match crate::render::gpu::Readback::start(gpu, &mut r, &scene, &camera) {
             Ok(rb) => {
                 #[cfg(not(target_arch = "wasm32"))]
-                let _ = gpu.device.poll(wgpu::PollType::wait_indefinitely());
+                if let Err(e) = gpu.device.poll(wgpu::PollType::wait_indefinitely()) {
+                    self.status = format!("PNG export: the GPU did not finish the frame: {e}");
+                }
                 self.pending_png = Some(rb);
                 self.poll_png();
             }
@@ -815,8 +817,10 @@ impl NbarApp {
 
     fn poll_png(&mut self) {
         let Some(rb) = &self.pending_png else { return };
-        if let Some(gpu) = &self.device {
-            let _ = gpu.device.poll(wgpu::PollType::Poll);
+        if let Some(gpu) = &self.device
+            && let Err(e) = gpu.device.poll(wgpu::PollType::Poll)
+        {
+            self.status = format!("PNG export: the GPU did not answer: {e}");
         }
         match rb.pixels() {
             Ok(None) => {}
@@ -890,7 +894,7 @@ impl NbarApp {
 }
 
 impl eframe::App for NbarApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.frames += 1;
         #[cfg(target_arch = "wasm32")]
@@ -917,6 +921,17 @@ impl eframe::App for NbarApp {
         panels::side_panel(self, ui);
         panels::bottom_panel(self, ui);
         egui::CentralPanel::no_frame().show(ui, |ui| self.canvas(ui));
+        // What the renderer could not draw in the last frame's paint callbacks.
+        if let Some(rs) = frame.wgpu_render_state()
+            && let Some(e) = rs
+                .renderer
+                .read()
+                .callback_resources
+                .get::<Renderer>()
+                .and_then(Renderer::take_failure)
+        {
+            self.status = format!("the canvas could not be drawn: {e}");
+        }
         if self.session.all_inversions {
             panels::inversions_window(self, &ctx);
         }
