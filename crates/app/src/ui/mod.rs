@@ -4,7 +4,9 @@
 //!
 //! Data flows one way: every edit changes the [`Document`]'s sketch; [`NbarApp::rebuild`] turns the
 //! sketch into a mechanism (loops and plan built once) and a [`Run`] (every state of the schedule);
-//! the canvas, the loop table and the plots only read the run. A panel never solves.
+//! the canvas, the loop table and the plots only read the run. The configurations of a step (the
+//! configurations panel, the ghosts) are solved once and kept with the run ([`run::Listings`]), so
+//! a frame that only shows a computed run solves nothing ([`NbarApp::solves`] counts).
 
 pub mod canvas;
 pub mod document;
