@@ -66,7 +66,7 @@ fi
 cargo clippy -p nbar --no-default-features -- -D warnings
 echo "== the solver and the sketcher for wasm32-unknown-unknown"
 cargo clippy -p nbar-solver --target wasm32-unknown-unknown -- -D warnings
-cargo clippy -p nbar-app --no-default-features --features gui --target wasm32-unknown-unknown -- -D warnings
+cargo clippy -p nbar-app --no-default-features --features gui,bench-hooks --target wasm32-unknown-unknown -- -D warnings
 echo "== the sketcher in the browser: bundle, then headless Chromium end to end (WebGL2 and WebGPU)"
 if ! command -v chromium >/dev/null; then
   echo "== installing Debian's chromium"
@@ -74,7 +74,7 @@ if ! command -v chromium >/dev/null; then
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq chromium >/dev/null
 fi
-scripts/web.sh --build-only
+scripts/web.sh --build-only --bench-hooks
 if [ ! -d scripts/web-e2e/node_modules/playwright-core ]; then
   (cd scripts/web-e2e && npm install --no-audit --no-fund --silent)
 fi

@@ -238,8 +238,8 @@ where
 fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command.unwrap_or(Command::Gui { file: None }) {
         #[cfg(feature = "gui")]
-        Command::Gui { file } => nbar_app::ui::run_native(file.as_deref())
-            .map_err(anyhow::Error::msg)
+        Command::Gui { file } => nbar_app::native::run_native(file.as_deref())
+            .map_err(anyhow::Error::from)
             .map(|()| ExitCode::SUCCESS),
         #[cfg(not(feature = "gui"))]
         Command::Gui { .. } => {

@@ -7,13 +7,17 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec2;
-use nbar_app::ui::document::move_joint;
-use nbar_app::ui::{NbarApp, Session, TraceSpec};
+use nbar_app::ui::{Command, Edit, NbarApp, Session, TraceSpec};
+
+#[path = "../src/bench_hooks.rs"]
+mod bench_hooks;
 
 fn app_on(text: &str, trace: &str) -> NbarApp {
     let mut app = NbarApp::with_session(Session::default());
     app.open_example("bench", text);
-    app.session.traces = vec![TraceSpec::Joint(trace.into())];
+    let mut settings = app.settings.clone();
+    settings.traces = vec![TraceSpec::Joint(trace.into())];
+    app.execute(Command::Settings(Box::new(settings)));
     assert!(app.is_current(), "{:?}", app.error);
     app
 }
@@ -40,7 +44,11 @@ fn drag(c: &mut Criterion) {
                 // Alternate between two nearby positions so every event changes the sketch.
                 k += 1;
                 let p = start + DVec2::new(0.0, if k.is_multiple_of(2) { 0.01 } else { -0.01 });
-                app.apply("move", Some("drag"), |s| move_joint(s, joint, p));
+                let edit = Edit::MoveJoint {
+                    id: joint.into(),
+                    to: p,
+                };
+                app.execute(Command::merged(edit, "drag"));
                 let scene = app.build_scene();
                 black_box(scene.traces.len())
             })
@@ -54,7 +62,7 @@ fn drag(c: &mut Criterion) {
 /// Jansen's linkage after one parse and plan (divide by 20 for one sweep).
 fn sweep(c: &mut Criterion) {
     c.bench_function("jansen_sweeps_20", |b| {
-        b.iter(|| black_box(nbar_app::ui::run::jansen_sweeps(20)))
+        b.iter(|| black_box(bench_hooks::jansen_sweeps(20)))
     });
 }
 

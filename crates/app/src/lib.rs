@@ -3,6 +3,10 @@
 //! sketcher (`ui::NbarApp`). `record` and `render` need no egui: a build without `gui` links neither
 //! eframe nor rfd.
 
+#[cfg(any(test, feature = "bench-hooks"))]
+pub mod bench_hooks;
+#[cfg(all(feature = "gui", not(target_arch = "wasm32")))]
+pub mod native;
 pub mod record;
 pub mod render;
 #[cfg(feature = "gui")]

@@ -8,15 +8,7 @@ use eframe::egui;
 use wasm_bindgen::prelude::*;
 
 use crate::ui::NbarApp;
-
-/// What the page asked for, handled at the app's next frame.
-#[derive(Debug, Clone)]
-pub(crate) enum PageCommand {
-    /// Open a mechanism file's text (from the page's file picker).
-    Open { name: String, text: String },
-    /// Export ("png", "csv", "mcap", "json": the sketch) as a download.
-    Export(String),
-}
+use crate::ui::platform::{Opened, PageView, Platform, PlatformError, Request, Target, Written};
 
 /// What the page can read back: the status and the view refreshed every frame, the sketch's JSON
 /// and share link only when the sketch changed (the link deflates and encodes the whole sketch).
@@ -34,7 +26,7 @@ pub(crate) struct Snapshot {
 thread_local! {
     /// The app's egui context, to wake it when the page queues a command.
     static CONTEXT: RefCell<Option<egui::Context>> = const { RefCell::new(None) };
-    pub(crate) static PENDING: RefCell<Vec<PageCommand>> = const { RefCell::new(Vec::new()) };
+    pub(crate) static PENDING: RefCell<Vec<Request>> = const { RefCell::new(Vec::new()) };
     pub(crate) static SNAPSHOT: RefCell<Snapshot> = RefCell::new(Snapshot::default());
 }
 
@@ -58,9 +50,9 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
             eframe::WebOptions::default(),
             Box::new(move |cc| {
                 CONTEXT.with(|c| *c.borrow_mut() = Some(cc.egui_ctx.clone()));
-                let mut app = NbarApp::new(cc);
+                let mut app = NbarApp::new(cc, Box::new(Web), load_session());
                 if hash.len() > 1 {
-                    app.open_share_link(&hash);
+                    app.execute(crate::ui::Command::OpenShareLink(hash));
                 }
                 Ok(Box::new(app))
             }),
@@ -71,7 +63,11 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
 /// Opens a mechanism file's text, as if picked in the app (a bad file leaves the sketch and says why).
 #[wasm_bindgen]
 pub fn open_text(name: String, text: String) {
-    PENDING.with(|p| p.borrow_mut().push(PageCommand::Open { name, text }));
+    request(Request::Open(Opened {
+        name,
+        text,
+        path: None,
+    }));
     wake();
 }
 
@@ -79,7 +75,12 @@ pub fn open_text(name: String, text: String) {
 /// "json" (the sketch file), as the File menu does.
 #[wasm_bindgen]
 pub fn export_file(kind: String) {
-    PENDING.with(|p| p.borrow_mut().push(PageCommand::Export(kind)));
+    request(Request::Export(kind));
+}
+
+/// Queues a request for the app's next frame, and wakes it.
+fn request(r: Request) {
+    PENDING.with(|p| p.borrow_mut().push(r));
     wake();
 }
 
@@ -120,21 +121,14 @@ pub fn screen_of(x: f64, y: f64) -> Vec<f64> {
 }
 
 /// The session autosaved in the browser's localStorage, if any.
-pub(crate) fn load_session() -> Option<crate::ui::Session> {
+fn load_session() -> Option<crate::ui::Session> {
     let storage = web_sys::window()?.local_storage().ok()??;
     let text = storage.get_item(crate::ui::STORAGE_KEY).ok()??;
     serde_json::from_str(&text).ok()
 }
 
-/// Writes the session to localStorage (as JSON).
-fn store_session(json: &str) {
-    if let Some(Ok(Some(storage))) = web_sys::window().map(|w| w.local_storage()) {
-        let _ = storage.set_item(crate::ui::STORAGE_KEY, json);
-    }
-}
-
 /// Opens the page's file picker (the `<input type="file" id="open">` beside the canvas).
-pub(crate) fn pick_file() -> Result<(), String> {
+fn pick_file() -> Result<(), String> {
     let input = web_sys::window()
         .and_then(|w| w.document())
         .and_then(|d| d.get_element_by_id("open"))
@@ -147,7 +141,7 @@ pub(crate) fn pick_file() -> Result<(), String> {
 }
 
 /// Offers `bytes` to the user as a download named `name`.
-pub(crate) fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), String> {
+fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), String> {
     let err = |e: JsValue| format!("download of {name} failed: {e:?}");
     let array = js_sys::Uint8Array::from(bytes);
     let parts = js_sys::Array::of1(&array);
@@ -171,57 +165,98 @@ pub(crate) fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), Strin
 }
 
 /// Puts `fragment` in the address bar (without reloading) and returns the whole link.
-pub(crate) fn set_fragment(fragment: &str) -> Option<String> {
+fn set_fragment(fragment: &str) -> Option<String> {
     let window = web_sys::window()?;
     let location = window.location();
     location.set_hash(fragment).ok()?;
     location.href().ok()
 }
 
-impl NbarApp {
-    /// Runs the page's commands and refreshes what the page can read.
-    pub(crate) fn page_frame(&mut self) {
-        let commands: Vec<PageCommand> = PENDING.with(|p| p.borrow_mut().drain(..).collect());
-        for c in commands {
-            match c {
-                PageCommand::Open { name, text } => self.open_text(&name, &text),
-                PageCommand::Export(kind) if kind == "json" => self.save(false),
-                PageCommand::Export(kind) => self.export(&kind),
-            }
-        }
-        // Autosave: whenever the session changed (a page may close at any moment, and egui draws
-        // no frames while nothing happens, so a timer would miss the last edit).
-        if self.autosave_due() {
-            let session = self.autosave();
-            store_session(&serde_json::to_string(&session).unwrap_or_default());
-        }
-        let rect = self.canvas_rect();
-        let view = self.session.view;
+/// The browser platform: the page's file picker and downloads, localStorage, the address bar.
+struct Web;
+
+impl Platform for Web {
+    fn open_dialog(&mut self) -> Result<Option<Opened>, PlatformError> {
+        // The file arrives through the page's `open_text` hook at a later frame.
+        pick_file().map(|()| None).map_err(PlatformError::Page)
+    }
+
+    fn read_dropped(&mut self, file: egui::DroppedFileHandle) -> Result<Option<Opened>, PlatformError> {
+        let name = file.path().display().to_string();
+        wasm_bindgen_futures::spawn_local(async move {
+            let text = match file.bytes_async().await.map(String::from_utf8) {
+                Ok(Ok(text)) => text,
+                // An unreadable file still reaches the app, which says why it cannot be opened.
+                Ok(Err(e)) => format!("not a text file: {e}"),
+                Err(e) => format!("cannot be read: {e}"),
+            };
+            request(Request::Open(Opened {
+                name,
+                text,
+                path: None,
+            }));
+        });
+        Ok(None)
+    }
+
+    fn write(&mut self, target: Target<'_>, bytes: &[u8]) -> Result<Written, PlatformError> {
+        let mime = match target.ext {
+            "png" => "image/png",
+            "json" => "application/json",
+            "csv" => "text/csv",
+            _ => "application/octet-stream",
+        };
+        download(target.name, mime, bytes).map_err(PlatformError::Page)?;
+        Ok(Written::Downloaded(target.name.to_string()))
+    }
+
+    fn share_link(&mut self, fragment: &str) -> String {
+        set_fragment(fragment).unwrap_or_else(|| format!("#{fragment}"))
+    }
+
+    fn stores_each_change(&self) -> bool {
+        true
+    }
+
+    fn store(&mut self, json: &str) -> Result<(), PlatformError> {
+        let storage = web_sys::window()
+            .and_then(|w| w.local_storage().ok().flatten())
+            .ok_or_else(|| PlatformError::Page("this browser keeps no localStorage".into()))?;
+        storage
+            .set_item(crate::ui::STORAGE_KEY, json)
+            .map_err(|e| PlatformError::Page(format!("localStorage refused the session: {e:?}")))
+    }
+
+    fn in_browser(&self) -> bool {
+        true
+    }
+
+    fn requests(&mut self) -> Vec<Request> {
+        PENDING.with(|p| p.borrow_mut().drain(..).collect())
+    }
+
+    fn publish(&mut self, view: PageView<'_>) {
         SNAPSHOT.with(|s| {
             let mut s = s.borrow_mut();
-            if s.of.as_ref() != Some(&self.doc.sketch) {
-                s.sketch_json = String::from_utf8(self.sketch_bytes()).unwrap_or_default();
-                s.share = crate::ui::share::encode(&self.doc.sketch);
-                s.of = Some(self.doc.sketch.clone());
+            if s.of.as_ref() != Some(view.sketch) {
+                let mut file = view.sketch.clone();
+                file.form = Some("sketch".into());
+                s.sketch_json =
+                    serde_json::to_string_pretty(&file).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+                s.share = crate::ui::share::encode(view.sketch);
+                s.of = Some(view.sketch.clone());
             }
-            s.status_json = self.status_json();
-            s.view = [
-                view.centre[0],
-                view.centre[1],
-                view.zoom,
-                rect.min.x as f64,
-                rect.min.y as f64,
-                rect.width() as f64,
-                rect.height() as f64,
-            ];
+            s.status_json = view.status_json.to_string();
+            s.view = view.view;
         });
     }
 }
 
 /// Runs the 360-step sweep of Jansen's linkage `reps` times (for timing from the page against the
 /// native benchmark of the same function); returns the foot's last x, so the work is not optimised
-/// away.
+/// away. Only in a bundle built with the `bench-hooks` feature.
+#[cfg(feature = "bench-hooks")]
 #[wasm_bindgen]
 pub fn jansen_sweeps(reps: u32) -> f64 {
-    crate::ui::run::jansen_sweeps(reps)
+    crate::bench_hooks::jansen_sweeps(reps)
 }

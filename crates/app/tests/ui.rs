@@ -13,20 +13,107 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use glam::DVec2;
 use nbar_app::NbarApp;
-use nbar_app::ui::document::Document;
-use nbar_app::ui::{EXAMPLES, Tool, example};
+use nbar_app::ui::platform::{Opened, PageView, Platform, PlatformError, Request, Target, Written};
+use nbar_app::ui::view::View;
+use nbar_app::ui::{Command, EXAMPLES, Edit, Export, Tool, example, new_sketch};
+use std::cell::RefCell;
+use std::path::PathBuf;
+use std::rc::Rc;
 
 const SIZE: egui::Vec2 = egui::vec2(1280.0, 800.0);
 
+/// What the test answers the app's dialogs with, and what the app published for the page.
+#[derive(Default)]
+struct Answers {
+    /// The files the next Open dialogs pick (last first).
+    open: Vec<PathBuf>,
+    /// The paths the next Save dialogs pick (last first); none left: the dialog is cancelled.
+    save: Vec<PathBuf>,
+    /// Requests as the page would make them.
+    requests: Vec<Request>,
+    /// The status the app last published.
+    published: String,
+}
+
+/// The desktop platform with its dialogs answered by the test.
+#[derive(Clone, Default)]
+struct Dialogs(Rc<RefCell<Answers>>);
+
+impl Platform for Dialogs {
+    fn open_dialog(&mut self) -> Result<Option<Opened>, PlatformError> {
+        let next = self.0.borrow_mut().open.pop();
+        next.map(|p| nbar_app::native::read_text(&p)).transpose()
+    }
+
+    fn read_dropped(&mut self, file: egui::DroppedFileHandle) -> Result<Option<Opened>, PlatformError> {
+        nbar_app::native::Native.read_dropped(file)
+    }
+
+    fn write(&mut self, target: Target<'_>, bytes: &[u8]) -> Result<Written, PlatformError> {
+        if target.path.is_some() {
+            return nbar_app::native::Native.write(target, bytes);
+        }
+        let Some(p) = self.0.borrow_mut().save.pop() else {
+            return Ok(Written::Cancelled);
+        };
+        let p = p.display().to_string();
+        nbar_app::native::Native.write(
+            Target {
+                path: Some(&p),
+                ..target
+            },
+            bytes,
+        )
+    }
+
+    fn share_link(&mut self, fragment: &str) -> String {
+        format!("https://nbar.example/#{fragment}")
+    }
+
+    fn stores_each_change(&self) -> bool {
+        false
+    }
+
+    fn store(&mut self, _json: &str) -> Result<(), PlatformError> {
+        Ok(())
+    }
+
+    fn in_browser(&self) -> bool {
+        false
+    }
+
+    fn requests(&mut self) -> Vec<Request> {
+        std::mem::take(&mut self.0.borrow_mut().requests)
+    }
+
+    fn publish(&mut self, view: PageView<'_>) {
+        self.0.borrow_mut().published = view.status_json.to_string();
+    }
+}
+
 fn harness() -> Harness<'static, NbarApp> {
+    harness_with(&Dialogs::default())
+}
+
+/// The sketcher with its dialogs answered from `dialogs`.
+fn harness_with(dialogs: &Dialogs) -> Harness<'static, NbarApp> {
+    let platform = dialogs.clone();
     let mut h = Harness::builder()
         .with_size(SIZE)
         .with_pixels_per_point(1.0)
         .with_theme(egui::Theme::Light)
         .wgpu()
-        .build_eframe(|cc| NbarApp::new(cc));
+        .build_eframe(move |cc| NbarApp::new(cc, Box::new(platform), None));
     h.run_steps(3);
     h
+}
+
+/// A menu item clicked as a person would: the menu, then the item.
+fn menu(h: &mut Harness<'_, NbarApp>, menu: &str, item: &str) {
+    h.get_by_label(menu).click();
+    h.run_steps(2);
+    h.get_by_label(item).click();
+    h.run_steps(2);
 }
 
 /// A click at world point `p`.
@@ -63,20 +150,20 @@ fn key(h: &mut Harness<'_, NbarApp>, k: egui::Key) {
 /// A fixed view of the default four-bar (50 points a unit about (3, 3)), so world points map to
 /// known screen points.
 fn four_bar_view(h: &mut Harness<'_, NbarApp>) {
-    h.state_mut().set_view(nbar_app::ui::canvas::View {
+    h.state_mut().execute(Command::View(View {
         centre: [3.0, 3.0],
         zoom: 50.0,
-    });
+    }));
     h.run_steps(2);
 }
 
 fn new_empty(h: &mut Harness<'_, NbarApp>) {
     let app = h.state_mut();
-    app.open_sketch(Document::empty().sketch, None, "new");
-    app.set_view(nbar_app::ui::canvas::View {
+    app.execute(new_sketch());
+    app.execute(Command::View(View {
         centre: [3.0, 2.0],
         zoom: 50.0,
-    });
+    }));
     h.run_steps(2);
 }
 
@@ -197,17 +284,20 @@ fn the_session_autosaves_and_restores_the_sketch() {
     let mut storage = MemoryStorage::default();
     eframe::App::save(&mut app, &mut storage);
     assert!(!app.autosave_due());
-    app.apply("move", None, |s| {
-        nbar_app::ui::document::move_joint(s, "A", DVec2::new(2.0, 0.5))
-    });
+    app.execute(Command::edit(Edit::MoveJoint {
+        id: "A".into(),
+        to: DVec2::new(2.0, 0.5),
+    }));
     assert!(app.autosave_due(), "an edit of the sketch");
     eframe::App::save(&mut app, &mut storage);
-    app.session.dark = true;
+    let mut dark = app.settings.clone();
+    dark.dark = true;
+    app.execute(Command::Settings(Box::new(dark)));
     assert!(app.autosave_due(), "a change of a setting");
     eframe::App::save(&mut app, &mut storage);
-    let back: nbar_app::ui::Session = eframe::get_value(&storage, nbar_app::ui::STORAGE_KEY).unwrap();
+    let back: nbar_app::ui::Session = serde_json::from_str(&storage.0[nbar_app::ui::STORAGE_KEY]).unwrap();
     assert_eq!(back.sketch, app.doc.sketch);
-    assert!(back.dark);
+    assert!(back.settings.dark);
     let restored = NbarApp::with_session(back);
     assert!(restored.is_current());
     assert_eq!(restored.doc.sketch.joints[2].y, 0.5);
@@ -235,7 +325,7 @@ fn an_edit_asks_for_the_frame_that_autosaves_it() {
     eframe::App::save(h.state_mut(), &mut storage);
     h.run_steps(2);
     assert_eq!(repaint_delay(&h), std::time::Duration::MAX);
-    let saved: nbar_app::ui::Session = eframe::get_value(&storage, nbar_app::ui::STORAGE_KEY).unwrap();
+    let saved: nbar_app::ui::Session = serde_json::from_str(&storage.0[nbar_app::ui::STORAGE_KEY]).unwrap();
     let a = saved.sketch.joints.iter().find(|j| j.id == "A").unwrap();
     assert_eq!((a.x, a.y), (2.0, 1.0));
 }
@@ -257,13 +347,13 @@ fn switching_configuration_and_inverting() {
     h.get_by_label("L3 as ground").click();
     h.run_steps(2);
     let app = h.state();
-    assert_eq!(app.session.ground.as_deref(), Some("L3"));
+    assert_eq!(app.settings.ground.as_deref(), Some("L3"));
     // Seen from L3, its joints A and B stay where they are over the run while the real ground
     // pivot O2 moves.
     let first = app.joint_positions();
     let mut o2_moved = 0.0f64;
-    for k in [45.0, 120.0, 250.0] {
-        h.state_mut().cursor = k;
+    for k in [45, 120, 250] {
+        h.state_mut().execute(Command::Seek(k));
         let pos = h.state().joint_positions();
         for j in [2, 3] {
             assert!(
@@ -331,7 +421,10 @@ fn an_unsolvable_sketch_shows_why_and_keeps_the_last_good_state() {
     let mut h = harness();
     let good = h.state().solved.as_ref().unwrap().run.states[0].clone();
     // Free the ground pivot O4: the four-bar becomes a chain with too few constraints.
-    h.state_mut().selection = Some(nbar_app::ui::document::Item::Joint("O4".into()));
+    h.state_mut()
+        .execute(Command::Select(Some(nbar_app::ui::document::Item::Joint(
+            "O4".into(),
+        ))));
     h.run_steps(2);
     h.get_by_label("Ground pivot").click();
     h.run_steps(2);
@@ -354,7 +447,8 @@ fn an_unsolvable_sketch_shows_why_and_keeps_the_last_good_state() {
 
 #[test]
 fn a_bad_file_leaves_the_sketch_and_says_why() {
-    let mut h = harness();
+    let dialogs = Dialogs::default();
+    let mut h = harness_with(&dialogs);
     let before = h.state().doc.sketch.clone();
     let dir = std::env::temp_dir().join(format!("nbar-ui-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -364,24 +458,32 @@ fn a_bad_file_leaves_the_sketch_and_says_why() {
         "{\"joints\": [ {\"id\": \"A\", \"x\": 1 } ], \"links\": []}",
     )
     .unwrap();
-    h.state_mut().open_path(&bad);
-    h.run_steps(2);
+    dialogs.0.borrow_mut().open.push(bad.clone());
+    menu(&mut h, "File", "Open…");
     let app = h.state();
     assert_eq!(app.doc.sketch, before);
     assert!(app.status.contains("bad.json"), "{}", app.status);
-    // Saving writes a file that opens back to the same sketch.
+    // Save as… writes a file that opens back to the same sketch, and becomes the document's file.
     let good = dir.join("good.json");
-    h.state_mut().save_to(&good);
-    h.state_mut().open_sketch(Document::empty().sketch, None, "new");
-    h.state_mut().open_path(&good);
+    dialogs.0.borrow_mut().save.push(good.clone());
+    menu(&mut h, "File", "Save as…");
+    assert_eq!(h.state().doc.path.as_deref(), Some(good.to_str().unwrap()));
+    assert!(!h.state().doc.dirty);
+    menu(&mut h, "File", "New");
+    assert!(h.state().doc.sketch.joints.is_empty());
+    dialogs.0.borrow_mut().open.push(good.clone());
+    menu(&mut h, "File", "Open…");
     assert_eq!(h.state().doc.sketch, before);
+    // A cancelled Save as… writes nothing and keeps the file.
+    menu(&mut h, "File", "Save as…");
+    assert_eq!(h.state().doc.path.as_deref(), Some(good.to_str().unwrap()));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn exports_of_the_run() {
     let h = harness();
-    let csv = String::from_utf8(h.state().export_bytes("csv").unwrap()).unwrap();
+    let csv = String::from_utf8(h.state().export_bytes(Export::Csv).unwrap()).unwrap();
     // The comment lines naming the mechanism and its vectors, the header, one row per step.
     assert!(csv.starts_with("# nbar "));
     let table: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
@@ -392,9 +494,9 @@ fn exports_of_the_run() {
         "{}",
         &csv[..400]
     );
-    let mcap = h.state().export_bytes("mcap").unwrap();
+    let mcap = h.state().export_bytes(Export::Mcap).unwrap();
     assert_eq!(&mcap[..8], b"\x89MCAP0\r\n");
-    let png = h.state().export_bytes("png").unwrap();
+    let png = h.state().export_bytes(Export::Png).unwrap();
     assert_eq!(&png[1..4], b"PNG");
 }
 
@@ -416,10 +518,12 @@ fn snapshot_contour_view() {
     {
         let app = h.state_mut();
         app.open_example("Watt II six-bar", example("Watt II six-bar").unwrap());
-        app.session.contour.on = true;
-        app.session.contour.options.quantity = nbar_app::solver::contour::Quantity::Omega;
-        app.session.traces = vec![nbar_app::ui::TraceSpec::Joint("D".into())];
-        app.cursor = 40.0;
+        let mut s = app.settings.clone();
+        s.contour.on = true;
+        s.contour.options.quantity = nbar_app::solver::contour::Quantity::Omega;
+        s.traces = vec![nbar_app::ui::TraceSpec::Joint("D".into())];
+        app.execute(Command::Settings(Box::new(s)));
+        app.execute(Command::Seek(40));
     }
     h.run_steps(3);
     h.snapshot_options("ui_contour", &snapshot_options());
@@ -442,7 +546,7 @@ fn a_limit_position_is_shown_where_the_driver_reverses() {
         h.query_by_label_contains("Limit position").is_none(),
         "not yet at step 0"
     );
-    h.state_mut().cursor = (step + 1) as f64;
+    h.state_mut().execute(Command::Seek(step + 1));
     h.run_steps(2);
     let text = format!("Limit position at {:.4}°", value.to_degrees());
     assert!(
@@ -530,7 +634,11 @@ fn a_four_bar_drawn_with_its_ground_link_solves() {
 fn a_change_point_is_shown_and_the_other_branch_can_be_chosen() {
     let mut h = harness();
     let text = r#"{"form":"sketch","name":"parallelogram","joints":[{"id":"O2","x":0,"y":0,"ground":true},{"id":"O4","x":4,"y":0,"ground":true},{"id":"A","x":0,"y":1.5},{"id":"B","x":4,"y":1.5}],"links":[{"id":"crank","joints":["O2","A"]},{"id":"coupler","joints":["A","B"]},{"id":"rocker","joints":["O4","B"]}],"drivers":[{"kind":"angle","link":"crank","about":"O2","omega":1.0,"alpha":0.0}]}"#;
-    h.state_mut().open_text("parallelogram.json", text);
+    h.state_mut().execute(Command::OpenText {
+        name: "parallelogram.json".into(),
+        text: text.into(),
+        path: None,
+    });
     h.run_steps(2);
     let coupler_turn = |app: &NbarApp| {
         let solved = app.solved.as_ref().unwrap();
@@ -552,7 +660,7 @@ fn a_change_point_is_shown_and_the_other_branch_can_be_chosen() {
         h.query_by_label_contains("Change point at").is_none(),
         "not yet at step 0"
     );
-    h.state_mut().cursor = 200.0;
+    h.state_mut().execute(Command::Seek(200));
     h.run_steps(2);
     assert!(
         h.query_by_label_contains("Change point at 180.0000° (before step 90): two branches meet; following")
@@ -561,13 +669,13 @@ fn a_change_point_is_shown_and_the_other_branch_can_be_chosen() {
     );
     h.get_by_label("switch").click();
     h.run_steps(3);
-    assert!(h.state().session.run.switch_at_change_point);
+    assert!(h.state().settings.run.switch_at_change_point);
     assert!(h.state().is_current(), "{:?}", h.state().error);
     assert!(
         coupler_turn(h.state()) > 0.5,
         "the other branch: the coupler turns"
     );
-    h.state_mut().cursor = 200.0;
+    h.state_mut().execute(Command::Seek(200));
     h.run_steps(2);
     assert!(h.query_by_label_contains("took the other branch").is_some());
 }
@@ -586,16 +694,16 @@ fn a_frame_during_playback_solves_nothing() {
         h.get_by_role_and_label(egui::accesskit::Role::Button, "Play")
             .click();
         h.run_steps(2);
-        let (before, from) = (h.state().solves(), h.state().cursor);
+        let (before, from) = (h.state().solves(), h.state().playback.cursor);
         for _ in 0..40 {
             h.step();
         }
         let app = h.state();
-        assert!(app.playing);
+        assert!(app.playback.playing);
         assert!(
-            (app.cursor - from).abs() > 5.0,
+            (app.playback.cursor - from).abs() > 5.0,
             "it played: {from} → {}",
-            app.cursor
+            app.playback.cursor
         );
         assert_eq!(app.solves(), before, "ghosts {ghosts}: frames of playback solved");
         // Playing, the configurations panel shows the step's list (solved ahead) or says why not.
@@ -628,7 +736,7 @@ fn a_canvas_that_cannot_be_drawn_says_so_in_the_status_line() {
         .with_size(SIZE)
         .with_pixels_per_point(1.0)
         .renderer(WgpuTestRenderer::from_render_state(rs.clone()))
-        .build_eframe(|cc| NbarApp::new(cc));
+        .build_eframe(|cc| NbarApp::new(cc, Box::new(Dialogs::default()), None));
     h.run_steps(3);
     assert_eq!(h.state().status, "");
     rs.renderer

@@ -1,5 +1,6 @@
-//! The mechanism canvas: the view transform (pan, zoom, fit), hit tests, snapping, and the paint
-//! callback through which the egui window draws with the same [`Renderer`] as the off-screen PNGs.
+//! The mechanism canvas: the pointer's gestures (turned into commands), the picture through the paint
+//! callback by which the egui window draws with the same [`Renderer`] as the off-screen PNGs, and
+//! the overlays (names, selection, snapping, messages).
 
 use std::sync::Arc;
 
@@ -7,136 +8,13 @@ use eframe::egui;
 use eframe::egui_wgpu;
 use glam::DVec2;
 
-use super::document::{self, Item};
-use super::{Drag, Tool};
+use super::command::{Command, Edit, LinkEnd};
+use super::document::Item;
+use super::settings::{Tool, TraceSpec};
+use super::state::{Drag, NbarApp};
+use super::view::{distance_to_segment, inside_polygon, snap_to_grid};
 use crate::render::gpu::Renderer;
-use crate::render::{Camera, Scene};
-
-/// What the canvas shows: the world point at its centre and the zoom in points per world unit.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct View {
-    /// World point at the centre of the canvas.
-    pub centre: [f64; 2],
-    /// Points per world unit.
-    pub zoom: f64,
-}
-
-impl Default for View {
-    fn default() -> Self {
-        View {
-            centre: [3.0, 2.0],
-            zoom: 40.0,
-        }
-    }
-}
-
-impl View {
-    /// The world point under screen point `pos` of canvas `rect` (y up in the world).
-    pub fn to_world(&self, rect: egui::Rect, pos: egui::Pos2) -> DVec2 {
-        let c = rect.center();
-        DVec2::new(
-            self.centre[0] + (pos.x - c.x) as f64 / self.zoom,
-            self.centre[1] - (pos.y - c.y) as f64 / self.zoom,
-        )
-    }
-
-    /// The screen point of world point `p`.
-    pub fn to_screen(&self, rect: egui::Rect, p: DVec2) -> egui::Pos2 {
-        let c = rect.center();
-        egui::pos2(
-            c.x + ((p.x - self.centre[0]) * self.zoom) as f32,
-            c.y - ((p.y - self.centre[1]) * self.zoom) as f32,
-        )
-    }
-
-    /// The renderer's camera for `rect` at `pixels_per_point`.
-    pub fn camera(&self, rect: egui::Rect, pixels_per_point: f32) -> Camera {
-        let size = rect.size() * pixels_per_point;
-        Camera {
-            centre: DVec2::from(self.centre),
-            scale: self.zoom * pixels_per_point as f64,
-            size: [size.x.round().max(1.0) as u32, size.y.round().max(1.0) as u32],
-        }
-    }
-
-    /// Zooms by `factor` keeping the world point under `pos` where it is.
-    pub fn zoom_about(&mut self, rect: egui::Rect, pos: egui::Pos2, factor: f64) {
-        let before = self.to_world(rect, pos);
-        self.zoom = (self.zoom * factor).clamp(1e-6, 1e9);
-        let after = self.to_world(rect, pos);
-        self.centre[0] += before.x - after.x;
-        self.centre[1] += before.y - after.y;
-    }
-
-    /// Shows the world box `bounds` whole in `rect`, with a 6 % margin and `reserve_right` points
-    /// kept free for the colour bar.
-    pub fn fit(&mut self, rect: egui::Rect, bounds: (DVec2, DVec2), reserve_right: f32) {
-        let extent = bounds.1 - bounds.0;
-        if !extent.is_finite() || extent.max_element() < 1e-9 {
-            // Nothing (or one point) to fit: centre on it and keep the zoom.
-            if bounds.0.is_finite() {
-                self.centre = ((bounds.0 + bounds.1) * 0.5).into();
-            }
-            return;
-        }
-        let cam = crate::render::fit_camera(
-            bounds,
-            [rect.width().max(1.0) as u32, rect.height().max(1.0) as u32],
-            0.06,
-            reserve_right as f64,
-        );
-        if cam.scale.is_finite() && cam.scale > 0.0 && cam.centre.is_finite() {
-            self.zoom = cam.scale;
-            self.centre = cam.centre.into();
-        }
-    }
-
-    /// A grid spacing of 1, 2 or 5 × 10ⁿ world units that is at least 24 points on screen.
-    pub fn grid_step(&self) -> f64 {
-        let min = 24.0 / self.zoom;
-        let e = 10f64.powf(min.log10().floor());
-        [1.0, 2.0, 5.0, 10.0]
-            .into_iter()
-            .map(|m| m * e)
-            .find(|s| *s >= min)
-            .unwrap_or(10.0 * e)
-    }
-}
-
-/// Rounds `p` to the nearest grid point.
-pub fn snap_to_grid(p: DVec2, step: f64) -> DVec2 {
-    (p / step).round() * step
-}
-
-/// The distance from `p` to the segment a–b.
-pub fn distance_to_segment(p: DVec2, a: DVec2, b: DVec2) -> f64 {
-    let d = b - a;
-    let t = if d.length_squared() > 0.0 {
-        ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + d * t - p).length()
-}
-
-/// Whether `p` is inside the triangle/convex polygon `corners` (any winding).
-pub fn inside_polygon(p: DVec2, corners: &[DVec2]) -> bool {
-    if corners.len() < 3 {
-        return false;
-    }
-    let mut sign = 0.0f64;
-    for k in 0..corners.len() {
-        let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
-        let c = (b - a).perp_dot(p - a);
-        if c != 0.0 {
-            if sign != 0.0 && c.signum() != sign {
-                return false;
-            }
-            sign = c.signum();
-        }
-    }
-    true
-}
+use crate::render::{Camera, ColourBar, Scene};
 
 /// The paint callback: a prepared scene handed to the [`Renderer`] kept in egui_wgpu's callback
 /// resources; `prepare` uploads into the view's slot, `paint` draws into egui's render pass, whose
@@ -197,13 +75,10 @@ pub fn paint_scene(ui: &egui::Ui, rect: egui::Rect, slot: u64, scene: Arc<Scene>
 /// Pick radius of joints and links, in points.
 const PICK: f32 = 9.0;
 
-/// The colour bar's width on screen, points (as in the SVG/PNG layout).
-const BAR_RESERVE: f32 = 90.0;
-
-impl super::NbarApp {
+impl NbarApp {
     /// The nearest joint within the pick radius of screen point `pos`.
     pub(super) fn joint_at(&self, rect: egui::Rect, pos: egui::Pos2) -> Option<String> {
-        let view = self.session.view;
+        let view = self.settings.view;
         self.joint_positions()
             .into_iter()
             .map(|(id, p)| (id, view.to_screen(rect, p).distance(pos)))
@@ -214,7 +89,7 @@ impl super::NbarApp {
 
     /// The link under screen point `pos`: near a binary link's bar, or inside/near a plate.
     pub(super) fn link_at(&self, rect: egui::Rect, pos: egui::Pos2) -> Option<String> {
-        let view = self.session.view;
+        let view = self.settings.view;
         let joints = self.joint_positions();
         let at = |id: &str| joints.iter().find(|(j, _)| j == id).map(|(_, p)| *p);
         let w = view.to_world(rect, pos);
@@ -247,45 +122,46 @@ impl super::NbarApp {
         {
             return (p, Some(j));
         }
-        let w = self.session.view.to_world(rect, pos);
-        if self.session.grid_snap {
-            (snap_to_grid(w, self.session.view.grid_step()), None)
+        let w = self.settings.view.to_world(rect, pos);
+        if self.settings.grid_snap {
+            (snap_to_grid(w, self.settings.view.grid_step()), None)
         } else {
             (w, None)
         }
     }
 
-    /// The canvas: input (tools, pan, zoom), then the picture and the overlays.
+    /// The canvas: input (tools, pan, zoom) pushed as commands, then the picture (the cached scene
+    /// unless what it shows changed) and the overlays.
     pub(super) fn canvas(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Canvas, true, "mechanism canvas"));
-        self.canvas_rect = rect;
-        if self.fit_pending && rect.width() > 1.0 {
-            let reserve = if self.session.contour.on { BAR_RESERVE } else { 0.0 };
+        self.gesture.canvas_rect = rect;
+        if self.gesture.fit_pending && rect.width() > 1.0 {
+            let reserve = if self.settings.contour.on {
+                ColourBar::WIDTH as f32
+            } else {
+                0.0
+            };
             let bounds = self.run_bounds();
-            self.session.view.fit(rect, bounds, reserve);
-            self.fit_pending = false;
+            self.settings.view.fit(rect, bounds, reserve);
+            self.gesture.fit_pending = false;
         }
         self.handle_input(ui, rect, &response);
-        let theme_bg = if self.session.dark {
-            crate::render::Theme::Dark.background()
-        } else {
-            crate::render::Theme::Light.background()
-        };
         let painter = ui.painter_at(rect);
-        painter.rect_filled(rect, 0.0, colour(theme_bg));
+        painter.rect_filled(rect, 0.0, colour(self.settings.theme().background()));
         self.paint_grid(&painter, rect);
+        let key = self.scene_key();
         let scene = match &self.scene {
-            Some(s) => s.clone(),
-            None => {
+            Some((k, s)) if *k == key => s.clone(),
+            _ => {
                 let s = Arc::new(self.build_scene());
-                self.scene = Some(s.clone());
+                self.scene = Some((key, s.clone()));
                 s
             }
         };
-        if self.gpu {
+        if self.gpu.renderer {
             let ppp = ui.ctx().pixels_per_point();
-            let camera = self.session.view.camera(rect, ppp);
+            let camera = self.settings.view.camera(rect, ppp);
             if !Renderer::DRAWS_TEXT {
                 // This build's renderer draws no text: the labels go over the canvas through egui.
                 for l in crate::render::gpu::labels(&scene, &camera) {
@@ -312,6 +188,7 @@ impl super::NbarApp {
         self.messages(ui, rect, lines);
     }
 
+    /// The pointer's gestures as commands: zoom, pan, dragging joints, drawing links, clicks.
     fn handle_input(&mut self, ui: &egui::Ui, rect: egui::Rect, response: &egui::Response) {
         // Zoom with the wheel (or pinch) about the pointer.
         if response.hovered() {
@@ -319,13 +196,15 @@ impl super::NbarApp {
             if let Some(pos) = response.hover_pos() {
                 let factor = zoom as f64 * (scroll as f64 / 200.0).exp();
                 if (factor - 1.0).abs() > 1e-6 {
-                    self.session.view.zoom_about(rect, pos, factor);
+                    let mut view = self.settings.view;
+                    view.zoom_about(rect, pos, factor);
+                    self.push(Command::View(view));
                 }
             }
         }
         let secondary = ui.input(|i| i.pointer.secondary_down() || i.pointer.middle_down());
         if response.dragged() && secondary {
-            self.pan(rect, response.drag_delta());
+            self.pan(response.drag_delta());
             return;
         }
         let Some(pos) = response.interact_pointer_pos().or(response.hover_pos()) else {
@@ -333,70 +212,62 @@ impl super::NbarApp {
         };
         if response.drag_started_by(egui::PointerButton::Primary) {
             let press = ui.input(|i| i.pointer.press_origin()).unwrap_or(pos);
-            let on_joint = self.joint_at(rect, press);
-            self.drag = match (self.tool, on_joint) {
-                (Tool::Select, Some(j)) => {
-                    if self.session.ground.is_some() {
-                        self.status = "switch the view back to the real ground to reshape the sketch".into();
-                        None
-                    } else {
-                        self.selection = Some(Item::Joint(j.clone()));
-                        Some(Drag::Joint(j))
-                    }
-                }
-                (Tool::Link, Some(j)) => Some(Drag::Link(j)),
-                (Tool::Link, None) => {
-                    // Start a link from a new joint placed where the drag began.
-                    let (p, _) = self.snapped(rect, press);
-                    let mut id = String::new();
-                    self.apply("add joint", None, |s| {
-                        id = document::add_joint(s, p);
-                        Ok(())
-                    });
-                    Some(Drag::Link(id))
-                }
-                _ => Some(Drag::Pan),
-            };
+            self.gesture.drag = self.drag_from(rect, press);
         }
         if response.dragged_by(egui::PointerButton::Primary) {
-            match self.drag.clone() {
+            match self.gesture.drag.clone() {
                 Some(Drag::Joint(j)) => {
                     let (mut p, _) = self.snapped(rect, pos);
-                    if self.joint_at(rect, pos).is_some_and(|o| o != j) || !self.session.grid_snap {
-                        p = self.session.view.to_world(rect, pos);
+                    if self.joint_at(rect, pos).is_some_and(|o| o != j) || !self.settings.grid_snap {
+                        p = self.settings.view.to_world(rect, pos);
                     }
                     let key = format!("drag {j}");
-                    self.apply(&format!("move {j}"), Some(&key), |s| {
-                        document::move_joint(s, &j, p)
-                    });
+                    self.push(Command::merged(Edit::MoveJoint { id: j, to: p }, key));
                 }
-                Some(Drag::Pan) => self.pan(rect, response.drag_delta()),
+                Some(Drag::Pan) => self.pan(response.drag_delta()),
                 _ => {}
             }
         }
         if response.drag_stopped() {
-            if let Some(Drag::Link(from)) = self.drag.clone() {
+            if let Some(Drag::Link(from)) = self.gesture.drag.take() {
                 let (p, target) = self.snapped(rect, pos);
-                self.apply("add link", None, |s| {
-                    let to = match target {
-                        Some(t) => t,
-                        None => document::add_joint(s, p),
-                    };
-                    document::add_link(s, &from, &to).map(|_| ())
-                });
+                let to = target.map_or(LinkEnd::New(p), LinkEnd::Joint);
+                if from != to {
+                    self.push(Command::edit(Edit::AddLink { from, to }));
+                }
             }
-            self.doc.end_merge();
-            self.drag = None;
+            self.push(Command::EndMerge);
+            self.gesture.drag = None;
         }
         if response.clicked() {
             self.click(rect, pos);
         }
     }
 
-    fn pan(&mut self, _rect: egui::Rect, delta: egui::Vec2) {
-        let v = &mut self.session.view;
+    /// What a primary drag starting at `press` does with the current tool.
+    fn drag_from(&mut self, rect: egui::Rect, press: egui::Pos2) -> Option<Drag> {
+        match (self.tool, self.joint_at(rect, press)) {
+            (Tool::Select, Some(j)) => {
+                if self.settings.ground.is_some() {
+                    self.status = "switch the view back to the real ground to reshape the sketch".into();
+                    None
+                } else {
+                    self.push(Command::Select(Some(Item::Joint(j.clone()))));
+                    Some(Drag::Joint(j))
+                }
+            }
+            (Tool::Link, Some(j)) => Some(Drag::Link(LinkEnd::Joint(j))),
+            // A link from a new joint placed where the drag began.
+            (Tool::Link, None) => Some(Drag::Link(LinkEnd::New(self.snapped(rect, press).0))),
+            _ => Some(Drag::Pan),
+        }
+    }
+
+    fn pan(&mut self, delta: egui::Vec2) {
+        let mut v = self.settings.view;
         v.centre[0] -= delta.x as f64 / v.zoom;
         v.centre[1] += delta.y as f64 / v.zoom;
+        self.push(Command::View(v));
     }
 
     /// A click with the current tool.
@@ -407,115 +278,77 @@ impl super::NbarApp {
         } else {
             None
         };
-        match self.tool {
-            Tool::Select => {
-                self.selection = joint.map(Item::Joint).or(link.map(Item::Link));
-            }
+        let command = match self.tool {
+            Tool::Select => Command::Select(joint.map(Item::Joint).or(link.map(Item::Link))),
             Tool::Joint => match joint {
-                Some(j) => self.selection = Some(Item::Joint(j)),
-                None => {
-                    let (p, _) = self.snapped(rect, pos);
-                    let mut id = String::new();
-                    self.apply("add joint", None, |s| {
-                        id = document::add_joint(s, p);
-                        Ok(())
-                    });
-                    self.selection = Some(Item::Joint(id));
-                }
+                Some(j) => Command::Select(Some(Item::Joint(j))),
+                None => Command::edit(Edit::AddJoint {
+                    at: self.snapped(rect, pos).0,
+                }),
             },
             Tool::Ground => {
-                if let Some(j) = joint {
-                    let now = self.doc.sketch.joints.iter().any(|x| x.id == j && x.ground);
-                    self.apply(if now { "free joint" } else { "ground joint" }, None, |s| {
-                        document::set_ground(s, &j, !now)
-                    });
-                    self.selection = Some(Item::Joint(j));
-                }
+                let Some(j) = joint else { return };
+                let now = self.doc.sketch.joints.iter().any(|x| x.id == j && x.ground);
+                self.push(Command::edit(Edit::SetGround {
+                    id: j.clone(),
+                    ground: !now,
+                }));
+                Command::Select(Some(Item::Joint(j)))
             }
-            Tool::Slider => {
-                if let Some(l) = link {
-                    let mut id = String::new();
-                    self.apply("make slider", None, |s| {
-                        id = document::make_slider(s, &l)?;
-                        Ok(())
-                    });
-                    if !id.is_empty() {
-                        self.selection = Some(Item::Slider(id));
-                    }
+            Tool::Slider => match link {
+                Some(l) => Command::edit(Edit::MakeSlider { link: l }),
+                None => return,
+            },
+            Tool::Plate => match joint {
+                Some(j) => Command::PickForPlate(j),
+                None => return,
+            },
+            Tool::Trace => match self.trace_at(rect, pos, joint, link) {
+                Some(spec) => {
+                    let mut s = self.settings.clone();
+                    s.traces = self.traces_toggled(spec);
+                    Command::Settings(Box::new(s))
                 }
-            }
-            Tool::Plate => {
-                if let Some(j) = joint {
-                    if !self.plate_pick.contains(&j) {
-                        self.plate_pick.push(j);
-                    }
-                    if let [a, b, c] = self.plate_pick.as_slice() {
-                        let picks = [a.clone(), b.clone(), c.clone()];
-                        let mut id = String::new();
-                        self.apply("make plate", None, |s| {
-                            id = document::make_plate(s, [&picks[0], &picks[1], &picks[2]])?;
-                            Ok(())
-                        });
-                        self.plate_pick.clear();
-                        if !id.is_empty() {
-                            self.selection = Some(Item::Link(id));
-                        }
-                    }
-                }
-            }
-            Tool::Trace => self.toggle_trace(rect, pos, joint, link),
-            Tool::Delete => {
-                if let Some(item) = joint.map(Item::Joint).or(link.map(Item::Link)) {
-                    self.apply("delete", None, |s| document::delete(s, &item));
-                    self.selection = None;
-                }
-            }
-            Tool::Link => {}
-        }
+                None => return,
+            },
+            Tool::Delete => match joint.map(Item::Joint).or(link.map(Item::Link)) {
+                Some(item) => Command::edit(Edit::Delete(item)),
+                None => return,
+            },
+            Tool::Link => return,
+        };
+        self.push(command);
     }
 
-    fn toggle_trace(
-        &mut self,
+    /// The point a trace-tool click picks: the joint, or the point of the link under the pointer
+    /// (in the link's frame, so that it moves with it).
+    fn trace_at(
+        &self,
         rect: egui::Rect,
         pos: egui::Pos2,
         joint: Option<String>,
         link: Option<String>,
-    ) {
-        let spec = if let Some(j) = joint {
-            super::TraceSpec::Joint(j)
-        } else if let (Some(l), Some(solved), Some(state)) = (link, &self.solved, self.state()) {
-            let Some(body) = solved.mechanism.system.body(&l) else {
-                return;
-            };
-            let seen = self.seen(state);
-            let w = self.session.view.to_world(rect, pos);
-            let local = body.local(&solved.mechanism.system, &seen, w);
-            super::TraceSpec::OnLink(l, local.into())
-        } else {
-            return;
-        };
-        let traces = &mut self.session.traces;
-        let same = |t: &super::TraceSpec| match (t, &spec) {
-            (super::TraceSpec::Joint(a), super::TraceSpec::Joint(b)) => a == b,
-            _ => false,
-        };
-        if let Some(k) = traces.iter().position(same) {
-            traces.remove(k);
-        } else {
-            traces.push(spec);
+    ) -> Option<TraceSpec> {
+        if let Some(j) = joint {
+            return Some(TraceSpec::Joint(j));
         }
-        self.scene = None;
+        let (l, solved, state) = (link?, self.solved.as_ref()?, self.state()?);
+        let body = solved.mechanism.system.body(&l)?;
+        let seen = self.seen(state);
+        let w = self.settings.view.to_world(rect, pos);
+        let local = body.local(&solved.mechanism.system, &seen, w);
+        Some(TraceSpec::OnLink(l, local.into()))
     }
 
     fn paint_grid(&self, painter: &egui::Painter, rect: egui::Rect) {
-        if !self.session.grid_snap {
+        if !self.settings.grid_snap {
             return;
         }
-        let view = self.session.view;
+        let view = self.settings.view;
         let step = view.grid_step();
         let lo = view.to_world(rect, rect.left_bottom());
         let hi = view.to_world(rect, rect.right_top());
-        let mut c = if self.session.dark {
+        let mut c = if self.settings.dark {
             egui::Color32::from_gray(48)
         } else {
             egui::Color32::from_gray(232)
@@ -556,7 +389,7 @@ impl super::NbarApp {
         rect: egui::Rect,
         response: &egui::Response,
     ) -> Vec<(String, egui::Color32)> {
-        let view = self.session.view;
+        let view = self.settings.view;
         let joints = self.joint_positions();
         let at = |id: &str| {
             joints
@@ -565,7 +398,7 @@ impl super::NbarApp {
                 .map(|(_, p)| view.to_screen(rect, *p))
         };
         let accent = ui.visuals().selection.bg_fill;
-        let ink = if self.session.dark {
+        let ink = if self.settings.dark {
             egui::Color32::from_gray(220)
         } else {
             egui::Color32::from_gray(40)
@@ -610,7 +443,7 @@ impl super::NbarApp {
             }
             None => {}
         }
-        for j in &self.plate_pick {
+        for j in &self.gesture.plate_pick {
             if let Some(s) = at(j) {
                 painter.circle_stroke(s, 10.0, (2.0, egui::Color32::from_rgb(230, 140, 20)));
             }
@@ -626,9 +459,12 @@ impl super::NbarApp {
             } else {
                 painter.circle_stroke(s, 4.0, (1.5, accent));
             }
-            if let Some(Drag::Link(from)) = &self.drag
-                && let Some(a) = at(from)
-            {
+            let from = match &self.gesture.drag {
+                Some(Drag::Link(LinkEnd::Joint(j))) => at(j),
+                Some(Drag::Link(LinkEnd::New(p))) => Some(view.to_screen(rect, *p)),
+                _ => None,
+            };
+            if let Some(a) = from {
                 painter.line_segment([a, s], (2.0, accent));
             }
         }
@@ -651,7 +487,7 @@ impl super::NbarApp {
             } else {
                 format!("{value:.6}")
             };
-            let what = if self.session.run.reverse_at_limit {
+            let what = if self.settings.run.reverse_at_limit {
                 "reversed"
             } else {
                 "stopped"
@@ -710,34 +546,4 @@ impl super::NbarApp {
 fn colour(c: crate::render::scene::Rgba) -> egui::Color32 {
     let to8 = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
     egui::Color32::from_rgba_unmultiplied(to8(c[0]), to8(c[1]), to8(c[2]), to8(c[3]))
-}
-
-#[cfg(test)]
-#[allow(clippy::unwrap_used)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn view_round_trips_and_zooms_about_the_pointer() {
-        let rect = egui::Rect::from_min_size(egui::pos2(10.0, 20.0), egui::vec2(400.0, 300.0));
-        let mut v = View::default();
-        let p = egui::pos2(123.0, 77.0);
-        let w = v.to_world(rect, p);
-        let back = v.to_screen(rect, w);
-        assert!((back - p).length() < 1e-3);
-        v.zoom_about(rect, p, 2.5);
-        assert!((v.to_world(rect, p) - w).length() < 1e-9);
-        assert_eq!(View { zoom: 40.0, ..v }.grid_step(), 1.0);
-    }
-
-    #[test]
-    fn hit_tests() {
-        let (a, b) = (DVec2::ZERO, DVec2::new(2.0, 0.0));
-        assert!((distance_to_segment(DVec2::new(1.0, 0.5), a, b) - 0.5).abs() < 1e-15);
-        assert!((distance_to_segment(DVec2::new(3.0, 0.0), a, b) - 1.0).abs() < 1e-15);
-        let tri = [DVec2::ZERO, DVec2::new(1.0, 0.0), DVec2::new(0.0, 1.0)];
-        assert!(inside_polygon(DVec2::splat(0.2), &tri));
-        assert!(!inside_polygon(DVec2::splat(0.8), &tri));
-        assert_eq!(snap_to_grid(DVec2::new(1.26, -0.74), 0.5), DVec2::new(1.5, -0.5));
-    }
 }

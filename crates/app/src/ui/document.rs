@@ -88,17 +88,17 @@ impl Document {
 
     /// Applies `edit` as one undoable step named `label`. With `merge` set, an edit with the same merge
     /// key as the previous one joins its step (a drag is many moves and one step). On error nothing
-    /// changes.
-    pub fn edit(
+    /// changes. Returns what `edit` returned.
+    pub fn edit<T>(
         &mut self,
         label: &str,
         merge: Option<&str>,
-        edit: impl FnOnce(&mut Sketch) -> Result<(), EditError>,
-    ) -> Result<(), EditError> {
+        edit: impl FnOnce(&mut Sketch) -> Result<T, EditError>,
+    ) -> Result<T, EditError> {
         let mut next = self.sketch.clone();
-        edit(&mut next)?;
+        let made = edit(&mut next)?;
         if next == self.sketch {
-            return Ok(());
+            return Ok(made);
         }
         let joins = merge.is_some() && self.merge.as_deref() == merge;
         if !joins {
@@ -113,7 +113,7 @@ impl Document {
         self.merge = merge.map(str::to_string);
         self.redo.clear();
         self.dirty = true;
-        Ok(())
+        Ok(made)
     }
 
     /// Ends a run of merged edits (the end of a drag), so the next edit is a step of its own.
@@ -129,6 +129,16 @@ impl Document {
         self.merge = None;
         self.path = path;
         self.dirty = false;
+    }
+
+    /// Whether the sketch has `item`.
+    pub fn has(&self, item: &Item) -> bool {
+        let s = &self.sketch;
+        match item {
+            Item::Joint(id) => s.joints.iter().any(|j| &j.id == id),
+            Item::Link(id) => s.links.iter().any(|l| &l.id == id),
+            Item::Slider(id) => s.sliders.iter().any(|x| &x.id == id),
+        }
     }
 
     /// The label of the step undo would revert.

@@ -131,6 +131,17 @@ impl Run {
         Ok(run)
     }
 
+    /// Writes the whole run to `rec` (as `nbar simulate` records it) and finishes the recording.
+    ///
+    /// # Errors
+    /// When the recorder cannot write.
+    pub fn record(&self, mut rec: Box<dyn crate::record::Recorder + '_>) -> std::io::Result<()> {
+        for (k, st) in self.states.iter().enumerate() {
+            rec.record(k, self.times[k], &self.inputs[k], st)?;
+        }
+        rec.finish(&self.events)
+    }
+
     /// The first driver's value at step k (rad or length; 0 without drivers).
     pub fn input(&self, k: usize) -> f64 {
         self.inputs
@@ -259,40 +270,21 @@ impl Listings {
     }
 }
 
-/// Solves a full turn of Jansen's linkage in 360 steps of its crank, `reps` times: positions,
-/// velocities and accelerations of every vector and joint at each step, into one state (the solve
-/// alone, no allocation per step), for comparing the browser with native on the same code. Returns
-/// the last x of joint H so that the work is observable.
-pub fn jansen_sweeps(reps: u32) -> f64 {
-    let Some(Ok(m)) = super::example("Jansen linkage").map(Mechanism::from_json) else {
-        return f64::NAN;
-    };
-    let Ok(mut state) = m.initial_state() else {
-        return f64::NAN;
-    };
-    let mut input = m.initial_input();
-    let theta0 = input.first().map_or(0.0, |d| d.value);
-    let h = m.system.joints.iter().position(|j| j.name == "H").unwrap_or(0);
-    for _ in 0..reps {
-        for k in 0..=360 {
-            if let Some(first) = input.first_mut() {
-                first.value = theta0 + std::f64::consts::TAU * k as f64 / 360.0;
-            }
-            if m.plan
-                .solve(&input, nbar_solver::Branching::Nearest, &mut state)
-                .is_err()
-            {
-                return f64::NAN;
-            }
-        }
-    }
-    state.joints.get(h).map_or(f64::NAN, |j| j.p.x)
-}
-
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn jansen_sweep_turns_the_crank_once() {
+        let x = crate::bench_hooks::jansen_sweeps(2);
+        let m = Mechanism::from_json(crate::bench_hooks::JANSEN).unwrap();
+        let s = m.initial_state().unwrap();
+        let h = m.system.joints.iter().position(|j| j.name == "H").unwrap();
+        // Whole turns of the crank bring the foot back to where it started.
+        let x0 = s.joints[h].p.x;
+        assert!((x - x0).abs() < 1e-9, "{x} vs {x0}");
+    }
 
     #[test]
     fn default_run_is_one_turn_of_the_crank() {
@@ -301,17 +293,6 @@ mod tests {
         assert_eq!(run.states.len(), 361);
         let turn = run.input(360) - run.input(0);
         assert!((turn - std::f64::consts::TAU).abs() < 1e-12, "{turn}");
-    }
-
-    #[test]
-    fn jansen_sweep_turns_the_crank_once() {
-        let x = jansen_sweeps(2);
-        let m = Mechanism::from_json(crate::ui::example("Jansen linkage").unwrap()).unwrap();
-        let s = m.initial_state().unwrap();
-        let h = m.system.joints.iter().position(|j| j.name == "H").unwrap();
-        // Whole turns of the crank bring the foot back to where it started.
-        let x0 = s.joints[h].p.x;
-        assert!((x - x0).abs() < 1e-9, "{x} vs {x0}");
     }
 
     #[test]

@@ -60,7 +60,7 @@ mod tests {
     #[test]
     fn every_example_round_trips_exactly() {
         for (name, text) in super::super::EXAMPLES {
-            let sketch = super::super::panels::sketch_of(text).unwrap();
+            let sketch = crate::ui::examples::sketch_of(text).unwrap();
             let link = encode(&sketch);
             assert!(link.len() < 4 * text.len(), "{name}: {} chars", link.len());
             assert!(

@@ -1,0 +1,297 @@
+//! The one place where the sketcher's state changes: [`NbarApp::execute`] applies a [`Command`], and
+//! [`NbarApp::rebuild`] turns a changed sketch into a mechanism and its run. What a command changed
+//! reaches the canvas through the scene's key (the build's generation, the step, the settings
+//! shown), so no command clears a cache by hand.
+
+use nbar_solver::{Configuration, Mechanism};
+
+use super::command::{Command, Edit};
+use super::document::Document;
+use super::run::{self, Run};
+use super::series::default_series;
+use super::settings::{Settings, TraceSpec};
+use super::state::{NbarApp, Solved};
+
+impl NbarApp {
+    /// Queues `command`, to be applied at the end of this frame (with the others, in order).
+    pub fn push(&mut self, command: Command) {
+        self.commands.push(command);
+    }
+
+    /// Applies the commands queued during the frame, in order; true when there were any.
+    pub fn execute_pending(&mut self) -> bool {
+        let commands = std::mem::take(&mut self.commands);
+        let any = !commands.is_empty();
+        for c in commands {
+            self.execute(c);
+        }
+        any
+    }
+
+    /// Applies `command` now. A refused edit or a failed action says why in the status line and
+    /// changes nothing else.
+    pub fn execute(&mut self, command: Command) {
+        match command {
+            Command::Edit { edit, merge } => self.edit(&edit, merge.as_deref()),
+            Command::EndMerge => self.doc.end_merge(),
+            Command::Undo => {
+                if self.doc.undo() {
+                    self.after_history();
+                }
+            }
+            Command::Redo => {
+                if self.doc.redo() {
+                    self.after_history();
+                }
+            }
+            Command::Open { sketch, path, label } => self.open_sketch(*sketch, path, &label),
+            Command::OpenText { name, text, path } => self.open_text(&name, &text, path),
+            Command::OpenShareLink(fragment) => self.open_share_link(&fragment),
+            Command::OpenDialog => self.open_dialog(),
+            Command::Save { ask } => self.save(ask),
+            Command::Export(kind) => self.export(kind),
+            Command::CopyShareLink => self.copy_share_link(),
+            Command::SwitchConfiguration(c) => self.switch_configuration(c),
+            Command::SeeFrom(ground) => {
+                self.settings.ground = ground;
+                self.gesture.fit_pending = true;
+            }
+            Command::Settings(s) => self.set_settings(*s),
+            Command::Run(run) => {
+                self.settings.run = run;
+                self.playback.anchor = (0.0, None);
+                self.playback.cursor = 0.0;
+                self.rebuild_with(true);
+            }
+            Command::Plots(p) => self.plots = p,
+            Command::Tool(t) => {
+                self.tool = t;
+                self.gesture.plate_pick.clear();
+            }
+            Command::Select(item) => self.selection = item,
+            Command::PickForPlate(j) => self.pick_for_plate(j),
+            Command::DeleteSelection => {
+                if let Some(item) = self.selection.take() {
+                    self.edit(&Edit::Delete(item), None);
+                }
+            }
+            Command::Play(on) => self.playback.playing = on && self.is_current(),
+            Command::Backwards(on) => self.playback.backwards = on,
+            Command::Seek(k) => {
+                self.playback.playing = false;
+                self.playback.cursor = k as f64;
+            }
+            Command::StepBy(n) => self.step_by(n),
+            Command::View(v) => {
+                self.settings.view = v;
+                self.gesture.fit_pending = false;
+            }
+            Command::Fit => self.gesture.fit_pending = true,
+            Command::Escape => {
+                self.selection = None;
+                self.gesture.plate_pick.clear();
+                self.gesture.drag = None;
+            }
+        }
+    }
+
+    /// Applies an edit as one undoable step (merged with the previous one of the same key) and
+    /// rebuilds; selects what it made. Edits are made on the sketch as drawn, at the start of the
+    /// run, in the ground frame.
+    fn edit(&mut self, edit: &Edit, merge: Option<&str>) {
+        self.playback.playing = false;
+        self.playback.cursor = 0.0;
+        self.playback.anchor = (0.0, None);
+        match self.doc.edit(&edit.label(), merge, |s| edit.apply(s)) {
+            Ok(made) => {
+                self.status.clear();
+                if let Some(item) = made {
+                    self.selection = Some(item);
+                } else if matches!(edit, Edit::Delete(_)) {
+                    self.selection = None;
+                }
+                self.rebuild();
+            }
+            Err(e) => self.status = e.to_string(),
+        }
+    }
+
+    /// After an undo or redo: back to the start of the run, the selection kept if it still exists.
+    fn after_history(&mut self) {
+        self.playback.cursor = 0.0;
+        self.playback.anchor = (0.0, None);
+        if let Some(item) = &self.selection
+            && !self.doc.has(item)
+        {
+            self.selection = None;
+        }
+        self.rebuild();
+    }
+
+    /// The plate tool's picks: the third distinct joint makes the plate.
+    fn pick_for_plate(&mut self, joint: String) {
+        if !self.gesture.plate_pick.contains(&joint) {
+            self.gesture.plate_pick.push(joint);
+        }
+        if let [a, b, c] = self.gesture.plate_pick.as_slice() {
+            let joints = [a.clone(), b.clone(), c.clone()];
+            self.gesture.plate_pick.clear();
+            self.edit(&Edit::MakePlate { joints }, None);
+        }
+    }
+
+    /// New settings: a change of contours on or off refits the view (the colour bar takes room);
+    /// traces of joints or links that no longer exist are kept (they come back with an undo).
+    fn set_settings(&mut self, s: Settings) {
+        if s.contour.on != self.settings.contour.on {
+            self.gesture.fit_pending = true;
+        }
+        if s.ground != self.settings.ground {
+            self.gesture.fit_pending = true;
+        }
+        if s.run != self.settings.run {
+            self.settings = s;
+            self.playback.anchor = (0.0, None);
+            self.playback.cursor = 0.0;
+            self.rebuild_with(true);
+        } else {
+            self.settings = s;
+        }
+    }
+
+    /// Replaces the whole sketch (new, open, example) as one undoable step and fits the view to it.
+    pub fn open_sketch(&mut self, sketch: nbar_solver::Sketch, path: Option<String>, label: &str) {
+        self.doc.replace(sketch, path, label);
+        self.selection = None;
+        self.gesture.plate_pick.clear();
+        self.settings.traces.clear();
+        self.settings.ground = None;
+        self.playback = Default::default();
+        self.rebuild();
+        self.gesture.fit_pending = true;
+    }
+
+    /// Rebuilds the mechanism and its run when the sketch changed since the last build. On failure
+    /// the reason goes to `error` and the last good mechanism stays.
+    pub fn rebuild(&mut self) {
+        self.rebuild_with(false);
+    }
+
+    /// As [`NbarApp::rebuild`]; with `force` also when only the run's settings or start changed.
+    pub(crate) fn rebuild_with(&mut self, force: bool) {
+        if !force && self.built_from.as_ref() == Some(&self.doc.sketch) {
+            return;
+        }
+        self.built_from = Some(self.doc.sketch.clone());
+        self.generation += 1;
+        let built = Mechanism::from_sketch(&self.doc.sketch)
+            .map_err(|e| e.to_string())
+            .and_then(|m| {
+                let (t0, c) = self.playback.anchor.clone();
+                Run::compute(&m, &self.settings.run, t0, c)
+                    .map(|run| {
+                        self.solves.set(self.solves.get() + run.states.len() as u64);
+                        let listings = run::Listings::new(run.states.len(), self.solves.clone());
+                        Solved {
+                            mechanism: m,
+                            run,
+                            listings,
+                        }
+                    })
+                    .map_err(|e| e.to_string())
+            });
+        match built {
+            Ok(s) => {
+                self.playback.cursor = self.playback.cursor.min(s.run.last() as f64);
+                if let Some(g) = &self.settings.ground
+                    && s.mechanism.system.body(g).is_none()
+                {
+                    self.settings.ground = None;
+                }
+                if self.plots.series.is_empty() || self.plots.for_sketch != self.doc.sketch.name {
+                    self.plots.series = default_series(&s.mechanism);
+                    self.plots.for_sketch = self.doc.sketch.name.clone();
+                }
+                self.plots.series.retain(|v| v.fits(&s.mechanism));
+                self.solved = Some(s);
+                self.error = None;
+            }
+            Err(e) => {
+                self.error = Some(e);
+                self.playback.playing = false;
+            }
+        }
+    }
+
+    /// Switches to configuration `c`, listed at the current input: the run restarts here in it.
+    fn switch_configuration(&mut self, c: Configuration) {
+        let Some(solved) = &self.solved else { return };
+        let t = solved.run.times[self.step()];
+        let before = (self.playback.anchor.clone(), self.playback.cursor);
+        self.playback.anchor = (t, Some(c));
+        self.playback.cursor = 0.0;
+        self.rebuild_with(true);
+        if self.error.is_some() {
+            // Back to the run that worked.
+            (self.playback.anchor, self.playback.cursor) = before;
+            let why = self.error.take().unwrap_or_default();
+            self.rebuild_with(true);
+            self.status = format!("that configuration cannot start here: {why}");
+        }
+    }
+
+    /// Advances playback by `seconds` of wall time (no solve: the run is computed ahead).
+    pub fn advance(&mut self, seconds: f64) {
+        let Some(solved) = &self.solved else { return };
+        let p = &mut self.playback;
+        if !p.playing || self.error.is_some() {
+            return;
+        }
+        let last = solved.run.last() as f64;
+        let steps = seconds * self.settings.speed / solved.run.dt.max(1e-12);
+        let sign = if p.backwards { -1.0 } else { 1.0 };
+        let mut c = p.cursor + sign * steps;
+        let ended =
+            solved.run.limit_before(solved.run.last()).is_some() && !self.settings.run.reverse_at_limit;
+        if c > last {
+            if ended {
+                c = last;
+                p.playing = false;
+            } else {
+                c = if last > 0.0 { c % (last + 1.0) } else { 0.0 };
+            }
+        } else if c < 0.0 {
+            c = if last > 0.0 {
+                last + 1.0 + c % (last + 1.0)
+            } else {
+                0.0
+            };
+        }
+        p.cursor = c.clamp(0.0, last);
+    }
+
+    /// Steps the cursor by `n` (negative: back), stopping playback.
+    fn step_by(&mut self, n: i64) {
+        let Some(solved) = &self.solved else { return };
+        self.playback.playing = false;
+        self.playback.cursor = (self.step() as i64 + n).clamp(0, solved.run.last() as i64) as f64;
+    }
+
+    /// The traces with `spec` toggled: a joint's trace removed if on, else added; a point of a link
+    /// always added.
+    pub fn traces_toggled(&self, spec: TraceSpec) -> Vec<TraceSpec> {
+        let mut traces = self.settings.traces.clone();
+        let same = |t: &TraceSpec| matches!((t, &spec), (TraceSpec::Joint(a), TraceSpec::Joint(b)) if a == b);
+        if let Some(k) = traces.iter().position(same) {
+            traces.remove(k);
+        } else {
+            traces.push(spec);
+        }
+        traces
+    }
+
+    /// An empty document's sketch, for File → New.
+    pub fn empty_sketch() -> nbar_solver::Sketch {
+        Document::empty().sketch
+    }
+}

@@ -1,0 +1,57 @@
+//! The Contours panel: links coloured by ω, α, |v| or |a| (per link or as a gradient, on the
+//! paper's red–blue map or turbo, over the run's range or a fixed one), and the velocity and
+//! acceleration arrows.
+
+use eframe::egui;
+use nbar_solver::contour::{ColourMap, Quantity, Range};
+
+use super::super::settings::Settings;
+
+/// The Contours panel, edited on the draft settings.
+pub fn show(draft: &mut Settings, ui: &mut egui::Ui) {
+    ui.heading("Contours");
+    let c = &mut draft.contour;
+    ui.checkbox(&mut c.on, "Colour links by");
+    ui.add_enabled_ui(c.on, |ui| {
+        ui.horizontal(|ui| {
+            for (q, name) in [
+                (Quantity::Omega, "ω"),
+                (Quantity::Alpha, "α"),
+                (Quantity::Speed, "|v|"),
+                (Quantity::Acceleration, "|a|"),
+            ] {
+                ui.selectable_value(&mut c.options.quantity, q, name);
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.radio_value(&mut c.options.gradient, false, "per link");
+            ui.radio_value(&mut c.options.gradient, true, "gradient");
+        });
+        ui.horizontal(|ui| {
+            ui.label("map");
+            ui.radio_value(&mut c.options.map, ColourMap::Paper, "red–blue");
+            ui.radio_value(&mut c.options.map, ColourMap::Turbo, "turbo");
+        });
+        let mut fixed = matches!(c.options.range, Range::Fixed { .. });
+        if ui.checkbox(&mut fixed, "fixed range").changed() {
+            c.options.range = if fixed {
+                Range::Fixed { min: -1.0, max: 1.0 }
+            } else {
+                Range::Auto
+            };
+        }
+        if let Range::Fixed { min, max } = &mut c.options.range {
+            ui.horizontal(|ui| {
+                let l = ui.label("min");
+                ui.add(egui::DragValue::new(min).speed(0.01)).labelled_by(l.id);
+                let l = ui.label("max");
+                ui.add(egui::DragValue::new(max).speed(0.01)).labelled_by(l.id);
+            });
+            if !(*max > *min) {
+                *max = *min + 1e-9_f64.max(min.abs() * 1e-9);
+            }
+        }
+    });
+    ui.checkbox(&mut draft.arrows, "Velocity arrows");
+    ui.checkbox(&mut draft.acceleration_arrows, "Acceleration arrows");
+}

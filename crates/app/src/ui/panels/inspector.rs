@@ -1,0 +1,220 @@
+//! The inspector: the selected joint's position and ground flag, the selected link's length, angle,
+//! extensibility and driver, the selected slider's driver. Typed values are edits merged per field
+//! (dragging a value is one undo step).
+
+use eframe::egui;
+use glam::DVec2;
+use nbar_solver::{DriverKind, DriverSpec};
+
+use super::super::command::{Command, DrivenId, Edit};
+use super::super::document::{self, Item};
+use super::super::state::NbarApp;
+use super::number;
+
+/// The inspector of the selection.
+pub fn show(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    ui.heading("Inspector");
+    let Some(item) = &app.selection else {
+        ui.label("Select a joint or link to edit its values.");
+        return;
+    };
+    match item {
+        Item::Joint(id) => joint(app, ui, out, id),
+        Item::Link(id) => link(app, ui, out, id),
+        Item::Slider(id) => slider(app, ui, out, id),
+    }
+}
+
+fn joint(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
+    let Some(j) = app.doc.sketch.joints.iter().find(|j| j.id == id) else {
+        ui.label(format!("Joint {id} is gone."));
+        return;
+    };
+    ui.label(format!("Joint {id}"));
+    let mv = |to: DVec2, field: &str| {
+        Command::merged(Edit::MoveJoint { id: id.into(), to }, format!("{field} {id}"))
+    };
+    if let Some(x) = number(ui, "x", j.x) {
+        out.push(mv(DVec2::new(x, j.y), "x"));
+    }
+    if let Some(y) = number(ui, "y", j.y) {
+        out.push(mv(DVec2::new(j.x, y), "y"));
+    }
+    let mut ground = j.ground;
+    if ui.checkbox(&mut ground, "Ground pivot").changed() {
+        out.push(Command::edit(Edit::SetGround {
+            id: id.into(),
+            ground,
+        }));
+    }
+    if let Some(sl) = app.doc.sketch.sliders.iter().find(|s| s.joint == id) {
+        ui.separator();
+        slider(app, ui, out, &sl.id);
+    }
+}
+
+fn link(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
+    let sketch = &app.doc.sketch;
+    let Some(link) = sketch.links.iter().find(|l| l.id == id) else {
+        ui.label(format!("Link {id} is gone."));
+        return;
+    };
+    ui.label(format!("Link {id}: {}", link.joints.join("–")));
+    let pos = |j: &str| {
+        sketch
+            .joints
+            .iter()
+            .find(|x| x.id == j)
+            .map(|x| DVec2::new(x.x, x.y))
+            .unwrap_or_default()
+    };
+    if let [a, b] = link.joints.as_slice() {
+        let len = (pos(b) - pos(a)).length();
+        if let Some(length) = number(ui, "length", len) {
+            let edit = Edit::SetLinkLength {
+                id: id.into(),
+                length,
+            };
+            out.push(Command::merged(edit, format!("length {id}")));
+        }
+        if let Ok(deg) = document::link_angle(sketch, id)
+            && let Some(degrees) = number(ui, "angle (°)", deg)
+        {
+            let edit = Edit::SetLinkAngle {
+                id: id.into(),
+                degrees,
+            };
+            out.push(Command::merged(edit, format!("angle {id}")));
+        }
+        let mut extensible = link.extensible;
+        if ui
+            .checkbox(&mut extensible, "Length unknown (extensible)")
+            .on_hover_text("An actuator or telescoping link: its length is solved (or driven)")
+            .changed()
+        {
+            out.push(Command::edit(Edit::SetExtensible {
+                id: id.into(),
+                extensible,
+            }));
+        }
+    }
+    let drivers = document::effective_drivers(sketch);
+    let driver = drivers.iter().find(|d| d.link.as_deref() == Some(id));
+    let mut driven = driver.is_some();
+    if ui
+        .checkbox(&mut driven, "Driven (angle)")
+        .on_hover_text("θ(t) = θ₀ + ωt + ½αt² about the link's ground pivot (else its first joint)")
+        .changed()
+    {
+        let about = link
+            .joints
+            .iter()
+            .find(|j| sketch.joints.iter().any(|x| x.id == **j && x.ground))
+            .or(link.joints.first())
+            .cloned()
+            .unwrap_or_default();
+        out.push(Command::edit(Edit::SetDriver {
+            driven: DrivenId::Link(id.into()),
+            driver: driven.then(|| Box::new(DriverSpec::angle(id, &about, 1.0))),
+        }));
+    }
+    if let Some(d) = driver {
+        driver_fields(app, ui, out, DrivenId::Link(id.into()), d);
+    }
+}
+
+fn slider(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
+    let Some(sl) = app.doc.sketch.sliders.iter().find(|s| s.id == id) else {
+        ui.label(format!("Slider {id} is gone."));
+        return;
+    };
+    ui.label(format!(
+        "Slider {id}: {} on {} through {}",
+        sl.joint, sl.on, sl.through
+    ));
+    let drivers = document::effective_drivers(&app.doc.sketch);
+    let driver = drivers.iter().find(|d| d.slider.as_deref() == Some(id));
+    let mut driven = driver.is_some();
+    if ui.checkbox(&mut driven, "Driven (travel)").changed() {
+        out.push(Command::edit(Edit::SetDriver {
+            driven: DrivenId::Slider(id.into()),
+            driver: driven.then(|| Box::new(document::slider_driver(id, 1.0))),
+        }));
+    }
+    if let Some(d) = driver {
+        driver_fields(app, ui, out, DrivenId::Slider(id.into()), d);
+    }
+    if ui.button("Delete slider").clicked() {
+        out.push(Command::edit(Edit::Delete(Item::Slider(id.into()))));
+    }
+}
+
+/// The rate, acceleration and start angle of a driver.
+fn driver_fields(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, driven: DrivenId, d: &DriverSpec) {
+    let (rate, accel) = match d.kind {
+        DriverKind::Angle => (d.omega.unwrap_or(1.0), d.alpha.unwrap_or(0.0)),
+        DriverKind::Length => (d.v.unwrap_or(0.0), d.a.unwrap_or(0.0)),
+    };
+    let key = match &driven {
+        DrivenId::Link(id) | DrivenId::Slider(id) => format!("driver {id}"),
+    };
+    let mut set = |n: DriverSpec| {
+        let edit = Edit::SetDriver {
+            driven: driven.clone(),
+            driver: Some(Box::new(n)),
+        };
+        out.push(Command::merged(edit, key.clone()));
+    };
+    let (rl, al) = if d.kind == DriverKind::Angle {
+        ("ω (rad/s)", "α (rad/s²)")
+    } else {
+        ("v", "a")
+    };
+    if let Some(x) = number(ui, rl, rate) {
+        let mut n = d.clone();
+        match n.kind {
+            DriverKind::Angle => n.omega = Some(x),
+            DriverKind::Length => n.v = Some(x),
+        }
+        set(n);
+    }
+    if let Some(x) = number(ui, al, accel) {
+        let mut n = d.clone();
+        match n.kind {
+            DriverKind::Angle => n.alpha = Some(x),
+            DriverKind::Length => n.a = Some(x),
+        }
+        set(n);
+    }
+    if d.kind == DriverKind::Angle {
+        let mut as_sketched = d.theta0_deg.is_none();
+        if ui.checkbox(&mut as_sketched, "θ₀ as sketched").changed() {
+            let mut n = d.clone();
+            n.theta0_deg = (!as_sketched).then(|| sketched_angle(app, d));
+            set(n);
+        }
+        if let Some(shown) = d.theta0_deg
+            && let Some(x) = number(ui, "θ₀ (°)", shown)
+        {
+            let mut n = d.clone();
+            n.theta0_deg = Some(x);
+            set(n);
+        }
+    }
+}
+
+/// The sketched angle of a driver's link, degrees.
+fn sketched_angle(app: &NbarApp, d: &DriverSpec) -> f64 {
+    let s = &app.doc.sketch;
+    let pos = |j: &str| s.joints.iter().find(|x| x.id == j).map(|x| DVec2::new(x.x, x.y));
+    let link = s.links.iter().find(|l| Some(&l.id) == d.link.as_ref());
+    let about = d.about.clone().or(link.and_then(|l| l.joints.first().cloned()));
+    let toward = d
+        .toward
+        .clone()
+        .or(link.and_then(|l| l.joints.iter().find(|j| Some(*j) != about.as_ref()).cloned()));
+    match (about.and_then(|a| pos(&a)), toward.and_then(|t| pos(&t))) {
+        (Some(a), Some(b)) => (b - a).y.atan2((b - a).x).to_degrees(),
+        _ => 0.0,
+    }
+}

@@ -1,0 +1,113 @@
+//! The menu bar: File (new, open, save, examples, exports, share link), Edit (undo, redo, delete),
+//! View (fit, theme, grid, inversions), the document's name and the renderer in use.
+
+use eframe::egui;
+
+use super::super::app::new_sketch;
+use super::super::command::{Command, Export};
+use super::super::examples::EXAMPLES;
+use super::super::state::NbarApp;
+use super::push_settings;
+
+/// The menu bar.
+pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    egui::Panel::top("menu").show(ui, |ui| {
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| file_menu(ui, out));
+            ui.menu_button("Edit", |ui| edit_menu(app, ui, out));
+            ui.menu_button("View", |ui| {
+                if ui.button("Fit to view").on_hover_text("F").clicked() {
+                    out.push(Command::Fit);
+                }
+                let mut draft = app.settings.clone();
+                ui.checkbox(&mut draft.dark, "Dark theme");
+                ui.checkbox(&mut draft.grid_snap, "Grid and snapping");
+                ui.checkbox(&mut draft.all_inversions, "All inversions side by side");
+                push_settings(app, draft, out);
+            });
+            ui.separator();
+            let name = app
+                .doc
+                .path
+                .clone()
+                .or(app.doc.sketch.name.clone())
+                .unwrap_or_else(|| "untitled".into());
+            ui.label(format!("{name}{}", if app.doc.dirty { " •" } else { "" }));
+            if !app.backend.is_empty() {
+                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                    ui.weak(format!("renderer: {}", app.backend));
+                });
+            }
+        });
+    });
+}
+
+fn file_menu(ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    if ui.button("New").on_hover_text("Ctrl+N").clicked() {
+        out.push(new_sketch());
+    }
+    if ui.button("Open…").on_hover_text("Ctrl+O").clicked() {
+        out.push(Command::OpenDialog);
+    }
+    if ui.button("Save").on_hover_text("Ctrl+S").clicked() {
+        out.push(Command::Save { ask: false });
+    }
+    if ui.button("Save as…").clicked() {
+        out.push(Command::Save { ask: true });
+    }
+    ui.menu_button("Examples", |ui| {
+        for (name, text) in EXAMPLES {
+            if ui.button(name).clicked() {
+                out.push(Command::OpenText {
+                    name: name.into(),
+                    text: text.into(),
+                    path: None,
+                });
+            }
+        }
+    });
+    ui.separator();
+    for (label, kind) in [
+        ("Export PNG…", Export::Png),
+        ("Export run as CSV…", Export::Csv),
+        ("Export run as MCAP…", Export::Mcap),
+    ] {
+        if ui.button(label).clicked() {
+            out.push(Command::Export(kind));
+        }
+    }
+    ui.separator();
+    if ui
+        .button("Copy share link")
+        .on_hover_text("A link that carries this sketch whole (in its #fragment)")
+        .clicked()
+    {
+        out.push(Command::CopyShareLink);
+    }
+}
+
+fn edit_menu(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    let undo = app.doc.undo_label().map(|l| format!("Undo {l}"));
+    if ui
+        .add_enabled(undo.is_some(), egui::Button::new(undo.unwrap_or("Undo".into())))
+        .on_hover_text("Ctrl+Z")
+        .clicked()
+    {
+        out.push(Command::Undo);
+    }
+    let redo = app.doc.redo_label().map(|l| format!("Redo {l}"));
+    if ui
+        .add_enabled(redo.is_some(), egui::Button::new(redo.unwrap_or("Redo".into())))
+        .on_hover_text("Ctrl+Shift+Z")
+        .clicked()
+    {
+        out.push(Command::Redo);
+    }
+    if ui
+        .add_enabled(app.selection.is_some(), egui::Button::new("Delete selection"))
+        .on_hover_text("Delete")
+        .clicked()
+    {
+        out.push(Command::DeleteSelection);
+    }
+}

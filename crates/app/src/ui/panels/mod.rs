@@ -1,0 +1,100 @@
+//! The panels around the canvas, a file each. A panel reads the app's state and pushes
+//! [`Command`]s; it changes nothing itself. The settings a panel shows are edited on one draft per
+//! frame, pushed as one [`Command::Settings`] when it differs.
+
+mod configurations;
+mod contours;
+mod inspector;
+mod inversions;
+mod loop_table;
+mod menu;
+mod playback;
+mod plot;
+mod traces;
+
+pub use inversions::inversions_window;
+pub use menu::menu_bar;
+
+use eframe::egui;
+
+use super::command::Command;
+use super::settings::{Settings, Tool};
+use super::state::NbarApp;
+
+/// Pushes the draft settings as a command when a panel changed them.
+fn push_settings(app: &NbarApp, draft: Settings, out: &mut Vec<Command>) {
+    if draft != app.settings {
+        out.push(Command::Settings(Box::new(draft)));
+    }
+}
+
+/// The side panel: tools, inspector, playback, contours, configurations, inversion, traces.
+pub fn side_panel(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    let mut draft = app.settings.clone();
+    egui::Panel::left("side").default_size(290.0).show(ui, |ui| {
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            ui.heading("Tools");
+            ui.horizontal_wrapped(|ui| {
+                for t in Tool::ALL {
+                    let key = format!("{:?}", t.key());
+                    if ui
+                        .selectable_label(app.tool == t, t.name())
+                        .on_hover_text(format!("{} ({key})", t.help()))
+                        .clicked()
+                    {
+                        out.push(Command::Tool(t));
+                    }
+                }
+            });
+            ui.separator();
+            inspector::show(app, ui, out);
+            ui.separator();
+            playback::show(app, &mut draft, ui, out);
+            ui.separator();
+            contours::show(&mut draft, ui);
+            ui.separator();
+            configurations::show(app, &mut draft, ui, out);
+            ui.separator();
+            inversions::choice(app, ui, out);
+            ui.separator();
+            traces::show(app, &mut draft, ui);
+        });
+    });
+    push_settings(app, draft, out);
+}
+
+/// The bottom panel: the loop table or the plots.
+pub fn bottom_panel(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    egui::Panel::bottom("data")
+        .resizable(true)
+        .default_size(220.0)
+        .show(ui, |ui| {
+            let mut plots = app.plots.clone();
+            ui.horizontal(|ui| {
+                ui.selectable_value(&mut plots.show_plot, false, "Loop table");
+                ui.selectable_value(&mut plots.show_plot, true, "Plot");
+            });
+            ui.separator();
+            if plots.show_plot {
+                plot::show(app, &mut plots, ui, out);
+            } else {
+                loop_table::show(app, ui);
+            }
+            if plots != app.plots {
+                out.push(Command::Plots(plots));
+            }
+        });
+}
+
+/// A labelled number field; the new value when the user changed it to another finite one.
+fn number(ui: &mut egui::Ui, label: &str, value: f64) -> Option<f64> {
+    let mut v = value;
+    let r = ui
+        .horizontal(|ui| {
+            let l = ui.label(label);
+            ui.add(egui::DragValue::new(&mut v).speed(0.01).max_decimals(9))
+                .labelled_by(l.id)
+        })
+        .inner;
+    (r.changed() && v.is_finite() && v != value).then_some(v)
+}

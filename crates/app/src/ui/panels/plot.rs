@@ -1,0 +1,94 @@
+//! The plot: the chosen series over the run against time, the driver or the step, with the step
+//! on show marked; series are added from the menus of vectors and joints; exported as CSV.
+
+use eframe::egui;
+
+use super::super::command::{Command, Export};
+use super::super::series::{Axis, Plots, Value};
+use super::super::state::NbarApp;
+
+/// The plot, its series edited on `plots`.
+pub fn show(app: &NbarApp, plots: &mut Plots, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    let Some(solved) = &app.solved else {
+        ui.label("No mechanism yet.");
+        return;
+    };
+    let m = &solved.mechanism;
+    ui.horizontal(|ui| {
+        ui.label("x:");
+        ui.selectable_value(&mut plots.axis, Axis::Time, "time");
+        ui.selectable_value(&mut plots.axis, Axis::Driver, "driver");
+        ui.selectable_value(&mut plots.axis, Axis::Step, "step");
+        ui.separator();
+        let mut add = None;
+        ui.menu_button("Add series", |ui| add = series_menu(m, ui));
+        if let Some(v) = add
+            && !plots.series.contains(&v)
+        {
+            plots.series.push(v);
+        }
+        if ui.button("Clear").clicked() {
+            plots.series.clear();
+        }
+        if ui.button("Export CSV…").clicked() {
+            out.push(Command::Export(Export::PlotCsv));
+        }
+    });
+    let xs = plots.xs(m, &solved.run);
+    egui_plot::Plot::new("plot")
+        .legend(egui_plot::Legend::default())
+        .x_axis_label(match plots.axis {
+            Axis::Time => "t (s)",
+            Axis::Driver => "driver",
+            Axis::Step => "step",
+        })
+        .show(ui, |p| {
+            for s in &plots.series {
+                let pts: Vec<[f64; 2]> = xs
+                    .iter()
+                    .zip(&solved.run.states)
+                    .map(|(x, st)| [*x, s.of(st)])
+                    .collect();
+                p.line(egui_plot::Line::new(s.label(m), pts));
+            }
+            if let Some(x) = xs.get(app.step()) {
+                p.vline(egui_plot::VLine::new("now", *x));
+            }
+        });
+}
+
+/// The Add series menu: a value of a vector or a joint.
+fn series_menu(m: &nbar_solver::Mechanism, ui: &mut egui::Ui) -> Option<Value> {
+    let mut add = None;
+    ui.menu_button("Vectors", |ui| {
+        for (k, v) in m.system.vectors.iter().enumerate() {
+            ui.menu_button(&v.name, |ui| {
+                for (name, value) in [
+                    ("θ", Value::Theta(k)),
+                    ("ω", Value::Omega(k)),
+                    ("α", Value::Alpha(k)),
+                    ("r", Value::R(k)),
+                    ("v = dr/dt", Value::V(k)),
+                    ("a = d²r/dt²", Value::A(k)),
+                ] {
+                    if ui.button(name).clicked() {
+                        add = Some(value);
+                    }
+                }
+            });
+        }
+    });
+    ui.menu_button("Joints", |ui| {
+        for (k, j) in m.system.joints.iter().enumerate() {
+            ui.menu_button(&j.name, |ui| {
+                if ui.button("x").clicked() {
+                    add = Some(Value::X(k));
+                }
+                if ui.button("y").clicked() {
+                    add = Some(Value::Y(k));
+                }
+            });
+        }
+    });
+    add
+}

@@ -1,0 +1,197 @@
+//! The plotted series: what a series shows (a vector's θ, ω, α, r, v, a; a joint's x, y), the
+//! horizontal axis, the values of a run, and their CSV. No egui: the plot panel draws them.
+
+use nbar_solver::Mechanism;
+
+use super::run::Run;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Value {
+    /// A vector's θ (degrees).
+    Theta(usize),
+    /// A vector's ω.
+    Omega(usize),
+    /// A vector's α.
+    Alpha(usize),
+    /// A vector's r.
+    R(usize),
+    /// A vector's ṙ.
+    V(usize),
+    /// A vector's r̈.
+    A(usize),
+    /// A joint's x.
+    X(usize),
+    /// A joint's y.
+    Y(usize),
+}
+
+impl Value {
+    /// Whether the value names a vector or joint of `m`.
+    pub fn fits(self, m: &Mechanism) -> bool {
+        match self {
+            Value::Theta(k) | Value::Omega(k) | Value::Alpha(k) | Value::R(k) | Value::V(k) | Value::A(k) => {
+                k < m.system.vectors.len()
+            }
+            Value::X(k) | Value::Y(k) => k < m.system.joints.len(),
+        }
+    }
+
+    /// Its value in state `s`.
+    pub fn of(self, s: &nbar_solver::State) -> f64 {
+        let vec = |k: usize| s.vectors.get(k).copied().unwrap_or_default();
+        let joint = |k: usize| s.joints.get(k).copied().unwrap_or_default();
+        match self {
+            Value::Theta(k) => vec(k).theta.to_degrees(),
+            Value::Omega(k) => vec(k).omega,
+            Value::Alpha(k) => vec(k).alpha,
+            Value::R(k) => vec(k).r,
+            Value::V(k) => vec(k).v,
+            Value::A(k) => vec(k).a,
+            Value::X(k) => joint(k).p.x,
+            Value::Y(k) => joint(k).p.y,
+        }
+    }
+
+    /// "θ(r3) (°)".
+    pub fn label(self, m: &Mechanism) -> String {
+        let v = |k: usize| m.system.vectors.get(k).map_or("?".into(), |v| v.name.clone());
+        let j = |k: usize| m.system.joints.get(k).map_or("?".into(), |v| v.name.clone());
+        match self {
+            Value::Theta(k) => format!("θ({}) (°)", v(k)),
+            Value::Omega(k) => format!("ω({}) (rad/s)", v(k)),
+            Value::Alpha(k) => format!("α({}) (rad/s²)", v(k)),
+            Value::R(k) => format!("r({})", v(k)),
+            Value::V(k) => format!("v({})", v(k)),
+            Value::A(k) => format!("a({})", v(k)),
+            Value::X(k) => format!("x({})", j(k)),
+            Value::Y(k) => format!("y({})", j(k)),
+        }
+    }
+}
+
+/// The plot's horizontal axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Axis {
+    /// Time (s).
+    #[default]
+    Time,
+    /// The first driver's value (degrees for an angle).
+    Driver,
+    /// The step number.
+    Step,
+}
+
+/// The plotted series.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Plots {
+    /// The series.
+    pub series: Vec<Value>,
+    /// The horizontal axis.
+    pub axis: Axis,
+    /// The bottom panel shows the plot (else the loop table).
+    pub show_plot: bool,
+    /// The sketch name the series were chosen for.
+    pub for_sketch: Option<String>,
+}
+
+/// The series a new mechanism starts with: the angles of its first two unknown-angle vectors (for a
+/// four-bar θ of the coupler and the rocker, as in the paper's Fig. 6).
+pub fn default_series(m: &Mechanism) -> Vec<Value> {
+    use nbar_solver::{Angle, VarKind};
+    m.system
+        .vectors
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| match v.theta {
+            Angle::Var { var, offset } => {
+                offset == 0.0
+                    && m.system
+                        .angles
+                        .get(var)
+                        .is_some_and(|a| a.kind == VarKind::Unknown)
+            }
+            Angle::Fixed(_) => false,
+        })
+        .take(2)
+        .map(|(k, _)| Value::Theta(k))
+        .collect()
+}
+
+impl Plots {
+    /// The x values of the run.
+    pub fn xs(&self, m: &Mechanism, run: &Run) -> Vec<f64> {
+        let angle = m.first_driver_is_angle();
+        (0..run.states.len())
+            .map(|k| match self.axis {
+                Axis::Time => run.times[k],
+                Axis::Step => k as f64,
+                Axis::Driver if angle => run.input(k).to_degrees(),
+                Axis::Driver => run.input(k),
+            })
+            .collect()
+    }
+
+    /// The plotted data as CSV: a header of the axis and series labels, one row per step, numbers
+    /// that read back to the same doubles.
+    pub fn csv(&self, m: &Mechanism, run: &Run) -> String {
+        let axis = match self.axis {
+            Axis::Time => "t (s)",
+            Axis::Step => "step",
+            Axis::Driver => "driver",
+        };
+        let mut out = crate::record::csv_field(axis);
+        for s in &self.series {
+            out.push(',');
+            out.push_str(&crate::record::csv_field(&s.label(m)));
+        }
+        out.push('\n');
+        for (k, x) in self.xs(m, run).into_iter().enumerate() {
+            crate::record::push_number(&mut out, x);
+            for s in &self.series {
+                out.push(',');
+                crate::record::push_number(&mut out, s.of(&run.states[k]));
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use nbar_solver::Sketch;
+
+    /// The plot export: a header of the axis and the series' labels, quoted where a field needs it
+    /// (a link named with a comma or a quote), and one row per step whose numbers read back exactly.
+    #[test]
+    fn the_plot_csv_quotes_fields_that_need_it_and_reads_back() {
+        let mut sketch = Sketch::default_four_bar();
+        let old = sketch.links[1].id.clone();
+        let new = "coupler, \"long\"".to_string();
+        sketch.links[1].id = new.clone();
+        for d in &mut sketch.drivers {
+            if d.link.as_deref() == Some(old.as_str()) {
+                d.link = Some(new.clone());
+            }
+        }
+        let m = Mechanism::from_sketch(&sketch).unwrap();
+        let run = Run::compute(&m, &super::super::run::RunSettings::default(), 0.0, None).unwrap();
+        let plots = Plots {
+            series: default_series(&m),
+            ..Plots::default()
+        };
+        let csv = plots.csv(&m, &run);
+        let mut lines = csv.lines();
+        let header = lines.next().unwrap();
+        assert!(header.starts_with("t (s),"), "{header}");
+        assert!(header.contains("\"θ(coupler, \"\"long\"\") (°)\""), "{header}");
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), run.states.len());
+        let first: Vec<f64> = rows[1].split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(first.len(), plots.series.len() + 1);
+        assert_eq!(first[0], run.times[1]);
+        assert_eq!(first[1], plots.series[0].of(&run.states[1]));
+    }
+}

@@ -1,0 +1,359 @@
+//! The sketcher's state, in named parts, and what can be read from it without changing it: the
+//! persisted [`Settings`], the [`Document`], the mechanism and its run ([`Solved`]), [`Playback`],
+//! the tool and the canvas gesture ([`Gesture`]). Nothing here edits: every change is a
+//! [`Command`](super::command::Command) applied by [`NbarApp::execute`](super::NbarApp::execute).
+//!
+//! The module depends on the document, the run and the view, never on the panels or the canvas
+//! that read it (so the modules of `ui` import each other in one direction only).
+
+use std::rc::Rc;
+use std::sync::Arc;
+
+use eframe::egui;
+use glam::DVec2;
+use nbar_solver::{Configuration, Frame, Mechanism, Sketch, State, TracePoint};
+
+use super::command::{Command, LinkEnd};
+use super::document::{Document, Item};
+use super::run::{self, Run};
+use super::series::Plots;
+use super::settings::{ScenePart, Session, Settings, Tool, TraceSpec};
+use crate::render::{Scene, SceneOptions, build_scene, scene::sketch_scene};
+
+/// The mechanism built from the sketch, its run, and the configurations at the run's steps as they
+/// are solved.
+pub struct Solved {
+    /// The mechanism (loops and plan).
+    pub mechanism: Mechanism,
+    /// Its run.
+    pub run: Run,
+    /// The configurations at each step, solved once each.
+    pub listings: run::Listings,
+}
+
+impl Solved {
+    /// Step k's configurations: solved now unless `playing` (a frame during playback solves
+    /// nothing; what was solved before, or ahead by [`run::Listings::prepare_all`], is shown).
+    pub fn listing(&self, k: usize, playing: bool) -> Option<Rc<run::Listing>> {
+        if playing {
+            self.listings.cached(k)
+        } else {
+            self.listings.at(&self.mechanism, &self.run, k)
+        }
+    }
+}
+
+/// Where playback stands.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Playback {
+    /// The position in the run (a step, fractional while playing).
+    pub cursor: f64,
+    /// Playing.
+    pub playing: bool,
+    /// Playing backwards.
+    pub backwards: bool,
+    /// The run starts at this time, in this configuration (set by switching configurations).
+    pub anchor: (f64, Option<Configuration>),
+}
+
+/// A drag in progress on the canvas.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Drag {
+    /// Moving a joint.
+    Joint(String),
+    /// Drawing a link from a joint or from a new joint at a point.
+    Link(LinkEnd),
+    /// Panning.
+    Pan,
+}
+
+/// The canvas's gesture state: what the pointer is doing and what the last frame laid out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gesture {
+    /// The drag in progress.
+    pub drag: Option<Drag>,
+    /// Joints picked so far with the plate tool.
+    pub plate_pick: Vec<String>,
+    /// The canvas rectangle of the last frame (screen points).
+    pub canvas_rect: egui::Rect,
+    /// Fit the view to the run at the next frame.
+    pub fit_pending: bool,
+}
+
+impl Default for Gesture {
+    fn default() -> Self {
+        Gesture {
+            drag: None,
+            plate_pick: Vec::new(),
+            canvas_rect: egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(800.0, 600.0)),
+            fit_pending: true,
+        }
+    }
+}
+
+/// What a scene shows, to tell when the cached one is stale: the run it was built from, the step,
+/// the settings it shows, and whether playback was on (ghosts are only shown as listed ahead then).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct SceneKey {
+    pub(crate) generation: u64,
+    pub(crate) step: usize,
+    pub(crate) playing: bool,
+    pub(crate) settings: ScenePart,
+}
+
+/// The window's GPU, when eframe runs on wgpu: the device and queue for PNG exports, and the export
+/// whose frame is on its way back.
+#[derive(Default)]
+pub(crate) struct WindowGpu {
+    /// The canvas is drawn by the GPU renderer.
+    pub(crate) renderer: bool,
+    /// The app's device and queue (from egui_wgpu).
+    pub(crate) device: Option<crate::render::gpu::Gpu>,
+    /// A PNG export waiting for its frame to come back from the GPU (in a browser).
+    pub(crate) pending_png: Option<crate::render::gpu::Readback>,
+}
+
+/// The sketcher: its state in named parts (read them freely; change them with commands).
+pub struct NbarApp {
+    /// The settings (persisted).
+    pub settings: Settings,
+    /// The sketch, its file and its undo history.
+    pub doc: Document,
+    /// The mechanism and run of the last sketch that built, if any.
+    pub solved: Option<Solved>,
+    /// Why the current sketch does not make a mechanism (the canvas says so); the last good
+    /// mechanism stays in `solved`.
+    pub error: Option<String>,
+    /// Where playback stands.
+    pub playback: Playback,
+    /// The current tool.
+    pub tool: Tool,
+    /// The selection.
+    pub selection: Option<Item>,
+    /// The canvas gesture.
+    pub gesture: Gesture,
+    /// A message for the status line.
+    pub status: String,
+    /// Plot series and axis.
+    pub plots: Plots,
+    /// The graphics backend in use ("Vulkan", "WebGPU", "WebGL2", …), for the status bar and the page.
+    pub backend: String,
+    /// Frames drawn so far.
+    pub frames: u64,
+    /// Commands pushed during this frame, applied at its end.
+    pub(crate) commands: Vec<Command>,
+    /// The window's GPU (device, queue and the PNG export in flight), when there is one.
+    pub(crate) gpu: WindowGpu,
+    /// The platform's services: file dialogs, downloads, storage, the address bar.
+    pub(crate) platform: Box<dyn super::platform::Platform>,
+    /// The scene of the current frame and what it shows.
+    pub(crate) scene: Option<(SceneKey, Arc<Scene>)>,
+    /// Counts the builds of the mechanism and run (a scene built from an older one is stale).
+    pub(crate) generation: u64,
+    /// The sketch the mechanism was last built from.
+    pub(crate) built_from: Option<Sketch>,
+    /// Solves made so far: the runs' states and the configurations listed (see [`NbarApp::solves`]).
+    pub(crate) solves: Rc<std::cell::Cell<u64>>,
+    /// What the last autosave wrote, to see whether a save is due.
+    pub(crate) autosaved: Option<(Settings, Sketch, Option<String>)>,
+    /// A share link for the frame to put on the clipboard.
+    pub(crate) clipboard: Option<String>,
+}
+
+impl NbarApp {
+    /// How many solves the app has made: one per state of every run computed, and those of the
+    /// configurations listed (2ⁿ position solves and one per configuration). Frames that only show
+    /// a computed run — playback above all — add none.
+    pub fn solves(&self) -> u64 {
+        self.solves.get()
+    }
+
+    /// Whether the mechanism on show is built from the current sketch.
+    pub fn is_current(&self) -> bool {
+        self.error.is_none() && self.solved.is_some()
+    }
+
+    /// The step on show.
+    pub fn step(&self) -> usize {
+        let k = self.playback.cursor.max(0.0).round() as usize;
+        self.solved.as_ref().map_or(k, |s| k.min(s.run.last()))
+    }
+
+    /// The state on show (in the ground frame), if the sketch solves.
+    pub fn state(&self) -> Option<&State> {
+        let s = self.solved.as_ref()?;
+        if self.error.is_some() {
+            return None;
+        }
+        s.run.states.get(self.step())
+    }
+
+    /// A state as seen from the chosen ground link.
+    pub fn seen(&self, state: &State) -> State {
+        match (&self.solved, &self.settings.ground) {
+            (Some(s), Some(g)) => match s.mechanism.system.body(g) {
+                Some(body) => Frame::of(&s.mechanism.system, &body, state).invert(state),
+                None => state.clone(),
+            },
+            _ => state.clone(),
+        }
+    }
+
+    /// The displayed position of every sketch joint, in sketch order: solved (and inverted) when the
+    /// sketch solves, as sketched otherwise.
+    pub fn joint_positions(&self) -> Vec<(String, DVec2)> {
+        if let (Some(solved), Some(state)) = (&self.solved, self.state()) {
+            let seen = self.seen(state);
+            return solved
+                .mechanism
+                .system
+                .joints
+                .iter()
+                .zip(&seen.joints)
+                .map(|(j, s)| (j.name.clone(), s.p))
+                .collect();
+        }
+        self.doc
+            .sketch
+            .joints
+            .iter()
+            .map(|j| (j.id.clone(), DVec2::new(j.x, j.y)))
+            .collect()
+    }
+
+    /// The traced points as the solver names them.
+    fn trace_points(&self, m: &Mechanism) -> Vec<TracePoint> {
+        self.settings
+            .traces
+            .iter()
+            .filter_map(|t| match t {
+                TraceSpec::Joint(id) => m
+                    .system
+                    .joints
+                    .iter()
+                    .position(|j| &j.name == id)
+                    .map(TracePoint::Joint),
+                TraceSpec::OnLink(link, local) => m
+                    .system
+                    .body(link)
+                    .map(|b| TracePoint::OnBody(b, DVec2::from(*local))),
+            })
+            .collect()
+    }
+
+    /// What the scene on show depends on.
+    pub(crate) fn scene_key(&self) -> SceneKey {
+        SceneKey {
+            generation: self.generation,
+            step: self.step(),
+            playing: self.playback.playing,
+            settings: self.settings.scene_part(),
+        }
+    }
+
+    /// The scene on show: the mechanism at the cursor (with ghosts, traces, contours, arrows as set),
+    /// or the bare sketch when it does not solve.
+    pub fn build_scene(&self) -> Scene {
+        let theme = self.settings.theme();
+        let (Some(solved), Some(state)) = (&self.solved, self.state()) else {
+            let unit = self.solved.as_ref().map_or(0.0, |s| s.mechanism.system.size());
+            return sketch_scene(&self.doc.sketch, theme, unit);
+        };
+        let m = &solved.mechanism;
+        let seen = self.seen(state);
+        let ghosts: Vec<State> = if self.settings.ghosts {
+            solved
+                .listing(self.step(), self.playback.playing)
+                .map(|l| l.others(&state.configuration).map(|s| self.seen(s)).collect())
+                .unwrap_or_default()
+        } else {
+            Vec::new()
+        };
+        let points = self.trace_points(m);
+        let traces = points
+            .iter()
+            .map(|p| {
+                solved
+                    .run
+                    .states
+                    .iter()
+                    .map(|s| p.position(m, &self.seen(s)))
+                    .collect()
+            })
+            .collect();
+        let options = SceneOptions {
+            contour: self.settings.contour.on.then_some(self.settings.contour.options),
+            traces,
+            arrows: self.settings.arrows,
+            acceleration_arrows: self.settings.acceleration_arrows,
+            theme,
+            ground: self.settings.ground.clone(),
+        };
+        build_scene(m, &seen, &ghosts, &options)
+    }
+
+    /// The world box of the whole run (every step) as seen now, for fitting the view.
+    pub fn run_bounds(&self) -> (DVec2, DVec2) {
+        let scene = self.build_scene();
+        let (mut lo, mut hi) = scene.bounds();
+        if let (Some(solved), true) = (&self.solved, self.is_current()) {
+            let plain = SceneOptions {
+                theme: scene.theme,
+                ground: self.settings.ground.clone(),
+                ..Default::default()
+            };
+            let n = solved.run.states.len();
+            for s in solved.run.states.iter().step_by((n / 90).max(1)) {
+                let (a, b) = build_scene(&solved.mechanism, &self.seen(s), &[], &plain).bounds();
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// The canvas rectangle of the last frame (screen points).
+    pub fn canvas_rect(&self) -> egui::Rect {
+        self.gesture.canvas_rect
+    }
+
+    /// The screen point of world point `p` on the canvas.
+    pub fn screen_of(&self, p: DVec2) -> egui::Pos2 {
+        self.settings.view.to_screen(self.gesture.canvas_rect, p)
+    }
+
+    /// The session to autosave: the current sketch with the settings.
+    pub fn session_to_save(&self) -> Session {
+        Session {
+            sketch: self.doc.sketch.clone(),
+            path: self.doc.path.clone(),
+            settings: self.settings.clone(),
+        }
+    }
+
+    /// Whether the sketch or a setting changed since the last autosave. Compared in place, so it
+    /// can run every frame without copying or serialising anything.
+    pub fn autosave_due(&self) -> bool {
+        self.autosaved.as_ref().is_none_or(|(settings, sketch, path)| {
+            *settings != self.settings || *sketch != self.doc.sketch || *path != self.doc.path
+        })
+    }
+
+    /// The app's state for the page and its tests, as JSON.
+    pub fn status_json(&self) -> String {
+        serde_json::json!({
+            "solved": self.is_current(),
+            "error": self.error,
+            "status": self.status,
+            "backend": self.backend,
+            "joints": self.doc.sketch.joints.len(),
+            "links": self.doc.sketch.links.len(),
+            "ground": self.doc.sketch.joints.iter().filter(|j| j.ground).count(),
+            "drivers": self.solved.as_ref().filter(|_| self.is_current()).map_or(0, |s| s.mechanism.system.drivers.len()),
+            "step": self.step(),
+            "tool": self.tool.name(),
+            "frames": self.frames,
+        })
+        .to_string()
+    }
+}
