@@ -755,3 +755,85 @@ fn a_canvas_that_cannot_be_drawn_says_so_in_the_status_line() {
     h.run_steps(2);
     assert_eq!(h.state().status, "", "a failure is reported once");
 }
+
+/// Each panel's widgets, the menus and the keyboard act through commands: one action, one command,
+/// applied once at the end of its frame.
+#[test]
+fn each_panel_acts_by_one_command_applied_once() {
+    use egui::accesskit::Role;
+    use nbar_app::ui::document::Item;
+    let mut h = harness();
+    type Expect = fn(&Command) -> bool;
+    let check = |h: &mut Harness<'_, NbarApp>, what: &str, expect: Expect| {
+        let applied = &h.state().applied;
+        assert!(
+            applied.len() == 1 && expect(&applied[0]),
+            "{what}: applied {applied:?}"
+        );
+    };
+    h.get_by_label("Joint").click();
+    h.run_steps(2);
+    check(&mut h, "tool", |c| *c == Command::Tool(Tool::Joint));
+    menu(&mut h, "View", "Fit to view");
+    check(&mut h, "menu", |c| *c == Command::Fit);
+    h.state_mut()
+        .execute(Command::Select(Some(Item::Joint("O4".into()))));
+    h.run_steps(2);
+    h.get_by_label("Ground pivot").click();
+    h.run_steps(2);
+    check(&mut h, "inspector", |c| {
+        matches!(
+            c,
+            Command::Edit {
+                edit: Edit::SetGround { ground: false, .. },
+                merge: None
+            }
+        )
+    });
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    check(&mut h, "undo key", |c| *c == Command::Undo);
+    assert!(h.state().is_current(), "{:?}", h.state().error);
+    h.get_by_label("Step >|").click();
+    h.run_steps(2);
+    check(&mut h, "play panel", |c| *c == Command::StepBy(1));
+    h.get_by_label("#2 roots −").click();
+    h.run_steps(2);
+    check(&mut h, "configurations", |c| {
+        matches!(c, Command::SwitchConfiguration(_))
+    });
+    key(&mut h, egui::Key::Escape);
+    check(&mut h, "escape", |c| *c == Command::Escape);
+    h.get_by_label("L3 as ground").click();
+    h.run_steps(2);
+    check(&mut h, "inversion", |c| *c == Command::SeeFrom(Some("L3".into())));
+    // The traces are at the foot of the side panel: scrolled to, as a person would.
+    h.get_by_role_and_label(Role::CheckBox, "B").scroll_to_me();
+    h.run();
+    h.get_by_role_and_label(Role::CheckBox, "B").click();
+    h.run_steps(2);
+    check(
+        &mut h,
+        "traces",
+        |c| matches!(c, Command::Settings(s) if s.traces == [nbar_app::ui::TraceSpec::Joint("B".into())]),
+    );
+    h.get_by_label("Colour links by").click();
+    h.run_steps(2);
+    check(
+        &mut h,
+        "contours",
+        |c| matches!(c, Command::Settings(s) if s.contour.on),
+    );
+    h.get_by_label("Plot").click();
+    h.run_steps(2);
+    check(
+        &mut h,
+        "bottom panel",
+        |c| matches!(c, Command::Plots(p) if p.show_plot),
+    );
+    key(&mut h, egui::Key::Space);
+    check(&mut h, "keyboard", |c| *c == Command::Play(true));
+    let app = h.state();
+    assert!(app.playback.playing && app.settings.contour.on && app.plots.show_plot);
+    assert_eq!(app.settings.ground.as_deref(), Some("L3"));
+}

@@ -67,6 +67,7 @@ impl NbarApp {
             backend: String::new(),
             frames: 0,
             commands: Vec::new(),
+            applied: Vec::new(),
             gpu: WindowGpu::default(),
             platform,
             scene: None,

@@ -18,14 +18,18 @@ impl NbarApp {
         self.commands.push(command);
     }
 
-    /// Applies the commands queued during the frame, in order; true when there were any.
+    /// Applies the commands queued during the frame, in order, each once; true when there were
+    /// any (they are then kept in [`NbarApp::applied`]).
     pub fn execute_pending(&mut self) -> bool {
         let commands = std::mem::take(&mut self.commands);
-        let any = !commands.is_empty();
-        for c in commands {
-            self.execute(c);
+        if commands.is_empty() {
+            return false;
         }
-        any
+        for c in &commands {
+            self.execute(c.clone());
+        }
+        self.applied = commands;
+        true
     }
 
     /// Applies `command` now. A refused edit or a failed action says why in the status line and
@@ -293,5 +297,205 @@ impl NbarApp {
     /// An empty document's sketch, for File → New.
     pub fn empty_sketch() -> nbar_solver::Sketch {
         Document::empty().sketch
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use glam::DVec2;
+    use nbar_solver::DriverSpec;
+
+    use super::super::command::{DrivenId, LinkEnd};
+    use super::super::document::Item;
+    use super::super::settings::Session;
+    use super::*;
+
+    /// Which variant an edit is, so that a new variant must be added to the test below.
+    fn variant(e: &Edit) -> usize {
+        match e {
+            Edit::AddJoint { .. } => 0,
+            Edit::MoveJoint { .. } => 1,
+            Edit::AddLink { .. } => 2,
+            Edit::SetGround { .. } => 3,
+            Edit::MakeSlider { .. } => 4,
+            Edit::MakePlate { .. } => 5,
+            Edit::Delete(_) => 6,
+            Edit::SetLinkLength { .. } => 7,
+            Edit::SetLinkAngle { .. } => 8,
+            Edit::SetExtensible { .. } => 9,
+            Edit::SetDriver { .. } => 10,
+        }
+    }
+
+    fn app() -> NbarApp {
+        NbarApp::with_session(Session::default())
+    }
+
+    /// Every kind of edit, on the default four-bar (O2, O4, A, B; links L2, L3, L4), changes the
+    /// sketch as one undo step named by the edit; undo restores the sketch exactly, redo repeats it.
+    #[test]
+    fn every_edit_is_one_undo_step() {
+        let edits = [
+            Edit::AddJoint {
+                at: DVec2::new(1.0, 5.0),
+            },
+            Edit::MoveJoint {
+                id: "A".into(),
+                to: DVec2::new(2.0, 0.5),
+            },
+            Edit::AddLink {
+                from: LinkEnd::Joint("A".into()),
+                to: LinkEnd::New(DVec2::new(3.0, 5.0)),
+            },
+            Edit::SetGround {
+                id: "A".into(),
+                ground: true,
+            },
+            Edit::MakeSlider { link: "L4".into() },
+            Edit::MakePlate {
+                joints: ["O2".into(), "A".into(), "B".into()],
+            },
+            Edit::Delete(Item::Link("L3".into())),
+            Edit::SetLinkLength {
+                id: "L2".into(),
+                length: 2.5,
+            },
+            Edit::SetLinkAngle {
+                id: "L2".into(),
+                degrees: 30.0,
+            },
+            Edit::SetExtensible {
+                id: "L3".into(),
+                extensible: true,
+            },
+            Edit::SetDriver {
+                driven: DrivenId::Link("L4".into()),
+                driver: Some(Box::new(DriverSpec::angle("L4", "O4", 2.0))),
+            },
+        ];
+        let mut covered: Vec<usize> = edits.iter().map(variant).collect();
+        covered.dedup();
+        assert_eq!(
+            covered,
+            (0..=10).collect::<Vec<_>>(),
+            "every variant once, in order"
+        );
+        for edit in edits {
+            let mut app = app();
+            let before = app.doc.sketch.clone();
+            app.execute(Command::edit(edit.clone()));
+            assert_eq!(app.status, "", "{edit:?}");
+            let after = app.doc.sketch.clone();
+            assert_ne!(after, before, "{edit:?} changed nothing");
+            assert_eq!(app.doc.undo_label(), Some(edit.label().as_str()));
+            app.execute(Command::Undo);
+            assert_eq!(app.doc.sketch, before, "undo of {edit:?}");
+            assert_eq!(app.doc.undo_label(), None);
+            app.execute(Command::Redo);
+            assert_eq!(app.doc.sketch, after, "redo of {edit:?}");
+        }
+    }
+
+    /// A refused edit changes nothing, joins no history and says why.
+    #[test]
+    fn a_refused_edit_changes_nothing_and_says_why() {
+        let mut app = app();
+        let before = app.doc.sketch.clone();
+        app.execute(Command::edit(Edit::MakeSlider { link: "nope".into() }));
+        assert_eq!(app.doc.sketch, before);
+        assert_eq!(app.doc.undo_label(), None);
+        assert!(app.status.contains("nope"), "{}", app.status);
+    }
+
+    /// Consecutive edits with one merge key are one step (a drag); another key starts a new one.
+    #[test]
+    fn merged_edits_are_one_step() {
+        let mut app = app();
+        let before = app.doc.sketch.clone();
+        for k in 1..=5 {
+            let to = DVec2::new(2.0, 0.1 * k as f64);
+            let edit = Edit::MoveJoint { id: "A".into(), to };
+            app.execute(Command::merged(edit, "drag A"));
+        }
+        app.execute(Command::EndMerge);
+        let edit = Edit::MoveJoint {
+            id: "A".into(),
+            to: DVec2::new(2.0, 0.9),
+        };
+        app.execute(Command::merged(edit, "drag A"));
+        app.execute(Command::Undo);
+        assert_eq!(app.doc.sketch.joints[2].y, 0.5);
+        app.execute(Command::Undo);
+        assert_eq!(app.doc.sketch, before);
+    }
+
+    /// Replacing the sketch (File → New, an example) is undoable too; the other commands change
+    /// no sketch and are not in the history.
+    #[test]
+    fn opening_is_undoable_and_views_are_not_edits() {
+        let mut app = app();
+        let before = app.doc.sketch.clone();
+        let open = crate::ui::app::new_sketch();
+        assert!(open.is_undoable());
+        app.execute(open);
+        assert!(app.doc.sketch.joints.is_empty());
+        app.execute(Command::Undo);
+        assert_eq!(app.doc.sketch, before);
+        for c in [
+            Command::Fit,
+            Command::StepBy(3),
+            Command::Seek(10),
+            Command::Play(true),
+            Command::SeeFrom(Some("L3".into())),
+            Command::Select(Some(Item::Joint("A".into()))),
+        ] {
+            assert!(!c.is_undoable(), "{c:?}");
+            app.execute(c);
+            assert_eq!(app.doc.sketch, before);
+        }
+        assert_eq!(app.settings.ground.as_deref(), Some("L3"));
+        assert!(app.playback.playing);
+        assert_eq!(app.doc.undo_label(), None, "only the open was undone");
+    }
+
+    /// Pushed commands wait for the end of the frame and are applied there once, in order.
+    #[test]
+    fn pushed_commands_apply_once_at_the_end_of_the_frame() {
+        let mut app = app();
+        app.push(Command::Seek(10));
+        app.push(Command::StepBy(2));
+        assert_eq!(app.step(), 0, "nothing applied yet");
+        assert!(app.execute_pending());
+        assert_eq!(app.step(), 12);
+        assert_eq!(app.applied, [Command::Seek(10), Command::StepBy(2)]);
+        assert!(!app.execute_pending(), "each applied once");
+        assert_eq!(app.step(), 12);
+    }
+
+    /// The scene cache follows what the scene shows: a step, a setting shown, a rebuild; not the
+    /// view or the speed.
+    #[test]
+    fn the_scene_key_changes_with_what_the_scene_shows() {
+        let mut app = app();
+        let k0 = app.scene_key();
+        let mut s = app.settings.clone();
+        s.speed = 3.0;
+        s.view.zoom *= 2.0;
+        app.execute(Command::Settings(Box::new(s.clone())));
+        assert_eq!(app.scene_key(), k0, "view and speed");
+        s.arrows = true;
+        app.execute(Command::Settings(Box::new(s)));
+        let k1 = app.scene_key();
+        assert_ne!(k1, k0, "arrows");
+        app.execute(Command::Seek(5));
+        assert_ne!(app.scene_key(), k1, "step");
+        let k2 = app.scene_key();
+        app.execute(Command::edit(Edit::MoveJoint {
+            id: "A".into(),
+            to: DVec2::new(2.0, 0.2),
+        }));
+        app.execute(Command::Seek(5));
+        assert_ne!(app.scene_key(), k2, "a rebuild");
     }
 }

@@ -142,6 +142,8 @@ pub struct NbarApp {
     pub frames: u64,
     /// Commands pushed during this frame, applied at its end.
     pub(crate) commands: Vec<Command>,
+    /// The commands of the last frame that applied any, in order: what the user's last action did.
+    pub applied: Vec<Command>,
     /// The window's GPU (device, queue and the PNG export in flight), when there is one.
     pub(crate) gpu: WindowGpu,
     /// The platform's services: file dialogs, downloads, storage, the address bar.
