@@ -4,7 +4,7 @@
 //
 // For each rendering path (WebGL2 through ANGLE/SwiftShader, and WebGPU on SwiftShader's Vulkan):
 // the page loads without console errors and says which renderer it uses; the four-bar is drawn (the
-// canvas compared with a golden PNG in tests/snapshots/, ≤ 1 % of pixels off by more than 16 in a
+// canvas compared with a golden PNG in crates/app/tests/snapshots/, ≤ 1 % of pixels off by more than 16 in a
 // channel — SwiftShader's rasterisation is deterministic but fonts and edges may shift slightly
 // between Chromium builds; a blank canvas fails by far); a four-bar sketched by real mouse clicks
 // and drags on the canvas solves; the share link round-trips exactly; a bad uploaded file gives a
@@ -22,7 +22,7 @@ const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../..');
 const bundle = path.resolve(process.argv[2] ?? path.join(root, 'target/web'));
 const update = process.argv.includes('--update') || process.env.UPDATE_SNAPSHOTS === '1';
-const goldens = path.join(root, 'tests/snapshots');
+const goldens = path.join(root, 'crates/app/tests/snapshots');
 
 const BASE_FLAGS = [
   '--headless', '--no-sandbox', '--no-first-run', '--disable-background-networking',

@@ -1,7 +1,7 @@
 //! Off-screen render snapshots: each picture is rendered by the GPU renderer (Mesa's lavapipe on a
 //! machine without a GPU; the test command installs it) and compared with its golden in
-//! `tests/snapshots/`. A pixel differs when a channel is off by more than 16 of 255; up to 0.5 % of the
-//! pixels may differ (llvmpipe is deterministic on one machine — the same input gives the same bytes —
+//! `crates/app/tests/snapshots/` (beside the sketcher's UI snapshots). A pixel differs when a channel
+//! is off by more than 16 of 255; up to 0.5 % of the pixels may differ (llvmpipe is deterministic on one machine — the same input gives the same bytes —
 //! and the slack covers another llvmpipe build's antialiasing). On a failure `NAME.new.png` and
 //! `NAME.diff.png` are written beside the golden; `UPDATE_SNAPSHOTS=1` rewrites the goldens. A missing
 //! golden fails unless updating; a missing adapter fails.
@@ -19,7 +19,7 @@ const THRESHOLD: u8 = 16;
 const MAX_DIFFERING: f64 = 0.005;
 
 fn example(name: &str) -> Mechanism {
-    let path = format!("{}/assets/examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!("{}/../../assets/examples/{name}", env!("CARGO_MANIFEST_DIR"));
     Mechanism::from_json(&std::fs::read_to_string(&path).unwrap()).unwrap()
 }
 
@@ -210,7 +210,7 @@ fn render_snapshots() {
             )
             .unwrap();
             failures.push(format!(
-                "{name}: {differing} of {total} pixels differ by more than {THRESHOLD} (see {name}.new.png and {name}.diff.png; UPDATE_SNAPSHOTS=1 cargo test --test snapshots to accept)"
+                "{name}: {differing} of {total} pixels differ by more than {THRESHOLD} (see {name}.new.png and {name}.diff.png; UPDATE_SNAPSHOTS=1 cargo test -p nbar-app --test render_snapshots to accept)"
             ));
         }
     }
