@@ -1068,12 +1068,12 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         drawings.push((out, svg::to_svg(&scene, &camera).into_bytes()));
     }
     if let Some(out) = &args.png {
-        use nbar_app::render::gpu;
+        use nbar_app::render::{gpu, readback};
         let device = gpu::Gpu::new()?;
         eprintln!("{label}: rendering on {}", device.describe());
         let mut renderer = gpu::Renderer::new(&device.device, &device.queue, gpu::OFFSCREEN_FORMAT);
-        let pixels = gpu::render_offscreen(&device, &mut renderer, &scene, &camera)?;
-        drawings.push((out, gpu::encode_png(&pixels, camera.size)?));
+        let pixels = readback::render_offscreen(&device, &mut renderer, &scene, &camera)?;
+        drawings.push((out, readback::encode_png(&pixels, camera.size)?));
     }
     check_interrupt()?;
     write_all_or_nothing(&drawings)

@@ -6,7 +6,8 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec2;
-use nbar_app::render::gpu::{Gpu, OFFSCREEN_FORMAT, Renderer, render_offscreen};
+use nbar_app::render::gpu::{Gpu, OFFSCREEN_FORMAT, Renderer};
+use nbar_app::render::readback::render_offscreen;
 use nbar_app::render::{SceneOptions, build_scene, fit_camera};
 use nbar_solver::{DriverSpec, Mechanism, Sketch, SketchJoint, SketchLink};
 

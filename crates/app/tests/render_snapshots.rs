@@ -9,7 +9,8 @@
 
 use std::path::PathBuf;
 
-use nbar_app::render::gpu::{Gpu, OFFSCREEN_FORMAT, Renderer, encode_png, render_offscreen};
+use nbar_app::render::gpu::{Gpu, OFFSCREEN_FORMAT, Renderer};
+use nbar_app::render::readback::{encode_png, render_offscreen};
 use nbar_app::render::scene::ContourOptions;
 use nbar_app::render::{FrameOptions, Theme, frame};
 use nbar_solver::Mechanism;

@@ -15,7 +15,7 @@ use glam::DVec2;
 use nbar_app::NbarApp;
 use nbar_app::ui::platform::{Opened, PageView, Platform, PlatformError, Request, Target, Written};
 use nbar_app::ui::view::View;
-use nbar_app::ui::{Command, EXAMPLES, Edit, Export, Tool, example, new_sketch};
+use nbar_app::ui::{Command, EXAMPLES, Edit, Export, Tool, example};
 use std::cell::RefCell;
 use std::path::PathBuf;
 use std::rc::Rc;
@@ -159,7 +159,7 @@ fn four_bar_view(h: &mut Harness<'_, NbarApp>) {
 
 fn new_empty(h: &mut Harness<'_, NbarApp>) {
     let app = h.state_mut();
-    app.execute(new_sketch());
+    app.execute(Command::new_sketch());
     app.execute(Command::View(View {
         centre: [3.0, 2.0],
         zoom: 50.0,

@@ -4,8 +4,10 @@
 
 pub mod frame;
 pub mod gpu;
+pub mod readback;
 pub mod scene;
 pub mod svg;
+mod tessellate;
 mod text;
 
 pub use frame::{FrameError, FrameOptions, frame};

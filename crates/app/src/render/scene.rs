@@ -331,25 +331,37 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
             }
         }
     }
-    for (k, v) in sys.vectors.iter().enumerate() {
-        if let (Role::Slider { .. }, Some(from), Some(to)) = (&v.role, v.from, v.to) {
-            let s = state.vectors[k];
-            let dir = DVec2::new(s.theta.cos(), s.theta.sin());
-            let at = p(state, to);
-            let base = p(state, from);
-            // The rail runs from a little behind the line's point past the block.
-            let side = if s.r < 0.0 { -1.0 } else { 1.0 };
-            scene.sliders.push(SliderBlock {
-                at,
-                dir,
-                half: DVec2::new(0.06 * unit, 0.035 * unit),
-                rail: [
-                    base - dir * (0.1 * unit * side),
-                    base + dir * (s.r + 0.15 * unit * side),
-                ],
-            });
-        }
+    add_sliders(&mut scene, sys, state);
+    add_pins_and_drivers(&mut scene, sys, state, &bodies, ground_name, radius);
+    for path in &options.traces {
+        scene.traces.push(Polyline {
+            points: path.clone(),
+            radius: radius * 0.25,
+            colour: theme.trace(),
+        });
     }
+    add_arrows(&mut scene, state, options);
+    if let Some((c, values)) = contour_values {
+        scene.colour_bar = Some(ColourBar {
+            quantity: c.quantity,
+            map: c.map,
+            min: values.min,
+            max: values.max,
+        });
+    }
+    scene
+}
+
+/// The pins (ground pins marked, the ground being the body named `ground_name`) and the driver
+/// marks.
+fn add_pins_and_drivers(
+    scene: &mut Scene,
+    sys: &nbar_solver::LoopSystem,
+    state: &State,
+    bodies: &[Body],
+    ground_name: &str,
+    radius: f64,
+) {
     let ground_joints: Vec<usize> = bodies
         .iter()
         .find(|b| b.name == ground_name)
@@ -357,7 +369,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         .unwrap_or_default();
     for (j, joint) in sys.joints.iter().enumerate() {
         scene.pins.push(Pin {
-            at: p(state, j),
+            at: state.joints[j].p,
             radius: radius * 0.55,
             ground: ground_joints.contains(&j),
             label: joint.name.clone(),
@@ -367,18 +379,38 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         if let nbar_solver::DriverTarget::Angle(a) = d.target {
             let root = &sys.vectors[sys.angles[a].root];
             if let (Some(f), Some(t)) = (root.from, root.to) {
-                scene.drivers.push((p(state, f), p(state, t)));
+                scene.drivers.push((state.joints[f].p, state.joints[t].p));
             }
         }
     }
-    for path in &options.traces {
-        scene.traces.push(Polyline {
-            points: path.clone(),
-            radius: radius * 0.25,
-            colour: theme.trace(),
-        });
+}
+
+/// The sliders' blocks and rails.
+fn add_sliders(scene: &mut Scene, sys: &nbar_solver::LoopSystem, state: &State) {
+    for (k, v) in sys.vectors.iter().enumerate() {
+        if let (Role::Slider { .. }, Some(from), Some(to)) = (&v.role, v.from, v.to) {
+            let s = state.vectors[k];
+            let dir = DVec2::new(s.theta.cos(), s.theta.sin());
+            let at = state.joints[to].p;
+            let base = state.joints[from].p;
+            // The rail runs from a little behind the line's point past the block.
+            let side = if s.r < 0.0 { -1.0 } else { 1.0 };
+            scene.sliders.push(SliderBlock {
+                at,
+                dir,
+                half: DVec2::new(0.06 * scene.unit, 0.035 * scene.unit),
+                rail: [
+                    base - dir * (0.1 * scene.unit * side),
+                    base + dir * (s.r + 0.15 * scene.unit * side),
+                ],
+            });
+        }
     }
-    // Arrows: each kind scaled so that its longest is a quarter of the mechanism's size.
+}
+
+/// The velocity and acceleration arrows of the joints, as the options ask: each kind scaled so
+/// that its longest is a quarter of the mechanism's size.
+fn add_arrows(scene: &mut Scene, state: &State, options: &SceneOptions) {
     type Of = fn(&nbar_solver::JointState) -> DVec2;
     let kinds: [(bool, Of, Rgba); 2] = [
         (options.arrows, |j| j.v, [0.10, 0.55, 0.25, 1.0]),
@@ -389,7 +421,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         if !wanted || !(max > 0.0) {
             continue;
         }
-        let k = 0.25 * unit / max;
+        let k = 0.25 * scene.unit / max;
         for j in &state.joints {
             if of(j).length() > 1e-12 * max {
                 scene.arrows.push(Arrow {
@@ -400,15 +432,6 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
             }
         }
     }
-    if let Some((c, values)) = contour_values {
-        scene.colour_bar = Some(ColourBar {
-            quantity: c.quantity,
-            map: c.map,
-            min: values.min,
-            max: values.max,
-        });
-    }
-    scene
 }
 
 /// The scene of a sketch as drawn, for a sketch that does not (yet) make a mechanism: its links as

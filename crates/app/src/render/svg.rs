@@ -33,10 +33,350 @@ fn escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// An SVG being written: the scene, the camera, and the body and definitions so far.
+struct Svg<'a> {
+    scene: &'a Scene,
+    camera: &'a Camera,
+    /// Pixels per world unit.
+    px: f64,
+    body: String,
+    defs: String,
+}
+
+impl Svg<'_> {
+    /// The other configurations (ghosts) and the traced paths.
+    fn ghosts_and_traces(&mut self) {
+        let Svg {
+            scene,
+            camera,
+            px,
+            body,
+            ..
+        } = self;
+        let px = *px;
+        let pt = |p: DVec2| camera.to_screen(p);
+        for g in &scene.ghosts {
+            let (a, b) = (pt(g.a), pt(g.b));
+            let _ = writeln!(
+                body,
+                r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="{}" stroke-linecap="round"{}/>"#,
+                num(a.x),
+                num(a.y),
+                num(b.x),
+                num(b.y),
+                colour(g.from),
+                num(2.0 * g.radius * px),
+                opacity(g.from)
+            );
+        }
+        for t in &scene.traces {
+            let pts: Vec<String> = t
+                .points
+                .iter()
+                .map(|&p| {
+                    let s = pt(p);
+                    format!("{},{}", num(s.x), num(s.y))
+                })
+                .collect();
+            let _ = writeln!(
+                body,
+                r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{}" stroke-linejoin="round" stroke-linecap="round"/>"#,
+                pts.join(" "),
+                colour(t.colour),
+                num((2.0 * t.radius * px).max(1.0))
+            );
+        }
+    }
+
+    /// The sliders' rails.
+    fn rails(&mut self) {
+        let Svg {
+            scene,
+            camera,
+            px,
+            body,
+            ..
+        } = self;
+        let px = *px;
+        let pt = |p: DVec2| camera.to_screen(p);
+        for s in &scene.sliders {
+            let (a, b) = (pt(s.rail[0]), pt(s.rail[1]));
+            let _ = writeln!(
+                body,
+                r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="{}" stroke-dasharray="6 3"/>"#,
+                num(a.x),
+                num(a.y),
+                num(b.x),
+                num(b.y),
+                colour(scene.theme.ink()),
+                num((0.004 * scene.unit * px).max(1.0))
+            );
+        }
+    }
+
+    /// The plates, then the bars with their outlines (a gradient per bar in the contour view), then the sliders' blocks.
+    fn links(&mut self) {
+        let Svg {
+            scene,
+            camera,
+            px,
+            body,
+            defs,
+            ..
+        } = self;
+        let px = *px;
+        let pt = |p: DVec2| camera.to_screen(p);
+        for p in &scene.plates {
+            let pts: Vec<String> = p
+                .corners
+                .iter()
+                .map(|&c| {
+                    let s = pt(c);
+                    format!("{},{}", num(s.x), num(s.y))
+                })
+                .collect();
+            let _ = writeln!(
+                body,
+                r#"<polygon points="{}" fill="{}" fill-opacity="{:.3}" stroke="{}" stroke-width="{}" stroke-linejoin="round"/>"#,
+                pts.join(" "),
+                colour(p.fill),
+                p.fill[3],
+                colour(p.outline),
+                num((0.3 * p.radius * px).clamp(1.0, 3.0))
+            );
+        }
+        for (k, b) in scene.bars.iter().enumerate() {
+            let (a, c) = (pt(b.a), pt(b.b));
+            let wpx = 2.0 * b.radius * px;
+            let _ = writeln!(
+                body,
+                r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="{}" stroke-linecap="round"/>"#,
+                num(a.x),
+                num(a.y),
+                num(c.x),
+                num(c.y),
+                colour(b.outline),
+                num(wpx + 2.0)
+            );
+            let paint = if b.from == b.to {
+                colour(b.from)
+            } else {
+                let _ = writeln!(
+                    defs,
+                    r#"<linearGradient id="g{k}" gradientUnits="userSpaceOnUse" x1="{}" y1="{}" x2="{}" y2="{}"><stop offset="0" stop-color="{}"/><stop offset="1" stop-color="{}"/></linearGradient>"#,
+                    num(a.x),
+                    num(a.y),
+                    num(c.x),
+                    num(c.y),
+                    colour(b.from),
+                    colour(b.to)
+                );
+                format!("url(#g{k})")
+            };
+            let _ = writeln!(
+                body,
+                r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{paint}" stroke-width="{}" stroke-linecap="round"/>"#,
+                num(a.x),
+                num(a.y),
+                num(c.x),
+                num(c.y),
+                num(wpx)
+            );
+        }
+        for s in &scene.sliders {
+            let c = pt(s.at);
+            let angle = -s.dir.y.atan2(s.dir.x).to_degrees();
+            let (hw, hh) = (s.half.x * px, s.half.y * px);
+            let _ = writeln!(
+                body,
+                r#"<rect x="{}" y="{}" width="{}" height="{}" rx="2" transform="rotate({} {} {})" fill="{}" stroke="{}" stroke-width="1.5"/>"#,
+                num(c.x - hw),
+                num(c.y - hh),
+                num(2.0 * hw),
+                num(2.0 * hh),
+                num(angle),
+                num(c.x),
+                num(c.y),
+                colour(scene.theme.link()),
+                colour(scene.theme.ink())
+            );
+        }
+    }
+
+    /// The driver marks: an arc arrow around each driven pivot.
+    fn drivers(&mut self) {
+        let Svg {
+            scene,
+            camera,
+            px,
+            body,
+            ..
+        } = self;
+        let px = *px;
+        let pt = |p: DVec2| camera.to_screen(p);
+        for &(pivot, moving) in &scene.drivers {
+            let c = pt(pivot);
+            let r = (0.08 * scene.unit * px).max(6.0);
+            let d = (moving - pivot).normalize_or_zero();
+            let a0 = d.y.atan2(d.x) + 0.35;
+            let a1 = a0 + 1.2;
+            let p0 = DVec2::new(c.x + r * a0.cos(), c.y - r * a0.sin());
+            let p1 = DVec2::new(c.x + r * a1.cos(), c.y - r * a1.sin());
+            let _ = writeln!(
+                body,
+                r#"<path d="M {} {} A {} {} 0 0 0 {} {}" fill="none" stroke="{}" stroke-width="2"/>"#,
+                num(p0.x),
+                num(p0.y),
+                num(r),
+                num(r),
+                num(p1.x),
+                num(p1.y),
+                colour(scene.theme.trace())
+            );
+        }
+    }
+
+    /// The pins, with ground symbols under the ground pins.
+    fn pins(&mut self) {
+        let Svg {
+            scene,
+            camera,
+            px,
+            body,
+            ..
+        } = self;
+        let px = *px;
+        let pt = |p: DVec2| camera.to_screen(p);
+        for p in &scene.pins {
+            let c = pt(p.at);
+            let r = (p.radius * px).max(2.5);
+            if p.ground {
+                let (tw, th) = (2.2 * r, 2.6 * r);
+                let _ = writeln!(
+                    body,
+                    r#"<path d="M {} {} L {} {} L {} {} Z" fill="{}" stroke="{}" stroke-width="1.5"/>"#,
+                    num(c.x),
+                    num(c.y),
+                    num(c.x - tw),
+                    num(c.y + th),
+                    num(c.x + tw),
+                    num(c.y + th),
+                    colour(scene.theme.background()),
+                    colour(scene.theme.ink())
+                );
+                for i in 0..5 {
+                    let x = c.x - tw + i as f64 * (2.0 * tw / 4.0);
+                    let _ = writeln!(
+                        body,
+                        r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="1"/>"#,
+                        num(x),
+                        num(c.y + th),
+                        num(x - 0.8 * r),
+                        num(c.y + th + 0.8 * r),
+                        colour(scene.theme.ink())
+                    );
+                }
+            }
+            let _ = writeln!(
+                body,
+                r#"<circle cx="{}" cy="{}" r="{}" fill="{}" stroke="{}" stroke-width="1.5"/>"#,
+                num(c.x),
+                num(c.y),
+                num(r),
+                colour(scene.theme.background()),
+                colour(scene.theme.ink())
+            );
+        }
+    }
+
+    /// The velocity and acceleration arrows.
+    fn arrows(&mut self) {
+        let Svg {
+            scene, camera, body, ..
+        } = self;
+        let pt = |p: DVec2| camera.to_screen(p);
+        for a in &scene.arrows {
+            let (f, t) = (pt(a.from), pt(a.to));
+            let d = (t - f).normalize_or_zero();
+            let n = d.perp();
+            let head = 8.0f64.min((t - f).length() * 0.4);
+            let (l, r) = (t - d * head + n * head * 0.45, t - d * head - n * head * 0.45);
+            let _ = writeln!(
+                body,
+                r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{c}" stroke-width="1.5"/><path d="M {} {} L {} {} L {} {} Z" fill="{c}"/>"#,
+                num(f.x),
+                num(f.y),
+                num(t.x),
+                num(t.y),
+                num(t.x),
+                num(t.y),
+                num(l.x),
+                num(l.y),
+                num(r.x),
+                num(r.y),
+                c = colour(a.colour)
+            );
+        }
+    }
+
+    /// The colour bar: eleven stops of the map, the quantity and its range.
+    fn colour_bar(&mut self) {
+        let Svg {
+            scene,
+            camera,
+            body,
+            defs,
+            ..
+        } = self;
+        if let Some(cb) = &scene.colour_bar {
+            let (x, y0, bw, bh) = ColourBar::rect(camera.size);
+            let stops: String = (0..=10)
+                .map(|i| {
+                    let t = i as f64 / 10.0;
+                    let [r, g, b] = cb.map.rgb(1.0 - t);
+                    format!(
+                        r#"<stop offset="{t:.1}" stop-color="{}"/>"#,
+                        colour([r as f32, g as f32, b as f32, 1.0])
+                    )
+                })
+                .collect();
+            let _ = writeln!(
+                defs,
+                r#"<linearGradient id="colourbar" x1="0" y1="0" x2="0" y2="1">{stops}</linearGradient>"#
+            );
+            let ink = colour(scene.theme.ink());
+            let _ = writeln!(
+                body,
+                r#"<rect x="{}" y="{}" width="{}" height="{}" fill="url(#colourbar)" stroke="{ink}" stroke-width="1"/>"#,
+                num(x),
+                num(y0),
+                num(bw),
+                num(bh)
+            );
+            let text = |out: &mut String, tx: f64, ty: f64, s: &str| {
+                let _ = writeln!(
+                    out,
+                    r#"<text x="{}" y="{}" font-family="sans-serif" font-size="11" fill="{ink}">{}</text>"#,
+                    num(tx),
+                    num(ty),
+                    escape(s)
+                );
+            };
+            text(
+                body,
+                x - 14.0,
+                y0 - 14.0,
+                &format!("{} ({})", cb.quantity.name(), cb.quantity.unit()),
+            );
+            text(body, x + bw + 4.0, y0 + 8.0, &ColourBar::label(cb.max));
+            text(body, x + bw + 4.0, y0 + bh, &ColourBar::label(cb.min));
+        }
+    }
+}
+
 /// Writes `scene` through `camera` as an SVG document.
 pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
     let [w, h] = camera.size;
-    let px = camera.scale;
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -47,259 +387,21 @@ pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
         r#"<rect width="{w}" height="{h}" fill="{}"/>"#,
         colour(scene.theme.background())
     );
-    let mut defs = String::new();
-    let mut body = String::new();
-    let pt = |p: DVec2| camera.to_screen(p);
-    // Ghosts, traces.
-    for g in &scene.ghosts {
-        let (a, b) = (pt(g.a), pt(g.b));
-        let _ = writeln!(
-            body,
-            r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="{}" stroke-linecap="round"{}/>"#,
-            num(a.x),
-            num(a.y),
-            num(b.x),
-            num(b.y),
-            colour(g.from),
-            num(2.0 * g.radius * px),
-            opacity(g.from)
-        );
-    }
-    for t in &scene.traces {
-        let pts: Vec<String> = t
-            .points
-            .iter()
-            .map(|&p| {
-                let s = pt(p);
-                format!("{},{}", num(s.x), num(s.y))
-            })
-            .collect();
-        let _ = writeln!(
-            body,
-            r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{}" stroke-linejoin="round" stroke-linecap="round"/>"#,
-            pts.join(" "),
-            colour(t.colour),
-            num((2.0 * t.radius * px).max(1.0))
-        );
-    }
-    // Slider rails and blocks.
-    for s in &scene.sliders {
-        let (a, b) = (pt(s.rail[0]), pt(s.rail[1]));
-        let _ = writeln!(
-            body,
-            r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="{}" stroke-dasharray="6 3"/>"#,
-            num(a.x),
-            num(a.y),
-            num(b.x),
-            num(b.y),
-            colour(scene.theme.ink()),
-            num((0.004 * scene.unit * px).max(1.0))
-        );
-    }
-    // Plates, then bars with their outlines.
-    for p in &scene.plates {
-        let pts: Vec<String> = p
-            .corners
-            .iter()
-            .map(|&c| {
-                let s = pt(c);
-                format!("{},{}", num(s.x), num(s.y))
-            })
-            .collect();
-        let _ = writeln!(
-            body,
-            r#"<polygon points="{}" fill="{}" fill-opacity="{:.3}" stroke="{}" stroke-width="{}" stroke-linejoin="round"/>"#,
-            pts.join(" "),
-            colour(p.fill),
-            p.fill[3],
-            colour(p.outline),
-            num((0.3 * p.radius * px).clamp(1.0, 3.0))
-        );
-    }
-    for (k, b) in scene.bars.iter().enumerate() {
-        let (a, c) = (pt(b.a), pt(b.b));
-        let wpx = 2.0 * b.radius * px;
-        let _ = writeln!(
-            body,
-            r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="{}" stroke-linecap="round"/>"#,
-            num(a.x),
-            num(a.y),
-            num(c.x),
-            num(c.y),
-            colour(b.outline),
-            num(wpx + 2.0)
-        );
-        let paint = if b.from == b.to {
-            colour(b.from)
-        } else {
-            let _ = writeln!(
-                defs,
-                r#"<linearGradient id="g{k}" gradientUnits="userSpaceOnUse" x1="{}" y1="{}" x2="{}" y2="{}"><stop offset="0" stop-color="{}"/><stop offset="1" stop-color="{}"/></linearGradient>"#,
-                num(a.x),
-                num(a.y),
-                num(c.x),
-                num(c.y),
-                colour(b.from),
-                colour(b.to)
-            );
-            format!("url(#g{k})")
-        };
-        let _ = writeln!(
-            body,
-            r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{paint}" stroke-width="{}" stroke-linecap="round"/>"#,
-            num(a.x),
-            num(a.y),
-            num(c.x),
-            num(c.y),
-            num(wpx)
-        );
-    }
-    for s in &scene.sliders {
-        let c = pt(s.at);
-        let angle = -s.dir.y.atan2(s.dir.x).to_degrees();
-        let (hw, hh) = (s.half.x * px, s.half.y * px);
-        let _ = writeln!(
-            body,
-            r#"<rect x="{}" y="{}" width="{}" height="{}" rx="2" transform="rotate({} {} {})" fill="{}" stroke="{}" stroke-width="1.5"/>"#,
-            num(c.x - hw),
-            num(c.y - hh),
-            num(2.0 * hw),
-            num(2.0 * hh),
-            num(angle),
-            num(c.x),
-            num(c.y),
-            colour(scene.theme.link()),
-            colour(scene.theme.ink())
-        );
-    }
-    // Driver marks: an arc arrow around the pivot.
-    for &(pivot, moving) in &scene.drivers {
-        let c = pt(pivot);
-        let r = (0.08 * scene.unit * px).max(6.0);
-        let d = (moving - pivot).normalize_or_zero();
-        let a0 = d.y.atan2(d.x) + 0.35;
-        let a1 = a0 + 1.2;
-        let p0 = DVec2::new(c.x + r * a0.cos(), c.y - r * a0.sin());
-        let p1 = DVec2::new(c.x + r * a1.cos(), c.y - r * a1.sin());
-        let _ = writeln!(
-            body,
-            r#"<path d="M {} {} A {} {} 0 0 0 {} {}" fill="none" stroke="{}" stroke-width="2"/>"#,
-            num(p0.x),
-            num(p0.y),
-            num(r),
-            num(r),
-            num(p1.x),
-            num(p1.y),
-            colour(scene.theme.trace())
-        );
-    }
-    // Pins, with ground symbols under ground pins.
-    for p in &scene.pins {
-        let c = pt(p.at);
-        let r = (p.radius * px).max(2.5);
-        if p.ground {
-            let (tw, th) = (2.2 * r, 2.6 * r);
-            let _ = writeln!(
-                body,
-                r#"<path d="M {} {} L {} {} L {} {} Z" fill="{}" stroke="{}" stroke-width="1.5"/>"#,
-                num(c.x),
-                num(c.y),
-                num(c.x - tw),
-                num(c.y + th),
-                num(c.x + tw),
-                num(c.y + th),
-                colour(scene.theme.background()),
-                colour(scene.theme.ink())
-            );
-            for i in 0..5 {
-                let x = c.x - tw + i as f64 * (2.0 * tw / 4.0);
-                let _ = writeln!(
-                    body,
-                    r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="1"/>"#,
-                    num(x),
-                    num(c.y + th),
-                    num(x - 0.8 * r),
-                    num(c.y + th + 0.8 * r),
-                    colour(scene.theme.ink())
-                );
-            }
-        }
-        let _ = writeln!(
-            body,
-            r#"<circle cx="{}" cy="{}" r="{}" fill="{}" stroke="{}" stroke-width="1.5"/>"#,
-            num(c.x),
-            num(c.y),
-            num(r),
-            colour(scene.theme.background()),
-            colour(scene.theme.ink())
-        );
-    }
-    for a in &scene.arrows {
-        let (f, t) = (pt(a.from), pt(a.to));
-        let d = (t - f).normalize_or_zero();
-        let n = d.perp();
-        let head = 8.0f64.min((t - f).length() * 0.4);
-        let (l, r) = (t - d * head + n * head * 0.45, t - d * head - n * head * 0.45);
-        let _ = writeln!(
-            body,
-            r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{c}" stroke-width="1.5"/><path d="M {} {} L {} {} L {} {} Z" fill="{c}"/>"#,
-            num(f.x),
-            num(f.y),
-            num(t.x),
-            num(t.y),
-            num(t.x),
-            num(t.y),
-            num(l.x),
-            num(l.y),
-            num(r.x),
-            num(r.y),
-            c = colour(a.colour)
-        );
-    }
-    // The colour bar: eleven stops of the map, the quantity and its range.
-    if let Some(cb) = &scene.colour_bar {
-        let (x, y0, bw, bh) = ColourBar::rect(camera.size);
-        let stops: String = (0..=10)
-            .map(|i| {
-                let t = i as f64 / 10.0;
-                let [r, g, b] = cb.map.rgb(1.0 - t);
-                format!(
-                    r#"<stop offset="{t:.1}" stop-color="{}"/>"#,
-                    colour([r as f32, g as f32, b as f32, 1.0])
-                )
-            })
-            .collect();
-        let _ = writeln!(
-            defs,
-            r#"<linearGradient id="colourbar" x1="0" y1="0" x2="0" y2="1">{stops}</linearGradient>"#
-        );
-        let ink = colour(scene.theme.ink());
-        let _ = writeln!(
-            body,
-            r#"<rect x="{}" y="{}" width="{}" height="{}" fill="url(#colourbar)" stroke="{ink}" stroke-width="1"/>"#,
-            num(x),
-            num(y0),
-            num(bw),
-            num(bh)
-        );
-        let text = |out: &mut String, tx: f64, ty: f64, s: &str| {
-            let _ = writeln!(
-                out,
-                r#"<text x="{}" y="{}" font-family="sans-serif" font-size="11" fill="{ink}">{}</text>"#,
-                num(tx),
-                num(ty),
-                escape(s)
-            );
-        };
-        text(
-            &mut body,
-            x - 14.0,
-            y0 - 14.0,
-            &format!("{} ({})", cb.quantity.name(), cb.quantity.unit()),
-        );
-        text(&mut body, x + bw + 4.0, y0 + 8.0, &ColourBar::label(cb.max));
-        text(&mut body, x + bw + 4.0, y0 + bh, &ColourBar::label(cb.min));
-    }
+    let mut svg = Svg {
+        scene,
+        camera,
+        px: camera.scale,
+        body: String::new(),
+        defs: String::new(),
+    };
+    svg.ghosts_and_traces();
+    svg.rails();
+    svg.links();
+    svg.drivers();
+    svg.pins();
+    svg.arrows();
+    svg.colour_bar();
+    let Svg { body, defs, .. } = svg;
     if !defs.is_empty() {
         let _ = writeln!(out, "<defs>\n{defs}</defs>");
     }

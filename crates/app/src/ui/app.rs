@@ -140,7 +140,7 @@ impl NbarApp {
             self.push(Command::OpenDialog);
         }
         if pressed(cmd(Key::N)) {
-            self.push(new_sketch());
+            self.push(Command::new_sketch());
         }
         if ctx.egui_wants_keyboard_input() {
             return;
@@ -215,15 +215,6 @@ impl NbarApp {
                 rect.height() as f64,
             ],
         });
-    }
-}
-
-/// File → New.
-pub fn new_sketch() -> Command {
-    Command::Open {
-        sketch: Box::new(NbarApp::empty_sketch()),
-        path: None,
-        label: "new sketch".into(),
     }
 }
 

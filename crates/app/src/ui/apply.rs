@@ -6,7 +6,6 @@
 use nbar_solver::{Configuration, Mechanism};
 
 use super::command::{Command, Edit};
-use super::document::Document;
 use super::run::{self, Run};
 use super::series::default_series;
 use super::settings::{Settings, TraceSpec};
@@ -293,11 +292,6 @@ impl NbarApp {
         }
         traces
     }
-
-    /// An empty document's sketch, for File → New.
-    pub fn empty_sketch() -> nbar_solver::Sketch {
-        Document::empty().sketch
-    }
 }
 
 #[cfg(test)]
@@ -436,7 +430,7 @@ mod tests {
     fn opening_is_undoable_and_views_are_not_edits() {
         let mut app = app();
         let before = app.doc.sketch.clone();
-        let open = crate::ui::app::new_sketch();
+        let open = Command::new_sketch();
         assert!(open.is_undoable());
         app.execute(open);
         assert!(app.doc.sketch.joints.is_empty());

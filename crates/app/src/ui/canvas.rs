@@ -382,6 +382,8 @@ impl NbarApp {
         }
     }
 
+    /// The joint names, the selection, the plate picks, snapping and the link being drawn; returns
+    /// the messages to show over the canvas.
     fn paint_overlays(
         &self,
         ui: &egui::Ui,
@@ -468,6 +470,12 @@ impl NbarApp {
                 painter.line_segment([a, s], (2.0, accent));
             }
         }
+        self.message_lines(ui, ink)
+    }
+
+    /// The canvas's messages: why the sketch does not solve, the limit or change point the run
+    /// passed last, and the status line.
+    fn message_lines(&self, ui: &egui::Ui, ink: egui::Color32) -> Vec<(String, egui::Color32)> {
         // Why it does not solve, or where the run stopped.
         let mut lines: Vec<(String, egui::Color32)> = Vec::new();
         if let Some(e) = &self.error {

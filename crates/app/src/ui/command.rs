@@ -277,6 +277,15 @@ pub enum Command {
 }
 
 impl Command {
+    /// File → New: an empty sketch, as one undoable step.
+    pub fn new_sketch() -> Command {
+        Command::Open {
+            sketch: Box::new(super::document::Document::empty().sketch),
+            path: None,
+            label: "new sketch".into(),
+        }
+    }
+
     /// An edit that is its own undo step.
     pub fn edit(edit: Edit) -> Command {
         Command::Edit { edit, merge: None }

@@ -9,6 +9,7 @@ use super::platform::{Target, Written};
 use super::share;
 use super::state::NbarApp;
 use crate::render::gpu::{self, RenderError};
+use crate::render::readback;
 use crate::render::{Camera, ColourBar, Scene, fit_camera};
 
 /// The size of a PNG export of the canvas.
@@ -185,8 +186,8 @@ impl NbarApp {
             let (scene, camera) = self.export_frame();
             let gpu = gpu::Gpu::new()?;
             let mut r = gpu::Renderer::new(&gpu.device, &gpu.queue, gpu::OFFSCREEN_FORMAT);
-            let px = gpu::render_offscreen(&gpu, &mut r, &scene, &camera)?;
-            return Ok(gpu::encode_png(&px, PNG_SIZE)?);
+            let px = readback::render_offscreen(&gpu, &mut r, &scene, &camera)?;
+            return Ok(readback::encode_png(&px, PNG_SIZE)?);
         }
         let s = self
             .solved
@@ -244,7 +245,7 @@ impl NbarApp {
         let Some(device) = &self.gpu.device else { return };
         let (scene, camera) = self.export_frame();
         let mut r = gpu::Renderer::new(&device.device, &device.queue, gpu::OFFSCREEN_FORMAT);
-        match gpu::Readback::start(device, &mut r, &scene, &camera) {
+        match readback::Readback::start(device, &mut r, &scene, &camera) {
             Ok(rb) => {
                 if !self.platform.in_browser()
                     && let Err(e) = device.device.poll(wgpu::PollType::wait_indefinitely())
@@ -271,7 +272,7 @@ impl NbarApp {
             Ok(Some(px)) => {
                 let size = rb.size();
                 self.gpu.pending_png = None;
-                match gpu::encode_png(&px, size) {
+                match readback::encode_png(&px, size) {
                     Ok(b) => self.write_file("nbar.png", "PNG", "png", &b),
                     Err(e) => self.status = ExportError::from(e).to_string(),
                 }

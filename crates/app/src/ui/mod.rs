@@ -30,7 +30,6 @@ pub mod share;
 pub mod state;
 pub mod view;
 
-pub use app::new_sketch;
 pub use command::{Command, Edit, Export};
 pub use document::Document;
 pub use examples::{EXAMPLES, example};

@@ -110,7 +110,7 @@ pub(crate) struct WindowGpu {
     /// The app's device and queue (from egui_wgpu).
     pub(crate) device: Option<crate::render::gpu::Gpu>,
     /// A PNG export waiting for its frame to come back from the GPU (in a browser).
-    pub(crate) pending_png: Option<crate::render::gpu::Readback>,
+    pub(crate) pending_png: Option<crate::render::readback::Readback>,
 }
 
 /// The sketcher: its state in named parts (read them freely; change them with commands).

@@ -9,7 +9,7 @@ use nbar_solver::{DriverKind, DriverSpec};
 use super::super::command::{Command, DrivenId, Edit};
 use super::super::document::{self, Item};
 use super::super::state::NbarApp;
-use super::number;
+use super::widgets::number;
 
 /// The inspector of the selection.
 pub fn show(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {

@@ -3,11 +3,10 @@
 
 use eframe::egui;
 
-use super::super::app::new_sketch;
 use super::super::command::{Command, Export};
 use super::super::examples::EXAMPLES;
 use super::super::state::NbarApp;
-use super::push_settings;
+use super::widgets::push_settings;
 
 /// The menu bar.
 pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
@@ -44,7 +43,7 @@ pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
 
 fn file_menu(ui: &mut egui::Ui, out: &mut Vec<Command>) {
     if ui.button("New").on_hover_text("Ctrl+N").clicked() {
-        out.push(new_sketch());
+        out.push(Command::new_sketch());
     }
     if ui.button("Open…").on_hover_text("Ctrl+O").clicked() {
         out.push(Command::OpenDialog);

@@ -11,6 +11,7 @@ mod menu;
 mod playback;
 mod plot;
 mod traces;
+mod widgets;
 
 pub use inversions::inversions_window;
 pub use menu::menu_bar;
@@ -18,15 +19,9 @@ pub use menu::menu_bar;
 use eframe::egui;
 
 use super::command::Command;
-use super::settings::{Settings, Tool};
+use super::settings::Tool;
 use super::state::NbarApp;
-
-/// Pushes the draft settings as a command when a panel changed them.
-fn push_settings(app: &NbarApp, draft: Settings, out: &mut Vec<Command>) {
-    if draft != app.settings {
-        out.push(Command::Settings(Box::new(draft)));
-    }
-}
+use widgets::push_settings;
 
 /// The side panel: tools, inspector, playback, contours, configurations, inversion, traces.
 pub fn side_panel(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
@@ -84,17 +79,4 @@ pub fn bottom_panel(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
                 out.push(Command::Plots(plots));
             }
         });
-}
-
-/// A labelled number field; the new value when the user changed it to another finite one.
-fn number(ui: &mut egui::Ui, label: &str, value: f64) -> Option<f64> {
-    let mut v = value;
-    let r = ui
-        .horizontal(|ui| {
-            let l = ui.label(label);
-            ui.add(egui::DragValue::new(&mut v).speed(0.01).max_decimals(9))
-                .labelled_by(l.id)
-        })
-        .inner;
-    (r.changed() && v.is_finite() && v != value).then_some(v)
 }

@@ -1,0 +1,184 @@
+//! Output files written atomically: a temporary file beside the target, renamed over it on
+//! success and removed on failure (or by the next run, when a killed one left it); and inputs read
+//! with a bound on their size.
+
+use std::io::{self, Seek, Write};
+use std::path::{Path, PathBuf};
+
+/// A file written under a temporary name beside its target and renamed over it by [`commit`]; dropped
+/// without a commit, the temporary file is removed and the target is untouched.
+///
+/// The temporary name is `.STEM.nbar-PID.tmp` in the target's folder, STEM the target's name (cut,
+/// with a hash of the whole name, where it would not fit the 255 bytes a name may have), so that a
+/// temporary left by a killed run is recognisable: creating an atomic file removes the temporaries of
+/// the same target whose process no longer runs.
+///
+/// [`commit`]: AtomicFile::commit
+pub struct AtomicFile {
+    target: PathBuf,
+    temp: PathBuf,
+    file: Option<io::BufWriter<std::fs::File>>,
+}
+
+/// The longest target name kept whole in a temporary's name (bytes): with the dot, `.nbar-`, a
+/// process id and `.tmp` it stays within the 255 bytes of a file name.
+const TEMP_STEM_MAX: usize = 200;
+
+/// The STEM of a target's temporary names (see [`AtomicFile`]).
+fn temp_stem(name: &str) -> String {
+    if name.len() <= TEMP_STEM_MAX {
+        return name.to_string();
+    }
+    let mut cut = TEMP_STEM_MAX - 17;
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    // FNV-1a: stable across runs and platforms, so a later run finds the same stem.
+    let hash = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    format!("{}~{hash:016x}", &name[..cut])
+}
+
+/// Whether process `pid` still runs (where that cannot be known, a temporary younger than a day is
+/// taken to be in use).
+fn process_runs(pid: u32, temp: &Path) -> bool {
+    if cfg!(target_os = "linux") {
+        return Path::new(&format!("/proc/{pid}")).exists();
+    }
+    std::fs::metadata(temp)
+        .and_then(|m| m.modified())
+        .ok()
+        .and_then(|t| t.elapsed().ok())
+        .is_none_or(|age| age.as_secs() < 86_400)
+}
+
+/// Removes the temporaries of `stem` in `dir` left by runs that no longer run.
+fn remove_stale(dir: &Path, stem: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let prefix = format!(".{stem}.nbar-");
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(&prefix))
+            .and_then(|n| n.strip_suffix(".tmp"))
+            .and_then(|n| n.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let path = entry.path();
+        if pid != std::process::id() && !process_runs(pid, &path) {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
+}
+
+impl AtomicFile {
+    /// Creates the temporary file in the target's folder (removing stale ones of the same target).
+    pub fn create(target: &Path) -> io::Result<AtomicFile> {
+        let dir = target
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let Some(name) = target.file_name() else {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "not a file name (a folder, or `..`)",
+            ));
+        };
+        let stem = temp_stem(&name.to_string_lossy());
+        remove_stale(dir, &stem);
+        let temp = dir.join(format!(".{stem}.nbar-{}.tmp", std::process::id()));
+        let file = std::fs::File::create(&temp)?;
+        Ok(AtomicFile {
+            target: target.to_path_buf(),
+            temp,
+            file: Some(io::BufWriter::new(file)),
+        })
+    }
+
+    /// Flushes and syncs the temporary file, so that only the rename is left to [`Self::commit`]: a
+    /// command with several outputs prepares them all before it renames any.
+    pub fn prepare(&mut self) -> io::Result<()> {
+        if let Some(f) = &mut self.file {
+            f.flush()?;
+            f.get_ref().sync_all()?;
+        }
+        Ok(())
+    }
+
+    /// Flushes, syncs and renames the temporary file over the target.
+    pub fn commit(mut self) -> io::Result<()> {
+        self.prepare()?;
+        // Closed before the rename (some systems refuse to rename an open file).
+        drop(self.file.take());
+        std::fs::rename(&self.temp, &self.target).inspect_err(|_| {
+            let _ = std::fs::remove_file(&self.temp);
+        })
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match &mut self.file {
+            Some(f) => f.write(buf),
+            None => Err(io::Error::other("file already committed")),
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        match &mut self.file {
+            Some(f) => f.flush(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Seek for AtomicFile {
+    fn seek(&mut self, pos: io::SeekFrom) -> io::Result<u64> {
+        match &mut self.file {
+            Some(f) => f.seek(pos),
+            None => Err(io::Error::other("file already committed")),
+        }
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+    }
+}
+
+/// Reads a mechanism file, at most [`nbar_solver::MAX_FILE_BYTES`] of it (a larger file, or an endless
+/// one such as `/dev/zero`, is refused after reading one byte more), opening it once (a FIFO can be
+/// read only once).
+pub fn read_input(path: &Path) -> io::Result<Vec<u8>> {
+    use std::io::Read;
+    let limit = nbar_solver::MAX_FILE_BYTES as u64;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(limit + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "larger than {} MiB, the most a mechanism file may hold",
+                limit >> 20
+            ),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// Writes `bytes` to `target` atomically.
+pub fn write_atomic(target: &Path, bytes: &[u8]) -> io::Result<()> {
+    let mut f = AtomicFile::create(target)?;
+    f.write_all(bytes)?;
+    f.commit()
+}

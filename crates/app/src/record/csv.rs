@@ -1,0 +1,90 @@
+//! The CSV recorder: comment lines naming the mechanism and its vectors, a header, one row per
+//! step; and CSV quoting (RFC 4180), which the sketcher's plot export uses too.
+
+use std::io::{self, Write};
+
+use nbar_solver::{DriverValue, Event, LoopSystem, State};
+
+use super::recorder::{Recorder, columns, vector_info};
+
+/// Quotes a CSV field when it needs it (RFC 4180): for the recorders and the sketcher's plot export.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// CSV: comment lines (`#`) naming the mechanism and, per vector, what [`vector_info`] gives; one
+/// header row of [`columns`]; one row per step. Numbers in the shortest form that reads back to the
+/// same double.
+pub struct CsvRecorder<W: Write> {
+    out: W,
+    line: String,
+}
+
+impl<W: Write> CsvRecorder<W> {
+    /// Writes the header.
+    pub fn new(mut out: W, system: &LoopSystem) -> io::Result<Self> {
+        // One line each; a name cannot break out of its comment line.
+        let one_line = |s: &str| s.replace(['\n', '\r'], " ");
+        writeln!(
+            out,
+            "# nbar {}: {}",
+            env!("CARGO_PKG_VERSION"),
+            one_line(system.name.as_deref().unwrap_or("unnamed mechanism"))
+        )?;
+        for v in vector_info(system).as_array().into_iter().flatten() {
+            let field = |k: &str| one_line(v[k].as_str().unwrap_or("-"));
+            writeln!(
+                out,
+                "# vector {}: from {} to {}, body {}, slider {}, kind {}",
+                field("name"),
+                field("from"),
+                field("to"),
+                field("body"),
+                field("slider"),
+                field("kind")
+            )?;
+        }
+        let header: Vec<String> = columns(system).iter().map(|c| csv_field(c)).collect();
+        writeln!(out, "{}", header.join(","))?;
+        Ok(CsvRecorder {
+            out,
+            line: String::new(),
+        })
+    }
+}
+
+impl<W: Write> Recorder for CsvRecorder<W> {
+    fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
+        use std::fmt::Write as _;
+        self.line.clear();
+        // Writing to a String cannot fail.
+        let _ = write!(self.line, "{step},{t}");
+        for d in input {
+            let _ = write!(self.line, ",{},{},{}", d.value, d.rate, d.accel);
+        }
+        for v in &state.vectors {
+            let _ = write!(
+                self.line,
+                ",{},{},{},{},{},{}",
+                v.r, v.theta, v.v, v.omega, v.a, v.alpha
+            );
+        }
+        for j in &state.joints {
+            let _ = write!(
+                self.line,
+                ",{},{},{},{},{},{}",
+                j.p.x, j.p.y, j.v.x, j.v.y, j.a.x, j.a.y
+            );
+        }
+        self.line.push('\n');
+        self.out.write_all(self.line.as_bytes())
+    }
+
+    fn finish(mut self: Box<Self>, _events: &[Event]) -> io::Result<()> {
+        self.out.flush()
+    }
+}

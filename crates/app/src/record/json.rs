@@ -1,0 +1,218 @@
+//! Numbers and states as JSON, written directly (long runs write millions of them): the state of a
+//! step and its schema, the events of a run, and the JSON recorder.
+
+use std::io::{self, Write};
+
+use nbar_solver::{AtChangePoint, DriverValue, Event, LoopSystem, State};
+use serde_json::{Value, json};
+
+use super::recorder::{Recorder, vector_info};
+
+/// Appends x in the shortest form that reads back to the same double: plain for ordinary magnitudes,
+/// with an exponent for very small or very large ones (both valid JSON and CSV numbers).
+pub fn push_number(buf: &mut String, x: f64) {
+    use std::fmt::Write as _;
+    let a = x.abs();
+    // Writing to a String cannot fail.
+    let _ = if a == 0.0 || (1e-5..1e16).contains(&a) {
+        write!(buf, "{x}")
+    } else {
+        write!(buf, "{x:e}")
+    };
+}
+
+/// Appends a JSON string literal.
+fn push_str(buf: &mut String, s: &str) {
+    buf.push_str(&Value::from(s).to_string());
+}
+
+/// Appends `{"k0":x0,"k1":x1,…}`.
+fn push_fields(buf: &mut String, keys: &[&str], values: &[f64]) {
+    buf.push('{');
+    for (i, (k, v)) in keys.iter().zip(values).enumerate() {
+        if i > 0 {
+            buf.push(',');
+        }
+        buf.push('"');
+        buf.push_str(k);
+        buf.push_str("\":");
+        push_number(buf, *v);
+    }
+    buf.push('}');
+}
+
+/// Appends one step as a JSON object: `{"step", "t", "drivers": [{value, rate, accel}], "vectors":
+/// {name: {r, theta, v, omega, a, alpha}}, "joints": {name: {x, y, vx, vy, ax, ay}}}` — the message of
+/// the MCAP state channel, described by [`state_schema`]. Written directly, without building a tree,
+/// because long runs write millions of them.
+pub fn push_state_json(
+    buf: &mut String,
+    system: &LoopSystem,
+    step: usize,
+    t: f64,
+    input: &[DriverValue],
+    state: &State,
+) {
+    use std::fmt::Write as _;
+    let _ = write!(buf, "{{\"step\":{step},\"t\":");
+    push_number(buf, t);
+    buf.push_str(",\"drivers\":[");
+    for (i, d) in input.iter().enumerate() {
+        if i > 0 {
+            buf.push(',');
+        }
+        push_fields(buf, &["value", "rate", "accel"], &[d.value, d.rate, d.accel]);
+    }
+    buf.push_str("],\"vectors\":{");
+    for (i, (v, s)) in system.vectors.iter().zip(&state.vectors).enumerate() {
+        if i > 0 {
+            buf.push(',');
+        }
+        push_str(buf, &v.name);
+        buf.push(':');
+        push_fields(
+            buf,
+            &["r", "theta", "v", "omega", "a", "alpha"],
+            &[s.r, s.theta, s.v, s.omega, s.a, s.alpha],
+        );
+    }
+    buf.push_str("},\"joints\":{");
+    for (i, (j, s)) in system.joints.iter().zip(&state.joints).enumerate() {
+        if i > 0 {
+            buf.push(',');
+        }
+        push_str(buf, &j.name);
+        buf.push(':');
+        push_fields(
+            buf,
+            &["x", "y", "vx", "vy", "ax", "ay"],
+            &[s.p.x, s.p.y, s.v.x, s.v.y, s.a.x, s.a.y],
+        );
+    }
+    buf.push_str("}}");
+}
+
+fn object_of_numbers(fields: &[&str]) -> Value {
+    let props: serde_json::Map<String, Value> = fields
+        .iter()
+        .map(|f| (f.to_string(), json!({"type": "number"})))
+        .collect();
+    json!({"type": "object", "properties": props, "required": fields, "additionalProperties": false})
+}
+
+/// The JSON Schema of [`state_json`] for this mechanism: every vector and joint is required.
+pub fn state_schema(system: &LoopSystem) -> Value {
+    let vector = object_of_numbers(&["r", "theta", "v", "omega", "a", "alpha"]);
+    let joint = object_of_numbers(&["x", "y", "vx", "vy", "ax", "ay"]);
+    let names = |it: Vec<&String>| -> Vec<String> { it.into_iter().cloned().collect() };
+    let vnames = names(system.vectors.iter().map(|v| &v.name).collect());
+    let jnames = names(system.joints.iter().map(|j| &j.name).collect());
+    let vprops: serde_json::Map<String, Value> = vnames.iter().map(|n| (n.clone(), vector.clone())).collect();
+    let jprops: serde_json::Map<String, Value> = jnames.iter().map(|n| (n.clone(), joint.clone())).collect();
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "nbar.State",
+        "description": "Kinematic state of a mechanism at one step: lengths in the file's unit, angles in rad, time in s.",
+        "type": "object",
+        "properties": {
+            "step": {"type": "integer", "minimum": 0},
+            "t": {"type": "number"},
+            "drivers": {
+                "type": "array",
+                "minItems": system.drivers.len(),
+                "maxItems": system.drivers.len(),
+                "items": object_of_numbers(&["value", "rate", "accel"])
+            },
+            "vectors": {"type": "object", "properties": vprops, "required": vnames, "additionalProperties": false},
+            "joints": {"type": "object", "properties": jprops, "required": jnames, "additionalProperties": false}
+        },
+        "required": ["step", "t", "drivers", "vectors", "joints"],
+        "additionalProperties": false
+    })
+}
+
+/// The events of a run as JSON.
+pub fn events_json(system: &LoopSystem, events: &[Event]) -> Value {
+    let driver = system.drivers.first().map(|d| d.name.clone()).unwrap_or_default();
+    Value::Array(
+        events
+            .iter()
+            .map(|e| match e {
+                Event::Limit { step, t, value, reason } => {
+                    json!({"event": "limit", "step": step, "t": t, "driver": driver, "value": value, "reason": reason.to_string()})
+                }
+                Event::Reversed { step } => json!({"event": "reversed", "step": step}),
+                Event::ChangePoint {
+                    step,
+                    t,
+                    value,
+                    from,
+                    to,
+                    taken,
+                } => {
+                    let taken = match taken {
+                        AtChangePoint::Continue => "continue",
+                        AtChangePoint::Switch => "switch",
+                    };
+                    json!({"event": "change-point", "step": step, "t": t, "driver": driver, "value": value, "from": from.to_string(), "to": to.to_string(), "taken": taken})
+                }
+                Event::Failed { step, t, value, reason } => {
+                    json!({"event": "failed", "step": step, "t": t, "driver": driver, "value": value, "reason": reason.to_string()})
+                }
+                _ => json!({"event": "other"}),
+            })
+            .collect(),
+    )
+}
+
+/// JSON: `{"mechanism", "columns": {vectors, joints, drivers}, "steps": [state_json …], "events": […]}`,
+/// written as it goes (memory does not grow with the run).
+pub struct JsonRecorder<'s, W: Write> {
+    out: W,
+    system: &'s LoopSystem,
+    first: bool,
+    buf: String,
+}
+
+impl<'s, W: Write> JsonRecorder<'s, W> {
+    /// Writes the head of the document.
+    pub fn new(mut out: W, system: &'s LoopSystem) -> io::Result<Self> {
+        let head = json!({
+            "mechanism": system.name,
+            "vectors": vector_info(system),
+            "joints": system.joints.iter().map(|j| &j.name).collect::<Vec<_>>(),
+            "drivers": system.drivers.iter().map(|d| &d.name).collect::<Vec<_>>(),
+        });
+        let text = head.to_string();
+        // Reopen the object to append the steps array.
+        write!(out, "{},\"steps\":[", &text[..text.len() - 1])?;
+        Ok(JsonRecorder {
+            out,
+            system,
+            first: true,
+            buf: String::new(),
+        })
+    }
+}
+
+impl<W: Write> Recorder for JsonRecorder<'_, W> {
+    fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
+        if !self.first {
+            self.out.write_all(b",")?;
+        }
+        self.first = false;
+        self.buf.clear();
+        self.buf.push('\n');
+        push_state_json(&mut self.buf, self.system, step, t, input, state);
+        self.out.write_all(self.buf.as_bytes())
+    }
+
+    fn finish(mut self: Box<Self>, events: &[Event]) -> io::Result<()> {
+        write!(
+            self.out,
+            "\n],\"events\":{}}}\n",
+            events_json(self.system, events)
+        )?;
+        self.out.flush()
+    }
+}

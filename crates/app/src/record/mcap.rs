@@ -1,0 +1,309 @@
+//! The MCAP recorder: the per-step state (JSON, with its schema) and a `foxglove.SceneUpdate` per
+//! step, the mechanism file as an attachment, the run's events and the version as metadata.
+
+use std::collections::BTreeMap;
+use std::io::{self, Seek, Write};
+
+use nbar_solver::{Body, DriverValue, Event, LoopSystem, Mechanism, State};
+use serde_json::{Value, json};
+
+use super::json::{events_json, push_number, push_state_json, state_schema};
+use super::recorder::{Recorder, vector_info};
+
+/// Appends a `foxglove.SceneUpdate` message drawing the mechanism in the x–y plane: each link as a
+/// line through its joints (closed for a plate), each joint as a sphere (ground joints grey).
+pub fn push_scene_update(
+    buf: &mut String,
+    system: &LoopSystem,
+    bodies: &[Body],
+    state: &State,
+    log_time_ns: u64,
+) {
+    use std::fmt::Write as _;
+    const IDENTITY: &str = r#""orientation":{"x":0,"y":0,"z":0,"w":1}"#;
+    let size = system.size();
+    let point = |buf: &mut String, x: f64, y: f64| {
+        buf.push_str("{\"x\":");
+        push_number(buf, x);
+        buf.push_str(",\"y\":");
+        push_number(buf, y);
+        buf.push_str(",\"z\":0}");
+    };
+    let _ = write!(
+        buf,
+        r#"{{"deletions":[],"entities":[{{"timestamp":{{"sec":{},"nsec":{}}},"frame_id":"world","id":"mechanism","lifetime":{{"sec":0,"nsec":0}},"frame_locked":false,"metadata":[],"arrows":[],"cubes":[],"cylinders":[],"triangles":[],"texts":[],"models":[],"spheres":["#,
+        log_time_ns / 1_000_000_000,
+        log_time_ns % 1_000_000_000
+    );
+    let d = 0.03 * size;
+    for (i, (j, s)) in system.joints.iter().zip(&state.joints).enumerate() {
+        if i > 0 {
+            buf.push(',');
+        }
+        buf.push_str("{\"pose\":{\"position\":");
+        point(buf, s.p.x, s.p.y);
+        let _ = write!(buf, ",{IDENTITY}}},\"size\":{{\"x\":");
+        push_number(buf, d);
+        buf.push_str(",\"y\":");
+        push_number(buf, d);
+        buf.push_str(",\"z\":");
+        push_number(buf, d);
+        buf.push_str(if j.ground {
+            r#"},"color":{"r":0.45,"g":0.45,"b":0.45,"a":1}}"#
+        } else {
+            r#"},"color":{"r":0.9,"g":0.5,"b":0.1,"a":1}}"#
+        });
+    }
+    buf.push_str("],\"lines\":[");
+    let mut first = true;
+    for b in bodies.iter().filter(|b| b.angle.is_some() && b.joints.len() >= 2) {
+        if !first {
+            buf.push(',');
+        }
+        first = false;
+        let _ = write!(
+            buf,
+            r#"{{"type":{},"pose":{{"position":{{"x":0,"y":0,"z":0}},{IDENTITY}}},"thickness":"#,
+            if b.joints.len() > 2 { 1 } else { 0 }
+        );
+        push_number(buf, 0.01 * size);
+        buf.push_str(r#","scale_invariant":false,"color":{"r":0.2,"g":0.4,"b":0.8,"a":1},"colors":[],"indices":[],"points":["#);
+        for (i, &j) in b.joints.iter().enumerate() {
+            if i > 0 {
+                buf.push(',');
+            }
+            point(buf, state.joints[j].p.x, state.joints[j].p.y);
+        }
+        buf.push_str("]}");
+    }
+    buf.push_str("]}]}");
+}
+
+/// A JSON Schema for the `foxglove.SceneUpdate` messages nbar writes (the parts of the published
+/// schema that they use, with its field names, types and required fields).
+pub fn scene_update_schema() -> Value {
+    let number = json!({"type": "number"});
+    let xyz = json!({"type": "object", "properties": {"x": number, "y": number, "z": number}, "required": ["x", "y", "z"]});
+    let quaternion = json!({"type": "object", "properties": {"x": number, "y": number, "z": number, "w": number}, "required": ["x", "y", "z", "w"]});
+    let pose = json!({"type": "object", "properties": {"position": xyz, "orientation": quaternion}, "required": ["position", "orientation"]});
+    let color = json!({"type": "object", "properties": {"r": number, "g": number, "b": number, "a": number}, "required": ["r", "g", "b", "a"]});
+    let time = json!({"type": "object", "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}, "required": ["sec", "nsec"]});
+    let line = json!({
+        "title": "foxglove.LinePrimitive",
+        "type": "object",
+        "properties": {
+            "type": {"enum": [0, 1, 2]},
+            "pose": pose, "thickness": number, "scale_invariant": {"type": "boolean"},
+            "points": {"type": "array", "items": xyz},
+            "color": color, "colors": {"type": "array", "items": color},
+            "indices": {"type": "array", "items": {"type": "integer", "minimum": 0}}
+        },
+        "required": ["type", "pose", "thickness", "scale_invariant", "points", "color", "colors", "indices"]
+    });
+    let sphere = json!({
+        "title": "foxglove.SpherePrimitive",
+        "type": "object",
+        "properties": {"pose": pose, "size": xyz, "color": color},
+        "required": ["pose", "size", "color"]
+    });
+    let unused = json!({"type": "array", "maxItems": 0});
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "foxglove.SceneUpdate",
+        "description": "An update to the entities displayed in a 3D scene",
+        "type": "object",
+        "properties": {
+            "deletions": {"type": "array", "maxItems": 0},
+            "entities": {"type": "array", "items": {
+                "title": "foxglove.SceneEntity",
+                "type": "object",
+                "properties": {
+                    "timestamp": time, "frame_id": {"type": "string"}, "id": {"type": "string"},
+                    "lifetime": time, "frame_locked": {"type": "boolean"},
+                    "metadata": {"type": "array", "items": {"type": "object", "properties": {"key": {"type": "string"}, "value": {"type": "string"}}, "required": ["key", "value"]}},
+                    "arrows": unused, "cubes": unused, "spheres": {"type": "array", "items": sphere},
+                    "cylinders": unused, "lines": {"type": "array", "items": line},
+                    "triangles": unused, "texts": unused, "models": unused
+                },
+                "required": ["timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes",
+                             "spheres", "cylinders", "lines", "triangles", "texts", "models"]
+            }}
+        },
+        "required": ["deletions", "entities"]
+    })
+}
+
+/// Topic of the per-step state.
+pub const STATE_TOPIC: &str = "/nbar/state";
+/// Topic of the 3-D scene.
+pub const SCENE_TOPIC: &str = "/nbar/scene";
+
+/// MCAP: a state channel (JSON, [`state_schema`]) and a `foxglove.SceneUpdate` channel per step, the
+/// mechanism file as an attachment and the nbar version as metadata. Message times are the run's t in
+/// nanoseconds; in a sweep (where t does not advance) each step counts one millisecond.
+pub struct McapRecorder<'m, W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    mechanism: &'m Mechanism,
+    bodies: Vec<Body>,
+    state_channel: u16,
+    scene_channel: u16,
+    sweep: bool,
+    buf: String,
+}
+
+fn mcap_error(e: mcap::McapError) -> io::Error {
+    io::Error::other(e)
+}
+
+impl<'m, W: Write + Seek> McapRecorder<'m, W> {
+    /// Starts the recording; `file` is the mechanism file's name and bytes, attached as they are.
+    pub fn new(
+        out: W,
+        mechanism: &'m Mechanism,
+        file: (&str, &[u8]),
+        sweep: bool,
+        bodies: Vec<Body>,
+    ) -> io::Result<Self> {
+        Self::start(out, mechanism, file, sweep, bodies, true)
+    }
+
+    fn start(
+        out: W,
+        mechanism: &'m Mechanism,
+        file: (&str, &[u8]),
+        sweep: bool,
+        bodies: Vec<Body>,
+        seek: bool,
+    ) -> io::Result<Self> {
+        let options = mcap::WriteOptions::new()
+            .profile("")
+            .disable_seeking(!seek)
+            .library(format!("nbar {}", env!("CARGO_PKG_VERSION")));
+        let mut writer = options.create(out).map_err(mcap_error)?;
+        let system = &mechanism.system;
+        let state_schema = writer
+            .add_schema(
+                "nbar.State",
+                "jsonschema",
+                state_schema(system).to_string().as_bytes(),
+            )
+            .map_err(mcap_error)?;
+        let scene_schema = writer
+            .add_schema(
+                "foxglove.SceneUpdate",
+                "jsonschema",
+                scene_update_schema().to_string().as_bytes(),
+            )
+            .map_err(mcap_error)?;
+        let state_channel = writer
+            .add_channel(state_schema, STATE_TOPIC, "json", &BTreeMap::new())
+            .map_err(mcap_error)?;
+        let scene_channel = writer
+            .add_channel(scene_schema, SCENE_TOPIC, "json", &BTreeMap::new())
+            .map_err(mcap_error)?;
+        writer
+            .attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: file.0.to_string(),
+                media_type: "application/json".into(),
+                data: std::borrow::Cow::Borrowed(file.1),
+            })
+            .map_err(mcap_error)?;
+        let mut meta = BTreeMap::new();
+        meta.insert("version".to_string(), env!("CARGO_PKG_VERSION").to_string());
+        meta.insert("mechanism".to_string(), system.name.clone().unwrap_or_default());
+        meta.insert("vectors".to_string(), vector_info(system).to_string());
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "nbar".into(),
+                metadata: meta,
+            })
+            .map_err(mcap_error)?;
+        Ok(McapRecorder {
+            writer,
+            mechanism,
+            bodies,
+            state_channel,
+            scene_channel,
+            sweep,
+            buf: String::new(),
+        })
+    }
+}
+
+impl<'m, W: Write> McapRecorder<'m, mcap::write::NoSeek<W>> {
+    /// Starts a recording to an output that cannot seek (standard output, a pipe): it is written as
+    /// it goes, each chunk buffered until it is complete, so memory stays bounded by a chunk and the
+    /// summary, however long the run.
+    pub fn streaming(
+        out: W,
+        mechanism: &'m Mechanism,
+        file: (&str, &[u8]),
+        sweep: bool,
+        bodies: Vec<Body>,
+    ) -> io::Result<Self> {
+        Self::start(
+            mcap::write::NoSeek::new(out),
+            mechanism,
+            file,
+            sweep,
+            bodies,
+            false,
+        )
+    }
+}
+
+impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
+    fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
+        let ns = if self.sweep {
+            step as u64 * 1_000_000
+        } else {
+            (t.max(0.0) * 1e9).round() as u64
+        };
+        let system = &self.mechanism.system;
+        let sequence = step as u32;
+        self.buf.clear();
+        push_state_json(&mut self.buf, system, step, t, input, state);
+        self.writer
+            .write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: self.state_channel,
+                    sequence,
+                    log_time: ns,
+                    publish_time: ns,
+                },
+                self.buf.as_bytes(),
+            )
+            .map_err(mcap_error)?;
+        self.buf.clear();
+        push_scene_update(&mut self.buf, system, &self.bodies, state, ns);
+        self.writer
+            .write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: self.scene_channel,
+                    sequence,
+                    log_time: ns,
+                    publish_time: ns,
+                },
+                self.buf.as_bytes(),
+            )
+            .map_err(mcap_error)
+    }
+
+    fn finish(mut self: Box<Self>, events: &[Event]) -> io::Result<()> {
+        let mut meta = BTreeMap::new();
+        meta.insert(
+            "events".to_string(),
+            events_json(&self.mechanism.system, events).to_string(),
+        );
+        self.writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "nbar.events".into(),
+                metadata: meta,
+            })
+            .map_err(mcap_error)?;
+        self.writer.finish().map_err(mcap_error)?;
+        Ok(())
+    }
+}
