@@ -223,6 +223,9 @@ pub fn main() -> ExitCode {
 /// Parses `args` (the first is the program's name) and carries out the command in this process,
 /// as `main` does but without exiting on a usage error and without catching signals: what the CLI
 /// fuzz test calls. The sketcher (`gui`, or no command) is refused here: it opens a window.
+///
+/// # Errors
+/// When the arguments do not parse, or the command fails (a bad file, a failed solve, an output that cannot be written).
 pub fn run<I, T>(args: I) -> anyhow::Result<ExitCode>
 where
     I: IntoIterator<Item = T>,

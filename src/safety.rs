@@ -108,8 +108,13 @@ pub fn catch_interrupts() {
     #[cfg(unix)]
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         // Registered first, so that a second signal, once the flag is set, takes the default action.
-        let _ = signal_hook::flag::register_conditional_default(signal, flag.clone());
-        let _ = signal_hook::flag::register(signal, flag.clone());
+        let installed = signal_hook::flag::register_conditional_default(signal, flag.clone())
+            .and_then(|_| signal_hook::flag::register(signal, flag.clone()));
+        if let Err(e) = installed {
+            // The run goes on; only its clean-up on that signal is lost (the next run on the same
+            // output removes a temporary file left behind).
+            eprintln!("warning: no clean-up on signal {signal}: {e}");
+        }
     }
 }
 

@@ -446,8 +446,9 @@ impl Quiet {
 impl Drop for Quiet {
     fn drop(&mut self) {
         use std::io::Write;
-        let _ = std::io::stdout().flush();
-        let _ = rustix::stdio::dup2_stdout(self.0.as_fd());
+        // Best effort in a drop: a test whose output stays quiet still reports its result.
+        drop(std::io::stdout().flush());
+        rustix::stdio::dup2_stdout(self.0.as_fd()).ok();
     }
 }
 
@@ -471,7 +472,7 @@ static SUCCEEDED: AtomicUsize = AtomicUsize::new(0);
 
 fn run_case(root: &Path, seeds: &[Vec<u8>], case: &Case) -> Result<(), TestCaseError> {
     let dir = root.join("case");
-    let _ = fs::remove_dir_all(&dir);
+    drop(fs::remove_dir_all(&dir));
     fs::create_dir_all(dir.join("folder")).unwrap();
     let input = dir.join("m.json");
     let text = mutate(seeds[case.seed].clone(), &case.mutations);
@@ -546,7 +547,7 @@ fn fuzz(cases: u32, rng_seed: RngSeed) {
         let _quiet = Quiet::new();
         runner.run(&case(seeds.len(), examples), |c| run_case(&root, &seeds, &c))
     };
-    let _ = fs::remove_dir_all(&root);
+    drop(fs::remove_dir_all(&root));
     if let Err(e) = outcome {
         panic!("{e}");
     }

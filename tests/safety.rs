@@ -17,7 +17,7 @@ struct Scratch(PathBuf);
 impl Scratch {
     fn new(name: &str) -> Scratch {
         let d = std::env::temp_dir().join(format!("nbar-safety-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
+        drop(std::fs::remove_dir_all(&d));
         std::fs::create_dir_all(&d).unwrap();
         std::fs::copy(
             concat!(env!("CARGO_MANIFEST_DIR"), "/assets/examples/jansen.json"),
@@ -49,7 +49,7 @@ impl Scratch {
 
 impl Drop for Scratch {
     fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+        drop(std::fs::remove_dir_all(&self.0));
     }
 }
 

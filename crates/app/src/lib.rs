@@ -3,6 +3,9 @@
 //! sketcher (`ui::NbarApp`). `record` and `render` need no egui: a build without `gui` links neither
 //! eframe nor rfd.
 
+// The app's functions stay short (also checked from the source by tests/architecture.rs).
+#![warn(clippy::too_many_lines)]
+
 #[cfg(any(test, feature = "bench-hooks"))]
 pub mod bench_hooks;
 #[cfg(all(feature = "gui", not(target_arch = "wasm32")))]

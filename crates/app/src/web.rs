@@ -32,6 +32,9 @@ thread_local! {
 
 /// Starts the sketcher in the canvas with id `canvas_id`. A sketch in the URL's fragment (a share
 /// link) opens over the autosaved one.
+///
+/// # Errors
+/// When the page has no element `canvas_id`, it is not a canvas, or eframe cannot start on it.
 #[wasm_bindgen]
 pub async fn start(canvas_id: String) -> Result<(), JsValue> {
     let document = web_sys::window()

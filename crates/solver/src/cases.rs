@@ -140,6 +140,10 @@ fn root_of_discriminant(disc: f64, scale2: f64) -> Option<f64> {
 /// |B|²ρ² + 2 Re(A B̄) ρ + |A|² − |K|² = 0, whose roots are ρ = (−Re(A B̄) ± √(Re(A B̄)² − |B|²(|A|² − |K|²)))/|B|²,
 /// and then e^{iφ} = −K / (A + ρB). With `nonnegative` (an extensible link) and A = 0 only ρ ≥ 0 is kept.
 /// Degenerate when K = 0 and A = 0 (the direction is undefined).
+///
+/// # Errors
+/// [`CaseFailure::Gap`] when no length reaches |K| (the gap is the miss), [`CaseFailure::Degenerate`]
+/// when the direction is undefined (K = 0 and A = 0, or B = 0).
 pub fn case1(k: DVec2, a: DVec2, b: DVec2, nonnegative: bool) -> Result<([Root; 2], usize), CaseFailure> {
     let b2 = b.length_squared();
     if !(b2 > 0.0) {
@@ -188,6 +192,10 @@ pub fn case1(k: DVec2, a: DVec2, b: DVec2, nonnegative: bool) -> Result<([Root; 
 /// ρ|B| = −K·b̂ ± √(|A|² − (b̂ × K)²), and e^{iφ} = −(K + ρB)/A. No root when the line passes farther
 /// than |A| from the origin: the gap is |b̂ × K| − |A|. This replaces the paper's θ_q = θ_p − sin⁻¹(…),
 /// which loses the second root and accuracy near ±90°.
+///
+/// # Errors
+/// [`CaseFailure::Gap`] when the line passes farther than |A| from the origin,
+/// [`CaseFailure::Degenerate`] when A or B has zero length.
 pub fn case2(k: DVec2, a: DVec2, b: DVec2) -> Result<[Root; 2], CaseFailure> {
     let bn = b.length();
     let an = a.length();
@@ -226,6 +234,10 @@ pub fn case2(k: DVec2, a: DVec2, b: DVec2) -> Result<[Root; 2], CaseFailure> {
 ///
 /// Crossing with B₁ and B₀: ρ₀ = −(K × B₁)/(B₀ × B₁), ρ₁ = −(B₀ × K)/(B₀ × B₁) — the paper's
 /// r = −r_k sin(θ_k − θ)/sin(θ_p − θ_q). Degenerate when the two directions are parallel.
+///
+/// # Errors
+/// [`CaseFailure::Degenerate`] when the two directions are parallel (the lengths are then not
+/// determined).
 pub fn case3(k: DVec2, b0: DVec2, b1: DVec2) -> Result<Root, CaseFailure> {
     let det = cross(b0, b1);
     if !(det.abs() > 1e-12 * b0.length() * b1.length()) {
@@ -246,6 +258,10 @@ pub fn case3(k: DVec2, b0: DVec2, b1: DVec2) -> Result<Root, CaseFailure> {
 /// h = √((a − x)(a + x)), σ = ±1: X = (D/d)(x + iσh). Then e^{iφ₀} = X/A₀, e^{iφ₁} = (D − X)/A₁.
 /// This is the paper's cos⁻¹/sin⁻¹ pair without their quadrant losses. No root when d > a + b or
 /// d < |a − b| (the gap is reported); degenerate when d = 0.
+///
+/// # Errors
+/// [`CaseFailure::Gap`] when d > a + b or d < |a − b|, [`CaseFailure::Degenerate`] when d = 0 or a
+/// length is zero.
 pub fn case4(k: DVec2, a0: DVec2, a1: DVec2) -> Result<[Root; 2], CaseFailure> {
     case4_prepared(k, &Prepared4::new(a0, a1)?)
 }
@@ -265,6 +281,9 @@ pub struct Prepared4 {
 
 impl Prepared4 {
     /// Prepares A₀ and A₁; degenerate if either has zero length.
+    ///
+    /// # Errors
+    /// [`CaseFailure::Degenerate`] when A₀ or A₁ has zero length.
     pub fn new(a0: DVec2, a1: DVec2) -> Result<Prepared4, CaseFailure> {
         let (a2, b2) = (a0.length_squared(), a1.length_squared());
         if !(a2 > 0.0 && b2 > 0.0 && a2.is_finite() && b2.is_finite()) {
@@ -283,6 +302,9 @@ impl Prepared4 {
 }
 
 /// Case 4 with A₀, A₁ prepared: two square roots and one division per solve.
+///
+/// # Errors
+/// [`CaseFailure::Gap`] when d > a + b or d < |a − b|, [`CaseFailure::Degenerate`] when d = 0.
 pub fn case4_prepared(k: DVec2, p: &Prepared4) -> Result<[Root; 2], CaseFailure> {
     let d_vec = -k;
     let d2 = d_vec.length_squared();
@@ -317,12 +339,19 @@ pub fn case4_prepared(k: DVec2, p: &Prepared4) -> Result<[Root; 2], CaseFailure>
 
 /// One unknown angle: K + e^{iφ}A = 0 gives e^{iφ} = −K/A; the loop closes only if |K| = |A|, and the
 /// miss ||K| − |A|| is returned for the caller to check.
+///
+/// # Errors
+/// [`CaseFailure::Degenerate`] when K or A has zero length (the angle is undefined); a loop that
+/// does not close is not an error here: the miss is returned.
 pub fn one_angle(k: DVec2, a: DVec2) -> Result<(DVec2, f64), CaseFailure> {
     let u = direction(-mul_conj(k, a), "the loop's vectors have zero length")?;
     Ok((u, (k.length() - a.length()).abs()))
 }
 
 /// One unknown length: K + ρB = 0 gives ρ = −(K·B)/|B|² (least squares); the miss |B̂ × K| is returned.
+///
+/// # Errors
+/// [`CaseFailure::Degenerate`] when B has zero length; the miss is returned, not an error.
 pub fn one_length(k: DVec2, b: DVec2) -> Result<(f64, f64), CaseFailure> {
     let b2 = b.length_squared();
     if !(b2 > 0.0) {

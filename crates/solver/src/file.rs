@@ -46,6 +46,9 @@ fn json_error(e: serde_json::Error) -> ModelError {
 impl MechanismFile {
     /// Reads a file's bytes: UTF-8 JSON, either form (a `"form"` field, else the presence of `"loops"`,
     /// decides).
+    ///
+    /// # Errors
+    /// When the bytes are not UTF-8, or as [`MechanismFile::from_json`].
     pub fn from_bytes(bytes: &[u8]) -> Result<MechanismFile, ModelError> {
         if bytes.len() > MAX_FILE_BYTES {
             return Err(ModelError::TooLarge {
@@ -61,6 +64,9 @@ impl MechanismFile {
     }
 
     /// Reads JSON text, either form.
+    ///
+    /// # Errors
+    /// When the text is not JSON, exceeds the file limits, or is not a mechanism file of either form (the error names the item).
     pub fn from_json(text: &str) -> Result<MechanismFile, ModelError> {
         if text.len() > MAX_FILE_BYTES {
             return Err(ModelError::TooLarge {

@@ -206,6 +206,9 @@ fn check_closed_walk(system: &LoopSystem, loop_id: &str, terms: &[Term]) -> Resu
 
 impl LoopFile {
     /// Compiles the loop form into a loop system.
+    ///
+    /// # Errors
+    /// When an id is repeated or unknown, a value is out of range, or the loops do not make a system (the error names the loop, vector or value).
     pub fn compile(&self) -> Result<LoopSystem, ModelError> {
         if let Some(f) = &self.form
             && f != "loops"

@@ -73,16 +73,25 @@ impl Mechanism {
     }
 
     /// Reads a mechanism file (either form) and builds its plan.
+    ///
+    /// # Errors
+    /// When the text is not a mechanism file, or it does not make a mechanism (see [`Mechanism::from_file`]).
     pub fn from_json(text: &str) -> Result<Mechanism, Error> {
         Mechanism::from_file(&MechanismFile::from_json(text)?)
     }
 
     /// Reads a mechanism file from raw bytes (checked to be UTF-8).
+    ///
+    /// # Errors
+    /// When the bytes are not UTF-8 text, or as [`Mechanism::from_json`].
     pub fn from_bytes(bytes: &[u8]) -> Result<Mechanism, Error> {
         Mechanism::from_file(&MechanismFile::from_bytes(bytes)?)
     }
 
     /// Builds a mechanism from a parsed file.
+    ///
+    /// # Errors
+    /// When the file does not compile into a loop system, or its loops cannot be solved in sequence.
     pub fn from_file(file: &MechanismFile) -> Result<Mechanism, Error> {
         match file {
             MechanismFile::Sketch(s) => Mechanism::from_sketch(s),
@@ -91,6 +100,9 @@ impl Mechanism {
     }
 
     /// Builds a mechanism from a sketch.
+    ///
+    /// # Errors
+    /// When the sketch does not compile (ids, values, links) or its loops cannot be solved in sequence.
     pub fn from_sketch(sketch: &Sketch) -> Result<Mechanism, Error> {
         let sketch = sketch.with_default_drivers()?;
         let system = sketch.compile()?;
@@ -103,6 +115,9 @@ impl Mechanism {
     }
 
     /// Builds a mechanism from a loop-form file.
+    ///
+    /// # Errors
+    /// When the file does not compile, or its loops cannot be solved in sequence (see [`SolvePlan::new`]).
     pub fn from_loop_file(file: &LoopFile) -> Result<Mechanism, Error> {
         let system = file.compile()?;
         let plan = SolvePlan::new(&system)?;
@@ -131,6 +146,9 @@ impl Mechanism {
     }
 
     /// Solves at the initial input, taking at each two-root loop the root nearest the sketch.
+    ///
+    /// # Errors
+    /// When the mechanism does not assemble at its initial input.
     pub fn initial_state(&self) -> Result<State, SolveError> {
         let mut state = self.plan.seed_state(&self.system);
         self.plan
@@ -139,6 +157,9 @@ impl Mechanism {
     }
 
     /// Solves at `input` in the given configuration.
+    ///
+    /// # Errors
+    /// When the configuration does not assemble at this input, or names roots the plan does not have.
     pub fn solve_configuration(
         &self,
         input: &[DriverValue],
@@ -151,6 +172,9 @@ impl Mechanism {
     }
 
     /// The configurations that assemble at `input`.
+    ///
+    /// # Errors
+    /// When the plan cannot list its configurations (too many two-root steps to enumerate).
     pub fn configurations(&self, input: &[DriverValue]) -> Result<Vec<Configuration>, PlanError> {
         self.plan.configurations(&self.system, input)
     }
@@ -172,6 +196,9 @@ impl Mechanism {
 
     /// The mechanism as a sketch: the original one, or, for a loop-form file, one rebuilt from the
     /// vectors' joints and roles with the joints where the initial solve puts them.
+    ///
+    /// # Errors
+    /// When the mechanism was not built from a sketch and its loops do not map to joints and links.
     pub fn to_sketch(&self) -> Result<Sketch, Error> {
         if let Some(s) = &self.sketch {
             return Ok(s.clone());

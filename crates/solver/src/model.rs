@@ -368,6 +368,9 @@ impl Sketch {
     }
 
     /// Compiles the sketch into a loop system, applying the paper's default drivers when it has none.
+    ///
+    /// # Errors
+    /// When an id is repeated or unknown, a value is out of range, or the links do not make loops (the error names the item).
     pub fn compile(&self) -> Result<LoopSystem, ModelError> {
         if !self.drivers.is_empty() {
             return self.compile_as_is();
@@ -386,6 +389,9 @@ impl Sketch {
     /// (links outside every loop) go to the first undriven moving links in loop order. A three-link
     /// loop of rigid links has mobility 0: its last moving link becomes the variable-length link,
     /// whose length is then unknown.
+    ///
+    /// # Errors
+    /// When the sketch does not compile (see [`Sketch::compile`]).
     pub fn with_default_drivers(&self) -> Result<Sketch, ModelError> {
         let mut sketch = self.clone();
         if !sketch.drivers.is_empty() {

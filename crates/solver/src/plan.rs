@@ -754,6 +754,9 @@ pub(crate) fn default_driven_angles(system: &LoopSystem, count: usize) -> Vec<us
 
 impl SolvePlan {
     /// Builds the plan: checks mobility against the drivers, then orders the loops.
+    ///
+    /// # Errors
+    /// When the system is too small or its rates too large for doubles, its mobility differs from its drivers, or its loops cannot be solved in sequence (the error names the loops and unknowns).
     pub fn new(system: &LoopSystem) -> Result<SolvePlan, PlanError> {
         // Below this the squares the closed forms take (|A|², |K|²) leave the normal range of doubles.
         if system.size() < MIN_SIZE {
@@ -1127,6 +1130,9 @@ impl SolvePlan {
 
     /// Solves positions, velocities and accelerations at the drivers' values `input` (one per driver,
     /// in system order), overwriting `state`. Allocates nothing.
+    ///
+    /// # Errors
+    /// When a loop cannot close at this input (a limit, a singular pose), or the solved state fails the loop check at position, velocity or acceleration level.
     pub fn solve(
         &self,
         input: &[DriverValue],
@@ -1137,6 +1143,9 @@ impl SolvePlan {
     }
 
     /// As [`SolvePlan::solve`], positions only (velocities and accelerations are left as they were).
+    ///
+    /// # Errors
+    /// When a loop cannot close at this input, or the solved positions fail the loop check.
     pub fn solve_position(
         &self,
         input: &[DriverValue],
@@ -1324,6 +1333,9 @@ impl SolvePlan {
     /// change point — where the loops do not determine the rates, and determine the positions only to
     /// ~√ε — the positions and rates of the branch through it, from states solved on either side
     /// (weights of a central difference stencil, Σ wᵢ = 1).
+    ///
+    /// # Errors
+    /// When the blended rates fail the loop check at velocity or acceleration level.
     pub fn blend_rates(&self, state: &mut State, parts: &[(f64, &State)]) -> Result<(), SolveError> {
         self.blend(state, parts);
         // The combination is exact to its order and to the neighbours' own accuracy, not to rounding:
@@ -1786,6 +1798,9 @@ impl SolvePlan {
     /// Every configuration that assembles at `input`, found by solving the positions for each choice of
     /// roots (2ⁿ solves for n two-root steps, n ≤ [`MAX_ENUMERATED_BRANCHES`]). Choices that give the
     /// same pose (at a toggle both roots coincide) are listed once.
+    ///
+    /// # Errors
+    /// When the plan has more two-root steps than can be enumerated.
     pub fn configurations(
         &self,
         system: &LoopSystem,

@@ -111,6 +111,9 @@ pub const MAX_REVERSALS: usize = 32;
 
 /// Checks the times of a [`Schedule::Times`]: at least one, at most [`MAX_TIMES`], each finite and
 /// each after the one before. The error names the first time that is not (0-based index).
+///
+/// # Errors
+/// When a time is not finite or the times do not increase (the message gives its index).
 pub fn check_times(times: &[f64]) -> Result<(), String> {
     if times.is_empty() {
         return Err("no times given".into());
@@ -266,6 +269,9 @@ pub struct Simulation<'m> {
 
 impl<'m> Simulation<'m> {
     /// Starts a run: solves the initial state (step 0).
+    ///
+    /// # Errors
+    /// When the schedule is invalid or the mechanism does not assemble at its first step.
     pub fn new(mechanism: &'m Mechanism, options: SimulationOptions) -> Result<Simulation<'m>, SolveError> {
         let sys = &mechanism.system;
         let segments: Vec<Segment> = sys
@@ -404,6 +410,9 @@ impl<'m> Simulation<'m> {
     /// Advances one step. Returns `Ok(true)` with a new state, `Ok(false)` when the run has ended
     /// (all steps done, or stopped at a limit: see [`Simulation::events`]), or the error of a failure
     /// that is not a limit (also recorded as [`Event::Failed`]).
+    ///
+    /// # Errors
+    /// When a step cannot be solved for a reason other than a limit (which the options stop at or reverse at).
     pub fn advance(&mut self) -> Result<bool, SolveError> {
         if self.finished || self.step >= self.planned_steps() {
             self.finished = true;
@@ -1130,6 +1139,9 @@ impl TracePoint {
 
 /// Runs `options` and returns the path of each point (one position per step, the initial state
 /// first), with the run's events.
+///
+/// # Errors
+/// When the mechanism does not solve at a step.
 pub fn trace(
     mechanism: &Mechanism,
     options: SimulationOptions,

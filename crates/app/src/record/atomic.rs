@@ -71,13 +71,22 @@ fn remove_stale(dir: &Path, stem: &str) {
         };
         let path = entry.path();
         if pid != std::process::id() && !process_runs(pid, &path) {
-            let _ = std::fs::remove_file(&path);
+            remove_temporary(&path);
         }
     }
 }
 
+/// Removes a temporary file, best effort: one that cannot be removed is recognisable by its name,
+/// and the next run on the same target removes it.
+fn remove_temporary(path: &Path) {
+    drop(std::fs::remove_file(path));
+}
+
 impl AtomicFile {
     /// Creates the temporary file in the target's folder (removing stale ones of the same target).
+    ///
+    /// # Errors
+    /// When the target's folder does not exist or the temporary file cannot be created there.
     pub fn create(target: &Path) -> io::Result<AtomicFile> {
         let dir = target
             .parent()
@@ -102,6 +111,9 @@ impl AtomicFile {
 
     /// Flushes and syncs the temporary file, so that only the rename is left to [`Self::commit`]: a
     /// command with several outputs prepares them all before it renames any.
+    ///
+    /// # Errors
+    /// When the temporary file cannot be flushed and synced to disk.
     pub fn prepare(&mut self) -> io::Result<()> {
         if let Some(f) = &mut self.file {
             f.flush()?;
@@ -111,12 +123,15 @@ impl AtomicFile {
     }
 
     /// Flushes, syncs and renames the temporary file over the target.
+    ///
+    /// # Errors
+    /// When the temporary file cannot be flushed, synced or renamed over the target (the target is then left as it was).
     pub fn commit(mut self) -> io::Result<()> {
         self.prepare()?;
         // Closed before the rename (some systems refuse to rename an open file).
         drop(self.file.take());
         std::fs::rename(&self.temp, &self.target).inspect_err(|_| {
-            let _ = std::fs::remove_file(&self.temp);
+            remove_temporary(&self.temp);
         })
     }
 }
@@ -149,7 +164,7 @@ impl Seek for AtomicFile {
 impl Drop for AtomicFile {
     fn drop(&mut self) {
         if self.file.take().is_some() {
-            let _ = std::fs::remove_file(&self.temp);
+            remove_temporary(&self.temp);
         }
     }
 }
@@ -157,6 +172,9 @@ impl Drop for AtomicFile {
 /// Reads a mechanism file, at most [`nbar_solver::MAX_FILE_BYTES`] of it (a larger file, or an endless
 /// one such as `/dev/zero`, is refused after reading one byte more), opening it once (a FIFO can be
 /// read only once).
+///
+/// # Errors
+/// When the file cannot be opened or read, or is larger than the inputs nbar reads.
 pub fn read_input(path: &Path) -> io::Result<Vec<u8>> {
     use std::io::Read;
     let limit = nbar_solver::MAX_FILE_BYTES as u64;
@@ -177,6 +195,9 @@ pub fn read_input(path: &Path) -> io::Result<Vec<u8>> {
 }
 
 /// Writes `bytes` to `target` atomically.
+///
+/// # Errors
+/// When the temporary file cannot be created, written or renamed over the target (the target is then left as it was).
 pub fn write_atomic(target: &Path, bytes: &[u8]) -> io::Result<()> {
     let mut f = AtomicFile::create(target)?;
     f.write_all(bytes)?;

@@ -26,6 +26,9 @@ pub struct CsvRecorder<W: Write> {
 
 impl<W: Write> CsvRecorder<W> {
     /// Writes the header.
+    ///
+    /// # Errors
+    /// When the comment lines or the header cannot be written to `out`.
     pub fn new(mut out: W, system: &LoopSystem) -> io::Result<Self> {
         // One line each; a name cannot break out of its comment line.
         let one_line = |s: &str| s.replace(['\n', '\r'], " ");
@@ -62,23 +65,25 @@ impl<W: Write> Recorder for CsvRecorder<W> {
         use std::fmt::Write as _;
         self.line.clear();
         // Writing to a String cannot fail.
-        let _ = write!(self.line, "{step},{t}");
+        write!(self.line, "{step},{t}").unwrap_or_default();
         for d in input {
-            let _ = write!(self.line, ",{},{},{}", d.value, d.rate, d.accel);
+            write!(self.line, ",{},{},{}", d.value, d.rate, d.accel).unwrap_or_default();
         }
         for v in &state.vectors {
-            let _ = write!(
+            write!(
                 self.line,
                 ",{},{},{},{},{},{}",
                 v.r, v.theta, v.v, v.omega, v.a, v.alpha
-            );
+            )
+            .unwrap_or_default();
         }
         for j in &state.joints {
-            let _ = write!(
+            write!(
                 self.line,
                 ",{},{},{},{},{},{}",
                 j.p.x, j.p.y, j.v.x, j.v.y, j.a.x, j.a.y
-            );
+            )
+            .unwrap_or_default();
         }
         self.line.push('\n');
         self.out.write_all(self.line.as_bytes())

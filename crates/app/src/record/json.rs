@@ -14,11 +14,11 @@ pub fn push_number(buf: &mut String, x: f64) {
     use std::fmt::Write as _;
     let a = x.abs();
     // Writing to a String cannot fail.
-    let _ = if a == 0.0 || (1e-5..1e16).contains(&a) {
-        write!(buf, "{x}")
+    if a == 0.0 || (1e-5..1e16).contains(&a) {
+        write!(buf, "{x}").unwrap_or_default();
     } else {
-        write!(buf, "{x:e}")
-    };
+        write!(buf, "{x:e}").unwrap_or_default();
+    }
 }
 
 /// Appends a JSON string literal.
@@ -54,7 +54,7 @@ pub fn push_state_json(
     state: &State,
 ) {
     use std::fmt::Write as _;
-    let _ = write!(buf, "{{\"step\":{step},\"t\":");
+    write!(buf, "{{\"step\":{step},\"t\":").unwrap_or_default();
     push_number(buf, t);
     buf.push_str(",\"drivers\":[");
     for (i, d) in input.iter().enumerate() {
@@ -176,6 +176,9 @@ pub struct JsonRecorder<'s, W: Write> {
 
 impl<'s, W: Write> JsonRecorder<'s, W> {
     /// Writes the head of the document.
+    ///
+    /// # Errors
+    /// When the opening of the document cannot be written to `out`.
     pub fn new(mut out: W, system: &'s LoopSystem) -> io::Result<Self> {
         let head = json!({
             "mechanism": system.name,

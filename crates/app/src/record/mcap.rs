@@ -29,12 +29,12 @@ pub fn push_scene_update(
         push_number(buf, y);
         buf.push_str(",\"z\":0}");
     };
-    let _ = write!(
+    write!(
         buf,
         r#"{{"deletions":[],"entities":[{{"timestamp":{{"sec":{},"nsec":{}}},"frame_id":"world","id":"mechanism","lifetime":{{"sec":0,"nsec":0}},"frame_locked":false,"metadata":[],"arrows":[],"cubes":[],"cylinders":[],"triangles":[],"texts":[],"models":[],"spheres":["#,
         log_time_ns / 1_000_000_000,
         log_time_ns % 1_000_000_000
-    );
+    ).unwrap_or_default();
     let d = 0.03 * size;
     for (i, (j, s)) in system.joints.iter().zip(&state.joints).enumerate() {
         if i > 0 {
@@ -42,7 +42,7 @@ pub fn push_scene_update(
         }
         buf.push_str("{\"pose\":{\"position\":");
         point(buf, s.p.x, s.p.y);
-        let _ = write!(buf, ",{IDENTITY}}},\"size\":{{\"x\":");
+        write!(buf, ",{IDENTITY}}},\"size\":{{\"x\":").unwrap_or_default();
         push_number(buf, d);
         buf.push_str(",\"y\":");
         push_number(buf, d);
@@ -61,11 +61,12 @@ pub fn push_scene_update(
             buf.push(',');
         }
         first = false;
-        let _ = write!(
+        write!(
             buf,
             r#"{{"type":{},"pose":{{"position":{{"x":0,"y":0,"z":0}},{IDENTITY}}},"thickness":"#,
             if b.joints.len() > 2 { 1 } else { 0 }
-        );
+        )
+        .unwrap_or_default();
         push_number(buf, 0.01 * size);
         buf.push_str(r#","scale_invariant":false,"color":{"r":0.2,"g":0.4,"b":0.8,"a":1},"colors":[],"indices":[],"points":["#);
         for (i, &j) in b.joints.iter().enumerate() {
@@ -157,6 +158,9 @@ fn mcap_error(e: mcap::McapError) -> io::Error {
 
 impl<'m, W: Write + Seek> McapRecorder<'m, W> {
     /// Starts the recording; `file` is the mechanism file's name and bytes, attached as they are.
+    ///
+    /// # Errors
+    /// When the MCAP header, schemas, channels or the attachment cannot be written to `out`.
     pub fn new(
         out: W,
         mechanism: &'m Mechanism,
@@ -236,6 +240,9 @@ impl<'m, W: Write> McapRecorder<'m, mcap::write::NoSeek<W>> {
     /// Starts a recording to an output that cannot seek (standard output, a pipe): it is written as
     /// it goes, each chunk buffered until it is complete, so memory stays bounded by a chunk and the
     /// summary, however long the run.
+    ///
+    /// # Errors
+    /// When the MCAP header, schemas or channels cannot be written to `out`.
     pub fn streaming(
         out: W,
         mechanism: &'m Mechanism,

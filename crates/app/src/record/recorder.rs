@@ -9,8 +9,14 @@ use serde_json::{Value, json};
 /// A destination of per-step records.
 pub trait Recorder {
     /// Records one step.
+    ///
+    /// # Errors
+    /// When the output cannot be written.
     fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()>;
     /// Writes what closes the output (the events of the run, indexes) and flushes it.
+    ///
+    /// # Errors
+    /// When what closes the output cannot be written or flushed.
     fn finish(self: Box<Self>, events: &[Event]) -> io::Result<()>;
 }
 

@@ -50,6 +50,9 @@ pub enum FrameError {
 }
 
 /// Builds the scene and the camera of one picture.
+///
+/// # Errors
+/// When the mechanism does not solve at a step of the run, or the options name a link, joint or configuration it does not have.
 pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), FrameError> {
     let sys = &m.system;
     let dt = m.turn_dt();

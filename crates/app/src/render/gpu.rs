@@ -75,6 +75,9 @@ pub struct Gpu {
 impl Gpu {
     /// Opens the adapter wgpu prefers (a real GPU first, honouring `WGPU_BACKEND`), falling back to
     /// any adapter, such as Mesa's lavapipe on a machine without a GPU.
+    ///
+    /// # Errors
+    /// When no adapter (GPU, or Mesa's lavapipe on the CPU) is found or it gives no device.
     pub fn new() -> Result<Gpu, RenderError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
@@ -349,6 +352,9 @@ impl Renderer {
     /// Uploads what `scene` through `camera` draws into the buffers of view `slot` (created on first
     /// use); [`Renderer::paint`] then draws it into a render pass whose viewport is the camera's
     /// image. The egui canvas calls this from its paint callback's `prepare`.
+    ///
+    /// # Errors
+    /// When the scene's text cannot be laid out or uploaded.
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
@@ -384,6 +390,9 @@ impl Renderer {
 
     /// Draws what [`Renderer::prepare`] uploaded for view `slot` into `pass` (nothing when the slot
     /// was never prepared). The pass's viewport must be the camera's image.
+    ///
+    /// # Errors
+    /// When the slot was never prepared, or its text cannot be drawn.
     pub fn paint(&self, slot: u64, pass: &mut wgpu::RenderPass<'_>) -> Result<(), RenderError> {
         let Some(s) = self.slots.get(&slot) else {
             return Ok(());
@@ -414,6 +423,9 @@ impl Renderer {
     }
 
     /// Draws `scene` through `camera` into `target`, clearing it to the theme's background.
+    ///
+    /// # Errors
+    /// When the scene cannot be prepared or drawn into `target`.
     pub fn render(
         &mut self,
         gpu: &Gpu,

@@ -18,6 +18,9 @@ pub struct Readback {
 impl Readback {
     /// Renders `scene` into a new texture at the camera's size, copies it into a mappable buffer and
     /// starts mapping it.
+    ///
+    /// # Errors
+    /// When the size exceeds the adapter's texture or buffer limits, or the frame cannot be drawn.
     pub fn start(
         gpu: &Gpu,
         renderer: &mut Renderer,
@@ -115,6 +118,9 @@ impl Readback {
     }
 
     /// The RGBA8 pixels, row by row, once mapped; `Ok(None)` while the map is pending.
+    ///
+    /// # Errors
+    /// When the copy back from the GPU failed.
     pub fn pixels(&self) -> Result<Option<Vec<u8>>, RenderError> {
         let state = self.done.lock().map(|d| d.clone()).unwrap_or(None);
         match state {
@@ -140,6 +146,9 @@ impl Readback {
 
 /// Renders `scene` off-screen at the camera's size and returns the RGBA8 pixels, row by row, waiting
 /// for the GPU (native only: a browser cannot wait; use [`Readback`] there).
+///
+/// # Errors
+/// When the size exceeds the adapter's limits, or the frame cannot be drawn or read back.
 pub fn render_offscreen(
     gpu: &Gpu,
     renderer: &mut Renderer,
@@ -156,6 +165,9 @@ pub fn render_offscreen(
 }
 
 /// Encodes RGBA8 pixels as a PNG.
+///
+/// # Errors
+/// When `pixels` does not hold `size` RGBA pixels or the PNG encoder fails.
 pub fn encode_png(pixels: &[u8], size: [u32; 2]) -> Result<Vec<u8>, RenderError> {
     let mut out = Vec::new();
     {

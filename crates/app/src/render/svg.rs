@@ -1,11 +1,17 @@
 //! The scene as an SVG vector drawing (no GPU needed), for reports and papers. Deterministic: the same
 //! scene and camera give the same bytes.
 
-use std::fmt::Write as _;
-
 use glam::DVec2;
 
 use super::scene::{Camera, ColourBar, Rgba, Scene};
+
+/// Appends a formatted line to a `String` (which cannot fail, so nothing is returned to drop).
+macro_rules! put {
+    ($out:expr, $($arg:tt)*) => {{
+        $out.push_str(&format!($($arg)*));
+        $out.push('\n');
+    }};
+}
 
 fn colour(c: Rgba) -> String {
     let to = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
@@ -57,7 +63,7 @@ impl Svg<'_> {
         let pt = |p: DVec2| camera.to_screen(p);
         for g in &scene.ghosts {
             let (a, b) = (pt(g.a), pt(g.b));
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="{}" stroke-linecap="round"{}/>"#,
                 num(a.x),
@@ -78,7 +84,7 @@ impl Svg<'_> {
                     format!("{},{}", num(s.x), num(s.y))
                 })
                 .collect();
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{}" stroke-linejoin="round" stroke-linecap="round"/>"#,
                 pts.join(" "),
@@ -101,7 +107,7 @@ impl Svg<'_> {
         let pt = |p: DVec2| camera.to_screen(p);
         for s in &scene.sliders {
             let (a, b) = (pt(s.rail[0]), pt(s.rail[1]));
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="{}" stroke-dasharray="6 3"/>"#,
                 num(a.x),
@@ -135,7 +141,7 @@ impl Svg<'_> {
                     format!("{},{}", num(s.x), num(s.y))
                 })
                 .collect();
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<polygon points="{}" fill="{}" fill-opacity="{:.3}" stroke="{}" stroke-width="{}" stroke-linejoin="round"/>"#,
                 pts.join(" "),
@@ -148,7 +154,7 @@ impl Svg<'_> {
         for (k, b) in scene.bars.iter().enumerate() {
             let (a, c) = (pt(b.a), pt(b.b));
             let wpx = 2.0 * b.radius * px;
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="{}" stroke-linecap="round"/>"#,
                 num(a.x),
@@ -161,7 +167,7 @@ impl Svg<'_> {
             let paint = if b.from == b.to {
                 colour(b.from)
             } else {
-                let _ = writeln!(
+                put!(
                     defs,
                     r#"<linearGradient id="g{k}" gradientUnits="userSpaceOnUse" x1="{}" y1="{}" x2="{}" y2="{}"><stop offset="0" stop-color="{}"/><stop offset="1" stop-color="{}"/></linearGradient>"#,
                     num(a.x),
@@ -173,7 +179,7 @@ impl Svg<'_> {
                 );
                 format!("url(#g{k})")
             };
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{paint}" stroke-width="{}" stroke-linecap="round"/>"#,
                 num(a.x),
@@ -187,7 +193,7 @@ impl Svg<'_> {
             let c = pt(s.at);
             let angle = -s.dir.y.atan2(s.dir.x).to_degrees();
             let (hw, hh) = (s.half.x * px, s.half.y * px);
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<rect x="{}" y="{}" width="{}" height="{}" rx="2" transform="rotate({} {} {})" fill="{}" stroke="{}" stroke-width="1.5"/>"#,
                 num(c.x - hw),
@@ -222,7 +228,7 @@ impl Svg<'_> {
             let a1 = a0 + 1.2;
             let p0 = DVec2::new(c.x + r * a0.cos(), c.y - r * a0.sin());
             let p1 = DVec2::new(c.x + r * a1.cos(), c.y - r * a1.sin());
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<path d="M {} {} A {} {} 0 0 0 {} {}" fill="none" stroke="{}" stroke-width="2"/>"#,
                 num(p0.x),
@@ -252,7 +258,7 @@ impl Svg<'_> {
             let r = (p.radius * px).max(2.5);
             if p.ground {
                 let (tw, th) = (2.2 * r, 2.6 * r);
-                let _ = writeln!(
+                put!(
                     body,
                     r#"<path d="M {} {} L {} {} L {} {} Z" fill="{}" stroke="{}" stroke-width="1.5"/>"#,
                     num(c.x),
@@ -266,7 +272,7 @@ impl Svg<'_> {
                 );
                 for i in 0..5 {
                     let x = c.x - tw + i as f64 * (2.0 * tw / 4.0);
-                    let _ = writeln!(
+                    put!(
                         body,
                         r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="1"/>"#,
                         num(x),
@@ -277,7 +283,7 @@ impl Svg<'_> {
                     );
                 }
             }
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<circle cx="{}" cy="{}" r="{}" fill="{}" stroke="{}" stroke-width="1.5"/>"#,
                 num(c.x),
@@ -301,7 +307,7 @@ impl Svg<'_> {
             let n = d.perp();
             let head = 8.0f64.min((t - f).length() * 0.4);
             let (l, r) = (t - d * head + n * head * 0.45, t - d * head - n * head * 0.45);
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{c}" stroke-width="1.5"/><path d="M {} {} L {} {} L {} {} Z" fill="{c}"/>"#,
                 num(f.x),
@@ -340,12 +346,12 @@ impl Svg<'_> {
                     )
                 })
                 .collect();
-            let _ = writeln!(
+            put!(
                 defs,
                 r#"<linearGradient id="colourbar" x1="0" y1="0" x2="0" y2="1">{stops}</linearGradient>"#
             );
             let ink = colour(scene.theme.ink());
-            let _ = writeln!(
+            put!(
                 body,
                 r#"<rect x="{}" y="{}" width="{}" height="{}" fill="url(#colourbar)" stroke="{ink}" stroke-width="1"/>"#,
                 num(x),
@@ -354,7 +360,7 @@ impl Svg<'_> {
                 num(bh)
             );
             let text = |out: &mut String, tx: f64, ty: f64, s: &str| {
-                let _ = writeln!(
+                put!(
                     out,
                     r#"<text x="{}" y="{}" font-family="sans-serif" font-size="11" fill="{ink}">{}</text>"#,
                     num(tx),
@@ -378,11 +384,11 @@ impl Svg<'_> {
 pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
     let [w, h] = camera.size;
     let mut out = String::new();
-    let _ = writeln!(
+    put!(
         out,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#
     );
-    let _ = writeln!(
+    put!(
         out,
         r#"<rect width="{w}" height="{h}" fill="{}"/>"#,
         colour(scene.theme.background())
@@ -403,7 +409,7 @@ pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
     svg.colour_bar();
     let Svg { body, defs, .. } = svg;
     if !defs.is_empty() {
-        let _ = writeln!(out, "<defs>\n{defs}</defs>");
+        put!(out, "<defs>\n{defs}</defs>");
     }
     out.push_str(&body);
     out.push_str("</svg>\n");

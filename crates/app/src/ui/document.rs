@@ -89,6 +89,9 @@ impl Document {
     /// Applies `edit` as one undoable step named `label`. With `merge` set, an edit with the same merge
     /// key as the previous one joins its step (a drag is many moves and one step). On error nothing
     /// changes. Returns what `edit` returned.
+    ///
+    /// # Errors
+    /// When `edit` refuses (the sketch and the history are then unchanged).
     pub fn edit<T>(
         &mut self,
         label: &str,
@@ -247,6 +250,9 @@ pub fn add_joint(s: &mut Sketch, at: DVec2) -> String {
 }
 
 /// Moves joint `id` to `to`.
+///
+/// # Errors
+/// When the sketch has no joint `id` or `to` is not finite.
 pub fn move_joint(s: &mut Sketch, id: &str, to: DVec2) -> Result<(), EditError> {
     if !to.is_finite() {
         return Err(EditError::Invalid(format!(
@@ -261,6 +267,9 @@ pub fn move_joint(s: &mut Sketch, id: &str, to: DVec2) -> Result<(), EditError> 
 
 /// Adds a binary link between joints `a` and `b`; returns its id. Refused for a joint with itself or
 /// when the two are already linked.
+///
+/// # Errors
+/// When a joint is missing, `a` and `b` are the same joint, or they are already on one link.
 pub fn add_link(s: &mut Sketch, a: &str, b: &str) -> Result<String, EditError> {
     joint_at(s, a)?;
     joint_at(s, b)?;
@@ -294,6 +303,9 @@ pub fn add_link(s: &mut Sketch, a: &str, b: &str) -> Result<String, EditError> {
 }
 
 /// Makes joint `id` a ground pivot, or frees it.
+///
+/// # Errors
+/// When the sketch has no joint `id`.
 pub fn set_ground(s: &mut Sketch, id: &str, ground: bool) -> Result<(), EditError> {
     joint_mut(s, id)?.ground = ground;
     Ok(())
@@ -302,6 +314,9 @@ pub fn set_ground(s: &mut Sketch, id: &str, ground: bool) -> Result<(), EditErro
 /// Turns binary link `id`, from joint P to joint Q, into a slider: Q slides along the line PQ, on what
 /// P belongs to (the ground when P is a ground pivot, else another link at P). Drivers of the link
 /// are dropped.
+///
+/// # Errors
+/// When the sketch has no link `id` or it is not a binary link.
 pub fn make_slider(s: &mut Sketch, id: &str) -> Result<String, EditError> {
     let (p, q) = &binary_joints(s, id, "only a binary link can become a slider")?;
     let (pp, qp) = (joint_at(s, p)?, joint_at(s, q)?);
@@ -342,6 +357,9 @@ pub fn make_slider(s: &mut Sketch, id: &str) -> Result<String, EditError> {
 
 /// Merges three joints into one rigid plate: a link over all three, replacing the links between
 /// any two of them. Returns the plate's id.
+///
+/// # Errors
+/// When a joint is missing, two are the same, or the three are on one line.
 pub fn make_plate(s: &mut Sketch, joints: [&str; 3]) -> Result<String, EditError> {
     for j in joints {
         joint_at(s, j)?;
@@ -388,6 +406,9 @@ pub fn make_plate(s: &mut Sketch, joints: [&str; 3]) -> Result<String, EditError
 
 /// Deletes an item and what depends on it: a joint takes its binary links, its sliders and their
 /// drivers with it (plates lose the joint, and become binary links or vanish).
+///
+/// # Errors
+/// When the sketch has no such item.
 pub fn delete(s: &mut Sketch, item: &Item) -> Result<(), EditError> {
     match item {
         Item::Joint(id) => {
@@ -450,6 +471,9 @@ fn link_ends(s: &Sketch, id: &str) -> Result<(String, String, DVec2, DVec2), Edi
 
 /// Sets the length of binary link `id` by moving its second joint (its first when the second is a
 /// ground pivot) along the link's line; the other links at that joint change length with it.
+///
+/// # Errors
+/// When the sketch has no binary link `id`, or the length is not positive and finite.
 pub fn set_link_length(s: &mut Sketch, id: &str, length: f64) -> Result<(), EditError> {
     if !(length.is_finite() && length > 0.0) {
         return Err(EditError::Invalid(format!(
@@ -463,6 +487,9 @@ pub fn set_link_length(s: &mut Sketch, id: &str, length: f64) -> Result<(), Edit
 
 /// The sketched angle of binary link `id` in degrees, from its fixed end to its moving end (as
 /// [`set_link_angle`] turns it), in (−180°, 180°].
+///
+/// # Errors
+/// When the sketch has no binary link `id`.
 pub fn link_angle(s: &Sketch, id: &str) -> Result<f64, EditError> {
     let (_, _, pf, pm) = link_ends(s, id)?;
     let d = pm - pf;
@@ -471,6 +498,9 @@ pub fn link_angle(s: &Sketch, id: &str) -> Result<f64, EditError> {
 
 /// Sets the angle of binary link `id` (degrees from +x, counter-clockwise) by turning its moving
 /// end (the one [`set_link_length`] moves) about the fixed end, keeping the length.
+///
+/// # Errors
+/// When the sketch has no binary link `id`, or the angle is not finite.
 pub fn set_link_angle(s: &mut Sketch, id: &str, degrees: f64) -> Result<(), EditError> {
     if !degrees.is_finite() {
         return Err(EditError::Invalid(format!(
@@ -502,6 +532,9 @@ pub enum Driven<'a> {
 
 /// Sets the driver of a link or slider (or stops driving it, with `None`): the driver list becomes
 /// explicit, starting from the drivers in effect.
+///
+/// # Errors
+/// When the sketch has no such link or slider.
 pub fn set_driver(s: &mut Sketch, driven: Driven<'_>, driver: Option<DriverSpec>) -> Result<(), EditError> {
     let (kind, id, exists) = match driven {
         Driven::Link(id) => ("link", id, s.links.iter().any(|l| l.id == id)),
@@ -523,6 +556,9 @@ pub fn set_driver(s: &mut Sketch, driven: Driven<'_>, driver: Option<DriverSpec>
 }
 
 /// Makes binary link `id` extensible (its length unknown) or rigid.
+///
+/// # Errors
+/// When the sketch has no link `id`, or a plate is made extensible.
 pub fn set_extensible(s: &mut Sketch, id: &str, extensible: bool) -> Result<(), EditError> {
     if extensible {
         binary_joints(s, id, "only a binary link can be extensible")?;

@@ -58,6 +58,9 @@ impl Run {
     /// Computes the run of `m` under `settings`, starting at time `t0` in `configuration` (default:
     /// the one nearest the sketch). Starting at t₀ shifts every driver law θ(t) = θ₀ + ωt + ½αt² to
     /// θ'(s) = θ(t₀) + (ω + αt₀)s + ½αs², s = t − t₀, which is the same motion.
+    ///
+    /// # Errors
+    /// When the mechanism does not solve at the start of the run (a failure later ends the run there: the states so far stay playable).
     pub fn compute(
         m: &Mechanism,
         settings: &RunSettings,

@@ -38,6 +38,9 @@ pub fn encode(sketch: &Sketch) -> String {
 }
 
 /// The sketch a fragment (with or without its `#`) carries.
+///
+/// # Errors
+/// When the fragment is not a share link, is damaged (base64, deflate) or does not hold a sketch.
 pub fn decode(fragment: &str) -> Result<Sketch, ShareError> {
     let f = fragment.strip_prefix('#').unwrap_or(fragment);
     let payload = f.strip_prefix(PREFIX).ok_or(ShareError::NoSketch)?;
