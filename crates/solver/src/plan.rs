@@ -177,8 +177,9 @@ struct VarState {
 }
 
 /// The mechanism's state at one input: every vector, every joint, the configuration. Allocated once
-/// (by [`SolvePlan::seed_state`]) and overwritten by every solve.
-#[derive(Debug, Clone, PartialEq)]
+/// (by [`SolvePlan::seed_state`]) and overwritten by every solve. `clone_from` reuses the target's
+/// buffers, so a run recomputed into the states of the last one allocates nothing per step.
+#[derive(Debug, PartialEq)]
 pub struct State {
     /// Per vector, in system order.
     pub vectors: Vec<VectorState>,
@@ -199,6 +200,34 @@ pub struct State {
     /// the 2×2 steps and (smallest/largest pivot)² of the blocks; 1 for none. Near 0 the pose is
     /// nearly singular and its rates carry few correct digits.
     pub(crate) conditioning: f64,
+}
+
+impl Clone for State {
+    fn clone(&self) -> State {
+        State {
+            vectors: self.vectors.clone(),
+            joints: self.joints.clone(),
+            configuration: self.configuration.clone(),
+            angles: self.angles.clone(),
+            lengths: self.lengths.clone(),
+            scratch: self.scratch.clone(),
+            step_hint: self.step_hint,
+            step_time: self.step_time,
+            conditioning: self.conditioning,
+        }
+    }
+
+    fn clone_from(&mut self, source: &State) {
+        self.vectors.clone_from(&source.vectors);
+        self.joints.clone_from(&source.joints);
+        self.configuration.0.clone_from(&source.configuration.0);
+        self.angles.clone_from(&source.angles);
+        self.lengths.clone_from(&source.lengths);
+        self.scratch.clone_from(&source.scratch);
+        self.step_hint = source.step_hint;
+        self.step_time = source.step_time;
+        self.conditioning = source.conditioning;
+    }
 }
 
 impl State {
@@ -1916,6 +1945,21 @@ mod tests {
     /// rate or acceleration moved by a part in 10⁶ is refused, naming the loop and the level — for
     /// terms that only turn (the four-bar, Jansen's plates) and for terms that also slide (the
     /// slider-crank's slider, the quick-return's sliding block).
+    /// `clone_from` gives a state equal to its source, into buffers of any size (a run recomputed
+    /// over the states of another mechanism's).
+    #[test]
+    fn clone_from_copies_into_buffers_of_any_size() {
+        let four = crate::Mechanism::default_four_bar();
+        let six =
+            crate::Mechanism::from_json(include_str!("../../../assets/examples/watt2-sixbar.json")).unwrap();
+        let (a, b) = (four.initial_state().unwrap(), six.initial_state().unwrap());
+        let mut into = a.clone();
+        into.clone_from(&b);
+        assert_eq!(into, b);
+        into.clone_from(&a);
+        assert_eq!(into, a);
+    }
+
     #[test]
     fn the_state_check_refuses_a_state_that_does_not_close() {
         let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/examples/");

@@ -187,22 +187,7 @@ impl NbarApp {
         }
         self.built_from = Some(self.doc.sketch.clone());
         self.generation += 1;
-        let built = Mechanism::from_sketch(&self.doc.sketch)
-            .map_err(|e| e.to_string())
-            .and_then(|m| {
-                let (t0, c) = self.playback.anchor.clone();
-                Run::compute(&m, &self.settings.run, t0, c)
-                    .map(|run| {
-                        self.solves.set(self.solves.get() + run.states.len() as u64);
-                        let listings = run::Listings::new(run.states.len(), self.solves.clone());
-                        Solved {
-                            mechanism: m,
-                            run,
-                            listings,
-                        }
-                    })
-                    .map_err(|e| e.to_string())
-            });
+        let built = self.build();
         match built {
             Ok(s) => {
                 self.playback.cursor = self.playback.cursor.min(s.run.last() as f64);
@@ -226,6 +211,30 @@ impl NbarApp {
         }
     }
 
+    /// The mechanism of the sketch and its run. The last run's buffers are reused (a drag recomputes
+    /// runs of the same size); when the new run cannot start, the last one is left whole.
+    fn build(&mut self) -> Result<Solved, nbar_solver::Error> {
+        let m = Mechanism::from_sketch(&self.doc.sketch)?;
+        let (t0, c) = self.playback.anchor.clone();
+        let run = match self.solved.take() {
+            Some(mut old) => match old.run.recompute(&m, &self.settings.run, t0, c) {
+                Ok(()) => old.run,
+                Err(e) => {
+                    self.solved = Some(old);
+                    return Err(e.into());
+                }
+            },
+            None => Run::compute(&m, &self.settings.run, t0, c)?,
+        };
+        self.solves.set(self.solves.get() + run.states.len() as u64);
+        let listings = run::Listings::new(run.states.len(), self.solves.clone());
+        Ok(Solved {
+            mechanism: m,
+            run,
+            listings,
+        })
+    }
+
     /// Switches to configuration `c`, listed at the current input: the run restarts here in it.
     fn switch_configuration(&mut self, c: Configuration) {
         let Some(solved) = &self.solved else { return };
@@ -237,7 +246,7 @@ impl NbarApp {
         if self.error.is_some() {
             // Back to the run that worked.
             (self.playback.anchor, self.playback.cursor) = before;
-            let why = self.error.take().unwrap_or_default();
+            let why = self.error.take().map(|e| e.to_string()).unwrap_or_default();
             self.rebuild_with(true);
             self.status = format!("that configuration cannot start here: {why}");
         }

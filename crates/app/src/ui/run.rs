@@ -60,13 +60,38 @@ impl Run {
     /// θ'(s) = θ(t₀) + (ω + αt₀)s + ½αs², s = t − t₀, which is the same motion.
     ///
     /// # Errors
-    /// When the mechanism does not solve at the start of the run (a failure later ends the run there: the states so far stay playable).
+    /// When the mechanism does not solve at the start of the run (a failure later ends the run
+    /// there: the states so far stay playable).
     pub fn compute(
         m: &Mechanism,
         settings: &RunSettings,
         t0: f64,
         configuration: Option<Configuration>,
     ) -> Result<Run, SolveError> {
+        let mut run = Run {
+            states: Vec::new(),
+            times: Vec::new(),
+            inputs: Vec::new(),
+            events: Vec::new(),
+            dt: 0.0,
+        };
+        run.recompute(m, settings, t0, configuration)?;
+        Ok(run)
+    }
+
+    /// As [`Run::compute`], into this run's buffers: a run recomputed while a joint is dragged (the
+    /// same number of states of the same size) allocates nothing per step. On error the run is left
+    /// as it was.
+    ///
+    /// # Errors
+    /// As [`Run::compute`].
+    pub fn recompute(
+        &mut self,
+        m: &Mechanism,
+        settings: &RunSettings,
+        t0: f64,
+        configuration: Option<Configuration>,
+    ) -> Result<(), SolveError> {
         let dt = if settings.dt > 0.0 {
             settings.dt
         } else {
@@ -114,24 +139,35 @@ impl Run {
             },
         };
         let mut sim = Simulation::new(m, options)?;
-        let mut run = Run {
-            states: Vec::with_capacity(steps + 1),
-            times: Vec::with_capacity(steps + 1),
-            inputs: Vec::with_capacity(steps + 1),
-            events: Vec::new(),
-            dt,
-        };
-        run.states.push(sim.state().clone());
-        run.times.push(t0 + sim.time());
-        run.inputs.push(sim.input().to_vec());
-        // A failure that is not a limit ends the run where it is; the states so far stay playable.
-        while let Ok(true) = sim.advance() {
-            run.states.push(sim.state().clone());
-            run.times.push(t0 + sim.time());
-            run.inputs.push(sim.input().to_vec());
+        // From here on the run succeeds (a failure that is not a limit ends it where it is; the
+        // states so far stay playable), so the old states can be overwritten.
+        self.times.clear();
+        self.dt = dt;
+        let mut k = 0;
+        loop {
+            let keep = |buf: &mut Vec<State>, s: &State| match buf.get_mut(k) {
+                Some(old) => old.clone_from(s),
+                None => buf.push(s.clone()),
+            };
+            keep(&mut self.states, sim.state());
+            match self.inputs.get_mut(k) {
+                Some(old) => {
+                    old.clear();
+                    old.extend_from_slice(sim.input());
+                }
+                None => self.inputs.push(sim.input().to_vec()),
+            }
+            self.times.push(t0 + sim.time());
+            k += 1;
+            if !matches!(sim.advance(), Ok(true)) {
+                break;
+            }
         }
-        run.events = sim.events().to_vec();
-        Ok(run)
+        self.states.truncate(k);
+        self.inputs.truncate(k);
+        self.events.clear();
+        self.events.extend(sim.events().iter().cloned());
+        Ok(())
     }
 
     /// Writes the whole run to `rec` (as `nbar simulate` records it) and finishes the recording.

@@ -6,6 +6,7 @@
 //! The module depends on the document, the run and the view, never on the panels or the canvas
 //! that read it (so the modules of `ui` import each other in one direction only).
 
+use std::borrow::Cow;
 use std::rc::Rc;
 use std::sync::Arc;
 
@@ -123,7 +124,7 @@ pub struct NbarApp {
     pub solved: Option<Solved>,
     /// Why the current sketch does not make a mechanism (the canvas says so); the last good
     /// mechanism stays in `solved`.
-    pub error: Option<String>,
+    pub error: Option<nbar_solver::Error>,
     /// Where playback stands.
     pub playback: Playback,
     /// The current tool.
@@ -190,14 +191,15 @@ impl NbarApp {
         s.run.states.get(self.step())
     }
 
-    /// A state as seen from the chosen ground link.
-    pub fn seen(&self, state: &State) -> State {
+    /// A state as seen from the chosen ground link (the state itself, not a copy, for the real
+    /// ground).
+    pub fn seen<'a>(&self, state: &'a State) -> Cow<'a, State> {
         match (&self.solved, &self.settings.ground) {
             (Some(s), Some(g)) => match s.mechanism.system.body(g) {
-                Some(body) => Frame::of(&s.mechanism.system, &body, state).invert(state),
-                None => state.clone(),
+                Some(body) => Cow::Owned(Frame::of(&s.mechanism.system, &body, state).invert(state)),
+                None => Cow::Borrowed(state),
             },
-            _ => state.clone(),
+            _ => Cow::Borrowed(state),
         }
     }
 
@@ -266,7 +268,11 @@ impl NbarApp {
         let ghosts: Vec<State> = if self.settings.ghosts {
             solved
                 .listing(self.step(), self.playback.playing)
-                .map(|l| l.others(&state.configuration).map(|s| self.seen(s)).collect())
+                .map(|l| {
+                    l.others(&state.configuration)
+                        .map(|s| self.seen(s).into_owned())
+                        .collect()
+                })
                 .unwrap_or_default()
         } else {
             Vec::new()
@@ -345,7 +351,7 @@ impl NbarApp {
     pub fn status_json(&self) -> String {
         serde_json::json!({
             "solved": self.is_current(),
-            "error": self.error,
+            "error": self.error.as_ref().map(ToString::to_string),
             "status": self.status,
             "backend": self.backend,
             "joints": self.doc.sketch.joints.len(),
