@@ -7,7 +7,8 @@ use nbar_solver::{
     SolveError, State,
 };
 
-use super::scene::{Camera, ContourOptions, Scene, SceneOptions, Theme, build_scene, fit_camera};
+use super::camera::{Camera, fit_camera, motion_bounds};
+use super::scene::{ContourOptions, Scene, SceneOptions, Theme, build_scene};
 
 /// What to draw.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -122,17 +123,7 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
     };
     let scene = build_scene(m, &state, &ghosts, &scene_options);
     // The camera holds the whole turn: the union of every step's scene.
-    let (mut lo, mut hi) = scene.bounds();
-    let plain = SceneOptions {
-        theme: options.theme,
-        ground,
-        ..Default::default()
-    };
-    for s in &run {
-        let (a, b) = build_scene(m, s, &[], &plain).bounds();
-        lo = lo.min(a);
-        hi = hi.max(b);
-    }
+    let (lo, hi) = motion_bounds(m, &scene, &run, ground);
     let reserve = if scene.colour_bar.is_some() {
         super::scene::ColourBar::WIDTH
     } else {

@@ -9,7 +9,8 @@ use bytemuck::{Pod, Zeroable};
 use glam::DVec2;
 use thiserror::Error;
 
-use super::scene::{Camera, Rgba, Scene};
+use super::camera::Camera;
+use super::scene::{Rgba, Scene};
 use super::tessellate::{CapsuleInstance, DrawLists, TriVertex};
 
 /// The pixel format of off-screen frames (bytes are the scene's sRGB colours as they are).

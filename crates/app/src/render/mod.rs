@@ -2,6 +2,7 @@
 //! symbols, sliders, contour colours, traces, ghosts, arrows, a colour bar), a [`Camera`] that fits a
 //! run's motion, and a vector writer ([`svg`]). The GPU renderer draws the same scene.
 
+pub mod camera;
 pub mod frame;
 pub mod gpu;
 pub mod readback;
@@ -10,5 +11,6 @@ pub mod svg;
 mod tessellate;
 mod text;
 
+pub use camera::{Camera, fit_camera, motion_bounds};
 pub use frame::{FrameError, FrameOptions, frame};
-pub use scene::{Camera, ColourBar, Scene, SceneOptions, Theme, build_scene, fit_camera};
+pub use scene::{ColourBar, Scene, SceneOptions, Theme, build_scene};

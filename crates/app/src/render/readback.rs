@@ -2,8 +2,9 @@
 //! after a blocking poll natively; at a later frame in a browser, where the GPU cannot be waited
 //! on), and encoded as PNG.
 
+use super::camera::Camera;
 use super::gpu::{Gpu, OFFSCREEN_FORMAT, RenderError, Renderer};
-use super::scene::{Camera, Scene};
+use super::scene::Scene;
 
 /// A frame rendered off-screen and being copied back: the mapping is started; [`Readback::pixels`]
 /// reads it once the map has completed (at once after a blocking poll natively; a later frame in a

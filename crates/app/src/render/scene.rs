@@ -550,35 +550,3 @@ impl Scene {
         (lo, hi)
     }
 }
-
-/// Maps world coordinates (y up) to pixels (y down) with equal scales on both axes.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Camera {
-    /// The world point at the centre of the image.
-    pub centre: DVec2,
-    /// Pixels per world unit.
-    pub scale: f64,
-    /// Image size in pixels.
-    pub size: [u32; 2],
-}
-
-impl Camera {
-    /// The pixel position of a world point.
-    pub fn to_screen(&self, p: DVec2) -> DVec2 {
-        let half = DVec2::new(self.size[0] as f64, self.size[1] as f64) * 0.5;
-        let d = (p - self.centre) * self.scale;
-        DVec2::new(half.x + d.x, half.y - d.y)
-    }
-}
-
-/// A camera showing the world box `bounds` whole in an image of `size` pixels, with `margin` (a
-/// fraction of the image) on every side, and `reserve_right` pixels kept free (for a colour bar).
-pub fn fit_camera(bounds: (DVec2, DVec2), size: [u32; 2], margin: f64, reserve_right: f64) -> Camera {
-    let (lo, hi) = bounds;
-    let extent = (hi - lo).max(DVec2::splat(1e-9));
-    let w = (size[0] as f64 - reserve_right).max(1.0) * (1.0 - 2.0 * margin);
-    let h = size[1] as f64 * (1.0 - 2.0 * margin);
-    let scale = (w / extent.x).min(h / extent.y);
-    let centre = (lo + hi) * 0.5 + DVec2::new(reserve_right * 0.5 / scale, 0.0);
-    Camera { centre, scale, size }
-}

@@ -3,7 +3,8 @@
 
 use glam::DVec2;
 
-use super::scene::{Camera, ColourBar, Rgba, Scene};
+use super::camera::Camera;
+use super::scene::{ColourBar, Rgba, Scene};
 
 /// Appends a formatted line to a `String` (which cannot fail, so nothing is returned to drop).
 macro_rules! put {

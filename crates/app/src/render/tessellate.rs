@@ -5,7 +5,8 @@
 use bytemuck::{Pod, Zeroable};
 use glam::DVec2;
 
-use super::scene::{Camera, ColourBar, Rgba, Scene};
+use super::camera::Camera;
+use super::scene::{ColourBar, Rgba, Scene};
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]

@@ -19,7 +19,9 @@ use super::document::{Document, Item};
 use super::run::{self, Run};
 use super::series::Plots;
 use super::settings::{ScenePart, Session, Settings, Tool, TraceSpec};
-use crate::render::{Scene, SceneOptions, build_scene, scene::sketch_scene};
+use crate::render::motion_bounds;
+use crate::render::scene::sketch_scene;
+use crate::render::{Scene, SceneOptions, build_scene};
 
 /// The mechanism built from the sketch, its run, and the configurations at the run's steps as they
 /// are solved.
@@ -303,21 +305,15 @@ impl NbarApp {
     /// The world box of the whole run (every step) as seen now, for fitting the view.
     pub fn run_bounds(&self) -> (DVec2, DVec2) {
         let scene = self.build_scene();
-        let (mut lo, mut hi) = scene.bounds();
-        if let (Some(solved), true) = (&self.solved, self.is_current()) {
-            let plain = SceneOptions {
-                theme: scene.theme,
-                ground: self.settings.ground.clone(),
-                ..Default::default()
-            };
-            let n = solved.run.states.len();
-            for s in solved.run.states.iter().step_by((n / 90).max(1)) {
-                let (a, b) = build_scene(&solved.mechanism, &self.seen(s), &[], &plain).bounds();
-                lo = lo.min(a);
-                hi = hi.max(b);
+        match (&self.solved, self.is_current()) {
+            (Some(solved), true) => {
+                let n = solved.run.states.len();
+                let states = solved.run.states.iter().step_by((n / 90).max(1));
+                let seen = states.map(|s| self.seen(s));
+                motion_bounds(&solved.mechanism, &scene, seen, self.settings.ground.clone())
             }
+            _ => scene.bounds(),
         }
-        (lo, hi)
     }
 
     /// The canvas rectangle of the last frame (screen points).
