@@ -501,4 +501,187 @@ mod tests {
         app.execute(Command::Seek(5));
         assert_ne!(app.scene_key(), k2, "a rebuild");
     }
+
+    /// A random user: one of the edits and actions, its items picked by index among those the
+    /// sketch has when it runs (so most are valid, some refused).
+    #[derive(Debug, Clone)]
+    enum Op {
+        AddJoint(f64, f64),
+        Move(usize, f64, f64),
+        AddLink(usize, Option<usize>, f64, f64),
+        Ground(usize, bool),
+        Slider(usize),
+        Plate(usize, usize, usize),
+        DeleteJoint(usize),
+        DeleteLink(usize),
+        Length(usize, f64),
+        Angle(usize, f64),
+        Extensible(usize, bool),
+        Drive(usize, bool, f64),
+        Undo,
+        Redo,
+        Seek(usize),
+        Play(bool),
+        SeeFrom(usize),
+        Configuration(usize),
+    }
+
+    fn op() -> impl proptest::strategy::Strategy<Value = Op> {
+        use proptest::prelude::*;
+        let x = -8.0..8.0f64;
+        prop_oneof![
+            (x.clone(), x.clone()).prop_map(|(a, b)| Op::AddJoint(a, b)),
+            (any::<usize>(), x.clone(), x.clone()).prop_map(|(j, a, b)| Op::Move(j, a, b)),
+            (
+                any::<usize>(),
+                proptest::option::of(any::<usize>()),
+                x.clone(),
+                x.clone()
+            )
+                .prop_map(|(a, b, px, py)| Op::AddLink(a, b, px, py)),
+            (any::<usize>(), any::<bool>()).prop_map(|(j, g)| Op::Ground(j, g)),
+            any::<usize>().prop_map(Op::Slider),
+            (any::<usize>(), any::<usize>(), any::<usize>()).prop_map(|(a, b, c)| Op::Plate(a, b, c)),
+            any::<usize>().prop_map(Op::DeleteJoint),
+            any::<usize>().prop_map(Op::DeleteLink),
+            (any::<usize>(), 0.01..10.0f64).prop_map(|(l, r)| Op::Length(l, r)),
+            (any::<usize>(), -360.0..360.0f64).prop_map(|(l, d)| Op::Angle(l, d)),
+            (any::<usize>(), any::<bool>()).prop_map(|(l, e)| Op::Extensible(l, e)),
+            (any::<usize>(), any::<bool>(), -5.0..5.0f64).prop_map(|(l, on, w)| Op::Drive(l, on, w)),
+            Just(Op::Undo),
+            Just(Op::Redo),
+            (0..400usize).prop_map(Op::Seek),
+            any::<bool>().prop_map(Op::Play),
+            any::<usize>().prop_map(Op::SeeFrom),
+            any::<usize>().prop_map(Op::Configuration),
+        ]
+    }
+
+    /// The command an op makes on the app as it is now.
+    fn command(app: &NbarApp, op: &Op) -> Command {
+        let s = &app.doc.sketch;
+        let joint = |k: usize| {
+            s.joints
+                .get(k % s.joints.len().max(1))
+                .map_or("none".into(), |j| j.id.clone())
+        };
+        let link = |k: usize| {
+            s.links
+                .get(k % s.links.len().max(1))
+                .map_or("none".into(), |l| l.id.clone())
+        };
+        let edit = |e| Command::edit(e);
+        match op.clone() {
+            Op::AddJoint(x, y) => edit(Edit::AddJoint { at: DVec2::new(x, y) }),
+            Op::Move(j, x, y) => Command::merged(
+                Edit::MoveJoint {
+                    id: joint(j),
+                    to: DVec2::new(x, y),
+                },
+                format!("drag {}", joint(j)),
+            ),
+            Op::AddLink(a, b, x, y) => edit(Edit::AddLink {
+                from: LinkEnd::Joint(joint(a)),
+                to: b.map_or(LinkEnd::New(DVec2::new(x, y)), |b| LinkEnd::Joint(joint(b))),
+            }),
+            Op::Ground(j, ground) => edit(Edit::SetGround { id: joint(j), ground }),
+            Op::Slider(l) => edit(Edit::MakeSlider { link: link(l) }),
+            Op::Plate(a, b, c) => edit(Edit::MakePlate {
+                joints: [joint(a), joint(b), joint(c)],
+            }),
+            Op::DeleteJoint(j) => edit(Edit::Delete(Item::Joint(joint(j)))),
+            Op::DeleteLink(l) => edit(Edit::Delete(Item::Link(link(l)))),
+            Op::Length(l, length) => edit(Edit::SetLinkLength { id: link(l), length }),
+            Op::Angle(l, degrees) => edit(Edit::SetLinkAngle { id: link(l), degrees }),
+            Op::Extensible(l, extensible) => edit(Edit::SetExtensible {
+                id: link(l),
+                extensible,
+            }),
+            Op::Drive(l, on, w) => {
+                let id = link(l);
+                let about = s
+                    .links
+                    .iter()
+                    .find(|x| x.id == id)
+                    .and_then(|x| x.joints.first().cloned())
+                    .unwrap_or_default();
+                edit(Edit::SetDriver {
+                    driven: DrivenId::Link(id.clone()),
+                    driver: on.then(|| Box::new(DriverSpec::angle(&id, &about, w))),
+                })
+            }
+            Op::Undo => Command::Undo,
+            Op::Redo => Command::Redo,
+            Op::Seek(k) => Command::Seek(k),
+            Op::Play(on) => Command::Play(on),
+            Op::SeeFrom(b) => {
+                let bodies = app
+                    .solved
+                    .as_ref()
+                    .map(|s| s.mechanism.system.inversions())
+                    .unwrap_or_default();
+                Command::SeeFrom(bodies.get(b % bodies.len().max(1)).map(|b| b.name.clone()))
+            }
+            Op::Configuration(c) => {
+                let listed = app
+                    .solved
+                    .as_ref()
+                    .and_then(|s| s.listing(app.step(), false))
+                    .and_then(|l| l.list.as_ref().ok().cloned())
+                    .unwrap_or_default();
+                match listed.get(c % listed.len().max(1)) {
+                    Some(c) => Command::SwitchConfiguration(c.clone()),
+                    None => Command::Fit,
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig {
+            cases: 64,
+            failure_persistence: None,
+            ..Default::default()
+        })]
+
+        /// Random sequences of edits and actions, valid and not, on the default four-bar: no panic,
+        /// the app's state stays consistent (the step on show exists, a refused edit changes no
+        /// sketch, the scene and the page's status can be made), and undoing every step returns to
+        /// the sketch it started from, redoing them to the sketch it reached.
+        #[test]
+        fn random_commands_keep_the_app_consistent_and_undo_to_the_start(ops in proptest::collection::vec(op(), 1..24)) {
+            let mut app = app();
+            let start = app.doc.sketch.clone();
+            for op in &ops {
+                let before = app.doc.sketch.clone();
+                let c = command(&app, op);
+                let edit = matches!(c, Command::Edit { .. });
+                app.execute(c);
+                if edit && !app.status.is_empty() {
+                    proptest::prop_assert_eq!(&app.doc.sketch, &before, "a refused edit changed the sketch");
+                }
+                if let Some(s) = &app.solved {
+                    proptest::prop_assert!(app.step() <= s.run.last());
+                    proptest::prop_assert_eq!(s.run.states.len(), s.run.times.len());
+                    proptest::prop_assert_eq!(s.run.states.len(), s.run.inputs.len());
+                }
+                proptest::prop_assert_eq!(app.is_current(), app.error.is_none() && app.solved.is_some());
+                let scene = app.build_scene();
+                proptest::prop_assert!(scene.bounds().0.is_finite() || app.doc.sketch.joints.is_empty());
+                let status: serde_json::Value = serde_json::from_str(&app.status_json()).unwrap();
+                proptest::prop_assert_eq!(&status["joints"], &serde_json::json!(app.doc.sketch.joints.len()));
+            }
+            let end = app.doc.sketch.clone();
+            let mut undone = 0;
+            while app.doc.undo_label().is_some() {
+                app.execute(Command::Undo);
+                undone += 1;
+            }
+            proptest::prop_assert_eq!(&app.doc.sketch, &start);
+            for _ in 0..undone {
+                app.execute(Command::Redo);
+            }
+            proptest::prop_assert_eq!(&app.doc.sketch, &end);
+        }
+    }
 }
