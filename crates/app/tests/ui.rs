@@ -837,3 +837,49 @@ fn each_panel_acts_by_one_command_applied_once() {
     assert!(app.playback.playing && app.settings.contour.on && app.plots.show_plot);
     assert_eq!(app.settings.ground.as_deref(), Some("L3"));
 }
+
+/// Dragging a joint of Jansen's leg re-solves the whole run at every move without planning again:
+/// the plan made when the linkage opened is refitted to each new geometry.
+#[test]
+fn a_drag_on_jansens_leg_keeps_the_plan() {
+    let mut h = harness();
+    h.state_mut().execute(Command::OpenText {
+        name: "Jansen linkage".into(),
+        text: example("Jansen linkage").unwrap().into(),
+        path: None,
+    });
+    h.run_steps(3);
+    let (plans, before) = (h.state().plans(), h.state().doc.sketch.clone());
+    let e = before.joints.iter().find(|j| j.id == "E").unwrap();
+    let from = DVec2::new(e.x, e.y);
+    let grid = h.state().settings.view.grid_step();
+    key(&mut h, egui::Key::S);
+    drag(&mut h, from, from + DVec2::new(grid, grid));
+    let app = h.state();
+    assert_ne!(app.doc.sketch, before, "the joint moved");
+    assert!(app.is_current(), "{:?}", app.error);
+    let st = app.state().unwrap();
+    let e_now = app.doc.sketch.joints.iter().find(|j| j.id == "E").unwrap();
+    let k = app
+        .solved
+        .as_ref()
+        .unwrap()
+        .mechanism
+        .system
+        .joint_index("E")
+        .unwrap();
+    assert!(
+        (st.joints[k].p - DVec2::new(e_now.x, e_now.y)).length() < 1e-9,
+        "solved where dragged"
+    );
+    assert_eq!(
+        app.plans(),
+        plans,
+        "the drag refitted the plan instead of planning again"
+    );
+    // Another mechanism is planned anew.
+    h.state_mut()
+        .open_example("Four-bar crank-rocker", example("Four-bar crank-rocker").unwrap());
+    assert!(h.state().is_current());
+    assert_eq!(h.state().plans(), plans + 1);
+}

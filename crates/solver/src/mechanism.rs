@@ -114,6 +114,36 @@ impl Mechanism {
         })
     }
 
+    /// The mechanism of `sketch`, an edit of the sketch this one was built from: when only numbers
+    /// changed (joints moved, lengths, driver laws; [`LoopSystem::same_structure`]), this plan is
+    /// refitted to the new geometry ([`SolvePlan::refit`]) instead of planned again. Returns the
+    /// mechanism and whether the plan was kept. The result is the one [`Mechanism::from_sketch`]
+    /// gives (tested on every example moved at random).
+    ///
+    /// # Errors
+    /// As [`Mechanism::from_sketch`].
+    pub fn rebuilt(&self, sketch: &Sketch) -> Result<(Mechanism, bool), Error> {
+        let sketch = sketch.with_default_drivers()?;
+        let system = sketch.compile()?;
+        if self.system.same_structure(&system)
+            && let Some(plan) = self.plan.refit(&system)?
+        {
+            let m = Mechanism {
+                system,
+                plan,
+                sketch: Some(sketch),
+            };
+            return Ok((m, true));
+        }
+        let plan = SolvePlan::new(&system)?;
+        let m = Mechanism {
+            system,
+            plan,
+            sketch: Some(sketch),
+        };
+        Ok((m, false))
+    }
+
     /// Builds a mechanism from a loop-form file.
     ///
     /// # Errors

@@ -65,6 +65,104 @@ pub(crate) struct Source {
     unit: DVec2,
 }
 
+/// Refuses a system whose scale doubles cannot carry: below [`MIN_SIZE`] the squares the closed forms
+/// take (|A|², |K|²) leave the normal range of doubles; speeds |ω|·size and accelerations ω²·size,
+/// |α|·size (angle drivers), |v|, |a| (lengths) must stay below the format's 1e100 so that no rate
+/// of the solve overflows.
+fn check_scales(system: &LoopSystem) -> Result<(), PlanError> {
+    if system.size() < MIN_SIZE {
+        return Err(PlanError::TooSmall {
+            size: system.size(),
+            min: MIN_SIZE,
+        });
+    }
+    let size = system.size();
+    for d in &system.drivers {
+        let (scale, names) = match d.target {
+            crate::system::DriverTarget::Angle(_) => (size, ("ω", "α")),
+            crate::system::DriverTarget::Length(_) => (1.0, ("v", "a")),
+        };
+        let speed = d.rate.abs() * scale;
+        let accel = (d.accel.abs() * scale).max(d.rate * d.rate * size);
+        let too_large = |reached: f64| !(reached < crate::model::MAX_MAGNITUDE);
+        let (what, value, reached) = if too_large(speed) {
+            (names.0, d.rate, speed)
+        } else if too_large(accel) {
+            if d.accel.abs() * scale >= d.rate * d.rate * size {
+                (names.1, d.accel, accel)
+            } else {
+                (names.0, d.rate, accel)
+            }
+        } else {
+            continue;
+        };
+        return Err(PlanError::RatesTooLarge {
+            driver: d.name.clone(),
+            what,
+            value,
+            size,
+            reached,
+            limit: crate::model::MAX_MAGNITUDE,
+        });
+    }
+    Ok(())
+}
+
+/// The constants a step folds from the geometry: K₀, the sum of its constant known terms; the
+/// groups A₀, A₁ of its unknown-angle terms when they all have fixed lengths; and, for case 4 with
+/// constant groups, the prepared pair (none when a group has zero length).
+fn fold_step(
+    system: &LoopSystem,
+    terms: &[PlanTerm],
+    case: PositionCase,
+) -> (DVec2, Option<[DVec2; 2]>, Option<cases::Prepared4>) {
+    let mut k_const = DVec2::ZERO;
+    let mut a_sum = [DVec2::ZERO; 2];
+    let mut a_fixed = true;
+    for t in terms {
+        let v = &system.vectors[t.vector as usize];
+        match (t.class, v.r, v.theta) {
+            (Class::Known, Length::Fixed(r), Angle::Fixed(th)) => k_const += t.sign * r * unit(th),
+            (Class::Angle(g), Length::Fixed(r), Angle::Var { offset, .. }) => {
+                a_sum[g as usize] += t.sign * r * unit(offset)
+            }
+            (Class::Angle(_), _, _) => a_fixed = false,
+            _ => {}
+        }
+    }
+    let a_const = a_fixed.then_some(a_sum);
+    let prepared4 = match (case, a_const) {
+        (PositionCase::Case4, Some(a)) => cases::Prepared4::new(a[0], a[1]).ok(),
+        _ => None,
+    };
+    (k_const, a_const, prepared4)
+}
+
+/// Where each vector's length and angle come from, with its constant factors.
+fn sources_of(system: &LoopSystem) -> Vec<Source> {
+    system
+        .vectors
+        .iter()
+        .map(|v| {
+            let (lslot, scale) = match v.r {
+                Length::Fixed(r) => (0, r),
+                Length::Var(l) => (l + 1, 1.0),
+            };
+            let (aslot, offset) = match v.theta {
+                Angle::Fixed(t) => (0, t),
+                Angle::Var { var, offset } => (var + 1, offset),
+            };
+            Source {
+                lslot,
+                scale,
+                aslot,
+                offset,
+                unit: unit(offset),
+            }
+        })
+        .collect()
+}
+
 /// The constant slot of the variable arrays.
 const FIXED: VarState = VarState {
     value: 0.0,
@@ -782,49 +880,49 @@ pub(crate) fn default_driven_angles(system: &LoopSystem, count: usize) -> Vec<us
 }
 
 impl SolvePlan {
+    /// The plan for `system`, a loop system of the same structure as the one this plan was built
+    /// from ([`LoopSystem::same_structure`]: the same loops, vectors, variables, drivers and joints,
+    /// with other lengths, angles and positions — a sketch whose joints moved), without planning
+    /// again: the loop order, the cases, the blocks and the configuration slots are kept, and only
+    /// what the plan folded from the geometry is computed anew (each step's constant sums and
+    /// prepared case-4 pairs, the sources, the fixed joints, the size, the state check's
+    /// constants). `None` when the new geometry changes a choice the plan made from it (a case-4
+    /// pair whose length became zero): the caller then plans afresh with [`SolvePlan::new`].
+    ///
+    /// # Errors
+    /// As [`SolvePlan::new`] for a system whose size or rates doubles cannot carry.
+    pub fn refit(&self, system: &LoopSystem) -> Result<Option<SolvePlan>, PlanError> {
+        check_scales(system)?;
+        let mut plan = self.clone();
+        for step in &mut plan.steps {
+            if step.block.is_some() {
+                // A block's terms are structural; its Newton solve reads the geometry as it runs.
+                continue;
+            }
+            let terms = &self.terms[step.terms.0 as usize..step.terms.1 as usize];
+            let (k_const, a_const, prepared4) = fold_step(system, terms, step.case);
+            if prepared4.is_some() != step.prepared4.is_some() {
+                return Ok(None);
+            }
+            (step.k_const, step.a_const, step.prepared4) = (k_const, a_const, prepared4);
+        }
+        plan.sources = sources_of(system);
+        plan.placement.clone_from(&system.placement);
+        plan.size = system.size();
+        let constant = |k: usize| {
+            let v = &system.vectors[k];
+            matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)))
+        };
+        (plan.check_terms, plan.check_loops) = check_of(system, &plan.sources, &constant);
+        Ok(Some(plan))
+    }
+
     /// Builds the plan: checks mobility against the drivers, then orders the loops.
     ///
     /// # Errors
     /// When the system is too small or its rates too large for doubles, its mobility differs from its drivers, or its loops cannot be solved in sequence (the error names the loops and unknowns).
     pub fn new(system: &LoopSystem) -> Result<SolvePlan, PlanError> {
-        // Below this the squares the closed forms take (|A|², |K|²) leave the normal range of doubles.
-        if system.size() < MIN_SIZE {
-            return Err(PlanError::TooSmall {
-                size: system.size(),
-                min: MIN_SIZE,
-            });
-        }
-        // Speeds |ω|·size and accelerations ω²·size, |α|·size (angle drivers), |v|, |a| (lengths)
-        // below the format's 1e100, so that no rate of the solve overflows.
-        let size = system.size();
-        for d in &system.drivers {
-            let (scale, names) = match d.target {
-                crate::system::DriverTarget::Angle(_) => (size, ("ω", "α")),
-                crate::system::DriverTarget::Length(_) => (1.0, ("v", "a")),
-            };
-            let speed = d.rate.abs() * scale;
-            let accel = (d.accel.abs() * scale).max(d.rate * d.rate * size);
-            let too_large = |reached: f64| !(reached < crate::model::MAX_MAGNITUDE);
-            let (what, value, reached) = if too_large(speed) {
-                (names.0, d.rate, speed)
-            } else if too_large(accel) {
-                if d.accel.abs() * scale >= d.rate * d.rate * size {
-                    (names.1, d.accel, accel)
-                } else {
-                    (names.0, d.rate, accel)
-                }
-            } else {
-                continue;
-            };
-            return Err(PlanError::RatesTooLarge {
-                driver: d.name.clone(),
-                what,
-                value,
-                size,
-                reached,
-                limit: crate::model::MAX_MAGNITUDE,
-            });
-        }
+        check_scales(system)?;
         let mobility = system.mobility();
         if mobility != system.drivers.len() as i64 {
             return Err(PlanError::Mobility {
@@ -985,25 +1083,7 @@ impl SolvePlan {
                 picker.now_known(*u);
             }
             last = unknowns.clone();
-            let mut k_const = DVec2::ZERO;
-            let mut a_sum = [DVec2::ZERO; 2];
-            let mut a_fixed = true;
-            for t in &terms[start as usize..end as usize] {
-                let v = &system.vectors[t.vector as usize];
-                match (t.class, v.r, v.theta) {
-                    (Class::Known, Length::Fixed(r), Angle::Fixed(th)) => k_const += t.sign * r * unit(th),
-                    (Class::Angle(g), Length::Fixed(r), Angle::Var { offset, .. }) => {
-                        a_sum[g as usize] += t.sign * r * unit(offset)
-                    }
-                    (Class::Angle(_), _, _) => a_fixed = false,
-                    _ => {}
-                }
-            }
-            let a_const = a_fixed.then_some(a_sum);
-            let prepared4 = match (case, a_const) {
-                (PositionCase::Case4, Some(a)) => cases::Prepared4::new(a[0], a[1]).ok(),
-                _ => None,
-            };
+            let (k_const, a_const, prepared4) = fold_step(system, &terms[start as usize..end as usize], case);
             let fast = prepared4.map(|_| {
                 let from = known.len() as u32;
                 known.extend(
@@ -1033,27 +1113,7 @@ impl SolvePlan {
                 fast,
             });
         }
-        let sources: Vec<Source> = system
-            .vectors
-            .iter()
-            .map(|v| {
-                let (lslot, scale) = match v.r {
-                    Length::Fixed(r) => (0, r),
-                    Length::Var(l) => (l + 1, 1.0),
-                };
-                let (aslot, offset) = match v.theta {
-                    Angle::Fixed(t) => (0, t),
-                    Angle::Var { var, offset } => (var + 1, offset),
-                };
-                Source {
-                    lslot,
-                    scale,
-                    aslot,
-                    offset,
-                    unit: unit(offset),
-                }
-            })
-            .collect();
+        let sources = sources_of(system);
         let constant = |k: usize| {
             let v = &system.vectors[k];
             matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)))

@@ -190,6 +190,60 @@ pub struct LoopSystem {
 }
 
 impl LoopSystem {
+    /// Whether `other` has the same structure: the same joints (names, ground or not), vectors
+    /// (names, joints, roles, which lengths and angles are variables, and which), variables (kinds,
+    /// roots, sign constraints), loops, drivers (names, targets) and joint placements (which joint
+    /// hangs from which along which vector). Only numbers may differ: lengths, angles, offsets,
+    /// positions, seeds and the drivers' laws. A plan made for one is refitted to the other
+    /// ([`crate::SolvePlan::refit`]).
+    pub fn same_structure(&self, other: &LoopSystem) -> bool {
+        let length = |l: &Length| match l {
+            Length::Fixed(_) => None,
+            Length::Var(v) => Some(*v),
+        };
+        let angle = |a: &Angle| match a {
+            Angle::Fixed(_) => None,
+            Angle::Var { var, .. } => Some(*var),
+        };
+        let vectors = self.vectors.len() == other.vectors.len()
+            && self.vectors.iter().zip(&other.vectors).all(|(a, b)| {
+                (&a.name, a.from, a.to, &a.role, length(&a.r), angle(&a.theta))
+                    == (&b.name, b.from, b.to, &b.role, length(&b.r), angle(&b.theta))
+            });
+        let vars = |a: &[Var], b: &[Var]| {
+            a.len() == b.len()
+                && a.iter().zip(b).all(|(a, b)| {
+                    (&a.name, a.kind, a.root, a.nonnegative) == (&b.name, b.kind, b.root, b.nonnegative)
+                })
+        };
+        let placement = |p: &JointPlacement| match *p {
+            JointPlacement::Fixed(_) => None,
+            JointPlacement::Along { parent, vector, sign } => Some((parent, vector, sign)),
+        };
+        vectors
+            && vars(&self.angles, &other.angles)
+            && vars(&self.lengths, &other.lengths)
+            && self.loops == other.loops
+            && self.joints.len() == other.joints.len()
+            && self
+                .joints
+                .iter()
+                .zip(&other.joints)
+                .all(|(a, b)| (&a.name, a.ground) == (&b.name, b.ground))
+            && self.drivers.len() == other.drivers.len()
+            && self
+                .drivers
+                .iter()
+                .zip(&other.drivers)
+                .all(|(a, b)| (&a.name, a.target) == (&b.name, b.target))
+            && self.placement.len() == other.placement.len()
+            && self
+                .placement
+                .iter()
+                .zip(&other.placement)
+                .all(|(a, b)| a.0 == b.0 && placement(&a.1) == placement(&b.1))
+    }
+
     /// The characteristic size of the mechanism: the largest vector length in the sketch (at least the
     /// smallest positive double, so relative tolerances stay meaningful).
     pub fn size(&self) -> f64 {

@@ -212,3 +212,118 @@ proptest! {
         }
     }
 }
+
+/// The sketch-form examples, by file name.
+fn example_sketches() -> Vec<(&'static str, Sketch)> {
+    let files: [(&str, &str); 10] = [
+        (
+            "crank-cylinder",
+            include_str!("../../../assets/examples/crank-cylinder.json"),
+        ),
+        (
+            "elliptical-trammel",
+            include_str!("../../../assets/examples/elliptical-trammel.json"),
+        ),
+        (
+            "fourbar-crank-rocker",
+            include_str!("../../../assets/examples/fourbar-crank-rocker.json"),
+        ),
+        ("jansen", include_str!("../../../assets/examples/jansen.json")),
+        (
+            "quick-return",
+            include_str!("../../../assets/examples/quick-return.json"),
+        ),
+        (
+            "slider-crank",
+            include_str!("../../../assets/examples/slider-crank.json"),
+        ),
+        (
+            "stephenson3-sixbar",
+            include_str!("../../../assets/examples/stephenson3-sixbar.json"),
+        ),
+        (
+            "triad-tenbar",
+            include_str!("../../../assets/examples/triad-tenbar.json"),
+        ),
+        (
+            "triple-rocker",
+            include_str!("../../../assets/examples/triple-rocker.json"),
+        ),
+        (
+            "watt2-sixbar",
+            include_str!("../../../assets/examples/watt2-sixbar.json"),
+        ),
+    ];
+    files
+        .into_iter()
+        .map(
+            |(name, text)| match nbar_solver::MechanismFile::from_json(text).unwrap() {
+                nbar_solver::MechanismFile::Sketch(s) => (name, s),
+                nbar_solver::MechanismFile::Loops(_) => panic!("{name} is not a sketch"),
+            },
+        )
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 96,
+        failure_persistence: None,
+        rng_seed: RngSeed::Fixed(0x5eed_0f14),
+        ..ProptestConfig::default()
+    })]
+
+    /// A plan refitted to a sketch whose joints moved (and whose driver's rate changed) is the plan
+    /// made afresh: both build or both refuse with the same error, and the states they solve —
+    /// at the start and along 40 steps of a simulation — are identical to the last bit. Every
+    /// sketch-form example, moves from a hundredth of its size to a third of it.
+    #[test]
+    fn a_refitted_plan_solves_as_a_new_one(
+        pick in 0usize..10,
+        moves in proptest::collection::vec((any::<usize>(), -1.0..1.0f64, -1.0..1.0f64), 1..4),
+        scale in prop_oneof![Just(0.01), Just(0.05), Just(0.33)],
+        rate in prop_oneof![Just(None), (0.2..3.0f64).prop_map(Some)],
+    ) {
+        let (name, sketch) = example_sketches().swap_remove(pick);
+        let m = Mechanism::from_sketch(&sketch).unwrap();
+        let size = m.system.size();
+        let mut moved = sketch.clone();
+        for (j, dx, dy) in &moves {
+            let n = moved.joints.len();
+            let joint = &mut moved.joints[j % n];
+            joint.x += dx * scale * size;
+            joint.y += dy * scale * size;
+        }
+        if let (Some(w), Some(d)) = (rate, moved.drivers.first_mut()) {
+            d.omega = d.omega.map(|_| w);
+            d.v = d.v.map(|_| w);
+        }
+        let fresh = Mechanism::from_sketch(&moved);
+        let refitted = m.rebuilt(&moved);
+        match (&fresh, &refitted) {
+            (Err(a), Err(b)) => prop_assert_eq!(a.to_string(), b.to_string(), "{}", name),
+            (Ok(a), Ok((b, kept))) => {
+                prop_assert!(*kept, "{}: joints moved, the plan was planned again", name);
+                prop_assert_eq!(a.initial_state(), b.initial_state(), "{}", name);
+                let options = || nbar_solver::SimulationOptions {
+                    schedule: nbar_solver::Schedule::Time { dt: 0.05, steps: 40 },
+                    ..Default::default()
+                };
+                if let (Ok(mut sa), Ok(mut sb)) = (
+                    nbar_solver::Simulation::new(a, options()),
+                    nbar_solver::Simulation::new(b, options()),
+                ) {
+                    loop {
+                        let (ra, rb) = (sa.advance(), sb.advance());
+                        prop_assert_eq!(&ra, &rb, "{}", name);
+                        prop_assert_eq!(sa.state(), sb.state(), "{}", name);
+                        if !matches!(ra, Ok(true)) {
+                            break;
+                        }
+                    }
+                }
+            }
+            _ => prop_assert!(false, "{}: fresh {:?}, refitted {:?}", name, fresh.as_ref().err(), refitted.as_ref().err()),
+        }
+    }
+}

@@ -74,6 +74,7 @@ impl NbarApp {
             generation: 0,
             built_from: None,
             solves: Default::default(),
+            plans: 0,
             autosaved: None,
             clipboard: None,
         };

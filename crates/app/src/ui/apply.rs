@@ -211,10 +211,18 @@ impl NbarApp {
         }
     }
 
-    /// The mechanism of the sketch and its run. The last run's buffers are reused (a drag recomputes
-    /// runs of the same size); when the new run cannot start, the last one is left whole.
+    /// The mechanism of the sketch and its run. The last plan is kept when only numbers changed, and
+    /// the last run's buffers are reused (a drag recomputes runs of the same size); when the new
+    /// run cannot start, the last one is left whole.
     fn build(&mut self) -> Result<Solved, nbar_solver::Error> {
-        let m = Mechanism::from_sketch(&self.doc.sketch)?;
+        // An edit that only moved numbers keeps the plan, refitted to the new geometry.
+        let (m, kept) = match &self.solved {
+            Some(old) => old.mechanism.rebuilt(&self.doc.sketch)?,
+            None => (Mechanism::from_sketch(&self.doc.sketch)?, false),
+        };
+        if !kept {
+            self.plans += 1;
+        }
         let (t0, c) = self.playback.anchor.clone();
         let run = match self.solved.take() {
             Some(mut old) => match old.run.recompute(&m, &self.settings.run, t0, c) {

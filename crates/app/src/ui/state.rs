@@ -159,6 +159,8 @@ pub struct NbarApp {
     pub(crate) built_from: Option<Sketch>,
     /// Solves made so far: the runs' states and the configurations listed (see [`NbarApp::solves`]).
     pub(crate) solves: Rc<std::cell::Cell<u64>>,
+    /// Solve plans made so far (see [`NbarApp::plans`]).
+    pub(crate) plans: u64,
     /// What the last autosave wrote, to see whether a save is due.
     pub(crate) autosaved: Option<(Settings, Sketch, Option<String>)>,
     /// A share link for the frame to put on the clipboard.
@@ -171,6 +173,12 @@ impl NbarApp {
     /// a computed run — playback above all — add none.
     pub fn solves(&self) -> u64 {
         self.solves.get()
+    }
+
+    /// How many solve plans the app has made: one per new mechanism; an edit that only moves
+    /// numbers (a drag, a typed length) refits the last plan and adds none.
+    pub fn plans(&self) -> u64 {
+        self.plans
     }
 
     /// Whether the mechanism on show is built from the current sketch.
