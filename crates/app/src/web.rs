@@ -246,7 +246,8 @@ impl Platform for Web {
                 file.form = Some("sketch".into());
                 s.sketch_json =
                     serde_json::to_string_pretty(&file).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
-                s.share = crate::ui::share::encode(view.sketch);
+                // The page reads an empty link as "none" (a sketch that cannot be written as JSON).
+                s.share = crate::ui::share::encode(view.sketch).unwrap_or_default();
                 s.of = Some(view.sketch.clone());
             }
             s.status_json = view.status_json.to_string();

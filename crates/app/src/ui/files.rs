@@ -158,7 +158,13 @@ impl NbarApp {
     /// fragment (also put in the address bar); natively the fragment alone, to append to the web
     /// app's address. The frame puts it on the clipboard.
     pub(crate) fn copy_share_link(&mut self) {
-        let fragment = share::encode(&self.doc.sketch);
+        let fragment = match share::encode(&self.doc.sketch) {
+            Ok(f) => f,
+            Err(e) => {
+                self.status = ExportError::from(e).to_string();
+                return;
+            }
+        };
         let link = self.platform.share_link(&fragment);
         self.status = format!("share link copied ({} characters)", link.len());
         self.clipboard = Some(link);

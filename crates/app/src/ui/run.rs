@@ -222,7 +222,7 @@ impl Run {
 #[derive(Debug)]
 pub struct Listing {
     /// The configurations, or why they cannot be listed.
-    pub list: Result<Vec<Configuration>, String>,
+    pub list: Result<Vec<Configuration>, nbar_solver::PlanError>,
     /// Each listed configuration's state (`None` where its rates do not solve).
     pub states: Vec<Option<State>>,
 }
@@ -272,7 +272,7 @@ impl Listings {
             return Some(l);
         }
         let input = run.inputs.get(k)?;
-        let list = m.configurations(input).map_err(|e| e.to_string());
+        let list = m.configurations(input);
         let states: Vec<Option<State>> = list
             .as_deref()
             .unwrap_or(&[])

@@ -31,10 +31,13 @@ pub enum ShareError {
 }
 
 /// The fragment (without `#`) that carries `sketch`.
-pub fn encode(sketch: &Sketch) -> String {
-    let json = serde_json::to_vec(sketch).unwrap_or_default();
+///
+/// # Errors
+/// When the sketch cannot be written as JSON.
+pub fn encode(sketch: &Sketch) -> Result<String, serde_json::Error> {
+    let json = serde_json::to_vec(sketch)?;
     let packed = miniz_oxide::deflate::compress_to_vec(&json, 10);
-    format!("{PREFIX}{}", URL_SAFE_NO_PAD.encode(packed))
+    Ok(format!("{PREFIX}{}", URL_SAFE_NO_PAD.encode(packed)))
 }
 
 /// The sketch a fragment (with or without its `#`) carries.
@@ -64,7 +67,7 @@ mod tests {
     fn every_example_round_trips_exactly() {
         for (name, text) in super::super::EXAMPLES {
             let sketch = crate::ui::examples::sketch_of(text).unwrap();
-            let link = encode(&sketch);
+            let link = encode(&sketch).unwrap();
             assert!(link.len() < 4 * text.len(), "{name}: {} chars", link.len());
             assert!(
                 link[2..]
