@@ -335,9 +335,16 @@ fn switching_configuration_and_inverting() {
     let mut h = harness();
     let b0 = h.state().state().unwrap().joints[3].p;
     assert!(b0.y > 0.0, "open assembly: B above the ground line");
+    let view = h.state().settings.view;
     h.get_by_label("#2 roots −").click();
     h.run_steps(2);
     let app = h.state();
+    assert!(
+        app.settings.view.centre[1] < view.centre[1],
+        "the view follows the crossed assembly below the ground line: {:?} → {:?}",
+        view,
+        app.settings.view
+    );
     let st = app.state().unwrap();
     assert_eq!(st.configuration.to_string(), "−");
     let b = st.joints[3].p;
@@ -577,9 +584,26 @@ fn typing_a_link_angle_and_length_in_the_inspector_reshapes_and_resolves() {
     };
     set(&mut h, "angle (°)", "30");
     set(&mut h, "length", "2.5");
+    // Each confirmed entry is an undo step of its own, even in the same field.
+    set(&mut h, "length", "2.6");
+    let length_of_l2 = |h: &Harness<'_, NbarApp>| {
+        let s = &h.state().doc.sketch;
+        let at = |id: &str| {
+            s.joints
+                .iter()
+                .find(|j| j.id == id)
+                .map(|j| DVec2::new(j.x, j.y))
+                .unwrap()
+        };
+        (at("A") - at("O2")).length()
+    };
+    assert!((length_of_l2(&h) - 2.6).abs() < 1e-12);
+    h.state_mut().execute(Command::Undo);
+    assert!((length_of_l2(&h) - 2.5).abs() < 1e-12, "{}", length_of_l2(&h));
+    h.state_mut().execute(Command::Redo);
     let app = h.state();
     let a = app.doc.sketch.joints.iter().find(|j| j.id == "A").unwrap();
-    let want = DVec2::new(30f64.to_radians().cos(), 30f64.to_radians().sin()) * 2.5;
+    let want = DVec2::new(30f64.to_radians().cos(), 30f64.to_radians().sin()) * 2.6;
     assert!(
         (DVec2::new(a.x, a.y) - want).length() < 1e-9,
         "A at ({}, {})",

@@ -257,6 +257,9 @@ impl NbarApp {
             let why = self.error.take().map(|e| e.to_string()).unwrap_or_default();
             self.rebuild_with(true);
             self.status = format!("that configuration cannot start here: {why}");
+        } else {
+            // Another assembly can lie elsewhere on the canvas: frame it.
+            self.gesture.fit_pending = true;
         }
     }
 
@@ -468,6 +471,30 @@ mod tests {
         assert_eq!(app.settings.ground.as_deref(), Some("L3"));
         assert!(app.playback.playing);
         assert_eq!(app.doc.undo_label(), None, "only the open was undone");
+    }
+
+    /// A sketch that does not solve is drawn at its own size, not the last mechanism's (File → New
+    /// after a large example, then two joints a unit apart); another configuration refits the view.
+    #[test]
+    fn an_unsolved_sketch_is_drawn_at_its_own_size_and_a_new_configuration_is_framed() {
+        let mut app = app();
+        let text = crate::ui::example("Jansen linkage").unwrap();
+        app.open_example("Jansen linkage", text);
+        assert!(app.solved.as_ref().unwrap().mechanism.system.size() > 10.0);
+        app.execute(Command::new_sketch());
+        for x in [0.0, 1.0] {
+            app.execute(Command::edit(Edit::AddJoint {
+                at: DVec2::new(x, 0.0),
+            }));
+        }
+        assert!(!app.is_current());
+        assert_eq!(app.build_scene().unit, 1.0, "the span of the sketch as drawn");
+        let mut app = super::NbarApp::with_session(Session::default());
+        app.gesture.fit_pending = false;
+        let listed = app.solved.as_ref().unwrap().listing(0, false).unwrap();
+        let other = listed.list.as_ref().unwrap()[1].clone();
+        app.execute(Command::SwitchConfiguration(other));
+        assert!(app.gesture.fit_pending);
     }
 
     /// Pushed commands wait for the end of the frame and are applied there once, in order.

@@ -270,8 +270,8 @@ impl NbarApp {
     pub fn build_scene(&self) -> Scene {
         let theme = self.settings.theme();
         let (Some(solved), Some(state)) = (&self.solved, self.state()) else {
-            let unit = self.solved.as_ref().map_or(0.0, |s| s.mechanism.system.size());
-            return sketch_scene(&self.doc.sketch, theme, unit);
+            // Sized by the sketch as drawn, not by the last mechanism that solved.
+            return sketch_scene(&self.doc.sketch, theme, 0.0);
         };
         let m = &solved.mechanism;
         let seen = self.seen(state);

@@ -34,12 +34,8 @@ fn joint(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
     let mv = |to: DVec2, field: &str| {
         Command::merged(Edit::MoveJoint { id: id.into(), to }, format!("{field} {id}"))
     };
-    if let Some(x) = number(ui, "x", j.x) {
-        out.push(mv(DVec2::new(x, j.y), "x"));
-    }
-    if let Some(y) = number(ui, "y", j.y) {
-        out.push(mv(DVec2::new(j.x, y), "y"));
-    }
+    number(ui, "x", j.x, out, |x| mv(DVec2::new(x, j.y), "x"));
+    number(ui, "y", j.y, out, |y| mv(DVec2::new(j.x, y), "y"));
     let mut ground = j.ground;
     if ui.checkbox(&mut ground, "Ground pivot").changed() {
         out.push(Command::edit(Edit::SetGround {
@@ -70,21 +66,21 @@ fn link(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
     };
     if let [a, b] = link.joints.as_slice() {
         let len = (pos(b) - pos(a)).length();
-        if let Some(length) = number(ui, "length", len) {
+        number(ui, "length", len, out, |length| {
             let edit = Edit::SetLinkLength {
                 id: id.into(),
                 length,
             };
-            out.push(Command::merged(edit, format!("length {id}")));
-        }
-        if let Ok(deg) = document::link_angle(sketch, id)
-            && let Some(degrees) = number(ui, "angle (°)", deg)
-        {
-            let edit = Edit::SetLinkAngle {
-                id: id.into(),
-                degrees,
-            };
-            out.push(Command::merged(edit, format!("angle {id}")));
+            Command::merged(edit, format!("length {id}"))
+        });
+        if let Ok(deg) = document::link_angle(sketch, id) {
+            number(ui, "angle (°)", deg, out, |degrees| {
+                let edit = Edit::SetLinkAngle {
+                    id: id.into(),
+                    degrees,
+                };
+                Command::merged(edit, format!("angle {id}"))
+            });
         }
         let mut extensible = link.extensible;
         if ui
@@ -158,47 +154,47 @@ fn driver_fields(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, drive
     let key = match &driven {
         DrivenId::Link(id) | DrivenId::Slider(id) => format!("driver {id}"),
     };
-    let mut set = |n: DriverSpec| {
+    let set = |n: DriverSpec| {
         let edit = Edit::SetDriver {
             driven: driven.clone(),
             driver: Some(Box::new(n)),
         };
-        out.push(Command::merged(edit, key.clone()));
+        Command::merged(edit, key.clone())
     };
     let (rl, al) = if d.kind == DriverKind::Angle {
         ("ω (rad/s)", "α (rad/s²)")
     } else {
         ("v", "a")
     };
-    if let Some(x) = number(ui, rl, rate) {
+    number(ui, rl, rate, out, |x| {
         let mut n = d.clone();
         match n.kind {
             DriverKind::Angle => n.omega = Some(x),
             DriverKind::Length => n.v = Some(x),
         }
-        set(n);
-    }
-    if let Some(x) = number(ui, al, accel) {
+        set(n)
+    });
+    number(ui, al, accel, out, |x| {
         let mut n = d.clone();
         match n.kind {
             DriverKind::Angle => n.alpha = Some(x),
             DriverKind::Length => n.a = Some(x),
         }
-        set(n);
-    }
+        set(n)
+    });
     if d.kind == DriverKind::Angle {
         let mut as_sketched = d.theta0_deg.is_none();
         if ui.checkbox(&mut as_sketched, "θ₀ as sketched").changed() {
             let mut n = d.clone();
             n.theta0_deg = (!as_sketched).then(|| sketched_angle(app, d));
-            set(n);
+            out.push(set(n));
         }
-        if let Some(shown) = d.theta0_deg
-            && let Some(x) = number(ui, "θ₀ (°)", shown)
-        {
-            let mut n = d.clone();
-            n.theta0_deg = Some(x);
-            set(n);
+        if let Some(shown) = d.theta0_deg {
+            number(ui, "θ₀ (°)", shown, out, |x| {
+                let mut n = d.clone();
+                n.theta0_deg = Some(x);
+                set(n)
+            });
         }
     }
 }
