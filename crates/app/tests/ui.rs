@@ -907,3 +907,62 @@ fn a_drag_on_jansens_leg_keeps_the_plan() {
     assert!(h.state().is_current());
     assert_eq!(h.state().plans(), plans + 1);
 }
+
+/// File → New after a big example leaves nothing of it on show: the canvas gives a hint in the
+/// sketcher's words, the panels wait for a sketch that solves; a sketch without a pivot is told
+/// which tool makes one.
+#[test]
+fn file_new_after_a_big_example_shows_nothing_stale() {
+    let mut h = harness();
+    h.state_mut().execute(Command::OpenText {
+        name: "Stephenson III".into(),
+        text: example("Stephenson III six-bar").unwrap().into(),
+        path: None,
+    });
+    h.run_steps(3);
+    assert!(h.query_all_by_label_contains("as ground").count() > 1);
+    menu(&mut h, "File", "New");
+    assert!(
+        h.query_by_label_contains("An empty sketch: J places joints")
+            .is_some()
+    );
+    assert!(
+        h.query_by_label("Nothing to play until the sketch solves.")
+            .is_some()
+    );
+    assert_eq!(
+        h.query_all_by_label_contains("as ground").count(),
+        0,
+        "no inversion of the old links"
+    );
+    assert!(
+        h.query_by_label_contains("driver θ").is_none(),
+        "no driver of the old sketch"
+    );
+    h.run();
+    h.get_by_label("Plot").click();
+    h.run_steps(2);
+    assert!(h.state().plots.show_plot, "{:?}", h.state().applied);
+    assert!(
+        h.query_by_label("Nothing to plot until the sketch solves.")
+            .is_some()
+    );
+    // Two joints and a link, nothing fixed.
+    h.state_mut().execute(Command::View(View {
+        centre: [3.0, 2.0],
+        zoom: 50.0,
+    }));
+    key(&mut h, egui::Key::L);
+    drag(&mut h, DVec2::new(0.0, 0.0), DVec2::new(2.0, 0.0));
+    assert_eq!(h.state().doc.sketch.links.len(), 1);
+    assert!(
+        h.query_by_label_contains("make a joint a ground pivot with the Ground tool (G)")
+            .is_some(),
+        "{:?}",
+        h.state().error
+    );
+    assert!(
+        h.query_by_label_contains("\"ground\": true").is_none(),
+        "no file-format wording"
+    );
+}

@@ -72,6 +72,25 @@ pub fn paint_scene(ui: &egui::Ui, rect: egui::Rect, slot: u64, scene: Arc<Scene>
     ));
 }
 
+/// What an empty canvas says.
+pub const EMPTY_HINT: &str = "An empty sketch: J places joints, L draws links from joint to joint, G makes a joint a \
+     ground pivot. Once the links close a loop with the ground the mechanism solves, its first link driven.";
+
+/// Why a sketch does not solve, in the sketcher's words (tools, not the file's fields) where they
+/// differ.
+fn in_sketcher_words(e: &nbar_solver::Error) -> String {
+    use nbar_solver::{Error, ModelError};
+    match e {
+        Error::Model(ModelError::NoGround) => {
+            "nothing is fixed: make a joint a ground pivot with the Ground tool (G)".into()
+        }
+        Error::Model(ModelError::Disconnected(j)) => {
+            format!("joint `{j}` is not connected to the ground: draw a link to it (L) or delete it (X)")
+        }
+        e => e.to_string(),
+    }
+}
+
 /// Pick radius of joints and links, in points.
 const PICK: f32 = 9.0;
 
@@ -478,15 +497,13 @@ impl NbarApp {
     fn message_lines(&self, ui: &egui::Ui, ink: egui::Color32) -> Vec<(String, egui::Color32)> {
         // Why it does not solve, or where the run stopped.
         let mut lines: Vec<(String, egui::Color32)> = Vec::new();
-        if let Some(e) = &self.error {
-            lines.push((format!("Not solvable: {e}"), ui.visuals().error_fg_color));
-            if self.solved.is_some() {
-                lines.push((
-                    "Showing the sketch as drawn; the values shown are from the last sketch that solved."
-                        .into(),
-                    ink,
-                ));
-            }
+        if self.doc.sketch.joints.is_empty() {
+            lines.push((EMPTY_HINT.into(), ink));
+        } else if let Some(e) = &self.error {
+            lines.push((
+                format!("Not solvable: {}", in_sketcher_words(e)),
+                ui.visuals().error_fg_color,
+            ));
         } else if let Some(solved) = &self.solved
             && let Some((step, value)) = solved.run.limit_before(self.step())
         {

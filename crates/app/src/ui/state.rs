@@ -181,6 +181,12 @@ impl NbarApp {
         self.plans
     }
 
+    /// The mechanism and run of the sketch as it is now; `None` while it does not solve (the last
+    /// good one is kept in `solved` for the next edit, but no panel shows it as the sketch's).
+    pub fn current(&self) -> Option<&Solved> {
+        self.solved.as_ref().filter(|_| self.error.is_none())
+    }
+
     /// Whether the mechanism on show is built from the current sketch.
     pub fn is_current(&self) -> bool {
         self.error.is_none() && self.solved.is_some()

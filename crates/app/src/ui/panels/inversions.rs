@@ -14,7 +14,10 @@ use crate::render::{SceneOptions, build_scene};
 /// The Inversion panel.
 pub fn choice(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     ui.heading("Inversion");
-    let Some(solved) = &app.solved else { return };
+    let Some(solved) = app.current() else {
+        ui.label("The links to see the mechanism from appear once the sketch solves.");
+        return;
+    };
     let bodies = solved.mechanism.system.inversions();
     let mut ground = app.settings.ground.clone();
     ui.label("Seen with this link fixed (the view recentres on it):");

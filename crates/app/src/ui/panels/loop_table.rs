@@ -6,8 +6,8 @@ use super::super::state::NbarApp;
 
 /// The loop table.
 pub fn show(app: &NbarApp, ui: &mut egui::Ui) {
-    let Some(solved) = &app.solved else {
-        ui.label("No mechanism yet.");
+    let Some(solved) = app.current() else {
+        ui.label("The loops appear once the sketch solves.");
         return;
     };
     let state = &solved.run.states[app.step()];

@@ -11,7 +11,7 @@ use super::super::state::NbarApp;
 /// The Play panel.
 pub fn show(app: &NbarApp, draft: &mut Settings, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     ui.heading("Play");
-    let Some(solved) = &app.solved else {
+    let Some(solved) = app.current() else {
         ui.label("Nothing to play until the sketch solves.");
         return;
     };

@@ -9,8 +9,8 @@ use super::super::state::NbarApp;
 
 /// The plot, its series edited on `plots`.
 pub fn show(app: &NbarApp, plots: &mut Plots, ui: &mut egui::Ui, out: &mut Vec<Command>) {
-    let Some(solved) = &app.solved else {
-        ui.label("No mechanism yet.");
+    let Some(solved) = app.current() else {
+        ui.label("Nothing to plot until the sketch solves.");
         return;
     };
     let m = &solved.mechanism;
