@@ -966,3 +966,38 @@ fn file_new_after_a_big_example_shows_nothing_stale() {
         "no file-format wording"
     );
 }
+
+/// Zoomed in, a pin is drawn larger than the least pick radius: a link started on the pin's rim
+/// starts from that joint (no joint stacked on it), and a click that snaps onto a joint selects it.
+#[test]
+fn a_link_started_on_a_pins_rim_starts_from_that_joint() {
+    let mut h = harness();
+    new_empty(&mut h);
+    for x in [0.0, 1.0] {
+        h.state_mut().execute(Command::edit(Edit::AddJoint {
+            at: DVec2::new(x, 0.0),
+        }));
+    }
+    h.state_mut().execute(Command::View(View {
+        centre: [0.05, 0.0],
+        zoom: 2000.0,
+    }));
+    h.run_steps(2);
+    let pin = h.state().build_scene().pins[0].radius * 2000.0;
+    assert!(pin > 15.0, "the pin is drawn {pin} points wide at this zoom");
+    key(&mut h, egui::Key::L);
+    // 22 points above the centre of J1: on its pin, outside the least pick radius.
+    drag(&mut h, DVec2::new(0.0, 0.011), DVec2::new(0.1, 0.0));
+    let s = &h.state().doc.sketch;
+    assert_eq!(s.joints.len(), 3, "{:?}", s.joints);
+    assert_eq!(s.links.len(), 1);
+    assert_eq!(s.links[0].joints, ["J1", "J3"]);
+    // The joint tool on the rim selects the joint instead of placing one on it.
+    key(&mut h, egui::Key::J);
+    click(&mut h, DVec2::new(0.0, -0.011));
+    assert_eq!(h.state().doc.sketch.joints.len(), 3);
+    assert_eq!(
+        h.state().selection,
+        Some(nbar_app::ui::document::Item::Joint("J1".into()))
+    );
+}

@@ -95,13 +95,24 @@ fn in_sketcher_words(e: &nbar_solver::Error) -> String {
 const PICK: f32 = 9.0;
 
 impl NbarApp {
+    /// The radius within which a point picks a joint, in points: what is drawn (the pin with its
+    /// outline, as the scene on show sizes it) and never less than [`PICK`].
+    fn joint_pick_radius(&self) -> f32 {
+        let pin = match &self.scene {
+            Some((_, scene)) => scene.pins.first().map_or(0.0, |p| p.radius),
+            None => 0.0,
+        };
+        PICK.max((pin * self.settings.view.zoom) as f32 + 2.0)
+    }
+
     /// The nearest joint within the pick radius of screen point `pos`.
     pub(super) fn joint_at(&self, rect: egui::Rect, pos: egui::Pos2) -> Option<String> {
         let view = self.settings.view;
+        let pick = self.joint_pick_radius();
         self.joint_positions()
             .into_iter()
             .map(|(id, p)| (id, view.to_screen(rect, p).distance(pos)))
-            .filter(|(_, d)| *d <= PICK)
+            .filter(|(_, d)| *d <= pick)
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(id, _)| id)
     }
@@ -142,10 +153,18 @@ impl NbarApp {
             return (p, Some(j));
         }
         let w = self.settings.view.to_world(rect, pos);
-        if self.settings.grid_snap {
-            (snap_to_grid(w, self.settings.view.grid_step()), None)
-        } else {
-            (w, None)
+        if !self.settings.grid_snap {
+            return (w, None);
+        }
+        let p = snap_to_grid(w, self.settings.view.grid_step());
+        // A grid point taken by a joint is that joint: a new joint never lands on another.
+        let taken = self
+            .joint_positions()
+            .into_iter()
+            .find(|(_, q)| (*q - p).length() <= 1e-9 * self.settings.view.grid_step());
+        match taken {
+            Some((id, q)) => (q, Some(id)),
+            None => (p, None),
         }
     }
 
@@ -277,7 +296,10 @@ impl NbarApp {
             }
             (Tool::Link, Some(j)) => Some(Drag::Link(LinkEnd::Joint(j))),
             // A link from a new joint placed where the drag began.
-            (Tool::Link, None) => Some(Drag::Link(LinkEnd::New(self.snapped(rect, press).0))),
+            (Tool::Link, None) => Some(Drag::Link(match self.snapped(rect, press) {
+                (_, Some(j)) => LinkEnd::Joint(j),
+                (p, None) => LinkEnd::New(p),
+            })),
             _ => Some(Drag::Pan),
         }
     }
@@ -299,11 +321,9 @@ impl NbarApp {
         };
         let command = match self.tool {
             Tool::Select => Command::Select(joint.map(Item::Joint).or(link.map(Item::Link))),
-            Tool::Joint => match joint {
-                Some(j) => Command::Select(Some(Item::Joint(j))),
-                None => Command::edit(Edit::AddJoint {
-                    at: self.snapped(rect, pos).0,
-                }),
+            Tool::Joint => match self.snapped(rect, pos) {
+                (_, Some(j)) => Command::Select(Some(Item::Joint(j))),
+                (at, None) => Command::edit(Edit::AddJoint { at }),
             },
             Tool::Ground => {
                 let Some(j) = joint else { return };
