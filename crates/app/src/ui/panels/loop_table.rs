@@ -1,4 +1,5 @@
-//! The loop table: every loop's vectors with r, θ, v, ω, a and α at the step on show.
+//! The loop table: every loop's vectors with r, θ, v, ω, a and α at the step on show, in the frame on
+//! show (an inversion's angles and rates are relative to its ground link).
 
 use eframe::egui;
 
@@ -10,8 +11,8 @@ pub fn show(app: &NbarApp, ui: &mut egui::Ui) {
         ui.label("The loops appear once the sketch solves.");
         return;
     };
-    let state = &solved.run.states[app.step()];
     let sys = &solved.mechanism.system;
+    let rows = rows(app);
     egui::ScrollArea::both().show(ui, |ui| {
         egui::Grid::new("loops")
             .striped(true)
@@ -31,19 +32,76 @@ pub fn show(app: &NbarApp, ui: &mut egui::Ui) {
                     ui.strong(h);
                 }
                 ui.end_row();
-                for (n, lp) in sys.loops.iter().enumerate() {
-                    for t in &lp.terms {
-                        let v = &sys.vectors[t.vector];
-                        let s = state.vectors[t.vector];
-                        ui.label(format!("{}", n + 1));
-                        ui.label(&v.name);
-                        ui.label(if t.sign > 0.0 { "+" } else { "−" });
-                        for x in [s.r, s.theta.to_degrees(), s.v, s.omega, s.a, s.alpha] {
-                            ui.monospace(format!("{x:>12.6}"));
-                        }
-                        ui.end_row();
+                for row in rows {
+                    ui.label(format!("{}", row.lp + 1));
+                    ui.label(&sys.vectors[row.vector].name);
+                    ui.label(if row.sign > 0.0 { "+" } else { "−" });
+                    for x in row.values {
+                        ui.monospace(format!("{x:>12.6}"));
                     }
+                    ui.end_row();
                 }
             });
     });
+}
+
+/// One row of the table: a term of a loop and its vector's values.
+struct Row {
+    lp: usize,
+    vector: usize,
+    sign: f64,
+    /// r, θ (°), v, ω, a, α.
+    values: [f64; 6],
+}
+
+/// The table's rows at the step on show, seen from the frame on show.
+fn rows(app: &NbarApp) -> Vec<Row> {
+    let Some(solved) = app.current() else {
+        return Vec::new();
+    };
+    let state = app.seen(&solved.run.states[app.step()]);
+    let sys = &solved.mechanism.system;
+    sys.loops
+        .iter()
+        .enumerate()
+        .flat_map(|(lp, l)| l.terms.iter().map(move |t| (lp, t)))
+        .map(|(lp, t)| {
+            let s = state.vectors[t.vector];
+            Row {
+                lp,
+                vector: t.vector,
+                sign: t.sign,
+                values: [s.r, s.theta.to_degrees(), s.v, s.omega, s.a, s.alpha],
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::super::super::command::Command;
+    use super::super::super::settings::Session;
+    use super::*;
+
+    /// Seen from the coupler L3, the table shows L3 at rest (θ, ω, α of 0) and the real ground
+    /// turning: the table follows the frame on show.
+    #[test]
+    fn the_table_follows_the_inversion() {
+        let mut app = NbarApp::with_session(Session::default());
+        app.execute(Command::Seek(30));
+        let real = rows(&app);
+        app.execute(Command::SeeFrom(Some("L3".into())));
+        let seen = rows(&app);
+        let sys = &app.current().unwrap().mechanism.system;
+        let name = |r: &Row| sys.vectors[r.vector].name.clone();
+        let l3 = seen.iter().find(|r| name(r) == "L3").unwrap();
+        assert!(l3.values[1].abs() < 1e-9 && l3.values[3].abs() < 1e-12 && l3.values[5].abs() < 1e-12);
+        let real_l3 = real.iter().find(|r| name(r) == "L3").unwrap();
+        assert!(real_l3.values[3].abs() > 1e-3, "it turns in the real frame");
+        assert_eq!(
+            l3.values[0], real_l3.values[0],
+            "lengths do not change with the frame"
+        );
+    }
 }
