@@ -217,3 +217,46 @@ fn render_snapshots() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// A traced path is drawn over the bodies: where Stephenson III's trace of C crosses a plate (away
+/// from every pin), the pixel has the trace's colour, not the plate's or a bar's.
+#[test]
+fn traces_are_drawn_over_plates() {
+    use nbar_app::ui::view::inside_polygon;
+    let gpu = Gpu::new().unwrap();
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT);
+    let m = example("stephenson3-sixbar.json");
+    let c = m.system.joint_index("C").unwrap();
+    let options = FrameOptions {
+        size: [640, 480],
+        traces: vec![c],
+        ..Default::default()
+    };
+    let (scene, camera) = frame(&m, &options).unwrap();
+    let pixels = render_offscreen(&gpu, &mut renderer, &scene, &camera).unwrap();
+    let colour = scene.traces[0].colour;
+    // Only the pins are drawn over the traces (bars and plates are under them).
+    let clear = |p: glam::DVec2| scene.pins.iter().all(|q| (q.at - p).length() > 3.0 * q.radius);
+    let mut checked = 0;
+    for p in &scene.traces[0].points {
+        let in_plate = scene.plates.iter().any(|pl| inside_polygon(*p, &pl.corners));
+        if !in_plate || !clear(*p) {
+            continue;
+        }
+        let s = camera.to_screen(*p);
+        let (x, y) = (s.x.round() as usize, s.y.round() as usize);
+        let k = 4 * (y * 640 + x);
+        let px = [pixels[k], pixels[k + 1], pixels[k + 2]];
+        let want = colour.map(|c| (c * 255.0).round() as i32);
+        let off = (0..3).map(|i| (px[i] as i32 - want[i]).abs()).max().unwrap();
+        assert!(
+            off <= 40,
+            "trace point {p} at pixel ({x}, {y}): {px:?}, want the trace's {want:?}"
+        );
+        checked += 1;
+    }
+    assert!(
+        checked >= 5,
+        "only {checked} trace points inside a plate to check"
+    );
+}

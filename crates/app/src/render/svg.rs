@@ -51,8 +51,8 @@ struct Svg<'a> {
 }
 
 impl Svg<'_> {
-    /// The other configurations (ghosts) and the traced paths.
-    fn ghosts_and_traces(&mut self) {
+    /// The other configurations (ghosts).
+    fn ghosts(&mut self) {
         let Svg {
             scene,
             camera,
@@ -74,23 +74,6 @@ impl Svg<'_> {
                 colour(g.from),
                 num(2.0 * g.radius * px),
                 opacity(g.from)
-            );
-        }
-        for t in &scene.traces {
-            let pts: Vec<String> = t
-                .points
-                .iter()
-                .map(|&p| {
-                    let s = pt(p);
-                    format!("{},{}", num(s.x), num(s.y))
-                })
-                .collect();
-            put!(
-                body,
-                r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{}" stroke-linejoin="round" stroke-linecap="round"/>"#,
-                pts.join(" "),
-                colour(t.colour),
-                num((2.0 * t.radius * px).max(1.0))
             );
         }
     }
@@ -206,6 +189,36 @@ impl Svg<'_> {
                 num(c.y),
                 colour(scene.theme.link()),
                 colour(scene.theme.ink())
+            );
+        }
+    }
+
+    /// The traced paths, over the bodies and under the pins.
+    fn traces(&mut self) {
+        let Svg {
+            scene,
+            camera,
+            px,
+            body,
+            ..
+        } = self;
+        let px = *px;
+        let pt = |p: DVec2| camera.to_screen(p);
+        for t in &scene.traces {
+            let pts: Vec<String> = t
+                .points
+                .iter()
+                .map(|&p| {
+                    let s = pt(p);
+                    format!("{},{}", num(s.x), num(s.y))
+                })
+                .collect();
+            put!(
+                body,
+                r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{}" stroke-linejoin="round" stroke-linecap="round"/>"#,
+                pts.join(" "),
+                colour(t.colour),
+                num((2.0 * t.radius * px).max(1.0))
             );
         }
     }
@@ -401,9 +414,10 @@ pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
         body: String::new(),
         defs: String::new(),
     };
-    svg.ghosts_and_traces();
+    svg.ghosts();
     svg.rails();
     svg.links();
+    svg.traces();
     svg.drivers();
     svg.pins();
     svg.arrows();
@@ -415,4 +429,56 @@ pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
     out.push_str(&body);
     out.push_str("</svg>\n");
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::scene::{Bar, Pin, Plate, Polyline, Theme};
+    use super::*;
+
+    /// Traces come after the plates and bars in the document (drawn over them) and before the pins.
+    #[test]
+    fn traces_are_written_over_the_bodies_and_under_the_pins() {
+        let theme = Theme::Light;
+        let scene = Scene {
+            theme,
+            unit: 1.0,
+            plates: vec![Plate {
+                corners: vec![DVec2::ZERO, DVec2::X, DVec2::Y],
+                radius: 0.02,
+                fill: theme.link(),
+                outline: theme.ink(),
+            }],
+            bars: vec![Bar {
+                a: DVec2::ZERO,
+                b: DVec2::X,
+                radius: 0.02,
+                from: theme.link(),
+                to: theme.link(),
+                outline: theme.ink(),
+            }],
+            traces: vec![Polyline {
+                points: vec![DVec2::ZERO, DVec2::splat(0.3)],
+                radius: 0.01,
+                colour: theme.trace(),
+            }],
+            pins: vec![Pin {
+                at: DVec2::ZERO,
+                radius: 0.01,
+                ground: false,
+                label: "A".into(),
+            }],
+            ..Default::default()
+        };
+        let camera = Camera {
+            centre: DVec2::splat(0.5),
+            scale: 100.0,
+            size: [200, 200],
+        };
+        let svg = to_svg(&scene, &camera);
+        let at = |what: &str| svg.find(what).unwrap_or_else(|| panic!("no {what} in {svg}"));
+        assert!(at("<polygon") < at("<polyline"));
+        assert!(at("<line") < at("<polyline"));
+        assert!(at("<polyline") < at("<circle"));
+    }
 }

@@ -72,12 +72,14 @@ impl DrawLists {
         let mut d = DrawLists::default();
         d.under(scene, camera);
         d.links(scene, camera);
+        d.traces(scene, camera);
         d.pins(scene, camera);
         d.arrows_and_colour_bar(scene, camera);
         d
     }
 
-    /// The layer under the rest: ghosts, traces, slider rails, and plates (their rounded edges, then their fill).
+    /// The layer under the rest: ghosts, slider rails, and plates (their rounded edges, then their
+    /// fill).
     fn under(&mut self, scene: &Scene, camera: &Camera) {
         let px = camera.scale;
         let s = |p: DVec2| camera.to_screen(p);
@@ -91,12 +93,6 @@ impl DrawLists {
                 (g.from, g.to),
                 None,
             );
-        }
-        for t in &scene.traces {
-            let r = (t.radius * px).max(0.75);
-            for w in t.points.windows(2) {
-                Self::capsule(&mut self.under, s(w[0]), s(w[1]), r, (t.colour, t.colour), None);
-            }
         }
         for sl in &scene.sliders {
             let r = (0.002 * scene.unit * px).max(0.6);
@@ -174,6 +170,19 @@ impl DrawLists {
             let col = scene.theme.trace();
             for w in pts.windows(2) {
                 Self::capsule(&mut self.over, w[0], w[1], 1.0, (col, col), None);
+            }
+        }
+    }
+
+    /// The traced paths, over the bodies (a coupler point's path inside its plate stays visible)
+    /// and under the pins.
+    fn traces(&mut self, scene: &Scene, camera: &Camera) {
+        let px = camera.scale;
+        let s = |p: DVec2| camera.to_screen(p);
+        for t in &scene.traces {
+            let r = (t.radius * px).max(0.75);
+            for w in t.points.windows(2) {
+                Self::capsule(&mut self.over, s(w[0]), s(w[1]), r, (t.colour, t.colour), None);
             }
         }
     }
