@@ -156,6 +156,27 @@ pub fn contour(bodies: &[Body], state: &State, quantity: Quantity, range: Range)
     }
 }
 
+/// The range of `quantity` over a whole run: the least and greatest value any body (or joint, for
+/// |v| and |a|) takes in any of `states`, so that a colour means one value in every frame of it.
+/// (0, 0) for no states.
+pub fn run_range<'a>(
+    bodies: &[Body],
+    states: impl IntoIterator<Item = &'a State>,
+    quantity: Quantity,
+) -> (f64, f64) {
+    let (lo, hi) = states
+        .into_iter()
+        .map(|s| contour(bodies, s, quantity, Range::Auto))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| {
+            (lo.min(c.min), hi.max(c.max))
+        });
+    if lo.is_finite() && hi.is_finite() {
+        (lo, hi)
+    } else {
+        (0.0, 0.0)
+    }
+}
+
 /// (x − min)/(max − min) clamped to [0, 1]; ½ when the range is empty or x is not finite.
 pub fn normalise(x: f64, min: f64, max: f64) -> f64 {
     if !(max > min) || !x.is_finite() {

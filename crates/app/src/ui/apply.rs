@@ -497,6 +497,43 @@ mod tests {
         assert!(app.gesture.fit_pending);
     }
 
+    /// The automatic contour range is the whole run's by default, so a colour means one value in
+    /// every frame of playback; the frame's own range is an option.
+    #[test]
+    fn the_automatic_contour_range_holds_over_the_run() {
+        let mut app = app();
+        let mut s = app.settings.clone();
+        s.contour.on = true;
+        app.execute(Command::Settings(Box::new(s.clone())));
+        let bar = |app: &NbarApp| {
+            let c = app.build_scene().colour_bar.unwrap();
+            (c.min, c.max)
+        };
+        let ranges: Vec<(f64, f64)> = [0, 90, 200]
+            .iter()
+            .map(|&k| {
+                app.execute(Command::Seek(k));
+                bar(&app)
+            })
+            .collect();
+        assert!(ranges.windows(2).all(|w| w[0] == w[1]), "{ranges:?}");
+        let solved = app.current().unwrap();
+        let bodies = solved.mechanism.system.bodies();
+        let whole = nbar_solver::contour::run_range(&bodies, &solved.run.states, s.contour.options.quantity);
+        assert_eq!(ranges[0], whole);
+        s.contour.per_frame = true;
+        app.execute(Command::Settings(Box::new(s)));
+        let frames: Vec<(f64, f64)> = [0, 90]
+            .iter()
+            .map(|&k| {
+                app.execute(Command::Seek(k));
+                bar(&app)
+            })
+            .collect();
+        assert_ne!(frames[0], frames[1], "the frame's own range moves");
+        assert!(frames[0].0 >= whole.0 && frames[0].1 <= whole.1);
+    }
+
     /// Pushed commands wait for the end of the frame and are applied there once, in order.
     #[test]
     fn pushed_commands_apply_once_at_the_end_of_the_frame() {

@@ -101,6 +101,9 @@ impl Tool {
 pub struct ContourSetting {
     /// Contours on.
     pub on: bool,
+    /// With an automatic range, the range of the frame on show (else of the whole run, so that a
+    /// colour means one value in every frame).
+    pub per_frame: bool,
     /// The options passed to the scene.
     pub options: ContourOptions,
 }
@@ -109,6 +112,7 @@ impl Default for ContourSetting {
     fn default() -> Self {
         ContourSetting {
             on: false,
+            per_frame: false,
             options: ContourOptions {
                 quantity: Quantity::Omega,
                 gradient: false,

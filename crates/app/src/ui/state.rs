@@ -12,6 +12,7 @@ use std::sync::Arc;
 
 use eframe::egui;
 use glam::DVec2;
+use nbar_solver::contour::{Range, run_range};
 use nbar_solver::{Configuration, Frame, Mechanism, Sketch, State, TracePoint};
 
 use super::command::{Command, LinkEnd};
@@ -20,6 +21,7 @@ use super::run::{self, Run};
 use super::series::Plots;
 use super::settings::{ScenePart, Session, Settings, Tool, TraceSpec};
 use crate::render::motion_bounds;
+use crate::render::scene::ContourOptions;
 use crate::render::scene::sketch_scene;
 use crate::render::{Scene, SceneOptions, build_scene};
 
@@ -306,7 +308,7 @@ impl NbarApp {
             })
             .collect();
         let options = SceneOptions {
-            contour: self.settings.contour.on.then_some(self.settings.contour.options),
+            contour: self.contour_options(solved),
             traces,
             arrows: self.settings.arrows,
             acceleration_arrows: self.settings.acceleration_arrows,
@@ -314,6 +316,22 @@ impl NbarApp {
             ground: self.settings.ground.clone(),
         };
         build_scene(m, &seen, &ghosts, &options)
+    }
+
+    /// The contour options the scene is drawn with: an automatic range over the whole run unless
+    /// the frame's own is asked for.
+    fn contour_options(&self, solved: &Solved) -> Option<ContourOptions> {
+        let c = &self.settings.contour;
+        if !c.on {
+            return None;
+        }
+        let mut options = c.options;
+        if options.range == Range::Auto && !c.per_frame {
+            let bodies = solved.mechanism.system.bodies();
+            let (min, max) = run_range(&bodies, &solved.run.states, options.quantity);
+            options.range = Range::Fixed { min, max };
+        }
+        Some(options)
     }
 
     /// The world box of the whole run (every step) as seen now, for fitting the view.

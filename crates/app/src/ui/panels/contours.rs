@@ -1,6 +1,6 @@
 //! The Contours panel: links coloured by ω, α, |v| or |a| (per link or as a gradient, on the
-//! paper's red–blue map or turbo, over the run's range or a fixed one), and the velocity and
-//! acceleration arrows.
+//! paper's red–blue map or turbo, over the whole run's range, the frame's or a fixed one), and the
+//! velocity and acceleration arrows.
 
 use eframe::egui;
 use nbar_solver::contour::{ColourMap, Quantity, Range};
@@ -32,9 +32,25 @@ pub fn show(draft: &mut Settings, ui: &mut egui::Ui) {
             ui.radio_value(&mut c.options.map, ColourMap::Paper, "red–blue");
             ui.radio_value(&mut c.options.map, ColourMap::Turbo, "turbo");
         });
-        let mut fixed = matches!(c.options.range, Range::Fixed { .. });
-        if ui.checkbox(&mut fixed, "fixed range").changed() {
-            c.options.range = if fixed {
+        // The range: the whole run's (a colour means one value in every frame), the frame's
+        // own, or fixed.
+        let mut which = match (c.options.range, c.per_frame) {
+            (Range::Fixed { .. }, _) => 2,
+            (Range::Auto, true) => 1,
+            (Range::Auto, false) => 0,
+        };
+        let before = which;
+        ui.horizontal(|ui| {
+            ui.label("range");
+            ui.radio_value(&mut which, 0, "whole run").on_hover_text(
+                "The least and greatest value over the run: colours mean the same in every frame",
+            );
+            ui.radio_value(&mut which, 1, "this frame");
+            ui.radio_value(&mut which, 2, "fixed");
+        });
+        if which != before {
+            c.per_frame = which == 1;
+            c.options.range = if which == 2 {
                 Range::Fixed { min: -1.0, max: 1.0 }
             } else {
                 Range::Auto
