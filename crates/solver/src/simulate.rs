@@ -252,6 +252,8 @@ pub struct Simulation<'m> {
     options: SimulationOptions,
     segments: Vec<Segment>,
     input: Vec<DriverValue>,
+    /// The drivers of the solve in progress (a buffer, so that a step allocates nothing).
+    next_input: Vec<DriverValue>,
     state: State,
     trial: State,
     /// The last state reached inside the current step while it is subdivided.
@@ -296,6 +298,7 @@ impl<'m> Simulation<'m> {
             mechanism,
             segments,
             input: Vec::new(),
+            next_input: Vec::new(),
             state: mechanism.plan.seed_state(sys),
             trial: mechanism.plan.seed_state(sys),
             base: mechanism.plan.seed_state(sys),
@@ -386,25 +389,47 @@ impl<'m> Simulation<'m> {
 
     /// The drivers at step k (and, for a time schedule, at any time t via [`Self::input_at`]).
     fn input_for(&self, k: usize) -> Vec<DriverValue> {
+        let mut out = Vec::with_capacity(self.segments.len());
+        self.input_into(k, &mut out);
+        out
+    }
+
+    /// [`Self::input_for`] into `out`, reusing its buffer.
+    fn input_into(&self, k: usize, out: &mut Vec<DriverValue>) {
         match self.options.schedule {
-            Schedule::Time { .. } | Schedule::Times(_) => self.input_at(self.time_of(k)),
+            Schedule::Time { .. } | Schedule::Times(_) => self.input_at_into(self.time_of(k), out),
+            Schedule::Sweep { .. } => self.sweep_input_into(self.sweep_value(k), out),
+        }
+    }
+
+    /// The first driver's value at step k of a sweep (0 for a time schedule).
+    fn sweep_value(&self, k: usize) -> f64 {
+        match self.options.schedule {
             Schedule::Sweep { from, to, steps } => {
                 let f = if steps == 0 { 0.0 } else { k as f64 / steps as f64 };
-                self.sweep_input(from + (to - from) * f)
+                from + (to - from) * f
             }
+            _ => 0.0,
         }
     }
 
     fn input_at(&self, t: f64) -> Vec<DriverValue> {
-        self.segments.iter().map(|s| s.at(t)).collect()
+        let mut out = Vec::with_capacity(self.segments.len());
+        self.input_at_into(t, &mut out);
+        out
     }
 
-    fn sweep_input(&self, value: f64) -> Vec<DriverValue> {
-        let mut input: Vec<DriverValue> = self.segments.iter().map(|s| s.at(s.t0)).collect();
-        if let Some(first) = input.first_mut() {
+    fn input_at_into(&self, t: f64, out: &mut Vec<DriverValue>) {
+        out.clear();
+        out.extend(self.segments.iter().map(|s| s.at(t)));
+    }
+
+    fn sweep_input_into(&self, value: f64, out: &mut Vec<DriverValue>) {
+        out.clear();
+        out.extend(self.segments.iter().map(|s| s.at(s.t0)));
+        if let Some(first) = out.first_mut() {
             first.value = value;
         }
-        input
     }
 
     /// Advances one step. Returns `Ok(true)` with a new state, `Ok(false)` when the run has ended
@@ -459,13 +484,40 @@ impl<'m> Simulation<'m> {
     /// The drivers a fraction `f` of the way from the current step to step `next` (f may pass 1, to
     /// look beyond the step).
     fn value_at(&self, next: usize, f: f64) -> Vec<DriverValue> {
+        let mut out = Vec::with_capacity(self.segments.len());
+        self.value_into(next, f, &mut out);
+        out
+    }
+
+    /// [`Self::value_at`] into `out`, reusing its buffer.
+    fn value_into(&self, next: usize, f: f64, out: &mut Vec<DriverValue>) {
         match self.options.schedule {
-            Schedule::Time { .. } | Schedule::Times(_) => self.input_at(self.time_at(next, f)),
+            Schedule::Time { .. } | Schedule::Times(_) => self.input_at_into(self.time_at(next, f), out),
             Schedule::Sweep { .. } => {
                 let here = self.input.first().map_or(0.0, |d| d.value);
-                let there = self.input_for(next).first().map_or(0.0, |d| d.value);
-                self.sweep_input(here + f * (there - here))
+                let there = if self.segments.is_empty() {
+                    0.0
+                } else {
+                    self.sweep_value(next)
+                };
+                self.sweep_input_into(here + f * (there - here), out);
             }
+        }
+    }
+
+    /// The value of driver `i` a fraction `f` of the way to step `next`, as [`Self::value_at`] gives
+    /// it, without making the whole list.
+    fn driver_value(&self, i: usize, next: usize, f: f64) -> f64 {
+        let Some(seg) = self.segments.get(i) else {
+            return 0.0;
+        };
+        match self.options.schedule {
+            Schedule::Time { .. } | Schedule::Times(_) => seg.at(self.time_at(next, f)).value,
+            Schedule::Sweep { .. } if i == 0 => {
+                let here = self.input.first().map_or(0.0, |d| d.value);
+                here + f * (self.sweep_value(next) - here)
+            }
+            Schedule::Sweep { .. } => seg.at(seg.t0).value,
         }
     }
 
@@ -474,25 +526,23 @@ impl<'m> Simulation<'m> {
     fn span(&self, next: usize, lo: f64, hi: f64) -> f64 {
         match self.options.schedule {
             Schedule::Time { .. } | Schedule::Times(_) => self.time_at(next, hi) - self.time_at(next, lo),
-            Schedule::Sweep { .. } => {
-                let a = self.value_at(next, lo);
-                let b = self.value_at(next, hi);
-                match (a.first(), b.first()) {
-                    (Some(a), Some(b)) if a.rate != 0.0 => (b.value - a.value) / a.rate,
-                    _ => 0.0,
+            Schedule::Sweep { .. } => match self.segments.first() {
+                Some(seg) if seg.at(seg.t0).rate != 0.0 => {
+                    (self.driver_value(0, next, hi) - self.driver_value(0, next, lo)) / seg.at(seg.t0).rate
                 }
-            }
+                _ => 0.0,
+            },
         }
     }
 
     /// Whether the drivers at fractions `lo` and `hi` of the step differ by no more than the limit
     /// tolerance: the interval can no longer be told apart.
     fn tiny(&self, next: usize, lo: f64, hi: f64) -> bool {
-        self.value_at(next, lo)
+        self.tolerance
             .iter()
-            .zip(self.value_at(next, hi))
-            .zip(&self.tolerance)
-            .all(|((a, b), tol)| (a.value - b.value).abs() <= *tol)
+            .enumerate()
+            .take(self.segments.len())
+            .all(|(i, tol)| (self.driver_value(i, next, lo) - self.driver_value(i, next, hi)).abs() <= *tol)
     }
 
     /// Moves from the current state to step `next`, leaving the result in `self.trial`.
@@ -507,6 +557,14 @@ impl<'m> Simulation<'m> {
     /// at a pose with no assembly beyond, located to [`LIMIT_TOLERANCE`], it is a limit; a block of
     /// loops that does not converge even so, away from a fold, is an error, never a limit.
     fn reach(&mut self, next: usize) -> Result<Reached, SolveError> {
+        let mut input = std::mem::take(&mut self.next_input);
+        let reached = self.reach_with(next, &mut input);
+        self.next_input = input;
+        reached
+    }
+
+    /// [`Self::reach`], the drivers of each solve written into `input`.
+    fn reach_with(&mut self, next: usize, input: &mut Vec<DriverValue>) -> Result<Reached, SolveError> {
         let plan = &self.mechanism.plan;
         self.base.clone_from(&self.state);
         let (mut f0, mut f) = (0.0f64, 1.0f64);
@@ -514,11 +572,11 @@ impl<'m> Simulation<'m> {
         let mut budget = 4096usize;
         loop {
             budget = budget.saturating_sub(1);
-            let input = self.value_at(next, f);
+            self.value_into(next, f, input);
             self.trial.clone_from(&self.base);
             let tau = self.span(next, f0, f);
             self.trial.step_time = Some(tau);
-            let result = plan.solve(&input, Branching::Nearest, &mut self.trial);
+            let result = plan.solve(input, Branching::Nearest, &mut self.trial);
             let tiny = self.tiny(next, f0, f) || budget == 0;
             match result {
                 Ok(()) => {
@@ -544,7 +602,7 @@ impl<'m> Simulation<'m> {
                         // The attempt may have overwritten the trial: solve it again.
                         self.trial.clone_from(&self.base);
                         self.trial.step_time = Some(tau);
-                        plan.solve(&input, Branching::Nearest, &mut self.trial)?;
+                        plan.solve(input, Branching::Nearest, &mut self.trial)?;
                     }
                     let flipped = self.trial.configuration != self.base.configuration;
                     let continues = consistent(&self.base, &self.trial, tau, plan.size());
@@ -575,7 +633,7 @@ impl<'m> Simulation<'m> {
                             // branch continues the motion, or the step is halved.
                             self.trial.clone_from(&self.base);
                             self.trial.step_time = Some(tau);
-                            let kept = plan.solve(&input, Branching::Keep, &mut self.trial);
+                            let kept = plan.solve(input, Branching::Keep, &mut self.trial);
                             if kept.is_err() || !consistent(&self.base, &self.trial, tau, plan.size()) {
                                 if tiny {
                                     return Err(kept.err().unwrap_or_else(|| self.fold_reason()));
@@ -952,7 +1010,9 @@ impl<'m> Simulation<'m> {
 
     fn accept(&mut self, step: usize) {
         std::mem::swap(&mut self.state, &mut self.trial);
-        self.input = self.input_for(step);
+        let mut input = std::mem::take(&mut self.input);
+        self.input_into(step, &mut input);
+        self.input = input;
         self.step = step;
         self.t = self.time_of(step);
     }

@@ -1,0 +1,110 @@
+//! No allocation per step: a global allocator that counts, and the solve, the simulation step and
+//! the run recorded into reused buffers checked to make none once warmed up, on a four-bar, a
+//! slider-crank, Jansen's linkage and a ten-bar solved by blocks.
+#![allow(clippy::unwrap_used)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use nbar_solver::{Branching, Mechanism, Schedule, Simulation, SimulationOptions};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: every call is forwarded to the system allocator unchanged; the counter only counts.
+#[allow(unsafe_code)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: the caller's contract is the system allocator's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: as above.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: as above.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    f();
+    ALLOCATIONS.load(Ordering::Relaxed) - before
+}
+
+fn examples() -> Vec<(&'static str, Mechanism)> {
+    [
+        (
+            "four-bar",
+            include_str!("../../../assets/examples/fourbar-crank-rocker.json"),
+        ),
+        (
+            "slider-crank",
+            include_str!("../../../assets/examples/slider-crank.json"),
+        ),
+        ("jansen", include_str!("../../../assets/examples/jansen.json")),
+        (
+            "triad-tenbar",
+            include_str!("../../../assets/examples/triad-tenbar.json"),
+        ),
+    ]
+    .into_iter()
+    .map(|(name, text)| (name, Mechanism::from_json(text).unwrap()))
+    .collect()
+}
+
+/// One test runs them all: the counter is process-wide, so nothing else may run beside it.
+#[test]
+fn a_step_allocates_nothing() {
+    for (name, m) in examples() {
+        // SolvePlan::solve along a sweep of the first driver.
+        let mut state = m.initial_state().unwrap();
+        let mut input = m.initial_input();
+        let theta0 = input[0].value;
+        let n = allocations_during(|| {
+            for k in 1..=90 {
+                input[0].value = theta0 + 0.01 * k as f64;
+                m.plan.solve(&input, Branching::Nearest, &mut state).unwrap();
+            }
+        });
+        assert_eq!(n, 0, "{name}: SolvePlan::solve allocated {n} times in 90 steps");
+        // Simulation::advance, once warmed up (its event list and buffers made).
+        let options = SimulationOptions {
+            schedule: Schedule::Time {
+                dt: m.turn_dt(),
+                steps: 200,
+            },
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(&m, options).unwrap();
+        for _ in 0..5 {
+            assert!(sim.advance().unwrap());
+        }
+        let n = allocations_during(|| {
+            for _ in 0..90 {
+                assert!(sim.advance().unwrap());
+            }
+        });
+        assert_eq!(
+            n, 0,
+            "{name}: Simulation::advance allocated {n} times in 90 steps"
+        );
+        // A run's states kept by copying each into a buffer made before (as the sketcher does).
+        let mut kept = vec![sim.state().clone(); 50];
+        let n = allocations_during(|| {
+            for slot in &mut kept {
+                sim.advance().unwrap();
+                slot.clone_from(sim.state());
+            }
+        });
+        assert_eq!(n, 0, "{name}: keeping 50 states allocated {n} times");
+    }
+}
