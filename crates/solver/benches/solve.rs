@@ -1,6 +1,7 @@
-//! Solve speed: one full position/velocity/acceleration step, and a 360-step crank sweep, for the
-//! four-bar, slider-crank, Watt II six-bar and Jansen's linkage. The plan is built once, outside the
-//! timed loop; each step continues the branch from the previous state, as a simulation does.
+//! Solve speed: one full position/velocity/acceleration step, one step of a simulation and a
+//! 360-step crank sweep, for the four-bar, slider-crank, Watt II six-bar and Jansen's linkage. The
+//! plan is built once, outside the timed loop; each step continues the branch from the previous
+//! state, as a simulation does.
 
 use std::hint::black_box;
 
@@ -55,6 +56,21 @@ fn bench(c: &mut Criterion) {
                     .solve(black_box(&inputs[k]), Branching::Nearest, &mut state);
                 black_box(r.is_ok())
             })
+        });
+        // One step of a simulation (the schedule's drivers, branch continuity, limits, the state
+        // kept), against the bare solve above: the simulation's own cost.
+        let options = nbar_solver::SimulationOptions {
+            schedule: nbar_solver::Schedule::Time {
+                dt: m.turn_dt(),
+                steps: usize::MAX / 2,
+            },
+            ..Default::default()
+        };
+        let Ok(mut sim) = nbar_solver::Simulation::new(&m, options) else {
+            panic!("{name} does not simulate");
+        };
+        c.bench_function(&format!("{name}/simulation-step"), |b| {
+            b.iter(|| black_box(sim.advance().is_ok()))
         });
         c.bench_function(&format!("{name}/sweep-360"), |b| {
             b.iter(|| {
