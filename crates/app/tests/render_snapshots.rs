@@ -260,3 +260,52 @@ fn traces_are_drawn_over_plates() {
         "only {checked} trace points inside a plate to check"
     );
 }
+
+/// A contour gradient maps the value along each bar: at fractions along the bar's centre line the
+/// pixel is the map's colour of the interpolated value (not a mix of the two end colours, which
+/// leaves the map: red to blue through purple), for both maps, on every bar whose ends differ.
+#[test]
+fn gradients_map_the_value_along_each_bar() {
+    let gpu = Gpu::new().unwrap();
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT);
+    let m = example("watt2-sixbar.json");
+    for map in [ColourMap::Paper, ColourMap::Turbo] {
+        let options = FrameOptions {
+            size: [640, 480],
+            contour: Some(ContourOptions {
+                quantity: Quantity::Acceleration,
+                gradient: true,
+                map,
+                range: Range::Auto,
+            }),
+            ..Default::default()
+        };
+        let (scene, camera) = frame(&m, &options).unwrap();
+        let pixels = render_offscreen(&gpu, &mut renderer, &scene, &camera).unwrap();
+        let mut checked = 0;
+        for b in &scene.bars {
+            let Some(([t0, t1], _)) = b.ramp else { continue };
+            if (t1 - t0).abs() < 0.2 {
+                continue;
+            }
+            // Away from the rounded ends and the pins on them.
+            for s in [0.3, 0.5, 0.7] {
+                let p = camera.to_screen(b.a + (b.b - b.a) * s);
+                let (x, y) = (p.x.round() as usize, p.y.round() as usize);
+                let k = 4 * (y * 640 + x);
+                let got = [pixels[k], pixels[k + 1], pixels[k + 2]];
+                let want = map.rgb8(t0 + s * (t1 - t0));
+                let off = (0..3)
+                    .map(|i| (got[i] as i32 - want[i] as i32).abs())
+                    .max()
+                    .unwrap();
+                assert!(
+                    off <= 24,
+                    "{map:?}: at {s} along a bar {got:?}, the map gives {want:?}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked >= 6, "{map:?}: only {checked} points checked");
+    }
+}

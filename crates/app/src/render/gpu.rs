@@ -260,7 +260,7 @@ impl Renderer {
             blend,
             write_mask: wgpu::ColorWrites::ALL,
         })];
-        let capsule_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x2, 2 => Float32x2, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4];
+        let capsule_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x2, 2 => Float32x2, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4];
         let tri_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
         let make = |label: &str, vs: &str, fs: &str, layout: wgpu::VertexBufferLayout| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {

@@ -65,6 +65,10 @@ pub struct Bar {
     pub to: Rgba,
     /// Outline colour.
     pub outline: Rgba,
+    /// A contour gradient: the normalised values at `a` and `b` and their map. Drawn by mapping the
+    /// value interpolated along the bar (not by mixing the two end colours, which would pass
+    /// through colours that are not on the map).
+    pub ramp: Option<([f64; 2], ColourMap)>,
 }
 
 /// A rigid plate over three or more joints: a filled polygon with rounded corners.
@@ -279,21 +283,23 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         if body.name == ground_name {
             continue;
         }
-        let (from_col, to_col, plate_col) = match &contour_values {
+        let (from_col, to_col, plate_col, ramp) = match &contour_values {
             Some((c, values)) => {
                 let link = &values.links[bi];
                 let one = rgba(c.map.rgb(link.level.t), 1.0);
                 if c.gradient && link.joints.len() >= 2 {
+                    let t = [link.joints[0].t, link.joints[1].t];
                     (
-                        rgba(c.map.rgb(link.joints[0].t), 1.0),
-                        rgba(c.map.rgb(link.joints[1].t), 1.0),
+                        rgba(c.map.rgb(t[0]), 1.0),
+                        rgba(c.map.rgb(t[1]), 1.0),
                         one,
+                        Some((t, c.map)),
                     )
                 } else {
-                    (one, one, one)
+                    (one, one, one, None)
                 }
             }
-            None => (theme.link(), theme.link(), theme.link()),
+            None => (theme.link(), theme.link(), theme.link(), None),
         };
         let joints = &body.joints;
         if joints.len() == 2 {
@@ -304,6 +310,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
                 from: from_col,
                 to: to_col,
                 outline: theme.ink(),
+                ramp,
             });
         } else if joints.len() > 2 {
             let fill = plate_col;
@@ -326,6 +333,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
                         from: c,
                         to: c,
                         outline: c,
+                        ramp: None,
                     });
                 }
             }
@@ -476,6 +484,7 @@ pub fn sketch_scene(sketch: &Sketch, theme: Theme, unit: f64) -> Scene {
                 from: theme.link(),
                 to: theme.link(),
                 outline: theme.ink(),
+                ramp: None,
             });
         } else if pts.len() > 2 {
             scene.plates.push(Plate {

@@ -16,6 +16,7 @@ struct Capsule {
     @location(3) colour_a: vec4<f32>,
     @location(4) colour_b: vec4<f32>,
     @location(5) outline: vec4<f32>,
+    @location(6) ramp: vec4<f32>,
 };
 
 struct CapsuleOut {
@@ -27,7 +28,33 @@ struct CapsuleOut {
     @location(4) colour_a: vec4<f32>,
     @location(5) colour_b: vec4<f32>,
     @location(6) outline: vec4<f32>,
+    @location(7) ramp: vec4<f32>,
 };
+
+// The paper's map: HSV with S = V = 1 and hue (1 − t)·240°, in sextants of 60° (as
+// `ColourMap::Paper`).
+fn paper(t: f32) -> vec3<f32> {
+    let h = (1.0 - clamp(t, 0.0, 1.0)) * 4.0;
+    let x = 1.0 - abs(h % 2.0 - 1.0);
+    let s = u32(h);
+    if (s == 0u) { return vec3<f32>(1.0, x, 0.0); }
+    if (s == 1u) { return vec3<f32>(x, 1.0, 0.0); }
+    if (s == 2u) { return vec3<f32>(0.0, 1.0, x); }
+    return vec3<f32>(0.0, x, 1.0);
+}
+
+fn poly5(t: f32, c0: f32, c1: f32, c2: f32, c3: f32, c4: f32, c5: f32) -> f32 {
+    return clamp(c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * c5)))), 0.0, 1.0);
+}
+
+// Turbo, by its published polynomial fit (as `ColourMap::Turbo`).
+fn turbo(t0: f32) -> vec3<f32> {
+    let t = clamp(t0, 0.0, 1.0);
+    return vec3<f32>(
+        poly5(t, 0.13572138, 4.61539260, -42.66032258, 132.13108234, -152.94239396, 59.28637943),
+        poly5(t, 0.09140261, 2.19418839, 4.84296658, -14.18503333, 4.27729857, 2.82956604),
+        poly5(t, 0.10667330, 12.64194608, -60.58204836, 110.36276771, -89.90310912, 27.34824973));
+}
 
 @vertex
 fn capsule_vs(@builtin(vertex_index) i: u32, c: Capsule) -> CapsuleOut {
@@ -52,6 +79,7 @@ fn capsule_vs(@builtin(vertex_index) i: u32, c: Capsule) -> CapsuleOut {
     out.colour_a = c.colour_a;
     out.colour_b = c.colour_b;
     out.outline = c.outline;
+    out.ramp = c.ramp;
     return out;
 }
 
@@ -64,7 +92,14 @@ fn capsule_fs(v: CapsuleOut) -> @location(0) vec4<f32> {
     let d = length(v.pixel - (v.a + ab * t));
     let r = v.radius_outline.x;
     let w = v.radius_outline.y;
-    let fill = mix(v.colour_a, v.colour_b, t);
+    // A contour ramp maps the value interpolated along the bar; otherwise the colours mix.
+    var fill = mix(v.colour_a, v.colour_b, t);
+    let value = mix(v.ramp.x, v.ramp.y, t);
+    if (v.ramp.z > 1.5) {
+        fill = vec4<f32>(turbo(value), 1.0);
+    } else if (v.ramp.z > 0.5) {
+        fill = vec4<f32>(paper(value), 1.0);
+    }
     let inside = clamp(r - d + 0.5, 0.0, 1.0);
     var colour = fill;
     if (w > 0.0) {

@@ -151,15 +151,32 @@ impl Svg<'_> {
             let paint = if b.from == b.to {
                 colour(b.from)
             } else {
+                // The value, not the colour, is interpolated: 17 stops on the map between the
+                // ends (two stops for a plain two-colour bar).
+                let stops: String = match b.ramp {
+                    Some(([t0, t1], map)) => (0..=16)
+                        .map(|i| {
+                            let s = i as f64 / 16.0;
+                            let [r, g, bl] = map.rgb(t0 + s * (t1 - t0));
+                            format!(
+                                r#"<stop offset="{s:.4}" stop-color="{}"/>"#,
+                                colour([r as f32, g as f32, bl as f32, 1.0])
+                            )
+                        })
+                        .collect(),
+                    None => format!(
+                        r#"<stop offset="0" stop-color="{}"/><stop offset="1" stop-color="{}"/>"#,
+                        colour(b.from),
+                        colour(b.to)
+                    ),
+                };
                 put!(
                     defs,
-                    r#"<linearGradient id="g{k}" gradientUnits="userSpaceOnUse" x1="{}" y1="{}" x2="{}" y2="{}"><stop offset="0" stop-color="{}"/><stop offset="1" stop-color="{}"/></linearGradient>"#,
+                    r#"<linearGradient id="g{k}" gradientUnits="userSpaceOnUse" x1="{}" y1="{}" x2="{}" y2="{}">{stops}</linearGradient>"#,
                     num(a.x),
                     num(a.y),
                     num(c.x),
-                    num(c.y),
-                    colour(b.from),
-                    colour(b.to)
+                    num(c.y)
                 );
                 format!("url(#g{k})")
             };
@@ -456,6 +473,7 @@ mod tests {
                 from: theme.link(),
                 to: theme.link(),
                 outline: theme.ink(),
+                ramp: None,
             }],
             traces: vec![Polyline {
                 points: vec![DVec2::ZERO, DVec2::splat(0.3)],
@@ -480,5 +498,16 @@ mod tests {
         assert!(at("<polygon") < at("<polyline"));
         assert!(at("<line") < at("<polyline"));
         assert!(at("<polyline") < at("<circle"));
+        // A contour gradient writes the map's colours along the bar, not two end colours.
+        let mut ramped = scene.clone();
+        ramped.bars[0].from = [1.0, 0.0, 0.0, 1.0];
+        ramped.bars[0].ramp = Some(([1.0, 0.0], nbar_solver::contour::ColourMap::Paper));
+        let svg = to_svg(&ramped, &camera);
+        assert_eq!(svg.matches("<stop ").count(), 17, "{svg}");
+        // Halfway from red (t = 1) to blue (t = 0) the paper's map is green, not purple.
+        assert!(
+            svg.contains(r##"<stop offset="0.5000" stop-color="#00ff00"/>"##),
+            "{svg}"
+        );
     }
 }

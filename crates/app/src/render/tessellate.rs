@@ -6,6 +6,8 @@ use bytemuck::{Pod, Zeroable};
 use glam::DVec2;
 
 use super::camera::Camera;
+use nbar_solver::contour::ColourMap;
+
 use super::scene::{ColourBar, Rgba, Scene};
 
 #[repr(C)]
@@ -17,6 +19,9 @@ pub(super) struct CapsuleInstance {
     colour_a: [f32; 4],
     colour_b: [f32; 4],
     outline: [f32; 4],
+    /// A contour ramp: the values at `a` and `b`, the map (0: none, mix the colours; 1: the
+    /// paper's; 2: turbo), unused.
+    ramp: [f32; 4],
 }
 
 #[repr(C)]
@@ -55,6 +60,7 @@ impl DrawLists {
             colour_a: colours.0,
             colour_b: colours.1,
             outline: oc,
+            ramp: [0.0; 4],
         });
     }
 
@@ -134,6 +140,13 @@ impl DrawLists {
                 (b.from, b.to),
                 Some((1.2, b.outline)),
             );
+            if let (Some(([t0, t1], map)), Some(last)) = (b.ramp, self.over.last_mut()) {
+                let id = match map {
+                    ColourMap::Paper => 1.0,
+                    ColourMap::Turbo => 2.0,
+                };
+                last.ramp = [t0 as f32, t1 as f32, id, 0.0];
+            }
         }
         for sl in &scene.sliders {
             let c = s(sl.at);
