@@ -4,7 +4,7 @@
 use glam::DVec2;
 
 use super::camera::Camera;
-use super::scene::{ColourBar, Rgba, Scene};
+use super::scene::{Bar, ColourBar, Rgba, Scene};
 
 /// Appends a formatted line to a `String` (which cannot fail, so nothing is returned to drop).
 macro_rules! put {
@@ -38,6 +38,28 @@ fn escape(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+}
+
+/// The stops of a bar's gradient: for a contour ramp the value, not the colour, is interpolated —
+/// 17 stops on the map between the ends; a plain two-colour bar has two.
+fn gradient_stops(b: &Bar) -> String {
+    match b.ramp {
+        Some(([t0, t1], map)) => (0..=16)
+            .map(|i| {
+                let s = i as f64 / 16.0;
+                let [r, g, bl] = map.rgb(t0 + s * (t1 - t0));
+                format!(
+                    r#"<stop offset="{s:.4}" stop-color="{}"/>"#,
+                    colour([r as f32, g as f32, bl as f32, 1.0])
+                )
+            })
+            .collect(),
+        None => format!(
+            r#"<stop offset="0" stop-color="{}"/><stop offset="1" stop-color="{}"/>"#,
+            colour(b.from),
+            colour(b.to)
+        ),
+    }
 }
 
 /// An SVG being written: the scene, the camera, and the body and definitions so far.
@@ -151,25 +173,7 @@ impl Svg<'_> {
             let paint = if b.from == b.to {
                 colour(b.from)
             } else {
-                // The value, not the colour, is interpolated: 17 stops on the map between the
-                // ends (two stops for a plain two-colour bar).
-                let stops: String = match b.ramp {
-                    Some(([t0, t1], map)) => (0..=16)
-                        .map(|i| {
-                            let s = i as f64 / 16.0;
-                            let [r, g, bl] = map.rgb(t0 + s * (t1 - t0));
-                            format!(
-                                r#"<stop offset="{s:.4}" stop-color="{}"/>"#,
-                                colour([r as f32, g as f32, bl as f32, 1.0])
-                            )
-                        })
-                        .collect(),
-                    None => format!(
-                        r#"<stop offset="0" stop-color="{}"/><stop offset="1" stop-color="{}"/>"#,
-                        colour(b.from),
-                        colour(b.to)
-                    ),
-                };
+                let stops = gradient_stops(b);
                 put!(
                     defs,
                     r#"<linearGradient id="g{k}" gradientUnits="userSpaceOnUse" x1="{}" y1="{}" x2="{}" y2="{}">{stops}</linearGradient>"#,
