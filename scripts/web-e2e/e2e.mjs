@@ -210,12 +210,12 @@ async function runMode(mode, url) {
     for (let i = 0; i < 4; i++) await dragWorld(page, pts[i], pts[(i + 1) % 4]);
     await press(page, 'g');
     await clickWorld(page, ...pts[0]);
-    await until(page, (s) => s.ground === 1);
+    const first = await until(page, (s) => s.ground === 1);
     await clickWorld(page, ...pts[3]);
     s = await until(page, (s) => s.ground === 2 && s.solved);
     const drawn = await sketch(page);
     check(drawn.joints.length === 4 && drawn.links.length === 4, `4 joints and 4 links, the ground link too, drawn (${drawn.joints.length}, ${drawn.links.length})`);
-    check(drawn.joints.filter((j) => j.ground).length === 2, 'two ground pivots');
+    check(drawn.joints.filter((j) => j.ground).length === 2, `two ground pivots (after the first click ${JSON.stringify(first)}; now ${drawn.joints.filter((j) => j.ground).map((j) => j.id).join(', ')} of ${JSON.stringify(drawn.joints)})`);
     const near = drawn.joints.every((j, k) => Math.hypot(j.x - pts[k][0], j.y - pts[k][1]) < 1e-9);
     check(near, 'joints where clicked (snapped to the grid)');
     check(s.solved && s.drivers === 1, `the drawn four-bar solves with one driver (${JSON.stringify(s)})`);

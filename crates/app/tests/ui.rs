@@ -1001,3 +1001,19 @@ fn a_link_started_on_a_pins_rim_starts_from_that_joint() {
         Some(nbar_app::ui::document::Item::Joint("J1".into()))
     );
 }
+
+/// The canvas keeps its place whether or not the sketch solves (the side panel does not grow when
+/// the Play panel fills in), so a joint is where the last frame drew it.
+#[test]
+fn the_canvas_keeps_its_place_when_the_sketch_starts_to_solve() {
+    let mut h = harness();
+    h.run();
+    let solved = h.state().canvas_rect();
+    menu(&mut h, "File", "New");
+    h.run();
+    assert_eq!(h.state().canvas_rect(), solved, "an empty sketch");
+    h.state_mut()
+        .open_example("Watt II six-bar", example("Watt II six-bar").unwrap());
+    h.run();
+    assert_eq!(h.state().canvas_rect(), solved, "a six-bar");
+}

@@ -389,6 +389,7 @@ impl NbarApp {
             "step": self.step(),
             "tool": self.tool.name(),
             "frames": self.frames,
+            "applied": self.applied.iter().map(|c| format!("{c:?}")).collect::<Vec<_>>(),
         })
         .to_string()
     }

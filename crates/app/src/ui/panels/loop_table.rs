@@ -7,13 +7,16 @@ use super::super::state::NbarApp;
 
 /// The loop table.
 pub fn show(app: &NbarApp, ui: &mut egui::Ui) {
+    // The table fills the panel whatever it holds, so the panel keeps its height (and the
+    // canvas, with every joint on it, its place).
+    let area = egui::ScrollArea::both().auto_shrink([false, false]);
     let Some(solved) = app.current() else {
-        ui.label("The loops appear once the sketch solves.");
+        area.show(ui, |ui| ui.label("The loops appear once the sketch solves."));
         return;
     };
     let sys = &solved.mechanism.system;
     let rows = rows(app);
-    egui::ScrollArea::both().show(ui, |ui| {
+    area.show(ui, |ui| {
         egui::Grid::new("loops")
             .striped(true)
             .num_columns(9)

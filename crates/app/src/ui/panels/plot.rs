@@ -10,7 +10,10 @@ use super::super::state::NbarApp;
 /// The plot, its series edited on `plots`.
 pub fn show(app: &NbarApp, plots: &mut Plots, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     let Some(solved) = app.current() else {
-        ui.label("Nothing to plot until the sketch solves.");
+        // Filling the panel, as the plot does.
+        egui::ScrollArea::both()
+            .auto_shrink([false, false])
+            .show(ui, |ui| ui.label("Nothing to plot until the sketch solves."));
         return;
     };
     let m = &solved.mechanism;
