@@ -3,7 +3,7 @@
 
 use eframe::egui;
 
-use crate::ui::platform::{Opened, PageView, Platform, PlatformError, Request, Target, Written};
+use crate::ui::platform::{Opened, Platform, PlatformError, Target, Written};
 
 /// The desktop platform.
 #[derive(Debug, Default)]
@@ -77,24 +77,6 @@ impl Platform for Native {
     fn share_link(&mut self, fragment: &str) -> String {
         format!("#{fragment}")
     }
-
-    fn stores_each_change(&self) -> bool {
-        false
-    }
-
-    fn store(&mut self, _json: &str) -> Result<(), PlatformError> {
-        Ok(())
-    }
-
-    fn in_browser(&self) -> bool {
-        false
-    }
-
-    fn requests(&mut self) -> Vec<Request> {
-        Vec::new()
-    }
-
-    fn publish(&mut self, _view: PageView<'_>) {}
 }
 
 impl crate::ui::NbarApp {

@@ -70,18 +70,6 @@ impl Platform for Dialogs {
         format!("https://nbar.example/#{fragment}")
     }
 
-    fn stores_each_change(&self) -> bool {
-        false
-    }
-
-    fn store(&mut self, _json: &str) -> Result<(), PlatformError> {
-        Ok(())
-    }
-
-    fn in_browser(&self) -> bool {
-        false
-    }
-
     fn requests(&mut self) -> Vec<Request> {
         std::mem::take(&mut self.0.borrow_mut().requests)
     }

@@ -112,22 +112,30 @@ pub trait Platform {
     fn share_link(&mut self, fragment: &str) -> String;
 
     /// Whether the session must be stored by [`Platform::store`] each time it changed (a browser:
-    /// a page may close at any moment); natively eframe's storage keeps it.
-    fn stores_each_change(&self) -> bool;
+    /// a page may close at any moment); by default not: the desktop's eframe storage keeps it.
+    fn stores_each_change(&self) -> bool {
+        false
+    }
 
-    /// Stores the autosaved session's JSON.
+    /// Stores the autosaved session's JSON (by default nowhere: see [`Platform::stores_each_change`]).
     ///
     /// # Errors
     /// When the storage refuses it (full, or disabled).
-    fn store(&mut self, json: &str) -> Result<(), PlatformError>;
+    fn store(&mut self, _json: &str) -> Result<(), PlatformError> {
+        Ok(())
+    }
 
     /// Whether the app runs in a browser: a PNG export's frame then comes back from the GPU at a
     /// later frame instead of being waited for, and the backend is named as the browser's.
-    fn in_browser(&self) -> bool;
+    fn in_browser(&self) -> bool {
+        false
+    }
 
-    /// The page's requests since the last frame.
-    fn requests(&mut self) -> Vec<Request>;
+    /// The page's requests since the last frame (none without a page).
+    fn requests(&mut self) -> Vec<Request> {
+        Vec::new()
+    }
 
-    /// Publishes what the page can read.
-    fn publish(&mut self, view: PageView<'_>);
+    /// Publishes what the page can read (nothing without a page).
+    fn publish(&mut self, _view: PageView<'_>) {}
 }
