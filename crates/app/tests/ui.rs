@@ -1005,3 +1005,33 @@ fn the_canvas_keeps_its_place_when_the_sketch_starts_to_solve() {
     h.run();
     assert_eq!(h.state().canvas_rect(), solved, "a six-bar");
 }
+
+/// Readouts where the eye is: hovering a joint shows its position, |v| and |a|; hovering a link its
+/// θ, ω and α; anywhere the pointer's world point — at the foot of the canvas.
+#[test]
+fn hovering_a_joint_or_a_link_reads_out_its_values() {
+    let mut h = harness();
+    four_bar_view(&mut h);
+    // Near A (2, 0), not on it: the crank's tip moves at |v| = 2 · 1 rad/s.
+    h.hover_at(h.state().screen_of(DVec2::new(2.05, 0.03)));
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("joint A: (2.0000, 0.0000), |v| = 2.0000")
+            .is_some(),
+        "the readout names A"
+    );
+    // The middle of the coupler A–B, whose ω is −0.5 rad/s at the start (the loop table's).
+    let (a, b) = {
+        let st = h.state().state().unwrap();
+        (st.joints[2].p, st.joints[3].p)
+    };
+    h.hover_at(h.state().screen_of((a + b) * 0.5));
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("link L3: θ = 106.602°, ω = -0.5000 rad/s")
+            .is_some()
+    );
+    h.hover_at(h.state().screen_of(DVec2::new(4.5, 4.5)));
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("x = 4.5000, y = 4.5000").is_some());
+}

@@ -224,6 +224,58 @@ impl NbarApp {
         }
         let lines = self.paint_overlays(ui, &painter, rect, &response);
         self.messages(ui, rect, lines);
+        if let Some(pos) = response.hover_pos()
+            && self.gesture.drag.is_none()
+        {
+            let text = self.readout(rect, pos);
+            let strip = egui::Rect::from_min_max(
+                egui::pos2(rect.left() + 8.0, rect.bottom() - 28.0),
+                egui::pos2(rect.right() - 8.0, rect.bottom() - 4.0),
+            );
+            let mut child = ui.new_child(egui::UiBuilder::new().max_rect(strip));
+            egui::Frame::new()
+                .fill(ui.visuals().extreme_bg_color.gamma_multiply(0.92))
+                .inner_margin(4.0)
+                .corner_radius(4.0)
+                .show(&mut child, |ui| {
+                    ui.add(egui::Label::new(egui::RichText::new(text).monospace()).selectable(false));
+                });
+        }
+    }
+
+    /// What the pointer is over, for the readout at the canvas's foot: the world point, and the
+    /// joint's position, |v| and |a| or the link's θ, ω and α there, in the frame on show.
+    pub(super) fn readout(&self, rect: egui::Rect, pos: egui::Pos2) -> String {
+        let w = self.settings.view.to_world(rect, pos);
+        let mut text = format!("x = {:.4}, y = {:.4}", w.x, w.y);
+        let (Some(solved), Some(state)) = (self.current(), self.state()) else {
+            return text;
+        };
+        let sys = &solved.mechanism.system;
+        let seen = self.seen(state);
+        if let Some(j) = self.joint_at(rect, pos)
+            && let Some(k) = sys.joint_index(&j)
+        {
+            let s = seen.joints[k];
+            text += &format!(
+                "  ·  joint {j}: ({:.4}, {:.4}), |v| = {:.4}, |a| = {:.4}",
+                s.p.x,
+                s.p.y,
+                s.v.length(),
+                s.a.length()
+            );
+        } else if let Some(l) = self.link_at(rect, pos)
+            && let Some(r) = sys.body(&l).and_then(|b| b.reference)
+        {
+            let v = seen.vectors[r];
+            text += &format!(
+                "  ·  link {l}: θ = {:.3}°, ω = {:.4} rad/s, α = {:.4} rad/s²",
+                v.theta.to_degrees(),
+                v.omega,
+                v.alpha
+            );
+        }
+        text
     }
 
     /// The pointer's gestures as commands: zoom, pan, dragging joints, drawing links, clicks.
@@ -582,7 +634,12 @@ impl NbarApp {
             .show(&mut child, |ui| {
                 ui.set_max_width(rect.width() * 0.7);
                 for (text, c) in lines {
-                    ui.add(egui::Label::new(egui::RichText::new(text).color(c)).wrap());
+                    // Not selectable: a message never takes a click meant for the canvas under it.
+                    ui.add(
+                        egui::Label::new(egui::RichText::new(text).color(c))
+                            .wrap()
+                            .selectable(false),
+                    );
                 }
             });
     }
