@@ -1,5 +1,6 @@
-//! The loop table: every loop's vectors with r, θ, v, ω, a and α at the step on show, in the frame on
-//! show (an inversion's angles and rates are relative to its ground link).
+//! The loop table: each four-bar loop's Grashof class and transmission angle, and every loop's
+//! vectors with r, θ, v, ω, a and α at the step on show, in the frame on show (an inversion's angles
+//! and rates are relative to its ground link).
 
 use eframe::egui;
 
@@ -16,7 +17,11 @@ pub fn show(app: &NbarApp, ui: &mut egui::Ui) {
     };
     let sys = &solved.mechanism.system;
     let rows = rows(app);
+    let four_bars = four_bar_lines(app);
     area.show(ui, |ui| {
+        for line in four_bars {
+            ui.label(line);
+        }
         egui::Grid::new("loops")
             .striped(true)
             .num_columns(9)
@@ -46,6 +51,38 @@ pub fn show(app: &NbarApp, ui: &mut egui::Ui) {
                 }
             });
     });
+}
+
+/// For each four-bar loop: its Grashof class and its transmission angle μ at the step on show,
+/// with the least and greatest over the run (a designer's first check of a linkage).
+pub(super) fn four_bar_lines(app: &NbarApp) -> Vec<String> {
+    let Some(solved) = app.current() else {
+        return Vec::new();
+    };
+    let sys = &solved.mechanism.system;
+    let now = &solved.run.states[app.step()];
+    sys.four_bars()
+        .into_iter()
+        .map(|fb| {
+            let mu = |s: &nbar_solver::State| fb.transmission_angle(s).to_degrees();
+            let (lo, hi) = solved
+                .run
+                .states
+                .iter()
+                .map(mu)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                    (lo.min(x), hi.max(x))
+                });
+            format!(
+                "Loop {} is a {} four-bar; transmission angle μ = {:.2}° (over the run {:.2}°–{:.2}°)",
+                sys.loops[fb.loop_index].name,
+                fb.class,
+                mu(now),
+                lo,
+                hi
+            )
+        })
+        .collect()
 }
 
 /// One row of the table: a term of a loop and its vector's values.
@@ -105,6 +142,29 @@ mod tests {
         assert_eq!(
             l3.values[0], real_l3.values[0],
             "lengths do not change with the frame"
+        );
+    }
+
+    /// The default four-bar reads as a crank-rocker, with its transmission angle now and its range
+    /// over the run, from the solver's four-bar classification.
+    #[test]
+    fn four_bar_loops_show_their_class_and_transmission_angle() {
+        let app = NbarApp::with_session(Session::default());
+        let lines = four_bar_lines(&app);
+        assert_eq!(lines.len(), 1, "{lines:?}");
+        let solved = app.current().unwrap();
+        let fb = &solved.mechanism.system.four_bars()[0];
+        let mu = |s: &nbar_solver::State| fb.transmission_angle(s).to_degrees();
+        let mu0 = mu(&solved.run.states[0]);
+        assert!(lines[0].contains("a crank-rocker four-bar"), "{}", lines[0]);
+        assert!(lines[0].contains(&format!("μ = {mu0:.2}°")), "{}", lines[0]);
+        let lo = solved.run.states.iter().map(mu).fold(f64::INFINITY, f64::min);
+        let hi = solved.run.states.iter().map(mu).fold(f64::NEG_INFINITY, f64::max);
+        assert!(lo <= mu0 && mu0 <= hi && hi - lo > 10.0, "{lo} {mu0} {hi}");
+        assert!(
+            lines[0].contains(&format!("over the run {lo:.2}°–{hi:.2}°")),
+            "{}",
+            lines[0]
         );
     }
 }
