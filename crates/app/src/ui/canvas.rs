@@ -72,25 +72,6 @@ pub fn paint_scene(ui: &egui::Ui, rect: egui::Rect, slot: u64, scene: Arc<Scene>
     ));
 }
 
-/// What an empty canvas says.
-pub const EMPTY_HINT: &str = "An empty sketch: J places joints, L draws links from joint to joint, G makes a joint a \
-     ground pivot. Once the links close a loop with the ground the mechanism solves, its first link driven.";
-
-/// Why a sketch does not solve, in the sketcher's words (tools, not the file's fields) where they
-/// differ.
-fn in_sketcher_words(e: &nbar_solver::Error) -> String {
-    use nbar_solver::{Error, ModelError};
-    match e {
-        Error::Model(ModelError::NoGround) => {
-            "nothing is fixed: make a joint a ground pivot with the Ground tool (G)".into()
-        }
-        Error::Model(ModelError::Disconnected(j)) => {
-            format!("joint `{j}` is not connected to the ground: draw a link to it (L) or delete it (X)")
-        }
-        e => e.to_string(),
-    }
-}
-
 /// Pick radius of joints and links, in points.
 const PICK: f32 = 9.0;
 
@@ -224,58 +205,7 @@ impl NbarApp {
         }
         let lines = self.paint_overlays(ui, &painter, rect, &response);
         self.messages(ui, rect, lines);
-        if let Some(pos) = response.hover_pos()
-            && self.gesture.drag.is_none()
-        {
-            let text = self.readout(rect, pos);
-            let strip = egui::Rect::from_min_max(
-                egui::pos2(rect.left() + 8.0, rect.bottom() - 28.0),
-                egui::pos2(rect.right() - 8.0, rect.bottom() - 4.0),
-            );
-            let mut child = ui.new_child(egui::UiBuilder::new().max_rect(strip));
-            egui::Frame::new()
-                .fill(ui.visuals().extreme_bg_color.gamma_multiply(0.92))
-                .inner_margin(4.0)
-                .corner_radius(4.0)
-                .show(&mut child, |ui| {
-                    ui.add(egui::Label::new(egui::RichText::new(text).monospace()).selectable(false));
-                });
-        }
-    }
-
-    /// What the pointer is over, for the readout at the canvas's foot: the world point, and the
-    /// joint's position, |v| and |a| or the link's θ, ω and α there, in the frame on show.
-    pub(super) fn readout(&self, rect: egui::Rect, pos: egui::Pos2) -> String {
-        let w = self.settings.view.to_world(rect, pos);
-        let mut text = format!("x = {:.4}, y = {:.4}", w.x, w.y);
-        let (Some(solved), Some(state)) = (self.current(), self.state()) else {
-            return text;
-        };
-        let sys = &solved.mechanism.system;
-        let seen = self.seen(state);
-        if let Some(j) = self.joint_at(rect, pos)
-            && let Some(k) = sys.joint_index(&j)
-        {
-            let s = seen.joints[k];
-            text += &format!(
-                "  ·  joint {j}: ({:.4}, {:.4}), |v| = {:.4}, |a| = {:.4}",
-                s.p.x,
-                s.p.y,
-                s.v.length(),
-                s.a.length()
-            );
-        } else if let Some(l) = self.link_at(rect, pos)
-            && let Some(r) = sys.body(&l).and_then(|b| b.reference)
-        {
-            let v = seen.vectors[r];
-            text += &format!(
-                "  ·  link {l}: θ = {:.3}°, ω = {:.4} rad/s, α = {:.4} rad/s²",
-                v.theta.to_degrees(),
-                v.omega,
-                v.alpha
-            );
-        }
-        text
+        self.show_readout(ui, rect, &response);
     }
 
     /// The pointer's gestures as commands: zoom, pan, dragging joints, drawing links, clicks.
@@ -562,86 +492,6 @@ impl NbarApp {
             }
         }
         self.message_lines(ui, ink)
-    }
-
-    /// The canvas's messages: why the sketch does not solve, the limit or change point the run
-    /// passed last, and the status line.
-    fn message_lines(&self, ui: &egui::Ui, ink: egui::Color32) -> Vec<(String, egui::Color32)> {
-        // Why it does not solve, or where the run stopped.
-        let mut lines: Vec<(String, egui::Color32)> = Vec::new();
-        if self.doc.sketch.joints.is_empty() {
-            lines.push((EMPTY_HINT.into(), ink));
-        } else if let Some(e) = &self.error {
-            lines.push((
-                format!("Not solvable: {}", in_sketcher_words(e)),
-                ui.visuals().error_fg_color,
-            ));
-        } else if let Some(solved) = &self.solved
-            && let Some((step, value)) = solved.run.limit_before(self.step())
-        {
-            let v = if solved.mechanism.first_driver_is_angle() {
-                format!("{:.4}°", value.to_degrees())
-            } else {
-                format!("{value:.6}")
-            };
-            let what = if self.settings.run.reverse_at_limit {
-                "reversed"
-            } else {
-                "stopped"
-            };
-            lines.push((
-                format!("Limit position at {v} (after step {step}): the driver {what} there."),
-                ink,
-            ));
-        }
-        if self.error.is_none()
-            && let Some(solved) = &self.solved
-            && let Some((step, value, taken)) = solved.run.change_point_before(self.step())
-        {
-            let v = if solved.mechanism.first_driver_is_angle() {
-                format!("{:.4}°", value.to_degrees())
-            } else {
-                format!("{value:.6}")
-            };
-            let what = match taken {
-                nbar_solver::AtChangePoint::Continue => {
-                    "following the branch on which the velocities are continuous"
-                }
-                _ => "took the other branch (Play panel, At a change point: switch)",
-            };
-            lines.push((
-                format!("Change point at {v} (before step {step}): two branches meet; {what}."),
-                ink,
-            ));
-        }
-        if !self.status.is_empty() {
-            lines.push((self.status.clone(), ui.visuals().warn_fg_color));
-        }
-        lines
-    }
-
-    /// The canvas's messages (why it does not solve, a limit reached, a refused edit) as labels over
-    /// the top-left corner.
-    fn messages(&self, ui: &mut egui::Ui, rect: egui::Rect, lines: Vec<(String, egui::Color32)>) {
-        if lines.is_empty() {
-            return;
-        }
-        let mut child = ui.new_child(egui::UiBuilder::new().max_rect(rect.shrink(8.0)));
-        egui::Frame::new()
-            .fill(ui.visuals().extreme_bg_color.gamma_multiply(0.92))
-            .inner_margin(6.0)
-            .corner_radius(4.0)
-            .show(&mut child, |ui| {
-                ui.set_max_width(rect.width() * 0.7);
-                for (text, c) in lines {
-                    // Not selectable: a message never takes a click meant for the canvas under it.
-                    ui.add(
-                        egui::Label::new(egui::RichText::new(text).color(c))
-                            .wrap()
-                            .selectable(false),
-                    );
-                }
-            });
     }
 }
 

@@ -29,6 +29,7 @@ pub mod settings;
 pub mod share;
 pub mod state;
 pub mod view;
+mod words;
 
 pub use command::{Command, Edit, Export};
 pub use document::Document;
