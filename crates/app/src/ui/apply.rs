@@ -240,6 +240,7 @@ impl NbarApp {
             mechanism: m,
             run,
             listings,
+            run_ranges: Default::default(),
         })
     }
 

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use eframe::egui;
 use glam::DVec2;
-use nbar_solver::contour::{Range, run_range};
+use nbar_solver::contour::{Quantity, Range, run_range};
 use nbar_solver::{Configuration, Frame, Mechanism, Sketch, State, TracePoint};
 
 use super::command::{Command, LinkEnd};
@@ -34,9 +34,23 @@ pub struct Solved {
     pub run: Run,
     /// The configurations at each step, solved once each.
     pub listings: run::Listings,
+    /// The contour ranges over the whole run, by quantity, computed once each (a frame of
+    /// playback reads them instead of going over every state again).
+    pub(crate) run_ranges: std::cell::RefCell<Vec<(Quantity, (f64, f64))>>,
 }
 
 impl Solved {
+    /// The range of `quantity` over the whole run, computed on first use.
+    pub fn run_range(&self, quantity: Quantity) -> (f64, f64) {
+        if let Some(&(_, r)) = self.run_ranges.borrow().iter().find(|(q, _)| *q == quantity) {
+            return r;
+        }
+        let bodies = self.mechanism.system.bodies();
+        let r = run_range(&bodies, &self.run.states, quantity);
+        self.run_ranges.borrow_mut().push((quantity, r));
+        r
+    }
+
     /// Step k's configurations: solved now unless `playing` (a frame during playback solves
     /// nothing; what was solved before, or ahead by [`run::Listings::prepare_all`], is shown).
     pub fn listing(&self, k: usize, playing: bool) -> Option<Rc<run::Listing>> {
@@ -327,8 +341,7 @@ impl NbarApp {
         }
         let mut options = c.options;
         if options.range == Range::Auto && !c.per_frame {
-            let bodies = solved.mechanism.system.bodies();
-            let (min, max) = run_range(&bodies, &solved.run.states, options.quantity);
+            let (min, max) = solved.run_range(options.quantity);
             options.range = Range::Fixed { min, max };
         }
         Some(options)
@@ -389,7 +402,6 @@ impl NbarApp {
             "step": self.step(),
             "tool": self.tool.name(),
             "frames": self.frames,
-            "applied": self.applied.iter().map(|c| format!("{c:?}")).collect::<Vec<_>>(),
         })
         .to_string()
     }
