@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use crate::safety::{self, check_interrupt, check_outputs, is_stdout};
+use nbar_app::render::{AnimationEncoder, AnimationFormat, Film};
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
@@ -93,11 +94,25 @@ struct RenderArgs {
     /// The mechanism file.
     file: PathBuf,
     /// Write the drawing here as SVG (no GPU needed; `-`: standard output).
-    #[arg(long, value_name = "OUT", required_unless_present = "png")]
+    #[arg(long, value_name = "OUT", required_unless_present_any = ["png", "gif", "apng"])]
     svg: Option<PathBuf>,
     /// Write the drawing here as PNG, rendered off-screen on the GPU (or Mesa's lavapipe).
     #[arg(long, value_name = "OUT")]
     png: Option<PathBuf>,
+    /// Write an animation of the run here as an animated GIF, looping forever (every drawing flag
+    /// applies; the colour range and the view are the whole run's).
+    #[arg(long, value_name = "OUT")]
+    gif: Option<PathBuf>,
+    /// Write the same animation here as an animated PNG (lossless).
+    #[arg(long, value_name = "OUT")]
+    apng: Option<PathBuf>,
+    /// Frames a second of the run's time, for --gif and --apng.
+    #[arg(long, default_value_t = 30.0, value_name = "N")]
+    fps: f64,
+    /// Turns of the first driver an animation shows (the last frame is one step before the first
+    /// comes round again, so a crank's animation loops seamlessly).
+    #[arg(long, default_value_t = 1.0, value_name = "N")]
+    turns: f64,
     /// Image size in pixels, WxH.
     #[arg(long, default_value = "800x600", value_name = "WxH")]
     size: String,
@@ -994,7 +1009,12 @@ fn write_all_or_nothing(outputs: &[(&Path, Vec<u8>)]) -> anyhow::Result<()> {
 fn render(args: &RenderArgs) -> anyhow::Result<()> {
     use nbar_app::render::{FrameOptions, Theme, frame, svg};
     use nbar_solver::contour::{ColourMap, Quantity, Range};
-    let outputs: Vec<(&str, &Path)> = [("--svg", &args.svg), ("--png", &args.png)]
+    let outputs: Vec<(&str, &Path)> = [
+        ("--svg", &args.svg),
+        ("--png", &args.png),
+        ("--gif", &args.gif),
+        ("--apng", &args.apng),
+    ]
         .into_iter()
         .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
         .collect();
@@ -1070,16 +1090,54 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(out) = &args.svg {
         drawings.push((out, svg::to_svg(&scene, &camera).into_bytes()));
     }
-    if let Some(out) = &args.png {
+    let animations = [
+        (&args.gif, AnimationFormat::Gif),
+        (&args.apng, AnimationFormat::Apng),
+    ];
+    if args.png.is_some() || animations.iter().any(|(p, _)| p.is_some()) {
         use nbar_app::render::{gpu, readback};
         let device = gpu::Gpu::new()?;
         eprintln!("{label}: rendering on {}", device.describe());
         let mut renderer = gpu::Renderer::new(&device.device, &device.queue, gpu::OFFSCREEN_FORMAT);
-        let pixels = readback::render_offscreen(&device, &mut renderer, &scene, &camera)?;
-        drawings.push((out, readback::encode_png(&pixels, camera.size)?));
+        if let Some(out) = &args.png {
+            let pixels = readback::render_offscreen(&device, &mut renderer, &scene, &camera)?;
+            drawings.push((out, readback::encode_png(&pixels, camera.size)?));
+        }
+        let film = animations
+            .iter()
+            .any(|(p, _)| p.is_some())
+            .then(|| Film::new(&m, &options, args.fps, args.turns))
+            .transpose()
+            .with_context(|| label.clone())?;
+        for (out, format) in animations {
+            if let (Some(out), Some(film)) = (out, &film) {
+                let bytes = animate(&m, film, format, &device, &mut renderer).with_context(|| label.clone())?;
+                drawings.push((out, bytes));
+            }
+        }
     }
     check_interrupt()?;
     write_all_or_nothing(&drawings)
+}
+
+/// Draws every frame of `film` off-screen and streams it into an animation of `format`; an
+/// interrupt stops it between frames.
+fn animate(
+    m: &Mechanism,
+    film: &Film,
+    format: AnimationFormat,
+    device: &nbar_app::render::gpu::Gpu,
+    renderer: &mut nbar_app::render::gpu::Renderer,
+) -> anyhow::Result<Vec<u8>> {
+    let camera = film.camera();
+    let mut encoder = AnimationEncoder::new(format, camera.size, film.len(), film.delay())?;
+    for k in 0..film.len() {
+        check_interrupt()?;
+        let scene = film.scene(m, k)?;
+        let mut pixels = nbar_app::render::readback::render_offscreen(device, renderer, &scene, camera)?;
+        encoder.add(&mut pixels)?;
+    }
+    Ok(encoder.finish()?)
 }
 
 /// The link named by `--ground` (`ground` itself leaves the frame as it is), or an error listing the

@@ -48,6 +48,45 @@ pub enum FrameError {
     /// Occurs when the configurations cannot be listed.
     #[error(transparent)]
     Plan(#[from] nbar_solver::PlanError),
+    /// Occurs when an animation's rate or length is not a positive number.
+    #[error("{0} must be a positive number")]
+    Rate(&'static str),
+    /// Occurs when an animation would have more frames than an animation may.
+    #[error("the animation would have {0} frames; at most {max} are made (fewer --fps or --turns)", max = MAX_FRAMES)]
+    TooManyFrames(f64),
+}
+
+/// The most frames an animation may have (two minutes at 30 frames a second).
+pub const MAX_FRAMES: usize = 3600;
+
+/// The other configurations than `state`'s at `input`, each as seen by `seen` (the ghosts).
+fn ghosts_at(
+    m: &Mechanism,
+    input: &[DriverValue],
+    state: &State,
+    seen: &dyn Fn(&State) -> State,
+) -> Result<Vec<State>, FrameError> {
+    let sys = &m.system;
+    Ok(m.configurations(input)?
+        .iter()
+        .filter(|c| **c != state.configuration)
+        .filter_map(|c| {
+            let mut s = m.plan.seed_state(sys);
+            s.configuration = c.clone();
+            m.plan
+                .solve_position(input, Branching::Keep, &mut s)
+                .ok()
+                .map(|()| seen(&s))
+        })
+        .collect())
+}
+
+/// `s` as seen from `ground` (a copy of it for the real ground).
+fn seen_from(m: &Mechanism, ground: Option<&Body>, s: &State) -> State {
+    match ground {
+        Some(g) => Frame::of(&m.system, g, s).invert(s),
+        None => s.clone(),
+    }
 }
 
 /// Builds the scene and the camera of one picture.
@@ -55,7 +94,6 @@ pub enum FrameError {
 /// # Errors
 /// When the mechanism does not solve at a step of the run, or the options name a link, joint or configuration it does not have.
 pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), FrameError> {
-    let sys = &m.system;
     let dt = m.turn_dt();
     let run_options = SimulationOptions {
         schedule: Schedule::Time { dt, steps: 360 },
@@ -68,12 +106,7 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
     while sim.advance()? {
         run.push(sim.state().clone());
     }
-    let seen = |s: &State| -> State {
-        match &options.ground {
-            Some(g) => Frame::of(sys, g, s).invert(s),
-            None => s.clone(),
-        }
-    };
+    let seen = |s: &State| seen_from(m, options.ground.as_ref(), s);
     let run: Vec<State> = run.iter().map(seen).collect();
     let (state, input) = match (options.step, options.angle) {
         (Some(k), _) => match run.get(k) {
@@ -91,19 +124,8 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
         }
         (None, None) => (run[0].clone(), m.initial_input()),
     };
-    let ghosts: Vec<State> = if options.all_configurations {
-        m.configurations(&input)?
-            .iter()
-            .filter(|c| **c != state.configuration)
-            .filter_map(|c| {
-                let mut s = m.plan.seed_state(sys);
-                s.configuration = c.clone();
-                m.plan
-                    .solve_position(&input, Branching::Keep, &mut s)
-                    .ok()
-                    .map(|()| seen(&s))
-            })
-            .collect()
+    let ghosts = if options.all_configurations {
+        ghosts_at(m, &input, &state, &seen)?
     } else {
         Vec::new()
     };
@@ -131,4 +153,143 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
     };
     let camera = fit_camera((lo, hi), options.size, 0.05, reserve);
     Ok((scene, camera))
+}
+
+/// A run drawn frame by frame, for an animation: `turns` turns of the first driver (or, when it does
+/// not turn, 360 steps of the default time step a turn) at `fps` frames a second of the run's own
+/// time (rounded to whole frames a turn), the last frame one step short of where the first is again, so that a looping animation of
+/// a crank closes seamlessly. A driver that reaches a limit turns back there. The colour range of a
+/// contour and the camera are the whole run's, so that a colour and a place mean one thing in every
+/// frame; traces are the whole run's paths.
+#[derive(Debug, Clone)]
+pub struct Film {
+    states: Vec<State>,
+    inputs: Vec<Vec<DriverValue>>,
+    scene_options: SceneOptions,
+    ghosts: bool,
+    camera: Camera,
+    delay: f64,
+}
+
+impl Film {
+    /// Plans the frames of `options` (its `step` and `angle` are not used: every frame is drawn).
+    ///
+    /// # Errors
+    /// When `fps` or `turns` is not positive, the animation would have more than [`MAX_FRAMES`]
+    /// frames, or the mechanism does not solve along the run.
+    pub fn new(m: &Mechanism, options: &FrameOptions, fps: f64, turns: f64) -> Result<Film, FrameError> {
+        if !(fps > 0.0) || !fps.is_finite() {
+            return Err(FrameError::Rate("--fps"));
+        }
+        if !(turns > 0.0) || !turns.is_finite() {
+            return Err(FrameError::Rate("--turns"));
+        }
+        let period = 360.0 * m.turn_dt();
+        // Whole frames a turn, so that every whole turn starts on a frame.
+        let per_turn = (period * fps).round().max(2.0);
+        let wanted = (per_turn * turns).round();
+        if !(wanted <= MAX_FRAMES as f64) {
+            return Err(FrameError::TooManyFrames(wanted));
+        }
+        let frames = (wanted as usize).max(2);
+        let dt = period / per_turn;
+        let run_options = SimulationOptions {
+            schedule: Schedule::Time {
+                dt,
+                steps: frames - 1,
+            },
+            on_limit: OnLimit::Reverse,
+            configuration: None,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(m, run_options)?;
+        let seen = |s: &State| seen_from(m, options.ground.as_ref(), s);
+        let mut states = vec![seen(sim.state())];
+        let mut inputs = vec![sim.input().to_vec()];
+        while sim.advance()? {
+            states.push(seen(sim.state()));
+            inputs.push(sim.input().to_vec());
+        }
+        let ground = options.ground.as_ref().map(|g| g.name.clone());
+        let mut contour = options.contour;
+        if let Some(c) = &mut contour
+            && c.range == nbar_solver::contour::Range::Auto
+        {
+            let bodies = m.system.bodies();
+            let (min, max) = nbar_solver::contour::run_range(&bodies, &states, c.quantity);
+            c.range = nbar_solver::contour::Range::Fixed { min, max };
+        }
+        let scene_options = SceneOptions {
+            contour,
+            traces: options
+                .traces
+                .iter()
+                .map(|&j| states.iter().map(|s| s.joints[j].p).collect())
+                .collect(),
+            arrows: options.arrows,
+            acceleration_arrows: options.acceleration_arrows,
+            theme: options.theme,
+            ground: ground.clone(),
+        };
+        let first = build_scene(m, &states[0], &[], &scene_options);
+        let (lo, hi) = motion_bounds(m, &first, &states, ground);
+        let reserve = if first.colour_bar.is_some() {
+            super::scene::ColourBar::WIDTH
+        } else {
+            0.0
+        };
+        Ok(Film {
+            camera: fit_camera((lo, hi), options.size, 0.05, reserve),
+            states,
+            inputs,
+            scene_options,
+            ghosts: options.all_configurations,
+            delay: dt,
+        })
+    }
+
+    /// How many frames.
+    pub fn len(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Whether there are no frames (never: a film has at least two).
+    pub fn is_empty(&self) -> bool {
+        self.states.is_empty()
+    }
+
+    /// The camera every frame is drawn with.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// How long each frame shows, in seconds of the run.
+    pub fn delay(&self) -> f64 {
+        self.delay
+    }
+
+    /// The states drawn, seen from the chosen ground.
+    pub fn states(&self) -> &[State] {
+        &self.states
+    }
+
+    /// The scene of frame `k` (`k < len()`).
+    ///
+    /// # Errors
+    /// When the other configurations (the ghosts) cannot be listed at that frame.
+    pub fn scene(&self, m: &Mechanism, k: usize) -> Result<Scene, FrameError> {
+        let state = &self.states[k];
+        let ghosts = if self.ghosts {
+            let ground = self
+                .scene_options
+                .ground
+                .as_deref()
+                .and_then(|g| m.system.body(g));
+            // The ghosts are solved in the real ground's frame, then seen like the frame itself.
+            ghosts_at(m, &self.inputs[k], state, &|s| seen_from(m, ground.as_ref(), s))?
+        } else {
+            Vec::new()
+        };
+        Ok(build_scene(m, state, &ghosts, &self.scene_options))
+    }
 }

@@ -1,7 +1,8 @@
 //! Drawing a mechanism: a [`Scene`] built on the CPU from a solved state (bars, plates, pins, ground
 //! symbols, sliders, contour colours, traces, ghosts, arrows, a colour bar), a [`Camera`] that fits a
-//! run's motion, and a vector writer ([`svg`]). The GPU renderer draws the same scene.
+//! run's motion, a vector writer ([`svg`]) and animations of a run ([`Film`], [`animation`]). The GPU renderer draws the same scene.
 
+pub mod animation;
 pub mod camera;
 pub mod frame;
 pub mod gpu;
@@ -12,5 +13,6 @@ mod tessellate;
 mod text;
 
 pub use camera::{Camera, fit_camera, motion_bounds};
-pub use frame::{FrameError, FrameOptions, frame};
+pub use animation::{AnimationEncoder, AnimationError, AnimationFormat};
+pub use frame::{Film, FrameError, FrameOptions, frame};
 pub use scene::{ColourBar, Scene, SceneOptions, Theme, build_scene};
