@@ -40,6 +40,7 @@ echo "== cargo test --workspace"
 cargo test --workspace
 echo "== MCAP recordings read back by the official Python and TypeScript readers"
 python3 -c "import mcap, jsonschema" 2>/dev/null || python3 -m pip install --quiet mcap==1.6.0 jsonschema
+python3 -c "import ezdxf" 2>/dev/null || python3 -m pip install --quiet ezdxf==1.4.5
 if [ ! -d scripts/mcap-check/node_modules/@mcap/core ]; then
   (cd scripts/mcap-check && npm install --no-audit --no-fund --silent)
 fi
@@ -59,6 +60,14 @@ $nbar render assets/examples/jansen.json --svg "$rec/jansen.svg" --trace H --con
 $nbar render assets/examples/watt2-sixbar.json --svg "$rec/watt.svg" --ground L4 --contour a --map turbo --theme dark
 $nbar render assets/examples/fourbar-crank-rocker.json --svg "$rec/four-bar.svg" --all-configurations --arrows --png "$rec/four-bar.png"
 python3 -c "import sys, xml.dom.minidom; [xml.dom.minidom.parse(f) for f in sys.argv[1:]]; print(len(sys.argv) - 1, 'SVG files parse')" "$rec"/*.svg
+echo "== a GIF of Jansen's leg (decoded back by the gif crate in tests/exports.rs too) and DXF drawings read back by ezdxf"
+$nbar render assets/examples/jansen.json --gif "$rec/jansen.gif" --fps 10 --size 320x240 --trace H --contour v
+test "$(head -c 6 "$rec/jansen.gif")" = GIF89a
+$nbar render assets/examples/fourbar-crank-rocker.json --dxf "$rec/four-bar.dxf" --trace B
+$nbar render assets/examples/slider-crank.json --dxf "$rec/slider-crank.dxf"
+$nbar render assets/examples/stephenson3-sixbar.json --dxf "$rec/stephenson3.dxf" --trace C
+python3 scripts/dxf-check/validate.py "$rec/four-bar.dxf:holes=4,pivots=2,blocks=0,traces=1" \
+  "$rec/slider-crank.dxf:blocks=1,traces=0" "$rec/stephenson3.dxf:holes=7,pivots=3,traces=1"
 echo "== the batch commands without the sketcher: neither eframe nor rfd linked"
 if cargo tree -q -p nbar --no-default-features -e normal | grep -E " (eframe|egui|egui-winit|rfd|winit) v"; then
   echo "a build without the gui feature still depends on the crates above"; exit 1

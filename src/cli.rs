@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use crate::safety::{self, check_interrupt, check_outputs, is_stdout};
-use nbar_app::render::{AnimationEncoder, AnimationFormat, Film};
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
+use nbar_app::render::{AnimationEncoder, AnimationFormat, Film};
 
 use nbar_solver::{
     AtChangePoint, DriverTarget, Event, Frame, Mechanism, MechanismFile, OnLimit, Schedule, Simulation,
@@ -94,11 +94,15 @@ struct RenderArgs {
     /// The mechanism file.
     file: PathBuf,
     /// Write the drawing here as SVG (no GPU needed; `-`: standard output).
-    #[arg(long, value_name = "OUT", required_unless_present_any = ["png", "gif", "apng"])]
+    #[arg(long, value_name = "OUT", required_unless_present_any = ["png", "gif", "apng", "dxf"])]
     svg: Option<PathBuf>,
     /// Write the drawing here as PNG, rendered off-screen on the GPU (or Mesa's lavapipe).
     #[arg(long, value_name = "OUT")]
     png: Option<PathBuf>,
+    /// Write the drawing here as DXF for fabrication (R12: link outlines, pin holes, ground, rails,
+    /// traces and labels on layers of their own, in the file's units; no GPU needed).
+    #[arg(long, value_name = "OUT")]
+    dxf: Option<PathBuf>,
     /// Write an animation of the run here as an animated GIF, looping forever (every drawing flag
     /// applies; the colour range and the view are the whole run's).
     #[arg(long, value_name = "OUT")]
@@ -1014,10 +1018,11 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         ("--png", &args.png),
         ("--gif", &args.gif),
         ("--apng", &args.apng),
+        ("--dxf", &args.dxf),
     ]
-        .into_iter()
-        .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
-        .collect();
+    .into_iter()
+    .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p)))
+    .collect();
     check_outputs(&[args.file.as_path()], &outputs)?;
     let (label, m, _, _) = load(Some(&args.file))?;
     let sys = &m.system;
@@ -1090,6 +1095,9 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(out) = &args.svg {
         drawings.push((out, svg::to_svg(&scene, &camera).into_bytes()));
     }
+    if let Some(out) = &args.dxf {
+        drawings.push((out, nbar_app::render::dxf::to_dxf(&scene).into_bytes()));
+    }
     let animations = [
         (&args.gif, AnimationFormat::Gif),
         (&args.apng, AnimationFormat::Apng),
@@ -1111,7 +1119,8 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
             .with_context(|| label.clone())?;
         for (out, format) in animations {
             if let (Some(out), Some(film)) = (out, &film) {
-                let bytes = animate(&m, film, format, &device, &mut renderer).with_context(|| label.clone())?;
+                let bytes =
+                    animate(&m, film, format, &device, &mut renderer).with_context(|| label.clone())?;
                 drawings.push((out, bytes));
             }
         }

@@ -37,6 +37,28 @@ const MODES = {
 };
 
 let failures = 0;
+/// The frames of a GIF and whether it loops (a NETSCAPE2.0 extension): its blocks walked one by one.
+function gifFrames(b) {
+  let frames = 0, loops = false;
+  let i = 13 + ((b[10] & 0x80) ? 3 * (2 << (b[10] & 7)) : 0);
+  const skipBlocks = () => { while (b[i] !== 0) i += b[i] + 1; i += 1; };
+  while (i < b.length && b[i] !== 0x3b) {
+    if (b[i] === 0x21) {
+      if (b[i + 1] === 0xff && b.subarray(i + 3, i + 14).toString() === 'NETSCAPE2.0') loops = true;
+      i += 2;
+      skipBlocks();
+    } else if (b[i] === 0x2c) {
+      frames++;
+      const flags = b[i + 9];
+      i += 10 + ((flags & 0x80) ? 3 * (2 << (flags & 7)) : 0) + 1;
+      skipBlocks();
+    } else {
+      throw new Error(`GIF: unexpected block 0x${b[i].toString(16)} at ${i}`);
+    }
+  }
+  return { frames, loops };
+}
+
 function check(cond, what) {
   if (cond) {
     console.log(`  ok   ${what}`);
@@ -253,9 +275,9 @@ async function runMode(mode, url) {
     check(s.solved && s.joints === 8, `a good file opens and solves (${JSON.stringify(s)})`);
 
     // Downloads: the picture (rendered off-screen and read back asynchronously), the run, the sketch.
-    const download = async (kind) => {
+    const download = async (kind, timeout = 30000) => {
       const [dl] = await Promise.all([
-        page.waitForEvent('download', { timeout: 30000 }),
+        page.waitForEvent('download', { timeout }),
         page.evaluate((k) => window.nbar.export_file(k), kind),
       ]);
       return { name: dl.suggestedFilename(), bytes: fs.readFileSync(await dl.path()) };
@@ -270,6 +292,14 @@ async function runMode(mode, url) {
     check(csv.startsWith('# nbar ') && csv.includes('# vector ') && rows[0].startsWith('step,t,') && rows.length === 362, `CSV download of the run (${rows.length} rows after its comment lines)`);
     const mcap = (await download('mcap')).bytes;
     check(mcap.subarray(0, 8).equals(Buffer.from([0x89, 0x4d, 0x43, 0x41, 0x50, 0x30, 0x0d, 0x0a])), `MCAP download (${mcap.length} bytes)`);
+    // The animation: drawn a frame at a time on the page's GPU and read back asynchronously.
+    const started = Date.now();
+    const gif = (await download('gif', 180000)).bytes;
+    const film = gifFrames(gif);
+    const expected = (await status(page)).animation_frames;
+    check(film.frames === expected && film.loops && expected > 10, `GIF download: ${film.frames} frames (${expected} expected), looping, ${gif.length} bytes in ${Date.now() - started} ms`);
+    const dxf = (await download('dxf')).bytes.toString();
+    check(dxf.includes('AC1009') && dxf.endsWith('  0\nEOF\n') && (dxf.match(/\nHOLES\n/g) || []).length === 1 + 8, 'DXF download: an R12 drawing with a hole at each of the 8 joints');
     const saved = JSON.parse((await download('json')).bytes.toString());
     check(saved.joints.length === 8 && saved.form === 'sketch', 'sketch download (Save)');
 

@@ -74,8 +74,9 @@ pub fn open_text(name: String, text: String) {
     wake();
 }
 
-/// Downloads an export of the current sketch: "png" (the picture), "csv" or "mcap" (the run), or
-/// "json" (the sketch file), as the File menu does.
+/// Downloads an export of the current sketch: "png" (the picture), "gif" (the run's animation,
+/// drawn a frame at a time), "dxf" (the drawing for fabrication), "csv" or "mcap" (the run), or "json" (the sketch file), as the File
+/// menu does.
 #[wasm_bindgen]
 pub fn export_file(kind: String) {
     request(Request::Export(kind));
@@ -102,7 +103,8 @@ pub fn sketch_json() -> String {
     SNAPSHOT.with(|s| s.borrow().sketch_json.clone())
 }
 
-/// The app's state as JSON: `{"solved", "error", "status", "backend", "joints", "links", "step"}`.
+/// The app's state as JSON: `{"solved", "error", "status", "backend", "joints", "links", "step",
+/// "animation_frames", …}`.
 #[wasm_bindgen]
 pub fn status_json() -> String {
     SNAPSHOT.with(|s| s.borrow().status_json.clone())
@@ -205,6 +207,8 @@ impl Platform for Web {
     fn write(&mut self, target: Target<'_>, bytes: &[u8]) -> Result<Written, PlatformError> {
         let mime = match target.ext {
             "png" => "image/png",
+            "gif" => "image/gif",
+            "dxf" => "image/vnd.dxf",
             "json" => "application/json",
             "csv" => "text/csv",
             _ => "application/octet-stream",

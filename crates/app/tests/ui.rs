@@ -493,6 +493,56 @@ fn exports_of_the_run() {
     assert_eq!(&mcap[..8], b"\x89MCAP0\r\n");
     let png = h.state().export_bytes(Export::Png).unwrap();
     assert_eq!(&png[1..4], b"PNG");
+    // The drawing for fabrication: every joint a hole.
+    let dxf = String::from_utf8(h.state().export_bytes(Export::Dxf).unwrap()).unwrap();
+    assert!(dxf.starts_with("  0\nSECTION\n") && dxf.ends_with("  0\nEOF\n"));
+    assert_eq!(
+        dxf.matches("\nHOLES\n").count(),
+        1 + h.state().doc.sketch.joints.len()
+    );
+}
+
+/// File → Export animation (GIF)… draws the run as the canvas shows it a frame at a time, the
+/// sketcher going on meanwhile (the status counts the frames), and writes a looping GIF whose frame
+/// count is the run's frames at 30 a second.
+#[test]
+fn exporting_an_animation_from_the_menu() {
+    let dialogs = Dialogs::default();
+    let mut h = harness_with(&dialogs);
+    let dir = std::env::temp_dir().join(format!("nbar-ui-gif-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("four-bar.gif");
+    dialogs.0.borrow_mut().save.push(out.clone());
+    let (steps, delay) = h.state().animation_steps().unwrap();
+    assert!(steps.len() > 10, "{} frames", steps.len());
+    menu(&mut h, "File", "Export animation (GIF)…");
+    assert!(
+        h.state().status.starts_with("exporting the animation: frame"),
+        "{}",
+        h.state().status
+    );
+    let mut frames = 0;
+    while !out.exists() {
+        h.step();
+        frames += 1;
+        assert!(frames < 10 * steps.len(), "the export ends: {}", h.state().status);
+    }
+    assert!(h.state().status.starts_with("wrote "), "{}", h.state().status);
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut d = options.read_info(std::fs::File::open(&out).unwrap()).unwrap();
+    assert_eq!([d.width(), d.height()], [640, 400]);
+    let mut n = 0;
+    while let Some(f) = d.read_next_frame().unwrap() {
+        assert_eq!(f.delay, (delay * 100.0).round() as u16);
+        n += 1;
+    }
+    assert_eq!(n, steps.len());
+    assert_eq!(d.repeat(), gif::Repeat::Infinite);
+    // The run is a whole turn: its last step, the first pose again, is not a frame of its own.
+    let last = h.state().solved.as_ref().unwrap().run.last();
+    assert!(*steps.last().unwrap() < last);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 fn snapshot_options() -> egui_kittest::SnapshotOptions {

@@ -137,8 +137,7 @@ impl AnimationEncoder {
         let delay_ms = (delay * 1000.0).round().clamp(1.0, f64::from(u16::MAX)) as u16;
         let inner = match format {
             AnimationFormat::Gif => {
-                let mut enc = gif::Encoder::new(Vec::new(), w as u16, h as u16, &[])
-                    .map_err(|e| fail(&e))?;
+                let mut enc = gif::Encoder::new(Vec::new(), w as u16, h as u16, &[]).map_err(|e| fail(&e))?;
                 enc.set_repeat(gif::Repeat::Infinite).map_err(|e| fail(&e))?;
                 Inner::Gif(enc)
             }

@@ -1,9 +1,10 @@
 //! Drawing a mechanism: a [`Scene`] built on the CPU from a solved state (bars, plates, pins, ground
 //! symbols, sliders, contour colours, traces, ghosts, arrows, a colour bar), a [`Camera`] that fits a
-//! run's motion, a vector writer ([`svg`]) and animations of a run ([`Film`], [`animation`]). The GPU renderer draws the same scene.
+//! run's motion, vector writers ([`svg`], [`dxf`] for fabrication) and animations of a run ([`Film`], [`animation`]). The GPU renderer draws the same scene.
 
 pub mod animation;
 pub mod camera;
+pub mod dxf;
 pub mod frame;
 pub mod gpu;
 pub mod readback;
@@ -12,7 +13,7 @@ pub mod svg;
 mod tessellate;
 mod text;
 
-pub use camera::{Camera, fit_camera, motion_bounds};
 pub use animation::{AnimationEncoder, AnimationError, AnimationFormat};
+pub use camera::{Camera, fit_camera, motion_bounds};
 pub use frame::{Film, FrameError, FrameOptions, frame};
 pub use scene::{ColourBar, Scene, SceneOptions, Theme, build_scene};

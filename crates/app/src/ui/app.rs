@@ -45,6 +45,7 @@ impl NbarApp {
                     info,
                 }),
                 pending_png: None,
+                animation: None,
             };
         }
         cc.egui_ctx.set_theme(app.egui_theme());
@@ -228,8 +229,10 @@ impl eframe::App for NbarApp {
             self.open_dropped(f);
         }
         self.poll_png();
-        if self.gpu.pending_png.is_some() {
-            // The frame comes back from the GPU asynchronously in a browser: keep polling.
+        self.poll_animation();
+        if self.gpu.pending_png.is_some() || self.gpu.animation.is_some() {
+            // The frame comes back from the GPU asynchronously in a browser: keep polling (an
+            // animation draws a frame each time).
             ctx.request_repaint();
         }
         self.shortcuts(&ctx);

@@ -173,6 +173,10 @@ impl Edit {
 pub enum Export {
     /// The canvas as drawn, 1280×800.
     Png,
+    /// The run as the canvas shows it, as a looping animated GIF.
+    Gif,
+    /// The mechanism as drawn, as DXF for fabrication.
+    Dxf,
     /// The run, as `nbar simulate --csv` writes it.
     Csv,
     /// The run, as `nbar simulate --mcap` writes it.
@@ -186,6 +190,8 @@ impl Export {
     pub fn named(name: &str) -> Option<Export> {
         match name {
             "png" => Some(Export::Png),
+            "gif" => Some(Export::Gif),
+            "dxf" => Some(Export::Dxf),
             "csv" => Some(Export::Csv),
             "mcap" => Some(Export::Mcap),
             "plot-csv" => Some(Export::PlotCsv),

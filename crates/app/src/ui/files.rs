@@ -33,6 +33,9 @@ pub enum ExportError {
         /// Why.
         source: std::io::Error,
     },
+    /// Occurs when an animation cannot be encoded.
+    #[error(transparent)]
+    Animation(#[from] crate::render::AnimationError),
     /// Occurs when the sketch cannot be serialised (a number the format cannot hold).
     #[error("the sketch cannot be written as JSON: {0}")]
     Json(#[from] serde_json::Error),
@@ -139,7 +142,7 @@ impl NbarApp {
     }
 
     /// Asks where to write `bytes` and writes them atomically (in a browser: downloads them).
-    fn write_file(&mut self, name: &str, kind: &str, ext: &str, bytes: &[u8]) {
+    pub(crate) fn write_file(&mut self, name: &str, kind: &str, ext: &str, bytes: &[u8]) {
         let target = Target {
             name,
             kind,
@@ -188,6 +191,13 @@ impl NbarApp {
     /// # Errors
     /// When there is no run, or it cannot be drawn or recorded.
     pub fn export_bytes(&self, kind: Export) -> Result<Vec<u8>, ExportError> {
+        if kind == Export::Gif {
+            return self.animation_bytes();
+        }
+        if kind == Export::Dxf {
+            // The canvas as drawn, the step on show (an unsolved sketch too).
+            return Ok(crate::render::dxf::to_dxf(&self.build_scene()).into_bytes());
+        }
         if kind == Export::Png {
             let (scene, camera) = self.export_frame();
             let gpu = gpu::Gpu::new()?;
@@ -233,8 +243,14 @@ impl NbarApp {
             self.export_png();
             return;
         }
+        if kind == Export::Gif && self.gpu.device.is_some() {
+            self.start_animation();
+            return;
+        }
         let (name, label, ext) = match kind {
             Export::Png => ("nbar.png", "PNG", "png"),
+            Export::Gif => ("nbar.gif", "GIF", "gif"),
+            Export::Dxf => ("nbar.dxf", "DXF", "dxf"),
             Export::Csv => ("nbar.csv", "CSV", "csv"),
             Export::Mcap => ("nbar.mcap", "MCAP", "mcap"),
             Export::PlotCsv => ("plot.csv", "CSV", "csv"),

@@ -11,9 +11,10 @@
 //! ([`NbarApp::solves`] counts).
 //!
 //! The modules import each other in one direction: `settings`, `document`, `run`, `series`, `view`,
-//! `platform` (plain data and services) → `command` → `state` → `apply`, `files`, `canvas`,
+//! `platform` (plain data and services) → `command` → `state` → `apply`, `files`, `animate`, `canvas`,
 //! `panels` → `app` (the frame).
 
+mod animate;
 mod app;
 mod apply;
 pub mod canvas;

@@ -130,6 +130,8 @@ pub(crate) struct WindowGpu {
     pub(crate) device: Option<crate::render::gpu::Gpu>,
     /// A PNG export waiting for its frame to come back from the GPU (in a browser).
     pub(crate) pending_png: Option<crate::render::readback::Readback>,
+    /// An animation export under way, a frame at a time.
+    pub(crate) animation: Option<super::animate::AnimationJob>,
 }
 
 /// The sketcher: its state in named parts (read them freely; change them with commands).
@@ -290,8 +292,19 @@ impl NbarApp {
     /// The scene on show: the mechanism at the cursor (with ghosts, traces, contours, arrows as set),
     /// or the bare sketch when it does not solve.
     pub fn build_scene(&self) -> Scene {
+        self.scene_at(self.step())
+    }
+
+    /// The scene of step `k` of the run (clamped to the run) with everything the canvas shows: what
+    /// the canvas draws at that step, and the frames of an animation export.
+    pub fn scene_at(&self, k: usize) -> Scene {
         let theme = self.settings.theme();
-        let (Some(solved), Some(state)) = (&self.solved, self.state()) else {
+        let state = self
+            .solved
+            .as_ref()
+            .filter(|_| self.error.is_none())
+            .and_then(|s| s.run.states.get(k.min(s.run.last())));
+        let (Some(solved), Some(state)) = (&self.solved, state) else {
             // Sized by the sketch as drawn, not by the last mechanism that solved.
             return sketch_scene(&self.doc.sketch, theme, 0.0);
         };
@@ -299,7 +312,7 @@ impl NbarApp {
         let seen = self.seen(state);
         let ghosts: Vec<State> = if self.settings.ghosts {
             solved
-                .listing(self.step(), self.playback.playing)
+                .listing(k.min(solved.run.last()), self.playback.playing)
                 .map(|l| {
                     l.others(&state.configuration)
                         .map(|s| self.seen(s).into_owned())
@@ -402,6 +415,7 @@ impl NbarApp {
             "step": self.step(),
             "tool": self.tool.name(),
             "frames": self.frames,
+            "animation_frames": self.animation_steps().map_or(0, |(steps, _)| steps.len()),
         })
         .to_string()
     }

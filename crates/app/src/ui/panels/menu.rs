@@ -68,6 +68,8 @@ fn file_menu(ui: &mut egui::Ui, out: &mut Vec<Command>) {
     ui.separator();
     for (label, kind) in [
         ("Export PNG…", Export::Png),
+        ("Export animation (GIF)…", Export::Gif),
+        ("Export DXF…", Export::Dxf),
         ("Export run as CSV…", Export::Csv),
         ("Export run as MCAP…", Export::Mcap),
     ] {
