@@ -75,8 +75,24 @@ impl Platform for Native {
     }
 
     fn share_link(&mut self, fragment: &str) -> String {
-        format!("#{fragment}")
+        share_address(std::env::var("NBAR_WEB_URL").ok().as_deref(), fragment)
     }
+}
+
+/// Where the web sketcher is served when `NBAR_WEB_URL` does not say: the address `scripts/web.sh`
+/// serves it on.
+pub const DEFAULT_WEB_ADDRESS: &str = "http://127.0.0.1:8080/";
+
+/// The whole share link of `fragment` on the desktop: the web sketcher's address (`page`, from
+/// `NBAR_WEB_URL`, else [`DEFAULT_WEB_ADDRESS`]; any fragment it has is replaced) followed by
+/// `#fragment`, so that pasting it in a browser opens the sketch.
+pub fn share_address(page: Option<&str>, fragment: &str) -> String {
+    let page = page
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .unwrap_or(DEFAULT_WEB_ADDRESS);
+    let base = page.split('#').next().unwrap_or(page);
+    format!("{base}#{fragment}")
 }
 
 impl crate::ui::NbarApp {

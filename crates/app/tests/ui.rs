@@ -545,6 +545,25 @@ fn exporting_an_animation_from_the_menu() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The desktop's share link is a whole address: the web sketcher's (`NBAR_WEB_URL`, else where
+/// `scripts/web.sh` serves it) with the sketch in the fragment, which decodes back to the sketch.
+#[test]
+fn the_desktop_share_link_is_a_whole_address() {
+    use nbar_app::native::{DEFAULT_WEB_ADDRESS, share_address};
+    let h = harness();
+    let fragment = nbar_app::ui::share::encode(&h.state().doc.sketch).unwrap();
+    let link = share_address(None, &fragment);
+    assert_eq!(link, format!("http://127.0.0.1:8080/#{fragment}"));
+    assert!(link.starts_with(DEFAULT_WEB_ADDRESS));
+    let (_, back) = link.split_once('#').unwrap();
+    assert_eq!(nbar_app::ui::share::decode(back).unwrap(), h.state().doc.sketch);
+    assert_eq!(
+        share_address(Some(" https://example.org/nbar/#s=old "), "s=new"),
+        "https://example.org/nbar/#s=new"
+    );
+    assert_eq!(share_address(Some(""), "s=x"), format!("{DEFAULT_WEB_ADDRESS}#s=x"));
+}
+
 fn snapshot_options() -> egui_kittest::SnapshotOptions {
     // 0.5 % of 1280×800 pixels.
     egui_kittest::SnapshotOptions::new().max_failed_pixels(5120)

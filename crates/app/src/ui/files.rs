@@ -157,9 +157,9 @@ impl NbarApp {
         }
     }
 
-    /// Copies a link carrying the sketch: in a browser the page's address with the sketch in its
-    /// fragment (also put in the address bar); natively the fragment alone, to append to the web
-    /// app's address. The frame puts it on the clipboard.
+    /// Copies a link carrying the sketch: the web sketcher's address with the sketch in its
+    /// fragment — in a browser the page's own (also put in the address bar), natively the address
+    /// in `NBAR_WEB_URL` or where `scripts/web.sh` serves it. The frame puts it on the clipboard.
     pub(crate) fn copy_share_link(&mut self) {
         let fragment = match share::encode(&self.doc.sketch) {
             Ok(f) => f,
