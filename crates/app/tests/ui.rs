@@ -561,7 +561,49 @@ fn the_desktop_share_link_is_a_whole_address() {
         share_address(Some(" https://example.org/nbar/#s=old "), "s=new"),
         "https://example.org/nbar/#s=new"
     );
-    assert_eq!(share_address(Some(""), "s=x"), format!("{DEFAULT_WEB_ADDRESS}#s=x"));
+    assert_eq!(
+        share_address(Some(""), "s=x"),
+        format!("{DEFAULT_WEB_ADDRESS}#s=x")
+    );
+}
+
+/// A mechanism solved by a block (Stephenson III driven from its five-link loop) lists its other
+/// assemblies too, and a click on one restarts the run in it, framed.
+#[test]
+fn the_assemblies_of_a_block_are_listed_and_switched_to() {
+    let mut h = harness();
+    h.state_mut()
+        .open_example("Stephenson III six-bar", example("Stephenson III six-bar").unwrap());
+    h.run();
+    assert!(h.query_by_label("One configuration assembles here.").is_none());
+    assert!(h.query_by_label("#1 assembly").is_some());
+    let listed = {
+        let app = h.state();
+        let l = app.solved.as_ref().unwrap().listing(app.step(), false).unwrap();
+        assert_eq!(l.index_of(app.state().unwrap()), Some(0), "the sketch's assembly on show");
+        l.list.as_ref().unwrap().len()
+    };
+    assert!(listed >= 2, "{listed} assemblies");
+    let before = h.state().state().unwrap().clone();
+    h.get_by_label("#2 assembly").click();
+    h.run();
+    let app = h.state();
+    let now = app.state().unwrap();
+    let l = app.solved.as_ref().unwrap().listing(app.step(), false).unwrap();
+    assert_eq!(l.index_of(now), Some(1), "{}", app.status);
+    assert!(!l.same(now, &before));
+    // The run goes on from there in that assembly: every loop closes along it.
+    let run = &app.solved.as_ref().unwrap().run;
+    assert!(run.states.len() > 100);
+    for s in &run.states {
+        let [p, _, _] = app.solved.as_ref().unwrap().mechanism.plan.residuals(&app.solved.as_ref().unwrap().mechanism.system, s);
+        assert!(p < 1e-12, "{p:e}");
+    }
+    // Framed: every joint of the new assembly is on the canvas.
+    let rect = app.canvas_rect();
+    for j in &now.joints {
+        assert!(rect.contains(app.screen_of(j.p)), "{:?} outside {rect:?}", j.p);
+    }
 }
 
 fn snapshot_options() -> egui_kittest::SnapshotOptions {

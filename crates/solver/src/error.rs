@@ -330,6 +330,10 @@ pub enum SolveError {
         /// Values given.
         got: usize,
     },
+    /// Occurs when a run is asked to start from a state of another mechanism (other joints, vectors
+    /// or two-root loops).
+    #[error("the start state is not a state of this mechanism")]
+    ForeignState,
     /// Occurs when a configuration does not belong to this plan.
     #[error("configuration has {got} roots but the plan has {expected} two-root loops")]
     ConfigurationSize {

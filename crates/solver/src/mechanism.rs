@@ -209,6 +209,44 @@ impl Mechanism {
         self.plan.configurations(&self.system, input)
     }
 
+    /// Every assembly of the mechanism at `input`, fully solved (positions, velocities and
+    /// accelerations), the distinct poses only (joints apart by more than 1e-9 of the size): first
+    /// each configuration of the two-root loops as solved from the sketch, then, for a mechanism with
+    /// blocks (whose other solutions no configuration names), the further poses Newton–Raphson
+    /// reaches from `tries` seeds spread over the blocks' unknowns ([`SolvePlan::assemblies`]). A
+    /// run starts in any of them through [`SimulationOptions::start`](crate::SimulationOptions).
+    ///
+    /// # Errors
+    /// When the plan cannot list its configurations (too many two-root steps to enumerate).
+    pub fn assemblies_at(&self, input: &[DriverValue], tries: usize) -> Result<Vec<State>, PlanError> {
+        let tol = 1e-9 * self.system.size();
+        let same = |a: &State, b: &State| {
+            a.joints
+                .iter()
+                .zip(&b.joints)
+                .all(|(p, q)| (p.p - q.p).length() <= tol)
+        };
+        let mut found: Vec<State> = Vec::new();
+        let mut add = |s: State| {
+            if !found.iter().any(|f| same(f, &s)) {
+                found.push(s);
+            }
+        };
+        for c in self.configurations(input)? {
+            if let Ok(s) = self.solve_configuration(input, &c) {
+                add(s);
+            }
+        }
+        if self.plan.blocks() > 0 {
+            for mut s in self.plan.assemblies(&self.system, input, tries) {
+                if self.plan.solve(input, Branching::Keep, &mut s).is_ok() {
+                    add(s);
+                }
+            }
+        }
+        Ok(found)
+    }
+
     /// The first `limit` configurations at `input`, and the number of two-root loops (see
     /// [`SolvePlan::first_configurations`]).
     pub fn first_configurations(&self, input: &[DriverValue], limit: usize) -> (Vec<Configuration>, usize) {

@@ -1989,6 +1989,12 @@ impl SolvePlan {
         self.branches
     }
 
+    /// The number of blocks (loops solved together by Newton–Raphson), whose assemblies no
+    /// configuration names.
+    pub fn blocks(&self) -> usize {
+        self.blocks.len()
+    }
+
     /// The mechanism's size used by the relative tolerances.
     pub fn size(&self) -> f64 {
         self.size

@@ -149,6 +149,12 @@ pub struct SimulationOptions {
     pub configuration: Option<Configuration>,
     /// Which branch to follow where two branches meet (a change point).
     pub at_change_point: AtChangePoint,
+    /// A pose to start from instead of the sketch: its configuration, and the seed of every block
+    /// (whose other assemblies no configuration names — see [`Mechanism::assemblies_at`]). Takes
+    /// the place of `configuration`. It must be a state of this mechanism.
+    ///
+    /// [`Mechanism::assemblies_at`]: crate::Mechanism::assemblies_at
+    pub start: Option<State>,
 }
 
 /// What a run does at a change point, where two assembly branches meet and cross (a parallelogram or
@@ -171,6 +177,7 @@ impl Default for SimulationOptions {
             on_limit: OnLimit::Stop,
             configuration: None,
             at_change_point: AtChangePoint::Continue,
+            start: None,
         }
     }
 }
@@ -320,7 +327,22 @@ impl<'m> Simulation<'m> {
             Some(_) => sim.input_at(0.0),
             None => sim.input_for(0),
         };
+        if let Some(start) = &sim.options.start {
+            let seed = &sim.state;
+            if start.joints.len() != seed.joints.len()
+                || start.vectors.len() != seed.vectors.len()
+                || start.configuration.0.len() != seed.configuration.0.len()
+            {
+                return Err(SolveError::ForeignState);
+            }
+            sim.state.clone_from(start);
+        }
         match &sim.options.configuration {
+            _ if sim.options.start.is_some() => {
+                mechanism
+                    .plan
+                    .solve(&sim.input, Branching::Keep, &mut sim.state)?
+            }
             Some(c) => {
                 sim.state.configuration = c.clone();
                 mechanism

@@ -205,3 +205,65 @@ fn other_assemblies_of_a_block_are_found_from_seeds() {
         assert!(((s.joints[a].p - s.joints[b].p).length() - d0).abs() < 1e-12);
     }
 }
+
+/// The assemblies of a mechanism with a block are listed whole (positions and rates, every loop
+/// closed) with the sketch's first, and a run started in any of them starts there and goes on in
+/// it: its second step is nearer its own first pose than any other assembly's.
+#[test]
+fn a_run_starts_in_any_assembly_of_a_block() {
+    use nbar_solver::{Schedule, Simulation, SimulationOptions};
+    for file in ["stephenson3-sixbar.json", "triad-tenbar.json"] {
+        let m = example(file);
+        let input = m.initial_input();
+        let all = m.assemblies_at(&input, 64).unwrap();
+        assert!(all.len() >= 2, "{file}: {} assemblies", all.len());
+        let first = m.initial_state().unwrap();
+        let distance = |a: &nbar_solver::State, b: &nbar_solver::State| {
+            a.joints
+                .iter()
+                .zip(&b.joints)
+                .map(|(p, q)| (p.p - q.p).length())
+                .fold(0.0, f64::max)
+        };
+        assert!(
+            distance(&all[0], &first) < 1e-9,
+            "{file}: the sketch's assembly first"
+        );
+        for (n, pose) in all.iter().enumerate() {
+            let [p, v, a] = m.plan.residuals(&m.system, pose);
+            assert!(
+                p < 1e-12 && v < 1e-9 && a < 1e-9,
+                "{file} #{n}: {p:e} {v:e} {a:e}"
+            );
+            let options = SimulationOptions {
+                schedule: Schedule::Time { dt: 1e-3, steps: 3 },
+                start: Some(pose.clone()),
+                ..Default::default()
+            };
+            let mut sim = Simulation::new(&m, options).unwrap();
+            assert!(
+                distance(sim.state(), pose) < 1e-9 * m.system.size(),
+                "{file} #{n}: starts there"
+            );
+            assert!(sim.advance().unwrap());
+            let next = sim.state();
+            let own = distance(next, pose);
+            for (k, other) in all.iter().enumerate().filter(|(k, _)| *k != n) {
+                assert!(
+                    own < distance(next, other),
+                    "{file} #{n}: after a step it is nearer #{n} than #{k}"
+                );
+            }
+        }
+        // A state of another mechanism is refused, not used.
+        let other = example("fourbar-crank-rocker.json").initial_state().unwrap();
+        let options = SimulationOptions {
+            start: Some(other),
+            ..Default::default()
+        };
+        assert!(matches!(
+            Simulation::new(&m, options),
+            Err(SolveError::ForeignState)
+        ));
+    }
+}

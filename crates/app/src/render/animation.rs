@@ -9,6 +9,11 @@
 
 use std::io::Write;
 
+use super::camera::Camera;
+use super::gpu::{Gpu, OFFSCREEN_FORMAT, RenderError, Renderer};
+use super::readback::Readback;
+use super::scene::Scene;
+
 /// Which animated format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AnimationFormat {
@@ -73,6 +78,9 @@ pub enum AnimationError {
     /// Occurs when the encoder fails.
     #[error("{0} animation: {1}")]
     Encode(&'static str, String),
+    /// Occurs when a frame cannot be drawn or read back.
+    #[error("animation: {0}")]
+    Render(#[from] RenderError),
 }
 
 /// The APNG's bytes, shared between the encoder (which owns its sink to the end) and
@@ -226,6 +234,105 @@ impl AnimationEncoder {
                 writer.finish().map_err(|e| fail(&e))?;
                 Ok(sink.0.take())
             }
+        }
+    }
+}
+
+/// An animation drawn and read back a frame at a time, for a caller that cannot wait on the GPU (a
+/// browser) or must not stall (a window): each [`AnimationJob::poll`] collects the frame that is
+/// back, starts the next, and returns the file after the last.
+pub struct AnimationJob {
+    frames: Vec<usize>,
+    next: usize,
+    camera: Camera,
+    /// Taken when the file is finished.
+    encoder: Option<AnimationEncoder>,
+    renderer: Renderer,
+    pending: Option<Readback>,
+}
+
+impl AnimationJob {
+    /// A job drawing `frames` (the caller's frame numbers, e.g. steps of a run) with `camera`, each
+    /// shown `delay` seconds.
+    ///
+    /// # Errors
+    /// When the encoder cannot start (see [`AnimationEncoder::new`]).
+    pub fn new(
+        gpu: &Gpu,
+        format: AnimationFormat,
+        frames: Vec<usize>,
+        camera: Camera,
+        delay: f64,
+    ) -> Result<AnimationJob, AnimationError> {
+        let encoder = AnimationEncoder::new(format, camera.size, frames.len(), delay)?;
+        Ok(AnimationJob {
+            frames,
+            next: 0,
+            camera,
+            encoder: Some(encoder),
+            renderer: Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT),
+            pending: None,
+        })
+    }
+
+    /// The frames encoded so far.
+    pub fn written(&self) -> usize {
+        self.encoder.as_ref().map_or(self.frames.len(), AnimationEncoder::written)
+    }
+
+    /// The frames in all.
+    pub fn len(&self) -> usize {
+        self.frames.len()
+    }
+
+    /// Whether the animation has no frames.
+    pub fn is_empty(&self) -> bool {
+        self.frames.is_empty()
+    }
+
+    /// Advances by a frame (waiting for the GPU when `wait`): encodes the frame that is back, starts
+    /// drawing the next (`scene_of` gives the scene of a frame number), and returns the file's bytes
+    /// once the last frame is encoded.
+    ///
+    /// # Errors
+    /// When a frame cannot be drawn, read back or encoded.
+    pub fn poll(
+        &mut self,
+        gpu: &Gpu,
+        wait: bool,
+        scene_of: impl Fn(usize) -> Scene,
+    ) -> Result<Option<Vec<u8>>, AnimationError> {
+        if let Some(rb) = &self.pending {
+            let how = if wait {
+                wgpu::PollType::wait_indefinitely()
+            } else {
+                wgpu::PollType::Poll
+            };
+            gpu.device
+                .poll(how)
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            let Some(mut px) = rb.pixels()? else {
+                return Ok(None);
+            };
+            self.pending = None;
+            if let Some(encoder) = &mut self.encoder {
+                encoder.add(&mut px)?;
+            }
+        }
+        match self.frames.get(self.next) {
+            Some(&k) => {
+                let scene = scene_of(k);
+                self.pending = Some(Readback::start(gpu, &mut self.renderer, &scene, &self.camera)?);
+                self.next += 1;
+                Ok(None)
+            }
+            None => match self.encoder.take() {
+                Some(encoder) => Ok(Some(encoder.finish()?)),
+                None => Err(AnimationError::Count {
+                    got: self.frames.len() + 1,
+                    want: self.frames.len(),
+                }),
+            },
         }
     }
 }

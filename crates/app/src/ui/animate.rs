@@ -1,14 +1,14 @@
 //! File → Export animation: the run as the canvas shows it (contours over the run's range, traces,
 //! ghosts, arrows, the frame seen from the chosen ground), one frame of the run every 1/30 s of its
 //! time, as a looping GIF. On the window's own device the frames are drawn and read back one at a
-//! time, a frame of the sketcher each (in a browser the GPU cannot be waited on), so the sketcher
-//! stays live and the status line counts the frames; only the encoded file grows.
+//! time, a frame of the sketcher each ([`AnimationJob`]; in a browser the GPU cannot be waited on),
+//! so the sketcher stays live and the status line counts the frames; only the encoded file grows.
 
 use super::files::ExportError;
 use super::state::NbarApp;
-use crate::render::animation::{AnimationEncoder, AnimationFormat};
+use crate::render::animation::{AnimationEncoder, AnimationFormat, AnimationJob};
 use crate::render::gpu::{self, Renderer};
-use crate::render::readback::{self, Readback};
+use crate::render::readback;
 use crate::render::{Camera, ColourBar, fit_camera};
 
 /// The size of an animation export.
@@ -20,17 +20,6 @@ const FPS: f64 = 30.0;
 /// The most frames of a sketcher animation (20 s at 30 frames a second); a longer run is shown at
 /// fewer frames a second.
 const MAX_FRAMES: usize = 600;
-
-/// An animation export under way on the window's device.
-pub(crate) struct AnimationJob {
-    steps: Vec<usize>,
-    next: usize,
-    camera: Camera,
-    /// Taken when the file is finished.
-    encoder: Option<AnimationEncoder>,
-    renderer: Renderer,
-    pending: Option<Readback>,
-}
 
 impl NbarApp {
     /// The steps of the run an animation shows and how long each frame shows (s): a frame every
@@ -96,21 +85,7 @@ impl NbarApp {
         let Some(device) = &self.gpu.device else { return };
         let started = self.animation_steps().and_then(|(steps, delay)| {
             let camera = self.animation_camera();
-            let encoder = Some(AnimationEncoder::new(
-                AnimationFormat::Gif,
-                camera.size,
-                steps.len(),
-                delay,
-            )?);
-            let renderer = Renderer::new(&device.device, &device.queue, gpu::OFFSCREEN_FORMAT);
-            Ok(AnimationJob {
-                steps,
-                next: 0,
-                camera,
-                encoder,
-                renderer,
-                pending: None,
-            })
+            Ok(AnimationJob::new(device, AnimationFormat::Gif, steps, camera, delay)?)
         });
         match started {
             Ok(job) => {
@@ -124,59 +99,17 @@ impl NbarApp {
     /// Advances the animation export by a frame: collects the frame that is back from the GPU,
     /// starts the next, and writes (or downloads) the file after the last.
     pub(crate) fn poll_animation(&mut self) {
-        let Some(mut job) = self.gpu.animation.take() else {
+        let (Some(mut job), Some(device)) = (self.gpu.animation.take(), self.gpu.device.as_ref()) else {
             return;
         };
-        match self.animation_step(&mut job) {
+        let wait = !self.platform.in_browser();
+        match job.poll(device, wait, |k| self.scene_at(k)) {
             Ok(Some(bytes)) => self.write_file("nbar.gif", "GIF", "gif", &bytes),
             Ok(None) => {
-                self.status = format!(
-                    "exporting the animation: frame {} of {}",
-                    job.encoder.as_ref().map_or(0, AnimationEncoder::written),
-                    job.steps.len()
-                );
+                self.status = format!("exporting the animation: frame {} of {}", job.written(), job.len());
                 self.gpu.animation = Some(job);
             }
-            Err(e) => self.status = e.to_string(),
-        }
-    }
-
-    /// One step of the job: the file's bytes when it is done.
-    fn animation_step(&self, job: &mut AnimationJob) -> Result<Option<Vec<u8>>, ExportError> {
-        let Some(device) = &self.gpu.device else {
-            return Err(ExportError::NoRun);
-        };
-        if let Some(rb) = &job.pending {
-            if !self.platform.in_browser() {
-                device
-                    .device
-                    .poll(wgpu::PollType::wait_indefinitely())
-                    .map_err(|e| gpu::RenderError::Readback(e.to_string()))?;
-            } else {
-                device
-                    .device
-                    .poll(wgpu::PollType::Poll)
-                    .map_err(|e| gpu::RenderError::Readback(e.to_string()))?;
-            }
-            let Some(mut px) = rb.pixels()? else {
-                return Ok(None);
-            };
-            job.pending = None;
-            if let Some(encoder) = &mut job.encoder {
-                encoder.add(&mut px)?;
-            }
-        }
-        match job.steps.get(job.next) {
-            Some(&k) => {
-                let scene = self.scene_at(k);
-                job.pending = Some(Readback::start(device, &mut job.renderer, &scene, &job.camera)?);
-                job.next += 1;
-                Ok(None)
-            }
-            None => match job.encoder.take() {
-                Some(encoder) => Ok(Some(encoder.finish()?)),
-                None => Err(ExportError::NoRun),
-            },
+            Err(e) => self.status = ExportError::from(e).to_string(),
         }
     }
 }

@@ -3,7 +3,7 @@
 //! reaches the canvas through the scene's key (the build's generation, the step, the settings
 //! shown), so no command clears a cache by hand.
 
-use nbar_solver::{Configuration, Mechanism};
+use nbar_solver::Mechanism;
 
 use super::command::{Command, Edit};
 use super::run::{self, Run};
@@ -223,16 +223,16 @@ impl NbarApp {
         if !kept {
             self.plans += 1;
         }
-        let (t0, c) = self.playback.anchor.clone();
+        let (t0, start) = self.playback.anchor.clone();
         let run = match self.solved.take() {
-            Some(mut old) => match old.run.recompute(&m, &self.settings.run, t0, c) {
+            Some(mut old) => match old.run.recompute(&m, &self.settings.run, t0, start.as_ref()) {
                 Ok(()) => old.run,
                 Err(e) => {
                     self.solved = Some(old);
                     return Err(e.into());
                 }
             },
-            None => Run::compute(&m, &self.settings.run, t0, c)?,
+            None => Run::compute(&m, &self.settings.run, t0, start.as_ref())?,
         };
         self.solves.set(self.solves.get() + run.states.len() as u64);
         let listings = run::Listings::new(run.states.len(), self.solves.clone());
@@ -244,12 +244,21 @@ impl NbarApp {
         })
     }
 
-    /// Switches to configuration `c`, listed at the current input: the run restarts here in it.
-    fn switch_configuration(&mut self, c: Configuration) {
+    /// Switches to the `n`-th assembly listed at the current step: the run restarts here in it.
+    fn switch_configuration(&mut self, n: usize) {
         let Some(solved) = &self.solved else { return };
-        let t = solved.run.times[self.step()];
+        let k = self.step();
+        let t = solved.run.times[k];
+        let listed = solved.listing(k, false);
+        let Some(start) = listed
+            .as_ref()
+            .and_then(|l| l.list.as_ref().ok()?.get(n).cloned())
+        else {
+            self.status = format!("no configuration #{} is listed here", n + 1);
+            return;
+        };
         let before = (self.playback.anchor.clone(), self.playback.cursor);
-        self.playback.anchor = (t, Some(c));
+        self.playback.anchor = (t, Some(start));
         self.playback.cursor = 0.0;
         self.rebuild_with(true);
         if self.error.is_some() {
@@ -493,8 +502,8 @@ mod tests {
         let mut app = super::NbarApp::with_session(Session::default());
         app.gesture.fit_pending = false;
         let listed = app.solved.as_ref().unwrap().listing(0, false).unwrap();
-        let other = listed.list.as_ref().unwrap()[1].clone();
-        app.execute(Command::SwitchConfiguration(other));
+        assert!(listed.list.as_ref().unwrap().len() >= 2);
+        app.execute(Command::SwitchConfiguration(1));
         assert!(app.gesture.fit_pending);
     }
 
@@ -700,11 +709,11 @@ mod tests {
                     .solved
                     .as_ref()
                     .and_then(|s| s.listing(app.step(), false))
-                    .and_then(|l| l.list.as_ref().ok().cloned())
+                    .and_then(|l| l.list.as_ref().ok().map(Vec::len))
                     .unwrap_or_default();
-                match listed.get(c % listed.len().max(1)) {
-                    Some(c) => Command::SwitchConfiguration(c.clone()),
-                    None => Command::Fit,
+                match listed {
+                    0 => Command::Fit,
+                    n => Command::SwitchConfiguration(c % n),
                 }
             }
         }

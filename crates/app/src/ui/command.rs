@@ -4,7 +4,7 @@
 //! the [`Document`](super::document::Document) (which keeps the sketch before it: its inverse).
 
 use glam::DVec2;
-use nbar_solver::{Configuration, DriverSpec, Sketch};
+use nbar_solver::{DriverSpec, Sketch};
 
 use super::document::{self, Driven, EditError, Item};
 use super::run::RunSettings;
@@ -248,8 +248,9 @@ pub enum Command {
     Export(Export),
     /// Copy a link that carries the sketch.
     CopyShareLink,
-    /// Restart the run at the current step in configuration `c`.
-    SwitchConfiguration(Configuration),
+    /// Restart the run at the current step in the n-th assembly listed there (its configuration,
+    /// or another solution of its blocks).
+    SwitchConfiguration(usize),
     /// See the mechanism from link `Some(id)` fixed (an inversion), or from the real ground.
     SeeFrom(Option<String>),
     /// Change the settings shown (theme, contours, arrows, ghosts, traces, grid, speed, view).

@@ -3,8 +3,8 @@
 //! run's settings change, so playing, scrubbing and plotting never solve.
 
 use nbar_solver::{
-    AtChangePoint, Configuration, DriverValue, Event, Mechanism, OnLimit, Schedule, Simulation,
-    SimulationOptions, SolveError, State,
+    AtChangePoint, DriverValue, Event, Mechanism, OnLimit, Schedule, Simulation, SimulationOptions,
+    SolveError, State,
 };
 use serde::{Deserialize, Serialize};
 
@@ -55,8 +55,8 @@ pub struct Run {
 }
 
 impl Run {
-    /// Computes the run of `m` under `settings`, starting at time `t0` in `configuration` (default:
-    /// the one nearest the sketch). Starting at t₀ shifts every driver law θ(t) = θ₀ + ωt + ½αt² to
+    /// Computes the run of `m` under `settings`, starting at time `t0` in the assembly of `start`
+    /// (default: the one nearest the sketch). Starting at t₀ shifts every driver law θ(t) = θ₀ + ωt + ½αt² to
     /// θ'(s) = θ(t₀) + (ω + αt₀)s + ½αs², s = t − t₀, which is the same motion.
     ///
     /// # Errors
@@ -66,7 +66,7 @@ impl Run {
         m: &Mechanism,
         settings: &RunSettings,
         t0: f64,
-        configuration: Option<Configuration>,
+        start: Option<&State>,
     ) -> Result<Run, SolveError> {
         let mut run = Run {
             states: Vec::new(),
@@ -75,7 +75,7 @@ impl Run {
             events: Vec::new(),
             dt: 0.0,
         };
-        run.recompute(m, settings, t0, configuration)?;
+        run.recompute(m, settings, t0, start)?;
         Ok(run)
     }
 
@@ -90,7 +90,7 @@ impl Run {
         m: &Mechanism,
         settings: &RunSettings,
         t0: f64,
-        configuration: Option<Configuration>,
+        start: Option<&State>,
     ) -> Result<(), SolveError> {
         let dt = if settings.dt > 0.0 {
             settings.dt
@@ -131,12 +131,13 @@ impl Run {
             } else {
                 OnLimit::Stop
             },
-            configuration,
+            configuration: None,
             at_change_point: if settings.switch_at_change_point {
                 AtChangePoint::Switch
             } else {
                 AtChangePoint::Continue
             },
+            start: start.cloned(),
         };
         let mut sim = Simulation::new(m, options)?;
         // From here on the run succeeds (a failure that is not a limit ends it where it is; the
@@ -217,24 +218,43 @@ impl Run {
     }
 }
 
-/// The configurations that assemble at one step of a run, and each one's state there (the others
-/// are drawn as ghosts): solved once, when first asked for, and kept with the run.
+/// The assemblies of the mechanism at one step of a run, each fully solved (the others are drawn as
+/// ghosts): the configurations of its two-root loops and, for a mechanism with blocks, the blocks'
+/// other solutions ([`Mechanism::assemblies_at`]); solved once, when first asked for, and kept with
+/// the run.
 #[derive(Debug)]
 pub struct Listing {
-    /// The configurations, or why they cannot be listed.
-    pub list: Result<Vec<Configuration>, nbar_solver::PlanError>,
-    /// Each listed configuration's state (`None` where its rates do not solve).
-    pub states: Vec<Option<State>>,
+    /// The assemblies' states, or why they cannot be listed.
+    pub list: Result<Vec<State>, nbar_solver::PlanError>,
+    /// The distance (length units) within which two poses are one assembly.
+    pub tolerance: f64,
 }
 
+/// Seeds tried for the other solutions of a mechanism's blocks at each step.
+pub const BLOCK_SEEDS: usize = 32;
+
 impl Listing {
-    /// The states of the configurations other than `current`.
-    pub fn others<'a>(&'a self, current: &'a Configuration) -> impl Iterator<Item = &'a State> + 'a {
+    /// Whether `a` is the assembly `b` (every joint within the tolerance).
+    pub fn same(&self, a: &State, b: &State) -> bool {
+        a.joints
+            .iter()
+            .zip(&b.joints)
+            .all(|(p, q)| (p.p - q.p).length() <= self.tolerance)
+    }
+
+    /// Which listed assembly `state` is, if any.
+    pub fn index_of(&self, state: &State) -> Option<usize> {
+        self.list
+            .as_deref()
+            .ok()?
+            .iter()
+            .position(|s| self.same(s, state))
+    }
+
+    /// The states of the assemblies other than `current`'s.
+    pub fn others<'a>(&'a self, current: &'a State) -> impl Iterator<Item = &'a State> + 'a {
         let list = self.list.as_deref().unwrap_or(&[]);
-        list.iter()
-            .zip(&self.states)
-            .filter(move |(c, _)| *c != current)
-            .filter_map(|(_, s)| s.as_ref())
+        list.iter().filter(move |s| !self.same(s, current))
     }
 }
 
@@ -272,20 +292,19 @@ impl Listings {
             return Some(l);
         }
         let input = run.inputs.get(k)?;
-        let list = m.configurations(input);
-        let states: Vec<Option<State>> = list
-            .as_deref()
-            .unwrap_or(&[])
-            .iter()
-            .map(|c| m.solve_configuration(input, c).ok())
-            .collect();
-        let tried = if list.is_ok() {
-            1u64 << m.plan.branches()
-        } else {
-            0
+        let list = m.assemblies_at(input, BLOCK_SEEDS);
+        let tried = match &list {
+            Ok(found) => {
+                let seeds = if m.plan.blocks() > 0 { BLOCK_SEEDS } else { 0 };
+                (1u64 << m.plan.branches()) + (seeds + found.len()) as u64
+            }
+            Err(_) => 0,
         };
-        self.solves.set(self.solves.get() + tried + states.len() as u64);
-        let listing = std::rc::Rc::new(Listing { list, states });
+        self.solves.set(self.solves.get() + tried);
+        let listing = std::rc::Rc::new(Listing {
+            list,
+            tolerance: 1e-9 * m.system.size(),
+        });
         if let Some(slot) = self.steps.borrow_mut().get_mut(k) {
             *slot = Some(listing.clone());
         }

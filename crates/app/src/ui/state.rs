@@ -13,7 +13,7 @@ use std::sync::Arc;
 use eframe::egui;
 use glam::DVec2;
 use nbar_solver::contour::{Quantity, Range, run_range};
-use nbar_solver::{Configuration, Frame, Mechanism, Sketch, State, TracePoint};
+use nbar_solver::{Frame, Mechanism, Sketch, State, TracePoint};
 
 use super::command::{Command, LinkEnd};
 use super::document::{Document, Item};
@@ -71,8 +71,8 @@ pub struct Playback {
     pub playing: bool,
     /// Playing backwards.
     pub backwards: bool,
-    /// The run starts at this time, in this configuration (set by switching configurations).
-    pub anchor: (f64, Option<Configuration>),
+    /// The run starts at this time, in this assembly (set by switching configurations).
+    pub anchor: (f64, Option<State>),
 }
 
 /// A drag in progress on the canvas.
@@ -131,7 +131,7 @@ pub(crate) struct WindowGpu {
     /// A PNG export waiting for its frame to come back from the GPU (in a browser).
     pub(crate) pending_png: Option<crate::render::readback::Readback>,
     /// An animation export under way, a frame at a time.
-    pub(crate) animation: Option<super::animate::AnimationJob>,
+    pub(crate) animation: Option<crate::render::animation::AnimationJob>,
 }
 
 /// The sketcher: its state in named parts (read them freely; change them with commands).
@@ -313,11 +313,7 @@ impl NbarApp {
         let ghosts: Vec<State> = if self.settings.ghosts {
             solved
                 .listing(k.min(solved.run.last()), self.playback.playing)
-                .map(|l| {
-                    l.others(&state.configuration)
-                        .map(|s| self.seen(s).into_owned())
-                        .collect()
-                })
+                .map(|l| l.others(state).map(|s| self.seen(s).into_owned()).collect())
                 .unwrap_or_default()
         } else {
             Vec::new()

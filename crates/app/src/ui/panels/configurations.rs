@@ -1,5 +1,6 @@
-//! The Configurations panel: the assemblies of the mechanism at the current input (solved once per
-//! step and kept with the run), the one on show highlighted; a click restarts the run in another.
+//! The Configurations panel: the assemblies of the mechanism at the current input — the roots of its
+//! two-root loops and the other solutions of its blocks — solved once per step and kept with the
+//! run, the one on show highlighted; a click restarts the run in another.
 
 use eframe::egui;
 
@@ -24,11 +25,18 @@ pub fn show(app: &NbarApp, draft: &mut Settings, ui: &mut egui::Ui, out: &mut Ve
     };
     match &listing.list {
         Ok(list) => {
-            let current = &state.configuration;
-            for (n, c) in list.iter().enumerate() {
-                let label = format!("#{} roots {c}", n + 1);
-                if ui.selectable_label(c == current, label).clicked() && c != current {
-                    out.push(Command::SwitchConfiguration(c.clone()));
+            let current = listing.index_of(state);
+            let blocks = solved.mechanism.plan.blocks() > 0;
+            for (n, s) in list.iter().enumerate() {
+                let c = &s.configuration;
+                let label = match (blocks, c.0.is_empty()) {
+                    (false, _) => format!("#{} roots {c}", n + 1),
+                    (true, true) => format!("#{} assembly", n + 1),
+                    (true, false) => format!("#{} assembly, roots {c}", n + 1),
+                };
+                let on = current == Some(n);
+                if ui.selectable_label(on, label).clicked() && !on {
+                    out.push(Command::SwitchConfiguration(n));
                 }
             }
             if list.len() <= 1 {
