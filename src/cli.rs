@@ -728,6 +728,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         on_limit,
         configuration,
         at_change_point,
+        start: None,
     };
     let mut sim = Simulation::new(&m, options).with_context(|| format!("{label}: at the initial input"))?;
 
