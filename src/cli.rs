@@ -138,9 +138,23 @@ struct RenderArgs {
     /// The colour map.
     #[arg(long, value_enum, default_value = "paper")]
     map: MapChoice,
-    /// Draw the other configurations at the same input as faint ghosts.
+    /// Draw the other configurations at the same input as faint ghosts: the nearest two (see
+    /// --ghosts).
     #[arg(long)]
     all_configurations: bool,
+    /// How many ghosts --all-configurations draws, the nearest first: a number, or `all`
+    /// (implies --all-configurations).
+    #[arg(long, value_name = "N|all", value_parser = parse_ghosts)]
+    ghosts: Option<usize>,
+    /// Leave the joints' names off.
+    #[arg(long)]
+    no_joint_labels: bool,
+    /// Name the links.
+    #[arg(long)]
+    link_labels: bool,
+    /// Write each binary link's length beside it, like a drawing's dimensions.
+    #[arg(long)]
+    dimensions: bool,
     /// Draw with this link as the ground (kinematic inversion).
     #[arg(long, value_name = "LINK")]
     ground: Option<String>,
@@ -967,6 +981,16 @@ impl std::io::Seek for SharedFile {
     }
 }
 
+/// `--ghosts`: a count, or `all`.
+fn parse_ghosts(s: &str) -> Result<usize, String> {
+    match s {
+        "all" => Ok(usize::MAX),
+        n => n
+            .parse()
+            .map_err(|_| format!("`{n}` is not a number of ghosts or `all`")),
+    }
+}
+
 fn parse_size(s: &str) -> anyhow::Result<[u32; 2]> {
     let Some((w, h)) = s.split_once(['x', 'X']) else {
         bail!("--size wants WxH, got `{s}`");
@@ -1083,7 +1107,13 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         step: args.step,
         angle: args.angle.map(f64::to_radians),
         contour,
-        all_configurations: args.all_configurations,
+        all_configurations: args.all_configurations || args.ghosts.is_some(),
+        ghost_limit: args.ghosts,
+        labels: nbar_app::render::scene::Labels {
+            joints: !args.no_joint_labels,
+            links: args.link_labels,
+            dimensions: args.dimensions,
+        },
         ground,
         traces,
         arrows: args.arrows,

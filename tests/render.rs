@@ -29,14 +29,15 @@ fn count(text: &str, needle: &str) -> usize {
 fn the_default_four_bar_is_drawn_whole() {
     let svg = render("four-bar", &["assets/examples/fourbar-crank-rocker.json"]);
     assert!(svg.starts_with("<svg ") && svg.trim_end().ends_with("</svg>"));
-    // Three links, each an outline and a fill; four pins; two ground symbols with five hatch lines.
-    assert_eq!(count(&svg, r#"stroke-linecap="round"/>"#), 6, "{svg}");
+    // Three links, each an outline and a fill, and the driver's arc; four pins; two ground symbols
+    // with five hatch lines, and the driver's arrowhead.
+    assert_eq!(count(&svg, r#"stroke-linecap="round"/>"#), 7, "{svg}");
     assert_eq!(count(&svg, "<circle "), 4);
-    assert_eq!(count(&svg, " Z\" fill="), 2);
+    assert_eq!(count(&svg, " Z\" fill="), 3);
     assert_eq!(
         count(&svg, "<path d=\"M"),
         3,
-        "two ground symbols and the driver mark"
+        "two ground symbols and the driver's arrowhead"
     );
 }
 
@@ -260,4 +261,118 @@ fn png_rendering_is_byte_identical_across_runs() {
     let (a, b) = (out("1"), out("2"));
     assert!(a.starts_with(b"\x89PNG"));
     assert_eq!(a, b);
+}
+
+/// A picture as good as a textbook figure: every joint named beside its pin over a halo, link names
+/// and lengths on request, text that grows with the picture, and a colour bar with round-number
+/// ticks between its ends.
+#[test]
+fn figures_name_joints_dimension_links_and_tick_the_colour_bar() {
+    let joints = ["O2", "O4", "A", "B"];
+    let svg = render(
+        "figure",
+        &[
+            "assets/examples/fourbar-crank-rocker.json",
+            "--link-labels",
+            "--dimensions",
+            "--contour",
+            "omega",
+        ],
+    );
+    for j in joints {
+        assert!(
+            svg.contains(&format!(r#"paint-order="stroke">{j}</text>"#)),
+            "{j} named over a halo"
+        );
+    }
+    // The lengths of the sketch: |O2A| = 2, |AB| = 7, |O4B| = 9.
+    for l in ["L2 = 2.000", "L3 = 7.000", "L4 = 9.000"] {
+        assert!(svg.contains(&format!(">{l}</text>")), "{l}");
+    }
+    // ω runs from −0.5 to 1 rad/s over the turn: ticks every 0.2 between the ends.
+    for t in ["-0.4", "-0.2", "0.0", "0.2", "0.4", "0.6", "0.8"] {
+        assert!(svg.contains(&format!(">{t}</text>")), "tick {t}");
+    }
+    assert!(
+        svg.contains(">1.000</text>") && svg.contains(">-0.5000</text>"),
+        "the ends"
+    );
+    let plain = render(
+        "figure-plain",
+        &["assets/examples/fourbar-crank-rocker.json", "--no-joint-labels"],
+    );
+    assert_eq!(
+        count(&plain, "<text"),
+        0,
+        "no joint names asked for, no contour: no text"
+    );
+    // Text grows with the picture: 13 px names at 800×600, twice that at 1600×1600.
+    let big = render(
+        "figure-big",
+        &["assets/examples/fourbar-crank-rocker.json", "--size", "1600x1600"],
+    );
+    assert!(svg.contains(r#"font-size="13.00""#));
+    assert!(big.contains(r#"font-size="26.00""#));
+}
+
+/// A joint's name lies beside its pin, clear of it, and inside the picture, for every example.
+#[test]
+fn joint_names_clear_their_pins() {
+    use nbar_app::render::{FrameOptions, frame, labels::labels, labels::text_width};
+    for file in [
+        "fourbar-crank-rocker",
+        "jansen",
+        "stephenson3-sixbar",
+        "slider-crank",
+        "quick-return",
+    ] {
+        let m =
+            Mechanism::from_json(&std::fs::read_to_string(format!("assets/examples/{file}.json")).unwrap())
+                .unwrap();
+        let options = FrameOptions {
+            size: [800, 600],
+            ..Default::default()
+        };
+        let (scene, camera) = frame(&m, &options).unwrap();
+        let texts = labels(&scene, &camera);
+        for pin in &scene.pins {
+            let l = texts.iter().find(|l| l.text == pin.label).unwrap();
+            let c = camera.to_screen(pin.at);
+            let r = pin.radius * camera.scale;
+            let (w, h) = (text_width(&l.text, f64::from(l.size)), f64::from(l.size));
+            // The nearest point of the label's box to the pin's centre is outside the pin.
+            let near = c.clamp(l.at, l.at + glam::DVec2::new(w, h));
+            assert!((near - c).length() > r, "{file}: {} over its pin", pin.label);
+            assert!(
+                l.at.x >= -w && l.at.y >= -h && l.at.x < 800.0 && l.at.y < 600.0,
+                "{file}: {} off the picture",
+                pin.label
+            );
+        }
+    }
+}
+
+/// Jansen's leg has seven assemblies at its start: the picture ghosts the nearest two by default,
+/// one or all on request.
+#[test]
+fn ghosts_are_the_nearest_two_unless_more_are_asked_for() {
+    let m = Mechanism::from_json(&std::fs::read_to_string("assets/examples/jansen.json").unwrap()).unwrap();
+    let others = m.configurations(&m.initial_input()).unwrap().len() - 1;
+    assert!(others >= 3, "{others}");
+    let per_ghost: usize = m
+        .system
+        .bodies()
+        .iter()
+        .filter(|b| b.name != "ground")
+        .map(|b| b.joints.len() - 1)
+        .sum();
+    let ghosts = |args: &[&str]| {
+        let mut all = vec!["assets/examples/jansen.json"];
+        all.extend_from_slice(args);
+        count(&render("ghosts", &all), r#"opacity="0.180""#) / per_ghost
+    };
+    assert_eq!(ghosts(&["--all-configurations"]), 2);
+    assert_eq!(ghosts(&["--ghosts", "1"]), 1);
+    assert_eq!(ghosts(&["--ghosts", "all"]), others);
+    assert_eq!(ghosts(&[]), 0);
 }

@@ -572,15 +572,21 @@ fn the_desktop_share_link_is_a_whole_address() {
 #[test]
 fn the_assemblies_of_a_block_are_listed_and_switched_to() {
     let mut h = harness();
-    h.state_mut()
-        .open_example("Stephenson III six-bar", example("Stephenson III six-bar").unwrap());
+    h.state_mut().open_example(
+        "Stephenson III six-bar",
+        example("Stephenson III six-bar").unwrap(),
+    );
     h.run();
     assert!(h.query_by_label("One configuration assembles here.").is_none());
     assert!(h.query_by_label("#1 assembly").is_some());
     let listed = {
         let app = h.state();
         let l = app.solved.as_ref().unwrap().listing(app.step(), false).unwrap();
-        assert_eq!(l.index_of(app.state().unwrap()), Some(0), "the sketch's assembly on show");
+        assert_eq!(
+            l.index_of(app.state().unwrap()),
+            Some(0),
+            "the sketch's assembly on show"
+        );
         l.list.as_ref().unwrap().len()
     };
     assert!(listed >= 2, "{listed} assemblies");
@@ -596,7 +602,13 @@ fn the_assemblies_of_a_block_are_listed_and_switched_to() {
     let run = &app.solved.as_ref().unwrap().run;
     assert!(run.states.len() > 100);
     for s in &run.states {
-        let [p, _, _] = app.solved.as_ref().unwrap().mechanism.plan.residuals(&app.solved.as_ref().unwrap().mechanism.system, s);
+        let [p, _, _] = app
+            .solved
+            .as_ref()
+            .unwrap()
+            .mechanism
+            .plan
+            .residuals(&app.solved.as_ref().unwrap().mechanism.system, s);
         assert!(p < 1e-12, "{p:e}");
     }
     // Framed: every joint of the new assembly is on the canvas.

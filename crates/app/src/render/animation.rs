@@ -277,7 +277,9 @@ impl AnimationJob {
 
     /// The frames encoded so far.
     pub fn written(&self) -> usize {
-        self.encoder.as_ref().map_or(self.frames.len(), AnimationEncoder::written)
+        self.encoder
+            .as_ref()
+            .map_or(self.frames.len(), AnimationEncoder::written)
     }
 
     /// The frames in all.

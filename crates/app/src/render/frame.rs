@@ -8,7 +8,9 @@ use nbar_solver::{
 };
 
 use super::camera::{Camera, fit_camera, motion_bounds};
-use super::scene::{ContourOptions, Scene, SceneOptions, Theme, build_scene};
+use super::scene::{
+    ContourOptions, DEFAULT_GHOSTS, Labels, Scene, SceneOptions, Theme, build_scene, nearest_ghosts,
+};
 
 /// What to draw.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -23,6 +25,10 @@ pub struct FrameOptions {
     pub contour: Option<ContourOptions>,
     /// Draw the other configurations as ghosts.
     pub all_configurations: bool,
+    /// How many ghosts at most (the nearest); `None`: [`DEFAULT_GHOSTS`].
+    pub ghost_limit: Option<usize>,
+    /// Which labels to draw.
+    pub labels: Labels,
     /// The link drawn as the ground (an inversion).
     pub ground: Option<Body>,
     /// Joints whose paths over the turn are drawn.
@@ -125,7 +131,8 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
         (None, None) => (run[0].clone(), m.initial_input()),
     };
     let ghosts = if options.all_configurations {
-        ghosts_at(m, &input, &state, &seen)?
+        let all = ghosts_at(m, &input, &state, &seen)?;
+        nearest_ghosts(&state, all, options.ghost_limit.unwrap_or(DEFAULT_GHOSTS))
     } else {
         Vec::new()
     };
@@ -142,12 +149,13 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
         acceleration_arrows: options.acceleration_arrows,
         theme: options.theme,
         ground: ground.clone(),
+        labels: options.labels,
     };
     let scene = build_scene(m, &state, &ghosts, &scene_options);
     // The camera holds the whole turn: the union of every step's scene.
     let (lo, hi) = motion_bounds(m, &scene, &run, ground);
     let reserve = if scene.colour_bar.is_some() {
-        super::scene::ColourBar::WIDTH
+        super::scene::ColourBar::reserve(options.size)
     } else {
         0.0
     };
@@ -166,7 +174,8 @@ pub struct Film {
     states: Vec<State>,
     inputs: Vec<Vec<DriverValue>>,
     scene_options: SceneOptions,
-    ghosts: bool,
+    /// The most ghosts a frame shows, when it shows them.
+    ghosts: Option<usize>,
     camera: Camera,
     delay: f64,
 }
@@ -230,11 +239,12 @@ impl Film {
             acceleration_arrows: options.acceleration_arrows,
             theme: options.theme,
             ground: ground.clone(),
+            labels: options.labels,
         };
         let first = build_scene(m, &states[0], &[], &scene_options);
         let (lo, hi) = motion_bounds(m, &first, &states, ground);
         let reserve = if first.colour_bar.is_some() {
-            super::scene::ColourBar::WIDTH
+            super::scene::ColourBar::reserve(options.size)
         } else {
             0.0
         };
@@ -243,7 +253,9 @@ impl Film {
             states,
             inputs,
             scene_options,
-            ghosts: options.all_configurations,
+            ghosts: options
+                .all_configurations
+                .then(|| options.ghost_limit.unwrap_or(DEFAULT_GHOSTS)),
             delay: dt,
         })
     }
@@ -279,14 +291,15 @@ impl Film {
     /// When the other configurations (the ghosts) cannot be listed at that frame.
     pub fn scene(&self, m: &Mechanism, k: usize) -> Result<Scene, FrameError> {
         let state = &self.states[k];
-        let ghosts = if self.ghosts {
+        let ghosts = if let Some(n) = self.ghosts {
             let ground = self
                 .scene_options
                 .ground
                 .as_deref()
                 .and_then(|g| m.system.body(g));
             // The ghosts are solved in the real ground's frame, then seen like the frame itself.
-            ghosts_at(m, &self.inputs[k], state, &|s| seen_from(m, ground.as_ref(), s))?
+            let all = ghosts_at(m, &self.inputs[k], state, &|s| seen_from(m, ground.as_ref(), s))?;
+            nearest_ghosts(state, all, n)
         } else {
             Vec::new()
         };

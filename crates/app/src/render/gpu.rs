@@ -6,11 +6,10 @@
 use std::borrow::Cow;
 
 use bytemuck::{Pod, Zeroable};
-use glam::DVec2;
 use thiserror::Error;
 
 use super::camera::Camera;
-use super::scene::{Rgba, Scene};
+use super::scene::Scene;
 use super::tessellate::{CapsuleInstance, DrawLists, TriVertex};
 
 /// The pixel format of off-screen frames (bytes are the scene's sRGB colours as they are).
@@ -188,46 +187,7 @@ impl GrowBuffer {
     }
 }
 
-/// A text to draw: its top-left corner in pixels, size and colour.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Label {
-    /// The text.
-    pub text: String,
-    /// Its top-left corner (pixels).
-    pub at: DVec2,
-    /// Font size (pixels).
-    pub size: f32,
-    /// Colour.
-    pub colour: Rgba,
-}
-
-/// The texts of a scene: the colour bar's quantity, unit and range.
-pub fn labels(scene: &Scene, camera: &Camera) -> Vec<Label> {
-    let mut out = Vec::new();
-    if let Some(cb) = &scene.colour_bar {
-        let ink = scene.theme.ink();
-        let (x, y0, bw, bh) = super::scene::ColourBar::rect(camera.size);
-        out.push(Label {
-            text: format!("{} ({})", cb.quantity.name(), cb.quantity.unit()),
-            at: DVec2::new(x - 14.0, y0 - 24.0),
-            size: 12.0,
-            colour: ink,
-        });
-        out.push(Label {
-            text: super::scene::ColourBar::label(cb.max),
-            at: DVec2::new(x + bw + 4.0, y0 - 2.0),
-            size: 11.0,
-            colour: ink,
-        });
-        out.push(Label {
-            text: super::scene::ColourBar::label(cb.min),
-            at: DVec2::new(x + bw + 4.0, y0 + bh - 11.0),
-            size: 11.0,
-            colour: ink,
-        });
-    }
-    out
-}
+pub use super::labels::{Label, labels};
 
 impl Renderer {
     /// Builds the pipelines for targets of `format`.

@@ -4,14 +4,19 @@
 
 pub mod animation;
 pub mod camera;
+pub mod colour_bar;
 pub mod dxf;
 pub mod frame;
+mod geometry;
 pub mod gpu;
+pub mod labels;
+pub mod marks;
 pub mod readback;
 pub mod scene;
 pub mod svg;
 mod tessellate;
 mod text;
+pub mod theme;
 
 pub use animation::{AnimationEncoder, AnimationError, AnimationFormat};
 pub use camera::{Camera, fit_camera, motion_bounds};

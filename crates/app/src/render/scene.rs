@@ -5,49 +5,11 @@ use glam::DVec2;
 use nbar_solver::contour::{ColourMap, Quantity, Range, contour};
 use nbar_solver::{Body, Mechanism, Role, Sketch, State};
 
-/// An sRGB colour with alpha, components in [0, 1].
-pub type Rgba = [f32; 4];
+pub use super::colour_bar::{ColourBar, text_scale};
+pub use super::theme::{Rgba, Theme};
 
-/// Light or dark drawing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-pub enum Theme {
-    /// Dark lines on white.
-    #[default]
-    Light,
-    /// Light lines on near-black.
-    Dark,
-}
-
-impl Theme {
-    /// Background.
-    pub fn background(self) -> Rgba {
-        match self {
-            Theme::Light => [1.0, 1.0, 1.0, 1.0],
-            Theme::Dark => [0.09, 0.10, 0.12, 1.0],
-        }
-    }
-    /// Outlines, pins and text.
-    pub fn ink(self) -> Rgba {
-        match self {
-            Theme::Light => [0.12, 0.13, 0.15, 1.0],
-            Theme::Dark => [0.88, 0.89, 0.91, 1.0],
-        }
-    }
-    /// Links without contour colouring.
-    pub fn link(self) -> Rgba {
-        match self {
-            Theme::Light => [0.55, 0.68, 0.86, 1.0],
-            Theme::Dark => [0.33, 0.47, 0.68, 1.0],
-        }
-    }
-    /// Traces.
-    pub fn trace(self) -> Rgba {
-        match self {
-            Theme::Light => [0.80, 0.25, 0.45, 1.0],
-            Theme::Dark => [0.95, 0.45, 0.65, 1.0],
-        }
-    }
-}
+pub use super::geometry::LinkLabel;
+use super::geometry::{away_from_bodies, hull, link_label};
 
 /// A link between two joints: a capsule of half-width `radius`, coloured `from` at `a` to `to` at `b`
 /// (equal for one colour per link).
@@ -95,6 +57,41 @@ pub struct Pin {
     pub ground: bool,
     /// The joint's id, for labels.
     pub label: String,
+    /// The direction (world, unit) in which its label goes: away from the bodies at the joint.
+    pub away: DVec2,
+}
+
+/// Which labels a picture carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Labels {
+    /// Each joint's name beside it.
+    pub joints: bool,
+    /// Each link's name.
+    pub links: bool,
+    /// Each binary link's length, like a drawing's dimension.
+    pub dimensions: bool,
+}
+
+impl Default for Labels {
+    /// Joints named; links and dimensions on request.
+    fn default() -> Self {
+        Labels {
+            joints: true,
+            links: false,
+            dimensions: false,
+        }
+    }
+}
+
+/// A driver's mark: an arc about its pivot from the driven link, with an arrowhead the way it turns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriverMark {
+    /// The pivot.
+    pub pivot: DVec2,
+    /// The driven link's other joint.
+    pub moving: DVec2,
+    /// It turns counter-clockwise (ω ≥ 0).
+    pub ccw: bool,
 }
 
 /// A slider block on its rail.
@@ -132,46 +129,6 @@ pub struct Arrow {
     pub colour: Rgba,
 }
 
-/// The colour bar of a contour view.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ColourBar {
-    /// The quantity shown.
-    pub quantity: Quantity,
-    /// Its colour map.
-    pub map: ColourMap,
-    /// The value at the bottom (blue) and at the top (red).
-    pub min: f64,
-    /// See `min`.
-    pub max: f64,
-}
-
-impl ColourBar {
-    /// Width in pixels kept for the colour bar at the right of a picture (the camera fits the
-    /// mechanism in the rest).
-    pub const WIDTH: f64 = 90.0;
-
-    /// Where the colour bar sits in a picture of `size` pixels: its left edge, top, width and height
-    /// (the same for the GPU renderer and the SVG writer).
-    pub fn rect(size: [u32; 2]) -> (f64, f64, f64, f64) {
-        let (w, h) = (size[0] as f64, size[1] as f64);
-        (w - Self::WIDTH + 20.0, 30.0, 16.0, (h - 70.0).max(20.0))
-    }
-
-    /// A number at an end of the bar, with four significant digits.
-    pub fn label(x: f64) -> String {
-        if x == 0.0 {
-            return "0".into();
-        }
-        let a = x.abs();
-        if (1e-3..1e4).contains(&a) {
-            let digits = (3 - a.log10().floor() as i32).max(0) as usize;
-            format!("{x:.digits$}")
-        } else {
-            format!("{x:.3e}")
-        }
-    }
-}
-
 /// Everything to draw, in world coordinates.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {
@@ -187,8 +144,12 @@ pub struct Scene {
     pub sliders: Vec<SliderBlock>,
     /// Joints.
     pub pins: Vec<Pin>,
-    /// The driven joint pairs (driver marks), as (pivot, moving joint).
-    pub drivers: Vec<(DVec2, DVec2)>,
+    /// The drivers' marks.
+    pub drivers: Vec<DriverMark>,
+    /// The links' names and where their labels go.
+    pub links: Vec<LinkLabel>,
+    /// Which labels to draw.
+    pub labels: Labels,
     /// Velocity and acceleration arrows.
     pub arrows: Vec<Arrow>,
     /// The colour bar, with a contour.
@@ -228,38 +189,30 @@ pub struct SceneOptions {
     /// The link shown as the ground (an inversion): its joints get ground symbols and the original
     /// ground is drawn as a link.
     pub ground: Option<String>,
+    /// Which labels to draw.
+    pub labels: Labels,
 }
+
+/// The `n` of `ghosts` nearest `state` (by the largest distance of a joint), nearest first: a
+/// picture of a mechanism with many assemblies stays readable with the one or two nearest.
+pub fn nearest_ghosts(state: &State, mut ghosts: Vec<State>, n: usize) -> Vec<State> {
+    let far = |g: &State| {
+        g.joints
+            .iter()
+            .zip(&state.joints)
+            .map(|(a, b)| (a.p - b.p).length())
+            .fold(0.0, f64::max)
+    };
+    ghosts.sort_by(|a, b| far(a).total_cmp(&far(b)));
+    ghosts.truncate(n);
+    ghosts
+}
+
+/// The ghosts a picture shows unless asked for all.
+pub const DEFAULT_GHOSTS: usize = 2;
 
 fn rgba([r, g, b]: [f64; 3], a: f32) -> Rgba {
     [r as f32, g as f32, b as f32, a]
-}
-
-/// Convex hull of points, counter-clockwise (monotone chain).
-fn hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    pts.dedup();
-    if pts.len() < 3 {
-        return pts;
-    }
-    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
-    let mut lower: Vec<DVec2> = Vec::new();
-    for &p in &pts {
-        while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= 0.0 {
-            lower.pop();
-        }
-        lower.push(p);
-    }
-    let mut upper: Vec<DVec2> = Vec::new();
-    for &p in pts.iter().rev() {
-        while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], p) <= 0.0 {
-            upper.pop();
-        }
-        upper.push(p);
-    }
-    lower.pop();
-    upper.pop();
-    lower.extend(upper);
-    lower
 }
 
 /// Builds the scene of `state` (and of `ghosts`, other configurations at the same input).
@@ -275,10 +228,15 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
     let mut scene = Scene {
         theme,
         unit,
+        labels: options.labels,
         ..Default::default()
     };
     let p = |s: &State, j: usize| s.joints[j].p;
     let ground_name = options.ground.as_deref().unwrap_or("ground");
+    for body in bodies.iter().filter(|b| b.name != ground_name) {
+        let pts: Vec<DVec2> = body.joints.iter().map(|&j| p(state, j)).collect();
+        scene.links.push(link_label(&body.name, &pts));
+    }
     for (bi, body) in bodies.iter().enumerate() {
         if body.name == ground_name {
             continue;
@@ -375,19 +333,26 @@ fn add_pins_and_drivers(
         .find(|b| b.name == ground_name)
         .map(|b| b.joints.clone())
         .unwrap_or_default();
+    let positions: Vec<DVec2> = state.joints.iter().map(|j| j.p).collect();
+    let groups: Vec<Vec<usize>> = bodies.iter().map(|b| b.joints.clone()).collect();
     for (j, joint) in sys.joints.iter().enumerate() {
         scene.pins.push(Pin {
             at: state.joints[j].p,
             radius: radius * 0.55,
             ground: ground_joints.contains(&j),
             label: joint.name.clone(),
+            away: away_from_bodies(j, &positions, &groups),
         });
     }
     for d in &sys.drivers {
         if let nbar_solver::DriverTarget::Angle(a) = d.target {
             let root = &sys.vectors[sys.angles[a].root];
             if let (Some(f), Some(t)) = (root.from, root.to) {
-                scene.drivers.push((state.joints[f].p, state.joints[t].p));
+                scene.drivers.push(DriverMark {
+                    pivot: state.joints[f].p,
+                    moving: state.joints[t].p,
+                    ccw: d.rate >= 0.0,
+                });
             }
         }
     }
@@ -476,6 +441,9 @@ pub fn sketch_scene(sketch: &Sketch, theme: Theme, unit: f64) -> Scene {
     };
     for l in &sketch.links {
         let pts: Vec<DVec2> = l.joints.iter().filter_map(|j| at(j)).collect();
+        if !pts.is_empty() {
+            scene.links.push(link_label(&l.id, &pts));
+        }
         if pts.len() == 2 {
             scene.bars.push(Bar {
                 a: pts[0],
@@ -511,12 +479,20 @@ pub fn sketch_scene(sketch: &Sketch, theme: Theme, unit: f64) -> Scene {
             });
         }
     }
-    for j in &sketch.joints {
+    let positions: Vec<DVec2> = sketch.joints.iter().map(|j| DVec2::new(j.x, j.y)).collect();
+    let index = |id: &str| sketch.joints.iter().position(|j| j.id == id);
+    let groups: Vec<Vec<usize>> = sketch
+        .links
+        .iter()
+        .map(|l| l.joints.iter().filter_map(|j| index(j)).collect())
+        .collect();
+    for (k, j) in sketch.joints.iter().enumerate() {
         scene.pins.push(Pin {
             at: DVec2::new(j.x, j.y),
             radius: radius * 0.55,
             ground: j.ground,
             label: j.id.clone(),
+            away: away_from_bodies(k, &positions, &groups),
         });
     }
     scene

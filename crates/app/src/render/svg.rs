@@ -244,35 +244,26 @@ impl Svg<'_> {
         }
     }
 
-    /// The driver marks: an arc arrow around each driven pivot.
+    /// The driver marks: an arc about each driven pivot with an arrowhead the way it turns.
     fn drivers(&mut self) {
         let Svg {
-            scene,
-            camera,
-            px,
-            body,
-            ..
+            scene, camera, body, ..
         } = self;
-        let px = *px;
-        let pt = |p: DVec2| camera.to_screen(p);
-        for &(pivot, moving) in &scene.drivers {
-            let c = pt(pivot);
-            let r = (0.08 * scene.unit * px).max(6.0);
-            let d = (moving - pivot).normalize_or_zero();
-            let a0 = d.y.atan2(d.x) + 0.35;
-            let a1 = a0 + 1.2;
-            let p0 = DVec2::new(c.x + r * a0.cos(), c.y - r * a0.sin());
-            let p1 = DVec2::new(c.x + r * a1.cos(), c.y - r * a1.sin());
+        for d in &scene.drivers {
+            let (arc, head) = super::marks::driver_arc(d, camera, scene.unit);
+            let c = colour(scene.theme.driver());
+            let pts: Vec<String> = arc.iter().map(|p| format!("{},{}", num(p.x), num(p.y))).collect();
             put!(
                 body,
-                r#"<path d="M {} {} A {} {} 0 0 0 {} {}" fill="none" stroke="{}" stroke-width="2"/>"#,
-                num(p0.x),
-                num(p0.y),
-                num(r),
-                num(r),
-                num(p1.x),
-                num(p1.y),
-                colour(scene.theme.trace())
+                r#"<polyline points="{}" fill="none" stroke="{c}" stroke-width="{}" stroke-linecap="round"/><path d="M {} {} L {} {} L {} {} Z" fill="{c}"/>"#,
+                pts.join(" "),
+                num(2.4 * crate::render::scene::text_scale(camera.size)),
+                num(head[0].x),
+                num(head[0].y),
+                num(head[1].x),
+                num(head[1].y),
+                num(head[2].x),
+                num(head[2].y),
             );
         }
     }
@@ -394,23 +385,45 @@ impl Svg<'_> {
                 num(bw),
                 num(bh)
             );
-            let text = |out: &mut String, tx: f64, ty: f64, s: &str| {
+            for (from, to) in super::marks::colour_bar_ticks(scene, camera) {
                 put!(
-                    out,
-                    r#"<text x="{}" y="{}" font-family="sans-serif" font-size="11" fill="{ink}">{}</text>"#,
-                    num(tx),
-                    num(ty),
-                    escape(s)
+                    body,
+                    r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{ink}" stroke-width="1"/>"#,
+                    num(from.x),
+                    num(from.y),
+                    num(to.x),
+                    num(to.y)
                 );
-            };
-            text(
+            }
+        }
+    }
+}
+
+impl Svg<'_> {
+    /// The labels ([`super::labels::labels`]), each over a halo of the background where it has one
+    /// (the text's outline painted first).
+    fn labels(&mut self) {
+        let Svg {
+            scene, camera, body, ..
+        } = self;
+        for l in super::labels::labels(scene, camera) {
+            let halo = l.halo.map_or(String::new(), |h| {
+                format!(
+                    r#" stroke="{}" stroke-width="{}" stroke-linejoin="round" paint-order="stroke""#,
+                    colour(h),
+                    num(f64::from(l.size) / 5.0)
+                )
+            });
+            put!(
                 body,
-                x - 14.0,
-                y0 - 14.0,
-                &format!("{} ({})", cb.quantity.name(), cb.quantity.unit()),
+                r#"<text x="{}" y="{}" font-family="sans-serif" font-size="{}" fill="{}"{halo}>{}</text>"#,
+                num(l.at.x),
+                // SVG places text by its baseline: about 0.8 em below the box's top.
+                num(l.at.y + 0.8 * f64::from(l.size)),
+                num(f64::from(l.size)),
+                colour(l.colour),
+                escape(&l.text)
             );
-            text(body, x + bw + 4.0, y0 + 8.0, &ColourBar::label(cb.max));
-            text(body, x + bw + 4.0, y0 + bh, &ColourBar::label(cb.min));
         }
     }
 }
@@ -443,6 +456,7 @@ pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
     svg.pins();
     svg.arrows();
     svg.colour_bar();
+    svg.labels();
     let Svg { body, defs, .. } = svg;
     if !defs.is_empty() {
         put!(out, "<defs>\n{defs}</defs>");
@@ -489,6 +503,7 @@ mod tests {
                 radius: 0.01,
                 ground: false,
                 label: "A".into(),
+                away: DVec2::X,
             }],
             ..Default::default()
         };

@@ -169,21 +169,14 @@ impl DrawLists {
                 Self::capsule(&mut self.over, q[k], q[(k + 1) % 4], 0.75, (ink, ink), None);
             }
         }
-        for &(pivot, moving) in &scene.drivers {
-            let c = s(pivot);
-            let r = (0.08 * scene.unit * px).max(6.0);
-            let dir = moving - pivot;
-            let a0 = dir.y.atan2(dir.x) + 0.35;
-            let pts: Vec<DVec2> = (0..=12)
-                .map(|k| {
-                    let a = a0 + 1.2 * k as f64 / 12.0;
-                    DVec2::new(c.x + r * a.cos(), c.y - r * a.sin())
-                })
-                .collect();
-            let col = scene.theme.trace();
-            for w in pts.windows(2) {
-                Self::capsule(&mut self.over, w[0], w[1], 1.0, (col, col), None);
+        for d in &scene.drivers {
+            let (arc, head) = super::marks::driver_arc(d, camera, scene.unit);
+            let col = scene.theme.driver();
+            let w = (1.2 * super::scene::text_scale(camera.size)).max(1.2);
+            for seg in arc.windows(2) {
+                Self::capsule(&mut self.over, seg[0], seg[1], w, (col, col), None);
             }
+            self.triangle(head, [col; 3]);
         }
     }
 
@@ -277,6 +270,10 @@ impl DrawLists {
                 ];
                 self.triangle([q[0], q[1], q[2]], [c0, c0, c1]);
                 self.triangle([q[0], q[2], q[3]], [c0, c1, c1]);
+            }
+            let ink = scene.theme.ink();
+            for (a, b) in super::marks::colour_bar_ticks(scene, camera) {
+                Self::capsule(&mut self.over, a, b, 0.6, (ink, ink), None);
             }
         }
     }

@@ -1,4 +1,5 @@
-//! The renderer's text: the scene's labels (the colour bar's quantity, unit and range) drawn with
+//! The renderer's text: the scene's labels ([`labels`](super::labels): joint and link names,
+//! dimensions, the colour bar's quantity, range and ticks), each with its halo, drawn with
 //! glyphon from a font built into the binary (Ubuntu Light, taken from egui's fonts so the file is
 //! there once), so that labels look the same on every machine. Without the `gpu-text` feature (the
 //! browser bundle, where glyphon would add a second font stack) these are no-ops and the window draws
@@ -13,6 +14,18 @@ mod imp {
 
     /// The font family of all text.
     const FONT: &str = "Ubuntu";
+
+    /// The offsets of a halo's copies of a text (in units of its thickness).
+    const HALO: [(f32, f32); 8] = [
+        (-1.0, -1.0),
+        (0.0, -1.0),
+        (1.0, -1.0),
+        (-1.0, 0.0),
+        (1.0, 0.0),
+        (-1.0, 1.0),
+        (0.0, 1.0),
+        (1.0, 1.0),
+    ];
 
     /// The bytes of Ubuntu Light, egui's built-in font (from its font crate, so that the renderer
     /// needs no egui).
@@ -99,25 +112,35 @@ mod imp {
                 },
             );
             let to8 = |c: f32| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
-            let areas = buffers.iter().map(|(b, l)| glyphon::TextArea {
-                buffer: b,
-                left: l.at.x as f32,
-                top: l.at.y as f32,
-                scale: 1.0,
-                bounds: glyphon::TextBounds {
-                    left: 0,
-                    top: 0,
-                    right: size[0] as i32,
-                    bottom: size[1] as i32,
-                },
-                default_color: glyphon::Color::rgba(
-                    to8(l.colour[0]),
-                    to8(l.colour[1]),
-                    to8(l.colour[2]),
-                    to8(l.colour[3]),
-                ),
-                custom_glyphs: &[],
-            });
+            let rgba = |c: [f32; 4]| glyphon::Color::rgba(to8(c[0]), to8(c[1]), to8(c[2]), to8(c[3]));
+            // A halo: the text in the halo's colour at eight offsets around it, under the text.
+            let mut placed: Vec<(&glyphon::Buffer, f32, f32, glyphon::Color)> = Vec::new();
+            for (b, l) in &buffers {
+                let (x, y) = (l.at.x as f32, l.at.y as f32);
+                if let Some(h) = l.halo {
+                    let d = (l.size / 12.0).clamp(1.0, 3.0);
+                    for (dx, dy) in HALO {
+                        placed.push((b, x + dx * d, y + dy * d, rgba(h)));
+                    }
+                }
+                placed.push((b, x, y, rgba(l.colour)));
+            }
+            let areas = placed
+                .iter()
+                .map(|&(buffer, left, top, colour)| glyphon::TextArea {
+                    buffer,
+                    left,
+                    top,
+                    scale: 1.0,
+                    bounds: glyphon::TextBounds {
+                        left: 0,
+                        top: 0,
+                        right: size[0] as i32,
+                        bottom: size[1] as i32,
+                    },
+                    default_color: colour,
+                    custom_glyphs: &[],
+                });
             self.renderer
                 .prepare(
                     device,

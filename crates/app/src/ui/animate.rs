@@ -55,7 +55,7 @@ impl NbarApp {
     /// The camera of an animation: the canvas's framing of the whole run at [`ANIMATION_SIZE`].
     fn animation_camera(&self) -> Camera {
         let reserve = if self.settings.contour.on {
-            ColourBar::WIDTH
+            ColourBar::reserve(ANIMATION_SIZE)
         } else {
             0.0
         };
@@ -85,7 +85,13 @@ impl NbarApp {
         let Some(device) = &self.gpu.device else { return };
         let started = self.animation_steps().and_then(|(steps, delay)| {
             let camera = self.animation_camera();
-            Ok(AnimationJob::new(device, AnimationFormat::Gif, steps, camera, delay)?)
+            Ok(AnimationJob::new(
+                device,
+                AnimationFormat::Gif,
+                steps,
+                camera,
+                delay,
+            )?)
         });
         match started {
             Ok(job) => {
@@ -106,7 +112,11 @@ impl NbarApp {
         match job.poll(device, wait, |k| self.scene_at(k)) {
             Ok(Some(bytes)) => self.write_file("nbar.gif", "GIF", "gif", &bytes),
             Ok(None) => {
-                self.status = format!("exporting the animation: frame {} of {}", job.written(), job.len());
+                self.status = format!(
+                    "exporting the animation: frame {} of {}",
+                    job.written(),
+                    job.len()
+                );
                 self.gpu.animation = Some(job);
             }
             Err(e) => self.status = ExportError::from(e).to_string(),

@@ -157,7 +157,9 @@ impl NbarApp {
         self.gesture.canvas_rect = rect;
         if self.gesture.fit_pending && rect.width() > 1.0 {
             let reserve = if self.settings.contour.on {
-                ColourBar::WIDTH as f32
+                let ppp = ui.ctx().pixels_per_point();
+                let camera = self.settings.view.camera(rect, ppp);
+                (ColourBar::reserve(camera.size) / f64::from(ppp)) as f32
             } else {
                 0.0
             };
@@ -181,19 +183,14 @@ impl NbarApp {
         if self.gpu.renderer {
             let ppp = ui.ctx().pixels_per_point();
             let camera = self.settings.view.camera(rect, ppp);
-            if !Renderer::DRAWS_TEXT {
-                // This build's renderer draws no text: the labels go over the canvas through egui.
-                for l in crate::render::gpu::labels(&scene, &camera) {
-                    painter.text(
-                        rect.min + egui::vec2(l.at.x as f32, l.at.y as f32) / ppp,
-                        egui::Align2::LEFT_TOP,
-                        l.text,
-                        egui::FontId::proportional(l.size / ppp),
-                        colour(l.colour),
-                    );
-                }
-            }
+            let labels = if Renderer::DRAWS_TEXT {
+                Vec::new()
+            } else {
+                crate::render::gpu::labels(&scene, &camera)
+            };
             paint_scene(ui, rect, 0, scene, camera);
+            // This build's renderer draws no text: the labels go over the picture through egui.
+            paint_labels(&painter, rect, &labels, ppp);
         } else {
             painter.text(
                 rect.center(),
@@ -403,7 +400,7 @@ impl NbarApp {
         }
     }
 
-    /// The joint names, the selection, the plate picks, snapping and the link being drawn; returns
+    /// The selection, the plate picks, snapping and the link being drawn; returns
     /// the messages to show over the canvas.
     fn paint_overlays(
         &self,
@@ -426,17 +423,6 @@ impl NbarApp {
         } else {
             egui::Color32::from_gray(40)
         };
-        // Joint names.
-        for (id, p) in &joints {
-            let s = view.to_screen(rect, *p);
-            painter.text(
-                s + egui::vec2(7.0, -7.0),
-                egui::Align2::LEFT_BOTTOM,
-                id,
-                egui::FontId::proportional(11.0),
-                ink.gamma_multiply(0.8),
-            );
-        }
         // Selection.
         match &self.selection {
             Some(Item::Joint(j)) => {
@@ -498,4 +484,34 @@ impl NbarApp {
 fn colour(c: crate::render::scene::Rgba) -> egui::Color32 {
     let to8 = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
     egui::Color32::from_rgba_unmultiplied(to8(c[0]), to8(c[1]), to8(c[2]), to8(c[3]))
+}
+
+/// Draws the picture's labels (pixel positions in a canvas at `rect`) with egui, each over a halo of
+/// its halo colour, for a build whose renderer draws no text.
+fn paint_labels(
+    painter: &egui::Painter,
+    rect: egui::Rect,
+    labels: &[crate::render::labels::Label],
+    ppp: f32,
+) {
+    for l in labels {
+        let at = rect.min + egui::vec2(l.at.x as f32, l.at.y as f32) / ppp;
+        let font = egui::FontId::proportional(l.size / ppp);
+        if let Some(h) = l.halo {
+            for (dx, dy) in [
+                (-1.0, -1.0),
+                (1.0, -1.0),
+                (-1.0, 1.0),
+                (1.0, 1.0),
+                (0.0, -1.2),
+                (0.0, 1.2),
+                (-1.2, 0.0),
+                (1.2, 0.0),
+            ] {
+                let off = egui::vec2(dx, dy);
+                painter.text(at + off, egui::Align2::LEFT_TOP, &l.text, font.clone(), colour(h));
+            }
+        }
+        painter.text(at, egui::Align2::LEFT_TOP, &l.text, font, colour(l.colour));
+    }
 }

@@ -177,7 +177,7 @@ impl NbarApp {
     pub fn export_frame(&self) -> (Scene, Camera) {
         let scene = self.build_scene();
         let reserve = if scene.colour_bar.is_some() {
-            ColourBar::WIDTH
+            ColourBar::reserve(PNG_SIZE)
         } else {
             0.0
         };

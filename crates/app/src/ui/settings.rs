@@ -142,6 +142,10 @@ pub struct Settings {
     pub contour: ContourSetting,
     /// Draw the other configurations as ghosts.
     pub ghosts: bool,
+    /// Ghost every other configuration, not only the nearest two.
+    pub all_ghosts: bool,
+    /// The labels on the canvas (joint names; link names and lengths on request).
+    pub labels: crate::render::scene::Labels,
     /// Snap to the grid.
     pub grid_snap: bool,
     /// Velocity arrows.
@@ -168,6 +172,8 @@ impl Default for Settings {
             dark: false,
             contour: ContourSetting::default(),
             ghosts: false,
+            all_ghosts: false,
+            labels: crate::render::scene::Labels::default(),
             grid_snap: true,
             arrows: false,
             acceleration_arrows: false,
@@ -192,7 +198,8 @@ impl Settings {
         ScenePart {
             dark: self.dark,
             contour: self.contour,
-            ghosts: self.ghosts,
+            ghosts: (self.ghosts, self.all_ghosts),
+            labels: self.labels,
             arrows: (self.arrows, self.acceleration_arrows),
             ground: self.ground.clone(),
             traces: self.traces.clone(),
@@ -229,7 +236,8 @@ impl Default for Session {
 pub(crate) struct ScenePart {
     dark: bool,
     contour: ContourSetting,
-    ghosts: bool,
+    ghosts: (bool, bool),
+    labels: crate::render::scene::Labels,
     arrows: (bool, bool),
     ground: Option<String>,
     traces: Vec<TraceSpec>,

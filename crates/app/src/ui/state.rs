@@ -337,6 +337,12 @@ impl NbarApp {
             acceleration_arrows: self.settings.acceleration_arrows,
             theme,
             ground: self.settings.ground.clone(),
+            labels: self.settings.labels,
+        };
+        let ghosts = if self.settings.all_ghosts {
+            ghosts
+        } else {
+            crate::render::scene::nearest_ghosts(&seen, ghosts, crate::render::scene::DEFAULT_GHOSTS)
         };
         build_scene(m, &seen, &ghosts, &options)
     }

@@ -12,6 +12,9 @@ use super::super::state::NbarApp;
 pub fn show(app: &NbarApp, draft: &mut Settings, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     ui.heading("Configurations");
     ui.checkbox(&mut draft.ghosts, "Show the others ghosted");
+    if draft.ghosts {
+        ui.checkbox(&mut draft.all_ghosts, "All of them (not only the nearest two)");
+    }
     let (Some(solved), Some(state)) = (&app.solved, app.state()) else {
         return;
     };

@@ -1,5 +1,5 @@
 //! The menu bar: File (new, open, save, examples, exports, share link), Edit (undo, redo, delete),
-//! View (fit, theme, grid, inversions), the document's name and the renderer in use.
+//! View (fit, theme, grid, inversions, labels), the document's name and the renderer in use.
 
 use eframe::egui;
 
@@ -22,6 +22,10 @@ pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
                 ui.checkbox(&mut draft.dark, "Dark theme");
                 ui.checkbox(&mut draft.grid_snap, "Grid and snapping");
                 ui.checkbox(&mut draft.all_inversions, "All inversions side by side");
+                ui.separator();
+                ui.checkbox(&mut draft.labels.joints, "Joint names");
+                ui.checkbox(&mut draft.labels.links, "Link names");
+                ui.checkbox(&mut draft.labels.dimensions, "Link lengths (dimensions)");
                 push_settings(app, draft, out);
             });
             ui.separator();

@@ -1,0 +1,83 @@
+//! The plane geometry of a picture's layout: plates' outlines (convex hulls), where a joint's label
+//! goes (away from its bodies) and where a link's label goes.
+
+use glam::DVec2;
+
+/// A link's name and where a label or a dimension of it goes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkLabel {
+    /// The link's name.
+    pub name: String,
+    /// Where the label goes (world): a binary link's midpoint, a plate's centroid.
+    pub at: DVec2,
+    /// The direction (world, unit) to move the label off the link: a binary link's left normal.
+    pub off: DVec2,
+    /// A binary link's length (the distance between its joints), for dimensions.
+    pub length: Option<f64>,
+}
+
+/// Convex hull of points, counter-clockwise (monotone chain).
+pub(super) fn hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut lower: Vec<DVec2> = Vec::new();
+    for &p in &pts {
+        while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= 0.0 {
+            lower.pop();
+        }
+        lower.push(p);
+    }
+    let mut upper: Vec<DVec2> = Vec::new();
+    for &p in pts.iter().rev() {
+        while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], p) <= 0.0 {
+            upper.pop();
+        }
+        upper.push(p);
+    }
+    lower.pop();
+    upper.pop();
+    lower.extend(upper);
+    lower
+}
+
+/// The direction (unit) in which joint `j`'s label goes: away from the joints it shares a body with
+/// (the sum of the unit vectors toward them, reversed); up and to the right when they balance out.
+pub(super) fn away_from_bodies(j: usize, positions: &[DVec2], bodies: &[Vec<usize>]) -> DVec2 {
+    let at = positions[j];
+    let mut sum = DVec2::ZERO;
+    let mut first = None;
+    for body in bodies.iter().filter(|b| b.contains(&j)) {
+        for &k in body.iter().filter(|&&k| k != j) {
+            let d = (positions[k] - at).normalize_or_zero();
+            first.get_or_insert(d);
+            sum += d;
+        }
+    }
+    let fallback = first.map_or(DVec2::new(1.0, 1.0).normalize(), |d: DVec2| d.perp());
+    let away = -sum;
+    if away.length() > 0.2 {
+        away.normalize()
+    } else {
+        fallback
+    }
+}
+
+/// The label place of a link over joints at `pts`: a binary link's midpoint with its left normal and
+/// length, a plate's centroid.
+pub(super) fn link_label(name: &str, pts: &[DVec2]) -> LinkLabel {
+    let centre = pts.iter().copied().sum::<DVec2>() / pts.len().max(1) as f64;
+    let (off, length) = match pts {
+        [a, b] => ((*b - *a).normalize_or_zero().perp(), Some((*b - *a).length())),
+        _ => (DVec2::ZERO, None),
+    };
+    LinkLabel {
+        name: name.to_string(),
+        at: centre,
+        off,
+        length,
+    }
+}

@@ -1,0 +1,52 @@
+//! The two themes of a picture: its background, ink, links, traces and driver marks.
+
+/// An sRGB colour with alpha, components in [0, 1].
+pub type Rgba = [f32; 4];
+
+/// Light or dark drawing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum Theme {
+    /// Dark lines on white.
+    #[default]
+    Light,
+    /// Light lines on near-black.
+    Dark,
+}
+
+impl Theme {
+    /// Background.
+    pub fn background(self) -> Rgba {
+        match self {
+            Theme::Light => [1.0, 1.0, 1.0, 1.0],
+            Theme::Dark => [0.09, 0.10, 0.12, 1.0],
+        }
+    }
+    /// Outlines, pins and text.
+    pub fn ink(self) -> Rgba {
+        match self {
+            Theme::Light => [0.12, 0.13, 0.15, 1.0],
+            Theme::Dark => [0.88, 0.89, 0.91, 1.0],
+        }
+    }
+    /// Links without contour colouring.
+    pub fn link(self) -> Rgba {
+        match self {
+            Theme::Light => [0.55, 0.68, 0.86, 1.0],
+            Theme::Dark => [0.33, 0.47, 0.68, 1.0],
+        }
+    }
+    /// Traces.
+    pub fn trace(self) -> Rgba {
+        match self {
+            Theme::Light => [0.80, 0.25, 0.45, 1.0],
+            Theme::Dark => [0.95, 0.45, 0.65, 1.0],
+        }
+    }
+    /// The driver's arc and arrowhead (a colour of its own, not a trace's or an arrow's).
+    pub fn driver(self) -> Rgba {
+        match self {
+            Theme::Light => [0.0, 0.42, 0.55, 1.0],
+            Theme::Dark => [0.30, 0.78, 0.88, 1.0],
+        }
+    }
+}
