@@ -647,6 +647,28 @@ fn snapshot_contour_view() {
     h.snapshot_options("ui_contour", &snapshot_options());
 }
 
+/// The plot with series of three units: three subplots stacked on one time axis, each with its
+/// unit on its y axis.
+#[test]
+fn snapshot_plots_one_axis_per_unit() {
+    let mut h = harness();
+    {
+        let app = h.state_mut();
+        use nbar_app::ui::series::Value;
+        app.plots.series = vec![
+            Value::Theta(1),
+            Value::Theta(2),
+            Value::Omega(1),
+            Value::Omega(2),
+            Value::X(3),
+        ];
+    }
+    h.get_by_label("Plot").click();
+    h.run_steps(3);
+    assert!(h.state().plots.show_plot);
+    h.snapshot_options("ui_plots", &snapshot_options());
+}
+
 #[test]
 fn a_limit_position_is_shown_where_the_driver_reverses() {
     let mut h = harness();

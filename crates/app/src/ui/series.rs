@@ -52,6 +52,18 @@ impl Value {
         }
     }
 
+    /// Its unit, which names the subplot it is drawn in: series of one unit share a y axis.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Value::Theta(_) => "angle (°)",
+            Value::Omega(_) => "rad/s",
+            Value::Alpha(_) => "rad/s²",
+            Value::R(_) | Value::X(_) | Value::Y(_) => "length",
+            Value::V(_) => "length/s",
+            Value::A(_) => "length/s²",
+        }
+    }
+
     /// "θ(r3) (°)".
     pub fn label(self, m: &Mechanism) -> String {
         let v = |k: usize| m.system.vectors.get(k).map_or("?".into(), |v| v.name.clone());
@@ -67,6 +79,18 @@ impl Value {
             Value::Y(k) => format!("y({})", j(k)),
         }
     }
+}
+
+/// `series` grouped by unit, in the order each unit first appears: one subplot each.
+pub fn by_unit(series: &[Value]) -> Vec<(&'static str, Vec<Value>)> {
+    let mut groups: Vec<(&'static str, Vec<Value>)> = Vec::new();
+    for &s in series {
+        match groups.iter_mut().find(|(u, _)| *u == s.unit()) {
+            Some((_, g)) => g.push(s),
+            None => groups.push((s.unit(), vec![s])),
+        }
+    }
+    groups
 }
 
 /// The plot's horizontal axis.
@@ -162,6 +186,30 @@ impl Plots {
 mod tests {
     use super::*;
     use nbar_solver::Sketch;
+
+    /// Series of one unit share a subplot; the subplots come in the order their units first appear.
+    #[test]
+    fn series_are_grouped_by_unit() {
+        let series = [
+            Value::Theta(1),
+            Value::Omega(1),
+            Value::X(0),
+            Value::Theta(2),
+            Value::R(3),
+            Value::Omega(2),
+        ];
+        let groups = by_unit(&series);
+        let units: Vec<&str> = groups.iter().map(|(u, _)| *u).collect();
+        assert_eq!(units, ["angle (°)", "rad/s", "length"]);
+        assert_eq!(groups[0].1, [Value::Theta(1), Value::Theta(2)]);
+        assert_eq!(groups[1].1, [Value::Omega(1), Value::Omega(2)]);
+        assert_eq!(
+            groups[2].1,
+            [Value::X(0), Value::R(3)],
+            "positions and lengths on one axis"
+        );
+        assert!(by_unit(&[]).is_empty());
+    }
 
     /// The plot export: a header of the axis and the series' labels, quoted where a field needs it
     /// (a link named with a comma or a quote), and one row per step whose numbers read back exactly.

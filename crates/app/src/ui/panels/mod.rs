@@ -62,7 +62,7 @@ pub fn side_panel(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
 pub fn bottom_panel(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     egui::Panel::bottom("data")
         .resizable(true)
-        .default_size(220.0)
+        .default_size(270.0)
         .show(ui, |ui| {
             let mut plots = app.plots.clone();
             ui.horizontal(|ui| {

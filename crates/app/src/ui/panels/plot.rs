@@ -1,10 +1,11 @@
-//! The plot: the chosen series over the run against time, the driver or the step, with the step
-//! on show marked; series are added from the menus of vectors and joints; exported as CSV.
+//! The plot: the chosen series over the run against time, the driver or the step, one subplot per
+//! unit (angles, angular rates, lengths, …) stacked on a shared x axis, with the step on show
+//! marked; series are added from the menus of vectors and joints; exported as CSV.
 
 use eframe::egui;
 
 use super::super::command::{Command, Export};
-use super::super::series::{Axis, Plots, Value};
+use super::super::series::{Axis, Plots, Value, by_unit};
 use super::super::state::NbarApp;
 
 /// The plot, its series edited on `plots`.
@@ -38,24 +39,49 @@ pub fn show(app: &NbarApp, plots: &mut Plots, ui: &mut egui::Ui, out: &mut Vec<C
         }
     });
     let xs = plots.xs(m, &solved.run);
-    egui_plot::Plot::new("plot")
-        .legend(egui_plot::Legend::default())
-        .x_axis_label(match plots.axis {
-            Axis::Time => "t (s)",
-            Axis::Driver => "driver",
-            Axis::Step => "step",
-        })
-        .show(ui, |p| {
-            for s in &plots.series {
-                let pts: Vec<[f64; 2]> = xs
-                    .iter()
-                    .zip(&solved.run.states)
-                    .map(|(x, st)| [*x, s.of(st)])
-                    .collect();
-                p.line(egui_plot::Line::new(s.label(m), pts));
+    let groups = by_unit(&plots.series);
+    let x_label = match plots.axis {
+        Axis::Time => "t (s)",
+        Axis::Driver => "driver",
+        Axis::Step => "step",
+    };
+    // One subplot per unit, stacked, sharing the x axis (pan and zoom one, the others follow) and
+    // the cursor; each at least 100 points high.
+    let n = groups.len().max(1);
+    let height = ((ui.available_height() - 4.0 * n as f32) / n as f32).max(100.0);
+    let link = egui::Id::new("nbar plots");
+    egui::ScrollArea::vertical()
+        .auto_shrink([false, false])
+        .show(ui, |ui| {
+            for (k, (unit, series)) in groups.iter().enumerate() {
+                let last = k + 1 == groups.len();
+                let mut plot = egui_plot::Plot::new(("plot", *unit))
+                    .height(height)
+                    .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop))
+                    .y_axis_label(*unit)
+                    .y_axis_min_width(56.0)
+                    .link_axis(link, [true, false])
+                    .link_cursor(link, [true, false]);
+                if last {
+                    plot = plot.x_axis_label(x_label);
+                }
+                plot.show(ui, |p| {
+                    for s in series {
+                        let pts: Vec<[f64; 2]> = xs
+                            .iter()
+                            .zip(&solved.run.states)
+                            .map(|(x, st)| [*x, s.of(st)])
+                            .collect();
+                        p.line(egui_plot::Line::new(s.label(m), pts));
+                    }
+                    if let Some(x) = xs.get(app.step()) {
+                        // Unnamed, so it is not in every legend.
+                        p.vline(egui_plot::VLine::new("", *x));
+                    }
+                });
             }
-            if let Some(x) = xs.get(app.step()) {
-                p.vline(egui_plot::VLine::new("now", *x));
+            if groups.is_empty() {
+                ui.label("Add a series to plot it against the run.");
             }
         });
 }
