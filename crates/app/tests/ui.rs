@@ -1180,3 +1180,34 @@ fn hovering_a_joint_or_a_link_reads_out_its_values() {
     h.run_steps(2);
     assert!(h.query_by_label_contains("x = 4.5000, y = 4.5000").is_some());
 }
+
+/// The inspector shows the selected item's live values, which follow the step on show.
+#[test]
+fn the_inspector_shows_live_values() {
+    let mut h = harness();
+    four_bar_view(&mut h);
+    // Select the crank's tip A near (2, 0), not on it.
+    click(&mut h, DVec2::new(2.06, -0.04));
+    assert!(
+        h.query_by_label_contains("now (step 0): (2.0000, 0.0000), |v| = 2.0000")
+            .is_some(),
+        "{:?}",
+        h.state().selection
+    );
+    h.get_by_label("Step >|").click();
+    h.run_steps(2);
+    let now = {
+        let app = h.state();
+        let a = app.state().unwrap().joints[2].p;
+        format!("now (step 1): ({:.4}, {:.4})", a.x, a.y)
+    };
+    assert!(h.query_by_label_contains(&now).is_some(), "{now}");
+    // The coupler: its θ and rates.
+    let (a, b) = {
+        let st = h.state().state().unwrap();
+        (st.joints[2].p, st.joints[3].p)
+    };
+    click(&mut h, (a + b) * 0.5 + DVec2::new(0.03, 0.0));
+    assert!(h.query_by_label_contains("now (step 1): θ = ").is_some());
+    assert!(h.query_by_label_contains("Link L3: A–B").is_some());
+}

@@ -31,34 +31,45 @@ impl NbarApp {
     pub(super) fn readout(&self, rect: egui::Rect, pos: egui::Pos2) -> String {
         let w = self.settings.view.to_world(rect, pos);
         let mut text = format!("x = {:.4}, y = {:.4}", w.x, w.y);
-        let (Some(solved), Some(state)) = (self.current(), self.state()) else {
-            return text;
-        };
-        let sys = &solved.mechanism.system;
-        let seen = self.seen(state);
         if let Some(j) = self.joint_at(rect, pos)
-            && let Some(k) = sys.joint_index(&j)
+            && let Some(now) = self.joint_now(&j)
         {
-            let s = seen.joints[k];
-            text += &format!(
-                "  ·  joint {j}: ({:.4}, {:.4}), |v| = {:.4}, |a| = {:.4}",
-                s.p.x,
-                s.p.y,
-                s.v.length(),
-                s.a.length()
-            );
+            text += &format!("  ·  joint {j}: {now}");
         } else if let Some(l) = self.link_at(rect, pos)
-            && let Some(r) = sys.body(&l).and_then(|b| b.reference)
+            && let Some(now) = self.link_now(&l)
         {
-            let v = seen.vectors[r];
-            text += &format!(
-                "  ·  link {l}: θ = {:.3}°, ω = {:.4} rad/s, α = {:.4} rad/s²",
-                v.theta.to_degrees(),
-                v.omega,
-                v.alpha
-            );
+            text += &format!("  ·  link {l}: {now}");
         }
         text
+    }
+
+    /// Joint `id`'s values at the step on show, in the frame on show: "(x, y), |v| = …, |a| = …";
+    /// `None` when the sketch does not solve or has no such joint.
+    pub(crate) fn joint_now(&self, id: &str) -> Option<String> {
+        let (solved, state) = (self.current()?, self.state()?);
+        let k = solved.mechanism.system.joint_index(id)?;
+        let s = self.seen(state).joints[k];
+        Some(format!(
+            "({:.4}, {:.4}), |v| = {:.4}, |a| = {:.4}",
+            s.p.x,
+            s.p.y,
+            s.v.length(),
+            s.a.length()
+        ))
+    }
+
+    /// Link `id`'s angle and rates at the step on show, in the frame on show: "θ = …°, ω = … rad/s,
+    /// α = … rad/s²"; `None` when the sketch does not solve or has no such link.
+    pub(crate) fn link_now(&self, id: &str) -> Option<String> {
+        let (solved, state) = (self.current()?, self.state()?);
+        let r = solved.mechanism.system.body(id)?.reference?;
+        let v = self.seen(state).vectors[r];
+        Some(format!(
+            "θ = {:.3}°, ω = {:.4} rad/s, α = {:.4} rad/s²",
+            v.theta.to_degrees(),
+            v.omega,
+            v.alpha
+        ))
     }
 
     /// The readout at the canvas's foot, while the pointer is over it and not dragging.

@@ -1,4 +1,5 @@
-//! The inspector: the selected joint's position and ground flag, the selected link's length, angle,
+//! The inspector: the selected item's live values at the step on show, the selected joint's
+//! position and ground flag, the selected link's length, angle,
 //! extensibility and driver, the selected slider's driver. Typed values are edits merged per field
 //! (dragging a value is one undo step).
 
@@ -25,12 +26,20 @@ pub fn show(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     }
 }
 
+/// The selected item's values at the step on show (they follow playback), when the sketch solves.
+fn live(app: &NbarApp, ui: &mut egui::Ui, now: Option<String>) {
+    if let Some(now) = now {
+        ui.label(format!("now (step {}): {now}", app.step()));
+    }
+}
+
 fn joint(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
     let Some(j) = app.doc.sketch.joints.iter().find(|j| j.id == id) else {
         ui.label(format!("Joint {id} is gone."));
         return;
     };
     ui.label(format!("Joint {id}"));
+    live(app, ui, app.joint_now(id));
     let mv = |to: DVec2, field: &str| {
         Command::merged(Edit::MoveJoint { id: id.into(), to }, format!("{field} {id}"))
     };
@@ -56,6 +65,7 @@ fn link(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
         return;
     };
     ui.label(format!("Link {id}: {}", link.joints.join("–")));
+    live(app, ui, app.link_now(id));
     let pos = |j: &str| {
         sketch
             .joints

@@ -49,7 +49,7 @@ pub fn show(app: &NbarApp, plots: &mut Plots, ui: &mut egui::Ui, out: &mut Vec<C
     // the cursor; each at least 100 points high.
     let n = groups.len().max(1);
     let height = ((ui.available_height() - 4.0 * n as f32) / n as f32).max(100.0);
-    let link = egui::Id::new("nbar plots");
+    let link = egui::Id::unique("nbar plots");
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
         .show(ui, |ui| {
