@@ -1211,3 +1211,37 @@ fn the_inspector_shows_live_values() {
     assert!(h.query_by_label_contains("now (step 1): θ = ").is_some());
     assert!(h.query_by_label_contains("Link L3: A–B").is_some());
 }
+
+/// View → All inversions side by side: a thumbnail per choice of ground, each named by the link
+/// fixed, over the canvas and clear of the tools; a click on one sees the mechanism from that link.
+#[test]
+fn the_inversions_window_names_each_ground_and_leaves_the_tools_free() {
+    let mut h = harness();
+    h.run();
+    menu(&mut h, "View", "All inversions side by side");
+    key(&mut h, egui::Key::Escape);
+    h.run();
+    for name in ["the real ground fixed", "L2 fixed", "L3 fixed", "L4 fixed"] {
+        assert!(h.query_by_label(name).is_some(), "{name}");
+    }
+    let canvas = h.state().canvas_rect();
+    let thumb = h.get_by_label("L3 fixed").rect();
+    assert!(
+        thumb.left() >= canvas.left(),
+        "the window opens over the canvas: {thumb:?} / {canvas:?}"
+    );
+    assert!(
+        h.get_by_label("Select").rect().right() < canvas.left(),
+        "the tools stay uncovered"
+    );
+    // The thumbnail above the label: a click on it sees the mechanism from L3.
+    let above = egui::pos2(thumb.center().x, thumb.top() - 40.0);
+    h.hover_at(above);
+    h.step();
+    h.drag_at(above);
+    h.step();
+    h.drop_at(above);
+    h.run_steps(3);
+    assert_eq!(h.state().settings.ground.as_deref(), Some("L3"));
+    h.snapshot_options("ui_inversions", &snapshot_options());
+}

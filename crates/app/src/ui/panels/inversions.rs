@@ -43,22 +43,32 @@ pub fn inversions_window(app: &NbarApp, ctx: &egui::Context, out: &mut Vec<Comma
     names.extend(m.system.inversions().into_iter().map(|b| Some(b.name)));
     let theme = app.settings.theme();
     let mut open = true;
+    // Over the canvas, clear of the tools, the thumbnails as large as four fit across it.
+    let canvas = app.canvas_rect();
+    let across = 4.0f32.min(names.len() as f32).max(1.0);
+    let thumb_w = ((canvas.width() - 60.0) / across - 12.0).clamp(160.0, 320.0);
+    let thumb = egui::vec2(thumb_w, thumb_w * 0.75);
     egui::Window::new("Inversions")
         .open(&mut open)
-        .default_width(520.0)
+        .default_pos(canvas.left_top() + egui::vec2(12.0, 12.0))
+        .default_width((thumb.x + 12.0) * across)
         .show(ctx, |ui| {
             ui.horizontal_wrapped(|ui| {
                 for (n, name) in names.iter().enumerate() {
                     ui.vertical(|ui| {
-                        let (rect, resp) =
-                            ui.allocate_exact_size(egui::vec2(160.0, 120.0), egui::Sense::click());
+                        let (rect, resp) = ui.allocate_exact_size(thumb, egui::Sense::click());
                         let seen = match name.as_ref().and_then(|g| m.system.body(g)) {
                             Some(b) => nbar_solver::Frame::of(&m.system, &b, state).invert(state),
                             None => state.clone(),
                         };
+                        // Small pictures: the ground link's name below says what each is.
                         let options = SceneOptions {
                             theme,
                             ground: name.clone(),
+                            labels: crate::render::scene::Labels {
+                                joints: false,
+                                ..Default::default()
+                            },
                             ..Default::default()
                         };
                         let scene = build_scene(m, &seen, &[], &options);
@@ -79,7 +89,10 @@ pub fn inversions_window(app: &NbarApp, ctx: &egui::Context, out: &mut Vec<Comma
                                 egui::StrokeKind::Inside,
                             );
                         }
-                        ui.label(name.clone().unwrap_or_else(|| "ground".into()));
+                        ui.label(match name {
+                            Some(g) => format!("{g} fixed"),
+                            None => "the real ground fixed".into(),
+                        });
                         if resp.clicked() {
                             out.push(Command::SeeFrom(name.clone()));
                         }
