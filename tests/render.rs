@@ -376,3 +376,64 @@ fn ghosts_are_the_nearest_two_unless_more_are_asked_for() {
     assert_eq!(ghosts(&["--ghosts", "all"]), others);
     assert_eq!(ghosts(&[]), 0);
 }
+
+/// Distinct glyphs: an extensible link is a hydraulic cylinder whose barrel keeps its length over the
+/// run; a slider line's reference point is a cross, not a pivot; a block carried by a moving link
+/// has its rail end where that link ends; two plates of one mechanism differ in shade.
+#[test]
+fn glyphs_say_what_each_part_is() {
+    use nbar_app::render::{FrameOptions, frame};
+    let scene_at = |file: &str, step: usize| {
+        let m =
+            Mechanism::from_json(&std::fs::read_to_string(format!("assets/examples/{file}.json")).unwrap())
+                .unwrap();
+        let options = FrameOptions {
+            size: [640, 480],
+            step: Some(step),
+            ..Default::default()
+        };
+        frame(&m, &options).unwrap().0
+    };
+    // crank-cylinder: two binary links; the cylinder is a barrel and a rod of under half its width.
+    let (s0, s1) = (scene_at("crank-cylinder", 0), scene_at("crank-cylinder", 90));
+    assert_eq!(s0.bars.len(), 3, "the crank, the rod, the barrel");
+    let (rod, barrel) = (&s0.bars[1], &s0.bars[2]);
+    assert!(rod.radius < 0.5 * barrel.radius);
+    let length = |b: &nbar_app::render::scene::Bar| (b.b - b.a).length();
+    assert!(
+        (length(barrel) - length(&s1.bars[2])).abs() < 1e-12,
+        "the barrel keeps its length"
+    );
+    assert!(
+        (length(rod) - length(&s1.bars[1])).abs() > 1e-3,
+        "the rod slides out and in"
+    );
+    // slider-crank: P only carries the slider's line.
+    let sc = scene_at("slider-crank", 0);
+    let pin =
+        |s: &nbar_app::render::Scene, name: &str| s.pins.iter().find(|p| p.label == name).unwrap().clone();
+    assert!(pin(&sc, "P").point && !pin(&sc, "O2").point && pin(&sc, "O2").ground);
+    // quick-return: the block A slides on the rocker O4–Q; its rail spans the rocker, no more.
+    let qr = scene_at("quick-return", 0);
+    let (o4, q) = (pin(&qr, "O4").at, pin(&qr, "Q").at);
+    let on_rocker = qr
+        .sliders
+        .iter()
+        .find(|s| (s.at - pin(&qr, "A").at).length() < 1e-9)
+        .unwrap();
+    let ends = [o4, q];
+    for end in on_rocker.rail {
+        let nearest = ends
+            .iter()
+            .map(|e| (end - *e).length())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest < 1e-9 * (q - o4).length() || (end - on_rocker.at).length() <= on_rocker.half.x + 1e-9,
+            "{end:?}"
+        );
+    }
+    // Jansen's two plates.
+    let j = scene_at("jansen", 0);
+    assert_eq!(j.plates.len(), 2);
+    assert_ne!(j.plates[0].fill, j.plates[1].fill);
+}

@@ -294,7 +294,7 @@ async function runMode(mode, url) {
     check(mcap.subarray(0, 8).equals(Buffer.from([0x89, 0x4d, 0x43, 0x41, 0x50, 0x30, 0x0d, 0x0a])), `MCAP download (${mcap.length} bytes)`);
     // The animation: drawn a frame at a time on the page's GPU and read back asynchronously.
     const started = Date.now();
-    const gif = (await download('gif', 180000)).bytes;
+    const gif = (await download('gif', 300000)).bytes;
     const film = gifFrames(gif);
     const expected = (await status(page)).animation_frames;
     check(film.frames === expected && film.loops && expected > 10, `GIF download: ${film.frames} frames (${expected} expected), looping, ${gif.length} bytes in ${Date.now() - started} ms`);

@@ -4,9 +4,9 @@
 //! - `LINKS`: each link's outline — a binary link as a slot shape (two lines tangent to two end
 //!   arcs), a plate as its rounded hull (each edge moved out by the corner radius, the corners
 //!   arcs) — closed outlines a laser cutter or router can follow;
-//! - `HOLES`: a pin hole at every joint, a circle of the drawn pin's radius;
-//! - `GROUND`: the ground pivots (a circle and a cross), the slider rails (lines) and blocks
-//!   (closed polylines);
+//! - `HOLES`: a pin hole at every joint a link is pinned to, a circle of the drawn pin's radius;
+//! - `GROUND`: the ground pivots (a circle and a cross), reference points of the frame (a cross),
+//!   the slider rails (lines) and blocks (closed polylines);
 //! - `TRACES`: each trace (a coupler curve, a path) as a polyline;
 //! - `LABELS`: the joints' names beside them.
 //!
@@ -177,6 +177,13 @@ pub fn to_dxf(scene: &Scene) -> String {
         d.polyline("GROUND", &block, true);
     }
     for pin in &scene.pins {
+        if pin.point {
+            // A reference point of the frame (a slider line's): a cross, no hole.
+            let r = pin.radius;
+            d.line("GROUND", pin.at - DVec2::new(r, r), pin.at + DVec2::new(r, r));
+            d.line("GROUND", pin.at - DVec2::new(r, -r), pin.at + DVec2::new(r, -r));
+            continue;
+        }
         d.circle("HOLES", pin.at, pin.radius);
         if pin.ground {
             let r = pin.radius * 2.5;

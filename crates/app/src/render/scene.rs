@@ -59,6 +59,9 @@ pub struct Pin {
     pub label: String,
     /// The direction (world, unit) in which its label goes: away from the bodies at the joint.
     pub away: DVec2,
+    /// A point of the frame that no link is pinned to (a slider line's reference point): drawn as
+    /// a small cross on the frame, not as a pivot.
+    pub point: bool,
 }
 
 /// Which labels a picture carries.
@@ -261,7 +264,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         };
         let joints = &body.joints;
         if joints.len() == 2 {
-            scene.bars.push(Bar {
+            let bar = Bar {
                 a: p(state, joints[0]),
                 b: p(state, joints[1]),
                 radius,
@@ -269,9 +272,18 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
                 to: to_col,
                 outline: theme.ink(),
                 ramp,
-            });
+            };
+            match extensible_barrel(m, body) {
+                Some(barrel) => scene.bars.extend(cylinder(bar, barrel)),
+                None => scene.bars.push(bar),
+            }
         } else if joints.len() > 2 {
-            let fill = plate_col;
+            // Plates of one mechanism in shades of their own, so that two touching plates read
+            // as two bodies (a contour colours them by value instead).
+            let fill = match &contour_values {
+                Some(_) => plate_col,
+                None => plate_shade(plate_col, theme, scene.plates.len()),
+            };
             scene.plates.push(Plate {
                 corners: hull(joints.iter().map(|&j| p(state, j)).collect()),
                 radius,
@@ -297,7 +309,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
             }
         }
     }
-    add_sliders(&mut scene, sys, state);
+    add_sliders(&mut scene, sys, state, &bodies, ground_name);
     add_pins_and_drivers(&mut scene, sys, state, &bodies, ground_name, radius);
     for path in &options.traces {
         scene.traces.push(Polyline {
@@ -335,13 +347,20 @@ fn add_pins_and_drivers(
         .unwrap_or_default();
     let positions: Vec<DVec2> = state.joints.iter().map(|j| j.p).collect();
     let groups: Vec<Vec<usize>> = bodies.iter().map(|b| b.joints.clone()).collect();
+    let pinned = |j: usize| {
+        bodies
+            .iter()
+            .any(|b| b.name != ground_name && b.joints.contains(&j))
+    };
     for (j, joint) in sys.joints.iter().enumerate() {
+        let ground = ground_joints.contains(&j);
         scene.pins.push(Pin {
             at: state.joints[j].p,
             radius: radius * 0.55,
-            ground: ground_joints.contains(&j),
+            ground,
             label: joint.name.clone(),
             away: away_from_bodies(j, &positions, &groups),
+            point: ground && !pinned(j),
         });
     }
     for d in &sys.drivers {
@@ -358,25 +377,109 @@ fn add_pins_and_drivers(
     }
 }
 
-/// The sliders' blocks and rails.
-fn add_sliders(scene: &mut Scene, sys: &nbar_solver::LoopSystem, state: &State) {
+/// The barrel length of an extensible link drawn as a hydraulic cylinder: 55 % of its sketched
+/// length (constant over a run, so the barrel does not change in an animation); `None` for a link
+/// of fixed length.
+fn extensible_barrel(m: &Mechanism, body: &Body) -> Option<f64> {
+    let sys = &m.system;
+    sys.vectors
+        .iter()
+        .any(|v| matches!(&v.role, Role::Extensible { link } if *link == body.name))
+        .then_some(())?;
+    let sketch = m.sketch.as_ref()?;
+    let at = |j: usize| {
+        let name = &sys.joints[j].name;
+        let sj = sketch.joints.iter().find(|x| x.id == *name)?;
+        Some(DVec2::new(sj.x, sj.y))
+    };
+    let (a, b) = (at(*body.joints.first()?)?, at(*body.joints.get(1)?)?);
+    Some(0.55 * (b - a).length())
+}
+
+/// A hydraulic cylinder for the extensible link `bar`: a barrel of length `barrel` from `a` (at most
+/// nine tenths of the link) and a rod of under half its width out to `b`, the rod first so the
+/// barrel covers its end. A contour gradient runs on through both as along the link.
+fn cylinder(bar: Bar, barrel: f64) -> [Bar; 2] {
+    let len = (bar.b - bar.a).length();
+    let dir = (bar.b - bar.a).normalize_or(DVec2::X);
+    let f = (barrel / len.max(1e-300)).min(0.9);
+    let split = |t: [f64; 2], at: f64| t[0] + (t[1] - t[0]) * at;
+    let mix = |a: Rgba, b: Rgba, t: f32| std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t);
+    let mid = bar.a + dir * (len * f);
+    let rod_start = bar.a + dir * (len * f * 0.8);
+    let rod = Bar {
+        a: rod_start,
+        radius: bar.radius * 0.42,
+        from: mix(bar.from, bar.to, (f * 0.8) as f32),
+        ramp: bar.ramp.map(|(t, map)| ([split(t, f * 0.8), t[1]], map)),
+        ..bar.clone()
+    };
+    let barrel = Bar {
+        b: mid,
+        to: mix(bar.from, bar.to, f as f32),
+        ramp: bar.ramp.map(|(t, map)| ([t[0], split(t, f)], map)),
+        ..bar
+    };
+    [rod, barrel]
+}
+
+/// The fill of plate `k`: the link colour, a little darker for every other plate and darker again
+/// for every third, so that neighbouring plates differ.
+fn plate_shade(base: Rgba, theme: Theme, k: usize) -> Rgba {
+    let ink = theme.ink();
+    let t = [0.0, 0.14, 0.26][k % 3];
+    std::array::from_fn(|i| {
+        if i == 3 {
+            base[3]
+        } else {
+            base[i] + (ink[i] - base[i]) * t * 0.5
+        }
+    })
+}
+
+/// The sliders' blocks and rails. A rail on the frame runs from a little behind the line's point past
+/// the block; a rail carried by a moving link (a quick-return's block on its rocker) ends where that
+/// link ends: it spans the link's joints (and the block) along the line.
+fn add_sliders(
+    scene: &mut Scene,
+    sys: &nbar_solver::LoopSystem,
+    state: &State,
+    bodies: &[Body],
+    ground_name: &str,
+) {
     for (k, v) in sys.vectors.iter().enumerate() {
-        if let (Role::Slider { .. }, Some(from), Some(to)) = (&v.role, v.from, v.to) {
+        if let (Role::Slider { on, .. }, Some(from), Some(to)) = (&v.role, v.from, v.to) {
             let s = state.vectors[k];
             let dir = DVec2::new(s.theta.cos(), s.theta.sin());
             let at = state.joints[to].p;
             let base = state.joints[from].p;
-            // The rail runs from a little behind the line's point past the block.
-            let side = if s.r < 0.0 { -1.0 } else { 1.0 };
-            scene.sliders.push(SliderBlock {
-                at,
-                dir,
-                half: DVec2::new(0.06 * scene.unit, 0.035 * scene.unit),
-                rail: [
-                    base - dir * (0.1 * scene.unit * side),
-                    base + dir * (s.r + 0.15 * scene.unit * side),
-                ],
-            });
+            let half = DVec2::new(0.06 * scene.unit, 0.035 * scene.unit);
+            let carrier = on
+                .as_deref()
+                .filter(|c| *c != ground_name)
+                .and_then(|c| bodies.iter().find(|b| b.name == c));
+            let rail = match carrier {
+                Some(body) => {
+                    let along = |p: DVec2| (p - base).dot(dir);
+                    let (lo, hi) = body
+                        .joints
+                        .iter()
+                        .map(|&j| along(state.joints[j].p))
+                        .chain([s.r - half.x, s.r + half.x])
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+                            (lo.min(t), hi.max(t))
+                        });
+                    [base + dir * lo, base + dir * hi]
+                }
+                None => {
+                    let side = if s.r < 0.0 { -1.0 } else { 1.0 };
+                    [
+                        base - dir * (0.1 * scene.unit * side),
+                        base + dir * (s.r + 0.15 * scene.unit * side),
+                    ]
+                }
+            };
+            scene.sliders.push(SliderBlock { at, dir, half, rail });
         }
     }
 }
@@ -493,6 +596,7 @@ pub fn sketch_scene(sketch: &Sketch, theme: Theme, unit: f64) -> Scene {
             ground: j.ground,
             label: j.id.clone(),
             away: away_from_bodies(k, &positions, &groups),
+            point: j.ground && !groups.iter().any(|g| g.contains(&k)),
         });
     }
     scene

@@ -282,6 +282,23 @@ impl Svg<'_> {
         for p in &scene.pins {
             let c = pt(p.at);
             let r = (p.radius * px).max(2.5);
+            if p.point {
+                // A reference point of the frame: a small cross, not a pivot.
+                put!(
+                    body,
+                    r#"<path d="M {} {} L {} {} M {} {} L {} {}" stroke="{}" stroke-width="1.5" fill="none"/>"#,
+                    num(c.x - r),
+                    num(c.y - r),
+                    num(c.x + r),
+                    num(c.y + r),
+                    num(c.x - r),
+                    num(c.y + r),
+                    num(c.x + r),
+                    num(c.y - r),
+                    colour(scene.theme.ink())
+                );
+                continue;
+            }
             if p.ground {
                 let (tw, th) = (2.2 * r, 2.6 * r);
                 put!(
@@ -504,6 +521,7 @@ mod tests {
                 ground: false,
                 label: "A".into(),
                 away: DVec2::X,
+                point: false,
             }],
             ..Default::default()
         };

@@ -202,6 +202,13 @@ impl DrawLists {
         for p in &scene.pins {
             let c = s(p.at);
             let r = (p.radius * px).max(2.5);
+            if p.point {
+                // A reference point of the frame: a small cross, not a pivot.
+                for d in [DVec2::new(1.0, 1.0), DVec2::new(1.0, -1.0)] {
+                    Self::capsule(&mut self.over, c - d * r, c + d * r, 0.9, (ink, ink), None);
+                }
+                continue;
+            }
             if p.ground {
                 let (tw, th) = (2.2 * r, 2.6 * r);
                 self.triangle([c, c + DVec2::new(-tw, th), c + DVec2::new(tw, th)], [bg; 3]);
