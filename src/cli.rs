@@ -155,6 +155,9 @@ struct RenderArgs {
     /// Write each binary link's length beside it, like a drawing's dimensions.
     #[arg(long)]
     dimensions: bool,
+    /// A scale bar of a round length (in the file's units) at the foot of the picture.
+    #[arg(long)]
+    scale_bar: bool,
     /// Draw with this link as the ground (kinematic inversion).
     #[arg(long, value_name = "LINK")]
     ground: Option<String>,
@@ -1113,6 +1116,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
             joints: !args.no_joint_labels,
             links: args.link_labels,
             dimensions: args.dimensions,
+            scale_bar: args.scale_bar,
         },
         ground,
         traces,

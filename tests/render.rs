@@ -275,9 +275,16 @@ fn figures_name_joints_dimension_links_and_tick_the_colour_bar() {
             "assets/examples/fourbar-crank-rocker.json",
             "--link-labels",
             "--dimensions",
+            "--scale-bar",
             "--contour",
             "omega",
         ],
+    );
+    // The scale bar: 0 and a round length at its ends; at 800 pixels across the four-bar's 9-unit
+    // span the quarter-width bar is 2 units (of 1, 2, 5 × 10ⁿ, the largest not over a quarter).
+    assert!(
+        svg.contains(">0</text>") && svg.contains(">2</text>"),
+        "the scale bar's ends"
     );
     for j in joints {
         assert!(

@@ -2,7 +2,7 @@
 //! writer, and the window's egui text where the renderer draws none): the colour bar's quantity,
 //! its ends and its round-number ticks; each joint's name beside its pin, on the side away from the
 //! bodies at the joint, with a halo of the background so it reads over links and traces; and, on
-//! request, link names and link lengths (dimensions). Sizes grow with the picture
+//! request, link names, link lengths (dimensions) and the scale bar's ends. Sizes grow with the picture
 //! ([`text_scale`]).
 
 use glam::DVec2;
@@ -93,6 +93,21 @@ pub fn labels(scene: &Scene, camera: &Camera) -> Vec<Label> {
             let dir = DVec2::new(l.off.x, -l.off.y);
             let bar = 0.022 * scene.unit * camera.scale;
             out.push(placed(text, c + dir * (bar + 3.0 * k), dir, size, ink, halo));
+        }
+    }
+    if let Some((a, b, length)) = super::marks::scale_bar(scene, camera) {
+        let size = 11.0 * k;
+        let below = DVec2::new(0.0, 3.0 * k);
+        let digits = (-length.log10().floor()).max(0.0) as usize;
+        for (p, text) in [(a, "0".to_string()), (b, format!("{length:.digits$}"))] {
+            let w = text_width(&text, size);
+            out.push(Label {
+                text,
+                at: p + below - DVec2::new(0.5 * w, 0.0),
+                size: size as f32,
+                colour: ink,
+                halo,
+            });
         }
     }
     if let Some(cb) = &scene.colour_bar {

@@ -1,5 +1,5 @@
 //! Marks drawn in the picture's pixels, the same for the GPU renderer and the SVG writer: the
-//! drivers' arcs with their arrowheads and the colour bar's tick marks.
+//! drivers' arcs with their arrowheads, the colour bar's tick marks and the scale bar.
 
 use glam::DVec2;
 
@@ -53,6 +53,22 @@ pub fn colour_bar_ticks(scene: &Scene, camera: &Camera) -> Vec<(DVec2, DVec2)> {
             (DVec2::new(x + bw, y), DVec2::new(x + bw + 4.0 * k, y))
         })
         .collect()
+}
+
+/// The scale bar, when the picture has one: its ends in pixels (at the foot of the picture, on the
+/// left) and the length it stands for, a round number (1, 2 or 5 × 10ⁿ in the file's units) drawn
+/// a fifth to a half of a quarter of the picture's width long.
+pub fn scale_bar(scene: &Scene, camera: &Camera) -> Option<(DVec2, DVec2, f64)> {
+    if !scene.labels.scale_bar || !(camera.scale > 0.0) {
+        return None;
+    }
+    let k = text_scale(camera.size);
+    let [w, h] = camera.size.map(f64::from);
+    let world = 0.25 * w / camera.scale;
+    let p = 10f64.powf(world.log10().floor());
+    let length = [5.0, 2.0, 1.0].into_iter().map(|m| m * p).find(|l| *l <= world)?;
+    let from = DVec2::new(16.0 * k, h - 22.0 * k);
+    Some((from, from + DVec2::X * (length * camera.scale), length))
 }
 
 #[cfg(test)]

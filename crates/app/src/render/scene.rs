@@ -66,6 +66,7 @@ pub struct Pin {
 
 /// Which labels a picture carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct Labels {
     /// Each joint's name beside it.
     pub joints: bool,
@@ -73,6 +74,8 @@ pub struct Labels {
     pub links: bool,
     /// Each binary link's length, like a drawing's dimension.
     pub dimensions: bool,
+    /// A scale bar of a round length at the foot of the picture, in the file's units.
+    pub scale_bar: bool,
 }
 
 impl Default for Labels {
@@ -82,6 +85,7 @@ impl Default for Labels {
             joints: true,
             links: false,
             dimensions: false,
+            scale_bar: false,
         }
     }
 }

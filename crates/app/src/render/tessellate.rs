@@ -283,5 +283,12 @@ impl DrawLists {
                 Self::capsule(&mut self.over, a, b, 0.6, (ink, ink), None);
             }
         }
+        if let Some((a, b, _)) = super::marks::scale_bar(scene, camera) {
+            let ink = scene.theme.ink();
+            let up = DVec2::new(0.0, -5.0 * super::scene::text_scale(camera.size));
+            for (p, q) in [(a, b), (a, a + up), (b, b + up)] {
+                Self::capsule(&mut self.over, p, q, 1.0, (ink, ink), None);
+            }
+        }
     }
 }

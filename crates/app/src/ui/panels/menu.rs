@@ -26,6 +26,7 @@ pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
                 ui.checkbox(&mut draft.labels.joints, "Joint names");
                 ui.checkbox(&mut draft.labels.links, "Link names");
                 ui.checkbox(&mut draft.labels.dimensions, "Link lengths (dimensions)");
+                ui.checkbox(&mut draft.labels.scale_bar, "Scale bar");
                 push_settings(app, draft, out);
             });
             ui.separator();
