@@ -322,7 +322,7 @@ fn figures_name_joints_dimension_links_and_tick_the_colour_bar() {
     assert!(big.contains(r#"font-size="26.00""#));
 }
 
-/// A joint's name lies beside its pin, clear of it, and inside the picture, for every example.
+/// A joint's name lies beside its pin, clear of it, and whole inside the picture, for every example.
 #[test]
 fn joint_names_clear_their_pins() {
     use nbar_app::render::{FrameOptions, frame, labels::labels, labels::text_width};
@@ -351,7 +351,7 @@ fn joint_names_clear_their_pins() {
             let near = c.clamp(l.at, l.at + glam::DVec2::new(w, h));
             assert!((near - c).length() > r, "{file}: {} over its pin", pin.label);
             assert!(
-                l.at.x >= -w && l.at.y >= -h && l.at.x < 800.0 && l.at.y < 600.0,
+                l.at.x >= 0.0 && l.at.y >= 0.0 && l.at.x + w <= 800.0 && l.at.y + h <= 600.0,
                 "{file}: {} off the picture",
                 pin.label
             );
