@@ -791,9 +791,31 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
             });
         } else {
             let (writer, prepare, commit) = file_output(path)?;
-            let recorder = McapRecorder::new(writer, m_ref, (&file_name, &file_bytes), sweep, bodies)?;
+            let in_place = writer
+                .0
+                .borrow()
+                .as_ref()
+                .is_some_and(AtomicFile::writes_in_place);
+            let recorder: Box<dyn Recorder> = if in_place {
+                // A device or a FIFO cannot seek either: stream.
+                Box::new(McapRecorder::streaming(
+                    writer,
+                    m_ref,
+                    (&file_name, &file_bytes),
+                    sweep,
+                    bodies,
+                )?)
+            } else {
+                Box::new(McapRecorder::new(
+                    writer,
+                    m_ref,
+                    (&file_name, &file_bytes),
+                    sweep,
+                    bodies,
+                )?)
+            };
             outputs.push(Output {
-                recorder: Box::new(recorder),
+                recorder,
                 prepare: Some(prepare),
                 commit: Some(commit),
             });

@@ -395,3 +395,42 @@ fn a_run_too_large_for_the_disk_is_refused() {
     assert!(start.elapsed() < Duration::from_secs(10));
     assert_eq!(s.names(), vec!["m.json".to_string()]);
 }
+
+/// An output that is a device (`/dev/null`) is written in place, never replaced by a file; an
+/// output that is a symbolic link is written through it: the file it names gets the run, the link
+/// stays a link.
+#[cfg(unix)]
+#[test]
+fn a_device_or_a_link_as_output_is_written_through() {
+    use std::os::unix::fs::FileTypeExt;
+    let s = Scratch::new("through");
+    for args in [
+        vec!["simulate", "--steps", "50", "--csv", "/dev/null"],
+        vec!["simulate", "--steps", "50", "--mcap", "/dev/null"],
+        vec!["render", "--svg", "/dev/null"],
+    ] {
+        let mut all = args.clone();
+        all.insert(1, "assets/examples/fourbar-crank-rocker.json");
+        let o = nbar(&all);
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let kind = std::fs::symlink_metadata("/dev/null").unwrap().file_type();
+        assert!(kind.is_char_device(), "{args:?}: /dev/null is still the device");
+    }
+    let real = s.path("real.csv");
+    std::fs::write(&real, "old").unwrap();
+    let link = s.path("link.csv");
+    std::os::unix::fs::symlink("real.csv", &link).unwrap();
+    let o = nbar(&["simulate", &s.path("m.json"), "--steps", "10", "--csv", &link]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(),
+        "the link stays"
+    );
+    let text = std::fs::read_to_string(&real).unwrap();
+    assert!(text.starts_with("# nbar ") && text.lines().filter(|l| !l.starts_with('#')).count() == 12);
+    assert!(s.temporaries().is_empty(), "{:?}", s.names());
+}

@@ -8,6 +8,10 @@ use std::path::{Path, PathBuf};
 /// A file written under a temporary name beside its target and renamed over it by [`commit`]; dropped
 /// without a commit, the temporary file is removed and the target is untouched.
 ///
+/// A target that is a symbolic link is written through it (the temporary goes beside the file it
+/// names, which the rename replaces; the link stays); a target that exists and is not a regular
+/// file (`/dev/null`, a FIFO) is written in place, unrenamed and never removed.
+///
 /// The temporary name is `.STEM.nbar-PID.tmp` in the target's folder, STEM the target's name (cut,
 /// with a hash of the whole name, where it would not fit the 255 bytes a name may have), so that a
 /// temporary left by a killed run is recognisable: creating an atomic file removes the temporaries of
@@ -18,6 +22,35 @@ pub struct AtomicFile {
     target: PathBuf,
     temp: PathBuf,
     file: Option<io::BufWriter<std::fs::File>>,
+    /// The target is not a regular file (a device such as `/dev/null`, a FIFO): it is written
+    /// directly, never renamed over (which would put a plain file in a device's place).
+    direct: bool,
+}
+
+/// Where an output really goes: through symbolic links to the file they name (so that writing to a
+/// link writes its file and keeps the link), and whether that is something other than a regular
+/// file or a file yet to be made (a device, a FIFO), which is written in place.
+fn resolve(target: &Path) -> io::Result<(PathBuf, bool)> {
+    let mut path = target.to_path_buf();
+    // A chain of links, followed a bounded number of times (a loop of links is an error).
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&path) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let to = std::fs::read_link(&path)?;
+                path = match path.parent() {
+                    Some(dir) if to.is_relative() => dir.join(to),
+                    _ => to,
+                };
+            }
+            Ok(m) => return Ok((path, !m.file_type().is_file())),
+            Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok((path, false)),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(io::Error::new(
+        io::ErrorKind::InvalidInput,
+        "too many levels of symbolic links",
+    ))
 }
 
 /// The longest target name kept whole in a temporary's name (bytes): with the dot, `.nbar-`, a
@@ -88,6 +121,17 @@ impl AtomicFile {
     /// # Errors
     /// When the target's folder does not exist or the temporary file cannot be created there.
     pub fn create(target: &Path) -> io::Result<AtomicFile> {
+        let (target, direct) = resolve(target)?;
+        if direct {
+            let file = std::fs::OpenOptions::new().write(true).open(&target)?;
+            return Ok(AtomicFile {
+                temp: target.clone(),
+                target,
+                file: Some(io::BufWriter::new(file)),
+                direct,
+            });
+        }
+        let target = target.as_path();
         let dir = target
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
@@ -106,7 +150,14 @@ impl AtomicFile {
             target: target.to_path_buf(),
             temp,
             file: Some(io::BufWriter::new(file)),
+            direct,
         })
+    }
+
+    /// Whether the target is written in place (a device, a FIFO: not a regular file), so that a
+    /// writer must not seek in it (an MCAP recording then streams, as to standard output).
+    pub fn writes_in_place(&self) -> bool {
+        self.direct
     }
 
     /// Flushes and syncs the temporary file, so that only the rename is left to [`Self::commit`]: a
@@ -117,7 +168,10 @@ impl AtomicFile {
     pub fn prepare(&mut self) -> io::Result<()> {
         if let Some(f) = &mut self.file {
             f.flush()?;
-            f.get_ref().sync_all()?;
+            // A device or a FIFO has nothing to sync (and some refuse to).
+            if !self.direct {
+                f.get_ref().sync_all()?;
+            }
         }
         Ok(())
     }
@@ -130,6 +184,9 @@ impl AtomicFile {
         self.prepare()?;
         // Closed before the rename (some systems refuse to rename an open file).
         drop(self.file.take());
+        if self.direct {
+            return Ok(());
+        }
         std::fs::rename(&self.temp, &self.target).inspect_err(|_| {
             remove_temporary(&self.temp);
         })
@@ -163,7 +220,8 @@ impl Seek for AtomicFile {
 
 impl Drop for AtomicFile {
     fn drop(&mut self) {
-        if self.file.take().is_some() {
+        // A target written in place (a device) is never removed.
+        if self.file.take().is_some() && !self.direct {
             remove_temporary(&self.temp);
         }
     }

@@ -5,6 +5,7 @@ use std::io::{self, Write};
 
 use nbar_solver::{DriverValue, Event, LoopSystem, State};
 
+use super::json::push_number;
 use super::recorder::{Recorder, columns, vector_info};
 
 /// Quotes a CSV field when it needs it (RFC 4180): for the recorders and the sketcher's plot export.
@@ -18,7 +19,7 @@ pub fn csv_field(s: &str) -> String {
 
 /// CSV: comment lines (`#`) naming the mechanism and, per vector, what [`vector_info`] gives; one
 /// header row of [`columns`]; one row per step. Numbers in the shortest form that reads back to the
-/// same double.
+/// same double ([`push_number`]).
 pub struct CsvRecorder<W: Write> {
     out: W,
     line: String,
@@ -65,25 +66,24 @@ impl<W: Write> Recorder for CsvRecorder<W> {
         use std::fmt::Write as _;
         self.line.clear();
         // Writing to a String cannot fail.
-        write!(self.line, "{step},{t}").unwrap_or_default();
+        write!(self.line, "{step}").unwrap_or_default();
+        let mut put = |x: f64| {
+            self.line.push(',');
+            push_number(&mut self.line, x);
+        };
+        put(t);
         for d in input {
-            write!(self.line, ",{},{},{}", d.value, d.rate, d.accel).unwrap_or_default();
+            [d.value, d.rate, d.accel].into_iter().for_each(&mut put);
         }
         for v in &state.vectors {
-            write!(
-                self.line,
-                ",{},{},{},{},{},{}",
-                v.r, v.theta, v.v, v.omega, v.a, v.alpha
-            )
-            .unwrap_or_default();
+            [v.r, v.theta, v.v, v.omega, v.a, v.alpha]
+                .into_iter()
+                .for_each(&mut put);
         }
         for j in &state.joints {
-            write!(
-                self.line,
-                ",{},{},{},{},{},{}",
-                j.p.x, j.p.y, j.v.x, j.v.y, j.a.x, j.a.y
-            )
-            .unwrap_or_default();
+            [j.p.x, j.p.y, j.v.x, j.v.y, j.a.x, j.a.y]
+                .into_iter()
+                .for_each(&mut put);
         }
         self.line.push('\n');
         self.out.write_all(self.line.as_bytes())

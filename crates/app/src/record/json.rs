@@ -8,17 +8,13 @@ use serde_json::{Value, json};
 
 use super::recorder::{Recorder, vector_info};
 
-/// Appends x in the shortest form that reads back to the same double: plain for ordinary magnitudes,
-/// with an exponent for very small or very large ones (both valid JSON and CSV numbers).
+/// Appends x in the shortest form that reads back to the same double (Schubfach, through `zmij`,
+/// several times faster than `std`'s formatting, which long recordings spend most of their time
+/// in): plain for ordinary magnitudes, with an exponent for very small or very large ones (both
+/// valid JSON and CSV numbers). Every recorded number is finite (the solver's state check); a
+/// non-finite one would be written as `NaN` or `inf`, which no reader takes for a number.
 pub fn push_number(buf: &mut String, x: f64) {
-    use std::fmt::Write as _;
-    let a = x.abs();
-    // Writing to a String cannot fail.
-    if a == 0.0 || (1e-5..1e16).contains(&a) {
-        write!(buf, "{x}").unwrap_or_default();
-    } else {
-        write!(buf, "{x:e}").unwrap_or_default();
-    }
+    buf.push_str(zmij::Buffer::new().format(x));
 }
 
 /// Appends a JSON string literal.

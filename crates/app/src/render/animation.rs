@@ -238,9 +238,14 @@ impl AnimationEncoder {
     }
 }
 
-/// An animation drawn and read back a frame at a time, for a caller that cannot wait on the GPU (a
-/// browser) or must not stall (a window): each [`AnimationJob::poll`] collects the frame that is
-/// back, starts the next, and returns the file after the last.
+/// Frames an [`AnimationJob`] keeps on their way back from the GPU at once: a browser hands a
+/// mapped buffer back only at a later frame of its own, so frames in flight together hide that wait.
+pub const FRAMES_IN_FLIGHT: usize = 4;
+
+/// An animation drawn and read back a few frames at a time ([`FRAMES_IN_FLIGHT`]), for a caller
+/// that cannot wait on the GPU (a browser) or must not stall (a window): each
+/// [`AnimationJob::poll`] encodes, in order, the frames that are back, starts the next ones, and
+/// returns the file after the last.
 pub struct AnimationJob {
     frames: Vec<usize>,
     next: usize,
@@ -248,7 +253,7 @@ pub struct AnimationJob {
     /// Taken when the file is finished.
     encoder: Option<AnimationEncoder>,
     renderer: Renderer,
-    pending: Option<Readback>,
+    pending: std::collections::VecDeque<Readback>,
 }
 
 impl AnimationJob {
@@ -271,7 +276,7 @@ impl AnimationJob {
             camera,
             encoder: Some(encoder),
             renderer: Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT),
-            pending: None,
+            pending: std::collections::VecDeque::new(),
         })
     }
 
@@ -292,9 +297,9 @@ impl AnimationJob {
         self.frames.is_empty()
     }
 
-    /// Advances by a frame (waiting for the GPU when `wait`): encodes the frame that is back, starts
-    /// drawing the next (`scene_of` gives the scene of a frame number), and returns the file's bytes
-    /// once the last frame is encoded.
+    /// Advances (waiting for the GPU when `wait`): encodes the frames that are back, in order,
+    /// starts drawing the next ones (`scene_of` gives the scene of a frame number), and returns the
+    /// file's bytes once the last frame is encoded.
     ///
     /// # Errors
     /// When a frame cannot be drawn, read back or encoded.
@@ -304,7 +309,7 @@ impl AnimationJob {
         wait: bool,
         scene_of: impl Fn(usize) -> Scene,
     ) -> Result<Option<Vec<u8>>, AnimationError> {
-        if let Some(rb) = &self.pending {
+        if !self.pending.is_empty() {
             let how = if wait {
                 wgpu::PollType::wait_indefinitely()
             } else {
@@ -313,28 +318,31 @@ impl AnimationJob {
             gpu.device
                 .poll(how)
                 .map_err(|e| RenderError::Readback(e.to_string()))?;
-            let Some(mut px) = rb.pixels()? else {
-                return Ok(None);
-            };
-            self.pending = None;
+        }
+        while let Some(rb) = self.pending.front() {
+            let Some(mut px) = rb.pixels()? else { break };
+            self.pending.pop_front();
             if let Some(encoder) = &mut self.encoder {
                 encoder.add(&mut px)?;
             }
         }
-        match self.frames.get(self.next) {
-            Some(&k) => {
-                let scene = scene_of(k);
-                self.pending = Some(Readback::start(gpu, &mut self.renderer, &scene, &self.camera)?);
-                self.next += 1;
-                Ok(None)
-            }
-            None => match self.encoder.take() {
-                Some(encoder) => Ok(Some(encoder.finish()?)),
-                None => Err(AnimationError::Count {
-                    got: self.frames.len() + 1,
-                    want: self.frames.len(),
-                }),
-            },
+        while self.pending.len() < FRAMES_IN_FLIGHT
+            && let Some(&k) = self.frames.get(self.next)
+        {
+            let scene = scene_of(k);
+            let rb = Readback::start(gpu, &mut self.renderer, &scene, &self.camera)?;
+            self.pending.push_back(rb);
+            self.next += 1;
+        }
+        if !self.pending.is_empty() {
+            return Ok(None);
+        }
+        match self.encoder.take() {
+            Some(encoder) => Ok(Some(encoder.finish()?)),
+            None => Err(AnimationError::Count {
+                got: self.frames.len() + 1,
+                want: self.frames.len(),
+            }),
         }
     }
 }

@@ -114,7 +114,8 @@ pub fn labels(scene: &Scene, camera: &Camera) -> Vec<Label> {
     let [w, h] = camera.size.map(f64::from);
     for l in &mut out {
         let (lw, lh) = (text_width(&l.text, f64::from(l.size)), f64::from(l.size) * 1.2);
-        l.at = l.at.clamp(DVec2::ZERO, DVec2::new((w - lw).max(0.0), (h - lh).max(0.0)));
+        l.at =
+            l.at.clamp(DVec2::ZERO, DVec2::new((w - lw).max(0.0), (h - lh).max(0.0)));
     }
     if let Some(cb) = &scene.colour_bar {
         let (x, y0, bw, bh) = ColourBar::rect(camera.size);
