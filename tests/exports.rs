@@ -25,7 +25,10 @@ fn differing(a: &[u8], b: &[u8]) -> usize {
         .count()
 }
 
-fn decode_gif(bytes: &[u8]) -> (gif::Repeat, Vec<(u16, Vec<u8>)>, [u16; 2]) {
+/// A decoded GIF: how it repeats, each frame's delay (cs) and RGBA pixels, its size.
+type Decoded = (gif::Repeat, Vec<(u16, Vec<u8>)>, [u16; 2]);
+
+fn decode_gif(bytes: &[u8]) -> Decoded {
     let mut options = gif::DecodeOptions::new();
     options.set_color_output(gif::ColorOutput::RGBA);
     let mut d = options.read_info(bytes).unwrap();

@@ -34,7 +34,7 @@ struct Dxf(String);
 impl Dxf {
     fn pair(&mut self, code: u16, value: impl std::fmt::Display) {
         // Writing into a String cannot fail.
-        let _ = writeln!(self.0, "{code:>3}\n{value}");
+        writeln!(self.0, "{code:>3}\n{value}").unwrap_or_default();
     }
 
     /// A coordinate, shortest round-trip form (full precision).

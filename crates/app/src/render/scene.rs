@@ -222,6 +222,55 @@ fn rgba([r, g, b]: [f64; 3], a: f32) -> Rgba {
     [r as f32, g as f32, b as f32, a]
 }
 
+/// A body's colours: at its two ends, as a plate, and its contour ramp (the theme's link colour
+/// without a contour).
+type BodyColours = (Rgba, Rgba, Rgba, Option<([f64; 2], ColourMap)>);
+
+/// The colours of body `bi` under a contour's values (or the theme's without one).
+fn body_colours(
+    contour_values: Option<&(ContourOptions, nbar_solver::contour::Contour)>,
+    bi: usize,
+    theme: Theme,
+) -> BodyColours {
+    match contour_values {
+        Some((c, values)) => {
+            let link = &values.links[bi];
+            let one = rgba(c.map.rgb(link.level.t), 1.0);
+            if c.gradient && link.joints.len() >= 2 {
+                let t = [link.joints[0].t, link.joints[1].t];
+                (
+                    rgba(c.map.rgb(t[0]), 1.0),
+                    rgba(c.map.rgb(t[1]), 1.0),
+                    one,
+                    Some((t, c.map)),
+                )
+            } else {
+                (one, one, one, None)
+            }
+        }
+        None => (theme.link(), theme.link(), theme.link(), None),
+    }
+}
+
+/// The body over `joints` in each of `ghosts`, as faint thin bars.
+fn add_ghosts(scene: &mut Scene, joints: &[usize], ghosts: &[State], radius: f64) {
+    let mut c = scene.theme.ink();
+    c[3] = 0.18;
+    for g in ghosts {
+        for w in joints.windows(2) {
+            scene.ghosts.push(Bar {
+                a: g.joints[w[0]].p,
+                b: g.joints[w[1]].p,
+                radius: radius * 0.6,
+                from: c,
+                to: c,
+                outline: c,
+                ramp: None,
+            });
+        }
+    }
+}
+
 /// Builds the scene of `state` (and of `ghosts`, other configurations at the same input).
 pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &SceneOptions) -> Scene {
     let sys = &m.system;
@@ -248,24 +297,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         if body.name == ground_name {
             continue;
         }
-        let (from_col, to_col, plate_col, ramp) = match &contour_values {
-            Some((c, values)) => {
-                let link = &values.links[bi];
-                let one = rgba(c.map.rgb(link.level.t), 1.0);
-                if c.gradient && link.joints.len() >= 2 {
-                    let t = [link.joints[0].t, link.joints[1].t];
-                    (
-                        rgba(c.map.rgb(t[0]), 1.0),
-                        rgba(c.map.rgb(t[1]), 1.0),
-                        one,
-                        Some((t, c.map)),
-                    )
-                } else {
-                    (one, one, one, None)
-                }
-            }
-            None => (theme.link(), theme.link(), theme.link(), None),
-        };
+        let (from_col, to_col, plate_col, ramp) = body_colours(contour_values.as_ref(), bi, theme);
         let joints = &body.joints;
         if joints.len() == 2 {
             let bar = Bar {
@@ -295,23 +327,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
                 outline: theme.ink(),
             });
         }
-        for g in ghosts {
-            if joints.len() >= 2 {
-                for w in joints.windows(2) {
-                    let mut c = theme.ink();
-                    c[3] = 0.18;
-                    scene.ghosts.push(Bar {
-                        a: p(g, w[0]),
-                        b: p(g, w[1]),
-                        radius: radius * 0.6,
-                        from: c,
-                        to: c,
-                        outline: c,
-                        ramp: None,
-                    });
-                }
-            }
-        }
+        add_ghosts(&mut scene, joints, ghosts, radius);
     }
     add_sliders(&mut scene, sys, state, &bodies, ground_name);
     add_pins_and_drivers(&mut scene, sys, state, &bodies, ground_name, radius);
