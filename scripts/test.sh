@@ -39,9 +39,9 @@ cargo clippy --workspace --all-targets -- -D warnings
 echo "== cargo test --workspace"
 cargo test --workspace
 echo "== MCAP recordings read back by the official Python and TypeScript readers"
-python3 -c "import mcap, jsonschema" 2>/dev/null || python3 -m pip install --quiet mcap==1.6.0 jsonschema
+python3 -c "import mcap, jsonschema, zstandard" 2>/dev/null || python3 -m pip install --quiet mcap==1.6.0 jsonschema zstandard==0.25.0
 python3 -c "import ezdxf" 2>/dev/null || python3 -m pip install --quiet ezdxf==1.4.5
-if [ ! -d scripts/mcap-check/node_modules/@mcap/core ]; then
+if [ ! -d scripts/mcap-check/node_modules/@mcap/support ]; then
   (cd scripts/mcap-check && npm install --no-audit --no-fund --silent)
 fi
 rec=$(mktemp -d)
@@ -51,10 +51,13 @@ $nbar simulate assets/examples/jansen.json --steps 360 --mcap "$rec/jansen.mcap"
 $nbar simulate assets/examples/quick-return.json --steps 100 --ground rocker --mcap "$rec/quick-return.mcap" 2>/dev/null
 $nbar simulate assets/examples/triple-rocker.json --steps 500 --on-limit reverse --mcap "$rec/triple-rocker.mcap" 2>/dev/null
 $nbar simulate assets/examples/fourbar-loops.json --sweep 0:90 --steps 90 --mcap "$rec/sweep.mcap" 2>/dev/null
+$nbar simulate assets/examples/jansen.json --steps 100 --mcap "$rec/uncompressed.mcap" --mcap-uncompressed 2>/dev/null
 # Streamed to standard output (a pipe cannot seek).
 $nbar simulate assets/examples/jansen.json --steps 360 --mcap - 2>/dev/null | cat > "$rec/streamed.mcap"
-python3 scripts/mcap-check/validate.py "$rec"/*.mcap
-node scripts/mcap-check/validate.mjs "$rec"/*.mcap
+# Chunks are zstd-compressed unless --mcap-uncompressed: each reader checks which.
+mcaps=$(for f in "$rec"/*.mcap; do case $f in *uncompressed*) echo "$f:none" ;; *) echo "$f:zstd" ;; esac; done)
+python3 scripts/mcap-check/validate.py $mcaps
+node scripts/mcap-check/validate.mjs $mcaps
 echo "== SVG drawings parse as XML"
 $nbar render assets/examples/jansen.json --svg "$rec/jansen.svg" --trace H --contour v --gradient
 $nbar render assets/examples/watt2-sixbar.json --svg "$rec/watt.svg" --ground L4 --contour a --map turbo --theme dark

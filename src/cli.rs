@@ -239,9 +239,12 @@ struct SimulateArgs {
     /// Write JSON here (`-`: standard output).
     #[arg(long, value_name = "OUT")]
     json: Option<PathBuf>,
-    /// Write an MCAP recording here (`-`: standard output).
+    /// Write an MCAP recording here (`-`: standard output); its chunks compressed with zstd.
     #[arg(long, value_name = "OUT")]
     mcap: Option<PathBuf>,
+    /// Leave the MCAP recording's chunks uncompressed (larger, for readers without zstd).
+    #[arg(long, requires = "mcap")]
+    mcap_uncompressed: bool,
 }
 
 /// The process's entry: parses the arguments (clap prints usage errors and exits 2), catches
@@ -780,10 +783,14 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(path) = &args.mcap {
         let bodies = sys.bodies();
+        let how = nbar_app::record::McapOptions {
+            sweep,
+            compressed: !args.mcap_uncompressed,
+        };
         if is_stdout(path) {
             // Standard output cannot seek: the recording streams, chunk by chunk.
             let out = std::io::BufWriter::new(std::io::stdout());
-            let recorder = McapRecorder::streaming(out, m_ref, (&file_name, &file_bytes), sweep, bodies)?;
+            let recorder = McapRecorder::streaming(out, m_ref, (&file_name, &file_bytes), how, bodies)?;
             outputs.push(Output {
                 recorder: Box::new(recorder),
                 prepare: None,
@@ -802,7 +809,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                     writer,
                     m_ref,
                     (&file_name, &file_bytes),
-                    sweep,
+                    how,
                     bodies,
                 )?)
             } else {
@@ -810,7 +817,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                     writer,
                     m_ref,
                     (&file_name, &file_bytes),
-                    sweep,
+                    how,
                     bodies,
                 )?)
             };

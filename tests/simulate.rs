@@ -611,3 +611,52 @@ fn sweeps_from_negative_values_and_their_limits() {
         );
     }
 }
+
+/// An MCAP recording's chunks are zstd-compressed unless `--mcap-uncompressed`: the same messages,
+/// byte for byte, in a file several times smaller; every chunk says which (read back with the mcap
+/// crate's linear reader).
+#[test]
+fn mcap_chunks_are_compressed_unless_asked_not_to_be() {
+    let d = TempDir::new("mcap-compression");
+    let (packed, plain) = (d.file("packed.mcap"), d.file("plain.mcap"));
+    for (out, extra) in [(&packed, None), (&plain, Some("--mcap-uncompressed"))] {
+        let mut args = vec![
+            "simulate",
+            "assets/examples/jansen.json",
+            "--steps",
+            "360",
+            "--mcap",
+            out,
+        ];
+        args.extend(extra);
+        let o = nbar(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let (a, b) = (std::fs::read(&packed).unwrap(), std::fs::read(&plain).unwrap());
+    assert!(
+        a.len() * 5 < b.len(),
+        "{} bytes compressed, {} plain",
+        a.len(),
+        b.len()
+    );
+    let chunks = |bytes: &[u8]| -> Vec<String> {
+        mcap::read::LinearReader::new(bytes)
+            .unwrap()
+            .filter_map(|r| match r.unwrap() {
+                mcap::records::Record::Chunk { header, .. } => Some(header.compression),
+                _ => None,
+            })
+            .collect()
+    };
+    let (ca, cb) = (chunks(&a), chunks(&b));
+    assert!(!ca.is_empty() && ca.iter().all(|c| c == "zstd"), "{ca:?}");
+    assert!(!cb.is_empty() && cb.iter().all(|c| c.is_empty()), "{cb:?}");
+    let messages = |bytes: &[u8]| -> Vec<(u64, Vec<u8>)> {
+        mcap::MessageStream::new(bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .map(|m| (m.log_time, m.data.into_owned()))
+            .collect()
+    };
+    assert_eq!(messages(&a), messages(&b));
+}

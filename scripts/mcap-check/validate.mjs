@@ -2,12 +2,16 @@
 // reader (messages, attachments, metadata through the summary) and the stream reader (every record).
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
 import { FileHandleReadable } from "@mcap/nodejs";
+import { loadDecompressHandlers } from "@mcap/support";
 import { open, readFile } from "node:fs/promises";
 
+// A path may end in `:zstd` or `:none`: the compression every chunk must have.
+const decompressHandlers = await loadDecompressHandlers();
 const decoder = new TextDecoder();
-for (const path of process.argv.slice(2)) {
+for (const arg of process.argv.slice(2)) {
+  const [path, wanted] = arg.split(/:(?=zstd$|none$)/);
   const handle = await open(path, "r");
-  const reader = await McapIndexedReader.Initialize({ readable: new FileHandleReadable(handle) });
+  const reader = await McapIndexedReader.Initialize({ readable: new FileHandleReadable(handle), decompressHandlers });
   const topics = {};
   let last = -1n;
   for await (const msg of reader.readMessages({ validateCrcs: true })) {
@@ -32,14 +36,19 @@ for (const path of process.argv.slice(2)) {
   if (!metadata.some((m) => m.name === "nbar" && m.metadata.get("version"))) {
     throw new Error(`${path}: no nbar version metadata`);
   }
-  const stream = new McapStreamReader({ validateCrcs: true });
+  const stream = new McapStreamReader({ validateCrcs: true, decompressHandlers, includeChunks: true });
   stream.append(await readFile(path));
   let records = 0;
   let footer = false;
+  const compression = new Set();
   for (let r; (r = stream.nextRecord()); ) {
     records++;
     if (r.type === "Footer") footer = true;
+    if (r.type === "Chunk") compression.add(r.compression || "none");
   }
   if (!footer || !stream.done()) throw new Error(`${path}: the stream reader did not reach the footer`);
-  console.log(`${path}: @mcap/core OK: ${JSON.stringify(topics)}, ${attachments} attachment, ${records} records`);
+  if (wanted && (compression.size !== 1 || !compression.has(wanted))) {
+    throw new Error(`${path}: chunks compressed ${[...compression]}, ${wanted} expected`);
+  }
+  console.log(`${path}: @mcap/core OK: ${JSON.stringify(topics)}, ${attachments} attachment, ${records} records, chunks ${[...compression]}`);
 }

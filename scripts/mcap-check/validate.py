@@ -1,5 +1,6 @@
 """Reads nbar MCAP recordings with the official Python reader, checking CRCs, and validates every
-JSON message against its channel's JSON Schema."""
+JSON message against its channel's JSON Schema; with `PATH:zstd` or `PATH:none`, checks that every
+chunk has that compression (zstd chunks are decompressed through the `zstandard` package)."""
 import json
 import sys
 
@@ -7,7 +8,12 @@ import jsonschema
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
-for path in sys.argv[1:]:
+# A path may end in `:zstd` or `:none`: the compression every chunk must have.
+for arg in sys.argv[1:]:
+    path, wanted = arg, None
+    for c in ("zstd", "none"):
+        if arg.endswith(":" + c):
+            path, wanted = arg[: -len(c) - 1], c
     with open(path, "rb") as f:
         reader = make_reader(f, validate_crcs=True)
         summary = reader.get_summary()
@@ -27,6 +33,12 @@ for path in sys.argv[1:]:
     assert len(attachments) == 1 and attachments[0].media_type == "application/json", attachments
     json.loads(attachments[0].data)
     assert any(m.name == "nbar" and m.metadata.get("version") for m in metadata), metadata
+    compression = set()
+    records = 0
     with open(path, "rb") as f:
-        records = sum(1 for _ in StreamReader(f, validate_crcs=True).records)
-    print(f"{path}: python mcap OK: {counts}, {len(attachments)} attachment, {records} records")
+        for r in StreamReader(f, validate_crcs=True, emit_chunks=True).records:
+            records += 1
+            if type(r).__name__ == "Chunk":
+                compression.add(r.compression or "none")
+    assert wanted is None or compression == {wanted}, f"{path}: chunks {compression}, {wanted} expected"
+    print(f"{path}: python mcap OK: {counts}, {len(attachments)} attachment, {records} records, chunks {sorted(compression)}")

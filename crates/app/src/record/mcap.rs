@@ -156,6 +156,25 @@ fn mcap_error(e: mcap::McapError) -> io::Error {
     io::Error::other(e)
 }
 
+/// How a recording is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct McapOptions {
+    /// The run is a sweep, whose time does not advance: log times one millisecond a step.
+    pub sweep: bool,
+    /// Chunks compressed with zstd where the build has it (natively; a browser's bundle goes
+    /// without the C library and writes them uncompressed).
+    pub compressed: bool,
+}
+
+/// The compression of a recording's chunks (see [`McapOptions::compressed`]).
+fn chunk_compression(compressed: bool) -> Option<mcap::Compression> {
+    #[cfg(not(target_arch = "wasm32"))]
+    let zstd = compressed.then_some(mcap::Compression::Zstd);
+    #[cfg(target_arch = "wasm32")]
+    let zstd = compressed.then_some(()).and(None);
+    zstd
+}
+
 impl<'m, W: Write + Seek> McapRecorder<'m, W> {
     /// Starts the recording; `file` is the mechanism file's name and bytes, attached as they are.
     ///
@@ -165,22 +184,26 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
         out: W,
         mechanism: &'m Mechanism,
         file: (&str, &[u8]),
-        sweep: bool,
+        how: McapOptions,
         bodies: Vec<Body>,
     ) -> io::Result<Self> {
-        Self::start(out, mechanism, file, sweep, bodies, true)
+        Self::start(out, mechanism, file, how, bodies, true)
     }
 
     fn start(
         out: W,
         mechanism: &'m Mechanism,
         file: (&str, &[u8]),
-        sweep: bool,
+        how: McapOptions,
         bodies: Vec<Body>,
         seek: bool,
     ) -> io::Result<Self> {
+        let sweep = how.sweep;
         let options = mcap::WriteOptions::new()
             .profile("")
+            .compression(chunk_compression(how.compressed))
+            // zstd's fastest level: a recording is written far more often than it is moved.
+            .compression_level(1)
             .disable_seeking(!seek)
             .library(format!("nbar {}", env!("CARGO_PKG_VERSION")));
         let mut writer = options.create(out).map_err(mcap_error)?;
@@ -247,17 +270,10 @@ impl<'m, W: Write> McapRecorder<'m, mcap::write::NoSeek<W>> {
         out: W,
         mechanism: &'m Mechanism,
         file: (&str, &[u8]),
-        sweep: bool,
+        how: McapOptions,
         bodies: Vec<Body>,
     ) -> io::Result<Self> {
-        Self::start(
-            mcap::write::NoSeek::new(out),
-            mechanism,
-            file,
-            sweep,
-            bodies,
-            false,
-        )
+        Self::start(mcap::write::NoSeek::new(out), mechanism, file, how, bodies, false)
     }
 }
 

@@ -12,7 +12,7 @@ mod recorder;
 pub use atomic::{AtomicFile, read_input, write_atomic};
 pub use csv::{CsvRecorder, csv_field};
 pub use json::{JsonRecorder, events_json, push_number, push_state_json, state_schema};
-pub use mcap::{McapRecorder, SCENE_TOPIC, STATE_TOPIC, push_scene_update, scene_update_schema};
+pub use mcap::{McapOptions, McapRecorder, SCENE_TOPIC, STATE_TOPIC, push_scene_update, scene_update_schema};
 pub use recorder::{Recorder, columns, vector_info};
 
 #[cfg(test)]

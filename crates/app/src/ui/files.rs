@@ -227,7 +227,10 @@ impl NbarApp {
                     &mut out,
                     &s.mechanism,
                     ("mechanism.json", &bytes),
-                    self.settings.run.sweep.is_some(),
+                    crate::record::McapOptions {
+                        sweep: self.settings.run.sweep.is_some(),
+                        compressed: true,
+                    },
                     s.mechanism.system.bodies(),
                 )
                 .map_err(record)?;
