@@ -168,11 +168,17 @@ pub struct McapOptions {
 
 /// The compression of a recording's chunks (see [`McapOptions::compressed`]).
 fn chunk_compression(compressed: bool) -> Option<mcap::Compression> {
+    if !compressed {
+        return None;
+    }
     #[cfg(not(target_arch = "wasm32"))]
-    let zstd = compressed.then_some(mcap::Compression::Zstd);
+    {
+        Some(mcap::Compression::Zstd)
+    }
     #[cfg(target_arch = "wasm32")]
-    let zstd = compressed.then_some(()).and(None);
-    zstd
+    {
+        None
+    }
 }
 
 impl<'m, W: Write + Seek> McapRecorder<'m, W> {
@@ -202,10 +208,11 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
         let options = mcap::WriteOptions::new()
             .profile("")
             .compression(chunk_compression(how.compressed))
-            // zstd's fastest level: a recording is written far more often than it is moved.
-            .compression_level(1)
             .disable_seeking(!seek)
             .library(format!("nbar {}", env!("CARGO_PKG_VERSION")));
+        // zstd's fastest level: a recording is written far more often than it is moved.
+        #[cfg(not(target_arch = "wasm32"))]
+        let options = options.compression_level(1);
         let mut writer = options.create(out).map_err(mcap_error)?;
         let system = &mechanism.system;
         let state_schema = writer
