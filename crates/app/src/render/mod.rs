@@ -13,6 +13,7 @@ pub mod labels;
 pub mod marks;
 pub mod readback;
 pub mod scene;
+pub mod sketch;
 pub mod svg;
 mod tessellate;
 mod text;

@@ -22,7 +22,7 @@ use super::series::Plots;
 use super::settings::{ScenePart, Session, Settings, Tool, TraceSpec};
 use crate::render::motion_bounds;
 use crate::render::scene::ContourOptions;
-use crate::render::scene::sketch_scene;
+use crate::render::sketch::sketch_scene;
 use crate::render::{Scene, SceneOptions, build_scene};
 
 /// The mechanism built from the sketch, its run, and the configurations at the run's steps as they
