@@ -32,6 +32,7 @@ mod mechanism;
 mod model;
 mod plan;
 mod simulate;
+mod state;
 mod system;
 
 pub use block::{BLOCK_TOLERANCE, MAX_BLOCK_LOOPS, MAX_ITERATIONS, lu_factor, lu_solve};
@@ -44,8 +45,8 @@ pub use loopfile::{LoopFile, LoopSpec, LoopVector, Origin};
 pub use mechanism::{DEFAULT_DT, Mechanism};
 pub use model::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
 pub use plan::{
-    Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, RESIDUAL_TOL, SolvePlan,
-    State, Step, Unknown, VectorState,
+    Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, RESIDUAL_TOL, SolveOptions,
+    SolvePlan, State, Step, Unknown, VectorState,
 };
 pub use simulate::{
     AtChangePoint, Event, LIMIT_TOLERANCE, MAX_REVERSALS, MAX_TIMES, OnLimit, Schedule, Simulation,

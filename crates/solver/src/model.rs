@@ -46,7 +46,7 @@ pub struct Sketch {
     /// The sliders.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub sliders: Vec<SketchSlider>,
-    /// The drivers; when empty, the defaults of [`Sketch::default_drivers`] apply.
+    /// The drivers; when empty, the defaults of [`Sketch::with_default_drivers`] apply.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drivers: Vec<DriverSpec>,
 }

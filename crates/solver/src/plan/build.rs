@@ -1,0 +1,805 @@
+//! Building a plan: the scale checks, the loop order (a step at a time, the loop with the fewest
+//! unknowns, preferring one that shares a variable with the last), the blocks of loops that close
+//! only together, the folded constants of each step and of the state check; and refitting a plan to
+//! new geometry of the same structure.
+
+use super::*;
+
+/// Refuses a system whose scale doubles cannot carry: below [`MIN_SIZE`] the squares the closed forms
+/// take (|A|², |K|²) leave the normal range of doubles; speeds |ω|·size and accelerations ω²·size,
+/// |α|·size (angle drivers), |v|, |a| (lengths) must stay below the format's 1e100 so that no rate
+/// of the solve overflows.
+pub(super) fn check_scales(system: &LoopSystem) -> Result<(), PlanError> {
+    if system.size() < MIN_SIZE {
+        return Err(PlanError::TooSmall {
+            size: system.size(),
+            min: MIN_SIZE,
+        });
+    }
+    let size = system.size();
+    for d in &system.drivers {
+        let (scale, names) = match d.target {
+            crate::system::DriverTarget::Angle(_) => (size, ("ω", "α")),
+            crate::system::DriverTarget::Length(_) => (1.0, ("v", "a")),
+        };
+        let speed = d.rate.abs() * scale;
+        let accel = (d.accel.abs() * scale).max(d.rate * d.rate * size);
+        let too_large = |reached: f64| !(reached < crate::model::MAX_MAGNITUDE);
+        let (what, value, reached) = if too_large(speed) {
+            (names.0, d.rate, speed)
+        } else if too_large(accel) {
+            if d.accel.abs() * scale >= d.rate * d.rate * size {
+                (names.1, d.accel, accel)
+            } else {
+                (names.0, d.rate, accel)
+            }
+        } else {
+            continue;
+        };
+        return Err(PlanError::RatesTooLarge {
+            driver: d.name.clone(),
+            what,
+            value,
+            size,
+            reached,
+            limit: crate::model::MAX_MAGNITUDE,
+        });
+    }
+    Ok(())
+}
+/// The constants a step folds from the geometry: K₀, the sum of its constant known terms; the
+/// groups A₀, A₁ of its unknown-angle terms when they all have fixed lengths; and, for case 4 with
+/// constant groups, the prepared pair (none when a group has zero length).
+pub(super) fn fold_step(
+    system: &LoopSystem,
+    terms: &[PlanTerm],
+    case: PositionCase,
+) -> (DVec2, Option<[DVec2; 2]>, Option<cases::Prepared4>) {
+    let mut k_const = DVec2::ZERO;
+    let mut a_sum = [DVec2::ZERO; 2];
+    let mut a_fixed = true;
+    for t in terms {
+        let v = &system.vectors[t.vector as usize];
+        match (t.class, v.r, v.theta) {
+            (Class::Known, Length::Fixed(r), Angle::Fixed(th)) => k_const += t.sign * r * unit(th),
+            (Class::Angle(g), Length::Fixed(r), Angle::Var { offset, .. }) => {
+                a_sum[g as usize] += t.sign * r * unit(offset)
+            }
+            (Class::Angle(_), _, _) => a_fixed = false,
+            _ => {}
+        }
+    }
+    let a_const = a_fixed.then_some(a_sum);
+    let prepared4 = match (case, a_const) {
+        (PositionCase::Case4, Some(a)) => cases::Prepared4::new(a[0], a[1]).ok(),
+        _ => None,
+    };
+    (k_const, a_const, prepared4)
+}
+/// Where each vector's length and angle come from, with its constant factors.
+pub(super) fn sources_of(system: &LoopSystem) -> Vec<Source> {
+    system
+        .vectors
+        .iter()
+        .map(|v| {
+            let (lslot, scale) = match v.r {
+                Length::Fixed(r) => (0, r),
+                Length::Var(l) => (l + 1, 1.0),
+            };
+            let (aslot, offset) = match v.theta {
+                Angle::Fixed(t) => (0, t),
+                Angle::Var { var, offset } => (var + 1, offset),
+            };
+            Source {
+                lslot,
+                scale,
+                aslot,
+                offset,
+                unit: unit(offset),
+            }
+        })
+        .collect()
+}
+/// The state check's terms and loops (see [`SolvePlan::verify`]): each loop's moving terms, those of
+/// fixed length first, with their constant factors folded, and its constant terms summed.
+pub(super) fn check_of(
+    system: &LoopSystem,
+    sources: &[Source],
+    constant: &dyn Fn(usize) -> bool,
+) -> (Vec<CheckTerm>, Vec<CheckLoop>) {
+    let mut terms = Vec::new();
+    let mut loops = Vec::with_capacity(system.loops.len());
+    for l in &system.loops {
+        let from = terms.len() as u32;
+        let (mut sum, mut magnitude) = (DVec2::ZERO, 0.0f64);
+        for t in l.terms.iter().filter(|t| constant(t.vector)) {
+            let v = &system.vectors[t.vector];
+            if let (Length::Fixed(r), Angle::Fixed(th)) = (v.r, v.theta) {
+                sum += t.sign * r * unit(th);
+                magnitude += r.abs();
+            }
+        }
+        let term = |t: &crate::system::Term| {
+            let s = &sources[t.vector];
+            CheckTerm {
+                w: t.sign * s.scale * s.unit,
+                scale: s.scale.abs(),
+                lslot: s.lslot as u32,
+                aslot: s.aslot as u32,
+            }
+        };
+        let moving = || l.terms.iter().filter(|t| !constant(t.vector));
+        for t in moving().filter(|t| sources[t.vector].lslot == 0) {
+            terms.push(term(t));
+            magnitude += sources[t.vector].scale.abs();
+        }
+        let split = terms.len() as u32;
+        terms.extend(moving().filter(|t| sources[t.vector].lslot != 0).map(term));
+        loops.push(CheckLoop {
+            terms: (from, split, terms.len() as u32),
+            sum,
+            magnitude,
+        });
+    }
+    (terms, loops)
+}
+/// Chooses the next loop to solve as the plan is built: one with two unknowns not yet known, else
+/// one, else none (a check) — among those, the first (by index) that shares a variable the last step
+/// solved, else the first. The loops' counts of unknowns are kept up to date as variables become
+/// known (each variable lists its loops), so building a plan is near-linear in the mechanism's size
+/// rather than quadratic in its loops.
+pub(super) struct Picker {
+    /// Each remaining loop's number of distinct variables not yet known; `None` once it is solved.
+    count: Vec<Option<usize>>,
+    /// The remaining loops with 0, 1, 2 and 3 unknowns, by index (3: where a default driver goes
+    /// when the order sticks).
+    with: [BTreeSet<usize>; 4],
+    /// The loops each angle variable, and each length variable, appears in (each loop once).
+    angle_loops: Vec<Vec<usize>>,
+    length_loops: Vec<Vec<usize>>,
+    /// The remaining loops whose unknowns changed since the last block search that found none, and
+    /// whether that search must look everywhere (at the start, and after one found a block).
+    changed: Vec<usize>,
+    search_all: bool,
+}
+impl Picker {
+    fn new(system: &LoopSystem, known_angle: &[bool], known_length: &[bool]) -> Picker {
+        let mut angle_loops = vec![Vec::new(); system.angles.len()];
+        let mut length_loops = vec![Vec::new(); system.lengths.len()];
+        let mut picker = Picker {
+            count: vec![Some(0); system.loops.len()],
+            with: Default::default(),
+            angle_loops: Vec::new(),
+            length_loops: Vec::new(),
+            changed: Vec::new(),
+            search_all: true,
+        };
+        for (l, lp) in system.loops.iter().enumerate() {
+            let mut n = 0;
+            for t in &lp.terms {
+                let v = &system.vectors[t.vector];
+                if let Angle::Var { var, .. } = v.theta
+                    && angle_loops[var].last() != Some(&l)
+                {
+                    angle_loops[var].push(l);
+                    n += usize::from(!known_angle[var]);
+                }
+                if let Length::Var(var) = v.r
+                    && length_loops[var].last() != Some(&l)
+                {
+                    length_loops[var].push(l);
+                    n += usize::from(!known_length[var]);
+                }
+            }
+            picker.count[l] = Some(n);
+            if n <= 3 {
+                picker.with[n].insert(l);
+            }
+        }
+        picker.angle_loops = angle_loops;
+        picker.length_loops = length_loops;
+        picker
+    }
+
+    fn loops_of(&self, u: Unknown) -> &[usize] {
+        match u {
+            Unknown::Angle(a) => &self.angle_loops[a],
+            Unknown::Length(a) => &self.length_loops[a],
+        }
+    }
+
+    /// The next loop to solve, given the unknowns the last step solved.
+    fn pick(&self, last: &[Unknown]) -> Option<usize> {
+        for n in [2usize, 1, 0] {
+            if n > 0 {
+                let sharing = last
+                    .iter()
+                    .flat_map(|&u| self.loops_of(u).iter().copied())
+                    .filter(|l| self.with[n].contains(l))
+                    .min();
+                if sharing.is_some() {
+                    return sharing;
+                }
+            }
+            if let Some(&l) = self.with[n].first() {
+                return Some(l);
+            }
+        }
+        None
+    }
+
+    /// A block of the remaining loops ([`find_block`]), searched only where one can have appeared:
+    /// a block that none of the loops changed since the last search that found none belongs to
+    /// was not there then either, and a block of at most [`crate::block::MAX_BLOCK_LOOPS`] loops
+    /// that holds a changed loop lies within that many steps of it (through shared unknowns). So a
+    /// chain or ladder that sticks at every cell costs a search near that cell, not one over all its
+    /// loops.
+    fn block(
+        &mut self,
+        system: &LoopSystem,
+        known_angle: &[bool],
+        known_length: &[bool],
+    ) -> Option<(Vec<usize>, Vec<Unknown>)> {
+        let candidates = if self.search_all {
+            self.remaining()
+        } else {
+            let mut seen: BTreeSet<usize> = BTreeSet::new();
+            let mut frontier: Vec<usize> = std::mem::take(&mut self.changed)
+                .into_iter()
+                .filter(|&l| self.count[l].is_some() && seen.insert(l))
+                .collect();
+            for _ in 1..crate::block::MAX_BLOCK_LOOPS {
+                let mut next = Vec::new();
+                for &l in &frontier {
+                    for u in unknowns_of_loops(system, &[l], known_angle, known_length) {
+                        for &m in self.loops_of(u) {
+                            if self.count[m].is_some() && seen.insert(m) {
+                                next.push(m);
+                            }
+                        }
+                    }
+                }
+                frontier = next;
+            }
+            seen.into_iter().collect()
+        };
+        self.changed.clear();
+        let found = find_block(system, &candidates, known_angle, known_length);
+        self.search_all = found.is_some();
+        found
+    }
+
+    /// The loops not yet solved, by index.
+    fn remaining(&self) -> Vec<usize> {
+        (0..self.count.len())
+            .filter(|&l| self.count[l].is_some())
+            .collect()
+    }
+
+    /// The remaining loop with the fewest unknowns (the lowest index among them).
+    fn fewest_unknowns(&self) -> Option<usize> {
+        if let Some(l) = self.with.iter().find_map(|w| w.first()) {
+            return Some(*l);
+        }
+        (0..self.count.len())
+            .filter_map(|l| self.count[l].map(|n| (n, l)))
+            .min()
+            .map(|(_, l)| l)
+    }
+
+    /// Takes loop `l` out (solved).
+    fn remove(&mut self, l: usize) {
+        if let Some(n) = self.count[l].take()
+            && n <= 3
+        {
+            self.with[n].remove(&l);
+        }
+    }
+
+    /// Variable `u` is now known: each remaining loop it appears in has one unknown fewer.
+    fn now_known(&mut self, u: Unknown) {
+        let loops = match u {
+            Unknown::Angle(a) => std::mem::take(&mut self.angle_loops[a]),
+            Unknown::Length(a) => std::mem::take(&mut self.length_loops[a]),
+        };
+        for &l in &loops {
+            if let Some(n) = self.count[l] {
+                if n <= 3 {
+                    self.with[n].remove(&l);
+                }
+                let n = n.saturating_sub(1);
+                self.count[l] = Some(n);
+                self.changed.push(l);
+                if n <= 3 {
+                    self.with[n].insert(l);
+                }
+            }
+        }
+        match u {
+            Unknown::Angle(a) => self.angle_loops[a] = loops,
+            Unknown::Length(a) => self.length_loops[a] = loops,
+        }
+    }
+}
+/// Which angle and length variables are known before any loop is solved (fixed or driven).
+pub(super) fn known_variables(system: &LoopSystem) -> (Vec<bool>, Vec<bool>) {
+    let known = |kind: VarKind| kind != VarKind::Unknown;
+    (
+        system.angles.iter().map(|v| known(v.kind)).collect(),
+        system.lengths.iter().map(|v| known(v.kind)).collect(),
+    )
+}
+/// What makes a mobility count wrong, where it can be named (at most 8 items):
+/// - an unknown variable in no loop's equations — its vectors appear in no loop, or only as +v and
+///   −v in one loop, which cancel — counts as a degree of freedom that nothing fixes;
+/// - a loop with no unknown at all (every vector fixed or driven) adds two equations and solves
+///   nothing; when its vectors are all fixed, how far they miss closing is given too.
+pub(super) fn mobility_culprits(system: &LoopSystem) -> Vec<String> {
+    const MOST: usize = 8;
+    let mut out = Vec::new();
+    // Whether each variable appears in some loop with a net coefficient (its vector's signs in that
+    // loop do not cancel), and where a vector cancels.
+    let mut in_angle = vec![false; system.angles.len()];
+    let mut in_length = vec![false; system.lengths.len()];
+    let mut cancelled: Vec<(usize, usize)> = Vec::new();
+    for (l, lp) in system.loops.iter().enumerate() {
+        let mut net: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
+        for t in &lp.terms {
+            *net.entry(t.vector).or_default() += t.sign;
+        }
+        for (&k, &sum) in &net {
+            let v = &system.vectors[k];
+            if sum == 0.0 {
+                cancelled.push((l, k));
+                continue;
+            }
+            if let Angle::Var { var, .. } = v.theta {
+                in_angle[var] = true;
+            }
+            if let Length::Var(var) = v.r {
+                in_length[var] = true;
+            }
+        }
+    }
+    let vectors_of = |angle: Option<usize>, length: Option<usize>| -> Vec<usize> {
+        (0..system.vectors.len())
+            .filter(|&k| {
+                let v = &system.vectors[k];
+                matches!(v.theta, Angle::Var { var, .. } if Some(var) == angle)
+                    || matches!(v.r, Length::Var(var) if Some(var) == length)
+            })
+            .collect()
+    };
+    let unused = |name: &str, vectors: Vec<usize>, out: &mut Vec<String>| {
+        let cancels: Vec<String> = (cancelled.iter())
+            .filter(|(_, k)| vectors.contains(k))
+            .map(|&(l, k)| {
+                let v = &system.vectors[k].name;
+                format!("loop {} has +{v} and −{v}, which cancel", system.loops[l].name)
+            })
+            .collect();
+        let of: Vec<&str> = vectors.iter().map(|&k| system.vectors[k].name.as_str()).collect();
+        let of = of.join(", ");
+        out.push(if cancels.is_empty() {
+            format!("{name} (of {of}) is in no loop, so nothing determines it")
+        } else {
+            format!(
+                "{name} (of {of}) is in no loop's equations ({})",
+                cancels.join(", ")
+            )
+        });
+    };
+    for (a, var) in system.angles.iter().enumerate() {
+        if var.kind == VarKind::Unknown && !in_angle[a] && out.len() < MOST {
+            unused(&var.name, vectors_of(Some(a), None), &mut out);
+        }
+    }
+    for (a, var) in system.lengths.iter().enumerate() {
+        if var.kind == VarKind::Unknown && !in_length[a] && out.len() < MOST {
+            unused(&var.name, vectors_of(None, Some(a)), &mut out);
+        }
+    }
+    // Only the unknowns count as not known.
+    let (no_angle, no_length) = known_variables(system);
+    for (l, lp) in system.loops.iter().enumerate() {
+        if out.len() >= MOST {
+            break;
+        }
+        let unknown = lp.terms.iter().any(|t| {
+            let v = &system.vectors[t.vector];
+            matches!(v.theta, Angle::Var { var, .. } if system.angles[var].kind == VarKind::Unknown)
+                || matches!(v.r, Length::Var(var) if system.lengths[var].kind == VarKind::Unknown)
+        });
+        if unknown {
+            // With fewer than two unknowns a loop over-determines them.
+            let u = unknowns_of_loops(system, &[l], &no_angle, &no_length);
+            if u.len() == 1 && system.mobility() < system.drivers.len() as i64 {
+                let name = match u[0] {
+                    Unknown::Angle(a) => &system.angles[a].name,
+                    Unknown::Length(a) => &system.lengths[a].name,
+                };
+                out.push(format!(
+                    "loop {} has one unknown, {name}, for its two equations",
+                    lp.name
+                ));
+            }
+            continue;
+        }
+        let fixed = |t: &crate::system::Term| {
+            let v = &system.vectors[t.vector];
+            match (v.r, v.theta) {
+                (Length::Fixed(r), Angle::Fixed(th)) => Some(t.sign * r * unit(th)),
+                _ => None,
+            }
+        };
+        let sums: Option<Vec<DVec2>> = lp.terms.iter().map(fixed).collect();
+        let miss = sums.map(|s| {
+            let size = s.iter().map(|x| x.length()).sum::<f64>();
+            (s.iter().copied().sum::<DVec2>().length(), size)
+        });
+        out.push(match miss {
+            Some((miss, size)) if miss > 1e-9 * size => format!(
+                "loop {} has no unknown: its vectors are all fixed, and they miss closing by {miss:.6e}",
+                lp.name
+            ),
+            Some(_) => format!(
+                "loop {} has no unknown: its vectors are all fixed, so it adds two equations and solves nothing",
+                lp.name
+            ),
+            None => format!(
+                "loop {} has no unknown (its vectors are fixed or driven): it adds two equations and solves nothing",
+                lp.name
+            ),
+        });
+    }
+    out
+}
+
+/// The angle variables that `count` default drivers should drive so that every part of the
+/// mechanism is driven: the loops are taken in the plan's order (a loop with at most two unknowns,
+/// else a block of loops with two unknowns a loop), and wherever that order sticks, the next driver
+/// goes to the remaining loop with the fewest unknowns, to its first unknown angle in the loop's
+/// order (loops are walked from the ground, so that is a crank where the loop has one). A single
+/// loop of n links gets its first n − 3 moving links, the paper's rule; a ladder of cells, one link
+/// of each cell, instead of every driver landing in the first cell.
+///
+/// Returns at most `count` variables, fewer where the loops are all solved first (a part outside
+/// every loop) or a stuck loop has no unknown angle.
+pub(crate) fn default_driven_angles(system: &LoopSystem, count: usize) -> Vec<usize> {
+    let (mut known_angle, mut known_length) = known_variables(system);
+    let mut picker = Picker::new(system, &known_angle, &known_length);
+    let mut solved = vec![false; system.loops.len()];
+    let mut left = system.loops.len();
+    let mut chosen = Vec::new();
+    let mut last: Vec<Unknown> = Vec::new();
+    let learn = |u: &[Unknown], picker: &mut Picker, ka: &mut [bool], kl: &mut [bool]| {
+        for &x in u {
+            match x {
+                Unknown::Angle(a) => ka[a] = true,
+                Unknown::Length(a) => kl[a] = true,
+            }
+            picker.now_known(x);
+        }
+    };
+    while left > 0 {
+        if let Some(l) = picker.pick(&last) {
+            let u = unknowns_of_loops(system, &[l], &known_angle, &known_length);
+            learn(&u, &mut picker, &mut known_angle, &mut known_length);
+            picker.remove(l);
+            solved[l] = true;
+            left -= 1;
+            last = u;
+            continue;
+        }
+        if let Some((loops, u)) = picker.block(system, &known_angle, &known_length) {
+            learn(&u, &mut picker, &mut known_angle, &mut known_length);
+            for &l in &loops {
+                picker.remove(l);
+                solved[l] = true;
+                left -= 1;
+            }
+            last = u;
+            continue;
+        }
+        if chosen.len() == count {
+            break;
+        }
+        let angle = picker.fewest_unknowns().and_then(|l| {
+            let u = unknowns_of_loops(system, &[l], &known_angle, &known_length);
+            u.iter().find_map(|x| match *x {
+                Unknown::Angle(a) => Some(a),
+                Unknown::Length(_) => None,
+            })
+        });
+        let Some(a) = angle else { break };
+        chosen.push(a);
+        learn(
+            &[Unknown::Angle(a)],
+            &mut picker,
+            &mut known_angle,
+            &mut known_length,
+        );
+        last = vec![Unknown::Angle(a)];
+    }
+    chosen
+}
+impl SolvePlan {
+    /// The plan for `system`, a loop system of the same structure as the one this plan was built
+    /// from ([`LoopSystem::same_structure`]: the same loops, vectors, variables, drivers and joints,
+    /// with other lengths, angles and positions — a sketch whose joints moved), without planning
+    /// again: the loop order, the cases, the blocks and the configuration slots are kept, and only
+    /// what the plan folded from the geometry is computed anew (each step's constant sums and
+    /// prepared case-4 pairs, the sources, the fixed joints, the size, the state check's
+    /// constants). `None` when the new geometry changes a choice the plan made from it (a case-4
+    /// pair whose length became zero): the caller then plans afresh with [`SolvePlan::new`].
+    ///
+    /// # Errors
+    /// As [`SolvePlan::new`] for a system whose size or rates doubles cannot carry.
+    pub fn refit(&self, system: &LoopSystem) -> Result<Option<SolvePlan>, PlanError> {
+        check_scales(system)?;
+        let mut plan = self.clone();
+        for step in &mut plan.steps {
+            if step.block.is_some() {
+                // A block's terms are structural; its Newton solve reads the geometry as it runs.
+                continue;
+            }
+            let terms = &self.terms[step.terms.0 as usize..step.terms.1 as usize];
+            let (k_const, a_const, prepared4) = fold_step(system, terms, step.case);
+            if prepared4.is_some() != step.prepared4.is_some() {
+                return Ok(None);
+            }
+            (step.k_const, step.a_const, step.prepared4) = (k_const, a_const, prepared4);
+        }
+        plan.sources = sources_of(system);
+        plan.placement.clone_from(&system.placement);
+        plan.size = system.size();
+        let constant = |k: usize| {
+            let v = &system.vectors[k];
+            matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)))
+        };
+        (plan.check_terms, plan.check_loops) = check_of(system, &plan.sources, &constant);
+        Ok(Some(plan))
+    }
+
+    /// Builds the plan: checks mobility against the drivers, then orders the loops.
+    ///
+    /// # Errors
+    /// When the system is too small or its rates too large for doubles, its mobility differs from its drivers, or its loops cannot be solved in sequence (the error names the loops and unknowns).
+    pub fn new(system: &LoopSystem) -> Result<SolvePlan, PlanError> {
+        SolvePlan::with_options(system, SolveOptions::default())
+    }
+
+    /// As [`SolvePlan::new`], solving with the tolerances of `options`.
+    ///
+    /// # Errors
+    /// As [`SolvePlan::new`].
+    pub fn with_options(system: &LoopSystem, options: SolveOptions) -> Result<SolvePlan, PlanError> {
+        check_scales(system)?;
+        let mobility = system.mobility();
+        if mobility != system.drivers.len() as i64 {
+            return Err(PlanError::Mobility {
+                mobility,
+                variables: system.free_variables(),
+                loops: system.loops.len(),
+                drivers: system.drivers.len(),
+                culprits: mobility_culprits(system),
+            });
+        }
+        let (mut known_angle, mut known_length) = known_variables(system);
+        let unknowns_of = |l: usize, ka: &[bool], kl: &[bool]| -> Vec<Unknown> {
+            let mut u = unknowns_of_loops(system, &[l], ka, kl);
+            // Angles first, then lengths.
+            u.sort_by_key(|x| matches!(x, Unknown::Length(_)));
+            u
+        };
+        let mut remaining: Vec<usize> = (0..system.loops.len()).collect();
+        let mut steps = Vec::new();
+        let mut terms = Vec::new();
+        let mut last: Vec<Unknown> = Vec::new();
+        let mut branches = 0;
+        let mut blocks: Vec<Block> = Vec::new();
+        let mut known: Vec<PlanTerm> = Vec::new();
+        let mut picker = Picker::new(system, &known_angle, &known_length);
+        while !remaining.is_empty() {
+            let pick = picker
+                .pick(&last)
+                .map(|l| (l, unknowns_of(l, &known_angle, &known_length)));
+            if pick.is_none()
+                && let Some((loops, unknowns)) = picker.block(system, &known_angle, &known_length)
+            {
+                for u in &unknowns {
+                    match *u {
+                        Unknown::Angle(a) => known_angle[a] = true,
+                        Unknown::Length(a) => known_length[a] = true,
+                    }
+                    picker.now_known(*u);
+                }
+                for &l in &loops {
+                    picker.remove(l);
+                }
+                remaining.retain(|x| !loops.contains(x));
+                last = unknowns.clone();
+                blocks.push(Block::new(system, loops.clone(), unknowns.clone()));
+                steps.push(Step {
+                    loop_index: loops[0],
+                    case: PositionCase::Block,
+                    unknowns,
+                    branch: None,
+                    block_loops: loops,
+                    block: Some(blocks.len() - 1),
+                    angles: [usize::MAX; 2],
+                    lengths: [usize::MAX; 2],
+                    n_angles: 0,
+                    n_lengths: 0,
+                    nonnegative: false,
+                    terms: (0, 0),
+                    k_const: DVec2::ZERO,
+                    a_const: None,
+                    prepared4: None,
+                    fast: None,
+                });
+                continue;
+            }
+            let Some((l, unknowns)) = pick else {
+                return Err(PlanError::NotSequential(
+                    remaining
+                        .iter()
+                        .map(|&l| (l, unknowns_of(l, &known_angle, &known_length)))
+                        .map(|(l, u)| StuckLoop {
+                            name: system.loops[l].name.clone(),
+                            unknowns: u
+                                .iter()
+                                .map(|x| match *x {
+                                    Unknown::Angle(a) => system.angles[a].name.clone(),
+                                    Unknown::Length(a) => system.lengths[a].name.clone(),
+                                })
+                                .collect(),
+                        })
+                        .collect(),
+                ));
+            };
+            remaining.retain(|&x| x != l);
+            picker.remove(l);
+            let mut angles = [usize::MAX; 2];
+            let mut lengths = [usize::MAX; 2];
+            let (mut na, mut nl) = (0u8, 0u8);
+            for u in &unknowns {
+                match *u {
+                    Unknown::Angle(a) => {
+                        angles[na as usize] = a;
+                        na += 1;
+                    }
+                    Unknown::Length(a) => {
+                        lengths[nl as usize] = a;
+                        nl += 1;
+                    }
+                }
+            }
+            let start = terms.len() as u32;
+            let mut length_in_group = false;
+            for t in &system.loops[l].terms {
+                let v = &system.vectors[t.vector];
+                let a_slot = match v.theta {
+                    Angle::Var { var, .. } => angles.iter().position(|&x| x == var).map(|p| p as u8),
+                    Angle::Fixed(_) => None,
+                };
+                let l_slot = match v.r {
+                    Length::Var(var) => lengths.iter().position(|&x| x == var).map(|p| p as u8),
+                    Length::Fixed(_) => None,
+                };
+                let class = match (a_slot, l_slot) {
+                    (None, None) => Class::Known,
+                    (Some(a), None) => Class::Angle(a),
+                    (None, Some(b)) => Class::Length(b),
+                    (Some(a), Some(b)) => {
+                        length_in_group = true;
+                        Class::Both(a, b)
+                    }
+                };
+                let constant = matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)));
+                terms.push(PlanTerm {
+                    sign: t.sign,
+                    vector: t.vector as u32,
+                    class,
+                    constant,
+                });
+            }
+            let end = terms.len() as u32;
+            let nonnegative = nl == 1 && system.lengths[lengths[0]].nonnegative;
+            let case = match (na, nl) {
+                (2, 0) => PositionCase::Case4,
+                (0, 2) => PositionCase::Case3,
+                (1, 1) if length_in_group => PositionCase::Case1,
+                (1, 1) => PositionCase::Case2,
+                (1, 0) => PositionCase::OneAngle,
+                (0, 1) => PositionCase::OneLength,
+                _ => PositionCase::Closure,
+            };
+            let group_has_fixed_length = terms[start as usize..end as usize]
+                .iter()
+                .any(|t| matches!(t.class, Class::Angle(_)));
+            let two_roots = match case {
+                PositionCase::Case2 | PositionCase::Case4 => true,
+                PositionCase::Case1 => group_has_fixed_length || !nonnegative,
+                _ => false,
+            };
+            let branch = two_roots.then(|| {
+                branches += 1;
+                branches - 1
+            });
+            for u in &unknowns {
+                match *u {
+                    Unknown::Angle(a) => known_angle[a] = true,
+                    Unknown::Length(a) => known_length[a] = true,
+                }
+                picker.now_known(*u);
+            }
+            last = unknowns.clone();
+            let (k_const, a_const, prepared4) = fold_step(system, &terms[start as usize..end as usize], case);
+            let fast = prepared4.map(|_| {
+                let from = known.len() as u32;
+                known.extend(
+                    terms[start as usize..end as usize]
+                        .iter()
+                        .filter(|t| t.class == Class::Known && !t.constant)
+                        .copied(),
+                );
+                (from, known.len() as u32)
+            });
+            steps.push(Step {
+                loop_index: l,
+                case,
+                unknowns,
+                branch,
+                block_loops: Vec::new(),
+                block: None,
+                angles,
+                lengths,
+                n_angles: na,
+                n_lengths: nl,
+                nonnegative,
+                terms: (start, end),
+                k_const,
+                a_const,
+                prepared4,
+                fast,
+            });
+        }
+        let sources = sources_of(system);
+        let constant = |k: usize| {
+            let v = &system.vectors[k];
+            matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)))
+        };
+        let (check_terms, check_loops) = check_of(system, &sources, &constant);
+        Ok(SolvePlan {
+            steps,
+            terms,
+            sources,
+            placement: system.placement.clone(),
+            moving_joints: system
+                .placement
+                .iter()
+                .filter_map(|&(j, p)| match p {
+                    JointPlacement::Along { parent, vector, sign } => Some((j, parent, vector, sign)),
+                    JointPlacement::Fixed(_) => None,
+                })
+                .collect(),
+            all_vectors: (0..system.vectors.len() as u32).collect(),
+            moving_vectors: (0..system.vectors.len() as u32)
+                .filter(|&k| {
+                    let v = &system.vectors[k as usize];
+                    !matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)))
+                })
+                .collect(),
+            drivers: system.drivers.iter().map(|d| d.target).collect(),
+            loop_names: system.loops.iter().map(|l| l.name.clone()).collect(),
+            size: system.size(),
+            branches,
+            options,
+            blocks,
+            known,
+            check_terms,
+            check_loops,
+        })
+    }
+}

@@ -1,0 +1,521 @@
+//! Solving a plan at run time: positions step by step in plan order (closed forms, or Newton for a
+//! block), the root choice, the joints and outputs, and the check every solved state passes.
+
+use super::*;
+
+/// The largest turn (rad; for lengths, this fraction of the size) a root choice predicts over.
+pub(super) const MAX_PREDICTED_TURN: f64 = 0.5;
+/// e^{iδ}, by its Taylor series for the small turns of one step (a prediction needs no more than
+/// that) and by `sin_cos` beyond.
+#[inline]
+pub(super) fn turn(delta: f64) -> DVec2 {
+    if delta.abs() < 0.25 {
+        let d2 = delta * delta;
+        DVec2::new(
+            1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0)),
+            delta * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0)),
+        )
+    } else {
+        unit(delta)
+    }
+}
+
+impl SolvePlan {
+    /// Solves positions, velocities and accelerations at the drivers' values `input` (one per driver,
+    /// in system order), overwriting `state`. Allocates nothing.
+    ///
+    /// # Errors
+    /// When a loop cannot close at this input (a limit, a singular pose), or the solved state fails the loop check at position, velocity or acceleration level.
+    pub fn solve(
+        &self,
+        input: &[DriverValue],
+        branching: Branching,
+        state: &mut State,
+    ) -> Result<(), SolveError> {
+        self.run(input, branching, state, true)
+    }
+
+    /// As [`SolvePlan::solve`], positions only (velocities and accelerations are left as they were).
+    ///
+    /// # Errors
+    /// When a loop cannot close at this input, or the solved positions fail the loop check.
+    pub fn solve_position(
+        &self,
+        input: &[DriverValue],
+        branching: Branching,
+        state: &mut State,
+    ) -> Result<(), SolveError> {
+        self.run(input, branching, state, false)
+    }
+
+    pub(super) fn run(
+        &self,
+        input: &[DriverValue],
+        branching: Branching,
+        state: &mut State,
+        rates: bool,
+    ) -> Result<(), SolveError> {
+        if input.len() != self.drivers.len() {
+            return Err(SolveError::InputCount {
+                expected: self.drivers.len(),
+                got: input.len(),
+            });
+        }
+        if state.configuration.0.len() != self.branches {
+            return Err(SolveError::ConfigurationSize {
+                expected: self.branches,
+                got: state.configuration.0.len(),
+            });
+        }
+        // How long the drivers take to move to `input` at their previous rates: the time over which a
+        // two-root step predicts its unknowns (u + u̇·τ + ½ü·τ²) to choose the root that continues the
+        // motion, and from which the blocks start Newton. From the first driver that was moving.
+        state.step_hint = 0.0;
+        state.conditioning = 1.0;
+        if let Some(tau) = state.step_time.take() {
+            state.step_hint = if tau.is_finite() { tau } else { 0.0 };
+        } else {
+            for (d, target) in input.iter().zip(&self.drivers) {
+                let old = match *target {
+                    DriverTarget::Angle(a) => state.angles[a + 1],
+                    DriverTarget::Length(l) => state.lengths[l + 1],
+                };
+                if old.rate != 0.0 {
+                    let tau = (d.value - old.value) / old.rate;
+                    state.step_hint = if tau.is_finite() { tau } else { 0.0 };
+                    break;
+                }
+            }
+        }
+        for (k, (d, target)) in input.iter().zip(&self.drivers).enumerate() {
+            if !(d.value.is_finite() && d.rate.is_finite() && d.accel.is_finite()) {
+                return Err(SolveError::NonFinite {
+                    what: format!("the value of driver {}", k + 1),
+                });
+            }
+            match *target {
+                DriverTarget::Angle(a) => {
+                    state.angles[a + 1] = VarState {
+                        value: d.value,
+                        unit: unit(d.value),
+                        rate: d.rate,
+                        accel: d.accel,
+                    }
+                }
+                DriverTarget::Length(l) => {
+                    state.lengths[l + 1] = VarState {
+                        value: d.value,
+                        unit: DVec2::X,
+                        rate: d.rate,
+                        accel: d.accel,
+                    }
+                }
+            }
+        }
+        for step in &self.steps {
+            if let Some(b) = step.block {
+                self.block_step(&self.blocks[b], state, rates)?;
+                continue;
+            }
+            self.position_step(step, branching, state)?;
+            if rates {
+                match step.fast {
+                    Some(range) => self.rate_steps_fast4(step, range, state)?,
+                    None => self.rate_steps(step, state)?,
+                }
+            }
+        }
+        // Never hand out a non-finite value.
+        if let Some(bad) = state
+            .angles
+            .iter()
+            .chain(&state.lengths)
+            .position(|v| !(v.value.is_finite() && v.rate.is_finite() && v.accel.is_finite()))
+        {
+            return Err(SolveError::NonFinite {
+                what: format!("solved variable {}", bad + 1),
+            });
+        }
+        self.verify(state, rates, self.options.residual)?;
+        self.write_outputs(state, false);
+        Ok(())
+    }
+
+    /// The check every solved state passes before it leaves the solver: for each loop the position
+    /// sum Σ sₖ rₖ e^{iθₖ}, and with `rates` the velocity sum Σ sₖ(ṙₖ + i rₖωₖ)e^{iθₖ} and the
+    /// acceleration sum Σ sₖ((r̈ₖ − rₖωₖ²) + i(2ṙₖωₖ + rₖαₖ))e^{iθₖ}, evaluated from the solved variables
+    /// over every term of the loop (the closed forms and the blocks only ever see their own unknowns'
+    /// equations, so this also checks the plan's bookkeeping). Each must be at most [`RESIDUAL_TOL`] ×
+    /// the sum of its terms' magnitudes — a scale-free bound, since the sums' rounding error is
+    /// proportional to those magnitudes — else the state is a [`SolveError::Residual`]. (`tol` is
+    /// [`RESIDUAL_TOL`] but for rates obtained by continuity, see [`SolvePlan::blend_rates`].)
+    pub(super) fn verify(&self, state: &State, rates: bool, tol: f64) -> Result<(), SolveError> {
+        for (l, check) in self.check_loops.iter().enumerate() {
+            let (from, split, to) = (
+                check.terms.0 as usize,
+                check.terms.1 as usize,
+                check.terms.2 as usize,
+            );
+            let (mut p, mut v, mut a) = (check.sum, DVec2::ZERO, DVec2::ZERO);
+            let (mut mp, mut mv, mut ma) = (check.magnitude, 0.0f64, 0.0f64);
+            // Terms of fixed length r that turn: z = r e^{iθ}, ż = iωz, z̈ = (iα − ω²)z, so that
+            // Σż = iΣωz and Σz̈ = iΣαz − Σω²z, the factors i applied once per loop; their position
+            // magnitudes are folded into the loop's.
+            let (mut zw, mut za, mut zww) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
+            for t in &self.check_terms[from..split] {
+                let angle = &state.angles[t.aslot as usize];
+                let z = mul(angle.unit, t.w);
+                p += z;
+                if rates {
+                    let (omega, alpha) = (angle.rate, angle.accel);
+                    let ww = omega * omega;
+                    zw += omega * z;
+                    za += alpha * z;
+                    zww += ww * z;
+                    mv += t.scale * omega.abs();
+                    ma += t.scale * (ww + alpha.abs());
+                }
+            }
+            v += i_times(zw);
+            a += i_times(za) - zww;
+            // Terms of variable length: the full expressions, with e = w e^{iθ}.
+            for t in &self.check_terms[split..to] {
+                let angle = &state.angles[t.aslot as usize];
+                let length = &state.lengths[t.lslot as usize];
+                let e = mul(angle.unit, t.w);
+                let (r, rdot, rddot) = (length.value, length.rate, length.accel);
+                p += r * e;
+                mp += t.scale * r.abs();
+                if rates {
+                    let (omega, alpha) = (angle.rate, angle.accel);
+                    let ie = i_times(e);
+                    let rw = r * omega;
+                    v += rdot * e + rw * ie;
+                    mv += t.scale * (rdot.abs() + rw.abs());
+                    let tangential = 2.0 * rdot * omega + r * alpha;
+                    a += (rddot - rw * omega) * e + tangential * ie;
+                    ma += t.scale
+                        * (rddot.abs() + (rw * omega).abs() + (2.0 * rdot * omega).abs() + (r * alpha).abs());
+                }
+            }
+            let check_level = |level: &'static str, sum: DVec2, magnitude: f64| {
+                let residual = sum.length();
+                let tolerance = tol * magnitude;
+                if residual <= tolerance {
+                    Ok(())
+                } else {
+                    Err(SolveError::Residual {
+                        loop_name: self.loop_names[l].clone(),
+                        level,
+                        residual,
+                        tolerance,
+                    })
+                }
+            };
+            check_level("position", p, mp)?;
+            if rates {
+                check_level("velocity", v, mv)?;
+                check_level("acceleration", a, ma)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets every variable's value, rate and acceleration in `state` to Σ wᵢ·(that of `parts[i]`), then
+    /// checks the loops and writes the outputs as a solve does. This gives a pose at or next to a
+    /// change point — where the loops do not determine the rates, and determine the positions only to
+    /// ~√ε — the positions and rates of the branch through it, from states solved on either side
+    /// (weights of a central difference stencil, Σ wᵢ = 1).
+    ///
+    /// # Errors
+    /// When the blended rates fail the loop check at velocity or acceleration level.
+    pub fn blend_rates(&self, state: &mut State, parts: &[(f64, &State)]) -> Result<(), SolveError> {
+        self.blend(state, parts);
+        // The combination is exact to its order and to the neighbours' own accuracy, not to rounding:
+        // it is held to a hundred times the solver's tolerance.
+        self.verify(state, true, 100.0 * self.options.residual)?;
+        self.write_outputs(state, false);
+        Ok(())
+    }
+
+    /// [`Self::blend_rates`] without the loops' check: a lower-order combination whose difference from
+    /// the checked one estimates that one's error. Its outputs are written, never returned to a caller
+    /// of the crate.
+    pub(crate) fn blend_unchecked(&self, state: &mut State, parts: &[(f64, &State)]) {
+        self.blend(state, parts);
+        self.write_outputs(state, false);
+    }
+
+    pub(super) fn blend(&self, state: &mut State, parts: &[(f64, &State)]) {
+        let blend = |pick: &dyn Fn(&State) -> VarState| {
+            parts.iter().fold((0.0, 0.0, 0.0), |(x, r, a), (w, p)| {
+                let v = pick(p);
+                (x + w * v.value, r + w * v.rate, a + w * v.accel)
+            })
+        };
+        for k in 1..state.angles.len() {
+            let (value, rate, accel) = blend(&|p: &State| p.angles[k]);
+            state.angles[k] = VarState {
+                value,
+                unit: unit(value),
+                rate,
+                accel,
+            };
+        }
+        for k in 1..state.lengths.len() {
+            let (value, rate, accel) = blend(&|p: &State| p.lengths[k]);
+            state.lengths[k] = VarState {
+                value,
+                unit: DVec2::X,
+                rate,
+                accel,
+            };
+        }
+    }
+
+    pub(super) fn fail(&self, step: &Step, f: CaseFailure) -> SolveError {
+        let loop_name = self.loop_names[step.loop_index].clone();
+        match f {
+            CaseFailure::Gap(gap) => SolveError::CannotClose { loop_name, gap },
+            CaseFailure::Degenerate(what) => SolveError::Degenerate { loop_name, what },
+        }
+    }
+
+    #[inline]
+    pub(super) fn position_step(
+        &self,
+        step: &Step,
+        branching: Branching,
+        state: &mut State,
+    ) -> Result<(), SolveError> {
+        if let (Some((from, to)), Some(p)) = (step.fast, &step.prepared4) {
+            let mut k = step.k_const;
+            for t in &self.known[from as usize..to as usize] {
+                let s = &self.sources[t.vector as usize];
+                let (r, _, _) = self.r_of(s, state);
+                let (u, _, _) = self.theta_of(s, state);
+                k += t.sign * r * u;
+            }
+            let roots = cases::case4_prepared(k, p).map_err(|f| self.fail(step, f))?;
+            return self.take_root(step, &roots, branching, state);
+        }
+        let mut k = step.k_const;
+        let mut a = step.a_const.unwrap_or([DVec2::ZERO; 2]);
+        let a_known = step.a_const.is_some();
+        let mut b = [DVec2::ZERO; 2];
+        for t in &self.terms[step.terms.0 as usize..step.terms.1 as usize] {
+            let s = &self.sources[t.vector as usize];
+            match t.class {
+                Class::Known if t.constant => {}
+                Class::Known => {
+                    let (r, _, _) = self.r_of(s, state);
+                    let (u, _, _) = self.theta_of(s, state);
+                    k += t.sign * r * u;
+                }
+                Class::Angle(_) if a_known => {}
+                Class::Angle(g) => {
+                    let (r, _, _) = self.r_of(s, state);
+                    a[g as usize] += t.sign * r * s.unit;
+                }
+                Class::Length(l) => {
+                    let (u, _, _) = self.theta_of(s, state);
+                    b[l as usize] += t.sign * u;
+                }
+                Class::Both(_, l) => b[l as usize] += t.sign * s.unit,
+            }
+        }
+        let roots: [Root; 2] = match step.case {
+            PositionCase::Case1 => {
+                let (r, _) = cases::case1(k, a[0], b[0], step.nonnegative).map_err(|f| self.fail(step, f))?;
+                r
+            }
+            PositionCase::Case2 => cases::case2(k, a[0], b[0]).map_err(|f| self.fail(step, f))?,
+            PositionCase::Case3 => {
+                let r = cases::case3(k, b[0], b[1]).map_err(|f| self.fail(step, f))?;
+                [r, r]
+            }
+            PositionCase::Case4 => match &step.prepared4 {
+                Some(p) => cases::case4_prepared(k, p),
+                None => cases::case4(k, a[0], a[1]),
+            }
+            .map_err(|f| self.fail(step, f))?,
+            PositionCase::OneAngle => {
+                let (u, miss) = cases::one_angle(k, a[0]).map_err(|f| self.fail(step, f))?;
+                self.check_closure(step, miss, self.position_tolerance(step, state))?;
+                let r = Root {
+                    len: [0.0; 2],
+                    unit: [u, DVec2::ZERO],
+                };
+                [r, r]
+            }
+            PositionCase::OneLength => {
+                let (rho, miss) = cases::one_length(k, b[0]).map_err(|f| self.fail(step, f))?;
+                self.check_closure(step, miss, self.position_tolerance(step, state))?;
+                let r = Root {
+                    len: [rho, 0.0],
+                    unit: [DVec2::ZERO; 2],
+                };
+                [r, r]
+            }
+            // Blocks are solved by `block_step`; a plain loop never has this case.
+            PositionCase::Closure | PositionCase::Block => {
+                self.check_closure(step, k.length(), self.position_tolerance(step, state))?;
+                return Ok(());
+            }
+        };
+        self.take_root(step, &roots, branching, state)
+    }
+
+    /// Takes the root of a two-root step that the branching asks for and writes the unknowns.
+    #[inline]
+    pub(super) fn take_root(
+        &self,
+        step: &Step,
+        roots: &[Root; 2],
+        branching: Branching,
+        state: &mut State,
+    ) -> Result<(), SolveError> {
+        let choice = match step.branch {
+            None => 0,
+            Some(slot) => match branching {
+                Branching::Keep => state.configuration.0[slot].min(1) as usize,
+                Branching::Nearest => {
+                    let tau = state.step_hint;
+                    let d0 = self.distance(step, &roots[0], state, tau);
+                    let d1 = self.distance(step, &roots[1], state, tau);
+                    let c = usize::from(d1 < d0);
+                    state.configuration.0[slot] = c as u8;
+                    c
+                }
+            },
+        };
+        let root = roots[choice];
+        for g in 0..step.n_angles as usize {
+            let v = &mut state.angles[step.angles[g] + 1];
+            let u = root.unit[g];
+            // The continuous angle is the principal angle of u plus the whole turns that put it nearest
+            // the previous value: continuous for steps below half a turn, and exact however long the
+            // run (no increments accumulate).
+            let principal = u.y.atan2(u.x);
+            let d = v.value - principal;
+            let turns = if d.abs() < std::f64::consts::PI {
+                0.0
+            } else {
+                (d / std::f64::consts::TAU).round()
+            };
+            v.value = principal + std::f64::consts::TAU * turns;
+            v.unit = u;
+        }
+        for l in 0..step.n_lengths as usize {
+            state.lengths[step.lengths[l] + 1].value = root.len[l];
+        }
+        Ok(())
+    }
+
+    /// The closure tolerance of a loop with fewer than two unknowns: relative to the sum of its known
+    /// lengths (and at least to the mechanism's size).
+    pub(super) fn position_tolerance(&self, step: &Step, state: &State) -> f64 {
+        let sum: f64 = self.terms[step.terms.0 as usize..step.terms.1 as usize]
+            .iter()
+            .map(|t| self.r_of(&self.sources[t.vector as usize], state).0.abs())
+            .sum();
+        self.options.closure * sum.max(self.size)
+    }
+
+    pub(super) fn check_closure(&self, step: &Step, miss: f64, tol: f64) -> Result<(), SolveError> {
+        if miss > tol || !miss.is_finite() {
+            return Err(SolveError::OverConstrained {
+                loop_name: self.loop_names[step.loop_index].clone(),
+                residual: miss,
+            });
+        }
+        Ok(())
+    }
+
+    /// How far a root is from where the motion so far predicts the step's unknowns, τ later:
+    /// Σ |e^{iφ} − e^{iφ̂}|² + Σ ((ρ − ρ̂)/size)² with φ̂ = φ + ωτ + ½ατ² and ρ̂ = ρ + ṙτ + ½r̈τ² (the
+    /// previous values themselves when τ = 0 or the rates are unknown). Away from a singular pose the
+    /// root that continues the motion is O(τ³) from the prediction and the other root a finite distance;
+    /// at a change point, where both roots meet and cross, the prediction still tells the branch whose
+    /// velocity is continuous (O(τ²) away) from the one that turns off (O(τ) away).
+    #[inline]
+    pub(super) fn distance(&self, step: &Step, root: &Root, state: &State, tau: f64) -> f64 {
+        let mut d = 0.0;
+        for g in 0..step.n_angles as usize {
+            let v = &state.angles[step.angles[g] + 1];
+            let delta = tau * (v.rate + 0.5 * tau * v.accel);
+            // A prediction over more than a fraction of a turn means nothing (the input jumped):
+            // then the previous value is the reference.
+            let predicted = if tau == 0.0 || !(delta.abs() < MAX_PREDICTED_TURN) {
+                v.unit
+            } else {
+                mul(v.unit, turn(delta))
+            };
+            d += (root.unit[g] - predicted).length_squared();
+        }
+        for l in 0..step.n_lengths as usize {
+            let v = &state.lengths[step.lengths[l] + 1];
+            let change = tau * (v.rate + 0.5 * tau * v.accel);
+            let predicted = if change.abs() < MAX_PREDICTED_TURN * self.size {
+                v.value + change
+            } else {
+                v.value
+            };
+            let e = (root.len[l] - predicted) / self.size;
+            d += e * e;
+        }
+        d
+    }
+
+    /// Fills the per-vector and per-joint outputs from the variables.
+    /// Fills the per-vector and per-joint outputs from the variables, skipping those that never
+    /// change (constant vectors, ground joints) unless `all`.
+    #[inline]
+    pub(super) fn write_outputs(&self, state: &mut State, all: bool) {
+        let vectors: &[u32] = if all {
+            &self.all_vectors
+        } else {
+            &self.moving_vectors
+        };
+        for &k in vectors {
+            let s = &self.sources[k as usize];
+            let (r, v, a) = self.r_of(s, state);
+            let x = state.angles[s.aslot];
+            state.vectors[k as usize] = VectorState {
+                r,
+                theta: x.value + s.offset,
+                v,
+                omega: x.rate,
+                a,
+                alpha: x.accel,
+            };
+        }
+        if all {
+            for &(j, placement) in &self.placement {
+                if let JointPlacement::Fixed(p) = placement {
+                    state.joints[j] = JointState {
+                        p,
+                        v: DVec2::ZERO,
+                        a: DVec2::ZERO,
+                    };
+                }
+            }
+        }
+        for &(j, parent, vector, sign) in &self.moving_joints {
+            let s = &self.sources[vector];
+            let (r, rdot, rddot) = self.r_of(s, state);
+            let (u, omega, alpha) = self.theta_of(s, state);
+            let su = sign * u;
+            let base = state.joints[parent];
+            state.joints[j] = JointState {
+                p: base.p + su * r,
+                v: base.v + mul(su, DVec2::new(rdot, r * omega)),
+                a: base.a
+                    + mul(
+                        su,
+                        DVec2::new(rddot - r * omega * omega, 2.0 * rdot * omega + r * alpha),
+                    ),
+            };
+        }
+    }
+}
