@@ -106,5 +106,28 @@ fn a_step_allocates_nothing() {
             }
         });
         assert_eq!(n, 0, "{name}: keeping 50 states allocated {n} times");
+        // trace(): its allocations (the simulation, the paths, the events) do not grow with the
+        // steps, for a joint and a point of a link.
+        let body = m.system.bodies()[1].clone();
+        let points = [
+            nbar_solver::TracePoint::Joint(m.system.joints.len() - 1),
+            nbar_solver::TracePoint::OnBody(body, glam::DVec2::new(0.3, 0.2)),
+        ];
+        let traced = |steps: usize| {
+            let options = SimulationOptions {
+                schedule: Schedule::Time {
+                    dt: m.turn_dt(),
+                    steps,
+                },
+                ..Default::default()
+            };
+            let mut out = None;
+            let n = allocations_during(|| out = Some(nbar_solver::trace(&m, options, &points).unwrap()));
+            let (paths, _) = out.unwrap();
+            assert!(paths.iter().all(|p| p.len() == steps + 1), "{name}");
+            n
+        };
+        let (short, long) = (traced(100), traced(300));
+        assert_eq!(short, long, "{name}: trace() allocated {short} times in 100 steps, {long} in 300");
     }
 }
