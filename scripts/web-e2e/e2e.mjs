@@ -329,6 +329,18 @@ async function runMode(mode, url) {
       }
       return best;
     });
+    // The first drawn frame over ten more loads of the default four-bar (the autosave cleared
+    // first, the bundle from the browser's cache): the median, and the first, cold load above.
+    const frames = [];
+    for (let k = 0; k < 10; k++) {
+      await page.evaluate(() => localStorage.clear());
+      await page.reload();
+      await waitForApp(page);
+      frames.push(await page.evaluate(() => window.nbarFirstFrameMs ?? performance.now()));
+    }
+    frames.sort((a, b) => a - b);
+    timings.firstFrameMedianMs = (frames[4] + frames[5]) / 2;
+    check(frames.length === 10, `first frame over ten loads: median ${timings.firstFrameMedianMs.toFixed(0)} ms (${frames.map((f) => f.toFixed(0)).join(', ')})`);
     check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
   } finally {
     await context.close();

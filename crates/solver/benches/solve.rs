@@ -57,6 +57,16 @@ fn bench(c: &mut Criterion) {
                 black_box(r.is_ok())
             })
         });
+        // The vectors alone (no joints): what a caller reading angles and lengths pays.
+        c.bench_function(&format!("{name}/step-vectors"), |b| {
+            b.iter(|| {
+                k = (k + 1) % inputs.len();
+                let r = m
+                    .plan
+                    .solve_vectors(black_box(&inputs[k]), Branching::Nearest, &mut state);
+                black_box(r.is_ok())
+            })
+        });
         // One step of a simulation (the schedule's drivers, branch continuity, limits, the state
         // kept), against the bare solve above: the simulation's own cost.
         let options = nbar_solver::SimulationOptions {

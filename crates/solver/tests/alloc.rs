@@ -128,6 +128,9 @@ fn a_step_allocates_nothing() {
             n
         };
         let (short, long) = (traced(100), traced(300));
-        assert_eq!(short, long, "{name}: trace() allocated {short} times in 100 steps, {long} in 300");
+        assert_eq!(
+            short, long,
+            "{name}: trace() allocated {short} times in 100 steps, {long} in 300"
+        );
     }
 }

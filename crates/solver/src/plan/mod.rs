@@ -241,6 +241,7 @@ impl SolvePlan {
             conditioning: 1.0,
         };
         self.write_outputs(&mut state, true);
+        self.write_joints(&mut state);
         state
     }
 

@@ -32,6 +32,24 @@ impl SolvePlan {
         branching: Branching,
         state: &mut State,
     ) -> Result<(), SolveError> {
+        self.run(input, branching, state, true)?;
+        self.write_joints(state);
+        Ok(())
+    }
+
+    /// As [`SolvePlan::solve`], writing the vectors' values (r, θ and their rates) but not the
+    /// joints' positions, velocities and accelerations, which are left as they were: for a caller
+    /// that reads angles and lengths only (a synthesis loop, a plot of θ). [`SolvePlan::write_joints`]
+    /// fills them in on demand. The state check is the same.
+    ///
+    /// # Errors
+    /// As [`SolvePlan::solve`].
+    pub fn solve_vectors(
+        &self,
+        input: &[DriverValue],
+        branching: Branching,
+        state: &mut State,
+    ) -> Result<(), SolveError> {
         self.run(input, branching, state, true)
     }
 
@@ -45,7 +63,9 @@ impl SolvePlan {
         branching: Branching,
         state: &mut State,
     ) -> Result<(), SolveError> {
-        self.run(input, branching, state, false)
+        self.run(input, branching, state, false)?;
+        self.write_joints(state);
+        Ok(())
     }
 
     pub(super) fn run(
@@ -235,6 +255,7 @@ impl SolvePlan {
         // it is held to a hundred times the solver's tolerance.
         self.verify(state, true, 100.0 * self.options.residual)?;
         self.write_outputs(state, false);
+        self.write_joints(state);
         Ok(())
     }
 
@@ -244,6 +265,7 @@ impl SolvePlan {
     pub(crate) fn blend_unchecked(&self, state: &mut State, parts: &[(f64, &State)]) {
         self.blend(state, parts);
         self.write_outputs(state, false);
+        self.write_joints(state);
     }
 
     pub(super) fn blend(&self, state: &mut State, parts: &[(f64, &State)]) {
@@ -467,9 +489,8 @@ impl SolvePlan {
         d
     }
 
-    /// Fills the per-vector and per-joint outputs from the variables.
-    /// Fills the per-vector and per-joint outputs from the variables, skipping those that never
-    /// change (constant vectors, ground joints) unless `all`.
+    /// Fills the per-vector outputs from the variables, and the fixed joints with `all`, skipping
+    /// what never changes (constant vectors, ground joints) unless `all`.
     #[inline]
     pub(super) fn write_outputs(&self, state: &mut State, all: bool) {
         let vectors: &[u32] = if all {
@@ -501,6 +522,14 @@ impl SolvePlan {
                 }
             }
         }
+    }
+
+    /// Fills every moving joint's position, velocity and acceleration from the solved vectors, in
+    /// placement order (each from its parent along a vector: p = p_parent + s·r e^{iθ}, and its two
+    /// derivatives): what [`SolvePlan::solve`] does after the vectors, and a caller of
+    /// [`SolvePlan::solve_vectors`] asks for when it wants the joints after all.
+    #[inline]
+    pub fn write_joints(&self, state: &mut State) {
         for &(j, parent, vector, sign) in &self.moving_joints {
             let s = &self.sources[vector];
             let (r, rdot, rddot) = self.r_of(s, state);

@@ -116,3 +116,37 @@ fn a_plan_solves_with_its_options() {
         solve(hasty)
     );
 }
+
+/// `solve_vectors` gives the vectors `solve` gives, bit for bit, and leaves the joints as they
+/// were; `write_joints` then gives the joints `solve` gives — over a turn of every example.
+#[test]
+fn vectors_alone_then_joints_on_demand() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/examples/");
+    for entry in std::fs::read_dir(root).unwrap() {
+        let path = entry.unwrap().path();
+        let m = Mechanism::from_json(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let (mut full, mut lean) = (m.initial_state().unwrap(), m.initial_state().unwrap());
+        let mut input = m.initial_input();
+        let theta0 = input[0].value;
+        for k in 1..=36 {
+            input[0].value = theta0 + 0.01 * f64::from(k);
+            let before = lean.joints.clone();
+            let (a, b) = (
+                m.plan.solve(&input, Branching::Nearest, &mut full),
+                m.plan.solve_vectors(&input, Branching::Nearest, &mut lean),
+            );
+            if a.is_err() {
+                assert!(b.is_err(), "{path:?}");
+                break;
+            }
+            b.unwrap();
+            assert_eq!(full.vectors, lean.vectors, "{path:?} step {k}");
+            assert_eq!(
+                lean.joints, before,
+                "{path:?} step {k}: the joints are left as they were"
+            );
+            m.plan.write_joints(&mut lean);
+            assert_eq!(full.joints, lean.joints, "{path:?} step {k}");
+        }
+    }
+}
