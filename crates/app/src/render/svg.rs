@@ -377,26 +377,13 @@ impl Svg<'_> {
             defs,
             ..
         } = self;
-        // The scale bar's line and end ticks, drawn with the colour bar's tick marks.
-        let scale: Vec<(DVec2, DVec2)> = super::marks::scale_bar(scene, camera)
+        // The scale bar's line and end ticks, drawn with the colour bar's tick marks (below).
+        let mut marks: Vec<(DVec2, DVec2)> = super::marks::scale_bar(scene, camera)
             .map(|(a, b, _)| {
                 let up = DVec2::new(0.0, -5.0 * crate::render::scene::text_scale(camera.size));
                 vec![(a, b), (a, a + up), (b, b + up)]
             })
             .unwrap_or_default();
-        if scene.colour_bar.is_none() {
-            let ink = colour(scene.theme.ink());
-            for (from, to) in &scale {
-                put!(
-                    body,
-                    r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{ink}" stroke-width="1"/>"#,
-                    num(from.x),
-                    num(from.y),
-                    num(to.x),
-                    num(to.y)
-                );
-            }
-        }
         if let Some(cb) = &scene.colour_bar {
             let (x, y0, bw, bh) = ColourBar::rect(camera.size);
             let stops: String = (0..=10)
@@ -422,19 +409,18 @@ impl Svg<'_> {
                 num(bw),
                 num(bh)
             );
-            for (from, to) in super::marks::colour_bar_ticks(scene, camera)
-                .into_iter()
-                .chain(scale)
-            {
-                put!(
-                    body,
-                    r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{ink}" stroke-width="1"/>"#,
-                    num(from.x),
-                    num(from.y),
-                    num(to.x),
-                    num(to.y)
-                );
-            }
+            marks.extend(super::marks::colour_bar_ticks(scene, camera));
+        }
+        let ink = colour(scene.theme.ink());
+        for (from, to) in marks {
+            put!(
+                body,
+                r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{ink}" stroke-width="1"/>"#,
+                num(from.x),
+                num(from.y),
+                num(to.x),
+                num(to.y)
+            );
         }
     }
 }
