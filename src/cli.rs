@@ -245,6 +245,11 @@ struct SimulateArgs {
     /// Leave the MCAP recording's chunks uncompressed (larger, for readers without zstd).
     #[arg(long, requires = "mcap")]
     mcap_uncompressed: bool,
+    /// Add the instant centres of these pairs of bodies to every output: `1:3,2:4` (bodies by number,
+    /// the ground 1, as `nbar check` lists them) or by name (`ground:coupler`); every pair when given
+    /// without a value.
+    #[arg(long, value_name = "PAIRS", num_args = 0..=1, default_missing_value = "all")]
+    centres: Option<String>,
 }
 
 /// The process's entry: parses the arguments (clap prints usage errors and exits 2), catches
@@ -548,6 +553,7 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
     let inversions: Vec<String> = sys.inversions().into_iter().map(|b| b.name).collect();
     writeln!(out, "inversions (--ground LINK): {}", inversions.join(", "))?;
     print_state(&mut out, &m, &state)?;
+    print_centres(&mut out, sys, &state)?;
     Ok(())
 }
 
@@ -769,16 +775,22 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         })
         .collect();
     safety::check_space(&estimates)?;
+    let centres = args
+        .centres
+        .as_deref()
+        .map(|spec| centre_columns(sys, spec))
+        .transpose()
+        .with_context(|| format!("{label}: --centres"))?;
     let mut outputs: Vec<Output<'_>> = Vec::new();
     let m_ref = &m;
     if let Some(path) = &args.csv {
         outputs.push(open_output(path, |w| {
-            Ok(Box::new(CsvRecorder::new(w, &m_ref.system)?))
+            Ok(Box::new(CsvRecorder::new(w, &m_ref.system, centres.clone())?))
         })?);
     }
     if let Some(path) = &args.json {
         outputs.push(open_output(path, |w| {
-            Ok(Box::new(JsonRecorder::new(w, &m_ref.system)?))
+            Ok(Box::new(JsonRecorder::new(w, &m_ref.system, centres.clone())?))
         })?);
     }
     if let Some(path) = &args.mcap {
@@ -786,6 +798,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         let how = nbar_app::record::McapOptions {
             sweep,
             compressed: !args.mcap_uncompressed,
+            centres: centres.clone(),
         };
         if is_stdout(path) {
             // Standard output cannot seek: the recording streams, chunk by chunk.
@@ -809,7 +822,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                     writer,
                     m_ref,
                     (&file_name, &file_bytes),
-                    how,
+                    how.clone(),
                     bodies,
                 )?)
             } else {
@@ -936,6 +949,72 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!("{label}: {} steps", sim.step());
     Ok(code)
+}
+
+/// The most pairs `--centres` takes without a list: beyond, the columns would dwarf the rest.
+const MAX_CENTRE_PAIRS: usize = 1000;
+
+/// The centre columns of `--centres SPEC`.
+fn centre_columns(sys: &nbar_solver::LoopSystem, spec: &str) -> anyhow::Result<record::CentreColumns> {
+    let columns = record::CentreColumns::new(sys, spec)?;
+    if columns.names().len() > MAX_CENTRE_PAIRS {
+        bail!(
+            "the mechanism's bodies make {} pairs, more than {MAX_CENTRE_PAIRS} to record: name the pairs (--centres 1:3,2:4)",
+            columns.names().len()
+        );
+    }
+    Ok(columns)
+}
+
+/// Writes the instant centres at `state`: each pair's label, bodies and point (or direction), the
+/// primary ones (pins, slides) marked; at most `MAX_LISTED` pairs.
+fn print_centres(
+    out: &mut impl std::io::Write,
+    sys: &nbar_solver::LoopSystem,
+    state: &State,
+) -> std::io::Result<()> {
+    const MAX_LISTED: usize = 66;
+    let centres = nbar_solver::Centres::new(sys);
+    let bodies: Vec<String> = centres
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(k, b)| format!("{} {}", k + 1, b.name))
+        .collect();
+    writeln!(
+        out,
+        "instant centres at t = 0 ({} pairs of the bodies {}):",
+        centres.pairs.len(),
+        bodies.join(", ")
+    )?;
+    for k in 0..centres.pairs.len().min(MAX_LISTED) {
+        let at = match centres.centre(k, state) {
+            nbar_solver::InstantCentre::At(p) => format!("({}, {})", fmt(p.x), fmt(p.y)),
+            nbar_solver::InstantCentre::Infinity(d) => {
+                format!("at infinity, direction ({}, {})", fmt(d.x), fmt(d.y))
+            }
+            nbar_solver::InstantCentre::Undefined => "none: no relative motion at this instant".into(),
+        };
+        let primary = if centres.pairs[k].primary.is_some() {
+            "  primary"
+        } else {
+            ""
+        };
+        writeln!(
+            out,
+            "  {:<8} {:<32} {at}{primary}",
+            centres.label(k),
+            centres.describe(sys, k)
+        )?;
+    }
+    if centres.pairs.len() > MAX_LISTED {
+        writeln!(
+            out,
+            "  … and {} more (nbar simulate --centres PAIRS records any of them)",
+            centres.pairs.len() - MAX_LISTED
+        )?;
+    }
+    Ok(())
 }
 
 /// The times of `--times` or `--times-file`: numbers separated by commas, spaces or new lines, `#`

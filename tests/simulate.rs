@@ -660,3 +660,82 @@ fn mcap_chunks_are_compressed_unless_asked_not_to_be() {
     };
     assert_eq!(messages(&a), messages(&b));
 }
+
+/// `--centres`: the four-bar's I₁₃ (where the crank and rocker lines cross, computed here from the
+/// recorded joints) and I₂₄ (where the coupler line crosses the ground line) in CSV, the same numbers
+/// in JSON and MCAP; a pair that names no body is refused before anything is written.
+#[test]
+fn instant_centres_in_every_output() {
+    let dir = TempDir::new("centres");
+    let (csv, json, mcap) = (dir.file("c.csv"), dir.file("c.json"), dir.file("c.mcap"));
+    let file = "assets/examples/fourbar-crank-rocker.json";
+    let o = nbar(&[
+        "simulate",
+        file,
+        "--steps",
+        "90",
+        "--centres",
+        "1:3,L2:L4",
+        "--csv",
+        &csv,
+        "--json",
+        &json,
+        "--mcap",
+        &mcap,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = Table::parse(&std::fs::read_to_string(&csv).unwrap());
+    assert!(
+        t.comments
+            .iter()
+            .any(|c| c.starts_with("centre I1_3: ground – L3;")),
+        "{:?}",
+        t.comments
+    );
+    let cross = |p: DVec2, d: DVec2, q: DVec2, e: DVec2| p + d * ((q - p).perp_dot(e) / d.perp_dot(e));
+    let at = |k: usize, j: &str| DVec2::new(t.get(k, &format!("{j}.x")), t.get(k, &format!("{j}.y")));
+    for k in 0..t.rows.len() {
+        let (o2, o4, a, b) = (at(k, "O2"), at(k, "O4"), at(k, "A"), at(k, "B"));
+        for (name, want) in [
+            ("I1_3", cross(o2, a - o2, o4, b - o4)),
+            ("I2_4", cross(o2, o4 - o2, a, b - a)),
+        ] {
+            assert_eq!(t.get(k, &format!("{name}.at_infinity")), 0.0);
+            let got = at(k, name);
+            assert!(
+                (got - want).length() <= 1e-9 * want.length().max(1.0),
+                "step {k}: {name} {got} vs {want}"
+            );
+        }
+    }
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["bodies"].as_array().unwrap().len(), 4);
+    assert_eq!(doc["centres"][1]["pair"], "L2 – L4");
+    for (k, s) in doc["steps"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(s["centres"]["I1_3"]["x"].as_f64().unwrap(), t.get(k, "I1_3.x"));
+        assert_eq!(s["centres"]["I2_4"]["y"].as_f64().unwrap(), t.get(k, "I2_4.y"));
+    }
+    let bytes = std::fs::read(&mcap).unwrap();
+    let mut n = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/nbar/state" {
+            let v: Value = serde_json::from_slice(&m.data).unwrap();
+            assert_eq!(v["centres"]["I1_3"]["x"].as_f64().unwrap(), t.get(n, "I1_3.x"));
+            n += 1;
+        }
+    }
+    assert_eq!(n, t.rows.len());
+
+    let out = dir.file("refused.csv");
+    for (spec, says) in [
+        ("1:9", "`1:9`: no body `9`"),
+        ("2:2", "`2:2` is not a pair"),
+        ("L3", "`L3` is not a pair"),
+    ] {
+        let o = nbar(&["simulate", file, "--centres", spec, "--csv", &out]);
+        assert_eq!(o.status.code(), Some(1), "{spec}");
+        assert!(stderr(&o).contains(says), "{spec}: {}", stderr(&o));
+        assert!(!Path::new(&out).exists(), "{spec}: nothing is written");
+    }
+}

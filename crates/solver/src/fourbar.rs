@@ -64,6 +64,42 @@ impl FourBar {
         let d = state.vectors[self.coupler].theta - state.vectors[self.output].theta;
         d.sin().atan2(d.cos()).abs()
     }
+
+    /// ω_out/ω_in from the instant centres, from the positions alone: the centre I of the input and
+    /// output links lies on the line of the ground pivots A₀B₀ and on the coupler's line AB (Kennedy),
+    /// and moves with both links, ω_in J(I − A₀) = ω_out J(I − B₀), so along d = B₀ − A₀
+    ///
+    /// ω_out/ω_in = (I − A₀)·d / (I − B₀)·d,
+    ///
+    /// which is 1 when the coupler is parallel to the ground (I at infinity). The ideal (lossless)
+    /// mechanical advantage T_out/T_in is its inverse, by power balance. `None` when the output link
+    /// lines up with the coupler (I at B₀: the input cannot move) or the loop's joints are unknown.
+    pub fn velocity_ratio(&self, system: &LoopSystem, state: &State) -> Option<f64> {
+        let ends = |v: usize| (system.vectors[v].from, system.vectors[v].to);
+        let (g, i, o) = (ends(self.ground), ends(self.input), ends(self.output));
+        let split = |link: (Option<usize>, Option<usize>)| -> Option<(usize, usize)> {
+            let (x, y) = (link.0?, link.1?);
+            let on_ground = |j| Some(j) == g.0 || Some(j) == g.1;
+            if on_ground(x) {
+                Some((x, y))
+            } else if on_ground(y) {
+                Some((y, x))
+            } else {
+                None
+            }
+        };
+        let ((a0, a), (b0, b)) = (split(i)?, split(o)?);
+        let p = |j: usize| state.joints[j].p;
+        let d = p(b0) - p(a0);
+        let Some(centre) = crate::centres::intersect(p(a0), d, p(a), p(b) - p(a)) else {
+            return Some(1.0);
+        };
+        let den = (centre - p(b0)).dot(d);
+        if den.abs() <= 1e-12 * d.length_squared() {
+            return None;
+        }
+        Some((centre - p(a0)).dot(d) / den)
+    }
 }
 
 /// Classifies lengths [ground, input, coupler, output].

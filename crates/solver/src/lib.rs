@@ -19,6 +19,7 @@
 
 mod block;
 pub mod cases;
+mod centres;
 mod complex;
 pub mod contour;
 pub mod error;
@@ -36,6 +37,10 @@ mod state;
 mod system;
 
 pub use block::{BLOCK_TOLERANCE, MAX_BLOCK_LOOPS, MAX_ITERATIONS, lu_factor, lu_solve};
+pub use centres::{
+    BodyKind, CentreBody, CentrePair, Centres, INFINITY_RATIO, InstantCentre, PairError, Primary, REST_RATIO,
+    collinearity, intersect,
+};
 pub use error::{Error, ModelError, PlanError, SolveError, StuckLoop};
 pub use file::{MAX_FILE_BYTES, MechanismFile};
 pub use fourbar::{FourBar, Grashof, grashof};

@@ -5,6 +5,7 @@ use std::io::{self, Write};
 
 use nbar_solver::{DriverValue, Event, LoopSystem, State};
 
+use super::centres::CentreColumns;
 use super::json::push_number;
 use super::recorder::{Recorder, columns, vector_info};
 
@@ -18,19 +19,20 @@ pub fn csv_field(s: &str) -> String {
 }
 
 /// CSV: comment lines (`#`) naming the mechanism and, per vector, what [`vector_info`] gives; one
-/// header row of [`columns`]; one row per step. Numbers in the shortest form that reads back to the
-/// same double ([`push_number`]).
+/// header row of [`columns`] (then the centres' columns, when asked for); one row per step. Numbers
+/// in the shortest form that reads back to the same double ([`push_number`]).
 pub struct CsvRecorder<W: Write> {
     out: W,
     line: String,
+    centres: Option<CentreColumns>,
 }
 
 impl<W: Write> CsvRecorder<W> {
-    /// Writes the header.
+    /// Writes the header; with `centres`, a comment line per pair and its columns.
     ///
     /// # Errors
     /// When the comment lines or the header cannot be written to `out`.
-    pub fn new(mut out: W, system: &LoopSystem) -> io::Result<Self> {
+    pub fn new(mut out: W, system: &LoopSystem, centres: Option<CentreColumns>) -> io::Result<Self> {
         // One line each; a name cannot break out of its comment line.
         let one_line = |s: &str| s.replace(['\n', '\r'], " ");
         writeln!(
@@ -52,11 +54,22 @@ impl<W: Write> CsvRecorder<W> {
                 field("kind")
             )?;
         }
-        let header: Vec<String> = columns(system).iter().map(|c| csv_field(c)).collect();
+        let mut header: Vec<String> = columns(system).iter().map(|c| csv_field(c)).collect();
+        if let Some(c) = &centres {
+            for (n, d) in c.names().iter().zip(c.described()) {
+                writeln!(
+                    out,
+                    "# centre {n}: {}; x, y, at_infinity = 0, or the direction and 1 at infinity, or empty where the bodies do not move relative to each other",
+                    one_line(d)
+                )?;
+            }
+            header.extend(c.csv_header().iter().map(|f| csv_field(f)));
+        }
         writeln!(out, "{}", header.join(","))?;
         Ok(CsvRecorder {
             out,
             line: String::new(),
+            centres,
         })
     }
 }
@@ -84,6 +97,10 @@ impl<W: Write> Recorder for CsvRecorder<W> {
             [j.p.x, j.p.y, j.v.x, j.v.y, j.a.x, j.a.y]
                 .into_iter()
                 .for_each(&mut put);
+        }
+        if let Some(c) = &mut self.centres {
+            c.update(state);
+            c.push_csv(&mut self.line);
         }
         self.line.push('\n');
         self.out.write_all(self.line.as_bytes())

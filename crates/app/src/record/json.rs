@@ -6,6 +6,7 @@ use std::io::{self, Write};
 use nbar_solver::{AtChangePoint, DriverValue, Event, LoopSystem, State};
 use serde_json::{Value, json};
 
+use super::centres::CentreColumns;
 use super::recorder::{Recorder, vector_info};
 
 /// Appends x in the shortest form that reads back to the same double (Schubfach, through `zmij`,
@@ -38,9 +39,10 @@ fn push_fields(buf: &mut String, keys: &[&str], values: &[f64]) {
 }
 
 /// Appends one step as a JSON object: `{"step", "t", "drivers": [{value, rate, accel}], "vectors":
-/// {name: {r, theta, v, omega, a, alpha}}, "joints": {name: {x, y, vx, vy, ax, ay}}}` — the message of
-/// the MCAP state channel, described by [`state_schema`]. Written directly, without building a tree,
-/// because long runs write millions of them.
+/// {name: {r, theta, v, omega, a, alpha}}, "joints": {name: {x, y, vx, vy, ax, ay}}}` and, with
+/// `centres` (already updated to `state`), `"centres": {…}` — the message of the MCAP state channel,
+/// described by [`state_schema`]. Written directly, without building a tree, because long runs write
+/// millions of them.
 pub fn push_state_json(
     buf: &mut String,
     system: &LoopSystem,
@@ -48,6 +50,7 @@ pub fn push_state_json(
     t: f64,
     input: &[DriverValue],
     state: &State,
+    centres: Option<&CentreColumns>,
 ) {
     use std::fmt::Write as _;
     write!(buf, "{{\"step\":{step},\"t\":").unwrap_or_default();
@@ -85,7 +88,11 @@ pub fn push_state_json(
             &[s.p.x, s.p.y, s.v.x, s.v.y, s.a.x, s.a.y],
         );
     }
-    buf.push_str("}}");
+    buf.push('}');
+    if let Some(c) = centres {
+        c.push_json(buf);
+    }
+    buf.push('}');
 }
 
 fn object_of_numbers(fields: &[&str]) -> Value {
@@ -96,8 +103,9 @@ fn object_of_numbers(fields: &[&str]) -> Value {
     json!({"type": "object", "properties": props, "required": fields, "additionalProperties": false})
 }
 
-/// The JSON Schema of [`state_json`] for this mechanism: every vector and joint is required.
-pub fn state_schema(system: &LoopSystem) -> Value {
+/// The JSON Schema of [`push_state_json`] for this mechanism: every vector and joint is required (and
+/// every chosen centre, with `centres`).
+pub fn state_schema(system: &LoopSystem, centres: Option<&CentreColumns>) -> Value {
     let vector = object_of_numbers(&["r", "theta", "v", "omega", "a", "alpha"]);
     let joint = object_of_numbers(&["x", "y", "vx", "vy", "ax", "ay"]);
     let names = |it: Vec<&String>| -> Vec<String> { it.into_iter().cloned().collect() };
@@ -105,7 +113,7 @@ pub fn state_schema(system: &LoopSystem) -> Value {
     let jnames = names(system.joints.iter().map(|j| &j.name).collect());
     let vprops: serde_json::Map<String, Value> = vnames.iter().map(|n| (n.clone(), vector.clone())).collect();
     let jprops: serde_json::Map<String, Value> = jnames.iter().map(|n| (n.clone(), joint.clone())).collect();
-    json!({
+    let mut schema = json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": "nbar.State",
         "description": "Kinematic state of a mechanism at one step: lengths in the file's unit, angles in rad, time in s.",
@@ -124,7 +132,12 @@ pub fn state_schema(system: &LoopSystem) -> Value {
         },
         "required": ["step", "t", "drivers", "vectors", "joints"],
         "additionalProperties": false
-    })
+    });
+    if let Some(c) = centres {
+        schema["properties"]["centres"] = c.schema();
+        schema["required"] = json!(["step", "t", "drivers", "vectors", "joints", "centres"]);
+    }
+    schema
 }
 
 /// The events of a run as JSON.
@@ -168,20 +181,25 @@ pub struct JsonRecorder<'s, W: Write> {
     system: &'s LoopSystem,
     first: bool,
     buf: String,
+    centres: Option<CentreColumns>,
 }
 
 impl<'s, W: Write> JsonRecorder<'s, W> {
-    /// Writes the head of the document.
+    /// Writes the head of the document; with `centres`, the bodies and the chosen pairs.
     ///
     /// # Errors
     /// When the opening of the document cannot be written to `out`.
-    pub fn new(mut out: W, system: &'s LoopSystem) -> io::Result<Self> {
-        let head = json!({
+    pub fn new(mut out: W, system: &'s LoopSystem, centres: Option<CentreColumns>) -> io::Result<Self> {
+        let mut head = json!({
             "mechanism": system.name,
             "vectors": vector_info(system),
             "joints": system.joints.iter().map(|j| &j.name).collect::<Vec<_>>(),
             "drivers": system.drivers.iter().map(|d| &d.name).collect::<Vec<_>>(),
         });
+        if let Some(c) = &centres {
+            head["bodies"] = c.bodies_json();
+            head["centres"] = c.pairs_json();
+        }
         let text = head.to_string();
         // Reopen the object to append the steps array.
         write!(out, "{},\"steps\":[", &text[..text.len() - 1])?;
@@ -190,6 +208,7 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
             system,
             first: true,
             buf: String::new(),
+            centres,
         })
     }
 }
@@ -202,7 +221,18 @@ impl<W: Write> Recorder for JsonRecorder<'_, W> {
         self.first = false;
         self.buf.clear();
         self.buf.push('\n');
-        push_state_json(&mut self.buf, self.system, step, t, input, state);
+        if let Some(c) = &mut self.centres {
+            c.update(state);
+        }
+        push_state_json(
+            &mut self.buf,
+            self.system,
+            step,
+            t,
+            input,
+            state,
+            self.centres.as_ref(),
+        );
         self.out.write_all(self.buf.as_bytes())
     }
 

@@ -7,6 +7,7 @@ use std::io::{self, Seek, Write};
 use nbar_solver::{Body, DriverValue, Event, LoopSystem, Mechanism, State};
 use serde_json::{Value, json};
 
+use super::centres::CentreColumns;
 use super::json::{events_json, push_number, push_state_json, state_schema};
 use super::recorder::{Recorder, vector_info};
 
@@ -150,6 +151,7 @@ pub struct McapRecorder<'m, W: Write + Seek> {
     scene_channel: u16,
     sweep: bool,
     buf: String,
+    centres: Option<CentreColumns>,
 }
 
 fn mcap_error(e: mcap::McapError) -> io::Error {
@@ -157,13 +159,15 @@ fn mcap_error(e: mcap::McapError) -> io::Error {
 }
 
 /// How a recording is written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone)]
 pub struct McapOptions {
     /// The run is a sweep, whose time does not advance: log times one millisecond a step.
     pub sweep: bool,
     /// Chunks compressed with zstd where the build has it (natively; a browser's bundle goes
     /// without the C library and writes them uncompressed).
     pub compressed: bool,
+    /// The instant centres the state messages carry, if any.
+    pub centres: Option<CentreColumns>,
 }
 
 /// The compression of a recording's chunks (see [`McapOptions::compressed`]).
@@ -219,7 +223,7 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
             .add_schema(
                 "nbar.State",
                 "jsonschema",
-                state_schema(system).to_string().as_bytes(),
+                state_schema(system, how.centres.as_ref()).to_string().as_bytes(),
             )
             .map_err(mcap_error)?;
         let scene_schema = writer
@@ -262,6 +266,7 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
             scene_channel,
             sweep,
             buf: String::new(),
+            centres: how.centres,
         })
     }
 }
@@ -294,7 +299,18 @@ impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
         let system = &self.mechanism.system;
         let sequence = step as u32;
         self.buf.clear();
-        push_state_json(&mut self.buf, system, step, t, input, state);
+        if let Some(c) = &mut self.centres {
+            c.update(state);
+        }
+        push_state_json(
+            &mut self.buf,
+            system,
+            step,
+            t,
+            input,
+            state,
+            self.centres.as_ref(),
+        );
         self.writer
             .write_to_known_channel(
                 &mcap::records::MessageHeader {

@@ -1,15 +1,17 @@
 //! Recording a run: every vector's r, θ, ṙ, ω, r̈, α and every joint's position, velocity and
-//! acceleration per step, as CSV, as JSON, or as an MCAP recording that opens in Foxglove; and output
+//! acceleration per step (and, on request, the instant centres of chosen pairs of bodies), as CSV, as JSON, or as an MCAP recording that opens in Foxglove; and output
 //! files written atomically (a temporary file renamed over the target on success), so that a failed run
 //! never leaves a half file.
 
 mod atomic;
+mod centres;
 mod csv;
 mod json;
 mod mcap;
 mod recorder;
 
 pub use atomic::{AtomicFile, read_input, write_atomic};
+pub use centres::CentreColumns;
 pub use csv::{CsvRecorder, csv_field};
 pub use json::{JsonRecorder, events_json, push_number, push_state_json, state_schema};
 pub use mcap::{McapOptions, McapRecorder, SCENE_TOPIC, STATE_TOPIC, push_scene_update, scene_update_schema};

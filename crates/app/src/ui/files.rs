@@ -214,7 +214,7 @@ impl NbarApp {
             Export::PlotCsv => Ok(self.plots.csv(&s.mechanism, &s.run).into_bytes()),
             Export::Csv => {
                 let mut out = Vec::new();
-                let rec = crate::record::CsvRecorder::new(&mut out, &s.mechanism.system);
+                let rec = crate::record::CsvRecorder::new(&mut out, &s.mechanism.system, None);
                 let record = |source| ExportError::Record { kind: "CSV", source };
                 s.run.record(Box::new(rec.map_err(record)?)).map_err(record)?;
                 Ok(out)
@@ -230,6 +230,7 @@ impl NbarApp {
                     crate::record::McapOptions {
                         sweep: self.settings.run.sweep.is_some(),
                         compressed: true,
+                        centres: None,
                     },
                     s.mechanism.system.bodies(),
                 )

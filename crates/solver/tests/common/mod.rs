@@ -3,6 +3,7 @@
 #![allow(dead_code, clippy::unwrap_used)]
 
 pub mod natural;
+pub mod shapes;
 
 use nbar_solver::{Branching, Mechanism, State};
 

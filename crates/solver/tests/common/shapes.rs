@@ -1,0 +1,193 @@
+//! Generators of random mechanisms of every class, as sketch JSON from random coordinates (`None`
+//! where the coordinates make no mechanism), shared by the differential and instant-centre tests.
+
+use glam::DVec2;
+use proptest::prelude::*;
+use serde_json::{Value, json};
+
+/// The crank's angular acceleration is this × a coordinate in [−5, 5]: |α| ≤ 0.1 rad/s², so that ω
+/// stays within 1 ± 0.63 over the turn. (With |α| up to 5 the crank turns up to 2 rad a step and
+/// reverses; `fast_cranks_long` runs those in the long run — docs/ACCURACY.md.)
+pub const ACCEL: f64 = 0.02;
+pub fn joint(id: &str, p: DVec2, ground: bool) -> Value {
+    json!({"id": id, "x": p.x, "y": p.y, "ground": ground})
+}
+
+pub fn link(id: &str, joints: &[&str]) -> Value {
+    json!({"id": id, "joints": joints})
+}
+
+pub fn crank_driver(link: &str, about: &str, omega: f64, alpha: f64) -> Value {
+    json!({"kind": "angle", "link": link, "about": about, "omega": omega, "alpha": alpha})
+}
+
+pub fn pt(c: &[f64], k: usize) -> DVec2 {
+    DVec2::new(c[2 * k], c[2 * k + 1])
+}
+
+// ---- generators: a JSON sketch from random coordinates, or `None` when they make no mechanism ----
+
+pub fn four_bar(c: &[f64]) -> Value {
+    json!({
+        "joints": [joint("O2", pt(c, 0), true), joint("O4", pt(c, 1), true), joint("A", pt(c, 2), false), joint("B", pt(c, 3), false)],
+        "links": [link("crank", &["O2", "A"]), link("coupler", &["A", "B"]), link("rocker", &["O4", "B"])],
+        "drivers": [crank_driver("crank", "O2", 1.0, ACCEL * c[8])],
+    })
+}
+
+/// A four-bar with a change point: lengths x + y = z + w assigned to the links in random order,
+/// assembled by intersecting circles.
+pub fn change_point_four_bar(x: f64, y: f64, z: f64, perm: usize, theta: f64, root: bool) -> Option<Value> {
+    let w = x + y - z;
+    if w < 0.2 {
+        return None;
+    }
+    let mut l = [x, y, z, w];
+    // Rotate the assignment: ground, crank, coupler, rocker.
+    l.rotate_left(perm % 4);
+    if perm / 4 % 2 == 1 {
+        l.swap(1, 3);
+    }
+    let [g, a, b, r] = l;
+    let o2 = DVec2::ZERO;
+    let o4 = DVec2::new(g, 0.0);
+    let pa = a * DVec2::from_angle(theta);
+    let d = o4 - pa;
+    let dl = d.length();
+    let xx = (dl * dl + b * b - r * r) / (2.0 * dl);
+    let h2 = b * b - xx * xx;
+    if !(h2 > 1e-6 * b * b) {
+        return None;
+    }
+    let e = d / dl;
+    let h = h2.sqrt() * if root { 1.0 } else { -1.0 };
+    let pb = pa + e * xx + e.perp() * h;
+    Some(json!({
+        "joints": [joint("O2", o2, true), joint("O4", o4, true), joint("A", pa, false), joint("B", pb, false)],
+        "links": [link("crank", &["O2", "A"]), link("coupler", &["A", "B"]), link("rocker", &["O4", "B"])],
+        "drivers": [crank_driver("crank", "O2", 1.0, 0.0)],
+    }))
+}
+
+pub fn slider_crank(c: &[f64]) -> Value {
+    let o = pt(c, 0);
+    let p = pt(c, 1);
+    let dir = DVec2::from_angle(c[4]);
+    let b = p + c[5] * dir;
+    json!({
+        "joints": [joint("O", o, true), joint("P", p, true), joint("A", pt(c, 3), false), joint("B", b, false)],
+        "links": [link("crank", &["O", "A"]), link("rod", &["A", "B"])],
+        "sliders": [{"id": "s", "joint": "B", "on": "ground", "through": "P", "angle_deg": c[4].to_degrees()}],
+        "drivers": [crank_driver("crank", "O", 1.0, ACCEL * c[8])],
+    })
+}
+
+/// An inverted slider-crank (the quick return's core): the crank's end slides along the rocker.
+pub fn inverted_slider_crank(c: &[f64]) -> Value {
+    let o2 = pt(c, 0);
+    let o4 = pt(c, 1);
+    let a = pt(c, 2);
+    let k = 1.2 + c[5].abs();
+    let cpt = o4 + k * (a - o4);
+    json!({
+        "joints": [joint("O2", o2, true), joint("O4", o4, true), joint("A", a, false), joint("C", cpt, false)],
+        "links": [link("crank", &["O2", "A"]), link("rocker", &["O4", "C"])],
+        "sliders": [{"id": "s", "joint": "A", "on": "rocker", "through": "O4", "toward": "C"}],
+        "drivers": [crank_driver("crank", "O2", 1.0, ACCEL * c[8])],
+    })
+}
+
+pub fn watt1(c: &[f64]) -> Value {
+    let ids = ["O2", "O4", "A", "B", "C", "D", "E"];
+    json!({
+        "joints": ids.iter().enumerate().map(|(k, id)| joint(id, pt(c, k), k < 2)).collect::<Vec<_>>(),
+        "links": [link("crank", &["O2", "A"]), link("coupler", &["A", "B", "C"]), link("rocker", &["O4", "B", "D"]),
+                  link("CE", &["C", "E"]), link("ED", &["E", "D"])],
+        "drivers": [crank_driver("crank", "O2", 1.0, 0.0)],
+    })
+}
+
+pub fn watt2(c: &[f64]) -> Value {
+    let ids = ["O2", "O4", "O6", "A", "B", "C", "D"];
+    json!({
+        "joints": ids.iter().enumerate().map(|(k, id)| joint(id, pt(c, k), k < 3)).collect::<Vec<_>>(),
+        "links": [link("crank", &["O2", "A"]), link("coupler", &["A", "B"]), link("rocker", &["O4", "B", "C"]),
+                  link("CD", &["C", "D"]), link("out", &["O6", "D"])],
+        "drivers": [crank_driver("crank", "O2", 1.0, 0.0)],
+    })
+}
+
+/// Stephenson I: the ground is a ternary link (a four-bar whose coupler plate drives a dyad to a third
+/// ground pivot).
+pub fn stephenson1(c: &[f64]) -> Value {
+    let ids = ["O2", "O4", "O6", "A", "B", "C", "D"];
+    json!({
+        "joints": ids.iter().enumerate().map(|(k, id)| joint(id, pt(c, k), k < 3)).collect::<Vec<_>>(),
+        "links": [link("crank", &["O2", "A"]), link("coupler", &["A", "B", "C"]), link("rocker", &["O4", "B"]),
+                  link("CD", &["C", "D"]), link("out", &["O6", "D"])],
+        "drivers": [crank_driver("crank", "O2", 1.0, 0.0)],
+    })
+}
+
+/// Stephenson II: the ground is the binary link between the two ternary links; driven by one of them.
+pub fn stephenson2(c: &[f64]) -> Value {
+    let ids = ["Oa", "Ob", "P", "Q", "S", "U", "X"];
+    json!({
+        "joints": ids.iter().enumerate().map(|(k, id)| joint(id, pt(c, k), k < 2)).collect::<Vec<_>>(),
+        "links": [link("T1", &["Oa", "P", "Q"]), link("T2", &["Ob", "S", "U"]), link("PS", &["P", "S"]),
+                  link("QX", &["Q", "X"]), link("XU", &["X", "U"])],
+        "drivers": [crank_driver("T1", "Oa", 1.0, 0.0)],
+    })
+}
+
+/// Stephenson III: the ground is a binary link of the two-binary chain; driven from the crank, its two
+/// loops close only together (a block).
+pub fn stephenson3(c: &[f64]) -> Value {
+    let ids = ["Oa", "Ob", "R", "P", "Q", "S", "U"];
+    json!({
+        "joints": ids.iter().enumerate().map(|(k, id)| joint(id, pt(c, k), k < 2)).collect::<Vec<_>>(),
+        "links": [link("crank", &["Ob", "R"]), link("T1", &["Oa", "P", "Q"]), link("T2", &["R", "S", "U"]),
+                  link("B1", &["P", "S"]), link("B2", &["Q", "U"])],
+        "drivers": [crank_driver("crank", "Ob", 1.0, 0.0)],
+    })
+}
+
+/// A shipped example with every joint moved at random by up to `spread` × its size.
+pub fn perturbed(name: &str, c: &[f64], spread: f64) -> Value {
+    let path = format!("{}/../../assets/examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let joints = v["joints"].as_array_mut().unwrap();
+    let (lo, hi) = joints.iter().fold((f64::MAX, f64::MIN), |(lo, hi), j| {
+        let (x, y) = (j["x"].as_f64().unwrap(), j["y"].as_f64().unwrap());
+        (lo.min(x).min(y), hi.max(x).max(y))
+    });
+    let size = hi - lo;
+    for (k, j) in joints.iter_mut().enumerate() {
+        let x = j["x"].as_f64().unwrap() + spread * size * c[(2 * k) % c.len()];
+        let y = j["y"].as_f64().unwrap() + spread * size * c[(2 * k + 1) % c.len()];
+        j["x"] = json!(x);
+        j["y"] = json!(y);
+    }
+    v
+}
+
+pub fn coords(n: usize) -> impl Strategy<Value = Vec<f64>> {
+    proptest::collection::vec(-5.0..5.0f64, n)
+}
+
+pub fn unit_coords(n: usize) -> impl Strategy<Value = Vec<f64>> {
+    proptest::collection::vec(-1.0..1.0f64, n)
+}
+
+/// The lengths (three free, the fourth closing s + l = p + q), their assignment to the links, the
+/// crank's angle and the assembly of a change-point four-bar.
+pub fn change_point_coords() -> impl Strategy<Value = (f64, f64, f64, usize, f64, bool)> {
+    (
+        0.3..5.0f64,
+        0.3..5.0f64,
+        0.3..5.0f64,
+        0usize..8,
+        0.0..std::f64::consts::TAU,
+        any::<bool>(),
+    )
+}
