@@ -173,6 +173,15 @@ struct RenderArgs {
     /// Light or dark.
     #[arg(long, value_enum, default_value = "light")]
     theme: ThemeChoice,
+    /// Mark the instant centres of these pairs of bodies (`1:3,2:4`, by number — the ground is 1, as
+    /// `nbar check` lists them — or name; `all`), labelled I₁₃…; without a value, every pair that is not
+    /// a pin or a slide. Centres at infinity or beyond four sizes of the mechanism are not drawn.
+    #[arg(long, value_name = "PAIRS", num_args = 0..=1, default_missing_value = "secondary")]
+    centres: Option<String>,
+    /// Draw the fixed and moving centrodes of those pairs over the turn (the fixed one solid, the
+    /// moving one, carried by the second body, lighter).
+    #[arg(long)]
+    centrodes: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -1213,6 +1222,18 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         ThemeChoice::Light => Theme::Light,
         ThemeChoice::Dark => Theme::Dark,
     };
+    let spec = match (&args.centres, args.centrodes) {
+        (Some(spec), _) => Some(spec.as_str()),
+        (None, true) => Some("secondary"),
+        (None, false) => None,
+    };
+    let centres = spec
+        .map(|spec| {
+            let all = nbar_solver::Centres::new(sys);
+            nbar_app::render::centres::chosen_pairs(&all, Some(spec))
+        })
+        .transpose()
+        .with_context(|| format!("{label}: --centres"))?;
     let options = FrameOptions {
         size,
         step: args.step,
@@ -1231,6 +1252,8 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         arrows: args.arrows,
         acceleration_arrows: args.acceleration_arrows,
         theme,
+        centres,
+        centrodes: args.centrodes,
     };
     let (scene, camera) = frame(&m, &options).with_context(|| label.clone())?;
     // Both drawings are made before either is written, and written before either replaces its target.

@@ -145,6 +145,16 @@ fn render_snapshots() {
             },
         ),
         (
+            "four-bar-centres",
+            Mechanism::default_four_bar(),
+            FrameOptions {
+                step: Some(50),
+                centres: Some(secondary(&Mechanism::default_four_bar())),
+                centrodes: true,
+                ..base.clone()
+            },
+        ),
+        (
             "watt-inverted-on-L4",
             watt,
             FrameOptions {
@@ -216,6 +226,71 @@ fn render_snapshots() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The pairs that are not pins or slides.
+fn secondary(m: &Mechanism) -> Vec<usize> {
+    let c = nbar_solver::Centres::new(&m.system);
+    nbar_app::render::centres::chosen_pairs(&c, None).unwrap()
+}
+
+/// Each secondary centre of the four-bar and of Watt II is marked where it is: the pixel at
+/// its computed place has the centres' colour (the mark's dot, over the links; where no other label
+/// covers it), and it is labelled with its pair; the centrodes pass through it.
+#[test]
+fn instant_centres_are_marked_where_they_are() {
+    let gpu = Gpu::new().unwrap();
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT);
+    for (name, step) in [
+        ("fourbar-crank-rocker.json", 40),
+        ("fourbar-crank-rocker.json", 120),
+        ("watt2-sixbar.json", 40),
+    ] {
+        let m = example(name);
+        let options = FrameOptions {
+            size: [640, 480],
+            step: Some(step),
+            centres: Some(secondary(&m)),
+            centrodes: true,
+            ..Default::default()
+        };
+        let (scene, camera) = frame(&m, &options).unwrap();
+        assert!(!scene.centres.is_empty() && !scene.centrodes.is_empty(), "{name}");
+        let pixels = render_offscreen(&gpu, &mut renderer, &scene, &camera).unwrap();
+        let want = scene.theme.centre().map(|c| (c * 255.0).round() as i32);
+        let labels = nbar_app::render::labels::labels(&scene, &camera);
+        let mut checked = 0;
+        for c in &scene.centres {
+            let s = camera.to_screen(c.at);
+            let under_text = labels.iter().filter(|l| l.text != c.label).any(|l| {
+                let w = nbar_app::render::labels::text_width(&l.text, f64::from(l.size));
+                let (lo, hi) = (l.at, l.at + glam::DVec2::new(w, 1.2 * f64::from(l.size)));
+                s.x >= lo.x - 3.0 && s.x <= hi.x + 3.0 && s.y >= lo.y - 3.0 && s.y <= hi.y + 3.0
+            });
+            if under_text || !(0.0..640.0).contains(&s.x) || !(0.0..480.0).contains(&s.y) {
+                continue;
+            }
+            let k = 4 * (s.y.round() as usize * 640 + s.x.round() as usize);
+            let off = (0..3)
+                .map(|i| (pixels[k + i] as i32 - want[i]).abs())
+                .max()
+                .unwrap();
+            assert!(off <= 40, "{name}: {} at {s}: {:?}", c.label, &pixels[k..k + 3]);
+            checked += 1;
+            assert!(
+                labels.iter().any(|l| l.text == c.label),
+                "{name}: {} labelled",
+                c.label
+            );
+            let on_centrode = scene
+                .centrodes
+                .iter()
+                .flat_map(|l| &l.points)
+                .any(|p| (*p - c.at).length() < 1e-6 * scene.unit);
+            assert!(on_centrode, "{name}: a centrode passes through {}", c.label);
+        }
+        assert!(checked >= 1, "{name}: no centre clear of the labels to check");
+    }
 }
 
 /// A traced path is drawn over the bodies: where Stephenson III's trace of C crosses a plate (away

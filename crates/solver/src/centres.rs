@@ -420,3 +420,70 @@ pub fn intersect(p: DVec2, d: DVec2, q: DVec2, e: DVec2) -> Option<DVec2> {
     }
     Some(p + d * (cross(q - p, e) / den))
 }
+
+impl Centres {
+    /// Where a point `p` of the plane at `state` sits in body `m`'s frame (origin its anchor, axes
+    /// turned by its angle), and back: [`Centres::to_body`] then [`Centres::from_body`] at another state
+    /// carries a point with the body.
+    pub fn to_body(&self, m: usize, state: &State, p: DVec2) -> DVec2 {
+        let (origin, turn) = self.pose(m, state);
+        crate::complex::mul_conj(p - origin, turn)
+    }
+
+    /// The point of body `m`'s frame at local coordinates `local`, at `state` (see
+    /// [`Centres::to_body`]).
+    pub fn from_body(&self, m: usize, state: &State, local: DVec2) -> DVec2 {
+        let (origin, turn) = self.pose(m, state);
+        origin + crate::complex::mul(local, turn)
+    }
+
+    fn pose(&self, m: usize, state: &State) -> (DVec2, DVec2) {
+        let body = &self.bodies[m];
+        let theta = body.angle.map_or(0.0, |v| state.vectors[v].theta);
+        (state.joints[body.joints[0]].p, crate::complex::unit(theta))
+    }
+
+    /// The centrodes of pair `pair` over a run (`states`), drawn at `now`: the fixed centrode (the
+    /// path of the centre in the first body's frame, carried with that body to its pose at `now`; for
+    /// a pair with the ground, the path in the plane) and the moving centrode (the same in the second
+    /// body's frame), which touch at the centre at `now` and roll on each other as the mechanism
+    /// moves. Each is a list of polylines, broken where the centre is at infinity or undefined, farther
+    /// than `reach` from `centre`, or jumps more than half the mechanism's size between two states
+    /// (where it passes through infinity).
+    pub fn centrodes(
+        &self,
+        pair: usize,
+        states: &[State],
+        now: &State,
+        centre: DVec2,
+        reach: f64,
+    ) -> [Vec<Vec<DVec2>>; 2] {
+        let CentrePair { a, b, .. } = self.pairs[pair];
+        let mut out: [Vec<Vec<DVec2>>; 2] = [Vec::new(), Vec::new()];
+        for (side, body) in [a, b].into_iter().enumerate() {
+            let mut line: Vec<DVec2> = Vec::new();
+            for s in states {
+                let point = self
+                    .centre(pair, s)
+                    .point()
+                    .map(|p| self.from_body(body, now, self.to_body(body, s, p)))
+                    .filter(|p| (*p - centre).length() <= reach);
+                let jump = match (point, line.last()) {
+                    (Some(p), Some(q)) => (p - *q).length() > 0.5 * self.size,
+                    _ => false,
+                };
+                if point.is_none() || jump {
+                    if line.len() > 1 {
+                        out[side].push(std::mem::take(&mut line));
+                    }
+                    line.clear();
+                }
+                line.extend(point);
+            }
+            if line.len() > 1 {
+                out[side].push(line);
+            }
+        }
+        out
+    }
+}

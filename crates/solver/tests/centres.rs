@@ -522,3 +522,52 @@ fn pair_lists() {
         assert!(e.contains(says), "{spec}: {e}");
     }
 }
+
+/// The centrodes roll on each other without slipping: over any stretch of the run, the fixed and
+/// the moving centrode of a pair have the same length (to the discretisation's 1e-4 over 3 600 steps),
+/// and they touch at the centre of the state they are drawn at. The four-bar's coupler against the
+/// ground, and Jansen's leg's coupler-like links.
+#[test]
+fn centrodes_roll_without_slipping() {
+    for (name, a, b) in [
+        ("fourbar-crank-rocker.json", "ground", "L3"),
+        ("jansen.json", "ground", "j"),
+        ("jansen.json", "ground", "ghi"),
+    ] {
+        let m = common::example(name);
+        let c = Centres::new(&m.system);
+        let (ia, ib) = (
+            c.body_index(a).unwrap_or_else(|| panic!("{name}: {a}")),
+            c.body_index(b).unwrap_or_else(|| panic!("{name}: {b}")),
+        );
+        let pair = c.pair_index(ia, ib).unwrap();
+        let run = common::sweep(&m, 3600, m.turn_dt() / 10.0);
+        let now = &run[1234];
+        let here = c.centre(pair, now).point().unwrap();
+        let size = m.system.size();
+        let [fixed, moving] = c.centrodes(pair, &run, now, here, 1e3 * size);
+        let length = |lines: &Vec<Vec<DVec2>>| -> f64 {
+            lines
+                .iter()
+                .flat_map(|l| l.windows(2))
+                .map(|w| (w[1] - w[0]).length())
+                .sum()
+        };
+        let (lf, lm) = (length(&fixed), length(&moving));
+        assert!(lf > 0.1 * size, "{name}: {lf}");
+        assert!(
+            (lf - lm).abs() <= 1e-4 * lf,
+            "{name} {a}–{b}: fixed {lf}, moving {lm}"
+        );
+        let touches = |lines: &Vec<Vec<DVec2>>| {
+            lines
+                .iter()
+                .flatten()
+                .any(|p| (*p - here).length() <= 1e-9 * size)
+        };
+        assert!(
+            touches(&fixed) && touches(&moving),
+            "{name}: both pass through the centre"
+        );
+    }
+}

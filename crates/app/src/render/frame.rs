@@ -39,6 +39,46 @@ pub struct FrameOptions {
     pub acceleration_arrows: bool,
     /// Theme.
     pub theme: Theme,
+    /// Mark the instant centres of these pairs (indices into [`nbar_solver::Centres::pairs`]).
+    pub centres: Option<Vec<usize>>,
+    /// Draw the fixed and moving centrodes of those pairs over the turn.
+    pub centrodes: bool,
+}
+
+/// The scene options of `options` over the run `run` (contour, traces, arrows, theme, ground, labels,
+/// centres), with the centrodes drawn at `now` when asked for.
+fn scene_options(
+    m: &Mechanism,
+    options: &FrameOptions,
+    contour: Option<ContourOptions>,
+    run: &[State],
+    now: &State,
+) -> SceneOptions {
+    let mut out = SceneOptions {
+        contour,
+        traces: options
+            .traces
+            .iter()
+            .map(|&j| run.iter().map(|s| s.joints[j].p).collect())
+            .collect(),
+        arrows: options.arrows,
+        acceleration_arrows: options.acceleration_arrows,
+        theme: options.theme,
+        ground: options.ground.as_ref().map(|g| g.name.clone()),
+        labels: options.labels,
+        centres: options.centres.clone(),
+        centrodes: Default::default(),
+    };
+    set_centrodes(m, options, &mut out, run, now);
+    out
+}
+
+/// The centrodes of the chosen pairs over `run`, drawn at `now`, into `out` (none unless asked for).
+fn set_centrodes(m: &Mechanism, options: &FrameOptions, out: &mut SceneOptions, run: &[State], now: &State) {
+    if let (true, Some(pairs)) = (options.centrodes, &options.centres) {
+        let centres = nbar_solver::Centres::new(&m.system);
+        out.centrodes = super::centres::centrode_paths(m, &centres, pairs, run, now);
+    }
 }
 
 /// Why a frame cannot be made.
@@ -137,20 +177,7 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
         Vec::new()
     };
     let ground = options.ground.as_ref().map(|g| g.name.clone());
-    let traces = options
-        .traces
-        .iter()
-        .map(|&j| run.iter().map(|s| s.joints[j].p).collect())
-        .collect();
-    let scene_options = SceneOptions {
-        contour: options.contour,
-        traces,
-        arrows: options.arrows,
-        acceleration_arrows: options.acceleration_arrows,
-        theme: options.theme,
-        ground: ground.clone(),
-        labels: options.labels,
-    };
+    let scene_options = scene_options(m, options, options.contour, &run, &state);
     let scene = build_scene(m, &state, &ghosts, &scene_options);
     // The camera holds the whole turn: the union of every step's scene.
     let (lo, hi) = motion_bounds(m, &scene, &run, ground);
@@ -178,6 +205,8 @@ pub struct Film {
     ghosts: Option<usize>,
     camera: Camera,
     delay: f64,
+    /// The centrodes move with their bodies: drawn anew for every frame.
+    centrodes: bool,
 }
 
 impl Film {
@@ -228,19 +257,7 @@ impl Film {
             let (min, max) = nbar_solver::contour::run_range(&bodies, &states, c.quantity);
             c.range = nbar_solver::contour::Range::Fixed { min, max };
         }
-        let scene_options = SceneOptions {
-            contour,
-            traces: options
-                .traces
-                .iter()
-                .map(|&j| states.iter().map(|s| s.joints[j].p).collect())
-                .collect(),
-            arrows: options.arrows,
-            acceleration_arrows: options.acceleration_arrows,
-            theme: options.theme,
-            ground: ground.clone(),
-            labels: options.labels,
-        };
+        let scene_options = scene_options(m, options, contour, &states, &states[0]);
         let first = build_scene(m, &states[0], &[], &scene_options);
         let (lo, hi) = motion_bounds(m, &first, &states, ground);
         let reserve = if first.colour_bar.is_some() {
@@ -250,6 +267,7 @@ impl Film {
         };
         Ok(Film {
             camera: fit_camera((lo, hi), options.size, 0.05, reserve),
+            centrodes: options.centrodes && options.centres.is_some(),
             states,
             inputs,
             scene_options,
@@ -303,6 +321,13 @@ impl Film {
         } else {
             Vec::new()
         };
+        if self.centrodes {
+            let mut options = self.scene_options.clone();
+            let centres = nbar_solver::Centres::new(&m.system);
+            let pairs = options.centres.clone().unwrap_or_default();
+            options.centrodes = super::centres::centrode_paths(m, &centres, &pairs, &self.states, state);
+            return Ok(build_scene(m, state, &ghosts, &options));
+        }
         Ok(build_scene(m, state, &ghosts, &self.scene_options))
     }
 }

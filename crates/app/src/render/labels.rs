@@ -2,7 +2,7 @@
 //! writer, and the window's egui text where the renderer draws none): the colour bar's quantity,
 //! its ends and its round-number ticks; each joint's name beside its pin, on the side away from the
 //! bodies at the joint, with a halo of the background so it reads over links and traces; and, on
-//! request, link names, link lengths (dimensions) and the scale bar's ends. Sizes grow with the picture
+//! request, link names, link lengths (dimensions), the scale bar's ends and instant centres' names. Sizes grow with the picture
 //! ([`text_scale`]).
 
 use glam::DVec2;
@@ -94,6 +94,13 @@ pub fn labels(scene: &Scene, camera: &Camera) -> Vec<Label> {
             let bar = 0.022 * scene.unit * camera.scale;
             out.push(placed(text, c + dir * (bar + 3.0 * k), dir, size, ink, halo));
         }
+    }
+    // Instant centres: the label up and to the right of the ring, in the centres' colour.
+    let size = 17.0 * k;
+    for c in &scene.centres {
+        let dir = DVec2::new(0.7, -0.7);
+        let at = camera.to_screen(c.at) + dir * 7.0 * k;
+        out.push(placed(c.label.clone(), at, dir, size, scene.theme.centre(), halo));
     }
     if let Some((a, b, length)) = super::marks::scale_bar(scene, camera) {
         let size = 11.0 * k;

@@ -4,6 +4,7 @@
 
 pub mod animation;
 pub mod camera;
+pub mod centres;
 pub mod colour_bar;
 pub mod dxf;
 pub mod frame;

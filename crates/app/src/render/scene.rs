@@ -8,6 +8,7 @@ use nbar_solver::{Body, Mechanism, Role, State};
 pub use super::colour_bar::{ColourBar, text_scale};
 pub use super::theme::{Rgba, Theme};
 
+use super::centres::{CentreMark, centre_marks};
 pub use super::geometry::LinkLabel;
 use super::geometry::{away_from_bodies, hull, link_label};
 
@@ -143,6 +144,10 @@ pub struct Scene {
     pub ghosts: Vec<Bar>,
     /// Traces.
     pub traces: Vec<Polyline>,
+    /// Centrodes, drawn with the traces (not counted in the bounds: they may reach far).
+    pub centrodes: Vec<Polyline>,
+    /// Instant centres.
+    pub centres: Vec<CentreMark>,
     /// Plates.
     pub plates: Vec<Plate>,
     /// Binary links.
@@ -198,6 +203,10 @@ pub struct SceneOptions {
     pub ground: Option<String>,
     /// Which labels to draw.
     pub labels: Labels,
+    /// Mark the instant centres of these pairs (indices into [`nbar_solver::Centres::pairs`]).
+    pub centres: Option<Vec<usize>>,
+    /// Centrodes to draw, fixed and moving ([`super::centres::centrode_paths`]).
+    pub centrodes: [Vec<Vec<DVec2>>; 2],
 }
 
 /// The `n` of `ghosts` nearest `state` (by the largest distance of a joint), nearest first: a
@@ -337,6 +346,10 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
             radius: radius * 0.25,
             colour: theme.trace(),
         });
+    }
+    scene.centrodes = centrode_lines(&options.centrodes, theme, unit);
+    if let Some(pairs) = &options.centres {
+        scene.centres = centre_marks(m, &nbar_solver::Centres::new(sys), pairs, state);
     }
     add_arrows(&mut scene, state, options);
     if let Some((c, values)) = contour_values {
@@ -566,4 +579,21 @@ impl Scene {
         }
         (lo, hi)
     }
+}
+
+/// The centrode polylines of a scene: fixed ones in the centre colour, moving ones halfway to the
+/// background (opaque, so that overlapping segments do not bead).
+fn centrode_lines(paths: &[Vec<Vec<DVec2>>; 2], theme: Theme, unit: f64) -> Vec<Polyline> {
+    let (colour, bg) = (theme.centre(), theme.background());
+    let lighter: Rgba = std::array::from_fn(|i| if i == 3 { 1.0 } else { 0.5 * (colour[i] + bg[i]) });
+    paths[0]
+        .iter()
+        .map(|p| (p, colour))
+        .chain(paths[1].iter().map(|p| (p, lighter)))
+        .map(|(p, c)| Polyline {
+            points: p.clone(),
+            radius: 0.004 * unit,
+            colour: c,
+        })
+        .collect()
 }

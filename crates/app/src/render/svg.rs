@@ -225,7 +225,7 @@ impl Svg<'_> {
         } = self;
         let px = *px;
         let pt = |p: DVec2| camera.to_screen(p);
-        for t in &scene.traces {
+        for t in scene.traces.iter().chain(&scene.centrodes) {
             let pts: Vec<String> = t
                 .points
                 .iter()
@@ -236,9 +236,10 @@ impl Svg<'_> {
                 .collect();
             put!(
                 body,
-                r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{}" stroke-linejoin="round" stroke-linecap="round"/>"#,
+                r#"<polyline points="{}" fill="none" stroke="{}"{} stroke-width="{}" stroke-linejoin="round" stroke-linecap="round"/>"#,
                 pts.join(" "),
                 colour(t.colour),
+                opacity(t.colour),
                 num((2.0 * t.radius * px).max(1.0))
             );
         }
@@ -334,6 +335,23 @@ impl Svg<'_> {
                 num(r),
                 colour(scene.theme.background()),
                 colour(scene.theme.ink())
+            );
+        }
+        // Instant centres: a ring in their colour with a dot.
+        let r = 6.0 * super::scene::text_scale(camera.size);
+        for k in &scene.centres {
+            let c = pt(k.at);
+            put!(
+                body,
+                r#"<circle cx="{}" cy="{}" r="{}" fill="none" stroke="{}" stroke-width="1.6"/><circle cx="{}" cy="{}" r="{}" fill="{}"/>"#,
+                num(c.x),
+                num(c.y),
+                num(r),
+                colour(scene.theme.centre()),
+                num(c.x),
+                num(c.y),
+                num(0.3 * r),
+                colour(scene.theme.centre())
             );
         }
     }

@@ -185,7 +185,7 @@ impl DrawLists {
     fn traces(&mut self, scene: &Scene, camera: &Camera) {
         let px = camera.scale;
         let s = |p: DVec2| camera.to_screen(p);
-        for t in &scene.traces {
+        for t in scene.traces.iter().chain(&scene.centrodes) {
             let r = (t.radius * px).max(0.75);
             for w in t.points.windows(2) {
                 Self::capsule(&mut self.over, s(w[0]), s(w[1]), r, (t.colour, t.colour), None);
@@ -233,6 +233,14 @@ impl DrawLists {
                 }
             }
             Self::capsule(&mut self.over, c, c, r, (bg, bg), Some((1.5, ink)));
+        }
+        // Instant centres: a ring in their colour with a dot, over the pins.
+        let colour = scene.theme.centre();
+        let r = 6.0 * super::scene::text_scale(camera.size);
+        for k in &scene.centres {
+            let c = s(k.at);
+            Self::capsule(&mut self.over, c, c, r, ([0.0; 4], [0.0; 4]), Some((1.6, colour)));
+            Self::capsule(&mut self.over, c, c, 0.3 * r, (colour, colour), None);
         }
     }
 

@@ -1,4 +1,4 @@
-//! The two themes of a picture: its background, ink, links, traces and driver marks.
+//! The two themes of a picture: its background, ink, links, traces, driver marks and instant centres.
 
 /// An sRGB colour with alpha, components in [0, 1].
 pub type Rgba = [f32; 4];
@@ -47,6 +47,13 @@ impl Theme {
         match self {
             Theme::Light => [0.0, 0.42, 0.55, 1.0],
             Theme::Dark => [0.30, 0.78, 0.88, 1.0],
+        }
+    }
+    /// Instant centres and their centrodes.
+    pub fn centre(self) -> Rgba {
+        match self {
+            Theme::Light => [0.42, 0.22, 0.68, 1.0],
+            Theme::Dark => [0.74, 0.60, 0.98, 1.0],
         }
     }
 }

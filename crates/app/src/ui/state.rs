@@ -338,6 +338,8 @@ impl NbarApp {
             theme,
             ground: self.settings.ground.clone(),
             labels: self.settings.labels,
+            centres: None,
+            centrodes: Default::default(),
         };
         let ghosts = if self.settings.all_ghosts {
             ghosts
