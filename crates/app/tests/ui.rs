@@ -1245,3 +1245,99 @@ fn the_inversions_window_names_each_ground_and_leaves_the_tools_free() {
     assert_eq!(h.state().settings.ground.as_deref(), Some("L3"));
     h.snapshot_options("ui_inversions", &snapshot_options());
 }
+
+/// A person turns the instant centres on in the View menu, then the centrodes, unticks one pair in
+/// the side panel,
+/// and plots the four-bar's transmission angle and mechanical advantage from the plot's menu: the
+/// canvas marks the two secondary centres where the solver puts them, draws their centrodes, then
+/// one; the plotted μ is the four-bar's transmission angle at every step.
+#[test]
+fn instant_centres_and_four_bar_series_from_the_panels() {
+    let mut h = harness();
+    // The side panel scrolled down, as with the wheel, until the item is on screen.
+    let scroll_to = |h: &mut Harness<'_, NbarApp>, label: &str| {
+        for _ in 0..20 {
+            if h.get_by_label(label).rect().max.y < SIZE.y - 10.0 {
+                break;
+            }
+            h.get_by_label(label).scroll_down();
+            h.run_steps(2);
+        }
+        // Until the scrolling has settled.
+        h.run_steps(10);
+    };
+    menu(&mut h, "View", "Instant centres");
+    assert!(h.state().settings.centres.show, "the box is ticked");
+    let scene = h.state().build_scene();
+    assert_eq!(
+        scene.centres.len(),
+        2,
+        "the four-bar's I₁₃ and I₂₄: {:?}",
+        scene.centres
+    );
+    assert!(scene.centrodes.is_empty());
+    {
+        let app = h.state();
+        let m = &app.solved.as_ref().unwrap().mechanism;
+        let c = nbar_solver::Centres::new(&m.system);
+        let state = app.state().unwrap();
+        for mark in &scene.centres {
+            let k = (0..c.pairs.len()).find(|&k| c.label(k) == mark.label).unwrap();
+            assert_eq!(c.centre(k, state).point(), Some(mark.at), "{}", mark.label);
+        }
+    }
+    menu(&mut h, "View", "Centrodes");
+    assert!(
+        h.state().build_scene().centrodes.len() >= 4,
+        "fixed and moving, two pairs"
+    );
+    assert!(h.query_by_label("Pairs (2 of 6)").is_some());
+    scroll_to(&mut h, "I₂₄ L2 – L4");
+    h.get_by_label("I₂₄ L2 – L4").click();
+    h.run_steps(3);
+    let scene = h.state().build_scene();
+    assert_eq!(
+        scene.centres.iter().map(|c| c.label.as_str()).collect::<Vec<_>>(),
+        ["I₁₃"]
+    );
+    assert_eq!(
+        h.state().settings.centres.pairs,
+        Some(vec![("ground".into(), "L3".into())])
+    );
+
+    h.get_by_label("Plot").click();
+    h.run_steps(2);
+    for item in ["Transmission angle μ", "Mechanical advantage ω_in/ω_out"] {
+        h.get_by_label("Add series").click();
+        h.run_steps(2);
+        h.get_by_label("Four-bar loops").click();
+        h.run_steps(2);
+        h.get_by_label_contains("loop ").click();
+        h.run_steps(2);
+        h.get_by_label(item).click();
+        h.run_steps(2);
+    }
+    let app = h.state();
+    let m = &app.solved.as_ref().unwrap().mechanism;
+    let fb = &m.system.four_bars()[0];
+    let run = &app.solved.as_ref().unwrap().run;
+    let n = app.plots.series.len();
+    use nbar_app::ui::series::Value;
+    assert!(
+        matches!(app.plots.series[n - 2], Value::Transmission { .. }),
+        "{:?}",
+        app.plots.series
+    );
+    assert!(matches!(app.plots.series[n - 1], Value::Advantage { .. }));
+    for s in &run.states {
+        let mu = app.plots.series[n - 2].of(s);
+        assert!((mu - fb.transmission_angle(s).to_degrees()).abs() < 1e-12);
+        let ma = app.plots.series[n - 1].of(s);
+        if let Some(ratio) = fb.velocity_ratio(&m.system, s) {
+            assert!(
+                (ma * ratio - 1.0).abs() < 1e-9,
+                "MA {ma} × ω ratio from the centres {ratio}"
+            );
+        }
+    }
+}

@@ -4,7 +4,7 @@
 use nbar_solver::{Centres, InstantCentre, LoopSystem, PairError, State};
 use serde_json::{Value, json};
 
-use super::json::push_number;
+use super::number::push_number;
 
 /// The chosen pairs' centres of one run.
 #[derive(Debug, Clone)]

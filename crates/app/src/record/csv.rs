@@ -6,7 +6,7 @@ use std::io::{self, Write};
 use nbar_solver::{DriverValue, Event, LoopSystem, State};
 
 use super::centres::CentreColumns;
-use super::json::push_number;
+use super::number::push_number;
 use super::recorder::{Recorder, columns, vector_info};
 
 /// Quotes a CSV field when it needs it (RFC 4180): for the recorders and the sketcher's plot export.

@@ -8,7 +8,8 @@ use nbar_solver::{Body, DriverValue, Event, LoopSystem, Mechanism, State};
 use serde_json::{Value, json};
 
 use super::centres::CentreColumns;
-use super::json::{events_json, push_number, push_state_json, state_schema};
+use super::json::{events_json, push_state_json, state_schema};
+use super::number::push_number;
 use super::recorder::{Recorder, vector_info};
 
 /// Appends a `foxglove.SceneUpdate` message drawing the mechanism in the x–y plane: each link as a

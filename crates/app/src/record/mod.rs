@@ -8,13 +8,15 @@ mod centres;
 mod csv;
 mod json;
 mod mcap;
+mod number;
 mod recorder;
 
 pub use atomic::{AtomicFile, read_input, write_atomic};
 pub use centres::CentreColumns;
 pub use csv::{CsvRecorder, csv_field};
-pub use json::{JsonRecorder, events_json, push_number, push_state_json, state_schema};
+pub use json::{JsonRecorder, events_json, push_state_json, state_schema};
 pub use mcap::{McapOptions, McapRecorder, SCENE_TOPIC, STATE_TOPIC, push_scene_update, scene_update_schema};
+pub use number::push_number;
 pub use recorder::{Recorder, columns, vector_info};
 
 #[cfg(test)]

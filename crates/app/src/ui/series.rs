@@ -23,6 +23,23 @@ pub enum Value {
     X(usize),
     /// A joint's y.
     Y(usize),
+    /// The transmission angle μ of a four-bar loop (degrees): the angle between its coupler and
+    /// output vectors, folded into [0°, 180°].
+    Transmission {
+        /// The coupler's vector.
+        coupler: usize,
+        /// The output link's vector.
+        output: usize,
+    },
+    /// The ideal mechanical advantage of a four-bar loop, T_out/T_in = ω_in/ω_out (power balance
+    /// without losses; the same ratio as the instant centres' I₁₄I₂₄/I₁₂I₂₄, which the solver's tests
+    /// check): none where the output stands still (a toggle, where it is unbounded).
+    Advantage {
+        /// The input link's vector.
+        input: usize,
+        /// The output link's vector.
+        output: usize,
+    },
 }
 
 impl Value {
@@ -33,6 +50,11 @@ impl Value {
                 k < m.system.vectors.len()
             }
             Value::X(k) | Value::Y(k) => k < m.system.joints.len(),
+            Value::Transmission {
+                coupler: a,
+                output: b,
+            }
+            | Value::Advantage { input: a, output: b } => a.max(b) < m.system.vectors.len(),
         }
     }
 
@@ -49,13 +71,26 @@ impl Value {
             Value::A(k) => vec(k).a,
             Value::X(k) => joint(k).p.x,
             Value::Y(k) => joint(k).p.y,
+            Value::Transmission { coupler, output } => {
+                let d = vec(coupler).theta - vec(output).theta;
+                d.sin().atan2(d.cos()).abs().to_degrees()
+            }
+            Value::Advantage { input, output } => {
+                let (wi, wo) = (vec(input).omega, vec(output).omega);
+                if wo.abs() > 1e-9 * wi.abs() {
+                    wi / wo
+                } else {
+                    f64::NAN
+                }
+            }
         }
     }
 
     /// Its unit, which names the subplot it is drawn in: series of one unit share a y axis.
     pub fn unit(self) -> &'static str {
         match self {
-            Value::Theta(_) => "angle (°)",
+            Value::Theta(_) | Value::Transmission { .. } => "angle (°)",
+            Value::Advantage { .. } => "ratio",
             Value::Omega(_) => "rad/s",
             Value::Alpha(_) => "rad/s²",
             Value::R(_) | Value::X(_) | Value::Y(_) => "length",
@@ -77,6 +112,8 @@ impl Value {
             Value::A(k) => format!("a({})", v(k)),
             Value::X(k) => format!("x({})", j(k)),
             Value::Y(k) => format!("y({})", j(k)),
+            Value::Transmission { coupler, output } => format!("μ({}, {}) (°)", v(coupler), v(output)),
+            Value::Advantage { input, output } => format!("MA = ω({})/ω({})", v(input), v(output)),
         }
     }
 }
@@ -173,7 +210,11 @@ impl Plots {
             crate::record::push_number(&mut out, x);
             for s in &self.series {
                 out.push(',');
-                crate::record::push_number(&mut out, s.of(&run.states[k]));
+                // An empty field where the value is undefined (an advantage at a toggle).
+                let value = s.of(&run.states[k]);
+                if value.is_finite() {
+                    crate::record::push_number(&mut out, value);
+                }
             }
             out.push('\n');
         }

@@ -132,6 +132,32 @@ pub enum TraceSpec {
     OnLink(String, [f64; 2]),
 }
 
+/// The instant-centre layer of the canvas.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct CentreSetting {
+    /// Mark the centres of the chosen pairs.
+    pub show: bool,
+    /// Draw their fixed and moving centrodes over the run.
+    pub centrodes: bool,
+    /// The pairs shown, by their bodies' names; `None`: every pair that is not a pin or a slide.
+    pub pairs: Option<Vec<(String, String)>>,
+}
+
+impl CentreSetting {
+    /// The pairs shown, as indices into `centres.pairs` (names the mechanism no longer has are
+    /// skipped).
+    pub fn chosen(&self, centres: &nbar_solver::Centres) -> Vec<usize> {
+        match &self.pairs {
+            None => crate::render::centres::chosen_pairs(centres, None).unwrap_or_default(),
+            Some(list) => list
+                .iter()
+                .filter_map(|(a, b)| centres.pair_index(centres.body_index(a)?, centres.body_index(b)?))
+                .collect(),
+        }
+    }
+}
+
 /// The settings that survive restarts (no sketch inside: that is the [`Document`]'s).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -162,6 +188,8 @@ pub struct Settings {
     pub all_inversions: bool,
     /// Traced points.
     pub traces: Vec<TraceSpec>,
+    /// The instant-centre layer.
+    pub centres: CentreSetting,
     /// The view.
     pub view: View,
 }
@@ -182,6 +210,7 @@ impl Default for Settings {
             ground: None,
             all_inversions: false,
             traces: Vec::new(),
+            centres: CentreSetting::default(),
             view: View::default(),
         }
     }
@@ -203,6 +232,7 @@ impl Settings {
             arrows: (self.arrows, self.acceleration_arrows),
             ground: self.ground.clone(),
             traces: self.traces.clone(),
+            centres: self.centres.clone(),
         }
     }
 }
@@ -241,4 +271,5 @@ pub(crate) struct ScenePart {
     arrows: (bool, bool),
     ground: Option<String>,
     traces: Vec<TraceSpec>,
+    centres: CentreSetting,
 }

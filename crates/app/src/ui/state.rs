@@ -330,6 +330,7 @@ impl NbarApp {
                     .collect()
             })
             .collect();
+        let (centres, centrodes) = self.centre_layer(m, &solved.run.states, &seen);
         let options = SceneOptions {
             contour: self.contour_options(solved),
             traces,
@@ -338,8 +339,8 @@ impl NbarApp {
             theme,
             ground: self.settings.ground.clone(),
             labels: self.settings.labels,
-            centres: None,
-            centrodes: Default::default(),
+            centres,
+            centrodes,
         };
         let ghosts = if self.settings.all_ghosts {
             ghosts
@@ -347,6 +348,31 @@ impl NbarApp {
             crate::render::scene::nearest_ghosts(&seen, ghosts, crate::render::scene::DEFAULT_GHOSTS)
         };
         build_scene(m, &seen, &ghosts, &options)
+    }
+
+    /// The instant-centre layer of the scene at `seen`: the chosen pairs, and their centrodes over
+    /// the run (seen from the chosen ground) when asked for.
+    fn centre_layer(
+        &self,
+        m: &nbar_solver::Mechanism,
+        run: &[State],
+        seen: &State,
+    ) -> (Option<Vec<usize>>, [Vec<Vec<glam::DVec2>>; 2]) {
+        let setting = &self.settings.centres;
+        if !setting.show {
+            return (None, Default::default());
+        }
+        let centres = nbar_solver::Centres::new(&m.system);
+        let pairs = setting.chosen(&centres);
+        let centrodes = if !setting.centrodes {
+            Default::default()
+        } else if self.settings.ground.is_none() {
+            crate::render::centres::centrode_paths(m, &centres, &pairs, run, seen)
+        } else {
+            let run: Vec<State> = run.iter().map(|s| self.seen(s).into_owned()).collect();
+            crate::render::centres::centrode_paths(m, &centres, &pairs, &run, seen)
+        };
+        (Some(pairs), centrodes)
     }
 
     /// The contour options the scene is drawn with: an automatic range over the whole run unless

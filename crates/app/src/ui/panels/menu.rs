@@ -1,5 +1,5 @@
 //! The menu bar: File (new, open, save, examples, exports, share link), Edit (undo, redo, delete),
-//! View (fit, theme, grid, inversions, labels), the document's name and the renderer in use.
+//! View (fit, theme, grid, inversions, labels, instant centres), the document's name and the renderer in use.
 
 use eframe::egui;
 
@@ -27,6 +27,12 @@ pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
                 ui.checkbox(&mut draft.labels.links, "Link names");
                 ui.checkbox(&mut draft.labels.dimensions, "Link lengths (dimensions)");
                 ui.checkbox(&mut draft.labels.scale_bar, "Scale bar");
+                ui.separator();
+                ui.checkbox(&mut draft.centres.show, "Instant centres");
+                ui.add_enabled(
+                    draft.centres.show,
+                    egui::Checkbox::new(&mut draft.centres.centrodes, "Centrodes"),
+                );
                 push_settings(app, draft, out);
             });
             ui.separator();

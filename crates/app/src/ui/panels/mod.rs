@@ -2,6 +2,7 @@
 //! [`Command`]s; it changes nothing itself. The settings a panel shows are edited on one draft per
 //! frame, pushed as one [`Command::Settings`] when it differs.
 
+mod centres;
 mod configurations;
 mod contours;
 mod inspector;
@@ -23,7 +24,7 @@ use super::settings::Tool;
 use super::state::NbarApp;
 use widgets::push_settings;
 
-/// The side panel: tools, inspector, playback, contours, configurations, inversion, traces.
+/// The side panel: tools, inspector, playback, contours, configurations, inversion, traces, centres.
 pub fn side_panel(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
     let mut draft = app.settings.clone();
     egui::Panel::left("side").default_size(290.0).show(ui, |ui| {
@@ -53,6 +54,8 @@ pub fn side_panel(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
             inversions::choice(app, ui, out);
             ui.separator();
             traces::show(app, &mut draft, ui);
+            ui.separator();
+            centres::show(app, &mut draft, ui);
         });
     });
     push_settings(app, draft, out);

@@ -71,6 +71,7 @@ pub fn show(app: &NbarApp, plots: &mut Plots, ui: &mut egui::Ui, out: &mut Vec<C
                             .iter()
                             .zip(&solved.run.states)
                             .map(|(x, st)| [*x, s.of(st)])
+                            .filter(|p| p[1].is_finite())
                             .collect();
                         p.line(egui_plot::Line::new(s.label(m), pts));
                     }
@@ -119,5 +120,26 @@ fn series_menu(m: &nbar_solver::Mechanism, ui: &mut egui::Ui) -> Option<Value> {
             });
         }
     });
+    let four_bars = m.system.four_bars();
+    if !four_bars.is_empty() {
+        ui.menu_button("Four-bar loops", |ui| {
+            for fb in &four_bars {
+                ui.menu_button(format!("loop {}", m.system.loops[fb.loop_index].name), |ui| {
+                    if ui.button("Transmission angle μ").clicked() {
+                        add = Some(Value::Transmission {
+                            coupler: fb.coupler,
+                            output: fb.output,
+                        });
+                    }
+                    if ui.button("Mechanical advantage ω_in/ω_out").clicked() {
+                        add = Some(Value::Advantage {
+                            input: fb.input,
+                            output: fb.output,
+                        });
+                    }
+                });
+            }
+        });
+    }
     add
 }
