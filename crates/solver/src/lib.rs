@@ -48,7 +48,9 @@ pub use invert::Frame;
 pub use links::Body;
 pub use loopfile::{LoopFile, LoopSpec, LoopVector, Origin};
 pub use mechanism::{DEFAULT_DT, Mechanism};
-pub use model::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
+pub use model::{
+    DriverKind, DriverSpec, LinePoint, Sketch, SketchJoint, SketchLink, SketchSlider, line_point_name,
+};
 pub use plan::{
     Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, RESIDUAL_TOL, SolveOptions,
     SolvePlan, State, Step, Unknown, VectorState,

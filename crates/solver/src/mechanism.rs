@@ -313,7 +313,7 @@ impl Mechanism {
                     id: slider.clone(),
                     joint: name(v.to),
                     on: on.clone().unwrap_or_else(|| "ground".into()),
-                    through: name(v.from),
+                    through: crate::LinePoint::Joint(name(v.from)),
                     toward: None,
                     angle_deg: Some(state.vectors[k].theta.to_degrees()),
                 }),

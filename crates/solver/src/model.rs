@@ -92,14 +92,64 @@ pub struct SketchSlider {
     pub joint: String,
     /// The carrier of the line: `"ground"` or a link id.
     pub on: String,
-    /// A joint of the carrier the line passes through; the slider's travel s is measured from it.
-    pub through: String,
+    /// The point of the carrier the line passes through, the origin of the slider's travel s: one of
+    /// its joints, or a point of it given by its sketch coordinates `[x, y]` (a slot offset from the
+    /// carrier's joints; a ground line through a point of the frame).
+    pub through: LinePoint,
     /// A second joint of the carrier giving the line's direction…
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub toward: Option<String>,
     /// …or the line's direction in the sketch, degrees from +x.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub angle_deg: Option<f64>,
+}
+
+/// The point a slider's line passes through (see [`SketchSlider::through`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum LinePoint {
+    /// A joint of the carrier, by id.
+    Joint(String),
+    /// A point of the carrier at these sketch coordinates: the carrier gets a point there, named
+    /// `<slider id>.line`, which moves with it (a ground point for a line on the frame).
+    At([f64; 2]),
+}
+
+impl LinePoint {
+    /// The joint it names, if it is one.
+    pub fn joint(&self) -> Option<&str> {
+        match self {
+            LinePoint::Joint(j) => Some(j),
+            LinePoint::At(_) => None,
+        }
+    }
+}
+
+impl From<&str> for LinePoint {
+    fn from(joint: &str) -> LinePoint {
+        LinePoint::Joint(joint.to_string())
+    }
+}
+
+impl From<String> for LinePoint {
+    fn from(joint: String) -> LinePoint {
+        LinePoint::Joint(joint)
+    }
+}
+
+impl std::fmt::Display for LinePoint {
+    /// The joint's id, or `(x, y)`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LinePoint::Joint(j) => f.write_str(j),
+            LinePoint::At([x, y]) => write!(f, "({x}, {y})"),
+        }
+    }
+}
+
+/// The name of the point a slider's line passes through when it is given by coordinates.
+pub fn line_point_name(slider: &str) -> String {
+    format!("{slider}.line")
 }
 
 /// What a driver acts on.
@@ -471,7 +521,49 @@ impl Sketch {
     }
 
     /// Compiles the sketch with exactly the drivers it lists.
+    /// The sketch with every slider line given by a point (`"through": [x, y]`) passing through a
+    /// joint of its own instead: a new joint `<slider>.line` there, on the ground or added to the
+    /// carrier link (which carries it rigidly). `None` when there is none.
+    fn with_line_points(&self) -> Result<Option<Sketch>, ModelError> {
+        if !self.sliders.iter().any(|s| matches!(s.through, LinePoint::At(_))) {
+            return Ok(None);
+        }
+        let mut out = self.clone();
+        for s in &mut out.sliders {
+            let LinePoint::At([x, y]) = s.through else {
+                continue;
+            };
+            let item = format!("slider `{}`", s.id);
+            check_number(&item, "through", x)?;
+            check_number(&item, "through", y)?;
+            let id = line_point_name(&s.id);
+            if let Some(link) = out.links.iter_mut().find(|l| l.id == s.on) {
+                if link.extensible {
+                    return Err(ModelError::BadSlider {
+                        slider: s.id.clone(),
+                        message: format!(
+                            "its line is on the extensible link `{}`: it must pass through one of that link's joints",
+                            s.on
+                        ),
+                    });
+                }
+                link.joints.push(id.clone());
+            }
+            out.joints.push(SketchJoint {
+                id: id.clone(),
+                x,
+                y,
+                ground: s.on == "ground",
+            });
+            s.through = LinePoint::Joint(id);
+        }
+        Ok(Some(out))
+    }
+
     fn compile_as_is(&self) -> Result<LoopSystem, ModelError> {
+        if let Some(sketch) = self.with_line_points()? {
+            return sketch.compile_as_is();
+        }
         if let Some(f) = &self.form
             && f != "sketch"
         {
@@ -891,7 +983,9 @@ impl Sketch {
                 });
             };
             let joint = find_joint(&s.joint, format!("slider `{}`", s.id))?;
-            let through = find_joint(&s.through, format!("slider `{}`", s.id))?;
+            // Points given by coordinates were made joints of their carriers above.
+            let through_id = s.through.joint().unwrap_or_default();
+            let through = find_joint(through_id, format!("slider `{}`", s.id))?;
             if body.joints.contains(&joint) {
                 return Err(bad(format!(
                     "its joint `{}` is on its own carrier `{}`: a joint cannot slide along the link it belongs to",
@@ -900,7 +994,7 @@ impl Sketch {
             }
             if !body.joints.contains(&through) {
                 return Err(bad(format!(
-                    "line point `{}` is not a joint of `{}`",
+                    "line point `{}` is not a joint of `{}` (give a joint of it, or the point's coordinates [x, y])",
                     s.through, s.on
                 )));
             }

@@ -248,6 +248,9 @@ classes! {
     four_bars, four_bars_long: coords(9) => |c: &Vec<f64>| Some(four_bar(c));
     slider_cranks, slider_cranks_long: coords(9) => |c: &Vec<f64>| Some(slider_crank(c));
     inverted_slider_cranks, inverted_slider_cranks_long: coords(9) => |c: &Vec<f64>| Some(inverted_slider_crank(c));
+    // Slider lines through points given by coordinates: a ground line, and a slot offset on a link.
+    point_line_slider_cranks, point_line_slider_cranks_long: coords(9) => |c: &Vec<f64>| Some(point_line_slider_crank(c));
+    offset_slot_inverted_slider_cranks, offset_slot_inverted_slider_cranks_long: coords(9) => |c: &Vec<f64>| Some(offset_slot_inverted_slider_crank(c));
     watt1_six_bars, watt1_six_bars_long: coords(14) => |c: &Vec<f64>| Some(watt1(c));
     watt2_six_bars, watt2_six_bars_long: coords(14) => |c: &Vec<f64>| Some(watt2(c));
     stephenson1_six_bars, stephenson1_six_bars_long: coords(14) => |c: &Vec<f64>| Some(stephenson1(c));

@@ -64,7 +64,11 @@ pub fn sketch_scene(sketch: &Sketch, theme: Theme, unit: f64) -> Scene {
         }
     }
     for x in &sketch.sliders {
-        if let (Some(base), Some(p)) = (at(&x.through), at(&x.joint)) {
+        let base = match &x.through {
+            nbar_solver::LinePoint::Joint(j) => at(j),
+            nbar_solver::LinePoint::At([px, py]) => Some(DVec2::new(*px, *py)),
+        };
+        if let (Some(base), Some(p)) = (base, at(&x.joint)) {
             let dir = match (&x.toward, x.angle_deg) {
                 (Some(t), _) => at(t).map_or(DVec2::X, |t| (t - base).normalize_or(DVec2::X)),
                 (None, Some(deg)) => DVec2::from_angle(deg.to_radians()),

@@ -348,7 +348,7 @@ pub fn make_slider(s: &mut Sketch, id: &str) -> Result<String, EditError> {
         id: slider_id.clone(),
         joint: q.clone(),
         on: carrier,
-        through: p.clone(),
+        through: nbar_solver::LinePoint::Joint(p.clone()),
         toward: None,
         angle_deg: Some(d.y.atan2(d.x).to_degrees()),
     });
@@ -418,8 +418,9 @@ pub fn delete(s: &mut Sketch, item: &Item) -> Result<(), EditError> {
                 l.joints.retain(|j| j != id);
             }
             s.links.retain(|l| l.joints.len() >= 2);
-            s.sliders
-                .retain(|x| x.joint != *id && x.through != *id && x.toward.as_ref() != Some(id));
+            s.sliders.retain(|x| {
+                x.joint != *id && x.through.joint() != Some(id.as_str()) && x.toward.as_ref() != Some(id)
+            });
             prune_drivers(s);
         }
         Item::Link(id) => {

@@ -3,7 +3,7 @@
 use nbar_solver::{Mechanism, MechanismFile, Sketch};
 
 /// The examples shipped with the app, by name.
-pub const EXAMPLES: [(&str, &str); 11] = [
+pub const EXAMPLES: [(&str, &str); 12] = [
     (
         "Four-bar crank-rocker",
         include_str!("../../../../assets/examples/fourbar-crank-rocker.json"),
@@ -19,6 +19,10 @@ pub const EXAMPLES: [(&str, &str); 11] = [
     (
         "Slider-crank",
         include_str!("../../../../assets/examples/slider-crank.json"),
+    ),
+    (
+        "Offset slider-crank",
+        include_str!("../../../../assets/examples/offset-slider-crank.json"),
     ),
     (
         "Quick return",

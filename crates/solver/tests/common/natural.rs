@@ -270,16 +270,21 @@ impl Natural {
         let mut sliders = Vec::new();
         for s in &sketch.sliders {
             let joint = ix(&s.joint);
-            let through = ix(&s.through);
+            // The line's point: a joint's sketch position, or the point itself (a slot offset from
+            // the carrier's joints), fixed in the carrier's frame either way.
+            let through = match &s.through {
+                nbar_solver::LinePoint::Joint(j) => seed[ix(j)],
+                nbar_solver::LinePoint::At([x, y]) => DVec2::new(*x, *y),
+            };
             let dir_world = match (&s.toward, s.angle_deg) {
-                (Some(t), _) => (seed[ix(t)] - seed[through]).normalize(),
+                (Some(t), _) => (seed[ix(t)] - through).normalize(),
                 (None, Some(deg)) => DVec2::from_angle(deg.to_radians()),
                 (None, None) => panic!("slider {} without a direction", s.id),
             };
             let (point, dir) = match body(&s.on) {
-                None => (Fixed::Ground(seed[through]), Direction::Ground(dir_world)),
+                None => (Fixed::Ground(through), Direction::Ground(dir_world)),
                 Some((j0, j1)) => {
-                    let (a, b) = local(seed[j0], seed[j1], seed[through]);
+                    let (a, b) = local(seed[j0], seed[j1], through);
                     // Direction d = α e + β i e with e = p1 − p0 in the sketch.
                     let e = seed[j1] - seed[j0];
                     let e2 = e.length_squared();

@@ -82,6 +82,43 @@ pub fn slider_crank(c: &[f64]) -> Value {
     })
 }
 
+/// A slider-crank whose ground line passes through a point of the frame given by coordinates (no
+/// joint there), at a random angle.
+pub fn point_line_slider_crank(c: &[f64]) -> Value {
+    let o = pt(c, 0);
+    let p = pt(c, 1);
+    let dir = DVec2::from_angle(c[4]);
+    let b = p + c[5] * dir;
+    json!({
+        "joints": [joint("O", o, true), joint("A", pt(c, 3), false), joint("B", b, false)],
+        "links": [link("crank", &["O", "A"]), link("rod", &["A", "B"])],
+        "sliders": [{"id": "s", "joint": "B", "on": "ground", "through": [p.x, p.y], "angle_deg": c[4].to_degrees()}],
+        "drivers": [crank_driver("crank", "O", 1.0, ACCEL * c[8])],
+    })
+}
+
+/// An inverted slider-crank whose slot on the rocker is offset from the rocker's joints: the line
+/// passes through a point of the rocker given by coordinates, parallel to the rocker.
+pub fn offset_slot_inverted_slider_crank(c: &[f64]) -> Value {
+    let o2 = pt(c, 0);
+    let o4 = pt(c, 1);
+    let a = pt(c, 2);
+    let k = 1.2 + c[5].abs();
+    let cpt = o4 + k * (a - o4);
+    // The slot: through a point beside the rocker's line, offset by up to 0.4 of the rocker, with
+    // A on it.
+    let e = (cpt - o4).normalize();
+    let offset = 0.08 * c[6] * (cpt - o4).length();
+    let on_slot = a + e.perp() * offset;
+    let through = on_slot - e * 0.3 * (cpt - o4).length();
+    json!({
+        "joints": [joint("O2", o2, true), joint("O4", o4, true), joint("A", on_slot, false), joint("C", cpt, false)],
+        "links": [link("crank", &["O2", "A"]), link("rocker", &["O4", "C"])],
+        "sliders": [{"id": "s", "joint": "A", "on": "rocker", "through": [through.x, through.y], "angle_deg": e.y.atan2(e.x).to_degrees()}],
+        "drivers": [crank_driver("crank", "O2", 1.0, ACCEL * c[8])],
+    })
+}
+
 /// An inverted slider-crank (the quick return's core): the crank's end slides along the rocker.
 pub fn inverted_slider_crank(c: &[f64]) -> Value {
     let o2 = pt(c, 0);
