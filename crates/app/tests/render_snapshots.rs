@@ -155,6 +155,17 @@ fn render_snapshots() {
             },
         ),
         (
+            "jansen-centres",
+            example("jansen.json"),
+            FrameOptions {
+                size: [480, 360],
+                step: Some(30),
+                centres: Some(jansen_pairs()),
+                centrodes: true,
+                ..base.clone()
+            },
+        ),
+        (
             "watt-inverted-on-L4",
             watt,
             FrameOptions {
@@ -226,6 +237,13 @@ fn render_snapshots() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Jansen's leg: the crank's and the foot link's centres with the ground.
+fn jansen_pairs() -> Vec<usize> {
+    let m = example("jansen.json");
+    let c = nbar_solver::Centres::new(&m.system);
+    c.parse_pairs("ground:j,ground:ghi").unwrap()
 }
 
 /// The pairs that are not pins or slides.

@@ -1291,6 +1291,19 @@ fn instant_centres_and_four_bar_series_from_the_panels() {
         h.state().build_scene().centrodes.len() >= 4,
         "fixed and moving, two pairs"
     );
+    // The pointer near (not on) I₁₃'s mark at step 40: Kennedy's lines through it and its pair's
+    // name.
+    h.state_mut().execute(Command::Seek(40));
+    h.run_steps(2);
+    {
+        let app = h.state();
+        let scene = app.build_scene();
+        let mark = scene.centres.iter().find(|c| c.label == "I₁₃").unwrap();
+        let s = app.screen_of(mark.at) + egui::vec2(3.0, -2.0);
+        h.hover_at(s);
+    }
+    h.run_steps(3);
+    h.snapshot_options("ui_kennedy_lines", &snapshot_options());
     assert!(h.query_by_label("Pairs (2 of 6)").is_some());
     scroll_to(&mut h, "I₂₄ L2 – L4");
     h.get_by_label("I₂₄ L2 – L4").click();

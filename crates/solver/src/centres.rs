@@ -388,6 +388,24 @@ impl Centres {
     }
 }
 
+impl Centres {
+    /// Kennedy's lines through the centre of pair `pair` at `state`: for every third body c whose
+    /// centres with the pair's two bodies are both points, c's index and those two centres, on one
+    /// line with the pair's own.
+    pub fn kennedy_lines(&self, pair: usize, state: &State) -> Vec<(usize, DVec2, DVec2)> {
+        let CentrePair { a, b, .. } = self.pairs[pair];
+        let speed = self.speed(state);
+        (0..self.bodies.len())
+            .filter(|&c| c != a && c != b)
+            .filter_map(|c| {
+                let ac = self.centre_with(self.pair_index(a, c)?, state, speed).point()?;
+                let bc = self.centre_with(self.pair_index(b, c)?, state, speed).point()?;
+                Some((c, ac, bc))
+            })
+            .collect()
+    }
+}
+
 /// The collinearity of three centres, scale-free: the determinant of their homogeneous coordinates
 /// (a point P as ((P − c)/s, 1), a point at infinity as (d, 0), with c and s a centre and size of the
 /// mechanism), each row normalised to unit length. 0 for collinear; at most 1. `None` when a centre

@@ -571,3 +571,24 @@ fn centrodes_roll_without_slipping() {
         );
     }
 }
+
+/// Kennedy's lines through a centre: for Jansen's leg, every pair at a few states, each third body's
+/// two centres are points on one line with the pair's own centre.
+#[test]
+fn kennedy_lines_pass_through_their_centre() {
+    let m = common::example("jansen.json");
+    let c = Centres::new(&m.system);
+    let size = m.system.size();
+    for s in common::sweep(&m, 6, 1.0) {
+        let centre = s.joints.iter().map(|j| j.p).sum::<DVec2>() / s.joints.len() as f64;
+        for k in 0..c.pairs.len() {
+            let lines = c.kennedy_lines(k, &s);
+            let own = c.centre(k, &s);
+            for (third, p, q) in lines {
+                let det =
+                    collinearity([own, InstantCentre::At(p), InstantCentre::At(q)], centre, size).unwrap();
+                assert!(det < 1e-9, "{} with body {}: {det:e}", c.label(k), third + 1);
+            }
+        }
+    }
+}

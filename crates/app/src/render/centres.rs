@@ -14,6 +14,8 @@ pub struct CentreMark {
     pub label: String,
     /// A pin's (or slide's) centre, known without computing it.
     pub primary: bool,
+    /// Its pair (an index into [`Centres::pairs`]).
+    pub pair: usize,
 }
 
 /// How far from the mechanism's centre, in its sizes, centres are marked and centrodes drawn: a
@@ -54,6 +56,7 @@ pub fn centre_marks(m: &Mechanism, centres: &Centres, pairs: &[usize], state: &S
                 at: p,
                 label: centres.label(k),
                 primary: centres.pairs[k].primary.is_some(),
+                pair: k,
             }),
             _ => None,
         })

@@ -188,7 +188,7 @@ impl NbarApp {
             } else {
                 crate::render::gpu::labels(&scene, &camera)
             };
-            paint_scene(ui, rect, 0, scene, camera);
+            paint_scene(ui, rect, 0, scene.clone(), camera);
             // This build's renderer draws no text: the labels go over the picture through egui.
             paint_labels(&painter, rect, &labels, ppp);
         } else {
@@ -201,6 +201,7 @@ impl NbarApp {
             );
         }
         let lines = self.paint_overlays(ui, &painter, rect, &response);
+        self.paint_kennedy(&painter, rect, &response, &scene);
         self.messages(ui, rect, lines);
         self.show_readout(ui, rect, &response);
     }
@@ -478,6 +479,62 @@ impl NbarApp {
             }
         }
         self.message_lines(ui, ink)
+    }
+}
+
+impl NbarApp {
+    /// With the pointer on an instant centre's mark: Kennedy's lines through it (for every third
+    /// body, the line of its centres with the pair's two bodies, which passes through this centre)
+    /// and the pair's name beside it.
+    fn paint_kennedy(
+        &self,
+        painter: &egui::Painter,
+        rect: egui::Rect,
+        response: &egui::Response,
+        scene: &Scene,
+    ) {
+        let (Some(pos), Some(solved), Some(state)) = (response.hover_pos(), &self.solved, self.state())
+        else {
+            return;
+        };
+        let view = self.settings.view;
+        let Some(mark) = scene
+            .centres
+            .iter()
+            .find(|c| view.to_screen(rect, c.at).distance(pos) <= 9.0)
+        else {
+            return;
+        };
+        let system = &solved.mechanism.system;
+        let centres = nbar_solver::Centres::new(system);
+        let seen = self.seen(state);
+        let c = colour(self.settings.theme().centre());
+        let faint = c.gamma_multiply(0.55);
+        let own = view.to_screen(rect, mark.at);
+        for (_, p, q) in centres.kennedy_lines(mark.pair, &seen) {
+            let (p, q) = (view.to_screen(rect, p), view.to_screen(rect, q));
+            // From the farthest of the three to the farthest, a little beyond.
+            let pts = [own, p, q];
+            let (mut lo, mut hi) = (pts[0], pts[0]);
+            for a in pts {
+                for b in pts {
+                    if a.distance(b) > lo.distance(hi) {
+                        (lo, hi) = (a, b);
+                    }
+                }
+            }
+            let d = (hi - lo).normalized() * 12.0;
+            painter.line_segment([lo - d, hi + d], (1.0, faint));
+            painter.circle_filled(p, 2.5, faint);
+            painter.circle_filled(q, 2.5, faint);
+        }
+        painter.text(
+            own + egui::vec2(12.0, 10.0),
+            egui::Align2::LEFT_TOP,
+            format!("{} {}", mark.label, centres.describe(system, mark.pair)),
+            egui::FontId::proportional(13.0),
+            c,
+        );
     }
 }
 
