@@ -1317,6 +1317,10 @@ fn instant_centres_and_four_bar_series_from_the_panels() {
         h.state().settings.centres.pairs,
         Some(vec![("ground".into(), "L3".into())])
     );
+    // The run exported as CSV carries the centres the layer shows.
+    let csv = String::from_utf8(h.state().export_bytes(Export::Csv).unwrap()).unwrap();
+    let header = csv.lines().find(|l| l.starts_with("step,")).unwrap();
+    assert!(header.ends_with(",I1_3.x,I1_3.y,I1_3.at_infinity"), "{header}");
 
     h.get_by_label("Plot").click();
     h.run_steps(2);

@@ -24,6 +24,11 @@ impl CentreColumns {
     pub fn new(system: &LoopSystem, spec: &str) -> Result<CentreColumns, PairError> {
         let centres = Centres::new(system);
         let pairs = centres.parse_pairs(spec)?;
+        Ok(Self::with_pairs(system, centres, pairs))
+    }
+
+    /// The pairs `pairs` (indices into `centres.pairs`) of `system`'s bodies `centres`.
+    pub fn with_pairs(system: &LoopSystem, centres: Centres, pairs: Vec<usize>) -> CentreColumns {
         let names = pairs
             .iter()
             .map(|&k| {
@@ -32,13 +37,13 @@ impl CentreColumns {
             })
             .collect();
         let described = pairs.iter().map(|&k| centres.describe(system, k)).collect();
-        Ok(CentreColumns {
+        CentreColumns {
             values: Vec::with_capacity(pairs.len()),
             centres,
             pairs,
             names,
             described,
-        })
+        }
     }
 
     /// The column stems, `I1_3` for bodies 1 and 3 (the ground is 1).

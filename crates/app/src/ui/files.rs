@@ -210,11 +210,17 @@ impl NbarApp {
             .as_ref()
             .filter(|_| self.is_current())
             .ok_or(ExportError::NoRun)?;
+        // With the centre layer on, the run's outputs carry the centres it shows.
+        let centres = self.settings.centres.show.then(|| {
+            let all = nbar_solver::Centres::new(&s.mechanism.system);
+            let pairs = self.settings.centres.chosen(&all);
+            crate::record::CentreColumns::with_pairs(&s.mechanism.system, all, pairs)
+        });
         match kind {
             Export::PlotCsv => Ok(self.plots.csv(&s.mechanism, &s.run).into_bytes()),
             Export::Csv => {
                 let mut out = Vec::new();
-                let rec = crate::record::CsvRecorder::new(&mut out, &s.mechanism.system, None);
+                let rec = crate::record::CsvRecorder::new(&mut out, &s.mechanism.system, centres);
                 let record = |source| ExportError::Record { kind: "CSV", source };
                 s.run.record(Box::new(rec.map_err(record)?)).map_err(record)?;
                 Ok(out)
@@ -230,7 +236,7 @@ impl NbarApp {
                     crate::record::McapOptions {
                         sweep: self.settings.run.sweep.is_some(),
                         compressed: true,
-                        centres: None,
+                        centres,
                     },
                     s.mechanism.system.bodies(),
                 )
