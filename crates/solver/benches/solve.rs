@@ -82,6 +82,16 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("{name}/simulation-step"), |b| {
             b.iter(|| black_box(sim.advance().is_ok()))
         });
+        // Every pair's instant centre at a solved state (what `--centres` adds to a step), against
+        // the step above.
+        let centres = nbar_solver::Centres::new(&m.system);
+        let mut out = Vec::new();
+        c.bench_function(&format!("{name}/centres-all-pairs"), |b| {
+            b.iter(|| {
+                centres.compute(black_box(&state), &mut out);
+                black_box(out.len())
+            })
+        });
         c.bench_function(&format!("{name}/sweep-360"), |b| {
             b.iter(|| {
                 for input in &inputs {

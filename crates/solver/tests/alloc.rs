@@ -1,5 +1,6 @@
 //! No allocation per step: a global allocator that counts, and the solve, the simulation step and
-//! the run recorded into reused buffers checked to make none once warmed up, on a four-bar, a
+//! the run recorded into reused buffers, and the instant centres of a step checked to make none once
+//! warmed up, on a four-bar, a
 //! slider-crank, Jansen's linkage and a ten-bar solved by blocks.
 #![allow(clippy::unwrap_used)]
 
@@ -132,5 +133,19 @@ fn a_step_allocates_nothing() {
             short, long,
             "{name}: trace() allocated {short} times in 100 steps, {long} in 300"
         );
+        // Every instant centre of a step, into a buffer kept for the run (what a recording with
+        // --centres does each step).
+        let centres = nbar_solver::Centres::new(&m.system);
+        let all: Vec<usize> = (0..centres.pairs.len()).collect();
+        let mut out = Vec::new();
+        centres.compute_some(sim.state(), &all, &mut out);
+        let n = allocations_during(|| {
+            for _ in 0..50 {
+                sim.advance().unwrap();
+                centres.compute(sim.state(), &mut out);
+                centres.compute_some(sim.state(), &all, &mut out);
+            }
+        });
+        assert_eq!(n, 0, "{name}: the centres of 50 steps allocated {n} times");
     }
 }
