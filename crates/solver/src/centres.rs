@@ -89,6 +89,22 @@ pub enum InstantCentre {
 }
 
 impl InstantCentre {
+    /// Its homogeneous coordinates, scale-free, of unit length: a point P as ((P − c)/s, 1), a point
+    /// at infinity in direction d as (d, 0), with c and s a centre and size of the mechanism; `None`
+    /// when it is undefined. Two centres are the same point when these agree up to their sign.
+    pub fn homogeneous(&self, c: DVec2, s: f64) -> Option<[f64; 3]> {
+        let h = match *self {
+            InstantCentre::At(p) => {
+                let q = (p - c) / s;
+                [q.x, q.y, 1.0]
+            }
+            InstantCentre::Infinity(d) => [d.x, d.y, 0.0],
+            InstantCentre::Undefined => return None,
+        };
+        let n = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+        Some(h.map(|x| x / n))
+    }
+
     /// The point, when it is one.
     pub fn point(&self) -> Option<DVec2> {
         match *self {
@@ -407,23 +423,11 @@ impl Centres {
 }
 
 /// The collinearity of three centres, scale-free: the determinant of their homogeneous coordinates
-/// (a point P as ((P − c)/s, 1), a point at infinity as (d, 0), with c and s a centre and size of the
-/// mechanism), each row normalised to unit length. 0 for collinear; at most 1. `None` when a centre
-/// is undefined.
+/// ([`InstantCentre::homogeneous`]), each of unit length. 0 for collinear; at most 1. `None` when a
+/// centre is undefined.
 pub fn collinearity(centres: [InstantCentre; 3], c: DVec2, s: f64) -> Option<f64> {
-    let mut rows = [[0.0f64; 3]; 3];
-    for (row, k) in rows.iter_mut().zip(centres) {
-        let h = match k {
-            InstantCentre::At(p) => {
-                let q = (p - c) / s;
-                [q.x, q.y, 1.0]
-            }
-            InstantCentre::Infinity(d) => [d.x, d.y, 0.0],
-            InstantCentre::Undefined => return None,
-        };
-        let n = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
-        *row = h.map(|x| x / n);
-    }
+    let [r0, r1, r2] = centres.map(|k| k.homogeneous(c, s));
+    let rows = [r0?, r1?, r2?];
     let [r0, r1, r2] = rows;
     let det = r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0])
         + r0[2] * (r1[0] * r2[1] - r1[1] * r2[0]);

@@ -33,18 +33,10 @@ fn j(z: DVec2) -> DVec2 {
     DVec2::new(-z.y, z.x)
 }
 
-/// The homogeneous coordinates of a centre, (P − c)/s with 1 or a direction with 0, unit length and
-/// sign fixed (largest component positive), so two may be compared.
+/// The homogeneous coordinates of a centre with their sign fixed (largest component positive), so
+/// two may be compared.
 fn homogeneous(k: InstantCentre, c: DVec2, s: f64) -> Option<[f64; 3]> {
-    let h = match k {
-        InstantCentre::At(p) => {
-            let q = (p - c) / s;
-            [q.x, q.y, 1.0]
-        }
-        InstantCentre::Infinity(d) => [d.x, d.y, 0.0],
-        InstantCentre::Undefined => return None,
-    };
-    Some(normalise(h))
+    k.homogeneous(c, s).map(normalise)
 }
 
 fn normalise(h: [f64; 3]) -> [f64; 3] {
