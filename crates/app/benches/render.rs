@@ -48,6 +48,7 @@ fn chain() -> Mechanism {
         joints,
         links,
         sliders: vec![],
+        points: vec![],
         drivers: vec![DriverSpec::angle("a", "O2", 1.0)],
     };
     match Mechanism::from_sketch(&sketch) {

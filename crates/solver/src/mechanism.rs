@@ -376,6 +376,7 @@ impl Mechanism {
             joints,
             links: links.into_iter().map(|(_, l)| l).collect(),
             sliders,
+            points: Vec::new(),
             drivers,
         })
     }

@@ -46,6 +46,9 @@ pub struct Sketch {
     /// The sliders.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub sliders: Vec<SketchSlider>,
+    /// Points of links (a coupler point), traced and reported like joints, nothing pinned to them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<SketchPoint>,
     /// The drivers; when empty, the defaults of [`Sketch::with_default_drivers`] apply.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drivers: Vec<DriverSpec>,
@@ -102,6 +105,22 @@ pub struct SketchSlider {
     /// …or the line's direction in the sketch, degrees from +x.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub angle_deg: Option<f64>,
+}
+
+/// A point of a link at its sketched place, carried rigidly by the link (a coupler point, whose path
+/// is the coupler curve): reported and traceable like a joint, with nothing pinned to it. It becomes
+/// a joint of the link (a binary link with a point is drawn as a plate).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SketchPoint {
+    /// Unique id (among the joints).
+    pub id: String,
+    /// The link it belongs to, or `"ground"`.
+    pub on: String,
+    /// x position in the sketch.
+    pub x: f64,
+    /// y position in the sketch.
+    pub y: f64,
 }
 
 /// The point a slider's line passes through (see [`SketchSlider::through`]).
@@ -413,6 +432,7 @@ impl Sketch {
             ],
             links: vec![l("L2", &["O2", "A"]), l("L3", &["A", "B"]), l("L4", &["O4", "B"])],
             sliders: vec![],
+            points: Vec::new(),
             drivers: vec![DriverSpec::angle("L2", "O2", 1.0)],
         }
     }
@@ -521,14 +541,43 @@ impl Sketch {
     }
 
     /// Compiles the sketch with exactly the drivers it lists.
-    /// The sketch with every slider line given by a point (`"through": [x, y]`) passing through a
-    /// joint of its own instead: a new joint `<slider>.line` there, on the ground or added to the
-    /// carrier link (which carries it rigidly). `None` when there is none.
-    fn with_line_points(&self) -> Result<Option<Sketch>, ModelError> {
-        if !self.sliders.iter().any(|s| matches!(s.through, LinePoint::At(_))) {
+    /// The sketch with its points of links and every slider line given by a point (`"through": [x,
+    /// y]`) made joints: each point a joint of its link (or of the ground); each line point a new
+    /// joint `<slider>.line` there, on the ground or added to the carrier link (which carries it
+    /// rigidly), which the slider's line then passes through. `None` when there is neither.
+    fn with_points(&self) -> Result<Option<Sketch>, ModelError> {
+        if self.points.is_empty() && !self.sliders.iter().any(|s| matches!(s.through, LinePoint::At(_))) {
             return Ok(None);
         }
         let mut out = self.clone();
+        for p in std::mem::take(&mut out.points) {
+            let item = format!("point `{}`", p.id);
+            check_number(&item, "x", p.x)?;
+            check_number(&item, "y", p.y)?;
+            if p.on != "ground" {
+                let Some(link) = out.links.iter_mut().find(|l| l.id == p.on) else {
+                    return Err(ModelError::UnknownId {
+                        kind: "link",
+                        id: p.on.clone(),
+                        referrer: item,
+                    });
+                };
+                if link.extensible {
+                    return Err(ModelError::BadValue {
+                        item,
+                        field: "on",
+                        message: format!("`{}` is extensible: a point needs a rigid link", p.on),
+                    });
+                }
+                link.joints.push(p.id.clone());
+            }
+            out.joints.push(SketchJoint {
+                id: p.id,
+                x: p.x,
+                y: p.y,
+                ground: p.on == "ground",
+            });
+        }
         for s in &mut out.sliders {
             let LinePoint::At([x, y]) = s.through else {
                 continue;
@@ -561,7 +610,7 @@ impl Sketch {
     }
 
     fn compile_as_is(&self) -> Result<LoopSystem, ModelError> {
-        if let Some(sketch) = self.with_line_points()? {
+        if let Some(sketch) = self.with_points()? {
             return sketch.compile_as_is();
         }
         if let Some(f) = &self.form

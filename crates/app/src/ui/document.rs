@@ -80,6 +80,7 @@ impl Document {
                 joints: vec![],
                 links: vec![],
                 sliders: vec![],
+                points: vec![],
                 drivers: vec![],
             },
             None,
@@ -443,8 +444,11 @@ pub fn delete(s: &mut Sketch, item: &Item) -> Result<(), EditError> {
     Ok(())
 }
 
-/// Drops drivers whose link, slider or joints are gone.
+/// Drops drivers whose link, slider or joints are gone, and points whose link is.
 fn prune_drivers(s: &mut Sketch) {
+    // Points of links that are gone go with them.
+    let kept: Vec<String> = s.links.iter().map(|l| l.id.clone()).collect();
+    s.points.retain(|p| p.on == "ground" || kept.contains(&p.on));
     let links: Vec<(String, Vec<String>)> =
         s.links.iter().map(|l| (l.id.clone(), l.joints.clone())).collect();
     let sliders: Vec<String> = s.sliders.iter().map(|x| x.id.clone()).collect();

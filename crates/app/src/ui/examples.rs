@@ -3,7 +3,7 @@
 use nbar_solver::{Mechanism, MechanismFile, Sketch};
 
 /// The examples shipped with the app, by name.
-pub const EXAMPLES: [(&str, &str); 12] = [
+pub const EXAMPLES: [(&str, &str); 13] = [
     (
         "Four-bar crank-rocker",
         include_str!("../../../../assets/examples/fourbar-crank-rocker.json"),
@@ -19,6 +19,10 @@ pub const EXAMPLES: [(&str, &str); 12] = [
     (
         "Slider-crank",
         include_str!("../../../../assets/examples/slider-crank.json"),
+    ),
+    (
+        "Coupler point",
+        include_str!("../../../../assets/examples/coupler-point.json"),
     ),
     (
         "Offset slider-crank",

@@ -1,5 +1,6 @@
-//! Slider lines through a point given by its coordinates (`"through": [x, y]`): the offset
-//! slider-crank against its closed form, the file round trip, the loop form, and the errors.
+//! Points given by their coordinates: slider lines through a point (`"through": [x, y]`) — the
+//! offset slider-crank against its closed form, the file round trip, the loop form, and the errors —
+//! and points of links (`"points"`, a coupler point) against the coupler's rigid motion.
 #![allow(clippy::unwrap_used)]
 
 mod common;
@@ -119,4 +120,60 @@ fn an_offset_slot_on_a_link_moves_with_it() {
     });
     let e = Mechanism::from_json(&bad.to_string()).unwrap_err().to_string();
     assert!(e.contains("s9") && e.contains("extensible link `cyl`"), "{e}");
+}
+
+/// A coupler point of the default four-bar, given in `"points"`: at every step it is where the
+/// coupler's rigid motion carries it, P = A + e^{i(θ₃ − θ₃⁰)}(P⁰ − A⁰), with the velocity and
+/// acceleration of a point of a rigid body (v = v_A + ω₃ J(P − A), a = a_A + (α₃ J − ω₃²)(P − A)); the
+/// file keeps it; and a point on a missing or extensible link, or with a joint's id, is refused,
+/// naming it.
+#[test]
+fn a_coupler_point_moves_with_its_link() {
+    let mut sketch: serde_json::Value =
+        serde_json::to_value(nbar_solver::Sketch::default_four_bar()).unwrap();
+    let p0 = DVec2::new(3.5, 4.5);
+    sketch["points"] = json!([{"id": "P", "on": "L3", "x": p0.x, "y": p0.y}]);
+    let m = Mechanism::from_json(&sketch.to_string()).unwrap();
+    let (a, p) = (
+        m.system.joint_index("A").unwrap(),
+        m.system.joint_index("P").unwrap(),
+    );
+    let coupler = m.system.vectors.iter().position(|v| v.name == "L3").unwrap();
+    let mut s = m.initial_state().unwrap();
+    let (a0, th0) = (s.joints[a].p, s.vectors[coupler].theta);
+    for k in 0..90 {
+        m.plan
+            .solve(&m.input_at(k as f64 * 0.07), Branching::Nearest, &mut s)
+            .unwrap();
+        let (ja, v) = (s.joints[a], s.vectors[coupler]);
+        let d = DVec2::from_angle(v.theta - th0).rotate(p0 - a0);
+        let j = |z: DVec2| DVec2::new(-z.y, z.x);
+        assert!((s.joints[p].p - (ja.p + d)).length() < 1e-12, "step {k}");
+        assert!(
+            (s.joints[p].v - (ja.v + v.omega * j(d))).length() < 1e-11,
+            "step {k}"
+        );
+        let acc = ja.a + v.alpha * j(d) - v.omega * v.omega * d;
+        assert!((s.joints[p].a - acc).length() < 1e-10, "step {k}");
+    }
+    let file = m.sketch.clone().unwrap();
+    assert_eq!(file.points.len(), 1);
+    assert_eq!(
+        file.links.iter().find(|l| l.id == "L3").unwrap().joints,
+        ["A", "B"],
+        "the link is as drawn"
+    );
+    for (point, says) in [
+        (json!({"id": "Q", "on": "L9", "x": 1.0, "y": 1.0}), "point `Q`"),
+        (json!({"id": "A", "on": "L3", "x": 1.0, "y": 1.0}), "`A`"),
+    ] {
+        let mut bad = sketch.clone();
+        bad["points"] = json!([point]);
+        let e = Mechanism::from_json(&bad.to_string()).unwrap_err().to_string();
+        assert!(e.contains(says), "{e}");
+    }
+    let mut bad = sketch.clone();
+    bad["links"][1]["extensible"] = json!(true);
+    let e = Mechanism::from_json(&bad.to_string()).unwrap_err().to_string();
+    assert!(e.contains("point `P`") && e.contains("extensible"), "{e}");
 }
