@@ -5,6 +5,10 @@
 use std::io::{self, Seek, Write};
 use std::path::{Path, PathBuf};
 
+/// The write buffer of an output file: large, so that a long recording makes few system calls (a
+/// CSV row of Jansen's leg is about 2 kB).
+const WRITE_BUFFER: usize = 1 << 20;
+
 /// A file written under a temporary name beside its target and renamed over it by [`commit`]; dropped
 /// without a commit, the temporary file is removed and the target is untouched.
 ///
@@ -127,7 +131,7 @@ impl AtomicFile {
             return Ok(AtomicFile {
                 temp: target.clone(),
                 target,
-                file: Some(io::BufWriter::new(file)),
+                file: Some(io::BufWriter::with_capacity(WRITE_BUFFER, file)),
                 direct,
             });
         }
@@ -149,7 +153,7 @@ impl AtomicFile {
         Ok(AtomicFile {
             target: target.to_path_buf(),
             temp,
-            file: Some(io::BufWriter::new(file)),
+            file: Some(io::BufWriter::with_capacity(WRITE_BUFFER, file)),
             direct,
         })
     }
