@@ -18,6 +18,10 @@ pub struct CentreMark {
     pub pair: usize,
 }
 
+/// The instant-centre layer of a scene: the mechanism's bodies and pairs (found once for it) and the
+/// pairs marked; `None` for no layer.
+pub type CentreLayer = Option<(std::sync::Arc<Centres>, Vec<usize>)>;
+
 /// How far from the mechanism's centre, in its sizes, centres are marked and centrodes drawn: a
 /// centre far away says little in a picture of the mechanism (`nbar check` lists them all).
 pub const CENTRE_REACH: f64 = 4.0;
@@ -49,9 +53,12 @@ fn middle(m: &Mechanism, state: &State) -> (DVec2, f64) {
 /// [`CENTRE_REACH`] sizes are left out).
 pub fn centre_marks(m: &Mechanism, centres: &Centres, pairs: &[usize], state: &State) -> Vec<CentreMark> {
     let (mid, size) = middle(m, state);
+    let mut at = Vec::with_capacity(pairs.len());
+    centres.compute_some(state, pairs, &mut at);
     pairs
         .iter()
-        .filter_map(|&k| match centres.centre(k, state) {
+        .zip(at)
+        .filter_map(|(&k, c)| match c {
             InstantCentre::At(p) if (p - mid).length() <= CENTRE_REACH * size => Some(CentreMark {
                 at: p,
                 label: centres.label(k),

@@ -66,18 +66,27 @@ fn scene_options(
         theme: options.theme,
         ground: options.ground.as_ref().map(|g| g.name.clone()),
         labels: options.labels,
-        centres: options.centres.clone(),
+        // The bodies and their pairs found once, for every frame drawn with these options.
+        centres: (options.centres.clone())
+            .map(|pairs| (std::sync::Arc::new(nbar_solver::Centres::new(&m.system)), pairs)),
         centrodes: Default::default(),
     };
-    set_centrodes(m, options, &mut out, run, now);
+    if options.centrodes {
+        out.centrodes = centrodes_at(m, &out, run, now);
+    }
     out
 }
 
-/// The centrodes of the chosen pairs over `run`, drawn at `now`, into `out` (none unless asked for).
-fn set_centrodes(m: &Mechanism, options: &FrameOptions, out: &mut SceneOptions, run: &[State], now: &State) {
-    if let (true, Some(pairs)) = (options.centrodes, &options.centres) {
-        let centres = nbar_solver::Centres::new(&m.system);
-        out.centrodes = super::centres::centrode_paths(m, &centres, pairs, run, now);
+/// The centrodes of the pairs `options` marks, over `run`, drawn at `now` (none without a layer).
+fn centrodes_at(
+    m: &Mechanism,
+    options: &SceneOptions,
+    run: &[State],
+    now: &State,
+) -> [Vec<Vec<glam::DVec2>>; 2] {
+    match &options.centres {
+        Some((centres, pairs)) => super::centres::centrode_paths(m, centres, pairs, run, now),
+        None => Default::default(),
     }
 }
 
@@ -323,9 +332,7 @@ impl Film {
         };
         if self.centrodes {
             let mut options = self.scene_options.clone();
-            let centres = nbar_solver::Centres::new(&m.system);
-            let pairs = options.centres.clone().unwrap_or_default();
-            options.centrodes = super::centres::centrode_paths(m, &centres, &pairs, &self.states, state);
+            options.centrodes = centrodes_at(m, &options, &self.states, state);
             return Ok(build_scene(m, state, &ghosts, &options));
         }
         Ok(build_scene(m, state, &ghosts, &self.scene_options))

@@ -8,7 +8,7 @@ use nbar_solver::{Body, Mechanism, Role, State};
 pub use super::colour_bar::{ColourBar, text_scale};
 pub use super::theme::{Rgba, Theme};
 
-use super::centres::{CentreMark, centre_marks};
+use super::centres::{CentreLayer, CentreMark, centre_marks};
 pub use super::geometry::LinkLabel;
 use super::geometry::{away_from_bodies, hull, link_label};
 
@@ -203,8 +203,8 @@ pub struct SceneOptions {
     pub ground: Option<String>,
     /// Which labels to draw.
     pub labels: Labels,
-    /// Mark the instant centres of these pairs (indices into [`nbar_solver::Centres::pairs`]).
-    pub centres: Option<Vec<usize>>,
+    /// Mark the instant centres of these pairs (indices into the bodies' [`nbar_solver::Centres::pairs`]).
+    pub centres: CentreLayer,
     /// Centrodes to draw, fixed and moving ([`super::centres::centrode_paths`]).
     pub centrodes: [Vec<Vec<DVec2>>; 2],
 }
@@ -348,8 +348,8 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         });
     }
     scene.centrodes = centrode_lines(&options.centrodes, theme, unit);
-    if let Some(pairs) = &options.centres {
-        scene.centres = centre_marks(m, &nbar_solver::Centres::new(sys), pairs, state);
+    if let Some((centres, pairs)) = &options.centres {
+        scene.centres = centre_marks(m, centres, pairs, state);
     }
     add_arrows(&mut scene, state, options);
     if let Some((c, values)) = contour_values {

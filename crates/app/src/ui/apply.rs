@@ -237,6 +237,7 @@ impl NbarApp {
         self.solves.set(self.solves.get() + run.states.len() as u64);
         let listings = run::Listings::new(run.states.len(), self.solves.clone());
         Ok(Solved {
+            centres: std::sync::Arc::new(nbar_solver::Centres::new(&m.system)),
             mechanism: m,
             run,
             listings,

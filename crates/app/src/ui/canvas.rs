@@ -506,7 +506,7 @@ impl NbarApp {
             return;
         };
         let system = &solved.mechanism.system;
-        let centres = nbar_solver::Centres::new(system);
+        let centres = &solved.centres;
         let seen = self.seen(state);
         let c = colour(self.settings.theme().centre());
         let faint = c.gamma_multiply(0.55);

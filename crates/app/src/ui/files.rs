@@ -212,9 +212,8 @@ impl NbarApp {
             .ok_or(ExportError::NoRun)?;
         // With the centre layer on, the run's outputs carry the centres it shows.
         let centres = self.settings.centres.show.then(|| {
-            let all = nbar_solver::Centres::new(&s.mechanism.system);
-            let pairs = self.settings.centres.chosen(&all);
-            crate::record::CentreColumns::with_pairs(&s.mechanism.system, all, pairs)
+            let pairs = self.settings.centres.chosen(&s.centres);
+            crate::record::CentreColumns::with_pairs(&s.mechanism.system, (*s.centres).clone(), pairs)
         });
         match kind {
             Export::PlotCsv => Ok(self.plots.csv(&s.mechanism, &s.run).into_bytes()),

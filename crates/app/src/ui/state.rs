@@ -37,6 +37,8 @@ pub struct Solved {
     /// The contour ranges over the whole run, by quantity, computed once each (a frame of
     /// playback reads them instead of going over every state again).
     pub(crate) run_ranges: std::cell::RefCell<Vec<(Quantity, (f64, f64))>>,
+    /// Its bodies and their pairs for the instant centres, found once per mechanism.
+    pub centres: std::sync::Arc<nbar_solver::Centres>,
 }
 
 impl Solved {
@@ -330,7 +332,7 @@ impl NbarApp {
                     .collect()
             })
             .collect();
-        let (centres, centrodes) = self.centre_layer(m, &solved.run.states, &seen);
+        let (centres, centrodes) = self.centre_layer(solved, &seen);
         let options = SceneOptions {
             contour: self.contour_options(solved),
             traces,
@@ -354,25 +356,24 @@ impl NbarApp {
     /// the run (seen from the chosen ground) when asked for.
     fn centre_layer(
         &self,
-        m: &nbar_solver::Mechanism,
-        run: &[State],
+        solved: &Solved,
         seen: &State,
-    ) -> (Option<Vec<usize>>, [Vec<Vec<glam::DVec2>>; 2]) {
+    ) -> (crate::render::centres::CentreLayer, [Vec<Vec<glam::DVec2>>; 2]) {
         let setting = &self.settings.centres;
         if !setting.show {
             return (None, Default::default());
         }
-        let centres = nbar_solver::Centres::new(&m.system);
-        let pairs = setting.chosen(&centres);
+        let (m, run, centres) = (&solved.mechanism, &solved.run.states, &solved.centres);
+        let pairs = setting.chosen(centres);
         let centrodes = if !setting.centrodes {
             Default::default()
         } else if self.settings.ground.is_none() {
-            crate::render::centres::centrode_paths(m, &centres, &pairs, run, seen)
+            crate::render::centres::centrode_paths(m, centres, &pairs, run, seen)
         } else {
             let run: Vec<State> = run.iter().map(|s| self.seen(s).into_owned()).collect();
-            crate::render::centres::centrode_paths(m, &centres, &pairs, &run, seen)
+            crate::render::centres::centrode_paths(m, centres, &pairs, &run, seen)
         };
-        (Some(pairs), centrodes)
+        (Some((centres.clone(), pairs)), centrodes)
     }
 
     /// The contour options the scene is drawn with: an automatic range over the whole run unless

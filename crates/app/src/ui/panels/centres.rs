@@ -18,8 +18,8 @@ pub fn show(app: &NbarApp, draft: &mut Settings, ui: &mut egui::Ui) {
         ui.label("The sketch does not solve: no centres to show.");
         return;
     };
-    let centres = nbar_solver::Centres::new(&solved.mechanism.system);
-    let chosen = draft.centres.chosen(&centres);
+    let centres = &solved.centres;
+    let chosen = draft.centres.chosen(centres);
     let mut next = chosen.clone();
     egui::CollapsingHeader::new(format!("Pairs ({} of {})", chosen.len(), centres.pairs.len()))
         .id_salt("centre pairs")
