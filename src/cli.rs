@@ -361,6 +361,11 @@ fn load(path: Option<&Path>) -> anyhow::Result<(String, Mechanism, &'static str,
     Ok((path.display().to_string(), mechanism, form, bytes))
 }
 
+/// A point for a message: `(x, y)`, each as [`fmt`] writes it.
+fn fmt_point(x: f64, y: f64) -> String {
+    format!("({}, {})", fmt(x), fmt(y))
+}
+
 fn fmt(x: f64) -> String {
     // Trim −0 and tiny rounding residue for reading; the numbers keep 10 significant digits.
     let x = if x.abs() < 1e-13 { 0.0 } else { x };
@@ -479,6 +484,34 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
                 fmt(d.rate),
                 fmt(d.accel)
             )?,
+            DriverTarget::Path { angle, .. } => {
+                let end = sys.vectors[sys.angles[angle].root].name.clone();
+                let (what, law) = match d.path {
+                    Some(nbar_solver::EndPath::Circle { centre, radius }) => (
+                        format!(
+                            "a circle of radius {} about {} from the base",
+                            fmt(radius),
+                            fmt_point(centre.x, centre.y)
+                        ),
+                        format!(
+                            "ψ from {}°, ω = {} rad/s, α = {} rad/s²",
+                            fmt(d.value.to_degrees()),
+                            fmt(d.rate),
+                            fmt(d.accel)
+                        ),
+                    ),
+                    Some(nbar_solver::EndPath::Line { start, dir }) => (
+                        format!(
+                            "a line at {}° through {} from the base",
+                            fmt(dir.y.atan2(dir.x).to_degrees()),
+                            fmt_point(start.x, start.y)
+                        ),
+                        format!("s from {}, v = {}/s, a = {}/s²", fmt(d.value), fmt(d.rate), fmt(d.accel)),
+                    ),
+                    None => (String::from("its path"), String::new()),
+                };
+                writeln!(out, "  driver {}: {end} along {what}, {law}", d.name)?
+            }
         }
     }
     writeln!(out, "solve plan:")?;
@@ -706,9 +739,10 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         _ if times.is_some() => Schedule::Times(times.unwrap_or_default()),
         (Some(s), _) => {
             let (from, to) = parse_sweep(s)?;
-            let (from, to) = match first.target {
-                DriverTarget::Angle(_) => (from.to_radians(), to.to_radians()),
-                DriverTarget::Length(_) => (from, to),
+            let (from, to) = if first.is_angle() {
+                (from.to_radians(), to.to_radians())
+            } else {
+                (from, to)
             };
             Schedule::Sweep { from, to, steps }
         }
@@ -909,7 +943,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     for e in sim.events() {
         match e {
             Event::Limit { step, value, .. } => {
-                let value = driver_value(first.target, *value);
+                let value = driver_value(first, *value);
                 eprintln!(
                     "{label}: after step {step}, driver {} reached its limit at {value}",
                     first.name
@@ -935,7 +969,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 taken,
                 ..
             } => {
-                let value = driver_value(first.target, *value);
+                let value = driver_value(first, *value);
                 let branch = match taken {
                     AtChangePoint::Continue => "following the branch on which the velocities are continuous",
                     AtChangePoint::Switch => "taking the other branch (--at-change-point switch)",
@@ -950,7 +984,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 )
             }
             Event::Failed { value, reason, .. } => {
-                let value = driver_value(first.target, *value);
+                let value = driver_value(first, *value);
                 eprintln!("{label}: failed at {value}: {reason}")
             }
             _ => {}
@@ -1047,10 +1081,11 @@ fn parse_times(text: &str) -> anyhow::Result<Vec<f64>> {
 }
 
 /// A driver's value for a message: `θ = …°` for an angle, `s = …` for a length.
-fn driver_value(target: DriverTarget, value: f64) -> String {
-    match target {
+fn driver_value(driver: &nbar_solver::Driver, value: f64) -> String {
+    match driver.target {
         DriverTarget::Angle(_) => format!("θ = {:.9}°", value.to_degrees()),
-        DriverTarget::Length(_) => format!("s = {value:.9}"),
+        DriverTarget::Path { .. } if driver.is_angle() => format!("ψ = {:.9}°", value.to_degrees()),
+        DriverTarget::Length(_) | DriverTarget::Path { .. } => format!("s = {value:.9}"),
     }
 }
 

@@ -48,7 +48,7 @@ fn chain() -> Mechanism {
         joints,
         links,
         sliders: vec![],
-        points: vec![],
+        points: vec![], ends: vec![],
         drivers: vec![DriverSpec::angle("a", "O2", 1.0)],
     };
     match Mechanism::from_sketch(&sketch) {

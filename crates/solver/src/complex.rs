@@ -33,3 +33,4 @@ pub(crate) fn unit(theta: f64) -> DVec2 {
     let (s, c) = theta.sin_cos();
     DVec2::new(c, s)
 }
+

@@ -209,7 +209,7 @@ pub enum PlanError {
         variables: usize,
         /// Independent loops.
         loops: usize,
-        /// Drivers given.
+        /// Drivers given (a path driver counts twice: it sets a length and an angle).
         drivers: usize,
         /// What makes the count wrong, where it can be named (see [`crate::SolvePlan::new`]).
         culprits: Vec<String>,
@@ -251,6 +251,19 @@ pub enum SolveError {
     #[error("loop {loop_name} cannot close at this input: it misses closing by {gap:.6e}")]
     CannotClose {
         /// The loop.
+        loop_name: String,
+        /// The distance by which the loop fails to close (length units).
+        gap: f64,
+    },
+    /// Occurs when an open chain's free end, driven along a path or by its virtual vector, is out of
+    /// the chain's reach: the loop its virtual vector closes cannot close.
+    #[error(
+        "the free end `{end}` is out of reach: loop {loop_name} (the chain and its virtual vector) misses closing by {gap:.6e}"
+    )]
+    OutOfReach {
+        /// The free end's joint.
+        end: String,
+        /// The loop of its virtual vector.
         loop_name: String,
         /// The distance by which the loop fails to close (length units).
         gap: f64,

@@ -132,7 +132,7 @@ impl LoopSystem {
             .iter()
             .filter_map(|d| match d.target {
                 DriverTarget::Angle(a) => Some(a),
-                DriverTarget::Length(_) => None,
+                DriverTarget::Length(_) | DriverTarget::Path { .. } => None,
             })
             .collect();
         let mut out = Vec::new();

@@ -73,6 +73,10 @@ pub struct LoopVector {
     pub r: Value,
     /// Degrees: a number, `"unknown"`, `{"unknown": guess}`, `"driven"` or `{"tie": vector, "plus_deg": c}`.
     pub theta_deg: Value,
+    /// The paper's virtual ground vector closing an open chain (from a ground point to the chain's
+    /// free end `to`): its r and θ unknown or driven, no body's.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub r#virtual: bool,
 }
 
 /// One loop: its id and its terms, each a vector id with an optional sign (`"+r2"`, `"-r4"`, `"r3"`).
@@ -204,6 +208,22 @@ fn check_closed_walk(system: &LoopSystem, loop_id: &str, terms: &[Term]) -> Resu
     Ok(())
 }
 
+/// A loop-form path driver's vector at its initial value: its polar form (see
+/// [`crate::EndPath::polar`]), or an error naming the driver when the path starts at the vector's tail.
+fn path_start(
+    path: &crate::system::EndPath,
+    spec: &DriverSpec,
+    d: usize,
+    v0: f64,
+    rate: f64,
+    accel: f64,
+) -> Result<([f64; 3], [f64; 3]), ModelError> {
+    path.polar(v0, rate, accel, 0.0).ok_or_else(|| ModelError::BadDriver {
+        driver: spec.label(d),
+        message: "the path starts at the virtual vector's tail, where its angle is undefined".into(),
+    })
+}
+
 impl LoopFile {
     /// Compiles the loop form into a loop system.
     ///
@@ -270,25 +290,33 @@ impl LoopFile {
                     referrer: format!("driver `{label}`"),
                 });
             };
-            let (map, ok, field) = match spec.kind {
-                DriverKind::Angle => (
-                    &mut angle_driver,
-                    matches!(thetas[k], ThetaSpec::Driven),
-                    "theta_deg",
-                ),
-                DriverKind::Length => (&mut length_driver, matches!(rs[k], RSpec::Driven), "r"),
-            };
-            if !ok {
+            crate::open::check_path_fields(spec, &label)?;
+            let angle = matches!(spec.kind, DriverKind::Angle | DriverKind::Line | DriverKind::Circle);
+            let length = matches!(spec.kind, DriverKind::Length | DriverKind::Line | DriverKind::Circle);
+            for (on, map, ok, field) in [
+                (angle, &mut angle_driver, matches!(thetas[k], ThetaSpec::Driven), "theta_deg"),
+                (length, &mut length_driver, matches!(rs[k], RSpec::Driven), "r"),
+            ] {
+                if !on {
+                    continue;
+                }
+                if !ok {
+                    return Err(bad_driver(format!(
+                        "vector `{vid}` must have `{field}: \"driven\"`"
+                    )));
+                }
+                if map.insert(k, d).is_some() {
+                    return Err(bad_driver(format!("vector `{vid}` has two drivers")));
+                }
+            }
+            if matches!(spec.kind, DriverKind::Line | DriverKind::Circle) && !self.vectors[k].r#virtual {
                 return Err(bad_driver(format!(
-                    "vector `{vid}` must have `{field}: \"driven\"`"
+                    "a line or circle driver moves a free end: vector `{vid}` must be `\"virtual\": true`"
                 )));
             }
-            if map.insert(k, d).is_some() {
-                return Err(bad_driver(format!("vector `{vid}` has two drivers")));
-            }
             let missing = match spec.kind {
-                DriverKind::Angle => spec.theta0_deg.is_none().then_some("theta0_deg"),
-                DriverKind::Length => spec.s0.is_none().then_some("s0"),
+                DriverKind::Angle | DriverKind::Circle => spec.theta0_deg.is_none().then_some("theta0_deg"),
+                DriverKind::Length | DriverKind::Line => spec.s0.is_none().then_some("s0"),
             };
             if let Some(f) = missing {
                 return Err(bad_driver(format!(
@@ -330,15 +358,23 @@ impl LoopFile {
                 ThetaSpec::Unknown(g) => (VarKind::Unknown, g),
                 ThetaSpec::Driven => {
                     let d = angle_driver[&k];
-                    let (v0, rate, accel) = driver_numbers(&self.drivers[d], &self.drivers[d].label(d), 0.0)?;
-                    drivers[d] = Some(Driver {
-                        name: self.drivers[d].label(d),
-                        target: DriverTarget::Angle(system.angles.len()),
-                        value: v0,
-                        rate,
-                        accel,
-                    });
-                    (VarKind::Driven(d), v0)
+                    let spec = &self.drivers[d];
+                    let (v0, rate, accel) = driver_numbers(spec, &spec.label(d), 0.0)?;
+                    if let Some(path) = crate::open::loop_path(spec, &spec.label(d))? {
+                        // The vector's angle at the path's start; its driver is made with its length.
+                        let (_, [theta, ..]) = path_start(&path, spec, d, v0, rate, accel)?;
+                        (VarKind::Driven(d), theta)
+                    } else {
+                        drivers[d] = Some(Driver {
+                            name: spec.label(d),
+                            target: DriverTarget::Angle(system.angles.len()),
+                            value: v0,
+                            rate,
+                            accel,
+                            path: None,
+                        });
+                        (VarKind::Driven(d), v0)
+                    }
                 }
                 _ => continue,
             };
@@ -439,23 +475,36 @@ impl LoopFile {
                 }
                 RSpec::Driven => {
                     let d = length_driver[&k];
-                    let (v0, rate, accel) = driver_numbers(&self.drivers[d], &self.drivers[d].label(d), 0.0)?;
+                    let spec = &self.drivers[d];
+                    let (v0, rate, accel) = driver_numbers(spec, &spec.label(d), 0.0)?;
                     let lv = system.lengths.len();
+                    let (target, path, seed) = match crate::open::loop_path(spec, &spec.label(d))? {
+                        Some(path) => {
+                            let ([r, ..], _) = path_start(&path, spec, d, v0, rate, accel)?;
+                            let angle = match theta {
+                                Angle::Var { var, .. } => var,
+                                Angle::Fixed(_) => unreachable!("a path driver's vector has a driven angle"),
+                            };
+                            (DriverTarget::Path { length: lv, angle }, Some(path), r)
+                        }
+                        None => (DriverTarget::Length(lv), None, v0),
+                    };
                     drivers[d] = Some(Driver {
-                        name: self.drivers[d].label(d),
-                        target: DriverTarget::Length(lv),
+                        name: spec.label(d),
+                        target,
                         value: v0,
                         rate,
                         accel,
+                        path,
                     });
                     system.lengths.push(Var {
                         name: format!("r({})", v.slider.clone().unwrap_or_else(|| v.id.clone())),
                         kind: VarKind::Driven(d),
                         root: k,
-                        seed: v0,
-                        nonnegative: false,
+                        seed,
+                        nonnegative: v.r#virtual,
                     });
-                    (Length::Var(lv), v0)
+                    (Length::Var(lv), seed)
                 }
             };
             let seed_theta = match theta {
@@ -470,6 +519,18 @@ impl LoopFile {
                     .unwrap_or_else(|| self.vectors[root].id.clone())
             };
             let role = match (r, theta) {
+                _ if v.r#virtual => {
+                    if !matches!((r, theta), (Length::Var(_), Angle::Var { .. })) {
+                        return Err(bad(
+                            &v.id,
+                            "virtual",
+                            "a virtual vector's `r` and `theta_deg` must each be unknown or driven",
+                        ));
+                    }
+                    Role::Virtual {
+                        end: v.to.clone().unwrap_or_else(|| v.id.clone()),
+                    }
+                }
                 (Length::Fixed(_), Angle::Fixed(_)) => Role::Ground,
                 (Length::Fixed(_), Angle::Var { var, .. }) => Role::Link {
                     link: body_of_var(var),
@@ -667,6 +728,7 @@ impl LoopSystem {
                     Role::Ground => (Some("ground".to_string()), None),
                     Role::Link { link } | Role::Extensible { link } => (Some(link.clone()), None),
                     Role::Slider { slider, on } => (on.clone(), Some(slider.clone())),
+                    Role::Virtual { .. } => (None, None),
                 };
                 LoopVector {
                     id: v.name.clone(),
@@ -676,6 +738,7 @@ impl LoopSystem {
                     slider,
                     r,
                     theta_deg,
+                    r#virtual: matches!(v.role, Role::Virtual { .. }),
                 }
             })
             .collect();
@@ -701,25 +764,13 @@ impl LoopSystem {
             .drivers
             .iter()
             .map(|d| {
-                let (kind, var) = match d.target {
-                    DriverTarget::Angle(a) => (DriverKind::Angle, &self.angles[a]),
-                    DriverTarget::Length(l) => (DriverKind::Length, &self.lengths[l]),
+                let var = match d.target {
+                    DriverTarget::Angle(a) => &self.angles[a],
+                    DriverTarget::Length(l) | DriverTarget::Path { length: l, .. } => &self.lengths[l],
                 };
-                let angle = kind == DriverKind::Angle;
                 DriverSpec {
-                    id: Some(d.name.clone()),
-                    kind,
-                    link: None,
-                    about: None,
-                    toward: None,
-                    slider: None,
                     vector: Some(self.vectors[var.root].name.clone()),
-                    theta0_deg: angle.then(|| deg(d.value)),
-                    omega: angle.then_some(d.rate),
-                    alpha: angle.then_some(d.accel),
-                    s0: (!angle).then_some(d.value),
-                    v: (!angle).then_some(d.rate),
-                    a: (!angle).then_some(d.accel),
+                    ..DriverSpec::of_driver(d, DVec2::ZERO, true)
                 }
             })
             .collect();

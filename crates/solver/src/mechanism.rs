@@ -31,9 +31,9 @@ impl Driver {
         }
     }
 
-    /// Whether it drives an angle (else a length).
+    /// Whether its value is an angle (an angle, or a circle's parameter; else a length).
     pub fn is_angle(&self) -> bool {
-        matches!(self.target, DriverTarget::Angle(_))
+        matches!(self.target, DriverTarget::Angle(_)) || self.path.is_some_and(|p| p.is_angle())
     }
 
     /// The time of one turn, 2π/|ω|, for an angle driver that turns; `None` for a length driver or
@@ -294,6 +294,7 @@ impl Mechanism {
         let name = |j: Option<usize>| j.map(|j| sys.joints[j].name.clone()).unwrap_or_default();
         let mut links: BTreeMap<String, (usize, Vec<String>, bool)> = BTreeMap::new();
         let mut sliders = Vec::new();
+        let mut ends = Vec::new();
         for (k, v) in sys.vectors.iter().enumerate() {
             match &v.role {
                 Role::Ground => {}
@@ -309,6 +310,10 @@ impl Mechanism {
                         }
                     }
                 }
+                Role::Virtual { end } => ends.push(crate::SketchEnd {
+                    joint: end.clone(),
+                    from: v.from.map(|b| crate::LinePoint::Joint(name(Some(b)))),
+                }),
                 Role::Slider { slider, on } => sliders.push(SketchSlider {
                     id: slider.clone(),
                     joint: name(v.to),
@@ -338,35 +343,25 @@ impl Mechanism {
             .drivers
             .iter()
             .map(|d| {
-                let (var, angle) = match d.target {
-                    DriverTarget::Angle(a) => (&sys.angles[a], true),
-                    DriverTarget::Length(l) => (&sys.lengths[l], false),
+                let var = match d.target {
+                    DriverTarget::Angle(a) => &sys.angles[a],
+                    DriverTarget::Length(l) | DriverTarget::Path { length: l, .. } => &sys.lengths[l],
                 };
                 let root = &sys.vectors[var.root];
-                let (link, slider) = match &root.role {
-                    Role::Slider { slider, .. } => (None, Some(slider.clone())),
-                    Role::Link { link } | Role::Extensible { link } => (Some(link.clone()), None),
-                    Role::Ground => (None, None),
-                };
-                DriverSpec {
-                    id: Some(d.name.clone()),
-                    kind: if angle {
-                        DriverKind::Angle
-                    } else {
-                        DriverKind::Length
-                    },
-                    link,
-                    about: angle.then(|| name(root.from)),
-                    toward: angle.then(|| name(root.to)),
-                    slider,
-                    vector: None,
-                    theta0_deg: angle.then(|| d.value.to_degrees()),
-                    omega: angle.then_some(d.rate),
-                    alpha: angle.then_some(d.accel),
-                    s0: (!angle).then_some(d.value),
-                    v: (!angle).then_some(d.rate),
-                    a: (!angle).then_some(d.accel),
+                let base = root.from.map_or(glam::DVec2::ZERO, |b| state.joints[b].p);
+                let mut spec = DriverSpec::of_driver(d, base, false);
+                let angle = spec.kind == DriverKind::Angle;
+                match &root.role {
+                    Role::Slider { slider, .. } => spec.slider = Some(slider.clone()),
+                    Role::Link { link } | Role::Extensible { link } => {
+                        spec.link = Some(link.clone());
+                        spec.about = angle.then(|| name(root.from));
+                        spec.toward = angle.then(|| name(root.to));
+                    }
+                    Role::Virtual { end } => spec.end = Some(end.clone()),
+                    Role::Ground => {}
                 }
+                spec
             })
             .collect();
         Ok(Sketch {
@@ -377,6 +372,7 @@ impl Mechanism {
             links: links.into_iter().map(|(_, l)| l).collect(),
             sliders,
             points: Vec::new(),
+            ends,
             drivers,
         })
     }

@@ -49,9 +49,37 @@ pub struct Sketch {
     /// Points of links (a coupler point), traced and reported like joints, nothing pinned to them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub points: Vec<SketchPoint>,
+    /// Free ends of open chains whose virtual vector's base is chosen, or that are ends though
+    /// nothing needs them to be (a coupler point whose polar coordinates are wanted). Every free
+    /// end of an open chain is an end without being listed (see [`crate::open`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ends: Vec<SketchEnd>,
     /// The drivers; when empty, the defaults of [`Sketch::with_default_drivers`] apply.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drivers: Vec<DriverSpec>,
+}
+
+/// A free end of an open chain (an end effector): the paper's virtual ground vector runs from a
+/// ground point, its base, to this joint and closes the chain.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SketchEnd {
+    /// The end's joint.
+    pub joint: String,
+    /// The base: a ground joint, or a ground point `[x, y]` (made the ground joint `<joint>.base`);
+    /// by default the ground joint the chain hangs from (the nearest by links).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<LinePoint>,
+}
+
+/// The name of the ground joint made for an end's base given by coordinates.
+pub fn end_base_name(end: &str) -> String {
+    format!("{end}.base")
+}
+
+/// The name of an end's virtual vector.
+pub fn virtual_name(end: &str) -> String {
+    format!("virtual:{end}")
 }
 
 /// A joint of a sketch.
@@ -179,6 +207,12 @@ pub enum DriverKind {
     Angle,
     /// The length of a slider or extensible link (sketch) or vector (loops).
     Length,
+    /// A free end moving along a straight line (its virtual vector's length and angle together):
+    /// s(t) = s₀ + vt + ½at² is the travel along the line from `start`, in direction `angle_deg`.
+    Line,
+    /// A free end moving around a circle about `centre` through its sketched place: ψ(t) = ψ₀ + ωt +
+    /// ½αt² is its angle about the centre.
+    Circle,
 }
 
 /// A driver, in either file form: θ(t) = θ₀ + ωt + ½αt², or s(t) = s₀ + vt + ½at².
@@ -205,6 +239,22 @@ pub struct DriverSpec {
     /// Loops: the driven vector.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vector: Option<String>,
+    /// Sketch: the free end whose virtual vector is driven (angle, length, line, circle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end: Option<String>,
+    /// Line: the point where s = 0 (default: the end's sketched place); in the loop form, from the
+    /// virtual vector's tail.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<[f64; 2]>,
+    /// Line: its direction, degrees from +x.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_deg: Option<f64>,
+    /// Circle: its centre (sketch coordinates; in the loop form, from the virtual vector's tail).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub centre: Option<[f64; 2]>,
+    /// Circle, loop form: its radius (a sketch's circle passes through the end's sketched place).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
     /// Initial angle, degrees (default: as sketched).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub theta0_deg: Option<f64>,
@@ -229,7 +279,68 @@ fn is_false(b: &bool) -> bool {
     !*b
 }
 
+impl Default for DriverSpec {
+    /// An angle driver with nothing named and every number at its default.
+    fn default() -> Self {
+        DriverSpec {
+            id: None,
+            kind: DriverKind::Angle,
+            link: None,
+            about: None,
+            toward: None,
+            slider: None,
+            vector: None,
+            end: None,
+            start: None,
+            angle_deg: None,
+            centre: None,
+            radius: None,
+            theta0_deg: None,
+            omega: None,
+            alpha: None,
+            s0: None,
+            v: None,
+            a: None,
+        }
+    }
+}
+
 impl DriverSpec {
+    /// The driver spec of a driver of a system, in either file form: its kind and numbers, with the
+    /// path of a line or circle driver shifted by `offset` (the virtual vector's base in a sketch,
+    /// zero in the loop form, whose paths are from the vector's tail); `radius` written for a circle
+    /// when asked (the loop form). What it drives is left for the caller to name.
+    pub(crate) fn of_driver(d: &Driver, offset: DVec2, radius: bool) -> DriverSpec {
+        let angle = d.is_angle();
+        let mut spec = DriverSpec {
+            id: Some(d.name.clone()),
+            kind: if angle { DriverKind::Angle } else { DriverKind::Length },
+            theta0_deg: angle.then(|| d.value.to_degrees()),
+            omega: angle.then_some(d.rate),
+            alpha: angle.then_some(d.accel),
+            s0: (!angle).then_some(d.value),
+            v: (!angle).then_some(d.rate),
+            a: (!angle).then_some(d.accel),
+            ..DriverSpec::default()
+        };
+        match d.path {
+            Some(crate::system::EndPath::Line { start, dir }) => {
+                spec.kind = DriverKind::Line;
+                let p = start + offset;
+                spec.start = Some([p.x, p.y]);
+                spec.angle_deg = Some(dir.y.atan2(dir.x).to_degrees());
+            }
+            Some(crate::system::EndPath::Circle { centre, radius: rho }) => {
+                spec.kind = DriverKind::Circle;
+                let c = centre + offset;
+                spec.centre = Some([c.x, c.y]);
+                spec.radius = radius.then_some(rho);
+            }
+            None => {}
+        }
+        spec
+    }
+
     /// An angle driver of a link about a joint.
     pub fn angle(link: &str, about: &str, omega: f64) -> Self {
         DriverSpec {
@@ -240,6 +351,11 @@ impl DriverSpec {
             toward: None,
             slider: None,
             vector: None,
+            end: None,
+            start: None,
+            angle_deg: None,
+            centre: None,
+            radius: None,
             theta0_deg: None,
             omega: Some(omega),
             alpha: Some(0.0),
@@ -256,6 +372,7 @@ impl DriverSpec {
             .or_else(|| self.link.clone())
             .or_else(|| self.slider.clone())
             .or_else(|| self.vector.clone())
+            .or_else(|| self.end.clone())
             .unwrap_or_else(|| format!("#{}", index + 1))
     }
 }
@@ -313,7 +430,7 @@ fn unique_vector_names(vectors: &mut [Vector], sketch: &Sketch) {
         let owned = match &v.role {
             Role::Link { link } | Role::Extensible { link } => *link == v.name,
             Role::Slider { slider, .. } => *slider == v.name,
-            Role::Ground => false,
+            Role::Ground | Role::Virtual { .. } => false,
         };
         if owned {
             continue;
@@ -349,7 +466,7 @@ pub(crate) fn driver_numbers(
 ) -> Result<(f64, f64, f64), ModelError> {
     let item = format!("driver `{label}`");
     let (v0, rate, accel) = match spec.kind {
-        DriverKind::Angle => {
+        DriverKind::Angle | DriverKind::Circle => {
             for (f, v) in [("s0", spec.s0), ("v", spec.v), ("a", spec.a)] {
                 if v.is_some() {
                     return Err(ModelError::BadDriver {
@@ -364,7 +481,7 @@ pub(crate) fn driver_numbers(
             };
             (v0, spec.omega.unwrap_or(0.0), spec.alpha.unwrap_or(0.0))
         }
-        DriverKind::Length => {
+        DriverKind::Length | DriverKind::Line => {
             for (f, v) in [
                 ("theta0_deg", spec.theta0_deg),
                 ("omega", spec.omega),
@@ -433,6 +550,7 @@ impl Sketch {
             links: vec![l("L2", &["O2", "A"]), l("L3", &["A", "B"]), l("L4", &["O4", "B"])],
             sliders: vec![],
             points: Vec::new(),
+            ends: Vec::new(),
             drivers: vec![DriverSpec::angle("L2", "O2", 1.0)],
         }
     }
@@ -546,10 +664,29 @@ impl Sketch {
     /// joint `<slider>.line` there, on the ground or added to the carrier link (which carries it
     /// rigidly), which the slider's line then passes through. `None` when there is neither.
     fn with_points(&self) -> Result<Option<Sketch>, ModelError> {
-        if self.points.is_empty() && !self.sliders.iter().any(|s| matches!(s.through, LinePoint::At(_))) {
+        if self.points.is_empty()
+            && !self.sliders.iter().any(|s| matches!(s.through, LinePoint::At(_)))
+            && !self.ends.iter().any(|e| matches!(e.from, Some(LinePoint::At(_))))
+        {
             return Ok(None);
         }
         let mut out = self.clone();
+        for e in &mut out.ends {
+            let Some(LinePoint::At([x, y])) = e.from else {
+                continue;
+            };
+            let item = format!("end `{}`", e.joint);
+            check_number(&item, "from", x)?;
+            check_number(&item, "from", y)?;
+            let id = end_base_name(&e.joint);
+            out.joints.push(SketchJoint {
+                id: id.clone(),
+                x,
+                y,
+                ground: true,
+            });
+            e.from = Some(LinePoint::Joint(id));
+        }
         for p in std::mem::take(&mut out.points) {
             let item = format!("point `{}`", p.id);
             check_number(&item, "x", p.x)?;
@@ -769,6 +906,7 @@ impl Sketch {
         // Angle drivers decide each driven link's centre and reference edge.
         let mut angle_driver_of: BTreeMap<usize, (usize, usize, usize)> = BTreeMap::new(); // link → (driver, about, toward)
         let mut length_driver_of: BTreeMap<String, usize> = BTreeMap::new(); // slider or link id → driver
+        let mut end_drivers: Vec<(usize, usize)> = Vec::new(); // (driver, end joint)
         for (d, spec) in self.drivers.iter().enumerate() {
             let label = spec.label(d);
             let bad = |message: String| ModelError::BadDriver {
@@ -779,6 +917,21 @@ impl Sketch {
                 return Err(bad(
                     "`vector` belongs to the loop form; in a sketch name a `link` or `slider`".into(),
                 ));
+            }
+            crate::open::check_path_fields(spec, &label)?;
+            if let Some(end) = &spec.end {
+                if spec.link.is_some() || spec.slider.is_some() {
+                    return Err(bad("a driver of an end names only the `end`, not a `link` or `slider`".into()));
+                }
+                if spec.about.is_some() || spec.toward.is_some() {
+                    return Err(bad("`about` and `toward` belong to a link's angle driver".into()));
+                }
+                let joint = find_joint(end, format!("driver `{label}`"))?;
+                if joints[joint].ground {
+                    return Err(bad(format!("`{end}` is a ground joint: it cannot be a free end")));
+                }
+                end_drivers.push((d, joint));
+                continue;
             }
             match spec.kind {
                 DriverKind::Angle => {
@@ -831,6 +984,9 @@ impl Sketch {
                     if spec.slider.is_some() {
                         return Err(bad("an angle driver drives a `link`, not a `slider`".into()));
                     }
+                }
+                DriverKind::Line | DriverKind::Circle => {
+                    return Err(bad("a line or circle driver moves a free end: name its `end`".into()));
                 }
                 DriverKind::Length => {
                     let target = match (&spec.slider, &spec.link) {
@@ -936,6 +1092,7 @@ impl Sketch {
                     value: v0,
                     rate,
                     accel,
+                    path: None,
                 });
             }
             if l.extensible {
@@ -959,6 +1116,7 @@ impl Sketch {
                         value: v0,
                         rate,
                         accel,
+                        path: None,
                     });
                 }
                 system.vectors.push(Vector {
@@ -1095,6 +1253,7 @@ impl Sketch {
                     value: v0,
                     rate,
                     accel,
+                    path: None,
                 });
             }
             let theta = match body.angle {
@@ -1118,6 +1277,7 @@ impl Sketch {
                 seed_theta: dir,
             });
         }
+        self.close_open_chains(&mut system, &end_drivers, &mut drivers)?;
         unique_vector_names(&mut system.vectors, self);
         system.drivers = drivers.into_iter().flatten().collect();
         let unreached = system.place_joints(None);
@@ -1129,6 +1289,118 @@ impl Sketch {
             return Err(ModelError::NoLoops);
         }
         Ok(system)
+    }
+}
+
+impl Sketch {
+    /// Closes the open chains of `system` with virtual vectors (see [`crate::open`]): one for each
+    /// listed end (with its base), each end a driver names, and each free end found; then gives each
+    /// driver of an end its variables: the virtual vector's angle, length, or both along a path.
+    fn close_open_chains(
+        &self,
+        system: &mut LoopSystem,
+        end_drivers: &[(usize, usize)],
+        drivers: &mut [Option<Driver>],
+    ) -> Result<(), ModelError> {
+        let mut declared: Vec<(usize, Option<usize>)> = Vec::new();
+        for e in &self.ends {
+            let item = format!("end `{}`", e.joint);
+            let unknown = |id: &str, referrer: String| ModelError::UnknownId {
+                kind: "joint",
+                id: id.into(),
+                referrer,
+            };
+            let end = system.joint_index(&e.joint).ok_or_else(|| unknown(&e.joint, "ends".into()))?;
+            if system.joints[end].ground {
+                return Err(ModelError::BadValue {
+                    item,
+                    field: "joint",
+                    message: "a ground joint cannot be a free end".into(),
+                });
+            }
+            // Bases given by coordinates were made ground joints by `with_points`.
+            let base = match &e.from {
+                None => None,
+                Some(p) => {
+                    let id = p.joint().unwrap_or_default();
+                    let b = system.joint_index(id).ok_or_else(|| unknown(id, item.clone()))?;
+                    if !system.joints[b].ground {
+                        return Err(ModelError::BadValue {
+                            item,
+                            field: "from",
+                            message: format!("`{id}` is not a ground joint: a virtual vector starts on the ground"),
+                        });
+                    }
+                    Some(b)
+                }
+            };
+            if declared.iter().any(|d| d.0 == end) {
+                return Err(ModelError::DuplicateId {
+                    kind: "end",
+                    id: e.joint.clone(),
+                });
+            }
+            declared.push((end, base));
+        }
+        for &(_, end) in end_drivers {
+            if !declared.iter().any(|d| d.0 == end) {
+                declared.push((end, None));
+            }
+        }
+        let ends = crate::open::free_ends(system, &declared);
+        let vectors = crate::open::add_virtual_vectors(system, &ends)?;
+        for &(d, end) in end_drivers {
+            let spec = &self.drivers[d];
+            let label = spec.label(d);
+            let Some(k) = (ends.iter().position(|e| e.0 == end)).map(|i| vectors[i]) else {
+                return Err(ModelError::BadDriver {
+                    driver: label,
+                    message: format!("`{}` is not connected to the ground", system.joints[end].name),
+                });
+            };
+            let v = &system.vectors[k];
+            let (Length::Var(lv), Angle::Var { var: av, .. }) = (v.r, v.theta) else {
+                unreachable!("a virtual vector's length and angle are variables")
+            };
+            let (seed_r, seed_theta) = (v.seed_r, v.seed_theta);
+            let base = v.from.map_or(DVec2::ZERO, |b| system.joints[b].seed);
+            let take = |var: &mut Var, what: &str| {
+                if var.kind != VarKind::Unknown {
+                    return Err(ModelError::BadDriver {
+                        driver: label.clone(),
+                        message: format!("the {what} of end `{}`'s virtual vector has two drivers", system.joints[end].name),
+                    });
+                }
+                var.kind = VarKind::Driven(d);
+                Ok(())
+            };
+            let (target, path, seed) = match spec.kind {
+                DriverKind::Angle => {
+                    take(&mut system.angles[av], "angle")?;
+                    (DriverTarget::Angle(av), None, seed_theta)
+                }
+                DriverKind::Length => {
+                    take(&mut system.lengths[lv], "length")?;
+                    (DriverTarget::Length(lv), None, seed_r)
+                }
+                DriverKind::Line | DriverKind::Circle => {
+                    take(&mut system.angles[av], "angle")?;
+                    take(&mut system.lengths[lv], "length")?;
+                    let (path, seed) = crate::open::path_of(spec, &label, base, system.joints[end].seed)?;
+                    (DriverTarget::Path { length: lv, angle: av }, Some(path), seed)
+                }
+            };
+            let (value, rate, accel) = driver_numbers(spec, &label, seed)?;
+            drivers[d] = Some(Driver {
+                name: label,
+                target,
+                value,
+                rate,
+                accel,
+                path,
+            });
+        }
+        Ok(())
     }
 }
 

@@ -9,7 +9,6 @@
 use crate::error::SolveError;
 use crate::mechanism::Mechanism;
 use crate::plan::{Branching, Configuration, DriverValue, State};
-use crate::system::DriverTarget;
 use glam::DVec2;
 
 /// Bisection stops when the driver's interval is this small (rad, or length × the mechanism's size).
@@ -296,9 +295,12 @@ impl<'m> Simulation<'m> {
         let tolerance = sys
             .drivers
             .iter()
-            .map(|d| match d.target {
-                DriverTarget::Angle(_) => LIMIT_TOLERANCE,
-                DriverTarget::Length(_) => LIMIT_TOLERANCE * sys.size(),
+            .map(|d| {
+                if d.is_angle() {
+                    LIMIT_TOLERANCE
+                } else {
+                    LIMIT_TOLERANCE * sys.size()
+                }
             })
             .collect();
         let mut sim = Simulation {
@@ -681,6 +683,7 @@ impl<'m> Simulation<'m> {
                 }
                 Err(
                     e @ (SolveError::CannotClose { .. }
+                    | SolveError::OutOfReach { .. }
                     | SolveError::Degenerate { .. }
                     | SolveError::Singular { .. }
                     | SolveError::NoConvergence { .. }),
@@ -743,9 +746,10 @@ impl<'m> Simulation<'m> {
         let (a, b) = (self.value_at(next, 0.0), self.value_at(next, 1.0));
         let span = match (a.first(), b.first(), self.mechanism.system.drivers.first()) {
             (Some(a), Some(b), Some(d)) => {
-                let unit = match d.target {
-                    DriverTarget::Angle(_) => 1.0,
-                    DriverTarget::Length(_) => self.mechanism.system.size(),
+                let unit = if d.is_angle() {
+                    1.0
+                } else {
+                    self.mechanism.system.size()
                 };
                 (b.value - a.value).abs() / unit
             }
@@ -1148,7 +1152,7 @@ impl<'m> Simulation<'m> {
         (self.mechanism.system.drivers.iter())
             .zip(a.iter().zip(b))
             .any(|(d, (a, b))| {
-                matches!(d.target, DriverTarget::Angle(_))
+                d.is_angle()
                     && !((b.value - a.value).abs() < std::f64::consts::PI)
             })
     }

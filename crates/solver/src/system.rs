@@ -52,6 +52,13 @@ pub enum Role {
         /// The link's id.
         link: String,
     },
+    /// The paper's virtual ground vector that closes an open chain: from a ground point (its base)
+    /// to the chain's free end, its length and angle both unknown (position case 1) or driven
+    /// (inverse kinematics). No body carries it.
+    Virtual {
+        /// The free end's joint id.
+        end: String,
+    },
 }
 
 /// One link vector.
@@ -124,6 +131,78 @@ pub enum DriverTarget {
     Angle(usize),
     /// A length variable.
     Length(usize),
+    /// A virtual vector's length and angle together, from a point moving along a path
+    /// ([`Driver::path`]) by the driver's parameter.
+    Path {
+        /// The length variable.
+        length: usize,
+        /// The angle variable.
+        angle: usize,
+    },
+}
+
+/// A path the free end of an open chain follows: the virtual vector z = r·e^{iθ} from its base as a
+/// function of the path parameter s (a travel for a line, an angle for a circle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EndPath {
+    /// z = start + s·dir, `dir` a unit vector: a straight line.
+    Line {
+        /// z at s = 0.
+        start: DVec2,
+        /// The line's unit direction.
+        dir: DVec2,
+    },
+    /// z = centre + radius·e^{is}: a circle.
+    Circle {
+        /// The circle's centre, from the base.
+        centre: DVec2,
+        /// Its radius.
+        radius: f64,
+    },
+}
+
+impl EndPath {
+    /// The point and its first two time derivatives at parameter s, ṡ, s̈:
+    /// line: z = z₀ + s·u, ż = ṡ·u, z̈ = s̈·u;
+    /// circle: z = c + ρe^{is}, ż = iρṡe^{is}, z̈ = ρ(is̈ − ṡ²)e^{is}.
+    pub fn at(&self, s: f64, rate: f64, accel: f64) -> [DVec2; 3] {
+        match *self {
+            EndPath::Line { start, dir } => [start + s * dir, rate * dir, accel * dir],
+            EndPath::Circle { centre, radius } => {
+                let e = crate::complex::unit(s);
+                let ie = crate::complex::i_times(e);
+                [centre + radius * e, radius * rate * ie, radius * (accel * ie - rate * rate * e)]
+            }
+        }
+    }
+
+    /// Whether its parameter is an angle (a circle) rather than a length (a line).
+    pub fn is_angle(&self) -> bool {
+        matches!(self, EndPath::Circle { .. })
+    }
+
+    /// The polar form of the path's point at s, ṡ, s̈: (r, ṙ, r̈) and (θ, θ̇, θ̈), θ the angle nearest
+    /// `near`. From z = r e^{iθ}: ż = (ṙ + i r θ̇) e^{iθ} and z̈ = ((r̈ − r θ̇²) + i(2ṙθ̇ + r θ̈)) e^{iθ},
+    /// so with w = ż e^{−iθ} and q = z̈ e^{−iθ}: ṙ = Re w, θ̇ = Im w / r, r̈ = Re q + r θ̇²,
+    /// θ̈ = (Im q − 2ṙθ̇) / r. `None` where the point is at the base (r = 0: θ undefined).
+    pub fn polar(&self, s: f64, rate: f64, accel: f64, near: f64) -> Option<([f64; 3], [f64; 3])> {
+        let [z, dz, ddz] = self.at(s, rate, accel);
+        let r = z.length();
+        if !(r > 0.0) || !r.is_finite() {
+            return None;
+        }
+        let raw = z.y.atan2(z.x);
+        // The principal angle plus the whole turns nearest `near`: exact however long the run.
+        let theta = raw + std::f64::consts::TAU * ((near - raw) / std::f64::consts::TAU).round();
+        let e = z / r;
+        let w = crate::complex::mul_conj(dz, e);
+        let q = crate::complex::mul_conj(ddz, e);
+        let (rdot, omega) = (w.x, w.y / r);
+        Some((
+            [r, rdot, q.x + r * omega * omega],
+            [theta, omega, (q.y - 2.0 * rdot * omega) / r],
+        ))
+    }
 }
 
 /// A driver: a variable given as a function of time by its initial value, rate and acceleration.
@@ -139,6 +218,8 @@ pub struct Driver {
     pub rate: f64,
     /// α (rad/s²) or a (length/s²).
     pub accel: f64,
+    /// For a [`DriverTarget::Path`]: the path its parameter moves the free end along.
+    pub path: Option<EndPath>,
 }
 
 /// A joint: a point where vectors meet.
@@ -258,6 +339,14 @@ impl LoopSystem {
         self.free_variables() as i64 - 2 * self.loops.len() as i64
     }
 
+    /// The scalars the drivers set: one per driver, two for a path driver (a virtual vector's length
+    /// and angle).
+    pub fn driven_scalars(&self) -> usize {
+        (self.drivers.iter())
+            .map(|d| if matches!(d.target, DriverTarget::Path { .. }) { 2 } else { 1 })
+            .sum()
+    }
+
     /// Scalars that are not constants: every angle and length variable.
     pub fn free_variables(&self) -> usize {
         self.angles.len() + self.lengths.len()
@@ -305,9 +394,37 @@ impl LoopSystem {
                 adjacent[b].push((a, k, -1.0));
             }
         }
+        // Links first: a free end is placed along its chain, and its virtual vector only places
+        // what nothing else reaches (a loop-form chain written without joints).
+        let is_virtual: Vec<bool> = (self.vectors.iter())
+            .map(|v| matches!(v.role, Role::Virtual { .. }))
+            .collect();
+        for pass in 0..2 {
+            if pass == 1 {
+                if !is_virtual.iter().any(|&v| v) {
+                    break;
+                }
+                queue.extend(order.iter().map(|&(j, _)| j));
+            }
+            self.place_from(&mut queue, &adjacent, &mut placed, &mut order, |k| pass == 1 || !is_virtual[k]);
+        }
+        self.placement = order;
+        (0..n).filter(|&j| !placed[j]).collect()
+    }
+
+    /// The breadth-first walk of [`LoopSystem::place_joints`] from the joints in `queue`, along the
+    /// vectors `usable` allows.
+    fn place_from(
+        &self,
+        queue: &mut std::collections::VecDeque<usize>,
+        adjacent: &[Vec<(usize, usize, f64)>],
+        placed: &mut [bool],
+        order: &mut Vec<(usize, JointPlacement)>,
+        usable: impl Fn(usize) -> bool,
+    ) {
         while let Some(j) = queue.pop_front() {
             for &(other, vector, sign) in &adjacent[j] {
-                if !placed[other] {
+                if !placed[other] && usable(vector) {
                     placed[other] = true;
                     order.push((
                         other,
@@ -321,7 +438,5 @@ impl LoopSystem {
                 }
             }
         }
-        self.placement = order;
-        (0..n).filter(|&j| !placed[j]).collect()
     }
 }

@@ -45,8 +45,9 @@ pub fn columns(system: &LoopSystem) -> Vec<String> {
 /// What each vector of a run stands for, so that outputs map to the mechanism's links without a
 /// conversion: `{"name", "from", "to", "body", "slider", "kind"}` — its tail and head joints (`null`
 /// where a loop-form file names none), the body it belongs to (a link's id, or `ground`; a slider's
-/// travel belongs to its carrier), the slider it is the travel of (or `null`), and its kind
-/// (`ground`, `link`, `slider` or `extensible`).
+/// travel belongs to its carrier; `null` for a virtual vector, which no body carries), the slider it
+/// is the travel of (or `null`), and its kind (`ground`, `link`, `slider`, `extensible` or
+/// `virtual`).
 pub fn vector_info(system: &LoopSystem) -> Value {
     let joint = |j: Option<usize>| j.map(|j| system.joints[j].name.clone());
     let list: Vec<Value> = system
@@ -54,11 +55,12 @@ pub fn vector_info(system: &LoopSystem) -> Value {
         .iter()
         .map(|v| {
             let (body, slider, kind) = match &v.role {
-                Role::Ground => ("ground".to_string(), None, "ground"),
-                Role::Link { link } => (link.clone(), None, "link"),
-                Role::Extensible { link } => (link.clone(), None, "extensible"),
+                Role::Ground => (Some("ground".to_string()), None, "ground"),
+                Role::Link { link } => (Some(link.clone()), None, "link"),
+                Role::Extensible { link } => (Some(link.clone()), None, "extensible"),
+                Role::Virtual { .. } => (None, None, "virtual"),
                 Role::Slider { slider, on } => (
-                    on.clone().unwrap_or_else(|| "ground".into()),
+                    Some(on.clone().unwrap_or_else(|| "ground".into())),
                     Some(slider.clone()),
                     "slider",
                 ),

@@ -80,7 +80,7 @@ impl Document {
                 joints: vec![],
                 links: vec![],
                 sliders: vec![],
-                points: vec![],
+                points: vec![], ends: vec![],
                 drivers: vec![],
             },
             None,
@@ -452,7 +452,11 @@ fn prune_drivers(s: &mut Sketch) {
     let links: Vec<(String, Vec<String>)> =
         s.links.iter().map(|l| (l.id.clone(), l.joints.clone())).collect();
     let sliders: Vec<String> = s.sliders.iter().map(|x| x.id.clone()).collect();
+    let joints: Vec<String> = s.joints.iter().map(|j| j.id.clone()).collect();
+    s.ends.retain(|e| joints.contains(&e.joint));
     s.drivers.retain(|d| match d.kind {
+        _ if d.end.is_some() => d.end.as_ref().is_some_and(|j| joints.contains(j)),
+        DriverKind::Line | DriverKind::Circle => false,
         DriverKind::Angle => d.link.as_ref().is_some_and(|id| {
             links.iter().any(|(l, js)| {
                 l == id
@@ -575,19 +579,11 @@ pub fn set_extensible(s: &mut Sketch, id: &str, extensible: bool) -> Result<(), 
 /// A slider's length driver: s = s₀ + v t.
 pub fn slider_driver(id: &str, v: f64) -> DriverSpec {
     DriverSpec {
-        id: None,
         kind: DriverKind::Length,
-        link: None,
-        about: None,
-        toward: None,
         slider: Some(id.into()),
-        vector: None,
-        theta0_deg: None,
-        omega: None,
-        alpha: None,
-        s0: None,
         v: Some(v),
         a: Some(0.0),
+        ..DriverSpec::default()
     }
 }
 

@@ -18,9 +18,10 @@ pub(super) fn check_scales(system: &LoopSystem) -> Result<(), PlanError> {
     }
     let size = system.size();
     for d in &system.drivers {
-        let (scale, names) = match d.target {
-            crate::system::DriverTarget::Angle(_) => (size, ("ω", "α")),
-            crate::system::DriverTarget::Length(_) => (1.0, ("v", "a")),
+        let (scale, names) = if d.is_angle() {
+            (size, ("ω", "α"))
+        } else {
+            (1.0, ("v", "a"))
         };
         let speed = d.rate.abs() * scale;
         let accel = (d.accel.abs() * scale).max(d.rate * d.rate * size);
@@ -413,7 +414,7 @@ pub(super) fn mobility_culprits(system: &LoopSystem) -> Vec<String> {
         if unknown {
             // With fewer than two unknowns a loop over-determines them.
             let u = unknowns_of_loops(system, &[l], &no_angle, &no_length);
-            if u.len() == 1 && system.mobility() < system.drivers.len() as i64 {
+            if u.len() == 1 && system.mobility() < system.driven_scalars() as i64 {
                 let name = match u[0] {
                     Unknown::Angle(a) => &system.angles[a].name,
                     Unknown::Length(a) => &system.lengths[a].name,
@@ -506,9 +507,14 @@ pub(crate) fn default_driven_angles(system: &LoopSystem, count: usize) -> Vec<us
         }
         let angle = picker.fewest_unknowns().and_then(|l| {
             let u = unknowns_of_loops(system, &[l], &known_angle, &known_length);
+            // Never a virtual vector's angle: a chain's joints are what a user drives.
             u.iter().find_map(|x| match *x {
-                Unknown::Angle(a) => Some(a),
-                Unknown::Length(_) => None,
+                Unknown::Angle(a)
+                    if !matches!(system.vectors[system.angles[a].root].role, crate::system::Role::Virtual { .. }) =>
+                {
+                    Some(a)
+                }
+                _ => None,
             })
         });
         let Some(a) = angle else { break };
@@ -551,6 +557,7 @@ impl SolvePlan {
             (step.k_const, step.a_const, step.prepared4) = (k_const, a_const, prepared4);
         }
         plan.sources = sources_of(system);
+        plan.paths = system.drivers.iter().map(|d| d.path).collect();
         plan.placement.clone_from(&system.placement);
         plan.size = system.size();
         let constant = |k: usize| {
@@ -576,12 +583,12 @@ impl SolvePlan {
     pub fn with_options(system: &LoopSystem, options: SolveOptions) -> Result<SolvePlan, PlanError> {
         check_scales(system)?;
         let mobility = system.mobility();
-        if mobility != system.drivers.len() as i64 {
+        if mobility != system.driven_scalars() as i64 {
             return Err(PlanError::Mobility {
                 mobility,
                 variables: system.free_variables(),
                 loops: system.loops.len(),
-                drivers: system.drivers.len(),
+                drivers: system.driven_scalars(),
                 culprits: mobility_culprits(system),
             });
         }
@@ -792,6 +799,8 @@ impl SolvePlan {
                 })
                 .collect(),
             drivers: system.drivers.iter().map(|d| d.target).collect(),
+            paths: system.drivers.iter().map(|d| d.path).collect(),
+            ends: plan_ends(system),
             loop_names: system.loops.iter().map(|l| l.name.clone()).collect(),
             size: system.size(),
             branches,

@@ -104,6 +104,45 @@ pub struct Step {
     fast: Option<(u32, u32)>,
 }
 
+/// A virtual vector's free end, as the plan's messages name it.
+#[derive(Debug, Clone)]
+struct PlanEnd {
+    /// The end's joint id.
+    end: String,
+    /// The first loop the virtual vector is a term of.
+    loop_index: usize,
+    /// Its length variable.
+    length: Option<usize>,
+    /// Whether a driver sets its length or angle (inverse kinematics): a loop through it that cannot
+    /// close is then an end out of reach.
+    driven: bool,
+}
+
+/// The virtual vectors' free ends of `system`.
+fn plan_ends(system: &LoopSystem) -> Vec<PlanEnd> {
+    let driven = |kind: VarKind| matches!(kind, VarKind::Driven(_));
+    (system.vectors.iter().enumerate())
+        .filter_map(|(k, v)| {
+            let crate::system::Role::Virtual { end } = &v.role else {
+                return None;
+            };
+            let loop_index = (system.loops.iter()).position(|l| l.terms.iter().any(|t| t.vector == k))?;
+            let length = match v.r {
+                Length::Var(l) => Some(l),
+                Length::Fixed(_) => None,
+            };
+            let angle_driven = matches!(v.theta, Angle::Var { var, .. } if driven(system.angles[var].kind));
+            let length_driven = length.is_some_and(|l| driven(system.lengths[l].kind));
+            Some(PlanEnd {
+                end: end.clone(),
+                loop_index,
+                length,
+                driven: angle_driven || length_driven,
+            })
+        })
+        .collect()
+}
+
 /// The solve plan of one mechanism.
 #[derive(Debug, Clone)]
 pub struct SolvePlan {
@@ -117,6 +156,10 @@ pub struct SolvePlan {
     /// Vectors with a variable length or angle.
     moving_vectors: Vec<u32>,
     drivers: Vec<DriverTarget>,
+    /// Each driver's path, for a [`DriverTarget::Path`].
+    paths: Vec<Option<crate::system::EndPath>>,
+    /// The virtual vectors' free ends, for messages.
+    ends: Vec<PlanEnd>,
     loop_names: Vec<String>,
     size: f64,
     branches: usize,

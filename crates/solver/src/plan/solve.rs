@@ -95,13 +95,21 @@ impl SolvePlan {
         if let Some(tau) = state.step_time.take() {
             state.step_hint = if tau.is_finite() { tau } else { 0.0 };
         } else {
-            for (d, target) in input.iter().zip(&self.drivers) {
-                let old = match *target {
-                    DriverTarget::Angle(a) => state.angles[a + 1],
-                    DriverTarget::Length(l) => state.lengths[l + 1],
+            for (k, (d, target)) in input.iter().zip(&self.drivers).enumerate() {
+                let (old, new) = match *target {
+                    DriverTarget::Angle(a) => (state.angles[a + 1], d.value),
+                    DriverTarget::Length(l) => (state.lengths[l + 1], d.value),
+                    // A path: from its length (the virtual vector's r), as the path gives it.
+                    DriverTarget::Path { length, angle } => {
+                        let near = state.angles[angle + 1].value;
+                        match self.path_polar(k, d, near) {
+                            Some((r, _)) => (state.lengths[length + 1], r[0]),
+                            None => continue,
+                        }
+                    }
                 };
                 if old.rate != 0.0 {
-                    let tau = (d.value - old.value) / old.rate;
+                    let tau = (new - old.value) / old.rate;
                     state.step_hint = if tau.is_finite() { tau } else { 0.0 };
                     break;
                 }
@@ -129,6 +137,27 @@ impl SolvePlan {
                         rate: d.rate,
                         accel: d.accel,
                     }
+                }
+                DriverTarget::Path { length, angle } => {
+                    let near = state.angles[angle + 1].value;
+                    let Some(([r, dr, ddr], [th, w, al])) = self.path_polar(k, d, near) else {
+                        return Err(SolveError::Degenerate {
+                            loop_name: self.path_loop(length),
+                            what: "the free end's path passes through the base of its virtual vector",
+                        });
+                    };
+                    state.lengths[length + 1] = VarState {
+                        value: r,
+                        unit: DVec2::X,
+                        rate: dr,
+                        accel: ddr,
+                    };
+                    state.angles[angle + 1] = VarState {
+                        value: th,
+                        unit: unit(th),
+                        rate: w,
+                        accel: al,
+                    };
                 }
             }
         }
@@ -295,8 +324,29 @@ impl SolvePlan {
         }
     }
 
+    /// Driver `k`'s path point in polar form (see [`crate::EndPath::polar`]).
+    fn path_polar(&self, k: usize, d: &DriverValue, near: f64) -> Option<([f64; 3], [f64; 3])> {
+        self.paths[k].as_ref()?.polar(d.value, d.rate, d.accel, near)
+    }
+
+    /// The name of the loop that holds a virtual vector's length, for messages.
+    fn path_loop(&self, length: usize) -> String {
+        (self.ends.iter())
+            .find(|e| e.length == Some(length))
+            .map_or_else(String::new, |e| self.loop_names[e.loop_index].clone())
+    }
+
     pub(super) fn fail(&self, step: &Step, f: CaseFailure) -> SolveError {
         let loop_name = self.loop_names[step.loop_index].clone();
+        if let CaseFailure::Gap(gap) = f
+            && let Some(end) = self.ends.iter().find(|e| e.loop_index == step.loop_index && e.driven)
+        {
+            return SolveError::OutOfReach {
+                end: end.end.clone(),
+                loop_name,
+                gap,
+            };
+        }
         match f {
             CaseFailure::Gap(gap) => SolveError::CannotClose { loop_name, gap },
             CaseFailure::Degenerate(what) => SolveError::Degenerate { loop_name, what },

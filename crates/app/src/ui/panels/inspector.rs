@@ -157,9 +157,11 @@ fn slider(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
 
 /// The rate, acceleration and start angle of a driver.
 fn driver_fields(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, driven: DrivenId, d: &DriverSpec) {
-    let (rate, accel) = match d.kind {
-        DriverKind::Angle => (d.omega.unwrap_or(1.0), d.alpha.unwrap_or(0.0)),
-        DriverKind::Length => (d.v.unwrap_or(0.0), d.a.unwrap_or(0.0)),
+    let angle = matches!(d.kind, DriverKind::Angle | DriverKind::Circle);
+    let (rate, accel) = if angle {
+        (d.omega.unwrap_or(1.0), d.alpha.unwrap_or(0.0))
+    } else {
+        (d.v.unwrap_or(0.0), d.a.unwrap_or(0.0))
     };
     let key = match &driven {
         DrivenId::Link(id) | DrivenId::Slider(id) => format!("driver {id}"),
@@ -171,24 +173,26 @@ fn driver_fields(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, drive
         };
         Command::merged(edit, key.clone())
     };
-    let (rl, al) = if d.kind == DriverKind::Angle {
+    let (rl, al) = if angle {
         ("ω (rad/s)", "α (rad/s²)")
     } else {
         ("v", "a")
     };
     number(ui, rl, rate, out, |x| {
         let mut n = d.clone();
-        match n.kind {
-            DriverKind::Angle => n.omega = Some(x),
-            DriverKind::Length => n.v = Some(x),
+        if angle {
+            n.omega = Some(x);
+        } else {
+            n.v = Some(x);
         }
         set(n)
     });
     number(ui, al, accel, out, |x| {
         let mut n = d.clone();
-        match n.kind {
-            DriverKind::Angle => n.alpha = Some(x),
-            DriverKind::Length => n.a = Some(x),
+        if angle {
+            n.alpha = Some(x);
+        } else {
+            n.a = Some(x);
         }
         set(n)
     });
