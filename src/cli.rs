@@ -942,10 +942,19 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     let mut code = ExitCode::SUCCESS;
     for e in sim.events() {
         match e {
-            Event::Limit { step, value, .. } => {
+            Event::Limit {
+                step, value, reason, ..
+            } => {
                 let value = driver_value(first, *value);
+                // An end driven out of its chain's reach: the workspace's boundary.
+                let why = match reason {
+                    nbar_solver::SolveError::OutOfReach { end, .. } => {
+                        format!(" (the edge of the workspace: beyond it the free end `{end}` is out of reach)")
+                    }
+                    _ => String::new(),
+                };
                 eprintln!(
-                    "{label}: after step {step}, driver {} reached its limit at {value}",
+                    "{label}: after step {step}, driver {} reached its limit at {value}{why}",
                     first.name
                 );
                 if matches!(on_limit, OnLimit::Stop) {

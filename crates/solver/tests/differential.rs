@@ -258,6 +258,15 @@ classes! {
     stephenson3_six_bars, stephenson3_six_bars_long: coords(14) => |c: &Vec<f64>| Some(stephenson3(c));
     jansen_legs, jansen_legs_long: unit_coords(16) => |c: &Vec<f64>| Some(perturbed("jansen.json", c, 0.03));
     triad_ten_bars, triad_ten_bars_long: unit_coords(26) => |c: &Vec<f64>| Some(perturbed("triad-tenbar.json", c, 0.02));
+    // Open chains closed by the virtual ground vector: forward kinematics (the chain's joints
+    // driven) and inverse kinematics (the free end along a line or a circle).
+    arms_2r, arms_2r_long: coords(9) => |c: &Vec<f64>| Some(arm_2r(c));
+    arms_3r, arms_3r_long: coords(14) => |c: &Vec<f64>| Some(arm_3r(c));
+    arms_rp, arms_rp_long: coords(9) => |c: &Vec<f64>| Some(arm_rp(c));
+    branched_four_bars, branched_four_bars_long: coords(10) => |c: &Vec<f64>| Some(branched_four_bar(c));
+    arms_2r_on_lines, arms_2r_on_lines_long: coords(9) => |c: &Vec<f64>| Some(arm_2r_line(c));
+    arms_2r_on_circles, arms_2r_on_circles_long: coords(9) => |c: &Vec<f64>| Some(arm_2r_circle(c));
+    arms_3r_on_lines, arms_3r_on_lines_long: coords(10) => |c: &Vec<f64>| Some(arm_3r_line(c));
     // Four-bars of the change-point class (s + l = p + q: parallelograms, kites and the general
     // case), assembled at random.
     change_point_four_bars, change_point_four_bars_long: change_point_coords() => |c: &(f64, f64, f64, usize, f64, bool)| change_point_four_bar(c.0, c.1, c.2, c.3, c.4, c.5);

@@ -8,7 +8,10 @@
 //! - a slider: the joint on its carrier's line, (Q − P) × d = 0, with d fixed on the carrier;
 //! - an angle driver: the driven edge e = p_toward − p_about along e^{iθ(t)}: e^{iθ} × e = 0 (and the
 //!   root with e·e^{iθ} > 0 is kept by continuation);
-//! - a length driver: (Q − P)·d/|d| − s(t) = 0 for a slider, |p₁ − p₀|² − s(t)² = 0 for a link.
+//! - a length driver: (Q − P)·d/|d| − s(t) = 0 for a slider, |p₁ − p₀|² − s(t)² = 0 for a link;
+//! - a driver of an open chain's free end E from its base B: its angle, e^{iθ(t)} × (E − B) = 0; its
+//!   length, |E − B|² − s(t)² = 0; a line, E − (P₀ + s(t)·u) = 0; a circle, E − (C + ρe^{iψ(t)}) = 0
+//!   (nothing of the virtual vector: the chain's joints are the unknowns, as for any other driver).
 //!
 //! Positions by Newton–Raphson on Φ(q, t) = 0 from the previous solution; velocities from
 //! Φ_q q̇ = −Φ_t, accelerations from Φ_q q̈ = −d²/ds² Φ(q + s q̇, t + s)|ₛ₌₀. Every derivative is exact:
@@ -173,6 +176,26 @@ enum Constraint {
         b: usize,
         driver: usize,
     },
+    EndAngle {
+        joint: usize,
+        base: DVec2,
+        driver: usize,
+    },
+    EndLength {
+        joint: usize,
+        base: DVec2,
+        driver: usize,
+    },
+    /// E = start + s·dir (`circle` false) or E = start + radius·e^{is} (`circle` true: `start` the
+    /// centre).
+    EndPath {
+        joint: usize,
+        start: DVec2,
+        dir: DVec2,
+        radius: f64,
+        circle: bool,
+        driver: usize,
+    },
 }
 
 /// The natural-coordinate model of a sketch.
@@ -299,7 +322,41 @@ impl Natural {
             c.push(Constraint::OnLine { joint, point, dir });
         }
         for (d, spec) in sketch.drivers.iter().enumerate() {
+            if let Some(end) = &spec.end {
+                let joint = ix(end);
+                let e = sketch.ends.iter().find(|e| &e.joint == end).expect("the end's base is listed");
+                let base = match e.from.as_ref().expect("the end's base is given") {
+                    nbar_solver::LinePoint::Joint(j) => seed[ix(j)],
+                    nbar_solver::LinePoint::At([x, y]) => DVec2::new(*x, *y),
+                };
+                let at = |p: [f64; 2]| DVec2::new(p[0], p[1]);
+                c.push(match spec.kind {
+                    DriverKind::Angle => Constraint::EndAngle { joint, base, driver: d },
+                    DriverKind::Length => Constraint::EndLength { joint, base, driver: d },
+                    DriverKind::Line => Constraint::EndPath {
+                        joint,
+                        start: spec.start.map_or(seed[joint], at),
+                        dir: DVec2::from_angle(spec.angle_deg.unwrap().to_radians()),
+                        radius: 0.0,
+                        circle: false,
+                        driver: d,
+                    },
+                    DriverKind::Circle => {
+                        let centre = at(spec.centre.unwrap());
+                        Constraint::EndPath {
+                            joint,
+                            start: centre,
+                            dir: DVec2::ZERO,
+                            radius: spec.radius.unwrap_or_else(|| (seed[joint] - centre).length()),
+                            circle: true,
+                            driver: d,
+                        }
+                    }
+                });
+                continue;
+            }
             match spec.kind {
+                DriverKind::Line | DriverKind::Circle => panic!("a path driver names its end"),
                 DriverKind::Angle => {
                     let link = spec.link.as_ref().unwrap();
                     let l = sketch.links.iter().find(|l| &l.id == link).unwrap();
@@ -345,7 +402,7 @@ impl Natural {
         let rows = c
             .iter()
             .map(|c| match c {
-                Constraint::Fix(..) | Constraint::Plate { .. } => 2,
+                Constraint::Fix(..) | Constraint::Plate { .. } | Constraint::EndPath { .. } => 2,
                 _ => 1,
             })
             .sum();
@@ -421,6 +478,35 @@ impl Natural {
                     let e = p(b).sub(p(a));
                     out.push(e.dot(e) - d[driver] * d[driver]);
                 }
+                Constraint::EndAngle { joint, base, driver } => {
+                    let e = p(joint).sub(fixed(Fixed::Ground(base)));
+                    let u = P {
+                        x: d[driver].cos(),
+                        y: d[driver].sin(),
+                    };
+                    out.push(u.cross(e));
+                }
+                Constraint::EndLength { joint, base, driver } => {
+                    let e = p(joint).sub(fixed(Fixed::Ground(base)));
+                    out.push(e.dot(e) - d[driver] * d[driver]);
+                }
+                Constraint::EndPath {
+                    joint,
+                    start,
+                    dir,
+                    radius,
+                    circle,
+                    driver,
+                } => {
+                    let s = d[driver];
+                    let (x, y) = if circle {
+                        (Jet::c(start.x) + Jet::c(radius) * s.cos(), Jet::c(start.y) + Jet::c(radius) * s.sin())
+                    } else {
+                        (Jet::c(start.x) + Jet::c(dir.x) * s, Jet::c(start.y) + Jet::c(dir.y) * s)
+                    };
+                    out.push(p(joint).x - x);
+                    out.push(p(joint).y - y);
+                }
             }
         }
     }
@@ -487,6 +573,12 @@ impl Natural {
             } = *c
             {
                 let e = DVec2::new(q[2 * toward] - q[2 * about], q[2 * toward + 1] - q[2 * about + 1]);
+                if e.dot(DVec2::from_angle(input[driver].value)) < 0.0 {
+                    return None;
+                }
+            }
+            if let Constraint::EndAngle { joint, base, driver } = *c {
+                let e = DVec2::new(q[2 * joint], q[2 * joint + 1]) - base;
                 if e.dot(DVec2::from_angle(input[driver].value)) < 0.0 {
                     return None;
                 }

@@ -228,3 +228,79 @@ pub fn change_point_coords() -> impl Strategy<Value = (f64, f64, f64, usize, f64
         any::<bool>(),
     )
 }
+
+// ---- open chains, closed by the virtual ground vector ----
+
+/// A 2R arm from a ground pivot, both joints driven (forward kinematics).
+pub fn arm_2r(c: &[f64]) -> Value {
+    json!({
+        "joints": [joint("O", pt(c, 0), true), joint("A", pt(c, 1), false), joint("E", pt(c, 2), false)],
+        "links": [link("upper", &["O", "A"]), link("fore", &["A", "E"])],
+        "drivers": [crank_driver("upper", "O", 1.0, ACCEL * c[6]), crank_driver("fore", "A", 0.2 * c[7], ACCEL * c[8])],
+    })
+}
+
+/// A 3R arm from a ground pivot, its last link a plate with a tool point, every joint driven.
+pub fn arm_3r(c: &[f64]) -> Value {
+    json!({
+        "joints": [joint("O", pt(c, 0), true), joint("A", pt(c, 1), false), joint("B", pt(c, 2), false), joint("E", pt(c, 3), false), joint("T", pt(c, 4), false)],
+        "links": [link("l1", &["O", "A"]), link("l2", &["A", "B"]), link("l3", &["B", "E", "T"])],
+        "drivers": [crank_driver("l1", "O", 1.0, ACCEL * c[10]), crank_driver("l2", "A", 0.3 * c[11], 0.0), crank_driver("l3", "B", -0.2 * c[12], ACCEL * c[13])],
+    })
+}
+
+/// An RP arm: a link turning about a ground pivot, a block sliding along it (driven in and out).
+pub fn arm_rp(c: &[f64]) -> Value {
+    let o = pt(c, 0);
+    let a = pt(c, 1);
+    let e = o + (0.3 + 0.1 * c[4].abs()) * (a - o);
+    json!({
+        "joints": [joint("O", o, true), joint("A", a, false), joint("E", e, false)],
+        "links": [link("arm", &["O", "A"])],
+        "sliders": [{"id": "s", "joint": "E", "on": "arm", "through": "O", "toward": "A"}],
+        "drivers": [crank_driver("arm", "O", 1.0, ACCEL * c[5]), {"kind": "length", "slider": "s", "v": 0.1 * c[6], "a": 0.0}],
+    })
+}
+
+/// A four-bar with an open branch: a link pinned to the coupler's joint B, its angle driven.
+pub fn branched_four_bar(c: &[f64]) -> Value {
+    let mut v = four_bar(c);
+    v["joints"].as_array_mut().unwrap().push(joint("E", pt(c, 4), false));
+    v["links"].as_array_mut().unwrap().push(link("branch", &["B", "E"]));
+    v["drivers"].as_array_mut().unwrap().push(crank_driver("branch", "B", 0.5 * c[9], 0.0));
+    v
+}
+
+/// A 2R arm whose free end is driven along a straight line through its sketched place, at a random
+/// direction (inverse kinematics: both joint angles unknown, two configurations).
+pub fn arm_2r_line(c: &[f64]) -> Value {
+    let e = pt(c, 2);
+    json!({
+        "joints": [joint("O", pt(c, 0), true), joint("A", pt(c, 1), false), joint("E", e, false)],
+        "links": [link("upper", &["O", "A"]), link("fore", &["A", "E"])],
+        "ends": [{"joint": "E", "from": "O"}],
+        "drivers": [{"kind": "line", "end": "E", "angle_deg": 36.0 * c[6], "v": 0.2 * c[7], "a": 0.02 * c[8]}],
+    })
+}
+
+/// A 2R arm whose free end goes round a circle about a point near it.
+pub fn arm_2r_circle(c: &[f64]) -> Value {
+    let e = pt(c, 2);
+    let centre = e + 0.1 * DVec2::new(c[6], c[7]);
+    json!({
+        "joints": [joint("O", pt(c, 0), true), joint("A", pt(c, 1), false), joint("E", e, false)],
+        "links": [link("upper", &["O", "A"]), link("fore", &["A", "E"])],
+        "ends": [{"joint": "E", "from": "O"}],
+        "drivers": [{"kind": "circle", "end": "E", "centre": [centre.x, centre.y], "omega": 1.0, "alpha": ACCEL * c[8]}],
+    })
+}
+
+/// A 3R arm: its first joint driven, its end along a line (the two other angles unknown).
+pub fn arm_3r_line(c: &[f64]) -> Value {
+    json!({
+        "joints": [joint("O", pt(c, 0), true), joint("A", pt(c, 1), false), joint("B", pt(c, 2), false), joint("E", pt(c, 3), false)],
+        "links": [link("l1", &["O", "A"]), link("l2", &["A", "B"]), link("l3", &["B", "E"])],
+        "ends": [{"joint": "E", "from": "O"}],
+        "drivers": [crank_driver("l1", "O", 0.2 * c[8], 0.0), {"kind": "line", "end": "E", "angle_deg": 36.0 * c[9], "v": 0.2}],
+    })
+}
