@@ -506,7 +506,12 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
                             fmt(dir.y.atan2(dir.x).to_degrees()),
                             fmt_point(start.x, start.y)
                         ),
-                        format!("s from {}, v = {}/s, a = {}/s²", fmt(d.value), fmt(d.rate), fmt(d.accel)),
+                        format!(
+                            "s from {}, v = {}/s, a = {}/s²",
+                            fmt(d.value),
+                            fmt(d.rate),
+                            fmt(d.accel)
+                        ),
                     ),
                     None => (String::from("its path"), String::new()),
                 };
@@ -949,7 +954,9 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 // An end driven out of its chain's reach: the workspace's boundary.
                 let why = match reason {
                     nbar_solver::SolveError::OutOfReach { end, .. } => {
-                        format!(" (the edge of the workspace: beyond it the free end `{end}` is out of reach)")
+                        format!(
+                            " (the edge of the workspace: beyond it the free end `{end}` is out of reach)"
+                        )
                     }
                     _ => String::new(),
                 };

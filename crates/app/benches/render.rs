@@ -48,7 +48,8 @@ fn chain() -> Mechanism {
         joints,
         links,
         sliders: vec![],
-        points: vec![], ends: vec![],
+        points: vec![],
+        ends: vec![],
         drivers: vec![DriverSpec::angle("a", "O2", 1.0)],
     };
     match Mechanism::from_sketch(&sketch) {

@@ -33,4 +33,3 @@ pub(crate) fn unit(theta: f64) -> DVec2 {
     let (s, c) = theta.sin_cos();
     DVec2::new(c, s)
 }
-

@@ -130,8 +130,9 @@ pub enum ModelError {
     /// Occurs when a loop lists no vectors, or fewer than two.
     #[error("loop `{0}` must list at least two vectors")]
     ShortLoop(String),
-    /// Occurs when a mechanism has no closed loop.
-    #[error("the mechanism has no closed loop: every link hangs from the ground in an open chain")]
+    /// Occurs when a mechanism has no loop to solve: nothing moves (an open chain is closed by its
+    /// virtual vector, so it is not this).
+    #[error("the mechanism has no loop to solve: it has no moving link")]
     NoLoops,
     /// Occurs when the description is larger than the solver accepts.
     #[error("too large: {what} ({count} > {limit})")]

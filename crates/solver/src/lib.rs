@@ -50,8 +50,8 @@ pub use links::Body;
 pub use loopfile::{LoopFile, LoopSpec, LoopVector, Origin};
 pub use mechanism::{DEFAULT_DT, Mechanism};
 pub use model::{
-    DriverKind, DriverSpec, LinePoint, Sketch, SketchEnd, SketchJoint, SketchLink, SketchSlider, end_base_name,
-    line_point_name, virtual_name,
+    DriverKind, DriverSpec, LinePoint, Sketch, SketchEnd, SketchJoint, SketchLink, SketchSlider,
+    end_base_name, line_point_name, virtual_name,
 };
 pub use plan::{
     Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, RESIDUAL_TOL, SolveOptions,
@@ -62,6 +62,6 @@ pub use simulate::{
     SimulationOptions, TracePoint, check_times, trace,
 };
 pub use system::{
-    Angle, Driver, DriverTarget, EndPath, Joint, JointPlacement, Length, Loop, LoopSystem, Role, Term, Var, VarKind,
-    Vector,
+    Angle, Driver, DriverTarget, EndPath, Joint, JointPlacement, Length, Loop, LoopSystem, Role, Term, Var,
+    VarKind, Vector,
 };

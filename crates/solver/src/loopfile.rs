@@ -218,10 +218,11 @@ fn path_start(
     rate: f64,
     accel: f64,
 ) -> Result<([f64; 3], [f64; 3]), ModelError> {
-    path.polar(v0, rate, accel, 0.0).ok_or_else(|| ModelError::BadDriver {
-        driver: spec.label(d),
-        message: "the path starts at the virtual vector's tail, where its angle is undefined".into(),
-    })
+    path.polar(v0, rate, accel, 0.0)
+        .ok_or_else(|| ModelError::BadDriver {
+            driver: spec.label(d),
+            message: "the path starts at the virtual vector's tail, where its angle is undefined".into(),
+        })
 }
 
 impl LoopFile {
@@ -291,10 +292,21 @@ impl LoopFile {
                 });
             };
             crate::open::check_path_fields(spec, &label)?;
-            let angle = matches!(spec.kind, DriverKind::Angle | DriverKind::Line | DriverKind::Circle);
-            let length = matches!(spec.kind, DriverKind::Length | DriverKind::Line | DriverKind::Circle);
+            let angle = matches!(
+                spec.kind,
+                DriverKind::Angle | DriverKind::Line | DriverKind::Circle
+            );
+            let length = matches!(
+                spec.kind,
+                DriverKind::Length | DriverKind::Line | DriverKind::Circle
+            );
             for (on, map, ok, field) in [
-                (angle, &mut angle_driver, matches!(thetas[k], ThetaSpec::Driven), "theta_deg"),
+                (
+                    angle,
+                    &mut angle_driver,
+                    matches!(thetas[k], ThetaSpec::Driven),
+                    "theta_deg",
+                ),
                 (length, &mut length_driver, matches!(rs[k], RSpec::Driven), "r"),
             ] {
                 if !on {

@@ -314,7 +314,11 @@ impl DriverSpec {
         let angle = d.is_angle();
         let mut spec = DriverSpec {
             id: Some(d.name.clone()),
-            kind: if angle { DriverKind::Angle } else { DriverKind::Length },
+            kind: if angle {
+                DriverKind::Angle
+            } else {
+                DriverKind::Length
+            },
             theta0_deg: angle.then(|| d.value.to_degrees()),
             omega: angle.then_some(d.rate),
             alpha: angle.then_some(d.accel),
@@ -921,7 +925,9 @@ impl Sketch {
             crate::open::check_path_fields(spec, &label)?;
             if let Some(end) = &spec.end {
                 if spec.link.is_some() || spec.slider.is_some() {
-                    return Err(bad("a driver of an end names only the `end`, not a `link` or `slider`".into()));
+                    return Err(bad(
+                        "a driver of an end names only the `end`, not a `link` or `slider`".into(),
+                    ));
                 }
                 if spec.about.is_some() || spec.toward.is_some() {
                     return Err(bad("`about` and `toward` belong to a link's angle driver".into()));
@@ -986,7 +992,9 @@ impl Sketch {
                     }
                 }
                 DriverKind::Line | DriverKind::Circle => {
-                    return Err(bad("a line or circle driver moves a free end: name its `end`".into()));
+                    return Err(bad(
+                        "a line or circle driver moves a free end: name its `end`".into()
+                    ));
                 }
                 DriverKind::Length => {
                     let target = match (&spec.slider, &spec.link) {
@@ -1310,7 +1318,9 @@ impl Sketch {
                 id: id.into(),
                 referrer,
             };
-            let end = system.joint_index(&e.joint).ok_or_else(|| unknown(&e.joint, "ends".into()))?;
+            let end = system
+                .joint_index(&e.joint)
+                .ok_or_else(|| unknown(&e.joint, "ends".into()))?;
             if system.joints[end].ground {
                 return Err(ModelError::BadValue {
                     item,
@@ -1328,7 +1338,9 @@ impl Sketch {
                         return Err(ModelError::BadValue {
                             item,
                             field: "from",
-                            message: format!("`{id}` is not a ground joint: a virtual vector starts on the ground"),
+                            message: format!(
+                                "`{id}` is not a ground joint: a virtual vector starts on the ground"
+                            ),
                         });
                     }
                     Some(b)
@@ -1368,7 +1380,10 @@ impl Sketch {
                 if var.kind != VarKind::Unknown {
                     return Err(ModelError::BadDriver {
                         driver: label.clone(),
-                        message: format!("the {what} of end `{}`'s virtual vector has two drivers", system.joints[end].name),
+                        message: format!(
+                            "the {what} of end `{}`'s virtual vector has two drivers",
+                            system.joints[end].name
+                        ),
                     });
                 }
                 var.kind = VarKind::Driven(d);
@@ -1387,7 +1402,14 @@ impl Sketch {
                     take(&mut system.angles[av], "angle")?;
                     take(&mut system.lengths[lv], "length")?;
                     let (path, seed) = crate::open::path_of(spec, &label, base, system.joints[end].seed)?;
-                    (DriverTarget::Path { length: lv, angle: av }, Some(path), seed)
+                    (
+                        DriverTarget::Path {
+                            length: lv,
+                            angle: av,
+                        },
+                        Some(path),
+                        seed,
+                    )
                 }
             };
             let (value, rate, accel) = driver_numbers(spec, &label, seed)?;

@@ -125,7 +125,10 @@ pub(crate) fn free_ends(system: &LoopSystem, declared: &[(usize, Option<usize>)]
 ///
 /// # Errors
 /// When an end is at its base (its virtual vector would have no angle).
-pub(crate) fn add_virtual_vectors(system: &mut LoopSystem, ends: &[(usize, usize)]) -> Result<Vec<usize>, ModelError> {
+pub(crate) fn add_virtual_vectors(
+    system: &mut LoopSystem,
+    ends: &[(usize, usize)],
+) -> Result<Vec<usize>, ModelError> {
     let min = system.size() * crate::model::MIN_RELATIVE_LENGTH;
     let mut out = Vec::with_capacity(ends.len());
     for &(end, base) in ends {
@@ -182,8 +185,14 @@ pub(crate) fn check_path_fields(spec: &DriverSpec, label: &str) -> Result<(), Mo
         driver: label.into(),
         message,
     };
-    let line = [("start", spec.start.is_some()), ("angle_deg", spec.angle_deg.is_some())];
-    let circle = [("centre", spec.centre.is_some()), ("radius", spec.radius.is_some())];
+    let line = [
+        ("start", spec.start.is_some()),
+        ("angle_deg", spec.angle_deg.is_some()),
+    ];
+    let circle = [
+        ("centre", spec.centre.is_some()),
+        ("radius", spec.radius.is_some()),
+    ];
     let (allowed, refused): (&[(&str, bool)], Vec<(&str, bool)>) = match spec.kind {
         DriverKind::Line => (&line, circle.to_vec()),
         DriverKind::Circle => (&circle, line.to_vec()),
@@ -192,7 +201,11 @@ pub(crate) fn check_path_fields(spec: &DriverSpec, label: &str) -> Result<(), Mo
     if let Some((f, _)) = refused.iter().find(|(_, given)| *given) {
         return Err(bad(format!(
             "`{f}` belongs to a {} driver",
-            if matches!(*f, "centre" | "radius") { "circle" } else { "line" }
+            if matches!(*f, "centre" | "radius") {
+                "circle"
+            } else {
+                "line"
+            }
         )));
     }
     match spec.kind {
@@ -214,21 +227,37 @@ pub(crate) fn check_path_fields(spec: &DriverSpec, label: &str) -> Result<(), Mo
 ///
 /// # Errors
 /// When a number is not finite or too large, or the circle has no radius.
-pub(crate) fn path_of(spec: &DriverSpec, label: &str, base: DVec2, end: DVec2) -> Result<(EndPath, f64), ModelError> {
+pub(crate) fn path_of(
+    spec: &DriverSpec,
+    label: &str,
+    base: DVec2,
+    end: DVec2,
+) -> Result<(EndPath, f64), ModelError> {
     let item = format!("driver `{label}`");
     match spec.kind {
         DriverKind::Line => {
             let deg = check_number(&item, "angle_deg", spec.angle_deg.unwrap_or_default())?;
             let dir = crate::complex::unit(deg.to_radians());
             let start = match spec.start {
-                Some([x, y]) => DVec2::new(check_number(&item, "start", x)?, check_number(&item, "start", y)?),
+                Some([x, y]) => {
+                    DVec2::new(check_number(&item, "start", x)?, check_number(&item, "start", y)?)
+                }
                 None => end,
             };
-            Ok((EndPath::Line { start: start - base, dir }, (end - start).dot(dir)))
+            Ok((
+                EndPath::Line {
+                    start: start - base,
+                    dir,
+                },
+                (end - start).dot(dir),
+            ))
         }
         DriverKind::Circle => {
             let [x, y] = spec.centre.unwrap_or_default();
-            let centre = DVec2::new(check_number(&item, "centre", x)?, check_number(&item, "centre", y)?);
+            let centre = DVec2::new(
+                check_number(&item, "centre", x)?,
+                check_number(&item, "centre", y)?,
+            );
             let d = end - centre;
             let radius = d.length();
             if !(radius > 0.0) {
@@ -265,8 +294,16 @@ pub(crate) fn loop_path(spec: &DriverSpec, label: &str) -> Result<Option<EndPath
         message: message.into(),
     };
     let point = |p: Option<[f64; 2]>, field: &'static str| -> Result<DVec2, ModelError> {
-        let [x, y] = p.ok_or_else(|| bad(&format!("in loop form a {} driver needs `{field}`", spec_kind(spec))))?;
-        Ok(DVec2::new(check_number(&item, field, x)?, check_number(&item, field, y)?))
+        let [x, y] = p.ok_or_else(|| {
+            bad(&format!(
+                "in loop form a {} driver needs `{field}`",
+                spec_kind(spec)
+            ))
+        })?;
+        Ok(DVec2::new(
+            check_number(&item, field, x)?,
+            check_number(&item, field, y)?,
+        ))
     };
     match spec.kind {
         DriverKind::Line => {
@@ -278,7 +315,12 @@ pub(crate) fn loop_path(spec: &DriverSpec, label: &str) -> Result<Option<EndPath
         }
         DriverKind::Circle => {
             let centre = point(spec.centre, "centre")?;
-            let radius = check_number(&item, "radius", spec.radius.ok_or_else(|| bad("in loop form a circle driver needs `radius`"))?)?;
+            let radius = check_number(
+                &item,
+                "radius",
+                spec.radius
+                    .ok_or_else(|| bad("in loop form a circle driver needs `radius`"))?,
+            )?;
             if !(radius > 0.0) {
                 return Err(bad("a circle's `radius` must be positive"));
             }
@@ -295,4 +337,81 @@ fn spec_kind(spec: &DriverSpec) -> &'static str {
         DriverKind::Angle => "angle",
         DriverKind::Length => "length",
     }
+}
+
+/// The reachable region of an open chain's free end, where it is an annulus: a serial chain of
+/// rigid links turning at revolute joints (from a ground pivot, possibly reached from the virtual
+/// vector's base through fixed ground vectors), no link of it in any other loop and no length of
+/// it variable. Its links' lengths l₁ … lₙ (a plate's the distance across it between the chain's
+/// joints) give the annulus max(0, 2·max lₖ − Σ lₖ) ≤ |E − C| ≤ Σ lₖ about the pivot C: the outer
+/// radius with the chain stretched straight, the inner with the longest link folded back on the rest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Workspace {
+    /// The virtual vector of the end.
+    pub vector: usize,
+    /// The chain's ground pivot.
+    pub centre: DVec2,
+    /// The inner radius (0 when the end reaches its pivot).
+    pub inner: f64,
+    /// The outer radius.
+    pub outer: f64,
+}
+
+/// The workspaces of `system`'s open chains that are annuli (see [`Workspace`]).
+pub fn workspaces(system: &LoopSystem) -> Vec<Workspace> {
+    let mut out = Vec::new();
+    for (k, v) in system.vectors.iter().enumerate() {
+        if !matches!(v.role, Role::Virtual { .. }) {
+            continue;
+        }
+        let Some(lp) = system
+            .loops
+            .iter()
+            .find(|l| l.terms.iter().any(|t| t.vector == k))
+        else {
+            continue;
+        };
+        let sign = lp.terms.iter().find(|t| t.vector == k).map_or(1.0, |t| t.sign);
+        // Walking the loop the other way from the virtual vector's term: E − base = Σ −sign·sₜ·zₜ.
+        let mut offset = DVec2::ZERO;
+        let mut links: Vec<(usize, DVec2)> = Vec::new();
+        let mut annulus = true;
+        for t in lp.terms.iter().filter(|t| t.vector != k) {
+            let w = &system.vectors[t.vector];
+            let s = -sign * t.sign;
+            match (w.r, w.theta) {
+                (Length::Fixed(r), Angle::Fixed(th)) => offset += s * r * crate::complex::unit(th),
+                (Length::Fixed(r), Angle::Var { var, offset: c }) => {
+                    let z = s * r * crate::complex::unit(c);
+                    match links.iter_mut().find(|(a, _)| *a == var) {
+                        Some((_, sum)) => *sum += z,
+                        None => links.push((var, z)),
+                    }
+                }
+                _ => annulus = false,
+            }
+        }
+        // Each link turns freely: its angle is in no other loop.
+        let other_loop = |var: usize| {
+            system.loops.iter().filter(|l| !std::ptr::eq(*l, lp)).any(|l| {
+                l.terms
+                    .iter()
+                    .any(|t| matches!(system.vectors[t.vector].theta, Angle::Var { var: w, .. } if w == var))
+            })
+        };
+        if !annulus || links.is_empty() || links.iter().any(|&(var, _)| other_loop(var)) {
+            continue;
+        }
+        let lengths: Vec<f64> = links.iter().map(|(_, z)| z.length()).collect();
+        let total: f64 = lengths.iter().sum();
+        let longest = lengths.iter().copied().fold(0.0, f64::max);
+        let base = v.from.map_or(DVec2::ZERO, |b| system.joints[b].seed);
+        out.push(Workspace {
+            vector: k,
+            centre: base + offset,
+            inner: (2.0 * longest - total).max(0.0),
+            outer: total,
+        });
+    }
+    out
 }

@@ -1151,10 +1151,7 @@ impl<'m> Simulation<'m> {
     fn turns_far(&self, a: &[DriverValue], b: &[DriverValue]) -> bool {
         (self.mechanism.system.drivers.iter())
             .zip(a.iter().zip(b))
-            .any(|(d, (a, b))| {
-                d.is_angle()
-                    && !((b.value - a.value).abs() < std::f64::consts::PI)
-            })
+            .any(|(d, (a, b))| d.is_angle() && !((b.value - a.value).abs() < std::f64::consts::PI))
     }
 }
 

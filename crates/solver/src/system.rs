@@ -171,7 +171,11 @@ impl EndPath {
             EndPath::Circle { centre, radius } => {
                 let e = crate::complex::unit(s);
                 let ie = crate::complex::i_times(e);
-                [centre + radius * e, radius * rate * ie, radius * (accel * ie - rate * rate * e)]
+                [
+                    centre + radius * e,
+                    radius * rate * ie,
+                    radius * (accel * ie - rate * rate * e),
+                ]
             }
         }
     }
@@ -343,7 +347,13 @@ impl LoopSystem {
     /// and angle).
     pub fn driven_scalars(&self) -> usize {
         (self.drivers.iter())
-            .map(|d| if matches!(d.target, DriverTarget::Path { .. }) { 2 } else { 1 })
+            .map(|d| {
+                if matches!(d.target, DriverTarget::Path { .. }) {
+                    2
+                } else {
+                    1
+                }
+            })
             .sum()
     }
 
@@ -406,7 +416,9 @@ impl LoopSystem {
                 }
                 queue.extend(order.iter().map(|&(j, _)| j));
             }
-            self.place_from(&mut queue, &adjacent, &mut placed, &mut order, |k| pass == 1 || !is_virtual[k]);
+            self.place_from(&mut queue, &adjacent, &mut placed, &mut order, |k| {
+                pass == 1 || !is_virtual[k]
+            });
         }
         self.placement = order;
         (0..n).filter(|&j| !placed[j]).collect()

@@ -30,7 +30,9 @@ impl Rng {
 }
 
 fn vector(m: &Mechanism, name: &str) -> usize {
-    m.system.vector_index(name).unwrap_or_else(|| panic!("vector {name}"))
+    m.system
+        .vector_index(name)
+        .unwrap_or_else(|| panic!("vector {name}"))
 }
 
 fn joint(m: &Mechanism, name: &str) -> usize {
@@ -100,7 +102,10 @@ fn serial_arms_follow_their_forward_kinematics() {
             let j = s.joints[joint(&m, &end)];
             let scale = lengths.iter().sum::<f64>() * 10.0;
             for (what, got, want) in [("p", j.p, p), ("v", j.v, v), ("a", j.a, a)] {
-                assert!((got - want).length() <= 1e-11 * scale, "{text} t={t} {what}: {got} vs {want}");
+                assert!(
+                    (got - want).length() <= 1e-11 * scale,
+                    "{text} t={t} {what}: {got} vs {want}"
+                );
             }
             let [r, rd, w, rdd, al] = polar(p, v, a);
             let vs = s.vectors[virt];
@@ -126,7 +131,10 @@ fn a_2r_arm_follows_its_inverse_kinematics_in_both_elbows() {
     let mut checked = 0;
     for _ in 0..40 {
         let (a, b) = (rng.range(0.5, 3.0), rng.range(0.5, 3.0));
-        let (t1, q) = (rng.range(-3.0, 3.0), rng.range(0.3, 2.8) * if rng.next() < 0.5 { 1.0 } else { -1.0 });
+        let (t1, q) = (
+            rng.range(-3.0, 3.0),
+            rng.range(0.3, 2.8) * if rng.next() < 0.5 { 1.0 } else { -1.0 },
+        );
         let pa = a * DVec2::from_angle(t1);
         let pe = pa + b * DVec2::from_angle(t1 + q);
         let dir = rng.range(-3.0, 3.0);
@@ -140,7 +148,10 @@ fn a_2r_arm_follows_its_inverse_kinematics_in_both_elbows() {
         let m = Mechanism::from_json(&text).unwrap();
         assert_eq!(m.plan.branch_count(), 1, "one two-root step: elbow up and down");
         let u = DVec2::from_angle(dir);
-        let (ia, ib) = (m.system.vector_index("upper").unwrap(), m.system.vector_index("fore").unwrap());
+        let (ia, ib) = (
+            m.system.vector_index("upper").unwrap(),
+            m.system.vector_index("fore").unwrap(),
+        );
         for root in [0u8, 1] {
             let mut state = None;
             for k in 0..30 {
@@ -153,7 +164,10 @@ fn a_2r_arm_follows_its_inverse_kinematics_in_both_elbows() {
                     },
                     Some(prev) => {
                         let mut s: nbar_solver::State = prev;
-                        if m.plan.solve(&input, nbar_solver::Branching::Keep, &mut s).is_err() {
+                        if m.plan
+                            .solve(&input, nbar_solver::Branching::Keep, &mut s)
+                            .is_err()
+                        {
                             break;
                         }
                         s
@@ -169,7 +183,11 @@ fn a_2r_arm_follows_its_inverse_kinematics_in_both_elbows() {
                 let want1 = e.y.atan2(e.x) - (b * qq.sin()).atan2(a + b * qq.cos());
                 let d1 = (th1 - want1).sin().abs() + (1.0 - (th1 - want1).cos()).abs();
                 assert!(d1 <= 1e-9, "{text} t={t} root {root}: θ₁ {th1} vs {want1}");
-                assert!((rel.cos() - cq).abs() <= 1e-9, "{text} t={t}: cos q {} vs {cq}", rel.cos());
+                assert!(
+                    (rel.cos() - cq).abs() <= 1e-9,
+                    "{text} t={t}: cos q {} vs {cq}",
+                    rel.cos()
+                );
                 // J θ̇ = Ė, J θ̈ = Ë + Σ lω²e^{iθ}.
                 let (w1, w2) = (s.vectors[ia].omega, s.vectors[ib].omega);
                 let (al1, al2) = (s.vectors[ia].alpha, s.vectors[ib].alpha);
@@ -178,7 +196,10 @@ fn a_2r_arm_follows_its_inverse_kinematics_in_both_elbows() {
                 let ja = a * al1 * e1.perp() + b * al2 * e2.perp();
                 let centripetal = a * w1 * w1 * e1 + b * w2 * w2 * e2;
                 let speed = 1.0 + w1.abs().max(w2.abs());
-                assert!((jv - ev).length() <= 1e-9 * speed, "{text} t={t}: J θ̇ {jv} vs {ev}");
+                assert!(
+                    (jv - ev).length() <= 1e-9 * speed,
+                    "{text} t={t}: J θ̇ {jv} vs {ev}"
+                );
                 assert!(
                     (ja - ea - centripetal).length() <= 1e-9 * speed * speed,
                     "{text} t={t}: J θ̈ {ja} vs {}",
@@ -218,8 +239,14 @@ fn the_end_stops_at_the_edge_of_its_workspace() {
     let Some(Event::Limit { value, reason, .. }) = sim.events().first() else {
         panic!("no limit: {:?}", sim.events())
     };
-    assert!((value - s_edge).abs() <= 1e-8, "limit at s = {value}, the edge at {s_edge}");
-    assert!(matches!(reason, SolveError::OutOfReach { end, .. } if end == "E"), "{reason}");
+    assert!(
+        (value - s_edge).abs() <= 1e-8,
+        "limit at s = {value}, the edge at {s_edge}"
+    );
+    assert!(
+        matches!(reason, SolveError::OutOfReach { end, .. } if end == "E"),
+        "{reason}"
+    );
     assert!(reason.to_string().contains("`E` is out of reach"), "{reason}");
     let options = SimulationOptions {
         schedule: Schedule::Time { dt: 0.01, steps: 400 },
@@ -287,7 +314,12 @@ fn the_loop_form_writes_and_reads_open_chains() {
         for (k, s) in sweep(m, 100, 0.01).iter().enumerate() {
             for name in ["O", "A", "E"] {
                 let (p, q) = (sa[k].joints[joint(&a, name)], s.joints[joint(m, name)]);
-                assert!((p.p - q.p).length() <= 1e-12, "step {k} {name}: {} vs {}", p.p, q.p);
+                assert!(
+                    (p.p - q.p).length() <= 1e-12,
+                    "step {k} {name}: {} vs {}",
+                    p.p,
+                    q.p
+                );
                 assert!((p.v - q.v).length() <= 1e-12);
                 assert!((p.a - q.a).length() <= 1e-12);
             }
@@ -305,20 +337,49 @@ fn default_drivers_drive_the_chain_not_its_virtual_vector() {
     })
     .to_string();
     let m = Mechanism::from_json(&text).unwrap();
-    let driven: Vec<&str> = m.sketch.as_ref().unwrap().drivers.iter().map(|d| d.link.as_deref().unwrap()).collect();
+    let driven: Vec<&str> = m
+        .sketch
+        .as_ref()
+        .unwrap()
+        .drivers
+        .iter()
+        .map(|d| d.link.as_deref().unwrap())
+        .collect();
     assert_eq!(driven, ["l1", "l2", "l3"]);
     let mut four = Mechanism::default_four_bar().sketch.unwrap();
     four.drivers.clear();
-    four.joints.push(nbar_solver::SketchJoint { id: "E".into(), x: 1.0, y: 8.0, ground: false });
-    four.links.push(nbar_solver::SketchLink { id: "branch".into(), joints: vec!["B".into(), "E".into()], ground: false, extensible: false });
+    four.joints.push(nbar_solver::SketchJoint {
+        id: "E".into(),
+        x: 1.0,
+        y: 8.0,
+        ground: false,
+    });
+    four.links.push(nbar_solver::SketchLink {
+        id: "branch".into(),
+        joints: vec!["B".into(), "E".into()],
+        ground: false,
+        extensible: false,
+    });
     let m = Mechanism::from_sketch(&four).unwrap();
-    let driven: Vec<&str> = m.sketch.as_ref().unwrap().drivers.iter().map(|d| d.link.as_deref().unwrap()).collect();
+    let driven: Vec<&str> = m
+        .sketch
+        .as_ref()
+        .unwrap()
+        .drivers
+        .iter()
+        .map(|d| d.link.as_deref().unwrap())
+        .collect();
     assert_eq!(driven.len(), 2);
     assert!(driven.contains(&"branch"), "{driven:?}");
     assert!(m.system.vector_index("virtual:E").is_some());
     // A coupler point of a closed loop needs no virtual vector.
     let m = common::example("coupler-point.json");
-    assert!(!m.system.vectors.iter().any(|v| matches!(v.role, Role::Virtual { .. })));
+    assert!(
+        !m.system
+            .vectors
+            .iter()
+            .any(|v| matches!(v.role, Role::Virtual { .. }))
+    );
 }
 
 /// Listed ends: a base of the user's choosing (a ground joint or a point), an end where nothing
@@ -339,7 +400,10 @@ fn listed_ends_take_their_base() {
     assert!((s.vectors[k].r - 5f64.sqrt()).abs() <= 1e-14);
     let m = common::example("fourbar-crank-rocker.json");
     let mut sketch = m.sketch.clone().unwrap();
-    sketch.ends.push(nbar_solver::SketchEnd { joint: "B".into(), from: Some("O4".into()) });
+    sketch.ends.push(nbar_solver::SketchEnd {
+        joint: "B".into(),
+        from: Some("O4".into()),
+    });
     let m2 = Mechanism::from_sketch(&sketch).unwrap();
     let s = m2.initial_state().unwrap();
     let k = vector(&m2, "virtual:B");
@@ -369,17 +433,59 @@ fn bad_ends_and_paths_are_refused_by_name() {
     let cases = [
         (base(json!([{"joint": "O"}]), json!([])), "end `O`"),
         (base(json!([{"joint": "Q"}]), json!([])), "`Q`"),
-        (base(json!([{"joint": "E", "from": "A"}]), json!([])), "not a ground joint"),
-        (base(json!([{"joint": "E", "from": [3, 1]}]), json!([])), "free end `E`"),
-        (base(json!([]), json!([{"kind": "line", "end": "E", "v": 1}])), "needs `angle_deg`"),
-        (base(json!([]), json!([{"kind": "circle", "end": "E", "centre": [3, 1], "omega": 1}])), "no radius"),
-        (base(json!([]), json!([{"kind": "circle", "end": "E", "omega": 1}])), "needs `centre`"),
-        (base(json!([]), line(json!({"centre": [1, 1]}))), "belongs to a circle"),
-        (base(json!([]), json!([{"kind": "line", "link": "upper", "angle_deg": 0, "v": 1}])), "name its `end`"),
-        (base(json!([]), line(json!({"link": "upper"}))), "names only the `end`"),
+        (
+            base(json!([{"joint": "E", "from": "A"}]), json!([])),
+            "not a ground joint",
+        ),
+        (
+            base(json!([{"joint": "E", "from": [3, 1]}]), json!([])),
+            "free end `E`",
+        ),
+        (
+            base(json!([]), json!([{"kind": "line", "end": "E", "v": 1}])),
+            "needs `angle_deg`",
+        ),
+        (
+            base(
+                json!([]),
+                json!([{"kind": "circle", "end": "E", "centre": [3, 1], "omega": 1}]),
+            ),
+            "no radius",
+        ),
+        (
+            base(json!([]), json!([{"kind": "circle", "end": "E", "omega": 1}])),
+            "needs `centre`",
+        ),
+        (
+            base(json!([]), line(json!({"centre": [1, 1]}))),
+            "belongs to a circle",
+        ),
+        (
+            base(
+                json!([]),
+                json!([{"kind": "line", "link": "upper", "angle_deg": 0, "v": 1}]),
+            ),
+            "name its `end`",
+        ),
+        (
+            base(json!([]), line(json!({"link": "upper"}))),
+            "names only the `end`",
+        ),
         (base(json!([]), line(json!({"omega": 1}))), "`omega`"),
-        (base(json!([]), json!([{"kind": "line", "end": "O", "angle_deg": 0, "v": 1}])), "ground joint"),
-        (base(json!([]), json!([{"kind": "angle", "end": "E", "omega": 1}, {"kind": "circle", "end": "E", "centre": [2, 1], "omega": 1}])), "two drivers"),
+        (
+            base(
+                json!([]),
+                json!([{"kind": "line", "end": "O", "angle_deg": 0, "v": 1}]),
+            ),
+            "ground joint",
+        ),
+        (
+            base(
+                json!([]),
+                json!([{"kind": "angle", "end": "E", "omega": 1}, {"kind": "circle", "end": "E", "centre": [2, 1], "omega": 1}]),
+            ),
+            "two drivers",
+        ),
         (base(json!([]), line(json!({"start": [1e300, 0]}))), "start"),
     ];
     for (text, want) in cases {
@@ -401,11 +507,41 @@ fn bad_ends_and_paths_are_refused_by_name() {
         .to_string()
     };
     for (text, want) in [
-        (loops(false, json!({"kind": "line", "vector": "reach", "start": [3, 0], "angle_deg": 90, "s0": 0})), "`\"virtual\": true`"),
-        (loops(true, json!({"kind": "line", "vector": "reach", "angle_deg": 90, "s0": 0})), "needs `start`"),
-        (loops(true, json!({"kind": "circle", "vector": "reach", "centre": [3, 0], "theta0_deg": 0})), "needs `radius`"),
-        (loops(true, json!({"kind": "circle", "vector": "reach", "centre": [3, 0], "radius": -1, "theta0_deg": 0})), "positive"),
-        (loops(true, json!({"kind": "line", "vector": "reach", "start": [0, 0], "angle_deg": 90, "s0": 0})), "tail"),
+        (
+            loops(
+                false,
+                json!({"kind": "line", "vector": "reach", "start": [3, 0], "angle_deg": 90, "s0": 0}),
+            ),
+            "`\"virtual\": true`",
+        ),
+        (
+            loops(
+                true,
+                json!({"kind": "line", "vector": "reach", "angle_deg": 90, "s0": 0}),
+            ),
+            "needs `start`",
+        ),
+        (
+            loops(
+                true,
+                json!({"kind": "circle", "vector": "reach", "centre": [3, 0], "theta0_deg": 0}),
+            ),
+            "needs `radius`",
+        ),
+        (
+            loops(
+                true,
+                json!({"kind": "circle", "vector": "reach", "centre": [3, 0], "radius": -1, "theta0_deg": 0}),
+            ),
+            "positive",
+        ),
+        (
+            loops(
+                true,
+                json!({"kind": "line", "vector": "reach", "start": [0, 0], "angle_deg": 90, "s0": 0}),
+            ),
+            "tail",
+        ),
     ] {
         let e = Mechanism::from_json(&text).expect_err(&text).to_string();
         assert!(e.contains(want), "{text}\n→ {e}\n(wanted `{want}`)");

@@ -5,6 +5,9 @@
 use glam::DVec2;
 use nbar_solver::{Centres, InstantCentre, Mechanism, State};
 
+use super::geometry::Polyline;
+use super::theme::{Rgba, Theme};
+
 /// One centre to mark.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CentreMark {
@@ -87,4 +90,21 @@ pub fn centrode_paths(
         out[1].extend(moving);
     }
     out
+}
+
+/// The centrode polylines of a scene: fixed ones in the centre colour, moving ones halfway to the
+/// background (opaque, so that overlapping segments do not bead).
+pub(super) fn centrode_lines(paths: &[Vec<Vec<DVec2>>; 2], theme: Theme, unit: f64) -> Vec<Polyline> {
+    let (colour, bg) = (theme.centre(), theme.background());
+    let lighter: Rgba = std::array::from_fn(|i| if i == 3 { 1.0 } else { 0.5 * (colour[i] + bg[i]) });
+    paths[0]
+        .iter()
+        .map(|p| (p, colour))
+        .chain(paths[1].iter().map(|p| (p, lighter)))
+        .map(|(p, c)| Polyline {
+            points: p.clone(),
+            radius: 0.004 * unit,
+            colour: c,
+        })
+        .collect()
 }

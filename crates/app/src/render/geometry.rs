@@ -1,7 +1,83 @@
 //! The plane geometry of a picture's layout: plates' outlines (convex hulls), where a joint's label
-//! goes (away from its bodies) and where a link's label goes.
+//! goes (away from its bodies), where a link's label goes, and the dashes of the virtual vectors
+//! that close open chains.
 
 use glam::DVec2;
+use nbar_solver::{LoopSystem, Role, State};
+
+use super::theme::Rgba;
+
+/// A polyline (a trace).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polyline {
+    /// Points.
+    pub points: Vec<DVec2>,
+    /// Line half-width.
+    pub radius: f64,
+    /// Colour.
+    pub colour: Rgba,
+}
+
+/// The virtual vectors of `system` at `state` (the paper's virtual ground vectors from a ground
+/// point to an open chain's free end): each drawn dashed, a dash and a gap of 2 % of the
+/// mechanism's size each, from its base to the end, and labelled with its name like a link.
+pub(super) fn virtual_vectors(
+    system: &LoopSystem,
+    state: &State,
+    colour: Rgba,
+    unit: f64,
+    labels: &mut Vec<LinkLabel>,
+) -> Vec<Polyline> {
+    let period = 0.04 * unit;
+    let mut out = Vec::new();
+    for v in &system.vectors {
+        let (Role::Virtual { .. }, Some(from), Some(to)) = (&v.role, v.from, v.to) else {
+            continue;
+        };
+        let (a, b) = (state.joints[from].p, state.joints[to].p);
+        let length = (b - a).length();
+        if !(length > 0.0) || !length.is_finite() {
+            continue;
+        }
+        let u = (b - a) / length;
+        // At most 200 dashes: a vector far longer than the mechanism is drawn with longer ones.
+        let period = period.max(length / 400.0);
+        let mut s = 0.0;
+        while s < length {
+            let e = (s + 0.5 * period).min(length);
+            out.push(Polyline {
+                points: vec![a + s * u, a + e * u],
+                radius: 0.003 * unit,
+                colour,
+            });
+            s += period;
+        }
+        labels.push(link_label(&v.name, &[a, b]));
+    }
+    out
+}
+
+/// The workspaces of the open chains whose free end reaches an annulus (see
+/// [`nbar_solver::open::Workspace`]): its inner and outer circles, thin, 256 segments each.
+pub(super) fn workspace_rings(system: &LoopSystem, colour: Rgba, unit: f64) -> Vec<Polyline> {
+    let mut out = Vec::new();
+    for w in nbar_solver::open::workspaces(system) {
+        for r in [w.inner, w.outer] {
+            if !(r > 1e-9 * unit) {
+                continue;
+            }
+            let points = (0..=256)
+                .map(|k| w.centre + r * DVec2::from_angle(std::f64::consts::TAU * k as f64 / 256.0))
+                .collect();
+            out.push(Polyline {
+                points,
+                radius: 0.002 * unit,
+                colour,
+            });
+        }
+    }
+    out
+}
 
 /// A link's name and where a label or a dimension of it goes.
 #[derive(Debug, Clone, PartialEq)]

@@ -8,9 +8,10 @@ use nbar_solver::{Body, Mechanism, Role, State};
 pub use super::colour_bar::{ColourBar, text_scale};
 pub use super::theme::{Rgba, Theme};
 
-use super::centres::{CentreLayer, CentreMark, centre_marks};
+use super::centres::{CentreLayer, CentreMark, centre_marks, centrode_lines};
 pub use super::geometry::LinkLabel;
-use super::geometry::{away_from_bodies, hull, link_label};
+pub use super::geometry::Polyline;
+use super::geometry::{away_from_bodies, hull, link_label, virtual_vectors, workspace_rings};
 
 /// A link between two joints: a capsule of half-width `radius`, coloured `from` at `a` to `to` at `b`
 /// (equal for one colour per link).
@@ -115,17 +116,6 @@ pub struct SliderBlock {
     pub rail: [DVec2; 2],
 }
 
-/// A polyline (a trace).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Polyline {
-    /// Points.
-    pub points: Vec<DVec2>,
-    /// Line half-width.
-    pub radius: f64,
-    /// Colour.
-    pub colour: Rgba,
-}
-
 /// An arrow from `from` to `to` (a velocity or acceleration at a joint).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Arrow {
@@ -146,6 +136,9 @@ pub struct Scene {
     pub traces: Vec<Polyline>,
     /// Centrodes, drawn with the traces (not counted in the bounds: they may reach far).
     pub centrodes: Vec<Polyline>,
+    /// The virtual vectors that close open chains, dashed, and the rings of their ends' workspaces
+    /// (drawn with the traces).
+    pub construction: Vec<Polyline>,
     /// Instant centres.
     pub centres: Vec<CentreMark>,
     /// Plates.
@@ -348,6 +341,12 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         });
     }
     scene.centrodes = centrode_lines(&options.centrodes, theme, unit);
+    scene.construction = virtual_vectors(sys, state, theme.construction(), unit, &mut scene.links);
+    if options.ground.is_none() {
+        scene
+            .construction
+            .extend(workspace_rings(sys, theme.faint_construction(), unit));
+    }
     if let Some((centres, pairs)) = &options.centres {
         scene.centres = centre_marks(m, centres, pairs, state);
     }
@@ -559,7 +558,7 @@ impl Scene {
         for pl in &self.plates {
             pl.corners.iter().for_each(|&c| add(c, pl.radius));
         }
-        for t in &self.traces {
+        for t in self.traces.iter().chain(&self.construction) {
             t.points.iter().for_each(|&c| add(c, t.radius));
         }
         for s in &self.sliders {
@@ -579,21 +578,4 @@ impl Scene {
         }
         (lo, hi)
     }
-}
-
-/// The centrode polylines of a scene: fixed ones in the centre colour, moving ones halfway to the
-/// background (opaque, so that overlapping segments do not bead).
-fn centrode_lines(paths: &[Vec<Vec<DVec2>>; 2], theme: Theme, unit: f64) -> Vec<Polyline> {
-    let (colour, bg) = (theme.centre(), theme.background());
-    let lighter: Rgba = std::array::from_fn(|i| if i == 3 { 1.0 } else { 0.5 * (colour[i] + bg[i]) });
-    paths[0]
-        .iter()
-        .map(|p| (p, colour))
-        .chain(paths[1].iter().map(|p| (p, lighter)))
-        .map(|(p, c)| Polyline {
-            points: p.clone(),
-            radius: 0.004 * unit,
-            colour: c,
-        })
-        .collect()
 }

@@ -225,7 +225,12 @@ impl Svg<'_> {
         } = self;
         let px = *px;
         let pt = |p: DVec2| camera.to_screen(p);
-        for t in scene.traces.iter().chain(&scene.centrodes) {
+        for t in scene
+            .traces
+            .iter()
+            .chain(&scene.centrodes)
+            .chain(&scene.construction)
+        {
             let pts: Vec<String> = t
                 .points
                 .iter()

@@ -185,7 +185,12 @@ impl DrawLists {
     fn traces(&mut self, scene: &Scene, camera: &Camera) {
         let px = camera.scale;
         let s = |p: DVec2| camera.to_screen(p);
-        for t in scene.traces.iter().chain(&scene.centrodes) {
+        for t in scene
+            .traces
+            .iter()
+            .chain(&scene.centrodes)
+            .chain(&scene.construction)
+        {
             let r = (t.radius * px).max(0.75);
             for w in t.points.windows(2) {
                 Self::capsule(&mut self.over, s(w[0]), s(w[1]), r, (t.colour, t.colour), None);

@@ -56,4 +56,17 @@ impl Theme {
             Theme::Dark => [0.74, 0.60, 0.98, 1.0],
         }
     }
+    /// The workspace of an open chain's end: the construction colour halfway to the background
+    /// (opaque, so that its segments do not bead where they meet).
+    pub fn faint_construction(self) -> Rgba {
+        let (c, bg) = (self.construction(), self.background());
+        std::array::from_fn(|i| if i == 3 { 1.0 } else { 0.5 * (c[i] + bg[i]) })
+    }
+    /// Construction lines: the virtual vectors that close open chains.
+    pub fn construction(self) -> Rgba {
+        match self {
+            Theme::Light => [0.35, 0.45, 0.55, 1.0],
+            Theme::Dark => [0.62, 0.70, 0.80, 1.0],
+        }
+    }
 }

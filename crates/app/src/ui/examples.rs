@@ -3,7 +3,7 @@
 use nbar_solver::{Mechanism, MechanismFile, Sketch};
 
 /// The examples shipped with the app, by name.
-pub const EXAMPLES: [(&str, &str); 13] = [
+pub const EXAMPLES: [(&str, &str); 15] = [
     (
         "Four-bar crank-rocker",
         include_str!("../../../../assets/examples/fourbar-crank-rocker.json"),
@@ -55,6 +55,14 @@ pub const EXAMPLES: [(&str, &str); 13] = [
     (
         "Triad ten-bar",
         include_str!("../../../../assets/examples/triad-tenbar.json"),
+    ),
+    (
+        "2R arm (open chain)",
+        include_str!("../../../../assets/examples/arm-2r.json"),
+    ),
+    (
+        "2R arm drawing a line",
+        include_str!("../../../../assets/examples/arm-2r-line.json"),
     ),
 ];
 

@@ -453,6 +453,26 @@ pub(super) fn mobility_culprits(system: &LoopSystem) -> Vec<String> {
             ),
         });
     }
+    // An open chain short of drivers: its virtual vector's loop has more unknowns than it solves.
+    if system.mobility() > system.driven_scalars() as i64 {
+        for (k, v) in system.vectors.iter().enumerate() {
+            let crate::system::Role::Virtual { end } = &v.role else {
+                continue;
+            };
+            let Some(l) = (system.loops.iter()).position(|lp| lp.terms.iter().any(|t| t.vector == k)) else {
+                continue;
+            };
+            let u = unknowns_of_loops(system, &[l], &no_angle, &no_length);
+            if u.len() > 2 && out.len() < MOST {
+                out.push(format!(
+                    "the open chain to `{end}` leaves {} unknowns in loop {}, which solves two: drive {} more of its joints, or its end (its angle, its length, or both along a line or circle)",
+                    u.len(),
+                    system.loops[l].name,
+                    u.len() - 2
+                ));
+            }
+        }
+    }
     out
 }
 
@@ -510,7 +530,10 @@ pub(crate) fn default_driven_angles(system: &LoopSystem, count: usize) -> Vec<us
             // Never a virtual vector's angle: a chain's joints are what a user drives.
             u.iter().find_map(|x| match *x {
                 Unknown::Angle(a)
-                    if !matches!(system.vectors[system.angles[a].root].role, crate::system::Role::Virtual { .. }) =>
+                    if !matches!(
+                        system.vectors[system.angles[a].root].role,
+                        crate::system::Role::Virtual { .. }
+                    ) =>
                 {
                     Some(a)
                 }

@@ -339,7 +339,10 @@ impl SolvePlan {
     pub(super) fn fail(&self, step: &Step, f: CaseFailure) -> SolveError {
         let loop_name = self.loop_names[step.loop_index].clone();
         if let CaseFailure::Gap(gap) = f
-            && let Some(end) = self.ends.iter().find(|e| e.loop_index == step.loop_index && e.driven)
+            && let Some(end) = self
+                .ends
+                .iter()
+                .find(|e| e.loop_index == step.loop_index && e.driven)
         {
             return SolveError::OutOfReach {
                 end: end.end.clone(),

@@ -324,15 +324,27 @@ impl Natural {
         for (d, spec) in sketch.drivers.iter().enumerate() {
             if let Some(end) = &spec.end {
                 let joint = ix(end);
-                let e = sketch.ends.iter().find(|e| &e.joint == end).expect("the end's base is listed");
+                let e = sketch
+                    .ends
+                    .iter()
+                    .find(|e| &e.joint == end)
+                    .expect("the end's base is listed");
                 let base = match e.from.as_ref().expect("the end's base is given") {
                     nbar_solver::LinePoint::Joint(j) => seed[ix(j)],
                     nbar_solver::LinePoint::At([x, y]) => DVec2::new(*x, *y),
                 };
                 let at = |p: [f64; 2]| DVec2::new(p[0], p[1]);
                 c.push(match spec.kind {
-                    DriverKind::Angle => Constraint::EndAngle { joint, base, driver: d },
-                    DriverKind::Length => Constraint::EndLength { joint, base, driver: d },
+                    DriverKind::Angle => Constraint::EndAngle {
+                        joint,
+                        base,
+                        driver: d,
+                    },
+                    DriverKind::Length => Constraint::EndLength {
+                        joint,
+                        base,
+                        driver: d,
+                    },
                     DriverKind::Line => Constraint::EndPath {
                         joint,
                         start: spec.start.map_or(seed[joint], at),
@@ -500,9 +512,15 @@ impl Natural {
                 } => {
                     let s = d[driver];
                     let (x, y) = if circle {
-                        (Jet::c(start.x) + Jet::c(radius) * s.cos(), Jet::c(start.y) + Jet::c(radius) * s.sin())
+                        (
+                            Jet::c(start.x) + Jet::c(radius) * s.cos(),
+                            Jet::c(start.y) + Jet::c(radius) * s.sin(),
+                        )
                     } else {
-                        (Jet::c(start.x) + Jet::c(dir.x) * s, Jet::c(start.y) + Jet::c(dir.y) * s)
+                        (
+                            Jet::c(start.x) + Jet::c(dir.x) * s,
+                            Jet::c(start.y) + Jet::c(dir.y) * s,
+                        )
                     };
                     out.push(p(joint).x - x);
                     out.push(p(joint).y - y);

@@ -265,9 +265,18 @@ pub fn arm_rp(c: &[f64]) -> Value {
 /// A four-bar with an open branch: a link pinned to the coupler's joint B, its angle driven.
 pub fn branched_four_bar(c: &[f64]) -> Value {
     let mut v = four_bar(c);
-    v["joints"].as_array_mut().unwrap().push(joint("E", pt(c, 4), false));
-    v["links"].as_array_mut().unwrap().push(link("branch", &["B", "E"]));
-    v["drivers"].as_array_mut().unwrap().push(crank_driver("branch", "B", 0.5 * c[9], 0.0));
+    v["joints"]
+        .as_array_mut()
+        .unwrap()
+        .push(joint("E", pt(c, 4), false));
+    v["links"]
+        .as_array_mut()
+        .unwrap()
+        .push(link("branch", &["B", "E"]));
+    v["drivers"]
+        .as_array_mut()
+        .unwrap()
+        .push(crank_driver("branch", "B", 0.5 * c[9], 0.0));
     v
 }
 
