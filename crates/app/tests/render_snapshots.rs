@@ -11,7 +11,7 @@ use std::path::PathBuf;
 
 use nbar_app::render::gpu::{Gpu, OFFSCREEN_FORMAT, Renderer};
 use nbar_app::render::readback::{encode_png, render_offscreen};
-use nbar_app::render::scene::ContourOptions;
+use nbar_app::render::scene::{ContourOptions, Labels};
 use nbar_app::render::{FrameOptions, Theme, frame};
 use nbar_solver::Mechanism;
 use nbar_solver::contour::{ColourMap, Quantity, Range};
@@ -162,6 +162,23 @@ fn render_snapshots() {
                 step: Some(30),
                 centres: Some(jansen_pairs()),
                 centrodes: true,
+                ..base.clone()
+            },
+        ),
+        // Open chains: the virtual vector dashed, the workspace's rings; the arm drawing a line in
+        // both elbows (the other one a ghost) with the end's straight path.
+        ("arm-2r", example("arm-2r.json"), FrameOptions { step: Some(40), ..base.clone() }),
+        (
+            "arm-2r-line",
+            example("arm-2r-line.json"),
+            FrameOptions {
+                step: Some(100),
+                all_configurations: true,
+                traces: vec![example("arm-2r-line.json").system.joint_index("E").unwrap()],
+                labels: Labels {
+                    links: true,
+                    ..Labels::default()
+                },
                 ..base.clone()
             },
         ),

@@ -547,3 +547,53 @@ fn bad_ends_and_paths_are_refused_by_name() {
         assert!(e.contains(want), "{text}\n→ {e}\n(wanted `{want}`)");
     }
 }
+
+/// The workspace annulus of serial revolute arms: outer Σl, inner max(0, 2·max l − Σl) about the
+/// pivot, checked against the farthest and nearest the end comes over a sweep of every joint; no
+/// annulus for a chain hung on a closed loop (its links are not free) or one with a slider.
+#[test]
+fn workspaces_are_the_annuli_of_serial_arms() {
+    let mut rng = Rng(0xfeed_5eed);
+    for case in 0..30 {
+        let n = 2 + case % 3;
+        let lengths: Vec<f64> = (0..n).map(|_| rng.range(0.2, 3.0)).collect();
+        let angles: Vec<f64> = (0..n).map(|_| rng.range(-3.0, 3.0)).collect();
+        let text = arm(&lengths, &angles, &vec![0.0; n], &vec![0.0; n]).to_string();
+        let m = Mechanism::from_json(&text).unwrap();
+        let w = nbar_solver::open::workspaces(&m.system);
+        assert_eq!(w.len(), 1, "{text}");
+        let total: f64 = lengths.iter().sum();
+        let longest = lengths.iter().copied().fold(0.0, f64::max);
+        assert!((w[0].outer - total).abs() <= 1e-12 * total);
+        assert!((w[0].inner - (2.0 * longest - total).max(0.0)).abs() <= 1e-12 * total);
+        assert_eq!(w[0].centre, DVec2::ZERO);
+        // The end's distance from the pivot over a grid of joint angles stays within the annulus
+        // and comes near both radii.
+        let (mut near, mut far) = (f64::INFINITY, 0.0f64);
+        let grid = 24usize;
+        for k in 0..grid.pow(n as u32 - 1) {
+            let mut p = lengths[0] * DVec2::X;
+            let mut rest = k;
+            for l in &lengths[1..] {
+                let th = std::f64::consts::TAU * (rest % grid) as f64 / grid as f64;
+                rest /= grid;
+                p += *l * DVec2::from_angle(th);
+            }
+            near = near.min(p.length());
+            far = far.max(p.length());
+        }
+        assert!(near >= w[0].inner - 1e-12 && far <= w[0].outer + 1e-12);
+        assert!(far >= 0.97 * w[0].outer && near <= w[0].inner + 0.1 * total, "{near} {far} {w:?}");
+    }
+    let m = Mechanism::from_json(&json!(common::shapes_branched()).to_string()).unwrap();
+    assert!(nbar_solver::open::workspaces(&m.system).is_empty());
+    let rp = json!({
+        "joints": [{"id": "O", "x": 0, "y": 0, "ground": true}, {"id": "A", "x": 2, "y": 0}, {"id": "E", "x": 1, "y": 0}],
+        "links": [{"id": "arm", "joints": ["O", "A"]}],
+        "sliders": [{"id": "s", "joint": "E", "on": "arm", "through": "O", "toward": "A"}],
+        "drivers": [{"kind": "angle", "link": "arm", "omega": 1}, {"kind": "length", "slider": "s", "v": 0.1}],
+    });
+    let m = Mechanism::from_json(&rp.to_string()).unwrap();
+    let w = nbar_solver::open::workspaces(&m.system);
+    assert!(w.iter().all(|w| m.system.vectors[w.vector].to != m.system.joint_index("E")), "{w:?}");
+}
