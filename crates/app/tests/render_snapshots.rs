@@ -167,7 +167,14 @@ fn render_snapshots() {
         ),
         // Open chains: the virtual vector dashed, the workspace's rings; the arm drawing a line in
         // both elbows (the other one a ghost) with the end's straight path.
-        ("arm-2r", example("arm-2r.json"), FrameOptions { step: Some(40), ..base.clone() }),
+        (
+            "arm-2r",
+            example("arm-2r.json"),
+            FrameOptions {
+                step: Some(40),
+                ..base.clone()
+            },
+        ),
         (
             "arm-2r-line",
             example("arm-2r-line.json"),

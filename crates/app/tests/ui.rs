@@ -1358,3 +1358,112 @@ fn instant_centres_and_four_bar_series_from_the_panels() {
         }
     }
 }
+
+/// An open 2R arm drawn from empty as a person would (joints, two links, the ground pivot, each
+/// click a little off the joint meant) solves at once: its end is closed by the virtual vector and
+/// both joints are driven. Driving the end along a line from the inspector takes the place of the
+/// joints' drivers; the arm then has two configurations (elbow up and down), the end stays on the
+/// line in both, and undriving the end gives the joints their drivers back.
+#[test]
+fn an_open_arm_is_drawn_driven_at_its_end_and_switched_between_elbows() {
+    let mut h = harness();
+    new_empty(&mut h);
+    key(&mut h, egui::Key::J);
+    let (o, a, e) = (DVec2::new(0.0, 0.0), DVec2::new(2.0, 1.0), DVec2::new(3.0, 3.0));
+    for p in [o, a, e] {
+        click(&mut h, p);
+    }
+    key(&mut h, egui::Key::L);
+    let off = DVec2::new(0.04, -0.03);
+    drag(&mut h, o + off, a - off);
+    drag(&mut h, a + off, e - off);
+    key(&mut h, egui::Key::G);
+    click(&mut h, o - off);
+    let app = h.state();
+    assert!(app.is_current(), "{:?}", app.error);
+    let m = &app.solved.as_ref().unwrap().mechanism;
+    assert!(m.system.vector_index("virtual:J3").is_some());
+    assert_eq!(m.system.drivers.len(), 2, "both joints driven by default");
+    // Select the end and drive it along a line (+x through its place).
+    key(&mut h, egui::Key::S);
+    click(&mut h, e + off);
+    assert!(h.query_by_label_contains("Free end: virtual:J3").is_some());
+    assert!(h.query_by_label_contains("now (step 0): r = 4.2426").is_some());
+    h.get_by_label("Along a line").click();
+    h.run_steps(3);
+    let app = h.state();
+    assert!(app.is_current(), "{:?}", app.error);
+    let drivers = nbar_app::ui::document::effective_drivers(&app.doc.sketch);
+    assert_eq!(drivers.len(), 1, "{drivers:?}");
+    assert_eq!(drivers[0].end.as_deref(), Some("J3"));
+    let solved = app.solved.as_ref().unwrap();
+    assert_eq!(
+        solved.mechanism.plan.branch_count(),
+        1,
+        "a two-root step: the elbows"
+    );
+    let j3 = solved.mechanism.system.joint_index("J3").unwrap();
+    for st in &solved.run.states {
+        assert!(
+            (st.joints[j3].p.y - 3.0).abs() < 1e-9,
+            "the end leaves the line: {}",
+            st.joints[j3].p
+        );
+    }
+    // The other elbow: the end on the same line, the elbow on the other side of O–E.
+    let elbow = |h: &Harness<'_, NbarApp>| {
+        let st = h.state().state().unwrap();
+        let p = |j: usize| st.joints[j].p;
+        (p(2) - p(0)).perp_dot(p(1) - p(0)).signum()
+    };
+    let before = elbow(&h);
+    let other = if h.state().state().unwrap().configuration.to_string() == "+" {
+        "#2 roots −"
+    } else {
+        "#1 roots +"
+    };
+    // Clear the selection (the inspector folds away, the configurations come into view), switch,
+    // and select the end again.
+    key(&mut h, egui::Key::Escape);
+    h.get_by_label(other).click();
+    h.run_steps(2);
+    assert_eq!(elbow(&h), -before, "elbow flipped");
+    let end_now = h.state().state().unwrap().joints[j3].p;
+    click(&mut h, end_now - off);
+    let st = h.state().state().unwrap();
+    assert!((st.joints[j3].p.y - 3.0).abs() < 1e-9);
+    // Type the line's direction: 90° (up through the end).
+    h.get_by_label("line at (°)").click();
+    h.run_steps(2);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("line at (°)").type_text("90");
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    let app = h.state();
+    assert!(app.is_current(), "{:?}", app.error);
+    let solved = app.solved.as_ref().unwrap();
+    for st in &solved.run.states {
+        assert!(
+            (st.joints[j3].p.x - 3.0).abs() < 1e-9,
+            "the end leaves the line x = 3: {}",
+            st.joints[j3].p
+        );
+    }
+    // Up the line the end leaves the arm's reach (2√5 from O) within the run: a limit there, out
+    // of reach, and no state beyond it.
+    let limit = solved.run.limit_event_before(solved.run.last());
+    assert!(matches!(limit, Some((_, _, Some("J3")))), "{limit:?}");
+    let reach = 2.0 * 5f64.sqrt();
+    for st in &solved.run.states {
+        assert!(st.joints[j3].p.length() <= reach + 1e-9);
+    }
+    // Not driven: the joints get their drivers back.
+    h.get_by_label("Not driven (its joints are)").click();
+    h.run_steps(3);
+    let app = h.state();
+    assert!(app.is_current(), "{:?}", app.error);
+    let drivers = nbar_app::ui::document::effective_drivers(&app.doc.sketch);
+    let mut links: Vec<_> = drivers.iter().filter_map(|d| d.link.clone()).collect();
+    links.sort();
+    assert_eq!(links, ["L1", "L2"]);
+}

@@ -583,7 +583,10 @@ fn workspaces_are_the_annuli_of_serial_arms() {
             far = far.max(p.length());
         }
         assert!(near >= w[0].inner - 1e-12 && far <= w[0].outer + 1e-12);
-        assert!(far >= 0.97 * w[0].outer && near <= w[0].inner + 0.1 * total, "{near} {far} {w:?}");
+        assert!(
+            far >= 0.97 * w[0].outer && near <= w[0].inner + 0.1 * total,
+            "{near} {far} {w:?}"
+        );
     }
     let m = Mechanism::from_json(&json!(common::shapes_branched()).to_string()).unwrap();
     assert!(nbar_solver::open::workspaces(&m.system).is_empty());
@@ -595,5 +598,9 @@ fn workspaces_are_the_annuli_of_serial_arms() {
     });
     let m = Mechanism::from_json(&rp.to_string()).unwrap();
     let w = nbar_solver::open::workspaces(&m.system);
-    assert!(w.iter().all(|w| m.system.vectors[w.vector].to != m.system.joint_index("E")), "{w:?}");
+    assert!(
+        w.iter()
+            .all(|w| m.system.vectors[w.vector].to != m.system.joint_index("E")),
+        "{w:?}"
+    );
 }

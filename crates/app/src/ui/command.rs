@@ -28,6 +28,8 @@ pub enum DrivenId {
     Link(String),
     /// A slider's travel.
     Slider(String),
+    /// An open chain's free end (its virtual vector).
+    End(String),
 }
 
 impl DrivenId {
@@ -35,6 +37,7 @@ impl DrivenId {
         match self {
             DrivenId::Link(id) => Driven::Link(id),
             DrivenId::Slider(id) => Driven::Slider(id),
+            DrivenId::End(id) => Driven::End(id),
         }
     }
 }
@@ -126,7 +129,7 @@ impl Edit {
             Edit::SetLinkAngle { id, .. } => format!("angle of {id}"),
             Edit::SetExtensible { .. } => "extensible".into(),
             Edit::SetDriver {
-                driven: DrivenId::Link(id) | DrivenId::Slider(id),
+                driven: DrivenId::Link(id) | DrivenId::Slider(id) | DrivenId::End(id),
                 ..
             } => format!("driver of {id}"),
         }

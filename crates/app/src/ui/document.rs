@@ -6,6 +6,8 @@ use glam::DVec2;
 use nbar_solver::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
 use serde::{Deserialize, Serialize};
 
+use super::ends;
+
 /// Why an edit was refused; the sketch is left as it was.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -538,6 +540,8 @@ pub enum Driven<'a> {
     Link(&'a str),
     /// A slider's travel, by slider id.
     Slider(&'a str),
+    /// An open chain's free end (its virtual vector), by joint id.
+    End(&'a str),
 }
 
 /// Sets the driver of a link or slider (or stops driving it, with `None`): the driver list becomes
@@ -549,15 +553,27 @@ pub fn set_driver(s: &mut Sketch, driven: Driven<'_>, driver: Option<DriverSpec>
     let (kind, id, exists) = match driven {
         Driven::Link(id) => ("link", id, s.links.iter().any(|l| l.id == id)),
         Driven::Slider(id) => ("slider", id, s.sliders.iter().any(|x| x.id == id)),
+        Driven::End(id) => ("free joint", id, s.joints.iter().any(|j| j.id == id && !j.ground)),
     };
     if !exists {
         return Err(EditError::Missing { kind, id: id.into() });
     }
     let mut drivers = effective_drivers(s);
+    let before = drivers
+        .iter()
+        .filter(|d| d.end.as_deref() == Some(id))
+        .map(ends::scalars)
+        .sum();
     drivers.retain(|d| match driven {
         Driven::Link(id) => d.link.as_deref() != Some(id),
         Driven::Slider(id) => d.slider.as_deref() != Some(id),
+        Driven::End(id) => d.end.as_deref() != Some(id),
     });
+    if let Driven::End(id) = driven {
+        // The end's driver takes the place of the chain's joint drivers nearest it.
+        let after = driver.as_ref().map_or(0, ends::scalars);
+        ends::rebalance(&mut drivers, s, id, before, after);
+    }
     if let Some(d) = driver {
         drivers.push(d);
     }

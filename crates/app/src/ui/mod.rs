@@ -10,7 +10,7 @@
 //! with the run ([`run::Listings`]), so a frame that only shows a computed run solves nothing
 //! ([`NbarApp::solves`] counts).
 //!
-//! The modules import each other in one direction: `settings`, `document`, `run`, `series`, `view`,
+//! The modules import each other in one direction: `settings`, `ends`, `document`, `run`, `series`, `view`,
 //! `platform` (plain data and services) → `command` → `state` → `apply`, `files`, `animate`, `canvas`,
 //! `panels` → `app` (the frame).
 
@@ -20,6 +20,7 @@ mod apply;
 pub mod canvas;
 pub mod command;
 pub mod document;
+pub mod ends;
 pub mod examples;
 pub mod files;
 mod panels;

@@ -72,6 +72,24 @@ impl NbarApp {
         ))
     }
 
+    /// Free end `id`'s virtual vector at the step on show: "r = …, θ = …°, v = …, ω = … rad/s" (v = ṙ);
+    /// `None` when the sketch does not solve or `id` is no free end.
+    pub(crate) fn end_now(&self, id: &str) -> Option<String> {
+        let (solved, state) = (self.current()?, self.state()?);
+        let k = solved
+            .mechanism
+            .system
+            .vector_index(&nbar_solver::virtual_name(id))?;
+        let v = self.seen(state).vectors[k];
+        Some(format!(
+            "r = {:.4}, θ = {:.3}°, v = {:.4}, ω = {:.4} rad/s",
+            v.r,
+            v.theta.to_degrees(),
+            v.v,
+            v.omega
+        ))
+    }
+
     /// The readout at the canvas's foot, while the pointer is over it and not dragging.
     pub(super) fn show_readout(&self, ui: &mut egui::Ui, rect: egui::Rect, response: &egui::Response) {
         if let Some(pos) = response.hover_pos()
@@ -106,7 +124,7 @@ impl NbarApp {
                 ui.visuals().error_fg_color,
             ));
         } else if let Some(solved) = &self.solved
-            && let Some((step, value)) = solved.run.limit_before(self.step())
+            && let Some((step, value, end)) = solved.run.limit_event_before(self.step())
         {
             let v = if solved.mechanism.first_driver_is_angle() {
                 format!("{:.4}°", value.to_degrees())
@@ -118,8 +136,11 @@ impl NbarApp {
             } else {
                 "stopped"
             };
+            let why = end.map_or(String::new(), |e| {
+                format!(" The end {e} is at the edge of its workspace: beyond it, out of reach.")
+            });
             lines.push((
-                format!("Limit position at {v} (after step {step}): the driver {what} there."),
+                format!("Limit position at {v} (after step {step}): the driver {what} there.{why}"),
                 ink,
             ));
         }

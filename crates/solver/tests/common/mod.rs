@@ -164,8 +164,17 @@ pub fn assert_closes(m: &Mechanism, s: &State, tol: f64) {
 /// A four-bar (the default) with a link hung from its coupler joint B: an open branch.
 pub fn shapes_branched() -> serde_json::Value {
     let mut v = serde_json::to_value(nbar_solver::Sketch::default_four_bar()).unwrap();
-    v["joints"].as_array_mut().unwrap().push(serde_json::json!({"id": "E", "x": 1.0, "y": 8.0}));
-    v["links"].as_array_mut().unwrap().push(serde_json::json!({"id": "branch", "joints": ["B", "E"]}));
-    v["drivers"].as_array_mut().unwrap().push(serde_json::json!({"kind": "angle", "link": "branch", "omega": 0.5}));
+    v["joints"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!({"id": "E", "x": 1.0, "y": 8.0}));
+    v["links"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!({"id": "branch", "joints": ["B", "E"]}));
+    v["drivers"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!({"kind": "angle", "link": "branch", "omega": 0.5}));
     v
 }

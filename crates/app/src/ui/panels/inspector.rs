@@ -56,6 +56,144 @@ fn joint(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
         ui.separator();
         slider(app, ui, out, &sl.id);
     }
+    end(app, ui, out, id);
+}
+
+/// How the free end's driver reads in the menu.
+const END_DRIVES: [(&str, Option<DriverKind>); 5] = [
+    ("Not driven (its joints are)", None),
+    ("Along a line", Some(DriverKind::Line)),
+    ("Around a circle", Some(DriverKind::Circle)),
+    ("Its angle θ", Some(DriverKind::Angle)),
+    ("Its reach r", Some(DriverKind::Length)),
+];
+
+/// An open chain's free end: its virtual vector's values, and what drives it (inverse kinematics:
+/// a line, a circle, the vector's angle or length — each in place of the chain's joint drivers
+/// nearest the end).
+fn end(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
+    let sketch = &app.doc.sketch;
+    let drivers = document::effective_drivers(sketch);
+    let driver = drivers.iter().find(|d| d.end.as_deref() == Some(id));
+    let has_virtual = app.end_now(id).is_some();
+    if !has_virtual && driver.is_none() {
+        return;
+    }
+    ui.separator();
+    ui.label(format!(
+        "Free end: {} closes its chain",
+        nbar_solver::virtual_name(id)
+    ));
+    live(app, ui, app.end_now(id));
+    let kind = driver.map(|d| d.kind);
+    ui.label("The end is driven:");
+    for (words, k) in END_DRIVES {
+        if ui.radio(kind == k, words).clicked() && kind != k {
+            let spec = k.map(|k| Box::new(new_end_driver(sketch, id, k)));
+            out.push(Command::edit(Edit::SetDriver {
+                driven: DrivenId::End(id.into()),
+                driver: spec,
+            }));
+        }
+    }
+    if let Some(d) = driver {
+        path_fields(ui, out, id, d);
+        driver_fields(app, ui, out, DrivenId::End(id.into()), d);
+    }
+}
+
+/// A new driver of end `id`: a line through it along +x at 1/s; a circle about a point a quarter of
+/// its link's length to its left at 1 rad/s; its angle at 1 rad/s; its length at 0.1/s.
+fn new_end_driver(sketch: &nbar_solver::Sketch, id: &str, kind: DriverKind) -> DriverSpec {
+    let at = |j: &str| {
+        sketch
+            .joints
+            .iter()
+            .find(|x| x.id == j)
+            .map(|x| DVec2::new(x.x, x.y))
+    };
+    let e = at(id).unwrap_or_default();
+    let neighbour = (sketch.links.iter())
+        .find(|l| l.joints.iter().any(|j| j == id))
+        .and_then(|l| l.joints.iter().find(|j| *j != id))
+        .and_then(|j| at(j))
+        .unwrap_or(e - DVec2::X);
+    let base = DriverSpec {
+        kind,
+        end: Some(id.into()),
+        ..DriverSpec::default()
+    };
+    match kind {
+        DriverKind::Line => DriverSpec {
+            angle_deg: Some(0.0),
+            v: Some(1.0),
+            a: Some(0.0),
+            ..base
+        },
+        DriverKind::Circle => {
+            let c = e - 0.25 * (e - neighbour).length() * DVec2::X;
+            DriverSpec {
+                centre: Some([c.x, c.y]),
+                omega: Some(1.0),
+                alpha: Some(0.0),
+                ..base
+            }
+        }
+        DriverKind::Angle => DriverSpec {
+            omega: Some(1.0),
+            alpha: Some(0.0),
+            ..base
+        },
+        DriverKind::Length => DriverSpec {
+            v: Some(0.1),
+            a: Some(0.0),
+            ..base
+        },
+    }
+}
+
+/// A path driver's geometry: a line's direction, a circle's centre.
+fn path_fields(ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str, d: &DriverSpec) {
+    let set = |n: DriverSpec, field: &str| {
+        let edit = Edit::SetDriver {
+            driven: DrivenId::End(id.into()),
+            driver: Some(Box::new(n)),
+        };
+        Command::merged(edit, format!("{field} {id}"))
+    };
+    match d.kind {
+        DriverKind::Line => number(ui, "line at (°)", d.angle_deg.unwrap_or(0.0), out, |x| {
+            set(
+                DriverSpec {
+                    angle_deg: Some(x),
+                    ..d.clone()
+                },
+                "line",
+            )
+        }),
+        DriverKind::Circle => {
+            let [cx, cy] = d.centre.unwrap_or_default();
+            number(ui, "centre x", cx, out, |x| {
+                set(
+                    DriverSpec {
+                        centre: Some([x, cy]),
+                        ..d.clone()
+                    },
+                    "centre x",
+                )
+            });
+            number(ui, "centre y", cy, out, |y| {
+                set(
+                    DriverSpec {
+                        centre: Some([cx, y]),
+                        ..d.clone()
+                    },
+                    "centre y",
+                )
+            });
+        }
+        DriverKind::Angle | DriverKind::Length => {}
+    }
 }
 
 fn link(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
@@ -164,7 +302,7 @@ fn driver_fields(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, drive
         (d.v.unwrap_or(0.0), d.a.unwrap_or(0.0))
     };
     let key = match &driven {
-        DrivenId::Link(id) | DrivenId::Slider(id) => format!("driver {id}"),
+        DrivenId::Link(id) | DrivenId::Slider(id) | DrivenId::End(id) => format!("driver {id}"),
     };
     let set = |n: DriverSpec| {
         let edit = Edit::SetDriver {
