@@ -315,6 +315,24 @@ async function runMode(mode, url) {
     s = await until(page, (s) => s.joints === 4);
     check(s.solved && s.joints === 4 && s.links === 3, `a file dropped on the canvas opens (${JSON.stringify(s)})`);
 
+    // An open chain in the browser: the 2R arm whose end draws a line (inverse kinematics), its
+    // two elbows switched by key C, the end on the line y = 3 in both.
+    const arm = fs.readFileSync(path.join(root, 'assets/examples/arm-2r-line.json'));
+    await page.setInputFiles('#open', { name: 'arm-2r-line.json', mimeType: 'application/json', buffer: arm });
+    s = await until(page, (s) => s.joints === 3 && s.solved);
+    check(s.solved && s.drivers === 1 && s.configuration, `the 2R arm drawing a line opens and solves, its end driven (${JSON.stringify(s)})`);
+    const elbow = s.configuration;
+    const endOnLine = (sk) => Math.abs(sk.joints.find((j) => j.id === 'E').y - 3) < 1e-9;
+    check(endOnLine(await sketch(page)), 'the end is on its line');
+    await page.mouse.move(1270, 820);
+    await page.locator('#nbar').focus();
+    await press(page, 'c');
+    s = await until(page, (s) => s.configuration && s.configuration !== elbow);
+    check(s.solved && s.configuration !== elbow, `key C switches the elbow (${elbow} → ${s.configuration})`);
+    await press(page, 'c');
+    s = await until(page, (s) => s.configuration === elbow);
+    check(s.configuration === elbow, `and back (${s.configuration})`);
+
     // Solve time of the 360-step Jansen sweep in WASM.
     // The best of fifteen rounds of the same call the native benchmark times (`jansen_sweeps(20)`),
     // once the page is idle (the browser's GPU process shares the machine's two cores).

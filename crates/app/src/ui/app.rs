@@ -161,6 +161,7 @@ impl NbarApp {
             (Key::Delete, Command::DeleteSelection),
             (Key::Backspace, Command::DeleteSelection),
             (Key::Escape, Command::Escape),
+            (Key::C, Command::NextConfiguration),
         ];
         for (k, c) in keys {
             if plain(k) {

@@ -55,6 +55,11 @@ impl NbarApp {
             Command::Export(kind) => self.export(kind),
             Command::CopyShareLink => self.copy_share_link(),
             Command::SwitchConfiguration(c) => self.switch_configuration(c),
+            Command::NextConfiguration => {
+                if let Some((current, n)) = self.configuration_on_show() {
+                    self.switch_configuration((current + 1) % n);
+                }
+            }
             Command::SeeFrom(ground) => {
                 self.settings.ground = ground;
                 self.gesture.fit_pending = true;
@@ -246,6 +251,15 @@ impl NbarApp {
     }
 
     /// Switches to the `n`-th assembly listed at the current step: the run restarts here in it.
+    /// The listed assembly on show at the current step and how many are listed, when more than
+    /// one is.
+    pub(crate) fn configuration_on_show(&self) -> Option<(usize, usize)> {
+        let (solved, state) = (self.solved.as_ref()?, self.state()?);
+        let listing = solved.listing(self.step(), false)?;
+        let n = listing.list.as_ref().ok()?.len();
+        (n > 1).then(|| (listing.index_of(state).unwrap_or(0), n))
+    }
+
     fn switch_configuration(&mut self, n: usize) {
         let Some(solved) = &self.solved else { return };
         let k = self.step();

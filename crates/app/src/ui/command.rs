@@ -254,6 +254,9 @@ pub enum Command {
     /// Restart the run at the current step in the n-th assembly listed there (its configuration,
     /// or another solution of its blocks).
     SwitchConfiguration(usize),
+    /// Restart the run at the current step in the next assembly listed there (key C): the
+    /// elbow-up and elbow-down arm in turn, the open and crossed four-bar.
+    NextConfiguration,
     /// See the mechanism from link `Some(id)` fixed (an inversion), or from the real ground.
     SeeFrom(Option<String>),
     /// Change the settings shown (theme, contours, arrows, ghosts, traces, grid, speed, view).

@@ -444,6 +444,7 @@ impl NbarApp {
             "ground": self.doc.sketch.joints.iter().filter(|j| j.ground).count(),
             "drivers": self.solved.as_ref().filter(|_| self.is_current()).map_or(0, |s| s.mechanism.system.drivers.len()),
             "step": self.step(),
+            "configuration": self.state().map(|s| s.configuration.to_string()),
             "tool": self.tool.name(),
             "frames": self.frames,
             "animation_frames": self.animation_steps().map_or(0, |(steps, _)| steps.len()),

@@ -38,7 +38,12 @@ pub fn show(app: &NbarApp, draft: &mut Settings, ui: &mut egui::Ui, out: &mut Ve
                     (true, false) => format!("#{} assembly, roots {c}", n + 1),
                 };
                 let on = current == Some(n);
-                if ui.selectable_label(on, label).clicked() && !on {
+                if ui
+                    .selectable_label(on, label)
+                    .on_hover_text("C switches to the next one")
+                    .clicked()
+                    && !on
+                {
                     out.push(Command::SwitchConfiguration(n));
                 }
             }
