@@ -205,6 +205,13 @@ impl Centres {
         for (k, v) in system.vectors.iter().enumerate() {
             if let (Role::Slider { slider, on }, Some(j)) = (&v.role, v.to) {
                 let carrier = on.as_deref().unwrap_or("ground");
+                // A prismatic pair's block is a link already: the slide is its pair with the carrier.
+                if let Some(block) = system.block_of_slider(k)
+                    && let Some(b) = bodies.iter().position(|x| x.name == block)
+                {
+                    slides.push((b, carrier.to_string(), k));
+                    continue;
+                }
                 slides.push((bodies.len(), carrier.to_string(), k));
                 bodies.push(CentreBody {
                     name: format!("{slider} block"),

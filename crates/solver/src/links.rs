@@ -40,11 +40,16 @@ impl LoopSystem {
             let at = match index.get(link.as_str()) {
                 Some(&at) => at,
                 None => {
+                    // The reference edge: the angle's root, when it is this link's (a block of a
+                    // prismatic pair shares its carrier's angle: its own first vector, then).
+                    let root = var.map(|a| self.angles[a].root).filter(|&r| {
+                        matches!(&self.vectors[r].role, Role::Link { link: l } | Role::Extensible { link: l } if l == link)
+                    });
                     bodies.push(Body {
                         name: link.clone(),
                         joints: Vec::new(),
                         angle: var,
-                        reference: var.map(|a| self.angles[a].root).or(Some(k)),
+                        reference: root.or(Some(k)),
                     });
                     index.insert(link.as_str(), bodies.len() - 1);
                     bodies.len() - 1
@@ -57,6 +62,27 @@ impl LoopSystem {
             }
         }
         bodies
+    }
+}
+
+impl LoopSystem {
+    /// The block of the slider whose travel is vector `k`, when it is a prismatic pair between two
+    /// bodies: the link (not its carrier) at the sliding joint whose angle is the carrier's — the
+    /// same angle variable, or fixed like the ground's.
+    pub fn block_of_slider(&self, k: usize) -> Option<String> {
+        let v = self.vectors.get(k)?;
+        let Role::Slider { on, .. } = &v.role else {
+            return None;
+        };
+        let var = match v.theta {
+            Angle::Var { var, .. } => Some(var),
+            Angle::Fixed(_) => None,
+        };
+        let joint = v.to?;
+        let carrier = on.as_deref().unwrap_or("ground");
+        (self.bodies().into_iter())
+            .find(|b| b.name != "ground" && b.name != carrier && b.angle == var && b.joints.contains(&joint))
+            .map(|b| b.name)
     }
 }
 

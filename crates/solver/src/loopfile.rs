@@ -543,13 +543,18 @@ impl LoopFile {
                         end: v.to.clone().unwrap_or_else(|| v.id.clone()),
                     }
                 }
-                (Length::Fixed(_), Angle::Fixed(_)) => Role::Ground,
+                // A body named in the file is kept: a block of a prismatic pair shares its
+                // carrier's angle (or, on the ground, a fixed one) yet is a body of its own.
+                (Length::Fixed(_), Angle::Fixed(_)) => match v.body.as_deref() {
+                    Some(b) if b != "ground" => Role::Link { link: b.to_string() },
+                    _ => Role::Ground,
+                },
                 (Length::Fixed(_), Angle::Var { var, .. }) => Role::Link {
-                    link: body_of_var(var),
+                    link: v.body.clone().unwrap_or_else(|| body_of_var(var)),
                 },
                 (Length::Var(_), Angle::Fixed(_)) => Role::Slider {
                     slider: v.slider.clone().unwrap_or_else(|| v.id.clone()),
-                    on: None,
+                    on: v.body.clone().filter(|b| b != "ground"),
                 },
                 (Length::Var(_), Angle::Var { var, .. }) => {
                     let shared = self.vectors.iter().enumerate().any(|(j, _)| {
@@ -562,7 +567,7 @@ impl LoopFile {
                     } else {
                         Role::Slider {
                             slider: v.slider.clone().unwrap_or_else(|| v.id.clone()),
-                            on: Some(body_of_var(var)),
+                            on: Some(v.body.clone().unwrap_or_else(|| body_of_var(var))),
                         }
                     }
                 }

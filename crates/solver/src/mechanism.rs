@@ -321,6 +321,7 @@ impl Mechanism {
                     through: crate::LinePoint::Joint(name(v.from)),
                     toward: None,
                     angle_deg: Some(state.vectors[k].theta.to_degrees()),
+                    block: sys.block_of_slider(k),
                 }),
             }
         }

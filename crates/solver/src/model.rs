@@ -133,6 +133,11 @@ pub struct SketchSlider {
     /// …or the line's direction in the sketch, degrees from +x.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub angle_deg: Option<f64>,
+    /// A prismatic pair between two bodies: this link, one of whose joints is the sliding joint,
+    /// is the block, and translates along the carrier keeping the carrier's angle (it has no angle
+    /// of its own). Without it, the sliding joint is a pin the block turns about freely.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub block: Option<String>,
 }
 
 /// A point of a link at its sketched place, carried rigidly by the link (a coupler point, whose path
@@ -1062,6 +1067,50 @@ impl Sketch {
                 joints: grounds.clone(),
             },
         );
+        // Blocks of prismatic pairs: links that take their carrier's angle, compiled after it.
+        let mut block_of: BTreeMap<&str, &SketchSlider> = BTreeMap::new();
+        for sl in &self.sliders {
+            let Some(b) = &sl.block else { continue };
+            let bad = |message: String| ModelError::BadSlider {
+                slider: sl.id.clone(),
+                message,
+            };
+            let Some(&li) = link_index.get(b.as_str()) else {
+                return Err(ModelError::UnknownId {
+                    kind: "link",
+                    id: b.clone(),
+                    referrer: format!("slider `{}` (its block)", sl.id),
+                });
+            };
+            let l = &self.links[li];
+            if l.ground || ground_link[li] || l.extensible {
+                return Err(bad(format!(
+                    "its block `{b}` must be a moving rigid link (it is {})",
+                    if l.extensible {
+                        "extensible"
+                    } else {
+                        "part of the ground"
+                    }
+                )));
+            }
+            if *b == sl.on {
+                return Err(bad(format!("its block `{b}` is its carrier")));
+            }
+            if !l.joints.contains(&sl.joint) {
+                return Err(bad(format!(
+                    "its joint `{}` is not a joint of its block `{b}`: the block slides on it",
+                    sl.joint
+                )));
+            }
+            if angle_driver_of.contains_key(&li) {
+                return Err(bad(format!(
+                    "its block `{b}` has an angle driver, but a block keeps its carrier's angle"
+                )));
+            }
+            if block_of.insert(b.as_str(), sl).is_some() {
+                return Err(bad(format!("link `{b}` is the block of two sliders")));
+            }
+        }
         for (li, l) in self.links.iter().enumerate() {
             let js = &link_joints[li];
             if l.ground {
@@ -1072,6 +1121,9 @@ impl Sketch {
                 if let Some(g) = bodies.get("ground").cloned() {
                     bodies.insert(l.id.clone(), g);
                 }
+                continue;
+            }
+            if block_of.contains_key(l.id.as_str()) {
                 continue;
             }
             let item = format!("link `{}`", l.id);
@@ -1177,6 +1229,68 @@ impl Sketch {
                 },
             );
         }
+        // Blocks: each vector at its carrier's angle plus its sketched offset (fixed on the ground),
+        // in an order where every carrier comes first.
+        let mut pending: Vec<(usize, &SketchSlider)> = (self.links.iter().enumerate())
+            .filter_map(|(li, l)| block_of.get(l.id.as_str()).map(|&sl| (li, sl)))
+            .collect();
+        while !pending.is_empty() {
+            let before = pending.len();
+            let mut k = 0;
+            while k < pending.len() {
+                let (li, sl) = pending[k];
+                let Some(carrier) = bodies.get(&sl.on).cloned() else {
+                    k += 1;
+                    continue;
+                };
+                let (l, js) = (&self.links[li], &link_joints[li]);
+                let item = format!("link `{}`", l.id);
+                for &j in &js[1..] {
+                    let (r, th) = edge(js[0], j, &item)?;
+                    let theta = match carrier.angle {
+                        None => Angle::Fixed(th),
+                        Some(var) => Angle::Var {
+                            var,
+                            offset: th - carrier.seed_angle,
+                        },
+                    };
+                    system.vectors.push(Vector {
+                        name: if j == js[1] {
+                            l.id.clone()
+                        } else {
+                            format!("{}:{}", l.id, joints[j].name)
+                        },
+                        from: Some(js[0]),
+                        to: Some(j),
+                        r: Length::Fixed(r),
+                        theta,
+                        role: Role::Link { link: l.id.clone() },
+                        seed_r: r,
+                        seed_theta: th,
+                    });
+                }
+                // Sliders on the block run along lines at the carrier's angle.
+                bodies.insert(
+                    l.id.clone(),
+                    Body {
+                        angle: carrier.angle,
+                        seed_angle: carrier.seed_angle,
+                        joints: js.clone(),
+                    },
+                );
+                pending.remove(k);
+            }
+            if pending.len() == before {
+                let (_, sl) = pending[0];
+                return Err(ModelError::BadSlider {
+                    slider: sl.id.clone(),
+                    message: format!(
+                        "its carrier `{}` is not a link of the sketch, or its blocks carry each other in a ring",
+                        sl.on
+                    ),
+                });
+            }
+        }
         // Sliders.
         for s in &self.sliders {
             let label = s.id.clone();
@@ -1279,7 +1393,9 @@ impl Sketch {
                 theta,
                 role: Role::Slider {
                     slider: s.id.clone(),
-                    on: body.angle.map(|_| s.on.clone()),
+                    // The ground, or a link between ground pivots, carries it as the ground; a
+                    // block on the ground is a link of its own.
+                    on: (body.angle.is_some() || block_of.contains_key(s.on.as_str())).then(|| s.on.clone()),
                 },
                 seed_r: travel,
                 seed_theta: dir,

@@ -267,6 +267,11 @@ classes! {
     arms_2r_on_lines, arms_2r_on_lines_long: coords(9) => |c: &Vec<f64>| Some(arm_2r_line(c));
     arms_2r_on_circles, arms_2r_on_circles_long: coords(9) => |c: &Vec<f64>| Some(arm_2r_circle(c));
     arms_3r_on_lines, arms_3r_on_lines_long: coords(10) => |c: &Vec<f64>| Some(arm_3r_line(c));
+    // Prismatic pairs between two bodies: a block keeping its carrier's angle, on the ground
+    // (a Scotch yoke, a piston with a crown) and on a turning link (a swinging block).
+    scotch_yokes, scotch_yokes_long: coords(10) => scotch_yoke;
+    block_slider_cranks, block_slider_cranks_long: coords(9) => |c: &Vec<f64>| Some(block_slider_crank(c));
+    swinging_blocks, swinging_blocks_long: coords(9) => |c: &Vec<f64>| Some(swinging_block(c));
     // Four-bars of the change-point class (s + l = p + q: parallelograms, kites and the general
     // case), assembled at random.
     change_point_four_bars, change_point_four_bars_long: change_point_coords() => |c: &(f64, f64, f64, usize, f64, bool)| change_point_four_bar(c.0, c.1, c.2, c.3, c.4, c.5);

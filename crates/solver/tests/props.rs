@@ -83,7 +83,7 @@ proptest! {
             form: None, name: None, description: None,
             joints: vec![j("O2", DVec2::ZERO, true), j("P", p, true), j("A", pa, false), j("B", pb, false)],
             links: vec![l("crank", "O2", "A"), l("rod", "A", "B")],
-            sliders: vec![SketchSlider { id: "s".into(), joint: "B".into(), on: "ground".into(), through: "P".into(),
+            sliders: vec![SketchSlider { id: "s".into(), joint: "B".into(), on: "ground".into(), through: "P".into(), block: None,
                                          toward: None, angle_deg: Some(dir.to_degrees()) }],
             points: vec![], ends: vec![],
             drivers: vec![DriverSpec::angle("crank", "O2", 1.0)],

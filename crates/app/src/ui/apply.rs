@@ -364,6 +364,7 @@ mod tests {
             Edit::SetLinkAngle { .. } => 8,
             Edit::SetExtensible { .. } => 9,
             Edit::SetDriver { .. } => 10,
+            Edit::SetSliderBlock { .. } => 11,
         }
     }
 
@@ -412,17 +413,32 @@ mod tests {
                 driven: DrivenId::Link("L4".into()),
                 driver: Some(Box::new(DriverSpec::angle("L4", "O4", 2.0))),
             },
+            // On the Scotch yoke: its guide's block made a free pin.
+            Edit::SetSliderBlock {
+                slider: "guide".into(),
+                block: None,
+            },
         ];
         let mut covered: Vec<usize> = edits.iter().map(variant).collect();
         covered.dedup();
         assert_eq!(
             covered,
-            (0..=10).collect::<Vec<_>>(),
+            (0..=11).collect::<Vec<_>>(),
             "every variant once, in order"
         );
         for edit in edits {
             let mut app = app();
+            if matches!(edit, Edit::SetSliderBlock { .. }) {
+                let text = super::super::examples::example("Scotch yoke").unwrap();
+                let sketch = super::super::examples::sketch_of(text).unwrap();
+                app.execute(Command::Open {
+                    sketch: Box::new(sketch),
+                    path: None,
+                    label: "Scotch yoke".into(),
+                });
+            }
             let before = app.doc.sketch.clone();
+            let label_before = app.doc.undo_label().map(str::to_string);
             app.execute(Command::edit(edit.clone()));
             assert_eq!(app.status, "", "{edit:?}");
             let after = app.doc.sketch.clone();
@@ -430,7 +446,7 @@ mod tests {
             assert_eq!(app.doc.undo_label(), Some(edit.label().as_str()));
             app.execute(Command::Undo);
             assert_eq!(app.doc.sketch, before, "undo of {edit:?}");
-            assert_eq!(app.doc.undo_label(), None);
+            assert_eq!(app.doc.undo_label().map(str::to_string), label_before);
             app.execute(Command::Redo);
             assert_eq!(app.doc.sketch, after, "redo of {edit:?}");
         }

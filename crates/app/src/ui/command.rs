@@ -11,6 +11,7 @@ use super::run::RunSettings;
 use super::series::Plots;
 use super::settings::{Settings, Tool};
 use super::view::View;
+use super::{blocks, ends};
 
 /// One end of a link being drawn: a joint, or a new joint placed at a point.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,11 +34,12 @@ pub enum DrivenId {
 }
 
 impl DrivenId {
-    fn borrow(&self) -> Driven<'_> {
+    /// Sets its driver in `s` (see [`document::set_driver`] and [`ends::set_end_driver`]).
+    fn set(&self, s: &mut Sketch, driver: Option<DriverSpec>) -> Result<(), EditError> {
         match self {
-            DrivenId::Link(id) => Driven::Link(id),
-            DrivenId::Slider(id) => Driven::Slider(id),
-            DrivenId::End(id) => Driven::End(id),
+            DrivenId::Link(id) => document::set_driver(s, Driven::Link(id), driver),
+            DrivenId::Slider(id) => document::set_driver(s, Driven::Slider(id), driver),
+            DrivenId::End(id) => ends::set_end_driver(s, id, driver),
         }
     }
 }
@@ -104,6 +106,14 @@ pub enum Edit {
         /// Extensible or rigid.
         extensible: bool,
     },
+    /// Make a link at a slider's joint its block (a prismatic pair between two bodies: the link
+    /// translates along the carrier, keeping its angle), or its joint a free pin again.
+    SetSliderBlock {
+        /// The slider.
+        slider: String,
+        /// The block (`None`: none).
+        block: Option<String>,
+    },
     /// Drive a link or slider, or stop driving it.
     SetDriver {
         /// What is driven.
@@ -128,6 +138,7 @@ impl Edit {
             Edit::SetLinkLength { id, .. } => format!("length of {id}"),
             Edit::SetLinkAngle { id, .. } => format!("angle of {id}"),
             Edit::SetExtensible { .. } => "extensible".into(),
+            Edit::SetSliderBlock { slider, .. } => format!("block of {slider}"),
             Edit::SetDriver {
                 driven: DrivenId::Link(id) | DrivenId::Slider(id) | DrivenId::End(id),
                 ..
@@ -164,9 +175,10 @@ impl Edit {
             Edit::SetExtensible { id, extensible } => {
                 document::set_extensible(s, id, *extensible).map(|()| None)
             }
-            Edit::SetDriver { driven, driver } => {
-                document::set_driver(s, driven.borrow(), driver.as_deref().cloned()).map(|()| None)
+            Edit::SetSliderBlock { slider, block } => {
+                blocks::set_block(s, slider, block.as_deref()).map(|()| None)
             }
+            Edit::SetDriver { driven, driver } => driven.set(s, driver.as_deref().cloned()).map(|()| None),
         }
     }
 }

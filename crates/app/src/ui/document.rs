@@ -6,8 +6,6 @@ use glam::DVec2;
 use nbar_solver::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
 use serde::{Deserialize, Serialize};
 
-use super::ends;
-
 /// Why an edit was refused; the sketch is left as it was.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -355,6 +353,7 @@ pub fn make_slider(s: &mut Sketch, id: &str) -> Result<String, EditError> {
         through: nbar_solver::LinePoint::Joint(p.clone()),
         toward: None,
         angle_deg: Some(d.y.atan2(d.x).to_degrees()),
+        block: None,
     });
     Ok(slider_id)
 }
@@ -457,6 +456,8 @@ fn prune_drivers(s: &mut Sketch) {
     let sliders: Vec<String> = s.sliders.iter().map(|x| x.id.clone()).collect();
     let joints: Vec<String> = s.joints.iter().map(|j| j.id.clone()).collect();
     s.ends.retain(|e| joints.contains(&e.joint));
+    let links_now: Vec<String> = s.links.iter().map(|l| l.id.clone()).collect();
+    (s.sliders.iter_mut()).for_each(|x| x.block = x.block.take().filter(|b| links_now.contains(b)));
     s.drivers.retain(|d| match d.kind {
         _ if d.end.is_some() => d.end.as_ref().is_some_and(|j| joints.contains(j)),
         DriverKind::Line | DriverKind::Circle => false,
@@ -540,8 +541,6 @@ pub enum Driven<'a> {
     Link(&'a str),
     /// A slider's travel, by slider id.
     Slider(&'a str),
-    /// An open chain's free end (its virtual vector), by joint id.
-    End(&'a str),
 }
 
 /// Sets the driver of a link or slider (or stops driving it, with `None`): the driver list becomes
@@ -553,27 +552,15 @@ pub fn set_driver(s: &mut Sketch, driven: Driven<'_>, driver: Option<DriverSpec>
     let (kind, id, exists) = match driven {
         Driven::Link(id) => ("link", id, s.links.iter().any(|l| l.id == id)),
         Driven::Slider(id) => ("slider", id, s.sliders.iter().any(|x| x.id == id)),
-        Driven::End(id) => ("free joint", id, s.joints.iter().any(|j| j.id == id && !j.ground)),
     };
     if !exists {
         return Err(EditError::Missing { kind, id: id.into() });
     }
     let mut drivers = effective_drivers(s);
-    let before = drivers
-        .iter()
-        .filter(|d| d.end.as_deref() == Some(id))
-        .map(ends::scalars)
-        .sum();
     drivers.retain(|d| match driven {
         Driven::Link(id) => d.link.as_deref() != Some(id),
         Driven::Slider(id) => d.slider.as_deref() != Some(id),
-        Driven::End(id) => d.end.as_deref() != Some(id),
     });
-    if let Driven::End(id) = driven {
-        // The end's driver takes the place of the chain's joint drivers nearest it.
-        let after = driver.as_ref().map_or(0, ends::scalars);
-        ends::rebalance(&mut drivers, s, id, before, after);
-    }
     if let Some(d) = driver {
         drivers.push(d);
     }

@@ -8,6 +8,32 @@ use std::collections::VecDeque;
 
 use nbar_solver::{DriverKind, DriverSpec, Sketch};
 
+use super::document::{EditError, effective_drivers};
+
+/// Sets the driver of free end `end` (or stops driving it, with `None`), the chain's joint drivers
+/// nearest it making way for it or given back (see [`rebalance`]); the driver list becomes explicit.
+///
+/// # Errors
+/// When the sketch has no such joint, or it is a ground joint.
+pub fn set_end_driver(s: &mut Sketch, end: &str, driver: Option<DriverSpec>) -> Result<(), EditError> {
+    if !s.joints.iter().any(|j| j.id == end && !j.ground) {
+        return Err(EditError::Missing {
+            kind: "free joint",
+            id: end.into(),
+        });
+    }
+    let mut drivers = effective_drivers(s);
+    let before = (drivers.iter())
+        .filter(|d| d.end.as_deref() == Some(end))
+        .map(scalars)
+        .sum();
+    drivers.retain(|d| d.end.as_deref() != Some(end));
+    rebalance(&mut drivers, s, end, before, driver.as_ref().map_or(0, scalars));
+    drivers.extend(driver);
+    s.drivers = drivers;
+    Ok(())
+}
+
 /// The scalars a driver sets: two for a path (a line or a circle), else one.
 pub fn scalars(d: &DriverSpec) -> usize {
     match d.kind {

@@ -3,7 +3,7 @@
 use nbar_solver::{Mechanism, MechanismFile, Sketch};
 
 /// The examples shipped with the app, by name.
-pub const EXAMPLES: [(&str, &str); 15] = [
+pub const EXAMPLES: [(&str, &str); 16] = [
     (
         "Four-bar crank-rocker",
         include_str!("../../../../assets/examples/fourbar-crank-rocker.json"),
@@ -31,6 +31,10 @@ pub const EXAMPLES: [(&str, &str); 15] = [
     (
         "Quick return",
         include_str!("../../../../assets/examples/quick-return.json"),
+    ),
+    (
+        "Scotch yoke",
+        include_str!("../../../../assets/examples/scotch-yoke.json"),
     ),
     (
         "Crank and cylinder",

@@ -10,13 +10,14 @@
 //! with the run ([`run::Listings`]), so a frame that only shows a computed run solves nothing
 //! ([`NbarApp::solves`] counts).
 //!
-//! The modules import each other in one direction: `settings`, `ends`, `document`, `run`, `series`, `view`,
+//! The modules import each other in one direction: `settings`, `document`, `ends`, `blocks`, `run`, `series`, `view`,
 //! `platform` (plain data and services) → `command` → `state` → `apply`, `files`, `animate`, `canvas`,
 //! `panels` → `app` (the frame).
 
 mod animate;
 mod app;
 mod apply;
+pub mod blocks;
 pub mod canvas;
 pub mod command;
 pub mod document;

@@ -5,7 +5,9 @@
 //! - a ground joint: p − p₀ = 0;
 //! - a rigid link over joints j₀, j₁, …: |p₁ − p₀|² − L² = 0, and every further joint a fixed
 //!   combination of the first two, pₖ − p₀ − aₖ(p₁ − p₀) − bₖ·i(p₁ − p₀) = 0 (no mirror image);
-//! - a slider: the joint on its carrier's line, (Q − P) × d = 0, with d fixed on the carrier;
+//! - a slider: the joint on its carrier's line, (Q − P) × d = 0, with d fixed on the carrier; with
+//!   a block (a prismatic pair between two bodies), the block's first edge e kept at its sketched
+//!   angle to the carrier, e × d_e = 0 with d_e that edge's direction fixed on the carrier;
 //! - an angle driver: the driven edge e = p_toward − p_about along e^{iθ(t)}: e^{iθ} × e = 0 (and the
 //!   root with e·e^{iθ} > 0 is kept by continuation);
 //! - a length driver: (Q − P)·d/|d| − s(t) = 0 for a slider, |p₁ − p₀|² − s(t)² = 0 for a link;
@@ -176,6 +178,12 @@ enum Constraint {
         b: usize,
         driver: usize,
     },
+    /// The edge j0 → j1 along a direction fixed on a body: (p₁ − p₀) × d = 0.
+    Parallel {
+        j0: usize,
+        j1: usize,
+        dir: Direction,
+    },
     EndAngle {
         joint: usize,
         base: DVec2,
@@ -320,6 +328,25 @@ impl Natural {
             };
             sliders.push((s.id.clone(), joint, point, dir));
             c.push(Constraint::OnLine { joint, point, dir });
+            if let Some(block) = &s.block {
+                let l = sketch.links.iter().find(|l| &l.id == block).unwrap();
+                let (j0, j1) = (ix(&l.joints[0]), ix(&l.joints[1]));
+                let e = seed[j1] - seed[j0];
+                let dir = match body(&s.on) {
+                    None => Direction::Ground(e),
+                    Some((c0, c1)) => {
+                        let f = seed[c1] - seed[c0];
+                        let f2 = f.length_squared();
+                        Direction::On {
+                            j0: c0,
+                            j1: c1,
+                            a: e.dot(f) / f2,
+                            b: (f.x * e.y - f.y * e.x) / f2,
+                        }
+                    }
+                };
+                c.push(Constraint::Parallel { j0, j1, dir });
+            }
         }
         for (d, spec) in sketch.drivers.iter().enumerate() {
             if let Some(end) = &spec.end {
@@ -489,6 +516,9 @@ impl Natural {
                 Constraint::LinkLength { a, b, driver } => {
                     let e = p(b).sub(p(a));
                     out.push(e.dot(e) - d[driver] * d[driver]);
+                }
+                Constraint::Parallel { j0, j1, dir } => {
+                    out.push(p(j1).sub(p(j0)).cross(direction(dir)));
                 }
                 Constraint::EndAngle { joint, base, driver } => {
                     let e = p(joint).sub(fixed(Fixed::Ground(base)));

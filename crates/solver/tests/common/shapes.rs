@@ -313,3 +313,61 @@ pub fn arm_3r_line(c: &[f64]) -> Value {
         "drivers": [crank_driver("l1", "O", 0.2 * c[8], 0.0), {"kind": "line", "end": "E", "angle_deg": 36.0 * c[9], "v": 0.2}],
     })
 }
+
+// ---- prismatic pairs between two bodies (a block that keeps its carrier's angle) ----
+
+/// A Scotch yoke at random: a crank's pin slides in a slot of a yoke that translates along a ground
+/// line (the yoke the block of a prismatic pair with the ground), the guide and the slot at random
+/// angles.
+pub fn scotch_yoke(c: &[f64]) -> Option<Value> {
+    let (o, a, g) = (pt(c, 0), pt(c, 1), pt(c, 2));
+    let (u, w) = (
+        DVec2::from_angle(c[6]),
+        DVec2::from_angle(c[6] + 0.5 + 0.25 * c[7].abs()),
+    );
+    // A − G = t u + s w.
+    let d = a - g;
+    let det = u.perp_dot(w);
+    let t = d.perp_dot(w) / det;
+    let y = g + t * u;
+    let r = y + (1.0 + 0.2 * c[8].abs()) * u;
+    Some(json!({
+        "joints": [joint("O", o, true), joint("A", a, false), joint("Y", y, false), joint("R", r, false)],
+        "links": [link("crank", &["O", "A"]), link("yoke", &["Y", "R"])],
+        "sliders": [
+            {"id": "guide", "joint": "Y", "on": "ground", "through": [g.x, g.y], "angle_deg": c[6].to_degrees(), "block": "yoke"},
+            {"id": "slot", "joint": "A", "on": "yoke", "through": "Y", "angle_deg": w.y.atan2(w.x).to_degrees()},
+        ],
+        "drivers": [crank_driver("crank", "O", 1.0, ACCEL * c[9])],
+    }))
+}
+
+/// A slider-crank whose piston is a block (a link over the wrist pin and a point of its crown) that
+/// translates along a ground line at a random angle.
+pub fn block_slider_crank(c: &[f64]) -> Value {
+    let (o, p) = (pt(c, 0), pt(c, 1));
+    let dir = DVec2::from_angle(c[4]);
+    let b = p + c[5] * dir;
+    let crown = b + 0.3 * DVec2::new(c[6], c[7]);
+    json!({
+        "joints": [joint("O", o, true), joint("P", p, true), joint("A", pt(c, 3), false), joint("B", b, false), joint("C", crown, false)],
+        "links": [link("crank", &["O", "A"]), link("rod", &["A", "B"]), link("piston", &["B", "C"])],
+        "sliders": [{"id": "s", "joint": "B", "on": "ground", "through": "P", "angle_deg": c[4].to_degrees(), "block": "piston"}],
+        "drivers": [crank_driver("crank", "O", 1.0, ACCEL * c[8])],
+    })
+}
+
+/// An inverted slider-crank whose swinging block is a link: the crank's pin A is a joint of a block
+/// [A, D] that slides along the rocker and turns with it.
+pub fn swinging_block(c: &[f64]) -> Value {
+    let (o2, o4, a) = (pt(c, 0), pt(c, 1), pt(c, 2));
+    let k = 1.2 + c[5].abs();
+    let cpt = o4 + k * (a - o4);
+    let d = a + 0.3 * DVec2::new(c[6], c[7]);
+    json!({
+        "joints": [joint("O2", o2, true), joint("O4", o4, true), joint("A", a, false), joint("C", cpt, false), joint("D", d, false)],
+        "links": [link("crank", &["O2", "A"]), link("rocker", &["O4", "C"]), link("block", &["A", "D"])],
+        "sliders": [{"id": "s", "joint": "A", "on": "rocker", "through": "O4", "toward": "C", "block": "block"}],
+        "drivers": [crank_driver("crank", "O2", 1.0, ACCEL * c[8])],
+    })
+}

@@ -7,6 +7,7 @@ use eframe::egui;
 use glam::DVec2;
 use nbar_solver::{DriverKind, DriverSpec};
 
+use super::super::blocks;
 use super::super::command::{Command, DrivenId, Edit};
 use super::super::document::{self, Item};
 use super::super::state::NbarApp;
@@ -287,6 +288,20 @@ fn slider(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
     }
     if let Some(d) = driver {
         driver_fields(app, ui, out, DrivenId::Slider(id.into()), d);
+    }
+    // A prismatic pair between two bodies: a link at the joint translates with the slider.
+    for link in blocks::candidates(&app.doc.sketch, id) {
+        let mut on = sl.block.as_deref() == Some(link.as_str());
+        if ui
+            .checkbox(&mut on, format!("{link} is the block (keeps {}'s angle)", sl.on))
+            .on_hover_text("A prismatic pair: the link translates along the line without turning")
+            .changed()
+        {
+            out.push(Command::edit(Edit::SetSliderBlock {
+                slider: id.into(),
+                block: on.then_some(link),
+            }));
+        }
     }
     if ui.button("Delete slider").clicked() {
         out.push(Command::edit(Edit::Delete(Item::Slider(id.into()))));
