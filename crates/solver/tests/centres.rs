@@ -384,6 +384,14 @@ proptest! {
     fn elliptical_trammels(c in coords(6)) { run(&trammel(&c), none)?; }
     #[test]
     fn crank_cylinders(c in unit_coords(16)) { run(&perturbed("crank-cylinder.json", &c, 0.02), none)?; }
+    #[test]
+    fn open_arms(c in coords(14)) { run(&arm_2r(&c), none)?; run(&arm_3r(&c), none)?; run(&arm_2r_line(&c), none)?; }
+    #[test]
+    fn prismatic_blocks(c in coords(10)) {
+        run(&block_slider_crank(&c), none)?;
+        run(&swinging_block(&c), none)?;
+        if let Some(y) = scotch_yoke(&c) { run(&y, none)?; }
+    }
 }
 
 /// Every shipped example, unperturbed, over a turn.
