@@ -193,10 +193,11 @@ pub(crate) fn check_path_fields(spec: &DriverSpec, label: &str) -> Result<(), Mo
         ("centre", spec.centre.is_some()),
         ("radius", spec.radius.is_some()),
     ];
-    let (allowed, refused): (&[(&str, bool)], Vec<(&str, bool)>) = match spec.kind {
-        DriverKind::Line => (&line, circle.to_vec()),
-        DriverKind::Circle => (&circle, line.to_vec()),
-        DriverKind::Angle | DriverKind::Length => (&[], line.iter().chain(&circle).copied().collect()),
+    // The fields this kind may not have.
+    let refused: Vec<(&str, bool)> = match spec.kind {
+        DriverKind::Line => circle.to_vec(),
+        DriverKind::Circle => line.to_vec(),
+        DriverKind::Angle | DriverKind::Length => line.iter().chain(&circle).copied().collect(),
     };
     if let Some((f, _)) = refused.iter().find(|(_, given)| *given) {
         return Err(bad(format!(
@@ -213,10 +214,7 @@ pub(crate) fn check_path_fields(spec: &DriverSpec, label: &str) -> Result<(), Mo
             Err(bad("a line driver needs `angle_deg`, the line's direction".into()))
         }
         DriverKind::Circle if spec.centre.is_none() => Err(bad("a circle driver needs `centre`".into())),
-        _ => {
-            let _ = allowed;
-            Ok(())
-        }
+        _ => Ok(()),
     }
 }
 
