@@ -324,7 +324,9 @@ fn outputs_name_what_each_vector_stands_for() {
                 ),
                 "{file}"
             );
-            assert!(["ground", "link", "slider", "extensible", "virtual"].contains(&v["kind"].as_str().unwrap()));
+            assert!(
+                ["ground", "link", "slider", "extensible", "virtual"].contains(&v["kind"].as_str().unwrap())
+            );
             // A virtual vector (an open chain's closing vector) belongs to no body.
             assert_eq!(v["body"].is_null(), v["kind"] == "virtual", "{file}: {v}");
             assert_eq!(v["slider"].is_null(), v["kind"] != "slider", "{file}: {v}");

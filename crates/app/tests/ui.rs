@@ -1467,3 +1467,56 @@ fn an_open_arm_is_drawn_driven_at_its_end_and_switched_between_elbows() {
     links.sort();
     assert_eq!(links, ["L1", "L2"]);
 }
+
+/// A coupler point (a point of a link, not a joint) is picked and dragged on the canvas like a
+/// joint, a little off it: the file's point moves, the mechanism solves with it carried rigidly by
+/// its link, and its inspector types its place.
+#[test]
+fn a_point_of_a_link_is_dragged_and_typed_like_a_joint() {
+    let mut h = harness();
+    let text = nbar_app::ui::example("Coupler point").unwrap();
+    let sketch = nbar_app::ui::examples::sketch_of(text).unwrap();
+    h.state_mut().execute(Command::Open {
+        sketch: Box::new(sketch),
+        path: None,
+        label: "Coupler point".into(),
+    });
+    four_bar_view(&mut h);
+    key(&mut h, egui::Key::S);
+    let p0 = DVec2::new(3.5, 4.5);
+    drag(&mut h, p0 + DVec2::new(0.04, 0.03), DVec2::new(4.0, 5.0));
+    let app = h.state();
+    let p = &app.doc.sketch.points[0];
+    assert!(
+        (DVec2::new(p.x, p.y) - DVec2::new(4.0, 5.0)).length() < 0.06,
+        "P at ({}, {})",
+        p.x,
+        p.y
+    );
+    assert!(app.is_current(), "{:?}", app.error);
+    let m = &app.solved.as_ref().unwrap().mechanism;
+    let (a, b, pj) = (
+        m.system.joint_index("A").unwrap(),
+        m.system.joint_index("B").unwrap(),
+        m.system.joint_index("P").unwrap(),
+    );
+    let first = &app.solved.as_ref().unwrap().run.states[0];
+    let (da, db) = (
+        (first.joints[pj].p - first.joints[a].p).length(),
+        (first.joints[pj].p - first.joints[b].p).length(),
+    );
+    for st in &app.solved.as_ref().unwrap().run.states {
+        assert!(((st.joints[pj].p - st.joints[a].p).length() - da).abs() < 1e-9);
+        assert!(((st.joints[pj].p - st.joints[b].p).length() - db).abs() < 1e-9);
+    }
+    // Its inspector: what it is, and its x typed.
+    assert!(h.query_by_label_contains("P: point of L3").is_some());
+    h.get_by_label("x").click();
+    h.run_steps(2);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label("x").type_text("3.25");
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+    assert_eq!(h.state().doc.sketch.points[0].x, 3.25);
+    assert!(h.state().is_current());
+}

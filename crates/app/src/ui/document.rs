@@ -261,9 +261,11 @@ pub fn move_joint(s: &mut Sketch, id: &str, to: DVec2) -> Result<(), EditError> 
             "joint `{id}`: position must be finite"
         )));
     }
+    if super::points::move_point(s, id, to) {
+        return Ok(());
+    }
     let j = joint_mut(s, id)?;
-    j.x = to.x;
-    j.y = to.y;
+    (j.x, j.y) = (to.x, to.y);
     Ok(())
 }
 

@@ -10,7 +10,7 @@
 //! with the run ([`run::Listings`]), so a frame that only shows a computed run solves nothing
 //! ([`NbarApp::solves`] counts).
 //!
-//! The modules import each other in one direction: `settings`, `document`, `ends`, `blocks`, `run`, `series`, `view`,
+//! The modules import each other in one direction: `settings`, `points`, `document`, `ends`, `blocks`, `run`, `series`, `view`,
 //! `platform` (plain data and services) → `command` → `state` → `apply`, `files`, `animate`, `canvas`,
 //! `panels` → `app` (the frame).
 
@@ -26,6 +26,7 @@ pub mod examples;
 pub mod files;
 mod panels;
 pub mod platform;
+pub mod points;
 pub mod run;
 pub mod series;
 pub mod settings;

@@ -7,10 +7,10 @@ use eframe::egui;
 use glam::DVec2;
 use nbar_solver::{DriverKind, DriverSpec};
 
-use super::super::blocks;
 use super::super::command::{Command, DrivenId, Edit};
 use super::super::document::{self, Item};
 use super::super::state::NbarApp;
+use super::super::{blocks, points};
 use super::widgets::number;
 
 /// The inspector of the selection.
@@ -36,7 +36,7 @@ fn live(app: &NbarApp, ui: &mut egui::Ui, now: Option<String>) {
 
 fn joint(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
     let Some(j) = app.doc.sketch.joints.iter().find(|j| j.id == id) else {
-        ui.label(format!("Joint {id} is gone."));
+        point(app, ui, out, id);
         return;
     };
     ui.label(format!("Joint {id}"));
@@ -58,6 +58,22 @@ fn joint(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
         slider(app, ui, out, &sl.id);
     }
     end(app, ui, out, id);
+}
+
+/// A point that is not a joint (a point of a link, a slider line's point, an end's base): its
+/// place, typed like a joint's.
+fn point(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
+    let Some((p, what)) = points::describe(&app.doc.sketch, id) else {
+        ui.label(format!("Joint {id} is gone."));
+        return;
+    };
+    ui.label(format!("{id}: {what}"));
+    live(app, ui, app.joint_now(id));
+    let mv = |to: DVec2, field: &str| {
+        Command::merged(Edit::MoveJoint { id: id.into(), to }, format!("{field} {id}"))
+    };
+    number(ui, "x", p.x, out, |x| mv(DVec2::new(x, p.y), "x"));
+    number(ui, "y", p.y, out, |y| mv(DVec2::new(p.x, y), "y"));
 }
 
 /// How the free end's driver reads in the menu.
