@@ -1520,3 +1520,41 @@ fn a_point_of_a_link_is_dragged_and_typed_like_a_joint() {
     assert_eq!(h.state().doc.sketch.points[0].x, 3.25);
     assert!(h.state().is_current());
 }
+
+/// A coupler point added from the link's inspector: the link L3 selected by a click near its
+/// middle, "Add a point" pressed; the point is a point of L3 in the file, selected, and solved with
+/// the link.
+#[test]
+fn a_point_is_added_to_a_link_from_its_inspector() {
+    let mut h = harness();
+    four_bar_view(&mut h);
+    key(&mut h, egui::Key::S);
+    let (a, b) = {
+        let st = h.state().state().unwrap();
+        (st.joints[2].p, st.joints[3].p)
+    };
+    click(&mut h, (a + b) * 0.5 + DVec2::new(0.03, -0.02));
+    assert_eq!(
+        h.state().selection,
+        Some(nbar_app::ui::document::Item::Link("L3".into()))
+    );
+    h.get_by_label("Add a point").click();
+    h.run_steps(3);
+    let app = h.state();
+    assert_eq!(app.doc.sketch.points.len(), 1);
+    assert_eq!(app.doc.sketch.points[0].on, "L3");
+    assert_eq!(
+        app.selection,
+        Some(nbar_app::ui::document::Item::Joint("P1".into()))
+    );
+    assert!(app.is_current(), "{:?}", app.error);
+    assert!(
+        app.solved
+            .as_ref()
+            .unwrap()
+            .mechanism
+            .system
+            .joint_index("P1")
+            .is_some()
+    );
+}

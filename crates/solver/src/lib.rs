@@ -50,7 +50,7 @@ pub use links::Body;
 pub use loopfile::{LoopFile, LoopSpec, LoopVector, Origin};
 pub use mechanism::{DEFAULT_DT, Mechanism};
 pub use model::{
-    DriverKind, DriverSpec, LinePoint, Sketch, SketchEnd, SketchJoint, SketchLink, SketchSlider,
+    DriverKind, DriverSpec, LinePoint, Sketch, SketchEnd, SketchJoint, SketchLink, SketchPoint, SketchSlider,
     end_base_name, line_point_name, virtual_name,
 };
 pub use plan::{

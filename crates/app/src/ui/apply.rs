@@ -365,6 +365,7 @@ mod tests {
             Edit::SetExtensible { .. } => 9,
             Edit::SetDriver { .. } => 10,
             Edit::SetSliderBlock { .. } => 11,
+            Edit::AddPoint { .. } => 12,
         }
     }
 
@@ -418,12 +419,13 @@ mod tests {
                 slider: "guide".into(),
                 block: None,
             },
+            Edit::AddPoint { link: "L3".into() },
         ];
         let mut covered: Vec<usize> = edits.iter().map(variant).collect();
         covered.dedup();
         assert_eq!(
             covered,
-            (0..=11).collect::<Vec<_>>(),
+            (0..=12).collect::<Vec<_>>(),
             "every variant once, in order"
         );
         for edit in edits {

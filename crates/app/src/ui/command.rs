@@ -11,7 +11,7 @@ use super::run::RunSettings;
 use super::series::Plots;
 use super::settings::{Settings, Tool};
 use super::view::View;
-use super::{blocks, ends};
+use super::{blocks, ends, points};
 
 /// One end of a link being drawn: a joint, or a new joint placed at a point.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,6 +106,12 @@ pub enum Edit {
         /// Extensible or rigid.
         extensible: bool,
     },
+    /// Add a point to a rigid link (a coupler point): nothing is pinned to it, it is traced and
+    /// reported like a joint.
+    AddPoint {
+        /// The link.
+        link: String,
+    },
     /// Make a link at a slider's joint its block (a prismatic pair between two bodies: the link
     /// translates along the carrier, keeping its angle), or its joint a free pin again.
     SetSliderBlock {
@@ -139,6 +145,7 @@ impl Edit {
             Edit::SetLinkAngle { id, .. } => format!("angle of {id}"),
             Edit::SetExtensible { .. } => "extensible".into(),
             Edit::SetSliderBlock { slider, .. } => format!("block of {slider}"),
+            Edit::AddPoint { link } => format!("point of {link}"),
             Edit::SetDriver {
                 driven: DrivenId::Link(id) | DrivenId::Slider(id) | DrivenId::End(id),
                 ..
@@ -175,6 +182,12 @@ impl Edit {
             Edit::SetExtensible { id, extensible } => {
                 document::set_extensible(s, id, *extensible).map(|()| None)
             }
+            Edit::AddPoint { link } => points::add_point(s, link)
+                .map(|id| Some(Item::Joint(id)))
+                .ok_or_else(|| EditError::Missing {
+                    kind: "rigid link",
+                    id: link.clone(),
+                }),
             Edit::SetSliderBlock { slider, block } => {
                 blocks::set_block(s, slider, block.as_deref()).map(|()| None)
             }

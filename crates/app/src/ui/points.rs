@@ -3,7 +3,29 @@
 //! free ends given by coordinates (`<end>.base`). Moving one moves what the file holds.
 
 use glam::DVec2;
-use nbar_solver::{LinePoint, Sketch, end_base_name, line_point_name};
+use nbar_solver::{LinePoint, Sketch, SketchPoint, end_base_name, line_point_name};
+
+/// Adds a point to link `link` (a coupler point): beside the link's first edge, a quarter of its
+/// length to the left of its middle, so that it is off the line and a plate shows; returns its id
+/// (`P1`, `P2`, … free among the joints and points), or `None` for no such rigid link.
+pub fn add_point(s: &mut Sketch, link: &str) -> Option<String> {
+    let l = s
+        .links
+        .iter()
+        .find(|l| l.id == link && !l.extensible && !l.ground)?;
+    let at = |j: &str| s.joints.iter().find(|x| x.id == j).map(|x| DVec2::new(x.x, x.y));
+    let (a, b) = (at(l.joints.first()?)?, at(l.joints.get(1)?)?);
+    let p = 0.5 * (a + b) + 0.25 * (b - a).perp();
+    let taken = |id: &str| s.joints.iter().any(|j| j.id == id) || s.points.iter().any(|q| q.id == id);
+    let id = (1..).map(|k| format!("P{k}")).find(|id| !taken(id))?;
+    s.points.push(SketchPoint {
+        id: id.clone(),
+        on: link.into(),
+        x: p.x,
+        y: p.y,
+    });
+    Some(id)
+}
 
 /// Where point `id` is in the sketch and what it is ("point of L3", "line point of slider s",
 /// "base of end E"), if it is one of these.
@@ -56,6 +78,16 @@ pub fn move_point(s: &mut Sketch, id: &str, to: DVec2) -> bool {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_point_added_to_a_link_rides_on_it() {
+        let mut s = Sketch::default_four_bar();
+        assert_eq!(add_point(&mut s, "L3").as_deref(), Some("P1"));
+        assert_eq!(add_point(&mut s, "L3").as_deref(), Some("P2"));
+        assert_eq!(add_point(&mut s, "nope"), None);
+        let m = nbar_solver::Mechanism::from_sketch(&s).unwrap();
+        assert!(m.system.joint_index("P2").is_some());
+    }
 
     #[test]
     fn points_slot_points_and_bases_move_where_the_file_holds_them() {

@@ -259,6 +259,14 @@ fn link(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
             }));
         }
     }
+    if !link.extensible
+        && ui
+            .button("Add a point")
+            .on_hover_text("A coupler point carried by the link: traced and reported like a joint")
+            .clicked()
+    {
+        out.push(Command::edit(Edit::AddPoint { link: id.into() }));
+    }
     let drivers = document::effective_drivers(sketch);
     let driver = drivers.iter().find(|d| d.link.as_deref() == Some(id));
     let mut driven = driver.is_some();
