@@ -486,11 +486,26 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
             )?,
             DriverTarget::Path { angle, .. } => {
                 let end = sys.vectors[sys.angles[angle].root].name.clone();
-                let (what, law) = match d.path {
+                let length_law = format!(
+                    "s from {}, v = {}/s, a = {}/s²",
+                    fmt(d.value),
+                    fmt(d.rate),
+                    fmt(d.accel)
+                );
+                let (what, law) = match &d.path {
+                    Some(nbar_solver::EndPath::Points(spline)) => (
+                        format!(
+                            "the {} curve through {} points ({} long by its chords)",
+                            if spline.closed { "closed" } else { "open" },
+                            spline.points.len(),
+                            fmt(spline.length())
+                        ),
+                        length_law,
+                    ),
                     Some(nbar_solver::EndPath::Circle { centre, radius }) => (
                         format!(
                             "a circle of radius {} about {} from the base",
-                            fmt(radius),
+                            fmt(*radius),
                             fmt_point(centre.x, centre.y)
                         ),
                         format!(
@@ -506,12 +521,7 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
                             fmt(dir.y.atan2(dir.x).to_degrees()),
                             fmt_point(start.x, start.y)
                         ),
-                        format!(
-                            "s from {}, v = {}/s, a = {}/s²",
-                            fmt(d.value),
-                            fmt(d.rate),
-                            fmt(d.accel)
-                        ),
+                        length_law,
                     ),
                     None => (String::from("its path"), String::new()),
                 };
@@ -957,6 +967,9 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                         format!(
                             " (the edge of the workspace: beyond it the free end `{end}` is out of reach)"
                         )
+                    }
+                    nbar_solver::SolveError::PastPathEnd { end, .. } => {
+                        format!(" (the free end `{end}` is at the end of its path of points)")
                     }
                     _ => String::new(),
                 };

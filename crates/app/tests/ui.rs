@@ -1452,7 +1452,10 @@ fn an_open_arm_is_drawn_driven_at_its_end_and_switched_between_elbows() {
     // Up the line the end leaves the arm's reach (2√5 from O) within the run: a limit there, out
     // of reach, and no state beyond it.
     let limit = solved.run.limit_event_before(solved.run.last());
-    assert!(matches!(limit, Some((_, _, Some("J3")))), "{limit:?}");
+    assert!(
+        matches!(limit, Some((_, _, nbar_solver::SolveError::OutOfReach { end, .. })) if end == "J3"),
+        "{limit:?}"
+    );
     let reach = 2.0 * 5f64.sqrt();
     for st in &solved.run.states {
         assert!(st.joints[j3].p.length() <= reach + 1e-9);
@@ -1466,6 +1469,26 @@ fn an_open_arm_is_drawn_driven_at_its_end_and_switched_between_elbows() {
     let mut links: Vec<_> = drivers.iter().filter_map(|d| d.link.clone()).collect();
     links.sort();
     assert_eq!(links, ["L1", "L2"]);
+    // Through a table of points: a closed diamond from the end, round and round.
+    h.get_by_label("Through points").click();
+    h.run_steps(3);
+    let app = h.state();
+    assert!(app.is_current(), "{:?}", app.error);
+    let d = nbar_app::ui::document::effective_drivers(&app.doc.sketch);
+    assert!(
+        d.len() == 1 && d[0].closed && d[0].points.as_ref().is_some_and(|p| p.len() == 4),
+        "{d:?}"
+    );
+    let solved = app.solved.as_ref().unwrap();
+    let start = solved.run.states[0].joints[j3].p;
+    assert!(
+        solved
+            .run
+            .states
+            .iter()
+            .any(|st| (st.joints[j3].p - start).length() > 0.3),
+        "the end goes round"
+    );
 }
 
 /// A coupler point (a point of a link, not a joint) is picked and dragged on the canvas like a

@@ -269,6 +269,15 @@ pub enum SolveError {
         /// The distance by which the loop fails to close (length units).
         gap: f64,
     },
+    /// Occurs when an open chain's free end, driven along a table of points that does not close,
+    /// is taken past its first or last point.
+    #[error("the free end `{end}` has reached the end of its path of points (loop {loop_name})")]
+    PastPathEnd {
+        /// The free end's joint.
+        end: String,
+        /// The loop of its virtual vector.
+        loop_name: String,
+    },
     /// Occurs when a loop's unknowns are not determined at this input (coincident joints, parallel sliders).
     #[error("loop {loop_name} is degenerate at this input: {what}")]
     Degenerate {

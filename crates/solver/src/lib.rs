@@ -34,6 +34,7 @@ mod model;
 pub mod open;
 mod plan;
 mod simulate;
+pub mod spline;
 mod state;
 mod system;
 
@@ -62,6 +63,6 @@ pub use simulate::{
     SimulationOptions, TracePoint, check_times, trace,
 };
 pub use system::{
-    Angle, Driver, DriverTarget, EndPath, Joint, JointPlacement, Length, Loop, LoopSystem, Role, Term, Var,
-    VarKind, Vector,
+    Angle, Driver, DriverTarget, EndPath, Joint, JointPlacement, Length, Loop, LoopSystem, PathStop, Role,
+    Term, Var, VarKind, Vector,
 };

@@ -219,9 +219,14 @@ fn path_start(
     accel: f64,
 ) -> Result<([f64; 3], [f64; 3]), ModelError> {
     path.polar(v0, rate, accel, 0.0)
-        .ok_or_else(|| ModelError::BadDriver {
+        .map_err(|stop| ModelError::BadDriver {
             driver: spec.label(d),
-            message: "the path starts at the virtual vector's tail, where its angle is undefined".into(),
+            message: match stop {
+                crate::system::PathStop::AtBase => {
+                    "the path starts at the virtual vector's tail, where its angle is undefined".into()
+                }
+                crate::system::PathStop::PastEnd => "its `s0` is past the ends of its points".into(),
+            },
         })
 }
 
@@ -292,14 +297,12 @@ impl LoopFile {
                 });
             };
             crate::open::check_path_fields(spec, &label)?;
-            let angle = matches!(
+            let path = matches!(
                 spec.kind,
-                DriverKind::Angle | DriverKind::Line | DriverKind::Circle
+                DriverKind::Line | DriverKind::Circle | DriverKind::Points
             );
-            let length = matches!(
-                spec.kind,
-                DriverKind::Length | DriverKind::Line | DriverKind::Circle
-            );
+            let angle = path || spec.kind == DriverKind::Angle;
+            let length = path || spec.kind == DriverKind::Length;
             for (on, map, ok, field) in [
                 (
                     angle,
@@ -321,14 +324,16 @@ impl LoopFile {
                     return Err(bad_driver(format!("vector `{vid}` has two drivers")));
                 }
             }
-            if matches!(spec.kind, DriverKind::Line | DriverKind::Circle) && !self.vectors[k].r#virtual {
+            if path && !self.vectors[k].r#virtual {
                 return Err(bad_driver(format!(
-                    "a line or circle driver moves a free end: vector `{vid}` must be `\"virtual\": true`"
+                    "a line, circle or points driver moves a free end: vector `{vid}` must be `\"virtual\": true`"
                 )));
             }
             let missing = match spec.kind {
                 DriverKind::Angle | DriverKind::Circle => spec.theta0_deg.is_none().then_some("theta0_deg"),
-                DriverKind::Length | DriverKind::Line => spec.s0.is_none().then_some("s0"),
+                DriverKind::Length | DriverKind::Line | DriverKind::Points => {
+                    spec.s0.is_none().then_some("s0")
+                }
             };
             if let Some(f) = missing {
                 return Err(bad_driver(format!(

@@ -8,7 +8,7 @@ use crate::file::MechanismFile;
 use crate::loopfile::LoopFile;
 use crate::model::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
 use crate::plan::{Branching, Configuration, DriverValue, SolvePlan, State};
-use crate::system::{Driver, DriverTarget, LoopSystem, Role};
+use crate::system::{Driver, DriverTarget, EndPath, LoopSystem, Role};
 
 /// A mechanism: loop system plus solve plan.
 #[derive(Debug, Clone)]
@@ -33,7 +33,7 @@ impl Driver {
 
     /// Whether its value is an angle (an angle, or a circle's parameter; else a length).
     pub fn is_angle(&self) -> bool {
-        matches!(self.target, DriverTarget::Angle(_)) || self.path.is_some_and(|p| p.is_angle())
+        matches!(self.target, DriverTarget::Angle(_)) || self.path.as_ref().is_some_and(EndPath::is_angle)
     }
 
     /// The time of one turn, 2π/|ω|, for an angle driver that turns; `None` for a length driver or

@@ -218,6 +218,9 @@ pub enum DriverKind {
     /// A free end moving around a circle about `centre` through its sketched place: ψ(t) = ψ₀ + ωt +
     /// ½αt² is its angle about the centre.
     Circle,
+    /// A free end moving along the smooth curve through a table of `points` (closed back to the
+    /// first when `closed`): s(t) = s₀ + vt + ½at² is the chord-length parameter from the first point.
+    Points,
 }
 
 /// A driver, in either file form: θ(t) = θ₀ + ωt + ½αt², or s(t) = s₀ + vt + ½at².
@@ -260,6 +263,13 @@ pub struct DriverSpec {
     /// Circle, loop form: its radius (a sketch's circle passes through the end's sketched place).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
+    /// Points: the table the end's path passes through (sketch coordinates; in the loop form, from
+    /// the virtual vector's tail).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<[f64; 2]>>,
+    /// Points: the path closes back to the first point (and the end goes round it for good).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub closed: bool,
     /// Initial angle, degrees (default: as sketched).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub theta0_deg: Option<f64>,
@@ -300,6 +310,8 @@ impl Default for DriverSpec {
             angle_deg: None,
             centre: None,
             radius: None,
+            points: None,
+            closed: false,
             theta0_deg: None,
             omega: None,
             alpha: None,
@@ -332,18 +344,29 @@ impl DriverSpec {
             a: (!angle).then_some(d.accel),
             ..DriverSpec::default()
         };
-        match d.path {
+        match &d.path {
             Some(crate::system::EndPath::Line { start, dir }) => {
                 spec.kind = DriverKind::Line;
-                let p = start + offset;
+                let p = *start + offset;
                 spec.start = Some([p.x, p.y]);
                 spec.angle_deg = Some(dir.y.atan2(dir.x).to_degrees());
             }
             Some(crate::system::EndPath::Circle { centre, radius: rho }) => {
                 spec.kind = DriverKind::Circle;
-                let c = centre + offset;
+                let c = *centre + offset;
                 spec.centre = Some([c.x, c.y]);
-                spec.radius = radius.then_some(rho);
+                spec.radius = radius.then_some(*rho);
+            }
+            Some(crate::system::EndPath::Points(spline)) => {
+                spec.kind = DriverKind::Points;
+                spec.points = Some(
+                    spline
+                        .points
+                        .iter()
+                        .map(|p| [p.x + offset.x, p.y + offset.y])
+                        .collect(),
+                );
+                spec.closed = spline.closed;
             }
             None => {}
         }
@@ -365,6 +388,8 @@ impl DriverSpec {
             angle_deg: None,
             centre: None,
             radius: None,
+            points: None,
+            closed: false,
             theta0_deg: None,
             omega: Some(omega),
             alpha: Some(0.0),
@@ -490,7 +515,7 @@ pub(crate) fn driver_numbers(
             };
             (v0, spec.omega.unwrap_or(0.0), spec.alpha.unwrap_or(0.0))
         }
-        DriverKind::Length | DriverKind::Line => {
+        DriverKind::Length | DriverKind::Line | DriverKind::Points => {
             for (f, v) in [
                 ("theta0_deg", spec.theta0_deg),
                 ("omega", spec.omega),
@@ -996,7 +1021,7 @@ impl Sketch {
                         return Err(bad("an angle driver drives a `link`, not a `slider`".into()));
                     }
                 }
-                DriverKind::Line | DriverKind::Circle => {
+                DriverKind::Line | DriverKind::Circle | DriverKind::Points => {
                     return Err(bad(
                         "a line or circle driver moves a free end: name its `end`".into()
                     ));
@@ -1514,7 +1539,7 @@ impl Sketch {
                     take(&mut system.lengths[lv], "length")?;
                     (DriverTarget::Length(lv), None, seed_r)
                 }
-                DriverKind::Line | DriverKind::Circle => {
+                DriverKind::Line | DriverKind::Circle | DriverKind::Points => {
                     take(&mut system.angles[av], "angle")?;
                     take(&mut system.lengths[lv], "length")?;
                     let (path, seed) = crate::open::path_of(spec, &label, base, system.joints[end].seed)?;

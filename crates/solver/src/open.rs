@@ -179,43 +179,62 @@ pub(crate) fn add_virtual_vectors(
 }
 
 /// Checks the path fields of a driver against its kind: `start` and `angle_deg` belong to a line,
-/// `centre` to a circle, and each needs its own.
+/// `centre` and `radius` to a circle, `points` and `closed` to a table of points; each kind needs
+/// its own.
 pub(crate) fn check_path_fields(spec: &DriverSpec, label: &str) -> Result<(), ModelError> {
     let bad = |message: String| ModelError::BadDriver {
         driver: label.into(),
         message,
     };
-    let line = [
-        ("start", spec.start.is_some()),
-        ("angle_deg", spec.angle_deg.is_some()),
+    let fields = [
+        ("start", spec.start.is_some(), DriverKind::Line),
+        ("angle_deg", spec.angle_deg.is_some(), DriverKind::Line),
+        ("centre", spec.centre.is_some(), DriverKind::Circle),
+        ("radius", spec.radius.is_some(), DriverKind::Circle),
+        ("points", spec.points.is_some(), DriverKind::Points),
+        ("closed", spec.closed, DriverKind::Points),
     ];
-    let circle = [
-        ("centre", spec.centre.is_some()),
-        ("radius", spec.radius.is_some()),
-    ];
-    // The fields this kind may not have.
-    let refused: Vec<(&str, bool)> = match spec.kind {
-        DriverKind::Line => circle.to_vec(),
-        DriverKind::Circle => line.to_vec(),
-        DriverKind::Angle | DriverKind::Length => line.iter().chain(&circle).copied().collect(),
-    };
-    if let Some((f, _)) = refused.iter().find(|(_, given)| *given) {
-        return Err(bad(format!(
-            "`{f}` belongs to a {} driver",
-            if matches!(*f, "centre" | "radius") {
-                "circle"
-            } else {
-                "line"
-            }
-        )));
+    if let Some((f, _, owner)) = fields
+        .iter()
+        .find(|(_, given, owner)| *given && *owner != spec.kind)
+    {
+        return Err(bad(format!("`{f}` belongs to a {} driver", kind_word(*owner))));
     }
     match spec.kind {
         DriverKind::Line if spec.angle_deg.is_none() => {
             Err(bad("a line driver needs `angle_deg`, the line's direction".into()))
         }
         DriverKind::Circle if spec.centre.is_none() => Err(bad("a circle driver needs `centre`".into())),
+        DriverKind::Points if spec.points.is_none() => Err(bad("a points driver needs its `points`".into())),
         _ => Ok(()),
     }
+}
+
+/// The spline of a points driver through `points` shifted by `-base`.
+fn table(spec: &DriverSpec, label: &str, base: DVec2) -> Result<EndPath, ModelError> {
+    let item = format!("driver `{label}`");
+    let points = spec.points.as_deref().unwrap_or_default();
+    if points.len() > crate::spline::MAX_POINTS {
+        return Err(ModelError::TooLarge {
+            what: "points of a path",
+            count: points.len(),
+            limit: crate::spline::MAX_POINTS,
+        });
+    }
+    let mut out = Vec::with_capacity(points.len());
+    for &[x, y] in points {
+        out.push(
+            DVec2::new(
+                check_number(&item, "points", x)?,
+                check_number(&item, "points", y)?,
+            ) - base,
+        );
+    }
+    let spline = crate::spline::Spline::new(out, spec.closed).map_err(|e| ModelError::BadDriver {
+        driver: label.into(),
+        message: format!("its path: {e}"),
+    })?;
+    Ok(EndPath::Points(Box::new(spline)))
 }
 
 /// The path of a line or circle driver of an end whose virtual vector runs from `base` to the end at
@@ -272,9 +291,11 @@ pub(crate) fn path_of(
                 d.y.atan2(d.x),
             ))
         }
+        // From the first point (the end assembles there, nearest its sketched pose).
+        DriverKind::Points => Ok((table(spec, label, base)?, 0.0)),
         DriverKind::Angle | DriverKind::Length => Err(ModelError::BadDriver {
             driver: label.into(),
-            message: "only a line or circle driver has a path".into(),
+            message: "only a line, circle or points driver has a path".into(),
         }),
     }
 }
@@ -324,14 +345,21 @@ pub(crate) fn loop_path(spec: &DriverSpec, label: &str) -> Result<Option<EndPath
             }
             Ok(Some(EndPath::Circle { centre, radius }))
         }
+        DriverKind::Points => Ok(Some(table(spec, label, DVec2::ZERO)?)),
         DriverKind::Angle | DriverKind::Length => Ok(None),
     }
 }
 
 fn spec_kind(spec: &DriverSpec) -> &'static str {
-    match spec.kind {
+    kind_word(spec.kind)
+}
+
+/// A driver kind as the file writes it.
+fn kind_word(kind: DriverKind) -> &'static str {
+    match kind {
         DriverKind::Line => "line",
         DriverKind::Circle => "circle",
+        DriverKind::Points => "points",
         DriverKind::Angle => "angle",
         DriverKind::Length => "length",
     }

@@ -684,6 +684,7 @@ impl<'m> Simulation<'m> {
                 Err(
                     e @ (SolveError::CannotClose { .. }
                     | SolveError::OutOfReach { .. }
+                    | SolveError::PastPathEnd { .. }
                     | SolveError::Degenerate { .. }
                     | SolveError::Singular { .. }
                     | SolveError::NoConvergence { .. }),

@@ -142,8 +142,9 @@ pub enum DriverTarget {
 }
 
 /// A path the free end of an open chain follows: the virtual vector z = r·e^{iθ} from its base as a
-/// function of the path parameter s (a travel for a line, an angle for a circle).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// function of the path parameter s (a travel for a line or a table of points, an angle for a
+/// circle).
+#[derive(Debug, Clone, PartialEq)]
 pub enum EndPath {
     /// z = start + s·dir, `dir` a unit vector: a straight line.
     Line {
@@ -159,28 +160,45 @@ pub enum EndPath {
         /// Its radius.
         radius: f64,
     },
+    /// The smooth curve through a table of points (from the base), s its chord-length parameter
+    /// (see [`crate::spline`]).
+    Points(Box<crate::spline::Spline>),
+}
+
+/// Why a path gives no virtual vector at a parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PathStop {
+    /// The point is at the vector's base, where its angle is undefined.
+    AtBase,
+    /// The parameter is past an open table's first or last point.
+    PastEnd,
 }
 
 impl EndPath {
     /// The point and its first two time derivatives at parameter s, ṡ, s̈:
     /// line: z = z₀ + s·u, ż = ṡ·u, z̈ = s̈·u;
-    /// circle: z = c + ρe^{is}, ż = iρṡe^{is}, z̈ = ρ(is̈ − ṡ²)e^{is}.
-    pub fn at(&self, s: f64, rate: f64, accel: f64) -> [DVec2; 3] {
-        match *self {
-            EndPath::Line { start, dir } => [start + s * dir, rate * dir, accel * dir],
+    /// circle: z = c + ρe^{is}, ż = iρṡe^{is}, z̈ = ρ(is̈ − ṡ²)e^{is};
+    /// points: z = P(s), ż = P′(s)ṡ, z̈ = P″(s)ṡ² + P′(s)s̈. `None` past an open table's ends.
+    pub fn at(&self, s: f64, rate: f64, accel: f64) -> Option<[DVec2; 3]> {
+        match self {
+            EndPath::Line { start, dir } => Some([*start + s * *dir, rate * *dir, accel * *dir]),
             EndPath::Circle { centre, radius } => {
                 let e = crate::complex::unit(s);
                 let ie = crate::complex::i_times(e);
-                [
-                    centre + radius * e,
-                    radius * rate * ie,
-                    radius * (accel * ie - rate * rate * e),
-                ]
+                Some([
+                    *centre + *radius * e,
+                    *radius * rate * ie,
+                    *radius * (accel * ie - rate * rate * e),
+                ])
+            }
+            EndPath::Points(spline) => {
+                let [p, d1, d2] = spline.eval(s)?;
+                Some([p, rate * d1, rate * rate * d2 + accel * d1])
             }
         }
     }
 
-    /// Whether its parameter is an angle (a circle) rather than a length (a line).
+    /// Whether its parameter is an angle (a circle) rather than a length (a line, a table).
     pub fn is_angle(&self) -> bool {
         matches!(self, EndPath::Circle { .. })
     }
@@ -188,12 +206,15 @@ impl EndPath {
     /// The polar form of the path's point at s, ṡ, s̈: (r, ṙ, r̈) and (θ, θ̇, θ̈), θ the angle nearest
     /// `near`. From z = r e^{iθ}: ż = (ṙ + i r θ̇) e^{iθ} and z̈ = ((r̈ − r θ̇²) + i(2ṙθ̇ + r θ̈)) e^{iθ},
     /// so with w = ż e^{−iθ} and q = z̈ e^{−iθ}: ṙ = Re w, θ̇ = Im w / r, r̈ = Re q + r θ̇²,
-    /// θ̈ = (Im q − 2ṙθ̇) / r. `None` where the point is at the base (r = 0: θ undefined).
-    pub fn polar(&self, s: f64, rate: f64, accel: f64, near: f64) -> Option<([f64; 3], [f64; 3])> {
-        let [z, dz, ddz] = self.at(s, rate, accel);
+    /// θ̈ = (Im q − 2ṙθ̇) / r.
+    ///
+    /// # Errors
+    /// Where the point is at the base (r = 0: θ undefined), or s is past an open table's ends.
+    pub fn polar(&self, s: f64, rate: f64, accel: f64, near: f64) -> Result<([f64; 3], [f64; 3]), PathStop> {
+        let [z, dz, ddz] = self.at(s, rate, accel).ok_or(PathStop::PastEnd)?;
         let r = z.length();
         if !(r > 0.0) || !r.is_finite() {
-            return None;
+            return Err(PathStop::AtBase);
         }
         let raw = z.y.atan2(z.x);
         // The principal angle plus the whole turns nearest `near`: exact however long the run.
@@ -202,7 +223,7 @@ impl EndPath {
         let w = crate::complex::mul_conj(dz, e);
         let q = crate::complex::mul_conj(ddz, e);
         let (rdot, omega) = (w.x, w.y / r);
-        Some((
+        Ok((
             [r, rdot, q.x + r * omega * omega],
             [theta, omega, (q.y - 2.0 * rdot * omega) / r],
         ))

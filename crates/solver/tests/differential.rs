@@ -267,6 +267,8 @@ classes! {
     arms_2r_on_lines, arms_2r_on_lines_long: coords(9) => |c: &Vec<f64>| Some(arm_2r_line(c));
     arms_2r_on_circles, arms_2r_on_circles_long: coords(9) => |c: &Vec<f64>| Some(arm_2r_circle(c));
     arms_3r_on_lines, arms_3r_on_lines_long: coords(10) => |c: &Vec<f64>| Some(arm_3r_line(c));
+    arms_2r_round_tables, arms_2r_round_tables_long: coords(9) => |c: &Vec<f64>| Some(arm_2r_table(c, true));
+    arms_2r_along_tables, arms_2r_along_tables_long: coords(9) => |c: &Vec<f64>| Some(arm_2r_table(c, false));
     // Prismatic pairs between two bodies: a block keeping its carrier's angle, on the ground
     // (a Scotch yoke, a piston with a crown) and on a turning link (a swinging block).
     scotch_yokes, scotch_yokes_long: coords(10) => scotch_yoke;

@@ -604,3 +604,145 @@ fn workspaces_are_the_annuli_of_serial_arms() {
         "{w:?}"
     );
 }
+
+/// The spline through a table: it passes through every point, its value, slope and curvature are
+/// continuous at every knot (C², checked from both sides), a closed one joins up at its first point,
+/// points on a line give that line at unit speed in s, and central differences of the value give its
+/// derivatives.
+#[test]
+fn the_table_spline_interpolates_smoothly() {
+    use nbar_solver::spline::Spline;
+    let mut rng = Rng(0x5e11_ab1e);
+    for case in 0..40 {
+        let closed = case % 2 == 0;
+        let n = 3 + case % 7;
+        let pts: Vec<DVec2> = (0..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                DVec2::from_angle(a) * rng.range(0.5, 2.0)
+                    + DVec2::new(rng.range(-0.2, 0.2), rng.range(-0.2, 0.2))
+            })
+            .collect();
+        let sp = Spline::new(pts.clone(), closed).unwrap();
+        // The knots: cumulative chords.
+        let mut s = 0.0;
+        let segments = if closed { n } else { n - 1 };
+        for k in 0..=segments {
+            let [p, ..] = sp.eval(s).unwrap();
+            assert!((p - pts[k % n]).length() <= 1e-12, "case {case}: knot {k}");
+            if k > 0 && k < segments || closed {
+                let (a, b) = (sp.eval(s - 1e-9).unwrap(), sp.eval(s + 1e-9).unwrap());
+                assert!(
+                    (a[1] - b[1]).length() <= 1e-6,
+                    "case {case}: slope jumps at knot {k}"
+                );
+                assert!(
+                    (a[2] - b[2]).length() <= 1e-5,
+                    "case {case}: curvature jumps at knot {k}"
+                );
+            }
+            if k < segments {
+                s += (pts[(k + 1) % n] - pts[k]).length();
+            }
+        }
+        assert!((sp.length() - s).abs() <= 1e-12);
+        // Central differences inside a segment.
+        let t = 0.37 * sp.length();
+        let h = 1e-5;
+        let [_, d1, d2] = sp.eval(t).unwrap();
+        let (p, m) = (sp.eval(t + h).unwrap()[0], sp.eval(t - h).unwrap()[0]);
+        assert!(((p - m) / (2.0 * h) - d1).length() <= 1e-7);
+        assert!(
+            ((sp.eval(t + h).unwrap()[1] - sp.eval(t - h).unwrap()[1]) / (2.0 * h) - d2).length() <= 1e-6
+        );
+        if closed {
+            assert!((sp.eval(t + sp.length()).unwrap()[0] - sp.eval(t).unwrap()[0]).length() <= 1e-12);
+        } else {
+            assert!(sp.eval(-1e-9).is_none() && sp.eval(sp.length() + 1e-9).is_none());
+        }
+    }
+    // On a line: the line itself, at unit speed, no curvature.
+    let line: Vec<DVec2> = [0.0, 0.7, 1.1, 2.6]
+        .iter()
+        .map(|&x| DVec2::new(1.0, 2.0) + x * DVec2::new(0.6, 0.8))
+        .collect();
+    let sp = Spline::new(line, false).unwrap();
+    for k in 0..=26 {
+        let [p, d1, d2] = sp.eval(0.1 * k as f64).unwrap();
+        assert!((p - DVec2::new(1.0, 2.0) - 0.1 * k as f64 * DVec2::new(0.6, 0.8)).length() <= 1e-12);
+        assert!((d1 - DVec2::new(0.6, 0.8)).length() <= 1e-12 && d2.length() <= 1e-12);
+    }
+    assert!(Spline::new(vec![DVec2::ZERO, DVec2::ZERO, DVec2::X], false).is_err());
+    assert!(Spline::new(vec![DVec2::ZERO, DVec2::X], true).is_err());
+}
+
+/// A 2R arm driven through a table of points: the end passes through each point (at s = the
+/// chords before it), round and round when closed; an open table's end is a limit that names the
+/// path; the loop form and conversions keep the table.
+#[test]
+fn the_end_follows_a_table_of_points() {
+    let pts = [[3.0, 1.0], [2.8, 1.6], [2.3, 1.9], [2.1, 1.2]];
+    let arm = |closed: bool| {
+        json!({
+            "joints": [{"id": "O", "x": 0, "y": 0, "ground": true}, {"id": "A", "x": 2, "y": 0}, {"id": "E", "x": 3, "y": 1}],
+            "links": [{"id": "upper", "joints": ["O", "A"]}, {"id": "fore", "joints": ["A", "E"]}],
+            "drivers": [{"kind": "points", "end": "E", "points": pts, "closed": closed, "v": 0.5}],
+        })
+        .to_string()
+    };
+    let m = Mechanism::from_json(&arm(true)).unwrap();
+    let e = joint(&m, "E");
+    let chords: Vec<f64> = (0..4)
+        .map(|k| (DVec2::from(pts[(k + 1) % 4]) - DVec2::from(pts[k])).length())
+        .collect();
+    let total: f64 = chords.iter().sum();
+    let mut s_at = 0.0;
+    let mut state = m.initial_state().unwrap();
+    for lap in 0..2 {
+        for k in 0..4 {
+            let t = (lap as f64 * total + s_at) / 0.5;
+            state = common::state_at(&m, t, &state);
+            assert!(
+                (state.joints[e].p - DVec2::from(pts[k])).length() <= 1e-12,
+                "lap {lap} point {k}"
+            );
+            s_at += chords[k];
+        }
+        s_at = 0.0;
+    }
+    check_rates_by_finite_differences(&m, 1.3, &common::state_at(&m, 1.3, &state), 1e-6);
+    let options = SimulationOptions {
+        schedule: Schedule::Time { dt: 0.05, steps: 200 },
+        ..Default::default()
+    };
+    let m = Mechanism::from_json(&arm(false)).unwrap();
+    let mut sim = Simulation::new(&m, options).unwrap();
+    while sim.advance().unwrap() {}
+    let Some(Event::Limit { value, reason, .. }) = sim.events().first() else {
+        panic!("{:?}", sim.events())
+    };
+    let open_length: f64 = chords[..3].iter().sum();
+    assert!((value - open_length).abs() <= 1e-8, "{value} vs {open_length}");
+    assert!(
+        matches!(reason, SolveError::PastPathEnd { end, .. } if end == "E"),
+        "{reason}"
+    );
+    let c = Mechanism::from_json(&serde_json::to_string(&m.to_loop_file()).unwrap()).unwrap();
+    let d = Mechanism::from_sketch(&c.to_sketch().unwrap()).unwrap();
+    for (p, q) in sweep(&m, 40, 0.05).iter().zip(&sweep(&d, 40, 0.05)) {
+        assert!((p.joints[e].p - q.joints[joint(&d, "E")].p).length() <= 1e-12);
+    }
+    for (text, want) in [
+        (
+            arm(false).replace("\"closed\":false", "\"closed\":false,\"angle_deg\":3"),
+            "`angle_deg` belongs to a line",
+        ),
+        (
+            arm(false).replace("[2.8,1.6]", "[3.0,1.0]"),
+            "repeats the one before it",
+        ),
+    ] {
+        let e = Mechanism::from_json(&text).expect_err(&text).to_string();
+        assert!(e.contains(want), "{text}\n→ {e}");
+    }
+}

@@ -462,7 +462,7 @@ fn prune_drivers(s: &mut Sketch) {
     (s.sliders.iter_mut()).for_each(|x| x.block = x.block.take().filter(|b| links_now.contains(b)));
     s.drivers.retain(|d| match d.kind {
         _ if d.end.is_some() => d.end.as_ref().is_some_and(|j| joints.contains(j)),
-        DriverKind::Line | DriverKind::Circle => false,
+        DriverKind::Line | DriverKind::Circle | DriverKind::Points => false,
         DriverKind::Angle => d.link.as_ref().is_some_and(|id| {
             links.iter().any(|(l, js)| {
                 l == id

@@ -34,10 +34,10 @@ pub fn set_end_driver(s: &mut Sketch, end: &str, driver: Option<DriverSpec>) -> 
     Ok(())
 }
 
-/// The scalars a driver sets: two for a path (a line or a circle), else one.
+/// The scalars a driver sets: two for a path (a line, a circle, a table of points), else one.
 pub fn scalars(d: &DriverSpec) -> usize {
     match d.kind {
-        DriverKind::Line | DriverKind::Circle => 2,
+        DriverKind::Line | DriverKind::Circle | DriverKind::Points => 2,
         DriverKind::Angle | DriverKind::Length => 1,
     }
 }

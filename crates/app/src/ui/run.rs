@@ -200,22 +200,15 @@ impl Run {
         self.limit_event_before(step).map(|(s, v, _)| (s, v))
     }
 
-    /// As [`Run::limit_before`], with why the drivers cannot go on: the free end out of reach
-    /// (the name of the end), when that is why.
-    pub fn limit_event_before(&self, step: usize) -> Option<(usize, f64, Option<&str>)> {
+    /// As [`Run::limit_before`], with why the drivers cannot go on there.
+    pub fn limit_event_before(&self, step: usize) -> Option<(usize, f64, &nbar_solver::SolveError)> {
         self.events.iter().rev().find_map(|e| match e {
             Event::Limit {
                 step: s,
                 value,
                 reason,
                 ..
-            } if *s <= step => {
-                let end = match reason {
-                    nbar_solver::SolveError::OutOfReach { end, .. } => Some(end.as_str()),
-                    _ => None,
-                };
-                Some((*s, *value, end))
-            }
+            } if *s <= step => Some((*s, *value, reason)),
             _ => None,
         })
     }

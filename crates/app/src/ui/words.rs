@@ -136,9 +136,15 @@ impl NbarApp {
             } else {
                 "stopped"
             };
-            let why = end.map_or(String::new(), |e| {
-                format!(" The end {e} is at the edge of its workspace: beyond it, out of reach.")
-            });
+            let why = match end {
+                nbar_solver::SolveError::OutOfReach { end, .. } => {
+                    format!(" The end {end} is at the edge of its workspace: beyond it, out of reach.")
+                }
+                nbar_solver::SolveError::PastPathEnd { end, .. } => {
+                    format!(" The end {end} is at the end of its path of points.")
+                }
+                _ => String::new(),
+            };
             lines.push((
                 format!("Limit position at {v} (after step {step}): the driver {what} there.{why}"),
                 ink,

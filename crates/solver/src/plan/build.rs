@@ -580,7 +580,7 @@ impl SolvePlan {
             (step.k_const, step.a_const, step.prepared4) = (k_const, a_const, prepared4);
         }
         plan.sources = sources_of(system);
-        plan.paths = system.drivers.iter().map(|d| d.path).collect();
+        plan.paths = system.drivers.iter().map(|d| d.path.clone()).collect();
         plan.placement.clone_from(&system.placement);
         plan.size = system.size();
         let constant = |k: usize| {
@@ -822,7 +822,7 @@ impl SolvePlan {
                 })
                 .collect(),
             drivers: system.drivers.iter().map(|d| d.target).collect(),
-            paths: system.drivers.iter().map(|d| d.path).collect(),
+            paths: system.drivers.iter().map(|d| d.path.clone()).collect(),
             ends: plan_ends(system),
             loop_names: system.loops.iter().map(|l| l.name.clone()).collect(),
             size: system.size(),

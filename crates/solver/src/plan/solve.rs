@@ -103,8 +103,8 @@ impl SolvePlan {
                     DriverTarget::Path { length, angle } => {
                         let near = state.angles[angle + 1].value;
                         match self.path_polar(k, d, near) {
-                            Some((r, _)) => (state.lengths[length + 1], r[0]),
-                            None => continue,
+                            Ok((r, _)) => (state.lengths[length + 1], r[0]),
+                            Err(_) => continue,
                         }
                     }
                 };
@@ -140,11 +140,18 @@ impl SolvePlan {
                 }
                 DriverTarget::Path { length, angle } => {
                     let near = state.angles[angle + 1].value;
-                    let Some(([r, dr, ddr], [th, w, al])) = self.path_polar(k, d, near) else {
-                        return Err(SolveError::Degenerate {
-                            loop_name: self.path_loop(length),
-                            what: "the free end's path passes through the base of its virtual vector",
-                        });
+                    let ([r, dr, ddr], [th, w, al]) = match self.path_polar(k, d, near) {
+                        Ok(polar) => polar,
+                        Err(crate::system::PathStop::AtBase) => {
+                            return Err(SolveError::Degenerate {
+                                loop_name: self.path_loop(length).1,
+                                what: "the free end's path passes through the base of its virtual vector",
+                            });
+                        }
+                        Err(crate::system::PathStop::PastEnd) => {
+                            let (end, loop_name) = self.path_loop(length);
+                            return Err(SolveError::PastPathEnd { end, loop_name });
+                        }
                     };
                     state.lengths[length + 1] = VarState {
                         value: r,
@@ -325,15 +332,25 @@ impl SolvePlan {
     }
 
     /// Driver `k`'s path point in polar form (see [`crate::EndPath::polar`]).
-    fn path_polar(&self, k: usize, d: &DriverValue, near: f64) -> Option<([f64; 3], [f64; 3])> {
-        self.paths[k].as_ref()?.polar(d.value, d.rate, d.accel, near)
+    fn path_polar(
+        &self,
+        k: usize,
+        d: &DriverValue,
+        near: f64,
+    ) -> Result<([f64; 3], [f64; 3]), crate::system::PathStop> {
+        match &self.paths[k] {
+            Some(path) => path.polar(d.value, d.rate, d.accel, near),
+            None => Err(crate::system::PathStop::PastEnd),
+        }
     }
 
-    /// The name of the loop that holds a virtual vector's length, for messages.
-    fn path_loop(&self, length: usize) -> String {
+    /// The end and the loop of the virtual vector whose length this is, for messages.
+    fn path_loop(&self, length: usize) -> (String, String) {
         (self.ends.iter())
             .find(|e| e.length == Some(length))
-            .map_or_else(String::new, |e| self.loop_names[e.loop_index].clone())
+            .map_or_else(Default::default, |e| {
+                (e.end.clone(), self.loop_names[e.loop_index].clone())
+            })
     }
 
     pub(super) fn fail(&self, step: &Step, f: CaseFailure) -> SolveError {

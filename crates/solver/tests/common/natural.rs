@@ -194,6 +194,13 @@ enum Constraint {
         base: DVec2,
         driver: usize,
     },
+    /// E on the smooth curve through a table of points, at its parameter s (the curve nbar's
+    /// `Spline` makes: the table's interpolation is shared, the chain's kinematics not).
+    EndCurve {
+        joint: usize,
+        curve: Box<nbar_solver::spline::Spline>,
+        driver: usize,
+    },
     /// E = start + s·dir (`circle` false) or E = start + radius·e^{is} (`circle` true: `start` the
     /// centre).
     EndPath {
@@ -380,6 +387,15 @@ impl Natural {
                         circle: false,
                         driver: d,
                     },
+                    DriverKind::Points => {
+                        let points = spec.points.as_ref().unwrap().iter().map(|&p| at(p)).collect();
+                        let curve = nbar_solver::spline::Spline::new(points, spec.closed).unwrap();
+                        Constraint::EndCurve {
+                            joint,
+                            curve: Box::new(curve),
+                            driver: d,
+                        }
+                    }
                     DriverKind::Circle => {
                         let centre = at(spec.centre.unwrap());
                         Constraint::EndPath {
@@ -395,7 +411,9 @@ impl Natural {
                 continue;
             }
             match spec.kind {
-                DriverKind::Line | DriverKind::Circle => panic!("a path driver names its end"),
+                DriverKind::Line | DriverKind::Circle | DriverKind::Points => {
+                    panic!("a path driver names its end")
+                }
                 DriverKind::Angle => {
                     let link = spec.link.as_ref().unwrap();
                     let l = sketch.links.iter().find(|l| &l.id == link).unwrap();
@@ -441,7 +459,10 @@ impl Natural {
         let rows = c
             .iter()
             .map(|c| match c {
-                Constraint::Fix(..) | Constraint::Plate { .. } | Constraint::EndPath { .. } => 2,
+                Constraint::Fix(..)
+                | Constraint::Plate { .. }
+                | Constraint::EndPath { .. }
+                | Constraint::EndCurve { .. } => 2,
                 _ => 1,
             })
             .sum();
@@ -516,6 +537,26 @@ impl Natural {
                 Constraint::LinkLength { a, b, driver } => {
                     let e = p(b).sub(p(a));
                     out.push(e.dot(e) - d[driver] * d[driver]);
+                }
+                Constraint::EndCurve {
+                    joint,
+                    ref curve,
+                    driver,
+                } => {
+                    let s = d[driver];
+                    // E(s(t)): E′·ṡ and E″·ṡ² + E′·s̈ along the jet.
+                    let Some([e, e1, e2]) = curve.eval(s.f) else {
+                        out.push(Jet::c(f64::NAN));
+                        out.push(Jet::c(f64::NAN));
+                        continue;
+                    };
+                    let jet = |v: f64, v1: f64, v2: f64| Jet {
+                        f: v,
+                        d: v1 * s.d,
+                        dd: v2 * s.d * s.d + v1 * s.dd,
+                    };
+                    out.push(p(joint).x - jet(e.x, e1.x, e2.x));
+                    out.push(p(joint).y - jet(e.y, e1.y, e2.y));
                 }
                 Constraint::Parallel { j0, j1, dir } => {
                     out.push(p(j1).sub(p(j0)).cross(direction(dir)));

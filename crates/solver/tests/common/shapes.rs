@@ -371,3 +371,26 @@ pub fn swinging_block(c: &[f64]) -> Value {
         "drivers": [crank_driver("crank", "O2", 1.0, ACCEL * c[8])],
     })
 }
+
+/// A 2R arm whose end goes round a closed table of five points from its sketched place (a random
+/// pentagon a tenth of the coordinates across), or along an open table of them to its last point.
+pub fn arm_2r_table(c: &[f64], closed: bool) -> Value {
+    let e = pt(c, 2);
+    let points: Vec<[f64; 2]> = (0..5)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 5.0 + 0.3 * c[6];
+            let q = if closed {
+                e + 0.5 * (DVec2::from_angle(a) - DVec2::from_angle(0.3 * c[6])) * (1.0 + 0.2 * c[7].abs())
+            } else {
+                e + 0.3 * k as f64 * DVec2::new(1.0, 0.4 * (a.sin()))
+            };
+            [q.x, q.y]
+        })
+        .collect();
+    json!({
+        "joints": [joint("O", pt(c, 0), true), joint("A", pt(c, 1), false), joint("E", e, false)],
+        "links": [link("upper", &["O", "A"]), link("fore", &["A", "E"])],
+        "ends": [{"joint": "E", "from": "O"}],
+        "drivers": [{"kind": "points", "end": "E", "points": points, "closed": closed, "v": 0.1 + 0.05 * c[8].abs()}],
+    })
+}

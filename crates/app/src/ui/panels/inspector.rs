@@ -77,10 +77,11 @@ fn point(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
 }
 
 /// How the free end's driver reads in the menu.
-const END_DRIVES: [(&str, Option<DriverKind>); 5] = [
+const END_DRIVES: [(&str, Option<DriverKind>); 6] = [
     ("Not driven (its joints are)", None),
     ("Along a line", Some(DriverKind::Line)),
     ("Around a circle", Some(DriverKind::Circle)),
+    ("Through points", Some(DriverKind::Points)),
     ("Its angle θ", Some(DriverKind::Angle)),
     ("Its reach r", Some(DriverKind::Length)),
 ];
@@ -120,7 +121,8 @@ fn end(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
 }
 
 /// A new driver of end `id`: a line through it along +x at 1/s; a circle about a point a quarter of
-/// its link's length to its left at 1 rad/s; its angle at 1 rad/s; its length at 0.1/s.
+/// its link's length to its left at 1 rad/s; a closed table of four points from it (a diamond a
+/// quarter of its link's length across) at 1/s; its angle at 1 rad/s; its length at 0.1/s.
 fn new_end_driver(sketch: &nbar_solver::Sketch, id: &str, kind: DriverKind) -> DriverSpec {
     let at = |j: &str| {
         sketch
@@ -140,7 +142,24 @@ fn new_end_driver(sketch: &nbar_solver::Sketch, id: &str, kind: DriverKind) -> D
         end: Some(id.into()),
         ..DriverSpec::default()
     };
+    let q = 0.25 * (e - neighbour).length();
     match kind {
+        DriverKind::Points => DriverSpec {
+            points: Some(
+                [
+                    DVec2::ZERO,
+                    DVec2::new(q, q),
+                    DVec2::new(2.0 * q, 0.0),
+                    DVec2::new(q, -q),
+                ]
+                .map(|d| [e.x + d.x, e.y + d.y])
+                .to_vec(),
+            ),
+            closed: true,
+            v: Some(1.0),
+            a: Some(0.0),
+            ..base
+        },
         DriverKind::Line => DriverSpec {
             angle_deg: Some(0.0),
             v: Some(1.0),
@@ -179,6 +198,14 @@ fn path_fields(ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str, d: &DriverSp
         Command::merged(edit, format!("{field} {id}"))
     };
     match d.kind {
+        DriverKind::Points => {
+            let n = d.points.as_ref().map_or(0, Vec::len);
+            ui.label(format!("through {n} points (from the file)"));
+            let mut closed = d.closed;
+            if ui.checkbox(&mut closed, "closed (round and round)").changed() {
+                out.push(set(DriverSpec { closed, ..d.clone() }, "closed"));
+            }
+        }
         DriverKind::Line => number(ui, "line at (°)", d.angle_deg.unwrap_or(0.0), out, |x| {
             set(
                 DriverSpec {
