@@ -18,10 +18,28 @@ pub struct Polyline {
     pub colour: Rgba,
 }
 
+/// The construction lines of open chains: their virtual vectors (labelled into `labels`) and, seen
+/// from the ground (not `inverted`), their ends' workspaces and driven paths, faint.
+pub(super) fn construction(
+    system: &LoopSystem,
+    state: &State,
+    theme: super::theme::Theme,
+    unit: f64,
+    inverted: bool,
+    labels: &mut Vec<LinkLabel>,
+) -> Vec<Polyline> {
+    let mut out = virtual_vectors(system, state, theme.construction(), unit, labels);
+    if !inverted {
+        out.extend(workspace_rings(system, theme.faint_construction(), unit));
+        out.extend(end_paths(system, theme.faint_construction(), unit));
+    }
+    out
+}
+
 /// The virtual vectors of `system` at `state` (the paper's virtual ground vectors from a ground
 /// point to an open chain's free end): each drawn dashed, a dash and a gap of 2 % of the
 /// mechanism's size each, from its base to the end, and labelled with its name like a link.
-pub(super) fn virtual_vectors(
+fn virtual_vectors(
     system: &LoopSystem,
     state: &State,
     colour: Rgba,
@@ -57,9 +75,57 @@ pub(super) fn virtual_vectors(
     out
 }
 
+/// The paths the drivers of free ends move them along, thin and faint: a line's chord across the
+/// end's workspace (or two sizes of the mechanism either way), a whole circle, a table's whole
+/// curve (at most 4 096 samples).
+fn end_paths(system: &LoopSystem, colour: Rgba, unit: f64) -> Vec<Polyline> {
+    let mut out = Vec::new();
+    for d in &system.drivers {
+        let (Some(path), nbar_solver::DriverTarget::Path { length, .. }) = (&d.path, d.target) else {
+            continue;
+        };
+        let Some(base) = system.vectors[system.lengths[length].root]
+            .from
+            .map(|b| system.joints[b].seed)
+        else {
+            continue;
+        };
+        let (from, to, samples) = match path {
+            nbar_solver::EndPath::Line { start, dir } => {
+                // The reachable chord: within the workspace's outer circle, else two sizes either way.
+                let k = system.lengths[length].root;
+                let chord = (nbar_solver::open::workspaces(system).iter())
+                    .find(|w| w.vector == k)
+                    .and_then(|w| {
+                        let c = *start - (w.centre - base);
+                        let (b, q) = (c.dot(*dir), c.length_squared() - w.outer * w.outer);
+                        let disc = b * b - q;
+                        (disc > 0.0).then(|| (-b - disc.sqrt(), -b + disc.sqrt()))
+                    });
+                let (a, b) = chord.unwrap_or((d.value - 2.0 * unit, d.value + 2.0 * unit));
+                (a, b, 1)
+            }
+            nbar_solver::EndPath::Circle { .. } => (0.0, std::f64::consts::TAU, 256),
+            nbar_solver::EndPath::Points(spline) => {
+                (0.0, spline.length(), (16 * spline.points.len()).min(4096))
+            }
+        };
+        let points = (0..=samples)
+            .filter_map(|k| path.at(from + (to - from) * k as f64 / samples as f64, 0.0, 0.0))
+            .map(|[z, ..]| base + z)
+            .collect();
+        out.push(Polyline {
+            points,
+            radius: 0.002 * unit,
+            colour,
+        });
+    }
+    out
+}
+
 /// The workspaces of the open chains whose free end reaches an annulus (see
 /// [`nbar_solver::open::Workspace`]): its inner and outer circles, thin, 256 segments each.
-pub(super) fn workspace_rings(system: &LoopSystem, colour: Rgba, unit: f64) -> Vec<Polyline> {
+fn workspace_rings(system: &LoopSystem, colour: Rgba, unit: f64) -> Vec<Polyline> {
     let mut out = Vec::new();
     for w in nbar_solver::open::workspaces(system) {
         for r in [w.inner, w.outer] {

@@ -11,7 +11,7 @@ pub use super::theme::{Rgba, Theme};
 use super::centres::{CentreLayer, CentreMark, centre_marks, centrode_lines};
 pub use super::geometry::LinkLabel;
 pub use super::geometry::Polyline;
-use super::geometry::{away_from_bodies, hull, link_label, virtual_vectors, workspace_rings};
+use super::geometry::{away_from_bodies, construction, hull, link_label};
 
 /// A link between two joints: a capsule of half-width `radius`, coloured `from` at `a` to `to` at `b`
 /// (equal for one colour per link).
@@ -341,12 +341,8 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         });
     }
     scene.centrodes = centrode_lines(&options.centrodes, theme, unit);
-    scene.construction = virtual_vectors(sys, state, theme.construction(), unit, &mut scene.links);
-    if options.ground.is_none() {
-        scene
-            .construction
-            .extend(workspace_rings(sys, theme.faint_construction(), unit));
-    }
+    let inverted = options.ground.is_some();
+    scene.construction = construction(sys, state, theme, unit, inverted, &mut scene.links);
     if let Some((centres, pairs)) = &options.centres {
         scene.centres = centre_marks(m, centres, pairs, state);
     }
