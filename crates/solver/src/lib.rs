@@ -24,6 +24,7 @@ mod complex;
 pub mod contour;
 pub mod error;
 mod file;
+pub mod forces;
 mod fourbar;
 mod graph;
 mod invert;
