@@ -259,6 +259,14 @@ struct SimulateArgs {
     /// without a value.
     #[arg(long, value_name = "PAIRS", num_args = 0..=1, default_missing_value = "all")]
     centres: Option<String>,
+    /// Add the forces to the CSV output: each driver's effort, every pin's force on every body at
+    /// it, slider normal forces and moments, spring tensions, the drivers' power and the kinetic
+    /// energy (kinetostatics, from the file's `dynamics`); each step's power balance checked.
+    #[arg(long)]
+    forces: bool,
+    /// With `--forces`: statics (the inertia terms off).
+    #[arg(long, requires = "forces")]
+    statics: bool,
 }
 
 /// The process's entry: parses the arguments (clap prints usage errors and exits 2), catches
@@ -611,6 +619,9 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
     writeln!(out, "inversions (--ground LINK): {}", inversions.join(", "))?;
     print_state(&mut out, &m, &state)?;
     print_centres(&mut out, sys, &state)?;
+    if sys.dynamics.is_some() {
+        print_forces(&mut out, &m, &state)?;
+    }
     Ok(())
 }
 
@@ -841,9 +852,22 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("{label}: --centres"))?;
     let mut outputs: Vec<Output<'_>> = Vec::new();
     let m_ref = &m;
+    let forces = args
+        .forces
+        .then(|| record::ForceColumns::new(&m, args.statics))
+        .transpose()
+        .with_context(|| format!("{label}: --forces"))?;
+    if forces.is_some() && args.csv.is_none() {
+        bail!("{label}: --forces adds columns to the CSV output: give --csv");
+    }
     if let Some(path) = &args.csv {
         outputs.push(open_output(path, |w| {
-            Ok(Box::new(CsvRecorder::new(w, &m_ref.system, centres.clone())?))
+            Ok(Box::new(CsvRecorder::with_forces(
+                w,
+                &m_ref.system,
+                centres.clone(),
+                forces.clone(),
+            )?))
         })?);
     }
     if let Some(path) = &args.json {
@@ -1036,6 +1060,55 @@ fn centre_columns(sys: &nbar_solver::LoopSystem, spec: &str) -> anyhow::Result<r
         );
     }
     Ok(columns)
+}
+
+/// Writes the forces at `state` (kinetostatics from the file's `dynamics`): each driver's effort,
+/// every pin's force on each body at it, each slider's normal force and moment, each spring's
+/// tension, the drivers' power against the power the motion needs, and the kinetic energy.
+fn print_forces(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> anyhow::Result<()> {
+    let sys = &m.system;
+    let plan = m.force_plan(true).context("forces")?;
+    let mut f = nbar_solver::forces::Forces::default();
+    plan.solve(sys, state, &mut f).context("forces at t = 0")?;
+    writeln!(
+        out,
+        "forces at t = 0 (kinetostatics; {} unknown forces):",
+        plan.unknowns()
+    )?;
+    for (d, e) in sys.drivers.iter().zip(&f.efforts) {
+        let what = if d.is_angle() { "torque" } else { "force" };
+        writeln!(out, "  driver {}: {what} {}", d.name, fmt(*e))?;
+    }
+    for (j, body, r) in &f.reactions {
+        writeln!(
+            out,
+            "  pin {} on {body}: ({}, {}), |F| = {}",
+            sys.joints[*j].name,
+            fmt(r.x),
+            fmt(r.y),
+            fmt(r.length())
+        )?;
+    }
+    for (k, n, mo) in &f.sliders {
+        writeln!(
+            out,
+            "  slider {}: normal force {}, moment {}",
+            sys.vectors[*k].name,
+            fmt(*n),
+            fmt(*mo)
+        )?;
+    }
+    for (s, t) in sys.dynamics.iter().flat_map(|d| &d.springs).zip(&f.springs) {
+        writeln!(out, "  spring {}: tension {}", s.id, fmt(*t))?;
+    }
+    writeln!(
+        out,
+        "  power in {} (the motion needs {}), kinetic energy {}",
+        fmt(f.input_power),
+        fmt(plan.power_needed(state, sys)),
+        fmt(f.kinetic_energy)
+    )?;
+    Ok(())
 }
 
 /// Writes the instant centres at `state`: each pair's label, bodies and point (or direction), the

@@ -743,3 +743,56 @@ fn instant_centres_in_every_output() {
         assert!(!Path::new(&out).exists(), "{spec}: nothing is written");
     }
 }
+
+/// `--forces` adds the forces to the CSV: the crank torque, every pin force, the spring's tension,
+/// the power in and the kinetic energy, at every step of the weight-lifting four-bar; the spring's
+/// tension is k(l − l₀) of its ends' distance in the same rows, each pin's forces on its two bodies
+/// are opposite, and the drivers' power equals the torque times ω. Without `--csv`, or with a
+/// `dynamics` naming no link, it says why.
+#[test]
+fn forces_in_the_csv() {
+    let t = run_csv(&["assets/examples/fourbar-weight.json", "--forces", "--steps", "90"]);
+    assert_eq!(t.rows.len(), 91);
+    for k in 0..t.rows.len() {
+        let torque = t.get(k, "effort.L2");
+        let omega = t.get(k, "L2.omega");
+        assert!((t.get(k, "power.input") - torque * omega).abs() <= 1e-9 * torque.abs().max(1.0));
+        let (ax, ay) = (t.get(k, "A.x"), t.get(k, "A.y"));
+        let l = (ax - 0.0).hypot(ay - 4.0);
+        assert!((t.get(k, "spring.counterbalance.tension") - 40.0 * (l - 2.0)).abs() <= 1e-9 * 40.0 * l);
+        // A massless pin: its forces on the bodies at it sum to the load on it (none at O2, the
+        // spring's pull toward C at A).
+        let pull = 40.0 * (l - 2.0) * DVec2::new(0.0 - ax, 4.0 - ay) / l;
+        for (a, b, load) in [
+            ("reaction.A.L3", "reaction.A.L2", pull),
+            ("reaction.O2.L2", "reaction.O2.ground", DVec2::ZERO),
+        ] {
+            for (c, want) in [("x", load.x), ("y", load.y)] {
+                let (p, q) = (t.get(k, &format!("{a}.{c}")), t.get(k, &format!("{b}.{c}")));
+                assert!(
+                    (p + q - want).abs() <= 1e-9 * p.abs().max(1.0),
+                    "{a} {p} + {b} {q} vs {want}"
+                );
+            }
+        }
+    }
+    assert!(t.comments.iter().any(|c| c.starts_with("forces:")));
+    let o = nbar(&["simulate", "assets/examples/fourbar-weight.json", "--forces"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("give --csv"),
+        "{}",
+        stderr(&o)
+    );
+    let dir = TempDir::new("forces-bad");
+    let bad = dir.file("bad.json");
+    let text = std::fs::read_to_string("assets/examples/fourbar-weight.json")
+        .unwrap()
+        .replace("\"link\": \"L4\"", "\"link\": \"L9\"");
+    std::fs::write(&bad, text).unwrap();
+    let o = nbar(&["simulate", &bad, "--forces", "--csv", "-"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("`L9`"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -50,6 +50,7 @@ fn chain() -> Mechanism {
         sliders: vec![],
         points: vec![],
         ends: vec![],
+        dynamics: None,
         drivers: vec![DriverSpec::angle("a", "O2", 1.0)],
     };
     match Mechanism::from_sketch(&sketch) {

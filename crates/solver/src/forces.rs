@@ -771,7 +771,7 @@ impl ForcePlan {
             let taker = pin
                 .reference
                 .map_or_else(|| "ground".to_string(), |r| self.bodies[r].name.clone());
-            if pin.own_rows.is_none() {
+            if pin.own_rows.is_none() && !pin.bodies.is_empty() {
                 out.reactions.push((pin.joint, taker, rest));
             }
         }
@@ -836,7 +836,7 @@ impl ForcePlan {
                     out.push((j.clone(), self.bodies[e].name.clone()));
                 }
             }
-            if pin.own_rows.is_none() {
+            if pin.own_rows.is_none() && !pin.bodies.is_empty() {
                 let taker = pin
                     .reference
                     .map_or_else(|| "ground".to_string(), |r| self.bodies[r].name.clone());

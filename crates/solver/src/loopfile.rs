@@ -37,6 +37,9 @@ pub struct LoopFile {
     /// The drivers (each names a vector whose `theta_deg` or `r` is `"driven"`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drivers: Vec<DriverSpec>,
+    /// Masses (by body name), gravity, loads and springs, for the forces (see [`crate::forces`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<crate::forces::Dynamics>,
 }
 
 /// The placed joint of a loop-form file.
@@ -366,6 +369,7 @@ impl LoopFile {
             loops: Vec::new(),
             drivers: Vec::new(),
             placement: Vec::new(),
+            dynamics: self.dynamics.clone(),
         };
         let mut drivers: Vec<Option<Driver>> = vec![None; self.drivers.len()];
         // Angle variables for unknown and driven roots.
@@ -812,6 +816,7 @@ impl LoopSystem {
             vectors,
             loops,
             drivers,
+            dynamics: self.dynamics.clone(),
         }
     }
 }

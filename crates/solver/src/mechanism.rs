@@ -165,6 +165,20 @@ impl Mechanism {
             .unwrap_or_else(|e| unreachable!("default four-bar: {e}"))
     }
 
+    /// The plan of its force equations, from the file's `dynamics` (none: every link massless,
+    /// nothing loaded), kinetostatic when `inertial` (else static).
+    ///
+    /// # Errors
+    /// See [`crate::forces::ForcePlan::new`].
+    pub fn force_plan(&self, inertial: bool) -> Result<crate::forces::ForcePlan, crate::forces::ForceError> {
+        let none = crate::forces::Dynamics::default();
+        crate::forces::ForcePlan::new(
+            &self.system,
+            self.system.dynamics.as_ref().unwrap_or(&none),
+            inertial,
+        )
+    }
+
     /// The drivers' values at t = 0.
     pub fn initial_input(&self) -> Vec<DriverValue> {
         self.input_at(0.0)
@@ -374,6 +388,7 @@ impl Mechanism {
             sliders,
             points: Vec::new(),
             ends,
+            dynamics: sys.dynamics.clone(),
             drivers,
         })
     }

@@ -57,6 +57,9 @@ pub struct Sketch {
     /// The drivers; when empty, the defaults of [`Sketch::with_default_drivers`] apply.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub drivers: Vec<DriverSpec>,
+    /// Masses, gravity, loads and springs, for the forces (see [`crate::forces`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<crate::forces::Dynamics>,
 }
 
 /// A free end of an open chain (an end effector): the paper's virtual ground vector runs from a
@@ -585,6 +588,7 @@ impl Sketch {
             sliders: vec![],
             points: Vec::new(),
             ends: Vec::new(),
+            dynamics: None,
             drivers: vec![DriverSpec::angle("L2", "O2", 1.0)],
         }
     }
@@ -936,6 +940,7 @@ impl Sketch {
             loops: Vec::new(),
             drivers: Vec::new(),
             placement: Vec::new(),
+            dynamics: self.dynamics.clone(),
         };
         // Angle drivers decide each driven link's centre and reference edge.
         let mut angle_driver_of: BTreeMap<usize, (usize, usize, usize)> = BTreeMap::new(); // link → (driver, about, toward)

@@ -6,6 +6,7 @@ use std::io::{self, Write};
 use nbar_solver::{DriverValue, Event, LoopSystem, State};
 
 use super::centres::CentreColumns;
+use super::forces::ForceColumns;
 use super::number::push_number;
 use super::recorder::{Recorder, columns, vector_info};
 
@@ -25,6 +26,7 @@ pub struct CsvRecorder<W: Write> {
     out: W,
     line: String,
     centres: Option<CentreColumns>,
+    forces: Option<ForceColumns>,
 }
 
 impl<W: Write> CsvRecorder<W> {
@@ -32,7 +34,21 @@ impl<W: Write> CsvRecorder<W> {
     ///
     /// # Errors
     /// When the comment lines or the header cannot be written to `out`.
-    pub fn new(mut out: W, system: &LoopSystem, centres: Option<CentreColumns>) -> io::Result<Self> {
+    pub fn new(out: W, system: &LoopSystem, centres: Option<CentreColumns>) -> io::Result<Self> {
+        Self::with_forces(out, system, centres, None)
+    }
+
+    /// As [`CsvRecorder::new`], with the forces' columns after the centres' (`nbar simulate
+    /// --forces`).
+    ///
+    /// # Errors
+    /// When the comment lines or the header cannot be written to `out`.
+    pub fn with_forces(
+        mut out: W,
+        system: &LoopSystem,
+        centres: Option<CentreColumns>,
+        forces: Option<ForceColumns>,
+    ) -> io::Result<Self> {
         // One line each; a name cannot break out of its comment line.
         let one_line = |s: &str| s.replace(['\n', '\r'], " ");
         writeln!(
@@ -65,11 +81,19 @@ impl<W: Write> CsvRecorder<W> {
             }
             header.extend(c.csv_header().iter().map(|f| csv_field(f)));
         }
+        if let Some(f) = &forces {
+            writeln!(
+                out,
+                "# forces: each driver's effort, the force each pin exerts on each body at it (x, y), each slider's normal force and moment on its block, each spring's tension, the drivers' power and the kinetic energy; empty where the force equations are singular"
+            )?;
+            header.extend(f.csv_header().iter().map(|f| csv_field(f)));
+        }
         writeln!(out, "{}", header.join(","))?;
         Ok(CsvRecorder {
             out,
             line: String::new(),
             centres,
+            forces,
         })
     }
 }
@@ -101,6 +125,10 @@ impl<W: Write> Recorder for CsvRecorder<W> {
         if let Some(c) = &mut self.centres {
             c.update(state);
             c.push_csv(&mut self.line);
+        }
+        if let Some(f) = &mut self.forces {
+            f.update(state)?;
+            f.push_csv(&mut self.line);
         }
         self.line.push('\n');
         self.out.write_all(self.line.as_bytes())

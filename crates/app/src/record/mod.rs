@@ -6,6 +6,7 @@
 mod atomic;
 mod centres;
 mod csv;
+mod forces;
 mod json;
 mod mcap;
 mod number;
@@ -14,6 +15,7 @@ mod recorder;
 pub use atomic::{AtomicFile, read_input, write_atomic};
 pub use centres::CentreColumns;
 pub use csv::{CsvRecorder, csv_field};
+pub use forces::{ForceColumns, POWER_TOLERANCE};
 pub use json::{JsonRecorder, events_json, push_state_json, state_schema};
 pub use mcap::{McapOptions, McapRecorder, SCENE_TOPIC, STATE_TOPIC, push_scene_update, scene_update_schema};
 pub use number::push_number;

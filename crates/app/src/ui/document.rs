@@ -82,6 +82,7 @@ impl Document {
                 sliders: vec![],
                 points: vec![],
                 ends: vec![],
+                dynamics: None,
                 drivers: vec![],
             },
             None,

@@ -1,0 +1,131 @@
+//! The forces a recording carries (`nbar simulate --forces`): the plan of the force equations,
+//! solved at each step into a buffer kept for the run, each step's power balance checked, and
+//! written as CSV columns or a JSON object.
+
+use nbar_solver::forces::{ForceError, ForcePlan, Forces};
+use nbar_solver::{LoopSystem, Mechanism, State};
+
+use super::number::push_number;
+
+/// The relative tolerance of the power balance every recorded step passes: the drivers' power and
+/// d(KE)/dt minus the power of gravity, loads and springs agree to this fraction of the larger.
+pub const POWER_TOLERANCE: f64 = 1e-9;
+
+/// The forces of one run.
+#[derive(Debug, Clone)]
+pub struct ForceColumns {
+    plan: ForcePlan,
+    system: LoopSystem,
+    names: Vec<String>,
+    forces: Forces,
+    /// Whether the last update solved (false at a singular pose: the fields are left empty).
+    solved: bool,
+}
+
+impl ForceColumns {
+    /// The force columns of `m` (its file's `dynamics`; kinetostatic unless `statics`).
+    ///
+    /// # Errors
+    /// When the force equations cannot be planned (see [`ForcePlan::new`]).
+    pub fn new(m: &Mechanism, statics: bool) -> Result<ForceColumns, ForceError> {
+        let plan = m.force_plan(!statics)?;
+        let sys = &m.system;
+        let mut names: Vec<String> = sys.drivers.iter().map(|d| format!("effort.{}", d.name)).collect();
+        for (j, b) in plan.reaction_names(sys) {
+            names.push(format!("reaction.{j}.{b}.x"));
+            names.push(format!("reaction.{j}.{b}.y"));
+        }
+        for v in &sys.vectors {
+            if matches!(v.role, nbar_solver::Role::Slider { .. }) {
+                names.push(format!("slider.{}.normal", v.name));
+                names.push(format!("slider.{}.moment", v.name));
+            }
+        }
+        for s in sys.dynamics.iter().flat_map(|d| &d.springs) {
+            names.push(format!("spring.{}.tension", s.id));
+        }
+        names.push("power.input".into());
+        names.push("energy.kinetic".into());
+        Ok(ForceColumns {
+            plan,
+            system: sys.clone(),
+            names,
+            forces: Forces::default(),
+            solved: false,
+        })
+    }
+
+    /// The CSV header fields.
+    pub fn csv_header(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Solves the forces at `state` and checks the power balance.
+    ///
+    /// # Errors
+    /// When the step's forces fail the power balance: an error, not an output.
+    pub fn update(&mut self, state: &State) -> std::io::Result<()> {
+        self.solved = self.plan.solve(&self.system, state, &mut self.forces).is_ok();
+        if self.solved {
+            let need = self.plan.power_needed(state, &self.system);
+            let input = self.forces.input_power;
+            let scale = input.abs().max(need.abs()).max(f64::MIN_POSITIVE);
+            if !((input - need).abs() <= POWER_TOLERANCE * scale.max(1e-12)) {
+                return Err(std::io::Error::other(format!(
+                    "the forces fail the power balance: the drivers put in {input:e} where {need:e} is needed"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The values of the last update, in the order of the header (none at a singular pose).
+    fn values(&self) -> Option<Vec<f64>> {
+        if !self.solved {
+            return None;
+        }
+        let f = &self.forces;
+        let mut v: Vec<f64> = f.efforts.clone();
+        for (_, _, r) in &f.reactions {
+            v.extend([r.x, r.y]);
+        }
+        for &(_, n, m) in &f.sliders {
+            v.extend([n, m]);
+        }
+        v.extend(&f.springs);
+        v.extend([f.input_power, f.kinetic_energy]);
+        Some(v)
+    }
+
+    /// Appends the CSV fields of the last update (empty at a singular pose, where the force
+    /// equations have no solution: a dead centre, or redundant joints).
+    pub fn push_csv(&self, line: &mut String) {
+        match self.values() {
+            Some(v) => {
+                for x in v {
+                    line.push(',');
+                    push_number(line, x);
+                }
+            }
+            None => (0..self.names.len()).for_each(|_| line.push(',')),
+        }
+    }
+
+    /// Appends `,"forces":{name: value, …}` (or `,"forces":null` at a singular pose).
+    pub fn push_json(&self, buf: &mut String) {
+        let Some(v) = self.values() else {
+            buf.push_str(",\"forces\":null");
+            return;
+        };
+        buf.push_str(",\"forces\":{");
+        for (i, (n, x)) in self.names.iter().zip(v).enumerate() {
+            if i > 0 {
+                buf.push(',');
+            }
+            buf.push_str(&serde_json::to_string(n).unwrap_or_default());
+            buf.push(':');
+            push_number(buf, x);
+        }
+        buf.push('}');
+    }
+}
