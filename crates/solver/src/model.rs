@@ -379,26 +379,11 @@ impl DriverSpec {
     /// An angle driver of a link about a joint.
     pub fn angle(link: &str, about: &str, omega: f64) -> Self {
         DriverSpec {
-            id: None,
-            kind: DriverKind::Angle,
             link: Some(link.into()),
             about: Some(about.into()),
-            toward: None,
-            slider: None,
-            vector: None,
-            end: None,
-            start: None,
-            angle_deg: None,
-            centre: None,
-            radius: None,
-            points: None,
-            closed: false,
-            theta0_deg: None,
             omega: Some(omega),
             alpha: Some(0.0),
-            s0: None,
-            v: None,
-            a: None,
+            ..DriverSpec::default()
         }
     }
 

@@ -114,13 +114,18 @@ fn end_paths(system: &LoopSystem, colour: Rgba, unit: f64) -> Vec<Polyline> {
             .filter_map(|k| path.at(from + (to - from) * k as f64 / samples as f64, 0.0, 0.0))
             .map(|[z, ..]| base + z)
             .collect();
-        out.push(Polyline {
-            points,
-            radius: 0.002 * unit,
-            colour,
-        });
+        out.push(faint(points, colour, unit));
     }
     out
+}
+
+/// A thin construction line through `points`.
+fn faint(points: Vec<DVec2>, colour: Rgba, unit: f64) -> Polyline {
+    Polyline {
+        points,
+        radius: 0.002 * unit,
+        colour,
+    }
 }
 
 /// The workspaces of the open chains whose free end reaches an annulus (see
@@ -135,11 +140,7 @@ fn workspace_rings(system: &LoopSystem, colour: Rgba, unit: f64) -> Vec<Polyline
             let points = (0..=256)
                 .map(|k| w.centre + r * DVec2::from_angle(std::f64::consts::TAU * k as f64 / 256.0))
                 .collect();
-            out.push(Polyline {
-                points,
-                radius: 0.002 * unit,
-                colour,
-            });
+            out.push(faint(points, colour, unit));
         }
     }
     out
