@@ -259,7 +259,7 @@ struct SimulateArgs {
     /// without a value.
     #[arg(long, value_name = "PAIRS", num_args = 0..=1, default_missing_value = "all")]
     centres: Option<String>,
-    /// Add the forces to the CSV output: each driver's effort, every pin's force on every body at
+    /// Add the forces to the CSV and JSON outputs: each driver's effort, every pin's force on every body at
     /// it, slider normal forces and moments, spring tensions, the drivers' power and the kinetic
     /// energy (kinetostatics, from the file's `dynamics`); each step's power balance checked.
     #[arg(long)]
@@ -857,8 +857,8 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         .then(|| record::ForceColumns::new(&m, args.statics))
         .transpose()
         .with_context(|| format!("{label}: --forces"))?;
-    if forces.is_some() && args.csv.is_none() {
-        bail!("{label}: --forces adds columns to the CSV output: give --csv");
+    if forces.is_some() && args.csv.is_none() && args.json.is_none() {
+        bail!("{label}: --forces adds the forces to the CSV and JSON outputs: give --csv or --json");
     }
     if let Some(path) = &args.csv {
         outputs.push(open_output(path, |w| {
@@ -872,7 +872,12 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(path) = &args.json {
         outputs.push(open_output(path, |w| {
-            Ok(Box::new(JsonRecorder::new(w, &m_ref.system, centres.clone())?))
+            Ok(Box::new(JsonRecorder::with_forces(
+                w,
+                &m_ref.system,
+                centres.clone(),
+                forces.clone(),
+            )?))
         })?);
     }
     if let Some(path) = &args.mcap {

@@ -7,6 +7,7 @@ use nbar_solver::{AtChangePoint, DriverValue, Event, LoopSystem, State};
 use serde_json::{Value, json};
 
 use super::centres::CentreColumns;
+use super::forces::ForceColumns;
 use super::number::push_number;
 use super::recorder::{Recorder, vector_info};
 
@@ -174,6 +175,7 @@ pub struct JsonRecorder<'s, W: Write> {
     first: bool,
     buf: String,
     centres: Option<CentreColumns>,
+    forces: Option<ForceColumns>,
 }
 
 impl<'s, W: Write> JsonRecorder<'s, W> {
@@ -181,7 +183,21 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
     ///
     /// # Errors
     /// When the opening of the document cannot be written to `out`.
-    pub fn new(mut out: W, system: &'s LoopSystem, centres: Option<CentreColumns>) -> io::Result<Self> {
+    pub fn new(out: W, system: &'s LoopSystem, centres: Option<CentreColumns>) -> io::Result<Self> {
+        Self::with_forces(out, system, centres, None)
+    }
+
+    /// As [`JsonRecorder::new`], with each step's forces (`"forces": {name: value}`, `null` where
+    /// the force equations are singular) and their names in the head (`nbar simulate --forces`).
+    ///
+    /// # Errors
+    /// When the opening of the document cannot be written to `out`.
+    pub fn with_forces(
+        mut out: W,
+        system: &'s LoopSystem,
+        centres: Option<CentreColumns>,
+        forces: Option<ForceColumns>,
+    ) -> io::Result<Self> {
         let mut head = json!({
             "mechanism": system.name,
             "vectors": vector_info(system),
@@ -192,6 +208,9 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
             head["bodies"] = c.bodies_json();
             head["centres"] = c.pairs_json();
         }
+        if let Some(f) = &forces {
+            head["forces"] = json!(f.csv_header());
+        }
         let text = head.to_string();
         // Reopen the object to append the steps array.
         write!(out, "{},\"steps\":[", &text[..text.len() - 1])?;
@@ -201,6 +220,7 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
             first: true,
             buf: String::new(),
             centres,
+            forces,
         })
     }
 }
@@ -225,6 +245,15 @@ impl<W: Write> Recorder for JsonRecorder<'_, W> {
             state,
             self.centres.as_ref(),
         );
+        if let Some(f) = &mut self.forces {
+            f.update(state)?;
+            // Inside the step's object.
+            if self.buf.ends_with('}') {
+                self.buf.pop();
+                f.push_json(&mut self.buf);
+                self.buf.push('}');
+            }
+        }
         self.out.write_all(self.buf.as_bytes())
     }
 
