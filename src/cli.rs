@@ -182,6 +182,11 @@ struct RenderArgs {
     /// moving one, carried by the second body, lighter).
     #[arg(long)]
     centrodes: bool,
+    /// Draw each pin's force (kinetostatics from the file's `dynamics`) as a red arrow: the bearing
+    /// load at a ground pivot, the force on the first body at a moving pin; the largest a quarter
+    /// of the mechanism's size.
+    #[arg(long)]
+    forces: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -1396,7 +1401,16 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         theme,
         centres,
         centrodes: args.centrodes,
+        forces: args.forces,
     };
+    if args.forces {
+        if m.system.dynamics.is_none() {
+            bail!(
+                "{label}: --forces: the file has no `dynamics` (masses, gravity, loads): there are no forces to draw"
+            );
+        }
+        m.force_plan(true).with_context(|| format!("{label}: --forces"))?;
+    }
     let (scene, camera) = frame(&m, &options).with_context(|| label.clone())?;
     // Both drawings are made before either is written, and written before either replaces its target.
     let mut drawings: Vec<(&Path, Vec<u8>)> = Vec::new();

@@ -444,3 +444,57 @@ fn glyphs_say_what_each_part_is() {
     assert_eq!(j.plates.len(), 2);
     assert_ne!(j.plates[0].fill, j.plates[1].fill);
 }
+
+/// `--forces` draws each pin's force: one arrow per loaded pin, along the force the solver gives
+/// there (the ground's share at a ground pivot), the largest a quarter of the mechanism's size; a
+/// file without `dynamics` is refused.
+#[test]
+fn force_arrows_follow_the_pin_forces() {
+    let m = Mechanism::from_json(&std::fs::read_to_string("assets/examples/fourbar-weight.json").unwrap())
+        .unwrap();
+    let plan = std::sync::Arc::new(m.force_plan(true).unwrap());
+    let state = m.initial_state().unwrap();
+    let options = SceneOptions {
+        forces: Some(plan.clone()),
+        ..SceneOptions::default()
+    };
+    let scene = build_scene(&m, &state, &[], &options);
+    let mut f = nbar_solver::forces::Forces::default();
+    plan.solve(&m.system, &state, &mut f).unwrap();
+    let joint = |n: &str| m.system.joint_index(n).unwrap();
+    let want = [("O2", "ground"), ("O4", "ground"), ("A", "L3"), ("B", "L4")];
+    assert_eq!(scene.arrows.len(), want.len(), "{:?}", scene.arrows);
+    let longest = scene
+        .arrows
+        .iter()
+        .map(|a| (a.to - a.from).length())
+        .fold(0.0, f64::max);
+    assert!((longest - 0.25 * m.system.size()).abs() <= 1e-12 * longest);
+    for (j, body) in want {
+        let force = f
+            .reactions
+            .iter()
+            .find(|(k, b, _)| *k == joint(j) && b == body)
+            .unwrap()
+            .2;
+        let at = state.joints[joint(j)].p;
+        let arrow = scene
+            .arrows
+            .iter()
+            .find(|a| (a.from - at).length() < 1e-12)
+            .unwrap();
+        let d = arrow.to - arrow.from;
+        assert!(
+            d.perp_dot(force).abs() <= 1e-9 * d.length() * force.length() && d.dot(force) > 0.0,
+            "{j}: {d} vs {force}"
+        );
+    }
+    let o = nbar(&[
+        "render",
+        "assets/examples/fourbar-crank-rocker.json",
+        "--forces",
+        "--svg",
+        "/dev/null",
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no `dynamics`"));
+}

@@ -189,6 +189,16 @@ fn render_snapshots() {
                 ..base.clone()
             },
         ),
+        // Each pin's force (bearing loads at the ground pivots) on the weight-lifting four-bar.
+        (
+            "four-bar-weight-forces",
+            example("fourbar-weight.json"),
+            FrameOptions {
+                step: Some(30),
+                forces: true,
+                ..base.clone()
+            },
+        ),
         (
             "watt-inverted-on-L4",
             watt,

@@ -133,7 +133,7 @@ pub enum ForceError {
 }
 
 /// A body whose equations are written: a link with its mass properties, or a massless slider block.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 struct EqBody {
     name: String,
     /// The vector whose angle is the body's (for its frame and rates); `None` for a block.
@@ -150,7 +150,7 @@ struct EqBody {
 
 /// A pin: the joint, the sides there, which side takes the rest (`reference`: `None` for the ground)
 /// and the first unknown column of the other body sides.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 struct Pin {
     joint: usize,
     bodies: Vec<(usize, Option<usize>)>,
@@ -162,7 +162,7 @@ struct Pin {
 
 /// A slider's pair forces: its vector, its block and carrier (equation bodies, `None` for the
 /// ground), and its columns (normal force, moment, and the driver's force when driven).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 struct SliderPair {
     vector: usize,
     joint: usize,
@@ -174,7 +174,7 @@ struct SliderPair {
 }
 
 /// An extensible link: its vector and the column of its axial force when driven.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 struct Strut {
     vector: usize,
     driven: Option<usize>,
@@ -200,7 +200,7 @@ pub struct Forces {
 }
 
 /// The plan of a mechanism's force equations, built once.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ForcePlan {
     bodies: Vec<EqBody>,
     pins: Vec<Pin>,

@@ -43,6 +43,8 @@ pub struct FrameOptions {
     pub centres: Option<Vec<usize>>,
     /// Draw the fixed and moving centrodes of those pairs over the turn.
     pub centrodes: bool,
+    /// Draw each pin's force from the file's `dynamics` (kinetostatics).
+    pub forces: bool,
 }
 
 /// The scene options of `options` over the run `run` (contour, traces, arrows, theme, ground, labels,
@@ -70,6 +72,10 @@ fn scene_options(
         centres: (options.centres.clone())
             .map(|pairs| (std::sync::Arc::new(nbar_solver::Centres::new(&m.system)), pairs)),
         centrodes: Default::default(),
+        forces: options
+            .forces
+            .then(|| m.force_plan(true).ok().map(std::sync::Arc::new))
+            .flatten(),
     };
     if options.centrodes {
         out.centrodes = centrodes_at(m, &out, run, now);

@@ -7,6 +7,7 @@ pub mod camera;
 pub mod centres;
 pub mod colour_bar;
 pub mod dxf;
+pub mod forces;
 pub mod frame;
 mod geometry;
 pub mod gpu;

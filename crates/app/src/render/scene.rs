@@ -200,6 +200,9 @@ pub struct SceneOptions {
     pub centres: CentreLayer,
     /// Centrodes to draw, fixed and moving ([`super::centres::centrode_paths`]).
     pub centrodes: [Vec<Vec<DVec2>>; 2],
+    /// Draw each pin's force (red, the largest a quarter of the size) from these force equations;
+    /// not in an inversion.
+    pub forces: Option<std::sync::Arc<nbar_solver::forces::ForcePlan>>,
 }
 
 /// The `n` of `ghosts` nearest `state` (by the largest distance of a joint), nearest first: a
@@ -346,7 +349,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
     if let Some((centres, pairs)) = &options.centres {
         scene.centres = centre_marks(m, centres, pairs, state);
     }
-    add_arrows(&mut scene, state, options);
+    add_arrows(&mut scene, m, state, options);
     if let Some((c, values)) = contour_values {
         scene.colour_bar = Some(ColourBar {
             quantity: c.quantity,
@@ -514,7 +517,19 @@ fn add_sliders(
 
 /// The velocity and acceleration arrows of the joints, as the options ask: each kind scaled so
 /// that its longest is a quarter of the mechanism's size.
-fn add_arrows(scene: &mut Scene, state: &State, options: &SceneOptions) {
+fn add_arrows(scene: &mut Scene, m: &Mechanism, state: &State, options: &SceneOptions) {
+    if let (Some(plan), None) = (&options.forces, &options.ground) {
+        let pins = super::forces::pin_forces(&m.system, plan, state);
+        let max = pins.iter().map(|(_, f)| f.length()).fold(0.0, f64::max);
+        let k = if max > 0.0 { 0.25 * scene.unit / max } else { 0.0 };
+        (pins.iter().filter(|(_, f)| f.length() > 1e-12 * max)).for_each(|&(p, f)| {
+            scene.arrows.push(Arrow {
+                from: p,
+                to: p + f * k,
+                colour: [0.80, 0.12, 0.12, 1.0],
+            })
+        });
+    }
     type Of = fn(&nbar_solver::JointState) -> DVec2;
     let kinds: [(bool, Of, Rgba); 2] = [
         (options.arrows, |j| j.v, [0.10, 0.55, 0.25, 1.0]),

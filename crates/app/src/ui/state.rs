@@ -343,6 +343,7 @@ impl NbarApp {
             labels: self.settings.labels,
             centres,
             centrodes,
+            forces: None,
         };
         let ghosts = if self.settings.all_ghosts {
             ghosts

@@ -1,0 +1,29 @@
+//! The force layer of a picture (`nbar render --forces`): at every pin the force it carries — on
+//! the ground at a ground pivot (the bearing's load), else on the first body there — from the
+//! kinetostatics of the state drawn.
+
+use glam::DVec2;
+use nbar_solver::forces::{ForcePlan, Forces};
+use nbar_solver::{LoopSystem, State};
+
+/// Each pin's (position, force) at `state`; none where the force equations are singular (a dead
+/// centre).
+pub fn pin_forces(system: &LoopSystem, plan: &ForcePlan, state: &State) -> Vec<(DVec2, DVec2)> {
+    let mut f = Forces::default();
+    if plan.solve(system, state, &mut f).is_err() {
+        return Vec::new();
+    }
+    let mut out: Vec<(usize, DVec2)> = Vec::new();
+    for (j, body, force) in &f.reactions {
+        let ground = system.joints[*j].ground;
+        match out.iter_mut().find(|(k, _)| k == j) {
+            // At a ground pivot the ground's share replaces the first body's.
+            Some(entry) if ground && body == "ground" => entry.1 = *force,
+            Some(_) => {}
+            None => out.push((*j, *force)),
+        }
+    }
+    out.into_iter()
+        .map(|(j, force)| (state.joints[j].p, force))
+        .collect()
+}
