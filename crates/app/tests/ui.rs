@@ -1581,3 +1581,59 @@ fn a_point_is_added_to_a_link_from_its_inspector() {
             .is_some()
     );
 }
+
+/// Forces from the sketcher, as a person sets them up: the coupler selected by a click near it and
+/// given a mass typed in, a load typed at B, gravity and the force arrows from the View menu; the
+/// crank's inspector then reads the driver torque now, which balances the power the motion needs,
+/// and the canvas draws a force arrow at every pin.
+#[test]
+fn masses_loads_and_gravity_give_the_driver_torque_and_pin_forces() {
+    let mut h = harness();
+    four_bar_view(&mut h);
+    key(&mut h, egui::Key::S);
+    let (a, b) = {
+        let st = h.state().state().unwrap();
+        (st.joints[2].p, st.joints[3].p)
+    };
+    let set = |h: &mut Harness<'_, NbarApp>, label: &str, value: &str| {
+        h.get_by_label(label).click();
+        h.run_steps(2);
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+        h.get_by_label(label).type_text(value);
+        h.key_press(egui::Key::Enter);
+        h.run_steps(3);
+    };
+    click(&mut h, (a + b) * 0.5 + DVec2::new(0.03, -0.02));
+    set(&mut h, "mass", "2");
+    click(&mut h, b + DVec2::new(0.04, 0.03));
+    set(&mut h, "load fy", "-10");
+    menu(&mut h, "View", "Gravity (9.81 down)");
+    menu(&mut h, "View", "Forces (each pin's, as arrows)");
+    let app = h.state();
+    let d = app.doc.sketch.dynamics.as_ref().unwrap();
+    assert_eq!(d.masses.len(), 1);
+    assert_eq!((d.masses[0].link.as_str(), d.masses[0].mass), ("L3", 2.0));
+    assert_eq!(d.loads[0].force, Some([0.0, -10.0]));
+    assert_eq!(d.gravity, Some([0.0, -9.81]));
+    assert!(app.settings.forces && app.is_current(), "{:?}", app.error);
+    let red = app
+        .build_scene()
+        .arrows
+        .iter()
+        .filter(|a| a.colour == [0.80, 0.12, 0.12, 1.0])
+        .count();
+    assert_eq!(red, 4, "an arrow at each pin");
+    // The crank: its driver torque now, against the power balance.
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    click(&mut h, DVec2::new(1.0, 0.03));
+    let solved = h.state().solved.as_ref().unwrap();
+    let m = &solved.mechanism;
+    let plan = m.force_plan(true).unwrap();
+    let st = h.state().state().unwrap();
+    let mut f = nbar_solver::forces::Forces::default();
+    plan.solve(&m.system, st, &mut f).unwrap();
+    assert!((f.input_power - plan.power_needed(st, &m.system)).abs() <= 1e-9 * f.input_power.abs().max(1.0));
+    let want = format!("now: driver torque {:.4}", f.efforts[0]);
+    assert!(h.query_by_label_contains(&want).is_some(), "{want}");
+}

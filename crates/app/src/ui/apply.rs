@@ -243,6 +243,10 @@ impl NbarApp {
         let listings = run::Listings::new(run.states.len(), self.solves.clone());
         Ok(Solved {
             centres: std::sync::Arc::new(nbar_solver::Centres::new(&m.system)),
+            forces: m
+                .force_plan(true)
+                .map(std::sync::Arc::new)
+                .map_err(|e| e.to_string()),
             mechanism: m,
             run,
             listings,
@@ -366,6 +370,9 @@ mod tests {
             Edit::SetDriver { .. } => 10,
             Edit::SetSliderBlock { .. } => 11,
             Edit::AddPoint { .. } => 12,
+            Edit::SetMass { .. } => 13,
+            Edit::SetLoad { .. } => 14,
+            Edit::SetGravity { .. } => 15,
         }
     }
 
@@ -420,12 +427,21 @@ mod tests {
                 block: None,
             },
             Edit::AddPoint { link: "L3".into() },
+            Edit::SetMass {
+                link: "L3".into(),
+                mass: 2.0,
+            },
+            Edit::SetLoad {
+                joint: "B".into(),
+                force: [0.0, -5.0],
+            },
+            Edit::SetGravity { on: true },
         ];
         let mut covered: Vec<usize> = edits.iter().map(variant).collect();
         covered.dedup();
         assert_eq!(
             covered,
-            (0..=12).collect::<Vec<_>>(),
+            (0..=15).collect::<Vec<_>>(),
             "every variant once, in order"
         );
         for edit in edits {

@@ -11,7 +11,7 @@ use super::run::RunSettings;
 use super::series::Plots;
 use super::settings::{Settings, Tool};
 use super::view::View;
-use super::{blocks, ends, points};
+use super::{blocks, dynamics, ends, points};
 
 /// One end of a link being drawn: a joint, or a new joint placed at a point.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,6 +106,25 @@ pub enum Edit {
         /// Extensible or rigid.
         extensible: bool,
     },
+    /// Set a rigid link's mass (0: massless).
+    SetMass {
+        /// The link.
+        link: String,
+        /// Its mass.
+        mass: f64,
+    },
+    /// Set the force at a joint (zero: none).
+    SetLoad {
+        /// The joint.
+        joint: String,
+        /// The force, `[fx, fy]`.
+        force: [f64; 2],
+    },
+    /// Turn gravity on (straight down, 9.81) or off.
+    SetGravity {
+        /// On or off.
+        on: bool,
+    },
     /// Add a point to a rigid link (a coupler point): nothing is pinned to it, it is traced and
     /// reported like a joint.
     AddPoint {
@@ -146,6 +165,10 @@ impl Edit {
             Edit::SetExtensible { .. } => "extensible".into(),
             Edit::SetSliderBlock { slider, .. } => format!("block of {slider}"),
             Edit::AddPoint { link } => format!("point of {link}"),
+            Edit::SetMass { link, .. } => format!("mass of {link}"),
+            Edit::SetLoad { joint, .. } => format!("load at {joint}"),
+            Edit::SetGravity { on: true } => "gravity on".into(),
+            Edit::SetGravity { on: false } => "gravity off".into(),
             Edit::SetDriver {
                 driven: DrivenId::Link(id) | DrivenId::Slider(id) | DrivenId::End(id),
                 ..
@@ -176,11 +199,21 @@ impl Edit {
             Edit::MakePlate { joints: [a, b, c] } => {
                 document::make_plate(s, [a.as_str(), b.as_str(), c.as_str()]).map(|id| Some(Item::Link(id)))
             }
-            Edit::Delete(item) => document::delete(s, item).map(|()| None),
+            Edit::Delete(item) => document::delete(s, item).map(|()| {
+                // Masses and loads of what is gone go with it.
+                dynamics::prune(s);
+                None
+            }),
             Edit::SetLinkLength { id, length } => document::set_link_length(s, id, *length).map(|()| None),
             Edit::SetLinkAngle { id, degrees } => document::set_link_angle(s, id, *degrees).map(|()| None),
             Edit::SetExtensible { id, extensible } => {
                 document::set_extensible(s, id, *extensible).map(|()| None)
+            }
+            Edit::SetMass { link, mass } => dynamics::set_mass(s, link, *mass).map(|()| None),
+            Edit::SetLoad { joint, force } => dynamics::set_load(s, joint, *force).map(|()| None),
+            Edit::SetGravity { on } => {
+                dynamics::set_gravity(s, on.then_some(dynamics::GRAVITY));
+                Ok(None)
             }
             Edit::AddPoint { link } => points::add_point(s, link)
                 .map(|id| Some(Item::Joint(id)))

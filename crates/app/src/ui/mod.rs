@@ -10,7 +10,7 @@
 //! with the run ([`run::Listings`]), so a frame that only shows a computed run solves nothing
 //! ([`NbarApp::solves`] counts).
 //!
-//! The modules import each other in one direction: `settings`, `points`, `document`, `ends`, `blocks`, `run`, `series`, `view`,
+//! The modules import each other in one direction: `settings`, `points`, `document`, `ends`, `blocks`, `dynamics`, `run`, `series`, `view`,
 //! `platform` (plain data and services) → `command` → `state` → `apply`, `files`, `animate`, `canvas`,
 //! `panels` → `app` (the frame).
 
@@ -21,6 +21,7 @@ pub mod blocks;
 pub mod canvas;
 pub mod command;
 pub mod document;
+pub mod dynamics;
 pub mod ends;
 pub mod examples;
 pub mod files;

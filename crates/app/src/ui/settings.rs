@@ -190,6 +190,8 @@ pub struct Settings {
     pub traces: Vec<TraceSpec>,
     /// The instant-centre layer.
     pub centres: CentreSetting,
+    /// Each pin's force drawn as an arrow (kinetostatics from the sketch's dynamics).
+    pub forces: bool,
     /// The view.
     pub view: View,
 }
@@ -211,6 +213,7 @@ impl Default for Settings {
             all_inversions: false,
             traces: Vec::new(),
             centres: CentreSetting::default(),
+            forces: false,
             view: View::default(),
         }
     }

@@ -39,6 +39,8 @@ pub struct Solved {
     pub(crate) run_ranges: std::cell::RefCell<Vec<(Quantity, (f64, f64))>>,
     /// Its bodies and their pairs for the instant centres, found once per mechanism.
     pub centres: std::sync::Arc<nbar_solver::Centres>,
+    /// Its force equations (from the sketch's dynamics), planned once per mechanism, or why not.
+    pub forces: Result<std::sync::Arc<nbar_solver::forces::ForcePlan>, String>,
 }
 
 impl Solved {
@@ -343,7 +345,9 @@ impl NbarApp {
             labels: self.settings.labels,
             centres,
             centrodes,
-            forces: None,
+            forces: (self.settings.forces)
+                .then(|| solved.forces.as_ref().ok().cloned())
+                .flatten(),
         };
         let ghosts = if self.settings.all_ghosts {
             ghosts

@@ -3,7 +3,7 @@
 
 use eframe::egui;
 
-use super::super::command::{Command, Export};
+use super::super::command::{Command, Edit, Export};
 use super::super::examples::EXAMPLES;
 use super::super::state::NbarApp;
 use super::widgets::push_settings;
@@ -33,6 +33,17 @@ pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
                     draft.centres.show,
                     egui::Checkbox::new(&mut draft.centres.centrodes, "Centrodes"),
                 );
+                ui.separator();
+                ui.checkbox(&mut draft.forces, "Forces (each pin's, as arrows)");
+                let mut gravity = app
+                    .doc
+                    .sketch
+                    .dynamics
+                    .as_ref()
+                    .is_some_and(|d| d.gravity.is_some());
+                if ui.checkbox(&mut gravity, "Gravity (9.81 down)").changed() {
+                    out.push(Command::edit(Edit::SetGravity { on: gravity }));
+                }
                 push_settings(app, draft, out);
             });
             ui.separator();
