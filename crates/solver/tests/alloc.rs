@@ -19,7 +19,8 @@ thread_local! {
 
 /// Counts one allocation on this thread (none while the thread is being torn down).
 fn count() {
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+    // An error here is a thread being torn down, where nothing is measured.
+    ALLOCATIONS.try_with(|c| c.set(c.get() + 1)).unwrap_or_default();
 }
 
 // SAFETY: every call is forwarded to the system allocator unchanged; the counter only counts.
