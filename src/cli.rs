@@ -1092,8 +1092,9 @@ fn print_forces(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> 
     for (j, body, r) in &f.reactions {
         writeln!(
             out,
-            "  pin {} on {body}: ({}, {}), |F| = {}",
+            "  pin {} on {}: ({}, {}), |F| = {}",
             sys.joints[*j].name,
+            plan.body_name(*body),
             fmt(r.x),
             fmt(r.y),
             fmt(r.length())

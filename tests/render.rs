@@ -474,7 +474,7 @@ fn force_arrows_follow_the_pin_forces() {
         let force = f
             .reactions
             .iter()
-            .find(|(k, b, _)| *k == joint(j) && b == body)
+            .find(|(k, b, _)| *k == joint(j) && plan.body_name(*b) == body)
             .unwrap()
             .2;
         let at = state.joints[joint(j)].p;

@@ -130,6 +130,17 @@ fn drag(h: &mut Harness<'_, NbarApp>, a: DVec2, b: DVec2) {
     h.run_steps(2);
 }
 
+/// A value typed into the field labelled `label` as a person does: click it, select what is there,
+/// type, press Enter.
+fn type_into(h: &mut Harness<'_, NbarApp>, label: &str, value: &str) {
+    h.get_by_label(label).click();
+    h.run_steps(2);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_label(label).type_text(value);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(3);
+}
+
 fn key(h: &mut Harness<'_, NbarApp>, k: egui::Key) {
     h.key_press(k);
     h.run_steps(2);
@@ -707,18 +718,10 @@ fn typing_a_link_angle_and_length_in_the_inspector_reshapes_and_resolves() {
         h.state().selection,
         Some(nbar_app::ui::document::Item::Link("L2".into()))
     );
-    let set = |h: &mut Harness<'_, NbarApp>, label: &str, value: &str| {
-        h.get_by_label(label).click();
-        h.run_steps(2);
-        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-        h.get_by_label(label).type_text(value);
-        h.key_press(egui::Key::Enter);
-        h.run_steps(3);
-    };
-    set(&mut h, "angle (°)", "30");
-    set(&mut h, "length", "2.5");
+    type_into(&mut h, "angle (°)", "30");
+    type_into(&mut h, "length", "2.5");
     // Each confirmed entry is an undo step of its own, even in the same field.
-    set(&mut h, "length", "2.6");
+    type_into(&mut h, "length", "2.6");
     let length_of_l2 = |h: &Harness<'_, NbarApp>| {
         let s = &h.state().doc.sketch;
         let at = |id: &str| {
@@ -1433,12 +1436,7 @@ fn an_open_arm_is_drawn_driven_at_its_end_and_switched_between_elbows() {
     let st = h.state().state().unwrap();
     assert!((st.joints[j3].p.y - 3.0).abs() < 1e-9);
     // Type the line's direction: 90° (up through the end).
-    h.get_by_label("line at (°)").click();
-    h.run_steps(2);
-    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    h.get_by_label("line at (°)").type_text("90");
-    h.key_press(egui::Key::Enter);
-    h.run_steps(3);
+    type_into(&mut h, "line at (°)", "90");
     let app = h.state();
     assert!(app.is_current(), "{:?}", app.error);
     let solved = app.solved.as_ref().unwrap();
@@ -1534,12 +1532,7 @@ fn a_point_of_a_link_is_dragged_and_typed_like_a_joint() {
     }
     // Its inspector: what it is, and its x typed.
     assert!(h.query_by_label_contains("P: point of L3").is_some());
-    h.get_by_label("x").click();
-    h.run_steps(2);
-    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    h.get_by_label("x").type_text("3.25");
-    h.key_press(egui::Key::Enter);
-    h.run_steps(3);
+    type_into(&mut h, "x", "3.25");
     assert_eq!(h.state().doc.sketch.points[0].x, 3.25);
     assert!(h.state().is_current());
 }
@@ -1595,18 +1588,10 @@ fn masses_loads_and_gravity_give_the_driver_torque_and_pin_forces() {
         let st = h.state().state().unwrap();
         (st.joints[2].p, st.joints[3].p)
     };
-    let set = |h: &mut Harness<'_, NbarApp>, label: &str, value: &str| {
-        h.get_by_label(label).click();
-        h.run_steps(2);
-        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-        h.get_by_label(label).type_text(value);
-        h.key_press(egui::Key::Enter);
-        h.run_steps(3);
-    };
     click(&mut h, (a + b) * 0.5 + DVec2::new(0.03, -0.02));
-    set(&mut h, "mass", "2");
+    type_into(&mut h, "mass", "2");
     click(&mut h, b + DVec2::new(0.04, 0.03));
-    set(&mut h, "load fy", "-10");
+    type_into(&mut h, "load fy", "-10");
     menu(&mut h, "View", "Gravity (9.81 down)");
     menu(&mut h, "View", "Forces (each pin's, as arrows)");
     let app = h.state();

@@ -186,9 +186,9 @@ pub struct Forces {
     /// Each driver's effort, in the system's driver order: a torque (angle drivers), a force
     /// (length drivers; positive pushes the slider along its line, or extends the link).
     pub efforts: Vec<f64>,
-    /// The force each pin exerts on each body at it: (joint, body name, force), the ground's share
-    /// included.
-    pub reactions: Vec<(usize, String, DVec2)>,
+    /// The force each pin exerts on each body at it: (joint, body, force), the body `None` for the
+    /// ground's share (see [`ForcePlan::body_name`]).
+    pub reactions: Vec<(usize, Option<usize>, DVec2)>,
     /// Each slider's normal force and moment on its block, by slider vector.
     pub sliders: Vec<(usize, f64, f64)>,
     /// Each spring's tension (positive when stretched).
@@ -197,6 +197,19 @@ pub struct Forces {
     pub input_power: f64,
     /// The kinetic energy.
     pub kinetic_energy: f64,
+    /// The solve's working memory, kept between steps so that a step allocates nothing.
+    work: Work,
+}
+
+/// The buffers of one solve: the matrix and right-hand side, the pivots, each body's kinematics and
+/// each joint's load.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Work {
+    a: Vec<f64>,
+    rhs: Vec<f64>,
+    piv: Vec<usize>,
+    kin: Vec<([DVec2; 3], f64, f64)>,
+    at_joint: Vec<DVec2>,
 }
 
 /// The plan of a mechanism's force equations, built once.
@@ -313,8 +326,15 @@ impl ForcePlan {
         }
         let body_index = |name: &str, bodies: &[EqBody]| bodies.iter().position(|b| b.name == name);
         // Mass properties.
-        for m in &dynamics.masses {
+        for (k, m) in dynamics.masses.iter().enumerate() {
             let item = format!("mass of `{}`", m.link);
+            if dynamics.masses[..k].iter().any(|x| x.link == m.link) {
+                return Err(ModelError::DuplicateId {
+                    kind: "link in dynamics.masses",
+                    id: m.link.clone(),
+                }
+                .into());
+            }
             let mass = check_number(&item, "mass", m.mass)?;
             if mass < 0.0 {
                 return Err(ModelError::BadValue {
@@ -522,7 +542,9 @@ impl ForcePlan {
         let mut joint_loads = Vec::new();
         let mut torque_loads = Vec::new();
         for (k, l) in dynamics.loads.iter().enumerate() {
-            let item = l.id.clone().unwrap_or_else(|| format!("loads[{k}]"));
+            let item =
+                l.id.as_ref()
+                    .map_or_else(|| format!("loads[{k}]"), |id| format!("load `{id}`"));
             match (&l.joint, l.force, &l.link, l.torque) {
                 (Some(j), Some([fx, fy]), None, None) => {
                     let f = DVec2::new(
@@ -558,7 +580,15 @@ impl ForcePlan {
             let (a, b) = (joint(&s.from, &item)?, joint(&s.to, &item)?);
             let k = check_number(&item, "stiffness", s.stiffness)?;
             let l0 = match s.free_length {
-                Some(l) => check_number(&item, "free_length", l)?,
+                Some(l) if check_number(&item, "free_length", l)? < 0.0 => {
+                    return Err(ModelError::BadValue {
+                        item,
+                        field: "free_length",
+                        message: "must not be negative".into(),
+                    }
+                    .into());
+                }
+                Some(l) => l,
                 None => (seed(b) - seed(a)).length(),
             };
             springs.push((a, b, k, l0));
@@ -628,12 +658,25 @@ impl ForcePlan {
     /// When the system is singular there (see [`ForceError::Singular`]).
     pub fn solve(&self, system: &LoopSystem, state: &State, out: &mut Forces) -> Result<(), ForceError> {
         let n = self.n;
-        let mut a = vec![0.0; n * n];
-        let mut rhs = vec![0.0; n];
+        let mut work = std::mem::take(&mut out.work);
+        let Work {
+            a,
+            rhs,
+            piv,
+            kin,
+            at_joint,
+        } = &mut work;
+        a.clear();
+        a.resize(n * n, 0.0);
+        rhs.clear();
+        rhs.resize(n, 0.0);
+        piv.resize(n, 0);
+        kin.clear();
+        kin.extend((0..self.bodies.len()).map(|e| self.kinematics(system, state, e)));
+        at_joint.clear();
+        at_joint.resize(system.joints.len(), DVec2::ZERO);
         let scale = self.scale;
-        let kin: Vec<([DVec2; 3], f64, f64)> = (0..self.bodies.len())
-            .map(|e| self.kinematics(system, state, e))
-            .collect();
+        let kin = &*kin;
         // Adds a force (per column: its coefficients) acting at point p on body e to e's rows.
         let add_force = |a: &mut [f64], e: usize, p: DVec2, col: usize, dir: DVec2| {
             let g = kin[e].0[0];
@@ -663,7 +706,6 @@ impl ForcePlan {
             rhs[3 * e + 2] -= t / scale;
         }
         // The loads and springs at each joint, on its pin.
-        let mut at_joint = vec![DVec2::ZERO; system.joints.len()];
         for &(j, f) in &self.joint_loads {
             at_joint[j] += f;
         }
@@ -682,8 +724,8 @@ impl ForcePlan {
             let p = state.joints[pin.joint].p;
             for &(e, col) in &pin.bodies {
                 if let Some(c) = col {
-                    add_force(&mut a, e, p, c, DVec2::X);
-                    add_force(&mut a, e, p, c + 1, DVec2::Y);
+                    add_force(a, e, p, c, DVec2::X);
+                    add_force(a, e, p, c + 1, DVec2::Y);
                 }
             }
             let strut_pull = |s: usize, sign: f64| {
@@ -692,16 +734,16 @@ impl ForcePlan {
             };
             match (pin.reference, pin.own_rows) {
                 (Some(r), _) => {
-                    add_known(&mut rhs, r, p, at_joint[pin.joint]);
+                    add_known(rhs, r, p, at_joint[pin.joint]);
                     for &(e, col) in &pin.bodies {
                         if let (Some(c), true) = (col, e != r) {
-                            add_force(&mut a, r, p, c, -DVec2::X);
-                            add_force(&mut a, r, p, c + 1, -DVec2::Y);
+                            add_force(a, r, p, c, -DVec2::X);
+                            add_force(a, r, p, c + 1, -DVec2::Y);
                         }
                     }
                     for &(s, sign) in &pin.struts {
                         if let Some(c) = self.struts[s].driven {
-                            add_force(&mut a, r, p, c, strut_pull(s, sign));
+                            add_force(a, r, p, c, strut_pull(s, sign));
                         }
                     }
                 }
@@ -726,32 +768,33 @@ impl ForcePlan {
             let u = crate::complex::unit(state.vectors[s.vector].theta);
             let nrm = crate::complex::i_times(u);
             let p = state.joints[s.joint].p;
-            add_force(&mut a, s.block, p, s.normal, nrm);
+            add_force(a, s.block, p, s.normal, nrm);
             a[(3 * s.block + 2) * n + s.moment] += 1.0 / scale;
             if let Some(c) = s.carrier {
-                add_force(&mut a, c, p, s.normal, -nrm);
+                add_force(a, c, p, s.normal, -nrm);
                 a[(3 * c + 2) * n + s.moment] -= 1.0 / scale;
             }
             if let Some(col) = s.driven {
-                add_force(&mut a, s.block, p, col, u);
+                add_force(a, s.block, p, col, u);
                 if let Some(c) = s.carrier {
-                    add_force(&mut a, c, p, col, -u);
+                    add_force(a, c, p, col, -u);
                 }
             }
         }
         for &(_, e, col) in &self.torques {
             a[(3 * e + 2) * n + col] += 1.0 / scale;
         }
-        let mut piv = vec![0; n];
-        if n > 0 && !crate::block::lu_factor(n, &mut a, &mut piv) {
+        if n > 0 && !crate::block::lu_factor(n, a, piv) {
+            out.work = work;
             return Err(ForceError::Singular);
         }
         if n > 0 {
-            crate::block::lu_solve(n, &a, &piv, &mut rhs);
+            crate::block::lu_solve(n, a, piv, rhs);
         }
-        let x = rhs;
+        let x = &*rhs;
         // The results, with each reference side's share.
-        out.efforts = self.effort_column.iter().map(|&c| x[c]).collect();
+        out.efforts.clear();
+        out.efforts.extend(self.effort_column.iter().map(|&c| x[c]));
         out.reactions.clear();
         for pin in &self.pins {
             let mut rest = at_joint[pin.joint];
@@ -765,21 +808,16 @@ impl ForcePlan {
                 if let Some(c) = col {
                     let f = DVec2::new(x[c], x[c + 1]);
                     rest -= f;
-                    out.reactions.push((pin.joint, self.bodies[e].name.clone(), f));
+                    out.reactions.push((pin.joint, Some(e), f));
                 }
             }
-            let taker = pin
-                .reference
-                .map_or_else(|| "ground".to_string(), |r| self.bodies[r].name.clone());
             if pin.own_rows.is_none() && !pin.bodies.is_empty() {
-                out.reactions.push((pin.joint, taker, rest));
+                out.reactions.push((pin.joint, pin.reference, rest));
             }
         }
-        out.sliders = self
-            .sliders
-            .iter()
-            .map(|s| (s.vector, x[s.normal], x[s.moment]))
-            .collect();
+        out.sliders.clear();
+        out.sliders
+            .extend(self.sliders.iter().map(|s| (s.vector, x[s.normal], x[s.moment])));
         // Power in, and the kinetic energy.
         out.input_power = 0.0;
         for (d, driver) in system.drivers.iter().enumerate() {
@@ -790,9 +828,10 @@ impl ForcePlan {
             };
             out.input_power += out.efforts[d] * rate;
         }
-        out.kinetic_energy = (self.bodies.iter().zip(&kin))
+        out.kinetic_energy = (self.bodies.iter().zip(kin))
             .map(|(b, ([_, v, _], w, _))| 0.5 * b.mass * v.length_squared() + 0.5 * b.inertia * w * w)
             .sum();
+        out.work = work;
         Ok(())
     }
 
@@ -825,22 +864,24 @@ impl ForcePlan {
         p
     }
 
-    /// The names of the sides of the reactions [`ForcePlan::solve`] writes, in its order: (joint,
-    /// body).
+    /// The name of a reaction's body (see [`Forces::reactions`]): a link, a slider's block, or
+    /// `ground` for `None`.
+    pub fn body_name(&self, body: Option<usize>) -> &str {
+        body.map_or("ground", |e| self.bodies[e].name.as_str())
+    }
+
+    /// The sides of the reactions [`ForcePlan::solve`] writes, in its order: (joint, body).
     pub fn reaction_names(&self, system: &LoopSystem) -> Vec<(String, String)> {
         let mut out = Vec::new();
         for pin in &self.pins {
-            let j = system.joints[pin.joint].name.clone();
+            let j = &system.joints[pin.joint].name;
             for &(e, col) in &pin.bodies {
                 if col.is_some() {
                     out.push((j.clone(), self.bodies[e].name.clone()));
                 }
             }
             if pin.own_rows.is_none() && !pin.bodies.is_empty() {
-                let taker = pin
-                    .reference
-                    .map_or_else(|| "ground".to_string(), |r| self.bodies[r].name.clone());
-                out.push((j.clone(), taker));
+                out.push((j.clone(), self.body_name(pin.reference).to_string()));
             }
         }
         out

@@ -1416,14 +1416,15 @@ impl Sketch {
                 seed_theta: dir,
             });
         }
-        self.close_open_chains(&mut system, &end_drivers, &mut drivers)?;
+        // The loops found while looking for open chains, when no virtual vector changed them.
+        let loops = self.close_open_chains(&mut system, &end_drivers, &mut drivers)?;
         unique_vector_names(&mut system.vectors, self);
         system.drivers = drivers.into_iter().flatten().collect();
         let unreached = system.place_joints(None);
         if let Some(&j) = unreached.first() {
             return Err(ModelError::Disconnected(joints[j].name.clone()));
         }
-        system.loops = find_loops(&system);
+        system.loops = loops.unwrap_or_else(|| find_loops(&system));
         if system.loops.is_empty() {
             return Err(ModelError::NoLoops);
         }
@@ -1435,12 +1436,13 @@ impl Sketch {
     /// Closes the open chains of `system` with virtual vectors (see [`crate::open`]): one for each
     /// listed end (with its base), each end a driver names, and each free end found; then gives each
     /// driver of an end its variables: the virtual vector's angle, length, or both along a path.
+    /// Returns the system's loops when no virtual vector was added (they were found on the way).
     fn close_open_chains(
         &self,
         system: &mut LoopSystem,
         end_drivers: &[(usize, usize)],
         drivers: &mut [Option<Driver>],
-    ) -> Result<(), ModelError> {
+    ) -> Result<Option<Vec<Loop>>, ModelError> {
         let mut declared: Vec<(usize, Option<usize>)> = Vec::new();
         for e in &self.ends {
             let item = format!("end `{}`", e.joint);
@@ -1490,7 +1492,7 @@ impl Sketch {
                 declared.push((end, None));
             }
         }
-        let ends = crate::open::free_ends(system, &declared);
+        let (ends, loops) = crate::open::free_ends(system, &declared);
         let vectors = crate::open::add_virtual_vectors(system, &ends)?;
         for &(d, end) in end_drivers {
             let spec = &self.drivers[d];
@@ -1553,7 +1555,7 @@ impl Sketch {
                 path,
             });
         }
-        Ok(())
+        Ok(ends.is_empty().then_some(loops))
     }
 }
 

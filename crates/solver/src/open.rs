@@ -22,8 +22,12 @@ use crate::system::{Angle, EndPath, Length, LoopSystem, Role, Var, VarKind, Vect
 
 /// The free ends of `system` and their bases: those asked for (`declared`: a joint and, if chosen, a
 /// ground joint for its base), then the tips of the chains whose variables no loop holds. The
-/// base of an end not given one is the ground joint it hangs from, nearest by links.
-pub(crate) fn free_ends(system: &LoopSystem, declared: &[(usize, Option<usize>)]) -> Vec<(usize, usize)> {
+/// base of an end not given one is the ground joint it hangs from, nearest by links. Also returns
+/// the loops of `system` as it is (before any virtual vector), which it needed to find them.
+pub(crate) fn free_ends(
+    system: &LoopSystem,
+    declared: &[(usize, Option<usize>)],
+) -> (Vec<(usize, usize)>, Vec<crate::system::Loop>) {
     let n = system.joints.len();
     let mut adjacent: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
     for (k, v) in system.vectors.iter().enumerate() {
@@ -66,7 +70,8 @@ pub(crate) fn free_ends(system: &LoopSystem, declared: &[(usize, Option<usize>)]
             hl[var] = true;
         }
     };
-    for lp in crate::model::find_loops(system) {
+    let loops = crate::model::find_loops(system);
+    for lp in &loops {
         for t in &lp.terms {
             hold(t.vector, &mut held_angle, &mut held_length);
         }
@@ -116,7 +121,7 @@ pub(crate) fn free_ends(system: &LoopSystem, declared: &[(usize, Option<usize>)]
             ends.push((j, root[j]));
         }
     }
-    ends
+    (ends, loops)
 }
 
 /// Adds the virtual vector of each end (joint, base) to `system`: `virtual:<end>` from the base to

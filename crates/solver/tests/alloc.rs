@@ -1,6 +1,6 @@
 //! No allocation per step: a global allocator that counts, and the solve, the simulation step and
-//! the run recorded into reused buffers, and the instant centres of a step checked to make none once
-//! warmed up, on a four-bar, a
+//! the run recorded into reused buffers, and the instant centres and the forces of a step checked to
+//! make none once warmed up, on a four-bar, a
 //! slider-crank, Jansen's linkage and a ten-bar solved by blocks.
 #![allow(clippy::unwrap_used)]
 
@@ -157,5 +157,31 @@ fn a_step_allocates_nothing() {
             }
         });
         assert_eq!(n, 0, "{name}: the centres of 50 steps allocated {n} times");
+        // The forces of a step (every rigid link given a mass, gravity on), into a buffer kept for
+        // the run (what a recording with --forces does each step).
+        let masses = (m.system.bodies().into_iter())
+            .filter(|b| b.name != "ground" && b.joints.len() >= 2)
+            .map(|b| nbar_solver::forces::MassSpec {
+                link: b.name,
+                mass: 1.0,
+                com: None,
+                inertia: None,
+            })
+            .collect();
+        let dynamics = nbar_solver::forces::Dynamics {
+            gravity: Some([0.0, -9.81]),
+            masses,
+            ..Default::default()
+        };
+        let plan = nbar_solver::forces::ForcePlan::new(&m.system, &dynamics, true).unwrap();
+        let mut forces = nbar_solver::forces::Forces::default();
+        plan.solve(&m.system, sim.state(), &mut forces).unwrap();
+        let n = allocations_during(|| {
+            for _ in 0..50 {
+                sim.advance().unwrap();
+                plan.solve(&m.system, sim.state(), &mut forces).unwrap();
+            }
+        });
+        assert_eq!(n, 0, "{name}: the forces of 50 steps allocated {n} times");
     }
 }

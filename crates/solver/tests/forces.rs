@@ -256,3 +256,91 @@ fn the_four_bar_torque_ratio_follows_its_instant_centres() {
     }
     assert!(checked > 300, "{checked}");
 }
+
+/// Bad dynamics are refused with a message naming the item: an unknown link or joint, a negative
+/// mass or free length, a link given two masses, a load that is neither a force nor a torque, a
+/// driver at an open chain's end.
+#[test]
+fn bad_dynamics_are_refused_by_name() {
+    let m = Mechanism::default_four_bar();
+    let mass = |link: &str, mass: f64| MassSpec {
+        link: link.into(),
+        mass,
+        com: None,
+        inertia: None,
+    };
+    let spring = |to: &str, free: Option<f64>| SpringSpec {
+        id: "k".into(),
+        from: "O2".into(),
+        to: to.into(),
+        stiffness: 1.0,
+        free_length: free,
+    };
+    let cases = [
+        (
+            Dynamics {
+                masses: vec![mass("L9", 1.0)],
+                ..Dynamics::default()
+            },
+            "`L9`",
+        ),
+        (
+            Dynamics {
+                masses: vec![mass("L3", -1.0)],
+                ..Dynamics::default()
+            },
+            "must not be negative",
+        ),
+        (
+            Dynamics {
+                masses: vec![mass("L3", 1.0), mass("L3", 2.0)],
+                ..Dynamics::default()
+            },
+            "`L3`",
+        ),
+        (
+            Dynamics {
+                masses: vec![mass("L3", f64::NAN)],
+                ..Dynamics::default()
+            },
+            "mass",
+        ),
+        (
+            Dynamics {
+                springs: vec![spring("Q", None)],
+                ..Dynamics::default()
+            },
+            "`Q`",
+        ),
+        (
+            Dynamics {
+                springs: vec![spring("B", Some(-1.0))],
+                ..Dynamics::default()
+            },
+            "free_length",
+        ),
+        (
+            Dynamics {
+                loads: vec![LoadSpec {
+                    id: Some("w".into()),
+                    joint: Some("B".into()),
+                    force: None,
+                    link: None,
+                    torque: Some(1.0),
+                }],
+                ..Dynamics::default()
+            },
+            "`w`",
+        ),
+    ];
+    for (d, want) in cases {
+        let e = ForcePlan::new(&m.system, &d, true).expect_err(want).to_string();
+        assert!(e.contains(want), "{e} (wanted {want})");
+    }
+    let arm = Mechanism::from_json(&arm_2r_line(&[0.0, 0.0, 2.0, 0.0, 3.0, 1.0, 0.0, 1.0, 0.0]).to_string())
+        .unwrap();
+    let e = ForcePlan::new(&arm.system, &Dynamics::default(), true)
+        .expect_err("end driver")
+        .to_string();
+    assert!(e.contains("open chain's end"), "{e}");
+}

@@ -18,7 +18,7 @@ pub fn pin_forces(system: &LoopSystem, plan: &ForcePlan, state: &State) -> Vec<(
         let ground = system.joints[*j].ground;
         match out.iter_mut().find(|(k, _)| k == j) {
             // At a ground pivot the ground's share replaces the first body's.
-            Some(entry) if ground && body == "ground" => entry.1 = *force,
+            Some(entry) if ground && body.is_none() => entry.1 = *force,
             Some(_) => {}
             None => out.push((*j, *force)),
         }

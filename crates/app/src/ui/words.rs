@@ -92,29 +92,29 @@ impl NbarApp {
 
     /// The forces at the step on show (kinetostatics from the sketch's dynamics), when the sketch
     /// solves, has dynamics, and the force equations are not singular there.
-    fn forces_now(&self) -> Option<nbar_solver::forces::Forces> {
+    fn forces_now(&self) -> Option<(nbar_solver::forces::Forces, &nbar_solver::forces::ForcePlan)> {
         let (solved, state) = (self.current()?, self.state()?);
         self.doc.sketch.dynamics.as_ref()?;
         let plan = solved.forces.as_ref().ok()?;
         let mut f = nbar_solver::forces::Forces::default();
         plan.solve(&solved.mechanism.system, state, &mut f).ok()?;
-        Some(f)
+        Some((f, plan))
     }
 
     /// Joint `id`'s pin forces at the step on show: "on L3 (x, y), on L2 (x, y)".
     pub(crate) fn joint_forces_now(&self, id: &str) -> Option<String> {
-        let f = self.forces_now()?;
+        let (f, plan) = self.forces_now()?;
         let k = self.current()?.mechanism.system.joint_index(id)?;
         let parts: Vec<String> = (f.reactions.iter())
             .filter(|(j, _, _)| *j == k)
-            .map(|(_, b, r)| format!("on {b} ({:.4}, {:.4})", r.x, r.y))
+            .map(|(_, b, r)| format!("on {} ({:.4}, {:.4})", plan.body_name(*b), r.x, r.y))
             .collect();
         (!parts.is_empty()).then(|| format!("pin forces: {}", parts.join(", ")))
     }
 
     /// The effort of the driver of link or slider `id` at the step on show: "driver torque …".
     pub(crate) fn effort_now(&self, id: &str) -> Option<String> {
-        let f = self.forces_now()?;
+        let (f, _) = self.forces_now()?;
         let sys = &self.current()?.mechanism.system;
         let k = (sys.drivers.iter()).position(|d| {
             let root = match d.target {
