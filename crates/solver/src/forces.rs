@@ -101,6 +101,10 @@ pub struct SpringSpec {
     pub free_length: Option<f64>,
 }
 
+/// The most unknown forces a plan solves: its dense system per step holds their square (3 000
+/// unknowns: 72 MB, a thousand moving bodies).
+pub const MAX_UNKNOWNS: usize = 3_000;
+
 /// Why forces cannot be found for a mechanism.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -120,6 +124,9 @@ pub enum ForceError {
         /// What makes them differ, as far as it is known.
         why: String,
     },
+    /// The mechanism has more unknown forces than [`MAX_UNKNOWNS`].
+    #[error("the force equations have {0} unknowns, more than the {MAX_UNKNOWNS} nbar solves")]
+    TooLarge(usize),
     /// The force system is singular at this state: redundant constraints (a joint that adds no
     /// freedom the others do not remove), or a pose where a driver cannot move the mechanism.
     #[error(
@@ -418,31 +425,35 @@ impl ForcePlan {
                 driven: None,
             });
         }
-        // Pins: the sides at every joint.
-        let mut pins = Vec::new();
-        for j in 0..system.joints.len() {
-            let mut sides: Vec<(usize, Option<usize>)> = Vec::new();
-            for (e, b) in bodies.iter().enumerate() {
-                let at = match b.joint {
-                    Some(bj) => bj == j,
-                    None => all.iter().any(|x| x.name == b.name && x.joints.contains(&j)),
-                };
-                if at {
-                    sides.push((e, None));
-                }
+        // Pins: the sides at every joint (bodies and strut ends gathered in one pass each, so that
+        // the plan of a large mechanism is linear in its size).
+        let joints_of: std::collections::HashMap<&str, &[usize]> = all
+            .iter()
+            .map(|b| (b.name.as_str(), b.joints.as_slice()))
+            .collect();
+        let mut body_sides: Vec<Vec<(usize, Option<usize>)>> = vec![Vec::new(); system.joints.len()];
+        for (e, b) in bodies.iter().enumerate() {
+            match b.joint {
+                Some(bj) => body_sides[bj].push((e, None)),
+                None => (joints_of
+                    .get(b.name.as_str())
+                    .into_iter()
+                    .flat_map(|js| js.iter()))
+                .for_each(|&j| body_sides[j].push((e, None))),
             }
-            let strut_sides: Vec<(usize, f64)> = (struts.iter().enumerate())
-                .filter_map(|(s, st)| {
-                    let v = &system.vectors[st.vector];
-                    if v.from == Some(j) {
-                        Some((s, 1.0))
-                    } else if v.to == Some(j) {
-                        Some((s, -1.0))
-                    } else {
-                        None
-                    }
-                })
-                .collect();
+        }
+        let mut strut_ends: Vec<Vec<(usize, f64)>> = vec![Vec::new(); system.joints.len()];
+        for (s, st) in struts.iter().enumerate() {
+            let v = &system.vectors[st.vector];
+            if let Some(j) = v.from {
+                strut_ends[j].push((s, 1.0));
+            }
+            if let Some(j) = v.to {
+                strut_ends[j].push((s, -1.0));
+            }
+        }
+        let mut pins = Vec::new();
+        for (j, (sides, strut_sides)) in body_sides.into_iter().zip(strut_ends).enumerate() {
             let ground = system.joints[j].ground;
             // Every joint with something at it: a joint of one body only still passes its loads on.
             if sides.len() + strut_sides.len() + usize::from(ground) < 1 {
@@ -500,6 +511,9 @@ impl ForcePlan {
             }
             effort_column.push(n);
             n += 1;
+        }
+        if n > MAX_UNKNOWNS {
+            return Err(ForceError::TooLarge(n));
         }
         // Rows: three per body, two per pin with no body to take the rest.
         let mut rows = 3 * bodies.len();

@@ -344,3 +344,42 @@ fn bad_dynamics_are_refused_by_name() {
         .to_string();
     assert!(e.contains("open chain's end"), "{e}");
 }
+
+/// A mechanism too large for the dense force system is refused at once, not solved into an
+/// out-of-memory: a ladder of 600 parallelogram cells (1 200 moving links, over 3 000 unknowns).
+#[test]
+fn a_force_system_beyond_the_limit_is_refused() {
+    let cells = 600;
+    let mut joints = vec![serde_json::json!({"id": "G0", "x": 0.0, "y": 0.0, "ground": true})];
+    let mut links = Vec::new();
+    joints.push(serde_json::json!({"id": "G1", "x": 1.0, "y": 0.0, "ground": true}));
+    for k in 1..=cells {
+        for (side, x) in [("a", 0.0), ("b", 1.0)] {
+            joints.push(
+                serde_json::json!({"id": format!("{side}{k}"), "x": x + 0.3 * k as f64, "y": k as f64}),
+            );
+        }
+        let below = |side: &str| {
+            if k == 1 {
+                format!("G{}", if side == "a" { 0 } else { 1 })
+            } else {
+                format!("{side}{}", k - 1)
+            }
+        };
+        links.push(serde_json::json!({"id": format!("la{k}"), "joints": [below("a"), format!("a{k}")]}));
+        links.push(serde_json::json!({"id": format!("lb{k}"), "joints": [below("b"), format!("b{k}")]}));
+        links.push(serde_json::json!({"id": format!("c{k}"), "joints": [format!("a{k}"), format!("b{k}")]}));
+    }
+    let text = serde_json::json!({"joints": joints, "links": links}).to_string();
+    let Ok(m) = Mechanism::from_json(&text) else {
+        return;
+    };
+    let started = std::time::Instant::now();
+    let e = ForcePlan::new(&m.system, &Dynamics::default(), true).expect_err("too large");
+    assert!(
+        matches!(e, nbar_solver::forces::ForceError::TooLarge(n) if n > nbar_solver::forces::MAX_UNKNOWNS),
+        "{e}"
+    );
+    assert!(e.to_string().contains("unknowns"));
+    assert!(started.elapsed().as_secs() < 30, "refused promptly");
+}
