@@ -6,6 +6,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use glam::DVec2;
 use nbar_solver::{Branching, DriverValue, Mechanism};
 
 const EXAMPLES: [(&str, &str); 6] = [
@@ -137,12 +138,162 @@ fn hand_written_four_bar(theta2: f64, omega2: f64, alpha2: f64) -> [f64; 12] {
     [t3, t4, w3, w4, a3, a4, bx, by, bvx, bvy, rx, ry]
 }
 
+/// A point's position, velocity and acceleration.
+#[derive(Debug, Clone, Copy, Default)]
+struct Pva {
+    p: DVec2,
+    v: DVec2,
+    a: DVec2,
+}
+
+/// i·z.
+#[inline(always)]
+fn perp(z: DVec2) -> DVec2 {
+    DVec2::new(-z.y, z.x)
+}
+
+/// z × w.
+#[inline(always)]
+fn cross(z: DVec2, w: DVec2) -> f64 {
+    z.x * w.y - z.y * w.x
+}
+
+/// A hand-written dyad: the joint X with |X − P| = l₁ and |X − Q| = l₂ on the side σ of P→Q, its
+/// velocity and acceleration, and the angles, rates and accelerations of its two links (P→X, Q→X):
+/// X = P + e(x + iσh) with e = (Q − P)/d; then iω₁(X − P) − iω₂(X − Q) = v_Q − v_P and the same with
+/// α and the centripetal terms, by Cramer's rule.
+#[inline(always)]
+fn dyad(p: &Pva, q: &Pva, l1: f64, l2: f64, sigma: f64, angles: &mut [f64]) -> Pva {
+    let d = q.p - p.p;
+    let d2 = d.length_squared();
+    let dl = d2.sqrt();
+    let x = (d2 + l1 * l1 - l2 * l2) / (2.0 * dl);
+    let h = sigma * (l1 * l1 - x * x).sqrt();
+    let e = d / dl;
+    let xp = p.p + e * x + perp(e) * h;
+    let (r1, r2) = (xp - p.p, xp - q.p);
+    let (c0, c1) = (perp(r1), -perp(r2));
+    let inv = 1.0 / cross(c0, c1);
+    let rhs = q.v - p.v;
+    let (w1, w2) = (cross(rhs, c1) * inv, cross(c0, rhs) * inv);
+    let rhs = q.a - p.a - w2 * w2 * r2 + w1 * w1 * r1;
+    let (a1, a2) = (cross(rhs, c1) * inv, cross(c0, rhs) * inv);
+    angles[0] = r1.y.atan2(r1.x);
+    angles[1] = w1;
+    angles[2] = a1;
+    angles[3] = r2.y.atan2(r2.x);
+    angles[4] = w2;
+    angles[5] = a2;
+    Pva {
+        p: xp,
+        v: p.v + w1 * perp(r1),
+        a: p.a + a1 * perp(r1) - w1 * w1 * r1,
+    }
+}
+
+/// Jansen's leg as a hand-written chain of its dyads (the shipped `jansen.json`): crank A, then C
+/// and F from A and B, E on the ternary link B-C-E, G from E and F, the foot H on F-G-H.
+struct HandJansen {
+    crank: f64,
+    b: DVec2,
+    /// (l₁, l₂, σ) of the dyads C, F and G.
+    dyads: [(f64, f64, f64); 3],
+    /// (E − B)/(C − B) and (H − F)/(G − F) as complex ratios: the ternary links' shapes.
+    rho: [DVec2; 2],
+}
+
+/// z·w.
+#[inline(always)]
+fn cmul(z: DVec2, w: DVec2) -> DVec2 {
+    DVec2::new(z.x * w.x - z.y * w.y, z.x * w.y + z.y * w.x)
+}
+
+impl HandJansen {
+    fn new(m: &Mechanism) -> HandJansen {
+        let at = |id: &str| {
+            let j = m.system.joints.iter().find(|j| j.name == id);
+            j.map_or(DVec2::ZERO, |j| j.seed)
+        };
+        let (a, b, c, e, f, g, h) = (at("A"), at("B"), at("C"), at("E"), at("F"), at("G"), at("H"));
+        let dyad = |p: DVec2, q: DVec2, x: DVec2| {
+            let sigma = if cross(q - p, x - p) >= 0.0 { 1.0 } else { -1.0 };
+            ((x - p).length(), (x - q).length(), sigma)
+        };
+        let ratio = |z: DVec2, w: DVec2| DVec2::new(z.dot(w), cross(w, z)) / w.length_squared();
+        HandJansen {
+            crank: a.length(),
+            b,
+            dyads: [dyad(a, b, c), dyad(a, b, f), dyad(e, f, g)],
+            rho: [ratio(e - b, c - b), ratio(h - f, g - f)],
+        }
+    }
+
+    /// Every moving joint (C, F, E, G, H) and every link angle with its rate and acceleration.
+    #[inline(never)]
+    fn step(&self, theta: f64, omega: f64, alpha: f64, joints: &mut [Pva; 6], angles: &mut [f64; 18]) {
+        let (s, c) = theta.sin_cos();
+        let a = DVec2::new(c, s) * self.crank;
+        let pa = Pva {
+            p: a,
+            v: omega * perp(a),
+            a: alpha * perp(a) - omega * omega * a,
+        };
+        let pb = Pva {
+            p: self.b,
+            ..Default::default()
+        };
+        let [(j, b, sc), (k, cc, sf), (fl, g, sg)] = self.dyads;
+        let pc = dyad(&pa, &pb, j, b, sc, &mut angles[0..6]);
+        let pf = dyad(&pa, &pb, k, cc, sf, &mut angles[6..12]);
+        let rigid = |base: &Pva, tip: &Pva, rho: DVec2| Pva {
+            p: base.p + cmul(tip.p - base.p, rho),
+            v: base.v + cmul(tip.v - base.v, rho),
+            a: base.a + cmul(tip.a - base.a, rho),
+        };
+        let pe = rigid(&pb, &pc, self.rho[0]);
+        let pg = dyad(&pe, &pf, fl, g, sg, &mut angles[12..18]);
+        let ph = rigid(&pf, &pg, self.rho[1]);
+        *joints = [pa, pc, pf, pe, pg, ph];
+    }
+}
+
 fn baseline(c: &mut Criterion) {
     let mut k = 0u32;
     c.bench_function("hand-written-four-bar/step", |b| {
         b.iter(|| {
             k = (k + 1) % 360;
             black_box(hand_written_four_bar(black_box(k as f64 * 0.0174), 1.0, 0.0))
+        })
+    });
+    let Ok(m) = Mechanism::from_json(include_str!("../../../assets/examples/jansen.json")) else {
+        panic!("jansen does not load");
+    };
+    let hand = HandJansen::new(&m);
+    let (mut joints, mut angles) = ([Pva::default(); 6], [0.0; 18]);
+    // The baseline solves the same leg: its foot agrees with nbar's along a turn.
+    let Ok(mut state) = m.initial_state() else {
+        panic!("jansen does not solve");
+    };
+    let foot = m.system.joints.iter().position(|j| j.name == "H");
+    for step in 0..360 {
+        let theta = step as f64 * std::f64::consts::TAU / 360.0;
+        let ok = m.plan.solve(&m.input_at(theta), Branching::Nearest, &mut state);
+        hand.step(theta, 1.0, 0.0, &mut joints, &mut angles);
+        let h = foot.map(|f| state.joints[f]);
+        let agree = h.is_some_and(|h| {
+            (h.p - joints[5].p).length() < 1e-9
+                && (h.v - joints[5].v).length() < 1e-9
+                && (h.a - joints[5].a).length() < 1e-9
+        });
+        assert!(ok.is_ok() && agree, "the hand-written leg differs at {theta}");
+    }
+    let mut k = 0u32;
+    c.bench_function("hand-written-jansen/step", |b| {
+        b.iter(|| {
+            k = (k + 1) % 360;
+            let theta = black_box(k as f64 * std::f64::consts::TAU / 360.0);
+            hand.step(theta, 1.0, 0.0, &mut joints, &mut angles);
+            black_box((&joints, &angles));
         })
     });
 }

@@ -270,13 +270,15 @@ pub fn case4(k: DVec2, a0: DVec2, a1: DVec2) -> Result<[Root; 2], CaseFailure> {
 /// bodies have fixed lengths, so the plan computes them once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Prepared4 {
-    a0: DVec2,
-    a1: DVec2,
+    pub(crate) a0: DVec2,
+    pub(crate) a1: DVec2,
     a: f64,
     a2: f64,
     b2: f64,
-    inv_a2: f64,
-    inv_b2: f64,
+    pub(crate) inv_a2: f64,
+    pub(crate) inv_b2: f64,
+    /// 1/(|A₀||A₁|): the scale of the rate equations' determinant, whose columns are i·e^{iφg}·Ag.
+    pub(crate) inv_ab: f64,
 }
 
 impl Prepared4 {
@@ -297,15 +299,50 @@ impl Prepared4 {
             b2,
             inv_a2: 1.0 / a2,
             inv_b2: 1.0 / b2,
+            inv_ab: 1.0 / (a2.sqrt() * b2.sqrt()),
         })
     }
 }
 
-/// Case 4 with A₀, A₁ prepared: two square roots and one division per solve.
+/// Where case 4's two roots lie, before either is taken: D = −K, its direction e = D/d, and the
+/// distances x along e and h ≥ 0 off it of the first vector's tip (see [`case4`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame4 {
+    /// D = −K.
+    pub d: DVec2,
+    /// D/|D|.
+    pub e: DVec2,
+    /// The tip's distance along e.
+    pub x: f64,
+    /// The tip's distance off e (≥ 0).
+    pub h: f64,
+}
+
+impl Frame4 {
+    /// The first vector's tip X = e(x + iσh) of root σ = ±1: e^{iφ₀}A₀ = X and e^{iφ₁}A₁ = D − X.
+    #[inline]
+    pub fn tip(&self, sigma: f64) -> DVec2 {
+        let (e, x, h) = (self.e, self.x, sigma * self.h);
+        DVec2::new(e.x * x - e.y * h, e.y * x + e.x * h)
+    }
+
+    /// The unit vectors e^{iφ₀} = X/A₀ and e^{iφ₁} = (D − X)/A₁ of the root with tip X: |X| = a and
+    /// |D − X| = b, so dividing by |A|² leaves unit vectors (to rounding).
+    #[inline]
+    pub fn units(&self, tip: DVec2, p: &Prepared4) -> [DVec2; 2] {
+        [
+            mul_conj(tip, p.a0) * p.inv_a2,
+            mul_conj(self.d - tip, p.a1) * p.inv_b2,
+        ]
+    }
+}
+
+/// Case 4 with A₀, A₁ prepared, up to the choice of root: two square roots and one division.
 ///
 /// # Errors
 /// [`CaseFailure::Gap`] when d > a + b or d < |a − b|, [`CaseFailure::Degenerate`] when d = 0.
-pub fn case4_prepared(k: DVec2, p: &Prepared4) -> Result<[Root; 2], CaseFailure> {
+#[inline]
+pub fn case4_frame(k: DVec2, p: &Prepared4) -> Result<Frame4, CaseFailure> {
     let d_vec = -k;
     let d2 = d_vec.length_squared();
     let d = d2.sqrt();
@@ -322,19 +359,25 @@ pub fn case4_prepared(k: DVec2, p: &Prepared4) -> Result<[Root; 2], CaseFailure>
         let gap = (d - (p.a + b)).max((p.a - b).abs() - d);
         return Err(CaseFailure::Gap(gap));
     };
-    let e = d_vec * inv_d;
-    let solve = |sigma: f64| -> Root {
-        let tip = DVec2::new(e.x * x - e.y * sigma * h, e.y * x + e.x * sigma * h);
-        // |tip| = a and |D − tip| = b, so dividing by |A|² leaves unit vectors (to rounding).
-        Root {
-            len: [0.0; 2],
-            unit: [
-                mul_conj(tip, p.a0) * p.inv_a2,
-                mul_conj(d_vec - tip, p.a1) * p.inv_b2,
-            ],
-        }
+    Ok(Frame4 {
+        d: d_vec,
+        e: d_vec * inv_d,
+        x,
+        h,
+    })
+}
+
+/// Case 4 with A₀, A₁ prepared: both roots (σ = +1, then −1).
+///
+/// # Errors
+/// As [`case4_frame`].
+pub fn case4_prepared(k: DVec2, p: &Prepared4) -> Result<[Root; 2], CaseFailure> {
+    let f = case4_frame(k, p)?;
+    let root = |sigma: f64| Root {
+        len: [0.0; 2],
+        unit: f.units(f.tip(sigma), p),
     };
-    Ok([solve(1.0), solve(-1.0)])
+    Ok([root(1.0), root(-1.0)])
 }
 
 /// One unknown angle: K + e^{iφ}A = 0 gives e^{iφ} = −K/A; the loop closes only if |K| = |A|, and the

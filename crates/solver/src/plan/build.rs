@@ -588,6 +588,7 @@ impl SolvePlan {
             matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)))
         };
         (plan.check_terms, plan.check_loops) = check_of(system, &plan.sources, &constant);
+        plan.compile();
         Ok(Some(plan))
     }
 
@@ -628,7 +629,6 @@ impl SolvePlan {
         let mut last: Vec<Unknown> = Vec::new();
         let mut branches = 0;
         let mut blocks: Vec<Block> = Vec::new();
-        let mut known: Vec<PlanTerm> = Vec::new();
         let mut picker = Picker::new(system, &known_angle, &known_length);
         while !remaining.is_empty() {
             let pick = picker
@@ -766,16 +766,6 @@ impl SolvePlan {
             }
             last = unknowns.clone();
             let (k_const, a_const, prepared4) = fold_step(system, &terms[start as usize..end as usize], case);
-            let fast = prepared4.map(|_| {
-                let from = known.len() as u32;
-                known.extend(
-                    terms[start as usize..end as usize]
-                        .iter()
-                        .filter(|t| t.class == Class::Known && !t.constant)
-                        .copied(),
-                );
-                (from, known.len() as u32)
-            });
             steps.push(Step {
                 loop_index: l,
                 case,
@@ -792,7 +782,7 @@ impl SolvePlan {
                 k_const,
                 a_const,
                 prepared4,
-                fast,
+                fast: None,
             });
         }
         let sources = sources_of(system);
@@ -801,7 +791,7 @@ impl SolvePlan {
             matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)))
         };
         let (check_terms, check_loops) = check_of(system, &sources, &constant);
-        Ok(SolvePlan {
+        let mut plan = SolvePlan {
             steps,
             terms,
             sources,
@@ -829,9 +819,12 @@ impl SolvePlan {
             branches,
             options,
             blocks,
-            known,
+            known: Vec::new(),
+            joint_terms: Vec::new(),
             check_terms,
             check_loops,
-        })
+        };
+        plan.compile();
+        Ok(plan)
     }
 }

@@ -26,6 +26,7 @@ use crate::error::{PlanError, SolveError, StuckLoop};
 use crate::system::{Angle, DriverTarget, JointPlacement, Length, LoopSystem, VarKind};
 mod blocks;
 mod build;
+mod kernel;
 mod rates;
 mod solve;
 #[cfg(test)]
@@ -100,7 +101,8 @@ pub struct Step {
     a_const: Option<[DVec2; 2]>,
     /// Case 4's prepared constants, when `a_const` is known.
     prepared4: Option<cases::Prepared4>,
-    /// For a case-4 step with constant groups: its known terms that move (into `SolvePlan::known`).
+    /// For a compiled dyad step (case 4 with constant groups): its known moving terms, a range of
+    /// `SolvePlan::known` (see [`SolvePlan::compile`]).
     fast: Option<(u32, u32)>,
 }
 
@@ -166,8 +168,10 @@ pub struct SolvePlan {
     /// The tolerances it solves with.
     options: SolveOptions,
     pub(crate) blocks: Vec<Block>,
-    /// The moving known terms of the fast case-4 steps.
-    known: Vec<PlanTerm>,
+    /// The known moving terms of the compiled dyad steps, their constant factors folded.
+    known: Vec<kernel::KnownTerm>,
+    /// The moving joints, compiled from `moving_joints` (see [`SolvePlan::compile`]).
+    joint_terms: Vec<kernel::JointTerm>,
     /// Every loop's moving terms, for the check of each solved state: loop l's are
     /// `check_terms[check_loops[l].terms.0..check_loops[l].terms.2]`, those of fixed length first
     /// (up to `terms.1`).

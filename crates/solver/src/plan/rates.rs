@@ -81,45 +81,6 @@ impl SolvePlan {
         Ok(())
     }
 
-    /// Velocity and acceleration of a case-4 step whose two unknown-angle groups have fixed lengths:
-    /// with Pg = e^{iφg}·Ag (the groups' vector sums), the columns are i·Pg, the velocity right-hand
-    /// side is the known terms' Σ s(ṙ + i r ω)e^{iθ}, and the acceleration one adds −ωg²·Pg to the known
-    /// terms' sum — no pass over the unknown groups' terms is needed.
-    #[inline]
-    pub(super) fn rate_steps_fast4(
-        &self,
-        step: &Step,
-        (from, to): (u32, u32),
-        state: &mut State,
-    ) -> Result<(), SolveError> {
-        let (Some(a), Some(_)) = (step.a_const, step.prepared4) else {
-            return self.rate_steps(step, state);
-        };
-        let pg = [
-            mul(state.angles[step.angles[0] + 1].unit, a[0]),
-            mul(state.angles[step.angles[1] + 1].unit, a[1]),
-        ];
-        let col = [i_times(pg[0]), i_times(pg[1])];
-        let (mut rv, mut ra) = (DVec2::ZERO, DVec2::ZERO);
-        for t in &self.known[from as usize..to as usize] {
-            let s = &self.sources[t.vector as usize];
-            let (r, rdot, rddot) = self.r_of(s, state);
-            let (u, omega, alpha) = self.theta_of(s, state);
-            let su = t.sign * u;
-            rv += mul(su, DVec2::new(rdot, r * omega));
-            ra += mul(
-                su,
-                DVec2::new(rddot - r * omega * omega, 2.0 * rdot * omega + r * alpha),
-            );
-        }
-        let x = self.solve_linear(step, 2, &col, rv, 0.0, &mut state.conditioning)?;
-        self.assign(step, &x, true, state);
-        ra -= x[0] * x[0] * pg[0] + x[1] * x[1] * pg[1];
-        let x = self.solve_linear(step, 2, &col, ra, 0.0, &mut state.conditioning)?;
-        self.assign(step, &x, false, state);
-        Ok(())
-    }
-
     /// Solves x₀c₀ + x₁c₁ = −R (or the one- and no-unknown checks).
     #[inline]
     pub(super) fn solve_linear(

@@ -173,12 +173,13 @@ impl SolvePlan {
                 self.block_step(&self.blocks[b], state, rates)?;
                 continue;
             }
+            if let (Some(range), Some(p)) = (step.fast, &step.prepared4) {
+                self.dyad_step(step, range, p, branching, state, rates)?;
+                continue;
+            }
             self.position_step(step, branching, state)?;
             if rates {
-                match step.fast {
-                    Some(range) => self.rate_steps_fast4(step, range, state)?,
-                    None => self.rate_steps(step, state)?,
-                }
+                self.rate_steps(step, state)?;
             }
         }
         // Never hand out a non-finite value.
@@ -255,8 +256,14 @@ impl SolvePlan {
                 }
             }
             let check_level = |level: &'static str, sum: DVec2, magnitude: f64| {
-                let residual = sum.length();
                 let tolerance = tol * magnitude;
+                // Squares first (no square root on the way of a state that passes); where they
+                // overflow, the lengths themselves.
+                let (residual2, tolerance2) = (sum.length_squared(), tolerance * tolerance);
+                if residual2 <= tolerance2 && tolerance2.is_finite() {
+                    return Ok(());
+                }
+                let residual = sum.length();
                 if residual <= tolerance {
                     Ok(())
                 } else {
@@ -380,17 +387,6 @@ impl SolvePlan {
         branching: Branching,
         state: &mut State,
     ) -> Result<(), SolveError> {
-        if let (Some((from, to)), Some(p)) = (step.fast, &step.prepared4) {
-            let mut k = step.k_const;
-            for t in &self.known[from as usize..to as usize] {
-                let s = &self.sources[t.vector as usize];
-                let (r, _, _) = self.r_of(s, state);
-                let (u, _, _) = self.theta_of(s, state);
-                k += t.sign * r * u;
-            }
-            let roots = cases::case4_prepared(k, p).map_err(|f| self.fail(step, f))?;
-            return self.take_root(step, &roots, branching, state);
-        }
         let mut k = step.k_const;
         let mut a = step.a_const.unwrap_or([DVec2::ZERO; 2]);
         let a_known = step.a_const.is_some();
@@ -483,20 +479,7 @@ impl SolvePlan {
         };
         let root = roots[choice];
         for g in 0..step.n_angles as usize {
-            let v = &mut state.angles[step.angles[g] + 1];
-            let u = root.unit[g];
-            // The continuous angle is the principal angle of u plus the whole turns that put it nearest
-            // the previous value: continuous for steps below half a turn, and exact however long the
-            // run (no increments accumulate).
-            let principal = u.y.atan2(u.x);
-            let d = v.value - principal;
-            let turns = if d.abs() < std::f64::consts::PI {
-                0.0
-            } else {
-                (d / std::f64::consts::TAU).round()
-            };
-            v.value = principal + std::f64::consts::TAU * turns;
-            v.unit = u;
+            super::kernel::set_angle(&mut state.angles[step.angles[g] + 1], root.unit[g]);
         }
         for l in 0..step.n_lengths as usize {
             state.lengths[step.lengths[l] + 1].value = root.len[l];
@@ -534,15 +517,9 @@ impl SolvePlan {
     pub(super) fn distance(&self, step: &Step, root: &Root, state: &State, tau: f64) -> f64 {
         let mut d = 0.0;
         for g in 0..step.n_angles as usize {
-            let v = &state.angles[step.angles[g] + 1];
-            let delta = tau * (v.rate + 0.5 * tau * v.accel);
             // A prediction over more than a fraction of a turn means nothing (the input jumped):
             // then the previous value is the reference.
-            let predicted = if tau == 0.0 || !(delta.abs() < MAX_PREDICTED_TURN) {
-                v.unit
-            } else {
-                mul(v.unit, turn(delta))
-            };
+            let predicted = self.predicted(&state.angles[step.angles[g] + 1], tau);
             d += (root.unit[g] - predicted).length_squared();
         }
         for l in 0..step.n_lengths as usize {
@@ -591,30 +568,6 @@ impl SolvePlan {
                     };
                 }
             }
-        }
-    }
-
-    /// Fills every moving joint's position, velocity and acceleration from the solved vectors, in
-    /// placement order (each from its parent along a vector: p = p_parent + s·r e^{iθ}, and its two
-    /// derivatives): what [`SolvePlan::solve`] does after the vectors, and a caller of
-    /// [`SolvePlan::solve_vectors`] asks for when it wants the joints after all.
-    #[inline]
-    pub fn write_joints(&self, state: &mut State) {
-        for &(j, parent, vector, sign) in &self.moving_joints {
-            let s = &self.sources[vector];
-            let (r, rdot, rddot) = self.r_of(s, state);
-            let (u, omega, alpha) = self.theta_of(s, state);
-            let su = sign * u;
-            let base = state.joints[parent];
-            state.joints[j] = JointState {
-                p: base.p + su * r,
-                v: base.v + mul(su, DVec2::new(rdot, r * omega)),
-                a: base.a
-                    + mul(
-                        su,
-                        DVec2::new(rddot - r * omega * omega, 2.0 * rdot * omega + r * alpha),
-                    ),
-            };
         }
     }
 }
