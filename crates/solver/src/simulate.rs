@@ -597,7 +597,8 @@ impl<'m> Simulation<'m> {
         loop {
             budget = budget.saturating_sub(1);
             self.value_into(next, f, input);
-            self.trial.clone_from(&self.base);
+            // The trial's outputs are read only once its solve has succeeded, and it writes them all.
+            self.trial.copy_variables_from(&self.base);
             let tau = self.span(next, f0, f);
             self.trial.step_time = Some(tau);
             let result = plan.solve(input, Branching::Nearest, &mut self.trial);
@@ -1172,24 +1173,26 @@ fn consistent(a: &State, b: &State, tau: f64, size: f64) -> bool {
     if tau == 0.0 {
         return true;
     }
-    let moved_most = a
-        .joints
-        .iter()
-        .zip(&b.joints)
-        .map(|(x, y)| (y.p - x.p).length())
-        .fold(0.0f64, f64::max);
+    let moved_most = (a.joints.iter().zip(&b.joints))
+        .map(|(x, y)| (y.p - x.p).length_squared())
+        .fold(0.0f64, f64::max)
+        .sqrt();
     let floor = 0.01 * moved_most + 1e-9 * size;
     a.joints.iter().zip(&b.joints).all(|(x, y)| {
         let ahead = x.p + tau * (x.v + 0.5 * tau * x.a);
         let back = y.p - tau * (y.v - 0.5 * tau * y.a);
         let speed_ahead = (x.v + tau * x.a - y.v) * tau;
         let speed_back = (y.v - tau * y.a - x.v) * tau;
-        let miss = (ahead - y.p)
-            .length()
-            .max((back - x.p).length())
-            .max(speed_ahead.length())
-            .max(speed_back.length());
-        miss <= STEP_TOLERANCE * (y.p - x.p).length() + floor
+        let misses = [ahead - y.p, back - x.p, speed_ahead, speed_back];
+        let bound = STEP_TOLERANCE * (y.p - x.p).length() + floor;
+        // Squares (one square root a joint); where they overflow, the lengths.
+        let miss2 = misses.iter().map(|m| m.length_squared()).fold(0.0f64, f64::max);
+        let bound2 = bound * bound;
+        if miss2.is_finite() && bound2.is_finite() {
+            miss2 <= bound2
+        } else {
+            misses.iter().map(|m| m.length()).fold(0.0f64, f64::max) <= bound
+        }
     })
 }
 

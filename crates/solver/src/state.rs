@@ -145,6 +145,21 @@ impl Clone for State {
 }
 
 impl State {
+    /// Copies what a solve starts from — the variables, the configuration, the hints — but not the
+    /// outputs (vectors and joints), which a successful solve overwrites: every moving vector and
+    /// joint is written by it, and the constant ones are the same in every state of one mechanism.
+    /// For a run's trial solves, which start from the same state many times and read a trial's
+    /// outputs only after its solve succeeded.
+    pub(crate) fn copy_variables_from(&mut self, source: &State) {
+        self.configuration.0.clone_from(&source.configuration.0);
+        self.angles.clone_from(&source.angles);
+        self.lengths.clone_from(&source.lengths);
+        self.scratch.clone_from(&source.scratch);
+        self.step_hint = source.step_hint;
+        self.step_time = source.step_time;
+        self.conditioning = source.conditioning;
+    }
+
     pub(crate) fn set_angle(&mut self, var: usize, value: f64, unit: DVec2) {
         let v = &mut self.angles[var + 1];
         v.value = value;
