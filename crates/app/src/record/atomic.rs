@@ -21,6 +21,11 @@ const WRITE_BUFFER: usize = 1 << 20;
 /// temporary left by a killed run is recognisable: creating an atomic file removes the temporaries of
 /// the same target whose process no longer runs.
 ///
+/// A long output is handed to the disk as it is written: every [`SYNC_EVERY`] bytes a thread of
+/// its own syncs what has been written so far, so that the sync before the rename has only the
+/// rest left to wait for, and the run's computing overlaps the disk's writing. The first error of
+/// those syncs is the commit's error.
+///
 /// [`commit`]: AtomicFile::commit
 pub struct AtomicFile {
     target: PathBuf,
@@ -29,6 +34,49 @@ pub struct AtomicFile {
     /// The target is not a regular file (a device such as `/dev/null`, a FIFO): it is written
     /// directly, never renamed over (which would put a plain file in a device's place).
     direct: bool,
+    /// Bytes written since the last early sync was asked for.
+    unsynced: u64,
+    syncer: Option<Syncer>,
+}
+
+/// Bytes written between early syncs (see [`AtomicFile`]).
+pub const SYNC_EVERY: u64 = 64 << 20;
+
+/// The thread that syncs an atomic file's temporary early, on a second handle of the same file.
+struct Syncer {
+    ask: std::sync::mpsc::SyncSender<()>,
+    thread: std::thread::JoinHandle<io::Result<()>>,
+}
+
+impl Syncer {
+    /// A thread syncing `file` each time it is asked; none where threads cannot be started.
+    fn start(file: &std::fs::File) -> Option<Syncer> {
+        let file = file.try_clone().ok()?;
+        let (ask, asked) = std::sync::mpsc::sync_channel::<()>(1);
+        let thread = std::thread::Builder::new()
+            .name("nbar-sync".into())
+            .spawn(move || {
+                for () in asked {
+                    file.sync_data()?;
+                }
+                Ok(())
+            })
+            .ok()?;
+        Some(Syncer { ask, thread })
+    }
+
+    /// Asks for a sync, unless one is still waiting to start.
+    fn ask(&self) {
+        self.ask.try_send(()).ok();
+    }
+
+    /// Waits for the syncs asked for and gives the first error.
+    fn stop(self) -> io::Result<()> {
+        drop(self.ask);
+        self.thread
+            .join()
+            .map_err(|_| io::Error::other("the thread syncing the output stopped"))?
+    }
 }
 
 /// Where an output really goes: through symbolic links to the file they name (so that writing to a
@@ -133,6 +181,8 @@ impl AtomicFile {
                 target,
                 file: Some(io::BufWriter::with_capacity(WRITE_BUFFER, file)),
                 direct,
+                unsynced: 0,
+                syncer: None,
             });
         }
         let target = target.as_path();
@@ -153,6 +203,8 @@ impl AtomicFile {
         Ok(AtomicFile {
             target: target.to_path_buf(),
             temp,
+            syncer: None,
+            unsynced: 0,
             file: Some(io::BufWriter::with_capacity(WRITE_BUFFER, file)),
             direct,
         })
@@ -172,6 +224,9 @@ impl AtomicFile {
     pub fn prepare(&mut self) -> io::Result<()> {
         if let Some(f) = &mut self.file {
             f.flush()?;
+            if let Some(s) = self.syncer.take() {
+                s.stop()?;
+            }
             // A device or a FIFO has nothing to sync (and some refuse to).
             if !self.direct {
                 f.get_ref().sync_all()?;
@@ -199,10 +254,21 @@ impl AtomicFile {
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        match &mut self.file {
-            Some(f) => f.write(buf),
-            None => Err(io::Error::other("file already committed")),
+        let Some(f) = &mut self.file else {
+            return Err(io::Error::other("file already committed"));
+        };
+        let n = f.write(buf)?;
+        self.unsynced += n as u64;
+        if self.unsynced >= SYNC_EVERY && !self.direct {
+            self.unsynced = 0;
+            if self.syncer.is_none() {
+                self.syncer = Syncer::start(f.get_ref());
+            }
+            if let Some(s) = &self.syncer {
+                s.ask();
+            }
         }
+        Ok(n)
     }
 
     fn flush(&mut self) -> io::Result<()> {

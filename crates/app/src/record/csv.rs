@@ -8,6 +8,7 @@ use nbar_solver::{DriverValue, Event, LoopSystem, State};
 use super::centres::CentreColumns;
 use super::forces::ForceColumns;
 use super::number::push_number;
+use super::pipeline::{Pipeline, Row};
 use super::recorder::{Recorder, columns, vector_info};
 
 /// Quotes a CSV field when it needs it (RFC 4180): for the recorders and the sketcher's plot export.
@@ -27,6 +28,8 @@ pub struct CsvRecorder<W: Write> {
     line: String,
     centres: Option<CentreColumns>,
     forces: Option<ForceColumns>,
+    /// The rows formatted on worker threads, when there are no centres or forces to solve per row.
+    pipeline: Option<Pipeline>,
 }
 
 impl<W: Write> CsvRecorder<W> {
@@ -89,39 +92,29 @@ impl<W: Write> CsvRecorder<W> {
             header.extend(f.csv_header().iter().map(|f| csv_field(f)));
         }
         writeln!(out, "{}", header.join(","))?;
+        let pipeline = (centres.is_none() && forces.is_none()).then(|| {
+            Pipeline::new(std::sync::Arc::new(|row: &Row, line: &mut String| {
+                push_row(line, row.step, row.t, &row.input, &row.state);
+                line.push('\n');
+            }))
+        });
         Ok(CsvRecorder {
             out,
             line: String::new(),
             centres,
             forces,
+            pipeline,
         })
     }
 }
 
 impl<W: Write> Recorder for CsvRecorder<W> {
     fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
-        use std::fmt::Write as _;
+        if let Some(p) = &mut self.pipeline {
+            return p.push(&mut self.out, step, t, input, state);
+        }
         self.line.clear();
-        // Writing to a String cannot fail.
-        write!(self.line, "{step}").unwrap_or_default();
-        let mut put = |x: f64| {
-            self.line.push(',');
-            push_number(&mut self.line, x);
-        };
-        put(t);
-        for d in input {
-            [d.value, d.rate, d.accel].into_iter().for_each(&mut put);
-        }
-        for v in &state.vectors {
-            [v.r, v.theta, v.v, v.omega, v.a, v.alpha]
-                .into_iter()
-                .for_each(&mut put);
-        }
-        for j in &state.joints {
-            [j.p.x, j.p.y, j.v.x, j.v.y, j.a.x, j.a.y]
-                .into_iter()
-                .for_each(&mut put);
-        }
+        push_row(&mut self.line, step, t, input, state);
         if let Some(c) = &mut self.centres {
             c.update(state);
             c.push_csv(&mut self.line);
@@ -135,6 +128,77 @@ impl<W: Write> Recorder for CsvRecorder<W> {
     }
 
     fn finish(mut self: Box<Self>, _events: &[Event]) -> io::Result<()> {
+        if let Some(p) = &mut self.pipeline {
+            p.finish(&mut self.out)?;
+        }
         self.out.flush()
+    }
+}
+
+/// Appends a step's row without its line end: the step, t, each driver's value, rate and
+/// acceleration, each vector's six values and each joint's six (the [`columns`]).
+fn push_row(line: &mut String, step: usize, t: f64, input: &[DriverValue], state: &State) {
+    use std::fmt::Write as _;
+    // Writing to a String cannot fail.
+    write!(line, "{step}").unwrap_or_default();
+    let mut put = |x: f64| {
+        line.push(',');
+        push_number(line, x);
+    };
+    put(t);
+    for d in input {
+        [d.value, d.rate, d.accel].into_iter().for_each(&mut put);
+    }
+    for v in &state.vectors {
+        [v.r, v.theta, v.v, v.omega, v.a, v.alpha]
+            .into_iter()
+            .for_each(&mut put);
+    }
+    for j in &state.joints {
+        [j.p.x, j.p.y, j.v.x, j.v.y, j.a.x, j.a.y]
+            .into_iter()
+            .for_each(&mut put);
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// The rows formatted on worker threads are the rows formatted in turn, byte for byte, over
+    /// several chunks of a run of Jansen's leg.
+    #[test]
+    fn threaded_rows_are_the_rows_in_turn() {
+        let m = nbar_solver::Mechanism::from_json(include_str!("../../../../assets/examples/jansen.json"))
+            .unwrap();
+        let options = nbar_solver::SimulationOptions {
+            schedule: nbar_solver::Schedule::Time {
+                dt: m.turn_dt(),
+                steps: 2500,
+            },
+            ..Default::default()
+        };
+        let mut sim = nbar_solver::Simulation::new(&m, options).unwrap();
+        let mut threaded = Box::new(CsvRecorder::new(Vec::new(), &m.system, None).unwrap());
+        assert!(threaded.pipeline.is_some());
+        let mut expected = String::new();
+        loop {
+            let s = sim.state();
+            threaded.record(sim.step(), sim.time(), sim.input(), s).unwrap();
+            push_row(&mut expected, sim.step(), sim.time(), sim.input(), s);
+            expected.push('\n');
+            if !sim.advance().unwrap() {
+                break;
+            }
+        }
+        let Some(mut p) = threaded.pipeline.take() else {
+            unreachable!()
+        };
+        p.finish(&mut threaded.out).unwrap();
+        let text = String::from_utf8(threaded.out).unwrap();
+        let rows = text.lines().filter(|l| !l.starts_with('#')).skip(1);
+        assert_eq!(rows.count(), 2501);
+        assert!(text.ends_with(&expected), "the threaded rows differ");
     }
 }

@@ -9,6 +9,7 @@ use serde_json::{Value, json};
 use super::centres::CentreColumns;
 use super::forces::ForceColumns;
 use super::number::push_number;
+use super::pipeline::{Pipeline, Row};
 use super::recorder::{Recorder, vector_info};
 
 /// Appends a JSON string literal.
@@ -191,6 +192,9 @@ pub struct JsonRecorder<'s, W: Write> {
     buf: String,
     centres: Option<CentreColumns>,
     forces: Option<ForceColumns>,
+    /// The steps after the first formatted on worker threads, when there are no centres or forces
+    /// to solve per step.
+    pipeline: Option<Pipeline>,
 }
 
 impl<'s, W: Write> JsonRecorder<'s, W> {
@@ -229,6 +233,13 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
         let text = head.to_string();
         // Reopen the object to append the steps array.
         write!(out, "{},\"steps\":[", &text[..text.len() - 1])?;
+        let pipeline = (centres.is_none() && forces.is_none()).then(|| {
+            let system = std::sync::Arc::new(system.clone());
+            Pipeline::new(std::sync::Arc::new(move |row: &Row, buf: &mut String| {
+                buf.push_str(",\n");
+                push_state_json(buf, &system, row.step, row.t, &row.input, &row.state, None);
+            }))
+        });
         Ok(JsonRecorder {
             out,
             system,
@@ -236,6 +247,7 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
             buf: String::new(),
             centres,
             forces,
+            pipeline,
         })
     }
 }
@@ -243,6 +255,9 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
 impl<W: Write> Recorder for JsonRecorder<'_, W> {
     fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
         if !self.first {
+            if let Some(p) = &mut self.pipeline {
+                return p.push(&mut self.out, step, t, input, state);
+            }
             self.out.write_all(b",")?;
         }
         self.first = false;
@@ -267,6 +282,9 @@ impl<W: Write> Recorder for JsonRecorder<'_, W> {
     }
 
     fn finish(mut self: Box<Self>, events: &[Event]) -> io::Result<()> {
+        if let Some(p) = &mut self.pipeline {
+            p.finish(&mut self.out)?;
+        }
         write!(
             self.out,
             "\n],\"events\":{}}}\n",

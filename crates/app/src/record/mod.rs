@@ -10,6 +10,7 @@ mod forces;
 mod json;
 mod mcap;
 mod number;
+mod pipeline;
 mod recorder;
 
 pub use atomic::{AtomicFile, read_input, write_atomic};
@@ -27,6 +28,25 @@ mod tests {
     use std::io::Write;
 
     use super::*;
+
+    /// A file longer than the early-sync interval (synced on the way by a thread of its own) is
+    /// committed whole, and the temporary is gone.
+    #[test]
+    fn a_long_file_synced_on_the_way_is_committed_whole() {
+        let dir = std::env::temp_dir().join(format!("nbar-long-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("long.bin");
+        let mut f = AtomicFile::create(&target).unwrap();
+        let block = vec![7u8; 1 << 20];
+        let blocks = 2 * (atomic::SYNC_EVERY >> 20) + 3;
+        for _ in 0..blocks {
+            f.write_all(&block).unwrap();
+        }
+        f.commit().unwrap();
+        assert_eq!(std::fs::metadata(&target).unwrap().len(), blocks << 20);
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "a temporary is left");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn an_uncommitted_file_leaves_the_old_one_intact() {
