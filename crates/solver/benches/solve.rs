@@ -93,6 +93,17 @@ fn bench(c: &mut Criterion) {
                 black_box(out.len())
             })
         });
+        // The same 360 inputs as one batched sweep (`SolvePlan::sweep`: the variables into
+        // columns, the vectors and joints left on demand), against the loop of solves below.
+        let values: Vec<f64> = inputs.iter().map(|i| i[0].value).collect();
+        let base = inputs[0].clone();
+        let mut sweep = nbar_solver::Sweep::default();
+        c.bench_function(&format!("{name}/sweep-batched-360"), |b| {
+            b.iter(|| {
+                let r = m.plan.sweep(&base, black_box(&values), &mut state, &mut sweep);
+                black_box(r.is_ok())
+            })
+        });
         c.bench_function(&format!("{name}/sweep-360"), |b| {
             b.iter(|| {
                 for input in &inputs {

@@ -57,7 +57,7 @@ pub use model::{
 };
 pub use plan::{
     Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, RESIDUAL_TOL, SolveOptions,
-    SolvePlan, State, Step, Unknown, VectorState,
+    SolvePlan, State, Step, Sweep, SweepError, Unknown, VectorState,
 };
 pub use simulate::{
     AtChangePoint, Event, LIMIT_TOLERANCE, MAX_REVERSALS, MAX_TIMES, OnLimit, Schedule, Simulation,

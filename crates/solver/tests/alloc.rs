@@ -1,4 +1,4 @@
-//! No allocation per step: a global allocator that counts, and the solve, the simulation step and
+//! No allocation per step: a global allocator that counts, and the solve, the sweep, the simulation step and
 //! the run recorded into reused buffers, and the instant centres and the forces of a step checked to
 //! make none once warmed up, on a four-bar, a
 //! slider-crank, Jansen's linkage and a ten-bar solved by blocks.
@@ -87,6 +87,17 @@ fn a_step_allocates_nothing() {
             }
         });
         assert_eq!(n, 0, "{name}: SolvePlan::solve allocated {n} times in 90 steps");
+        // SolvePlan::sweep into a sweep of the same size as the last.
+        let values: Vec<f64> = (1..=90).map(|k| theta0 + 0.01 * k as f64).collect();
+        let mut sweep = nbar_solver::Sweep::default();
+        let mut swept = m.initial_state().unwrap();
+        let start = swept.clone();
+        m.plan.sweep(&input, &values, &mut swept, &mut sweep).unwrap();
+        let n = allocations_during(|| {
+            swept.clone_from(&start);
+            m.plan.sweep(&input, &values, &mut swept, &mut sweep).unwrap();
+        });
+        assert_eq!(n, 0, "{name}: SolvePlan::sweep of 90 samples allocated {n} times");
         // Simulation::advance, once warmed up (its event list and buffers made).
         let options = SimulationOptions {
             schedule: Schedule::Time {

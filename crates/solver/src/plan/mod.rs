@@ -29,6 +29,7 @@ mod build;
 mod kernel;
 mod rates;
 mod solve;
+mod sweep;
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests;
@@ -36,6 +37,7 @@ mod tests;
 pub use crate::state::{Branching, Configuration, DriverValue, JointState, State, Unknown, VectorState};
 use crate::state::{FIXED, VarState};
 pub(crate) use build::default_driven_angles;
+pub use sweep::{Sweep, SweepError};
 
 /// The most two-root steps whose configurations [`SolvePlan::configurations`] enumerates (2ⁿ solves).
 pub const MAX_ENUMERATED_BRANCHES: usize = 16;

@@ -95,79 +95,114 @@ impl SolvePlan {
         if let Some(tau) = state.step_time.take() {
             state.step_hint = if tau.is_finite() { tau } else { 0.0 };
         } else {
-            for (k, (d, target)) in input.iter().zip(&self.drivers).enumerate() {
-                let (old, new) = match *target {
-                    DriverTarget::Angle(a) => (state.angles[a + 1], d.value),
-                    DriverTarget::Length(l) => (state.lengths[l + 1], d.value),
-                    // A path: from its length (the virtual vector's r), as the path gives it.
-                    DriverTarget::Path { length, angle } => {
-                        let near = state.angles[angle + 1].value;
-                        match self.path_polar(k, d, near) {
-                            Ok((r, _)) => (state.lengths[length + 1], r[0]),
-                            Err(_) => continue,
-                        }
-                    }
-                };
-                if old.rate != 0.0 {
-                    let tau = (new - old.value) / old.rate;
-                    state.step_hint = if tau.is_finite() { tau } else { 0.0 };
+            for (k, d) in input.iter().enumerate() {
+                if let Some(tau) = self.hint_from(k, d, state) {
+                    state.step_hint = tau;
                     break;
                 }
             }
         }
-        for (k, (d, target)) in input.iter().zip(&self.drivers).enumerate() {
-            if !(d.value.is_finite() && d.rate.is_finite() && d.accel.is_finite()) {
-                return Err(SolveError::NonFinite {
-                    what: format!("the value of driver {}", k + 1),
-                });
+        for (k, d) in input.iter().enumerate() {
+            self.set_driver(k, d, state)?;
+        }
+        self.run_steps(branching, state, rates, true)
+    }
+
+    /// The time driver `k` takes to move to `d` at its previous rate in `state`, when it was
+    /// moving (0 where that is not finite); `None` when it was not, or its path has no point there.
+    #[inline]
+    pub(super) fn hint_from(&self, k: usize, d: &DriverValue, state: &State) -> Option<f64> {
+        let (old, new) = match self.drivers[k] {
+            DriverTarget::Angle(a) => (state.angles[a + 1], d.value),
+            DriverTarget::Length(l) => (state.lengths[l + 1], d.value),
+            // A path: from its length (the virtual vector's r), as the path gives it.
+            DriverTarget::Path { length, angle } => {
+                let near = state.angles[angle + 1].value;
+                let (r, _) = self.path_polar(k, d, near).ok()?;
+                (state.lengths[length + 1], r[0])
             }
-            match *target {
-                DriverTarget::Angle(a) => {
-                    state.angles[a + 1] = VarState {
-                        value: d.value,
-                        unit: unit(d.value),
-                        rate: d.rate,
-                        accel: d.accel,
+        };
+        if old.rate == 0.0 {
+            return None;
+        }
+        let tau = (new - old.value) / old.rate;
+        Some(if tau.is_finite() { tau } else { 0.0 })
+    }
+
+    /// Sets driver `k` to `d` in `state`'s variables (a path driver: the free end's polar
+    /// coordinates along its path).
+    ///
+    /// # Errors
+    /// When `d` is not finite, or a path driver's end leaves its path or passes its base.
+    #[inline]
+    pub(super) fn set_driver(&self, k: usize, d: &DriverValue, state: &mut State) -> Result<(), SolveError> {
+        if !(d.value.is_finite() && d.rate.is_finite() && d.accel.is_finite()) {
+            return Err(SolveError::NonFinite {
+                what: format!("the value of driver {}", k + 1),
+            });
+        }
+        match self.drivers[k] {
+            DriverTarget::Angle(a) => {
+                state.angles[a + 1] = VarState {
+                    value: d.value,
+                    unit: unit(d.value),
+                    rate: d.rate,
+                    accel: d.accel,
+                }
+            }
+            DriverTarget::Length(l) => {
+                state.lengths[l + 1] = VarState {
+                    value: d.value,
+                    unit: DVec2::X,
+                    rate: d.rate,
+                    accel: d.accel,
+                }
+            }
+            DriverTarget::Path { length, angle } => {
+                let near = state.angles[angle + 1].value;
+                let ([r, dr, ddr], [th, w, al]) = match self.path_polar(k, d, near) {
+                    Ok(polar) => polar,
+                    Err(crate::system::PathStop::AtBase) => {
+                        return Err(SolveError::Degenerate {
+                            loop_name: self.path_loop(length).1,
+                            what: "the free end's path passes through the base of its virtual vector",
+                        });
                     }
-                }
-                DriverTarget::Length(l) => {
-                    state.lengths[l + 1] = VarState {
-                        value: d.value,
-                        unit: DVec2::X,
-                        rate: d.rate,
-                        accel: d.accel,
+                    Err(crate::system::PathStop::PastEnd) => {
+                        let (end, loop_name) = self.path_loop(length);
+                        return Err(SolveError::PastPathEnd { end, loop_name });
                     }
-                }
-                DriverTarget::Path { length, angle } => {
-                    let near = state.angles[angle + 1].value;
-                    let ([r, dr, ddr], [th, w, al]) = match self.path_polar(k, d, near) {
-                        Ok(polar) => polar,
-                        Err(crate::system::PathStop::AtBase) => {
-                            return Err(SolveError::Degenerate {
-                                loop_name: self.path_loop(length).1,
-                                what: "the free end's path passes through the base of its virtual vector",
-                            });
-                        }
-                        Err(crate::system::PathStop::PastEnd) => {
-                            let (end, loop_name) = self.path_loop(length);
-                            return Err(SolveError::PastPathEnd { end, loop_name });
-                        }
-                    };
-                    state.lengths[length + 1] = VarState {
-                        value: r,
-                        unit: DVec2::X,
-                        rate: dr,
-                        accel: ddr,
-                    };
-                    state.angles[angle + 1] = VarState {
-                        value: th,
-                        unit: unit(th),
-                        rate: w,
-                        accel: al,
-                    };
-                }
+                };
+                state.lengths[length + 1] = VarState {
+                    value: r,
+                    unit: DVec2::X,
+                    rate: dr,
+                    accel: ddr,
+                };
+                state.angles[angle + 1] = VarState {
+                    value: th,
+                    unit: unit(th),
+                    rate: w,
+                    accel: al,
+                };
             }
         }
+        Ok(())
+    }
+
+    /// Solves the steps in plan order from the drivers set in `state`, checks the state and (with
+    /// `outputs`) writes the vectors' values.
+    ///
+    /// # Errors
+    /// As [`SolvePlan::solve`].
+    #[inline]
+    pub(super) fn run_steps(
+        &self,
+        branching: Branching,
+        state: &mut State,
+        rates: bool,
+        outputs: bool,
+    ) -> Result<(), SolveError> {
         for step in &self.steps {
             if let Some(b) = step.block {
                 self.block_step(&self.blocks[b], state, rates)?;
@@ -194,7 +229,9 @@ impl SolvePlan {
             });
         }
         self.verify(state, rates, self.options.residual)?;
-        self.write_outputs(state, false);
+        if outputs {
+            self.write_outputs(state, false);
+        }
         Ok(())
     }
 
