@@ -119,8 +119,13 @@ fn bench(c: &mut Criterion) {
 /// and accelerations of θ₃, θ₄ and joint B only: the floor to compare the general solver with.
 #[inline(never)]
 fn hand_written_four_bar(theta2: f64, omega2: f64, alpha2: f64) -> [f64; 12] {
+    four_bar_core(theta2.sin_cos(), omega2, alpha2)
+}
+
+/// The closed form of [`hand_written_four_bar`] from sin θ₂ and cos θ₂.
+#[inline(always)]
+fn four_bar_core((s2, c2): (f64, f64), omega2: f64, alpha2: f64) -> [f64; 12] {
     let (r1, r2, r3, r4) = (6.0f64, 2.0f64, 7.0f64, 9.0f64);
-    let (s2, c2) = theta2.sin_cos();
     let (ax, ay) = (r2 * c2, r2 * s2);
     let (dx, dy) = (r1 - ax, -ay);
     let d2 = dx * dx + dy * dy;
@@ -147,6 +152,35 @@ fn hand_written_four_bar(theta2: f64, omega2: f64, alpha2: f64) -> [f64; 12] {
     let bvx = vx - r3 * w3 * s3;
     let bvy = vy + r3 * w3 * c3;
     [t3, t4, w3, w4, a3, a4, bx, by, bvx, bvy, rx, ry]
+}
+
+/// The same four-bar hand-written with everything nbar's step writes: every vector's r, θ, ṙ, ω, r̈,
+/// α (ground, crank, coupler, rocker) and every joint's position, velocity and acceleration (the
+/// like-for-like floor; the state check nbar adds is not in it).
+#[inline(never)]
+fn hand_written_four_bar_complete(theta2: f64, omega2: f64, alpha2: f64, out: &mut [f64; 48]) {
+    let (r1, r2, r3, r4) = (6.0f64, 2.0f64, 7.0f64, 9.0f64);
+    let (s2, c2) = theta2.sin_cos();
+    let [t3, t4, w3, w4, a3, a4, bx, by, bvx, bvy, _, _] = four_bar_core((s2, c2), omega2, alpha2);
+    let (ax, ay) = (r2 * c2, r2 * s2);
+    let (avx, avy) = (-omega2 * ay, omega2 * ax);
+    let (aax, aay) = (
+        -alpha2 * ay - omega2 * omega2 * ax,
+        alpha2 * ax - omega2 * omega2 * ay,
+    );
+    // B's acceleration along the coupler from A: (iα₃ − ω₃²)(B − A).
+    let (ux, uy) = (bx - ax, by - ay);
+    let (bax, bay) = (aax - a3 * uy - w3 * w3 * ux, aay + a3 * ux - w3 * w3 * uy);
+    *out = [
+        r1, 0.0, 0.0, 0.0, 0.0, 0.0, // ground
+        r2, theta2, 0.0, omega2, 0.0, alpha2, // crank
+        r3, t3, 0.0, w3, 0.0, a3, // coupler
+        r4, t4, 0.0, w4, 0.0, a4, // rocker
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, // O2
+        r1, 0.0, 0.0, 0.0, 0.0, 0.0, // O4
+        ax, ay, avx, avy, aax, aay, // A
+        bx, by, bvx, bvy, bax, bay, // B
+    ];
 }
 
 /// A point's position, velocity and acceleration.
@@ -274,6 +308,14 @@ fn baseline(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % 360;
             black_box(hand_written_four_bar(black_box(k as f64 * 0.0174), 1.0, 0.0))
+        })
+    });
+    let mut out = [0.0; 48];
+    c.bench_function("hand-written-four-bar-complete/step", |b| {
+        b.iter(|| {
+            k = (k + 1) % 360;
+            hand_written_four_bar_complete(black_box(k as f64 * 0.0174), 1.0, 0.0, &mut out);
+            black_box(&out);
         })
     });
     let Ok(m) = Mechanism::from_json(include_str!("../../../assets/examples/jansen.json")) else {

@@ -602,7 +602,8 @@ impl<'m> Simulation<'m> {
             let tau = self.span(next, f0, f);
             self.trial.step_time = Some(tau);
             let result = plan.solve(input, Branching::Nearest, &mut self.trial);
-            let tiny = self.tiny(next, f0, f) || budget == 0;
+            // Whether the step is as small as it gets: asked only where a step went wrong.
+            let tiny = move |sim: &Self| budget == 0 || sim.tiny(next, f0, f);
             match result {
                 Ok(()) => {
                     // Next to a change point (nearly singular, yet moving at its usual speed and
@@ -631,7 +632,7 @@ impl<'m> Simulation<'m> {
                     }
                     let flipped = self.trial.configuration != self.base.configuration;
                     let continues = consistent(&self.base, &self.trial, tau, plan.size());
-                    if !continues && !tiny {
+                    if !continues && !tiny(self) {
                         f = 0.5 * (f0 + f);
                         continue;
                     }
@@ -660,7 +661,7 @@ impl<'m> Simulation<'m> {
                             self.trial.step_time = Some(tau);
                             let kept = plan.solve(input, Branching::Keep, &mut self.trial);
                             if kept.is_err() || !consistent(&self.base, &self.trial, tau, plan.size()) {
-                                if tiny {
+                                if tiny(self) {
                                     return Err(kept.err().unwrap_or_else(|| self.fold_reason()));
                                 }
                                 f = 0.5 * (f0 + f);
@@ -671,7 +672,7 @@ impl<'m> Simulation<'m> {
                     std::mem::swap(&mut self.base, &mut self.trial);
                     f0 = f;
                 }
-                Err(e @ SolveError::Singular { .. }) if tiny => {
+                Err(e @ SolveError::Singular { .. }) if tiny(self) => {
                     // Within the tolerance of a singular pose: a change point if the mechanism
                     // assembles beyond it, else a limit.
                     let h = self.continuity_spacing(next);
@@ -690,7 +691,7 @@ impl<'m> Simulation<'m> {
                     | SolveError::Singular { .. }
                     | SolveError::NoConvergence { .. }),
                 ) => {
-                    if !tiny {
+                    if !tiny(self) {
                         f = 0.5 * (f0 + f);
                         continue;
                     }
@@ -1179,6 +1180,10 @@ fn consistent(a: &State, b: &State, tau: f64, size: f64) -> bool {
         .sqrt();
     let floor = 0.01 * moved_most + 1e-9 * size;
     a.joints.iter().zip(&b.joints).all(|(x, y)| {
+        if x == y && x.v == DVec2::ZERO && x.a == DVec2::ZERO {
+            // A joint at rest in both (a ground pivot): every miss below is zero.
+            return true;
+        }
         let ahead = x.p + tau * (x.v + 0.5 * tau * x.a);
         let back = y.p - tau * (y.v - 0.5 * tau * y.a);
         let speed_ahead = (x.v + tau * x.a - y.v) * tau;
