@@ -8,7 +8,7 @@ use nbar_solver::{DriverValue, Event, LoopSystem, State};
 use super::centres::CentreColumns;
 use super::forces::ForceColumns;
 use super::number::push_number;
-use super::pipeline::{Pipeline, Row};
+use super::pipeline::{Pipeline, Row, Text, to_writer};
 use super::recorder::{Recorder, columns, vector_info};
 
 /// Quotes a CSV field when it needs it (RFC 4180): for the recorders and the sketcher's plot export.
@@ -93,9 +93,9 @@ impl<W: Write> CsvRecorder<W> {
         }
         writeln!(out, "{}", header.join(","))?;
         let pipeline = (centres.is_none() && forces.is_none()).then(|| {
-            Pipeline::new(std::sync::Arc::new(|row: &Row, line: &mut String| {
-                push_row(line, row.step, row.t, &row.input, &row.state);
-                line.push('\n');
+            Pipeline::new(std::sync::Arc::new(|row: &Row, line: &mut Text| {
+                push_row(&mut line.text, row.step, row.t, &row.input, &row.state);
+                line.text.push('\n');
             }))
         });
         Ok(CsvRecorder {
@@ -111,7 +111,7 @@ impl<W: Write> CsvRecorder<W> {
 impl<W: Write> Recorder for CsvRecorder<W> {
     fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
         if let Some(p) = &mut self.pipeline {
-            return p.push(&mut self.out, step, t, input, state);
+            return p.push(&mut to_writer(&mut self.out), step, t, input, state);
         }
         self.line.clear();
         push_row(&mut self.line, step, t, input, state);
@@ -129,7 +129,7 @@ impl<W: Write> Recorder for CsvRecorder<W> {
 
     fn finish(mut self: Box<Self>, _events: &[Event]) -> io::Result<()> {
         if let Some(p) = &mut self.pipeline {
-            p.finish(&mut self.out)?;
+            p.finish(&mut to_writer(&mut self.out))?;
         }
         self.out.flush()
     }
@@ -195,7 +195,7 @@ mod tests {
         let Some(mut p) = threaded.pipeline.take() else {
             unreachable!()
         };
-        p.finish(&mut threaded.out).unwrap();
+        p.finish(&mut to_writer(&mut threaded.out)).unwrap();
         let text = String::from_utf8(threaded.out).unwrap();
         let rows = text.lines().filter(|l| !l.starts_with('#')).skip(1);
         assert_eq!(rows.count(), 2501);

@@ -9,7 +9,7 @@ use serde_json::{Value, json};
 use super::centres::CentreColumns;
 use super::forces::ForceColumns;
 use super::number::push_number;
-use super::pipeline::{Pipeline, Row};
+use super::pipeline::{Pipeline, Row, Text, to_writer};
 use super::recorder::{Recorder, vector_info};
 
 /// Appends a JSON string literal.
@@ -235,9 +235,17 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
         write!(out, "{},\"steps\":[", &text[..text.len() - 1])?;
         let pipeline = (centres.is_none() && forces.is_none()).then(|| {
             let system = std::sync::Arc::new(system.clone());
-            Pipeline::new(std::sync::Arc::new(move |row: &Row, buf: &mut String| {
-                buf.push_str(",\n");
-                push_state_json(buf, &system, row.step, row.t, &row.input, &row.state, None);
+            Pipeline::new(std::sync::Arc::new(move |row: &Row, buf: &mut Text| {
+                buf.text.push_str(",\n");
+                push_state_json(
+                    &mut buf.text,
+                    &system,
+                    row.step,
+                    row.t,
+                    &row.input,
+                    &row.state,
+                    None,
+                );
             }))
         });
         Ok(JsonRecorder {
@@ -256,7 +264,7 @@ impl<W: Write> Recorder for JsonRecorder<'_, W> {
     fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
         if !self.first {
             if let Some(p) = &mut self.pipeline {
-                return p.push(&mut self.out, step, t, input, state);
+                return p.push(&mut to_writer(&mut self.out), step, t, input, state);
             }
             self.out.write_all(b",")?;
         }
@@ -283,7 +291,7 @@ impl<W: Write> Recorder for JsonRecorder<'_, W> {
 
     fn finish(mut self: Box<Self>, events: &[Event]) -> io::Result<()> {
         if let Some(p) = &mut self.pipeline {
-            p.finish(&mut self.out)?;
+            p.finish(&mut to_writer(&mut self.out))?;
         }
         write!(
             self.out,

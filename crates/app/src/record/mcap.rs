@@ -11,6 +11,7 @@ use super::centres::CentreColumns;
 use super::forces::ForceColumns;
 use super::json::{events_json, push_state_json, state_schema};
 use super::number::push_number;
+use super::pipeline::{Chunk, Pipeline, Row, Text};
 use super::recorder::{Recorder, vector_info};
 
 /// Appends a `foxglove.SceneUpdate` message drawing the mechanism in the x–y plane: each link as a
@@ -193,6 +194,48 @@ pub struct McapRecorder<'m, W: Write + Seek> {
     /// Length per unit force of the force arrows: fixed at the first step with forces, so that the
     /// arrows' lengths compare over the run.
     arrow_scale: Option<f64>,
+    /// Both messages of each step formatted on worker threads, when there are no centres or
+    /// forces to solve per step.
+    pipeline: Option<Pipeline>,
+}
+
+/// A message's log time: the step's time in nanoseconds, or a millisecond a step for a sweep.
+fn log_time(sweep: bool, step: usize, t: f64) -> u64 {
+    if sweep {
+        step as u64 * 1_000_000
+    } else {
+        (t.max(0.0) * 1e9).round() as u64
+    }
+}
+
+/// Writes a formatted chunk's messages: per row, its state message and its scene update (the two
+/// pieces the format marked).
+fn write_chunk<W: Write + Seek>(
+    writer: &mut mcap::Writer<W>,
+    channels: [u16; 2],
+    sweep: bool,
+    c: &Chunk<'_>,
+) -> io::Result<()> {
+    let mut from = 0;
+    for (k, row) in c.rows.iter().enumerate() {
+        let ns = log_time(sweep, row.step, row.t);
+        for (piece, channel) in channels.into_iter().enumerate() {
+            let to = c.ends[2 * k + piece];
+            writer
+                .write_to_known_channel(
+                    &mcap::records::MessageHeader {
+                        channel_id: channel,
+                        sequence: row.step as u32,
+                        log_time: ns,
+                        publish_time: ns,
+                    },
+                    &c.text.as_bytes()[from..to],
+                )
+                .map_err(mcap_error)?;
+            from = to;
+        }
+    }
+    Ok(())
 }
 
 fn mcap_error(e: mcap::McapError) -> io::Error {
@@ -303,7 +346,26 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
                 metadata: meta,
             })
             .map_err(mcap_error)?;
+        let pipeline = (how.centres.is_none() && how.forces.is_none()).then(|| {
+            let (system, bodies) = (std::sync::Arc::new(system.clone()), bodies.clone());
+            Pipeline::new(std::sync::Arc::new(move |row: &Row, out: &mut Text| {
+                push_state_json(
+                    &mut out.text,
+                    &system,
+                    row.step,
+                    row.t,
+                    &row.input,
+                    &row.state,
+                    None,
+                );
+                out.mark();
+                let ns = log_time(sweep, row.step, row.t);
+                push_scene_update(&mut out.text, &system, &bodies, &row.state, &[], ns);
+                out.mark();
+            }))
+        });
         Ok(McapRecorder {
+            pipeline,
             writer,
             mechanism,
             bodies,
@@ -338,11 +400,18 @@ impl<'m, W: Write> McapRecorder<'m, mcap::write::NoSeek<W>> {
 
 impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
     fn record(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
-        let ns = if self.sweep {
-            step as u64 * 1_000_000
-        } else {
-            (t.max(0.0) * 1e9).round() as u64
-        };
+        if let Some(p) = &mut self.pipeline {
+            let channels = [self.state_channel, self.scene_channel];
+            let (writer, sweep) = (&mut self.writer, self.sweep);
+            return p.push(
+                &mut |c| write_chunk(writer, channels, sweep, &c),
+                step,
+                t,
+                input,
+                state,
+            );
+        }
+        let ns = log_time(self.sweep, step, t);
         let system = &self.mechanism.system;
         let sequence = step as u32;
         self.buf.clear();
@@ -397,6 +466,11 @@ impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
     }
 
     fn finish(mut self: Box<Self>, events: &[Event]) -> io::Result<()> {
+        if let Some(p) = &mut self.pipeline {
+            let channels = [self.state_channel, self.scene_channel];
+            let (writer, sweep) = (&mut self.writer, self.sweep);
+            p.finish(&mut |c| write_chunk(writer, channels, sweep, &c))?;
+        }
         let mut meta = BTreeMap::new();
         meta.insert(
             "events".to_string(),
@@ -410,5 +484,68 @@ impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
             .map_err(mcap_error)?;
         self.writer.finish().map_err(mcap_error)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// Messages formatted on worker threads come out as the recorder formats them one by one: per
+    /// step, the state message then the scene update, each with the step's sequence and log time,
+    /// over several chunks of a run of Jansen's leg.
+    #[test]
+    fn threaded_messages_are_the_messages_in_turn() {
+        let m = Mechanism::from_json(include_str!("../../../../assets/examples/jansen.json")).unwrap();
+        let options = nbar_solver::SimulationOptions {
+            schedule: nbar_solver::Schedule::Time {
+                dt: m.turn_dt(),
+                steps: 2200,
+            },
+            ..Default::default()
+        };
+        let mut sim = nbar_solver::Simulation::new(&m, options).unwrap();
+        let how = McapOptions {
+            sweep: false,
+            compressed: true,
+            centres: None,
+            forces: None,
+        };
+        let bodies = m.system.bodies();
+        let mut out = std::io::Cursor::new(Vec::new());
+        let mut rec =
+            Box::new(McapRecorder::new(&mut out, &m, ("jansen.json", b"{}"), how, bodies.clone()).unwrap());
+        assert!(rec.pipeline.is_some());
+        let mut expected = Vec::new();
+        loop {
+            let (step, t, s) = (sim.step(), sim.time(), sim.state());
+            rec.record(step, t, sim.input(), s).unwrap();
+            let ns = log_time(false, step, t);
+            let mut state = String::new();
+            push_state_json(&mut state, &m.system, step, t, sim.input(), s, None);
+            let mut scene = String::new();
+            push_scene_update(&mut scene, &m.system, &bodies, s, &[], ns);
+            expected.push((STATE_TOPIC, step as u32, ns, state));
+            expected.push((SCENE_TOPIC, step as u32, ns, scene));
+            if !sim.advance().unwrap() {
+                break;
+            }
+        }
+        rec.finish(sim.events()).unwrap();
+        let bytes = out.into_inner();
+        let got: Vec<_> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| {
+                let m = m.unwrap();
+                let text = String::from_utf8(m.data.to_vec()).unwrap();
+                (m.channel.topic.clone(), m.sequence, m.log_time, text)
+            })
+            .collect();
+        assert_eq!(got.len(), expected.len());
+        for (g, e) in got.iter().zip(&expected) {
+            assert_eq!((g.0.as_str(), g.1, g.2), (e.0, e.1, e.2));
+            assert!(g.3 == e.3, "step {}: the {} message differs", e.1, e.0);
+        }
     }
 }

@@ -5,7 +5,7 @@
 //! step once the chunks exist); a full chunk goes to the next of the workers, round robin, and the
 //! text of the chunks comes back in the order they were sent — the oldest chunk's text is written
 //! before its worker gets the next — so the output is the same, byte for byte, as formatting every
-//! row in turn. Where no thread can be started (a browser), the rows are formatted in place.
+//! row in turn. Where no thread can be started (a browser), the chunks are formatted in place.
 
 use std::collections::VecDeque;
 use std::io::{self, Write};
@@ -27,8 +27,48 @@ pub struct Row {
     pub state: State,
 }
 
+/// A row's text as it is formatted: the text, and the ends of the pieces a format marks (an MCAP
+/// recording's two messages a step).
+#[derive(Debug, Default)]
+pub struct Text {
+    /// The text so far.
+    pub text: String,
+    ends: Vec<usize>,
+}
+
+impl Text {
+    /// Marks the end of a piece of the text.
+    pub fn mark(&mut self) {
+        self.ends.push(self.text.len());
+    }
+
+    fn clear(&mut self) {
+        self.text.clear();
+        self.ends.clear();
+    }
+}
+
 /// Appends one row's text.
-pub type Format = dyn Fn(&Row, &mut String) + Send + Sync;
+pub type Format = dyn Fn(&Row, &mut Text) + Send + Sync;
+
+/// A formatted chunk, as the sink is handed it (oldest first): its rows, their text, and the ends
+/// of the pieces the format marked.
+pub struct Chunk<'a> {
+    /// The rows.
+    pub rows: &'a [Row],
+    /// Their text.
+    pub text: &'a str,
+    /// The marked ends, in `text`.
+    pub ends: &'a [usize],
+}
+
+/// Where formatted chunks go.
+pub type Sink<'s> = dyn FnMut(Chunk<'_>) -> io::Result<()> + 's;
+
+/// A sink writing the text to `out`.
+pub fn to_writer(out: &mut dyn Write) -> impl FnMut(Chunk<'_>) -> io::Result<()> + '_ {
+    move |c: Chunk<'_>| out.write_all(c.text.as_bytes())
+}
 
 /// Rows per chunk: about a megabyte of text for a mechanism of a dozen vectors.
 const CHUNK: usize = 1024;
@@ -40,7 +80,25 @@ const MAX_WORKERS: usize = 4;
 struct Job {
     rows: Vec<Row>,
     len: usize,
-    text: String,
+    text: Text,
+}
+
+impl Job {
+    /// Formats the job's rows.
+    fn format(&mut self, format: &Format) {
+        self.text.clear();
+        for row in &self.rows[..self.len] {
+            format(row, &mut self.text);
+        }
+    }
+
+    fn chunk(&self) -> Chunk<'_> {
+        Chunk {
+            rows: &self.rows[..self.len],
+            text: &self.text.text,
+            ends: &self.text.ends,
+        }
+    }
 }
 
 struct Worker {
@@ -82,34 +140,18 @@ impl Pipeline {
         }
     }
 
-    /// Records one step; text of earlier chunks that is ready is written to `out`.
+    /// Records one step; the chunks formatted by then go to `sink`, in order.
     ///
     /// # Errors
-    /// When `out` cannot be written, or a worker has stopped.
+    /// The sink's, or when a worker has stopped.
     pub fn push(
         &mut self,
-        out: &mut dyn Write,
+        sink: &mut Sink<'_>,
         step: usize,
         t: f64,
         input: &[DriverValue],
         state: &State,
     ) -> io::Result<()> {
-        if self.workers.is_empty() {
-            let mut text = std::mem::take(&mut self.current.text);
-            text.clear();
-            (self.format)(
-                &Row {
-                    step,
-                    t,
-                    input: input.to_vec(),
-                    state: state.clone(),
-                },
-                &mut text,
-            );
-            let written = out.write_all(text.as_bytes());
-            self.current.text = text;
-            return written;
-        }
         let job = &mut self.current;
         match job.rows.get_mut(job.len) {
             Some(row) => {
@@ -127,17 +169,23 @@ impl Pipeline {
         }
         job.len += 1;
         if job.len == CHUNK {
-            self.dispatch(out)?;
+            self.dispatch(sink)?;
         }
         Ok(())
     }
 
-    /// Sends the current chunk to the next worker, first writing the text of the chunk that worker
-    /// holds (the oldest in flight, by the round robin).
-    fn dispatch(&mut self, out: &mut dyn Write) -> io::Result<()> {
+    /// Sends the current chunk to the next worker, first handing the sink the chunk that worker
+    /// holds (the oldest in flight, by the round robin); without workers, formats it here.
+    fn dispatch(&mut self, sink: &mut Sink<'_>) -> io::Result<()> {
+        if self.workers.is_empty() {
+            self.current.format(&*self.format);
+            let done = sink(self.current.chunk());
+            self.current.len = 0;
+            return done;
+        }
         let w = self.sent % self.workers.len();
         if self.busy.len() == self.workers.len() {
-            self.collect(out)?;
+            self.collect(sink)?;
         }
         let next = self.spare.pop().unwrap_or_else(Job::empty);
         let job = std::mem::replace(&mut self.current, next);
@@ -147,28 +195,28 @@ impl Pipeline {
         Ok(())
     }
 
-    /// Writes the text of the oldest chunk in flight.
-    fn collect(&mut self, out: &mut dyn Write) -> io::Result<()> {
+    /// Hands the sink the oldest chunk in flight.
+    fn collect(&mut self, sink: &mut Sink<'_>) -> io::Result<()> {
         let Some(w) = self.busy.pop_front() else {
             return Ok(());
         };
         let mut job = self.workers[w].from.recv().map_err(|_| stopped())?;
-        out.write_all(job.text.as_bytes())?;
+        let done = sink(job.chunk());
         job.len = 0;
         self.spare.push(job);
-        Ok(())
+        done
     }
 
-    /// Formats what is left and writes every chunk's text, in order.
+    /// Formats what is left and hands the sink every chunk, in order.
     ///
     /// # Errors
-    /// When `out` cannot be written, or a worker has stopped.
-    pub fn finish(&mut self, out: &mut dyn Write) -> io::Result<()> {
+    /// The sink's, or when a worker has stopped.
+    pub fn finish(&mut self, sink: &mut Sink<'_>) -> io::Result<()> {
         if self.current.len > 0 {
-            self.dispatch(out)?;
+            self.dispatch(sink)?;
         }
         while !self.busy.is_empty() {
-            self.collect(out)?;
+            self.collect(sink)?;
         }
         Ok(())
     }
@@ -179,7 +227,7 @@ impl Job {
         Job {
             rows: Vec::new(),
             len: 0,
-            text: String::new(),
+            text: Text::default(),
         }
     }
 }
@@ -192,10 +240,7 @@ fn spawn(format: Arc<Format>) -> Option<Worker> {
         .name("nbar-format".into())
         .spawn(move || {
             for mut job in jobs {
-                job.text.clear();
-                for row in &job.rows[..job.len] {
-                    format(row, &mut job.text);
-                }
+                job.format(&*format);
                 if done.send(job).is_err() {
                     break;
                 }
@@ -220,16 +265,25 @@ mod tests {
     fn rows_come_out_in_order() {
         let m = nbar_solver::Mechanism::default_four_bar();
         let state = m.initial_state().unwrap();
-        let format: Arc<Format> = Arc::new(|row: &Row, out: &mut String| {
-            out.push_str(&format!("{} {}\n", row.step, row.t));
+        let format: Arc<Format> = Arc::new(|row: &Row, out: &mut Text| {
+            out.text.push_str(&format!("{} {}\n", row.step, row.t));
+            out.mark();
         });
         for n in [0, 5, CHUNK, 3 * CHUNK + 7] {
             let mut p = Pipeline::new(Arc::clone(&format));
             let mut out = Vec::new();
+            let mut marks = 0;
+            let mut sink = |c: Chunk<'_>| {
+                assert_eq!(c.ends.len(), c.rows.len());
+                marks += c.ends.len();
+                out.extend_from_slice(c.text.as_bytes());
+                Ok(())
+            };
             for k in 0..n {
-                p.push(&mut out, k, k as f64 * 0.5, &[], &state).unwrap();
+                p.push(&mut sink, k, k as f64 * 0.5, &[], &state).unwrap();
             }
-            p.finish(&mut out).unwrap();
+            p.finish(&mut sink).unwrap();
+            assert_eq!(marks, n);
             let expected: String = (0..n).map(|k| format!("{} {}\n", k, k as f64 * 0.5)).collect();
             assert_eq!(String::from_utf8(out).unwrap(), expected, "{n} rows");
         }
