@@ -134,13 +134,7 @@ impl Clone for State {
     fn clone_from(&mut self, source: &State) {
         self.vectors.clone_from(&source.vectors);
         self.joints.clone_from(&source.joints);
-        self.configuration.0.clone_from(&source.configuration.0);
-        self.angles.clone_from(&source.angles);
-        self.lengths.clone_from(&source.lengths);
-        self.scratch.clone_from(&source.scratch);
-        self.step_hint = source.step_hint;
-        self.step_time = source.step_time;
-        self.conditioning = source.conditioning;
+        self.copy_variables_from(source);
     }
 }
 

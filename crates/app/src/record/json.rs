@@ -32,6 +32,11 @@ fn push_fields(buf: &mut String, keys: &[&str], values: &[f64]) {
     buf.push('}');
 }
 
+/// [`push_state_json`] of a recorded row (no centres: a pipelined recording has none).
+pub(super) fn push_row_json(buf: &mut String, system: &LoopSystem, row: &Row) {
+    push_state_json(buf, system, row.step, row.t, &row.input, &row.state, None);
+}
+
 /// Appends one step as a JSON object: `{"step", "t", "drivers": [{value, rate, accel}], "vectors":
 /// {name: {r, theta, v, omega, a, alpha}}, "joints": {name: {x, y, vx, vy, ax, ay}}}` and, with
 /// `centres` (already updated to `state`), `"centres": {…}` — the message of the MCAP state channel,
@@ -237,15 +242,7 @@ impl<'s, W: Write> JsonRecorder<'s, W> {
             let system = std::sync::Arc::new(system.clone());
             Pipeline::new(std::sync::Arc::new(move |row: &Row, buf: &mut Text| {
                 buf.text.push_str(",\n");
-                push_state_json(
-                    &mut buf.text,
-                    &system,
-                    row.step,
-                    row.t,
-                    &row.input,
-                    &row.state,
-                    None,
-                );
+                push_row_json(&mut buf.text, &system, row);
             }))
         });
         Ok(JsonRecorder {

@@ -9,7 +9,7 @@ use serde_json::{Value, json};
 
 use super::centres::CentreColumns;
 use super::forces::ForceColumns;
-use super::json::{events_json, push_state_json, state_schema};
+use super::json::{events_json, push_row_json, push_state_json, state_schema};
 use super::number::push_number;
 use super::pipeline::{Chunk, Pipeline, Row, Text};
 use super::recorder::{Recorder, vector_info};
@@ -349,15 +349,7 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
         let pipeline = (how.centres.is_none() && how.forces.is_none()).then(|| {
             let (system, bodies) = (std::sync::Arc::new(system.clone()), bodies.clone());
             Pipeline::new(std::sync::Arc::new(move |row: &Row, out: &mut Text| {
-                push_state_json(
-                    &mut out.text,
-                    &system,
-                    row.step,
-                    row.t,
-                    &row.input,
-                    &row.state,
-                    None,
-                );
+                push_row_json(&mut out.text, &system, row);
                 out.mark();
                 let ns = log_time(sweep, row.step, row.t);
                 push_scene_update(&mut out.text, &system, &bodies, &row.state, &[], ns);
