@@ -163,4 +163,20 @@ fn a_sweep_refuses_a_wrong_input() {
         matches!(e.error, nbar_solver::SolveError::NonFinite { .. }),
         "{e}"
     );
+    // A value that is not a number stops the sweep there, batched (Jansen's dyads) or not (a
+    // slider-crank), the samples before it kept.
+    for name in ["jansen.json", "slider-crank.json"] {
+        let m = common::example(name);
+        let mut state = m.initial_state().unwrap();
+        let values = [0.1, 0.2, f64::NAN, 0.4];
+        let e = m
+            .plan
+            .sweep(&m.initial_input(), &values, &mut state, &mut sweep)
+            .unwrap_err();
+        assert_eq!((e.index, sweep.len()), (2, 2), "{name}: {e}");
+        assert!(
+            matches!(e.error, nbar_solver::SolveError::NonFinite { .. }),
+            "{name}: {e}"
+        );
+    }
 }

@@ -34,11 +34,9 @@ impl KnownTerm {
     }
 
     /// The term's vector z = w·r·e^{iθ} and its two derivatives ż = (ṙ + irω)·e, z̈ = ((r̈ − rω²) +
-    /// i(2ṙω + rα))·e, with e = w·e^{iθ}.
+    /// i(2ṙω + rα))·e, with e = w·e^{iθ}, from its angle and length variables.
     #[inline]
-    fn eval(&self, state: &State) -> [DVec2; 3] {
-        let angle = &state.angles[self.aslot as usize];
-        let length = &state.lengths[self.lslot as usize];
+    fn eval_of(&self, angle: &VarState, length: &VarState) -> [DVec2; 3] {
         let e = mul(angle.unit, self.w);
         let (r, rdot, rddot) = (length.value, length.rate, length.accel);
         let (omega, alpha) = (angle.rate, angle.accel);
@@ -51,11 +49,19 @@ impl KnownTerm {
         ]
     }
 
+    /// [`KnownTerm::eval_of`] in `state`.
+    #[inline]
+    fn eval(&self, state: &State) -> [DVec2; 3] {
+        self.eval_of(
+            &state.angles[self.aslot as usize],
+            &state.lengths[self.lslot as usize],
+        )
+    }
+
     /// The term's vector alone.
     #[inline]
-    fn position(&self, state: &State) -> DVec2 {
-        let e = mul(state.angles[self.aslot as usize].unit, self.w);
-        state.lengths[self.lslot as usize].value * e
+    fn position_of(&self, angle: &VarState, length: &VarState) -> DVec2 {
+        length.value * mul(angle.unit, self.w)
     }
 }
 
@@ -119,48 +125,99 @@ impl SolvePlan {
         state: &mut State,
         rates: bool,
     ) -> Result<(), SolveError> {
-        let (mut k, mut v, mut a) = (step.k_const, DVec2::ZERO, DVec2::ZERO);
-        let known = &self.known[from as usize..to as usize];
-        if rates {
-            for t in known {
-                let [z, dz, ddz] = t.eval(state);
-                (k, v, a) = (k + z, v + dz, a + ddz);
-            }
-        } else {
-            for t in known {
-                k += t.position(state);
-            }
-        }
+        let (angles, lengths) = (&state.angles, &state.lengths);
+        let [k, v, a] = self.known_sums(step, (from, to), |s| angles[s], |s| lengths[s], rates);
         let f = cases::case4_frame(k, p).map_err(|e| self.fail(step, e))?;
         let slots = [step.angles[0] + 1, step.angles[1] + 1];
-        let sigma = match step.branch {
-            None => 1.0,
+        let second = match step.branch {
+            None => false,
             Some(slot) => {
                 let second = match branching {
                     Branching::Keep => state.configuration.0[slot] != 0,
                     Branching::Nearest => {
-                        let tau = state.step_hint;
-                        let q = mul(self.predicted(&state.angles[slots[0]], tau), p.a0) * p.inv_a2
-                            - mul(self.predicted(&state.angles[slots[1]], tau), p.a1) * p.inv_b2;
-                        let second = cross(f.e, q) < 0.0;
-                        state.configuration.0[slot] = u8::from(second);
-                        second
+                        let prev = [&state.angles[slots[0]], &state.angles[slots[1]]];
+                        self.second_root(&f, p, prev, state.step_hint)
                     }
                 };
-                if second { -1.0 } else { 1.0 }
+                state.configuration.0[slot] = u8::from(second);
+                second
             }
         };
-        let tip = f.tip(sigma);
+        let tip = f.tip(if second { -1.0 } else { 1.0 });
         let units = f.units(tip, p);
         set_angle(&mut state.angles[slots[0]], units[0]);
         set_angle(&mut state.angles[slots[1]], units[1]);
         if !rates {
             return Ok(());
         }
+        let ([w0, w1], [a0, a1], rel2) = self.dyad_rates(step, &f, tip, v, a, p)?;
+        state.conditioning = state.conditioning.min(rel2);
+        let x0 = &mut state.angles[slots[0]];
+        (x0.rate, x0.accel) = (w0, a0);
+        let x1 = &mut state.angles[slots[1]];
+        (x1.rate, x1.accel) = (w1, a1);
+        Ok(())
+    }
+
+    /// A dyad step's known position, velocity and acceleration sums K, V, A (V and A zero without
+    /// `rates`), from the variables `angle(slot)` and `length(slot)` give.
+    #[inline]
+    pub(super) fn known_sums(
+        &self,
+        step: &Step,
+        (from, to): (u32, u32),
+        angle: impl Fn(usize) -> VarState,
+        length: impl Fn(usize) -> VarState,
+        rates: bool,
+    ) -> [DVec2; 3] {
+        let (mut k, mut v, mut a) = (step.k_const, DVec2::ZERO, DVec2::ZERO);
+        let known = &self.known[from as usize..to as usize];
+        if rates {
+            for t in known {
+                let [z, dz, ddz] = t.eval_of(&angle(t.aslot as usize), &length(t.lslot as usize));
+                (k, v, a) = (k + z, v + dz, a + ddz);
+            }
+        } else {
+            for t in known {
+                k += t.position_of(&angle(t.aslot as usize), &length(t.lslot as usize));
+            }
+        }
+        [k, v, a]
+    }
+
+    /// Whether the second root (σ = −1) is the one nearer the motion's prediction from the step's
+    /// two angles as they were (`prev`), τ later (see [`SolvePlan::dyad_step`]).
+    #[inline]
+    pub(super) fn second_root(
+        &self,
+        f: &cases::Frame4,
+        p: &cases::Prepared4,
+        prev: [&VarState; 2],
+        tau: f64,
+    ) -> bool {
+        let q = mul(self.predicted(prev[0], tau), p.a0) * p.inv_a2
+            - mul(self.predicted(prev[1], tau), p.a1) * p.inv_b2;
+        cross(f.e, q) < 0.0
+    }
+
+    /// The rates and accelerations of a dyad step's two angles at the root with tip X (P₀ = X,
+    /// P₁ = D − X), from the known sums V and A, and the conditioning (det/(|A₀||A₁|))².
+    ///
+    /// # Errors
+    /// [`SolveError::Singular`] at a toggle, where P₀ × P₁ vanishes.
+    #[inline]
+    pub(super) fn dyad_rates(
+        &self,
+        step: &Step,
+        f: &cases::Frame4,
+        tip: DVec2,
+        v: DVec2,
+        mut a: DVec2,
+        p: &cases::Prepared4,
+    ) -> Result<([f64; 2], [f64; 2], f64), SolveError> {
         let (p0, p1) = (tip, f.d - tip);
         let det = cross(p0, p1);
         let rel = det * p.inv_ab;
-        state.conditioning = state.conditioning.min(rel * rel);
         if !(rel.abs() > self.options.singular) {
             return Err(SolveError::Singular {
                 loop_name: self.loop_names[step.loop_index].clone(),
@@ -170,12 +227,7 @@ impl SolvePlan {
         let (c0, c1) = (i_times(p0), i_times(p1));
         let (w0, w1) = (cross(c1, v) * inv, cross(v, c0) * inv);
         a -= w0 * w0 * p0 + w1 * w1 * p1;
-        let (a0, a1) = (cross(c1, a) * inv, cross(a, c0) * inv);
-        let x0 = &mut state.angles[slots[0]];
-        (x0.rate, x0.accel) = (w0, a0);
-        let x1 = &mut state.angles[slots[1]];
-        (x1.rate, x1.accel) = (w1, a1);
-        Ok(())
+        Ok(([w0, w1], [cross(c1, a) * inv, cross(a, c0) * inv], rel * rel))
     }
 
     /// Fills every moving joint's position, velocity and acceleration from the solved variables, in

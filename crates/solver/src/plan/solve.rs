@@ -244,6 +244,19 @@ impl SolvePlan {
     /// proportional to those magnitudes — else the state is a [`SolveError::Residual`]. (`tol` is
     /// [`RESIDUAL_TOL`] but for rates obtained by continuity, see [`SolvePlan::blend_rates`].)
     pub(super) fn verify(&self, state: &State, rates: bool, tol: f64) -> Result<(), SolveError> {
+        self.verify_with(|a| state.angles[a], |l| state.lengths[l], rates, tol)
+    }
+
+    /// [`SolvePlan::verify`] of the variables `angle(slot)` and `length(slot)` give (a state's, or
+    /// a sweep's columns at one sample).
+    #[inline]
+    pub(super) fn verify_with(
+        &self,
+        angle_of: impl Fn(usize) -> VarState,
+        length_of: impl Fn(usize) -> VarState,
+        rates: bool,
+        tol: f64,
+    ) -> Result<(), SolveError> {
         for (l, check) in self.check_loops.iter().enumerate() {
             let (from, split, to) = (
                 check.terms.0 as usize,
@@ -257,7 +270,7 @@ impl SolvePlan {
             // magnitudes are folded into the loop's.
             let (mut zw, mut za, mut zww) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
             for t in &self.check_terms[from..split] {
-                let angle = &state.angles[t.aslot as usize];
+                let angle = &angle_of(t.aslot as usize);
                 let z = mul(angle.unit, t.w);
                 p += z;
                 if rates {
@@ -274,8 +287,8 @@ impl SolvePlan {
             a += i_times(za) - zww;
             // Terms of variable length: the full expressions, with e = w e^{iθ}.
             for t in &self.check_terms[split..to] {
-                let angle = &state.angles[t.aslot as usize];
-                let length = &state.lengths[t.lslot as usize];
+                let angle = &angle_of(t.aslot as usize);
+                let length = &length_of(t.lslot as usize);
                 let e = mul(angle.unit, t.w);
                 let (r, rdot, rddot) = (length.value, length.rate, length.accel);
                 p += r * e;

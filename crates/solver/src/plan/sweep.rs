@@ -21,6 +21,15 @@ pub struct Sweep {
     /// The configuration at each sample: `configurations[i·branches + b]`.
     configurations: Vec<u8>,
     branches: usize,
+    /// The batched solve's working columns: every angle slot's and length slot's variable at each
+    /// sample (`[slot·stride + i]`, slot 0 the constant), and a step's circle intersections with
+    /// its known velocity and acceleration sums.
+    angle_slots: Vec<VarState>,
+    length_slots: Vec<VarState>,
+    frames: Vec<(cases::Frame4, DVec2, DVec2)>,
+    /// Each sample's time for the root choice, and the conditioning of its rate equations.
+    taus: Vec<f64>,
+    conditioning: Vec<f64>,
 }
 
 impl Sweep {
@@ -121,7 +130,8 @@ impl SolvePlan {
     ///
     /// # Errors
     /// When `input` is not one value per driver (or there is none), or a sample cannot be solved:
-    /// `out` then holds the samples before it.
+    /// `out` then holds the samples before it, and `state`, as after a failed solve, need not be a
+    /// solved state (solve on from one of `out`'s, through [`Sweep::state_at`]).
     pub fn sweep(
         &self,
         input: &[DriverValue],
@@ -158,6 +168,9 @@ impl SolvePlan {
             self.set_driver(k, d, state).map_err(|e| fail(0, e))?;
         }
         let first = input[0];
+        if self.batchable() {
+            return self.sweep_dyads(first, values, state, out);
+        }
         for (i, &value) in values.iter().enumerate() {
             let d = DriverValue { value, ..first };
             // The time the first driver takes to get here at its rate: what the root choice
@@ -165,8 +178,9 @@ impl SolvePlan {
             state.step_hint = self.hint_from(0, &d, state).unwrap_or(0.0);
             state.step_time = None;
             state.conditioning = 1.0;
-            self.set_driver(0, &d, state).map_err(|e| fail(i, e))?;
-            if let Err(e) = self.run_steps(Branching::Nearest, state, true, false) {
+            let solved = (self.set_driver(0, &d, state))
+                .and_then(|()| self.run_steps(Branching::Nearest, state, true, false));
+            if let Err(e) = solved {
                 out.samples = i;
                 return Err(fail(i, e));
             }
@@ -188,5 +202,239 @@ impl SolvePlan {
             self.write_joints(state);
         }
         Ok(())
+    }
+
+    /// Whether the batched solve applies: every step a compiled dyad, the first driver an angle or
+    /// a length.
+    fn batchable(&self) -> bool {
+        self.steps
+            .iter()
+            .all(|s| s.fast.is_some() && s.prepared4.is_some())
+            && matches!(
+                self.drivers.first(),
+                Some(DriverTarget::Angle(_) | DriverTarget::Length(_))
+            )
+    }
+
+    /// The sweep of a plan of dyads, step by step over all samples rather than sample by sample:
+    /// each step's circle intersections (two square roots and a division, in series, for each
+    /// sample) are independent from one sample to the next, so they are computed for every sample
+    /// first, where the processor overlaps them; then, in order, each sample's root (which needs
+    /// the sample before: the root choice predicts from it), angles and rates. The arithmetic of
+    /// each sample is the solve's own, operation for operation, so the digits are the same; so is
+    /// the order of failure (a step stops the later steps at the first sample it fails at, and a
+    /// sample is checked only once every step has solved it).
+    fn sweep_dyads(
+        &self,
+        first: DriverValue,
+        values: &[f64],
+        state: &mut State,
+        out: &mut Sweep,
+    ) -> Result<(), SweepError> {
+        let fail = |(index, error): (usize, SolveError)| SweepError {
+            index,
+            value: values[index],
+            error,
+        };
+        let mut failure = None;
+        let mut limit = values.len();
+        let mut stop = |found: Option<(usize, SolveError)>, limit: &mut usize| {
+            if let Some(found) = found {
+                *limit = found.0;
+                failure = Some(fail(found));
+            }
+        };
+        stop(self.batch_drivers(first, values, state, out), &mut limit);
+        for step in &self.steps {
+            stop(self.batch_step(step, limit, state, out), &mut limit);
+        }
+        stop(self.batch_check(limit, out), &mut limit);
+        self.batch_finish(limit, state, out);
+        failure.map_or(Ok(()), Err)
+    }
+
+    /// The working columns of a batched sweep: every slot at the state's value for every sample
+    /// (the constant slot, the drivers held), the first driver's column the sweep's values, and
+    /// each sample's time for the root choice. The first sample whose value is not finite, if any.
+    fn batch_drivers(
+        &self,
+        first: DriverValue,
+        values: &[f64],
+        state: &State,
+        out: &mut Sweep,
+    ) -> Option<(usize, SolveError)> {
+        let n = values.len();
+        out.angle_slots.clear();
+        out.length_slots.clear();
+        for a in &state.angles {
+            out.angle_slots.extend(std::iter::repeat_n(*a, n));
+        }
+        for l in &state.lengths {
+            out.length_slots.extend(std::iter::repeat_n(*l, n));
+        }
+        let (slot, is_angle) = match self.drivers[0] {
+            DriverTarget::Angle(a) => (a + 1, true),
+            DriverTarget::Length(l) => (l + 1, false),
+            DriverTarget::Path { .. } => unreachable!("a path driver is not batched"),
+        };
+        let column = if is_angle {
+            &mut out.angle_slots[slot * n..(slot + 1) * n]
+        } else {
+            &mut out.length_slots[slot * n..(slot + 1) * n]
+        };
+        out.taus.clear();
+        out.conditioning.clear();
+        out.conditioning.resize(n, 1.0);
+        // The driver's variable before each sample: the state's, then the sample before.
+        let mut old = column[0];
+        for (i, &value) in values.iter().enumerate() {
+            if !(value.is_finite() && first.rate.is_finite() && first.accel.is_finite()) {
+                let what = "the value of driver 1".to_string();
+                return Some((i, SolveError::NonFinite { what }));
+            }
+            // The time the driver takes to get here at its previous rate (as the solve's).
+            let tau = if old.rate == 0.0 {
+                0.0
+            } else {
+                let tau = (value - old.value) / old.rate;
+                if tau.is_finite() { tau } else { 0.0 }
+            };
+            out.taus.push(tau);
+            column[i] = VarState {
+                value,
+                unit: if is_angle { unit(value) } else { DVec2::X },
+                rate: first.rate,
+                accel: first.accel,
+            };
+            old = column[i];
+        }
+        None
+    }
+
+    /// One dyad step over the first `limit` samples of a batched sweep: the circle intersections
+    /// of all, then each sample's root, angles and rates in order. The first sample it fails at.
+    fn batch_step(
+        &self,
+        step: &Step,
+        limit: usize,
+        state: &State,
+        out: &mut Sweep,
+    ) -> Option<(usize, SolveError)> {
+        let (Some(range), Some(p)) = (step.fast, &step.prepared4) else {
+            unreachable!("every step of a batched plan is a dyad");
+        };
+        let n = out.stride;
+        let mut limit = limit;
+        let mut failure = None;
+        out.frames.clear();
+        for i in 0..n.min(limit) {
+            let (angles, lengths) = (&out.angle_slots, &out.length_slots);
+            let [k, v, a] = self.known_sums(step, range, |s| angles[s * n + i], |s| lengths[s * n + i], true);
+            match cases::case4_frame(k, p) {
+                Ok(f) => out.frames.push((f, v, a)),
+                Err(e) => {
+                    failure = Some((i, self.fail(step, e)));
+                    break;
+                }
+            }
+        }
+        limit = limit.min(out.frames.len());
+        let slots = [step.angles[0] + 1, step.angles[1] + 1];
+        // The step's angle as it was before sample i: the state's, then the sample before.
+        let before = |out: &Sweep, s: usize, i: usize| match i {
+            0 => state.angles[s],
+            _ => out.angle_slots[s * n + i - 1],
+        };
+        for i in 0..limit {
+            let (f, v, a) = out.frames[i];
+            let second = step.branch.is_some_and(|slot| {
+                let prev = [&before(out, slots[0], i), &before(out, slots[1], i)];
+                let second = self.second_root(&f, p, prev, out.taus[i]);
+                out.configurations[i * self.branches + slot] = u8::from(second);
+                second
+            });
+            let tip = f.tip(if second { -1.0 } else { 1.0 });
+            let units = f.units(tip, p);
+            let rates = self.dyad_rates(step, &f, tip, v, a, p);
+            for (g, &slot) in slots.iter().enumerate() {
+                let mut x = before(out, slot, i);
+                super::kernel::set_angle(&mut x, units[g]);
+                if let Ok((w, al, _)) = &rates {
+                    (x.rate, x.accel) = (w[g], al[g]);
+                }
+                out.angle_slots[slot * n + i] = x;
+            }
+            match rates {
+                Ok((_, _, rel2)) => out.conditioning[i] = out.conditioning[i].min(rel2),
+                Err(e) => return Some((i, e)),
+            }
+        }
+        failure
+    }
+
+    /// Each of the first `limit` samples' check, as the solve's: the first that fails.
+    fn batch_check(&self, limit: usize, out: &Sweep) -> Option<(usize, SolveError)> {
+        let n = out.stride;
+        let (na, nl) = (
+            out.angle_slots.len() / n.max(1),
+            out.length_slots.len() / n.max(1),
+        );
+        (0..limit).find_map(|i| {
+            let (angles, lengths) = (&out.angle_slots, &out.length_slots);
+            let angle = |s: usize| angles[s * n + i];
+            let length = |s: usize| lengths[s * n + i];
+            let bad = ((1..na).map(angle).chain((1..nl).map(length)))
+                .position(|v| !(v.value.is_finite() && v.rate.is_finite() && v.accel.is_finite()));
+            let checked = match bad {
+                Some(bad) => Err(SolveError::NonFinite {
+                    what: format!("solved variable {}", bad + 1),
+                }),
+                None => self.verify_with(angle, length, true, self.options.residual),
+            };
+            checked.err().map(|e| (i, e))
+        })
+    }
+
+    /// The columns of the first `limit` samples, and the state at the last of them.
+    fn batch_finish(&self, limit: usize, state: &mut State, out: &mut Sweep) {
+        let n = out.stride;
+        let (na, nl) = (state.angles.len(), state.lengths.len());
+        for slot in 1..na {
+            for i in 0..limit {
+                let v = out.angle_slots[slot * n + i];
+                let var = slot - 1;
+                out.angles[3 * var * n + i] = v.value;
+                out.angles[(3 * var + 1) * n + i] = v.rate;
+                out.angles[(3 * var + 2) * n + i] = v.accel;
+            }
+        }
+        for slot in 1..nl {
+            for i in 0..limit {
+                let v = out.length_slots[slot * n + i];
+                let var = slot - 1;
+                out.lengths[3 * var * n + i] = v.value;
+                out.lengths[(3 * var + 1) * n + i] = v.rate;
+                out.lengths[(3 * var + 2) * n + i] = v.accel;
+            }
+        }
+        out.samples = limit;
+        let Some(last) = limit.checked_sub(1) else {
+            return;
+        };
+        for slot in 1..na {
+            state.angles[slot] = out.angle_slots[slot * n + last];
+        }
+        for slot in 1..nl {
+            state.lengths[slot] = out.length_slots[slot * n + last];
+        }
+        let b = self.branches;
+        state
+            .configuration
+            .0
+            .copy_from_slice(&out.configurations[last * b..(last + 1) * b]);
+        state.step_hint = out.taus[last];
+        state.conditioning = out.conditioning[last];
+        self.write_outputs(state, false);
+        self.write_joints(state);
     }
 }
