@@ -7,7 +7,8 @@
 //! solved for at most two unknowns by one of the twelve closed-form cases ([`cases`]).
 //!
 //! Data flows one way: file ([`MechanismFile`]: a [`Sketch`] or a [`LoopFile`]) → [`LoopSystem`] →
-//! [`SolvePlan`] (built once) → [`State`] per input.
+//! [`SolvePlan`] (built once) → [`State`] per input, or a [`Sweep`] of many inputs at once
+//! ([`SolvePlan::sweep`]: the variables in columns, vectors and joints on demand).
 //!
 //! ```
 //! use nbar_solver::Mechanism;

@@ -21,9 +21,10 @@ pub struct Sweep {
     /// The configuration at each sample: `configurations[i·branches + b]`.
     configurations: Vec<u8>,
     branches: usize,
-    /// The batched solve's working columns: every angle slot's and length slot's variable at each
-    /// sample (`[slot·stride + i]`, slot 0 the constant), and a step's circle intersections with
-    /// its known velocity and acceleration sums.
+    /// The batched solve's working variables: every angle slot's and length slot's variable at
+    /// each sample, sample by sample (`[i·slots + slot]`, slot 0 the constant: each sample's
+    /// variables together, as in a state), and a step's circle intersections with its known
+    /// velocity and acceleration sums.
     angle_slots: Vec<VarState>,
     length_slots: Vec<VarState>,
     frames: Vec<(cases::Frame4, DVec2, DVec2)>,
@@ -248,14 +249,15 @@ impl SolvePlan {
         for step in &self.steps {
             stop(self.batch_step(step, limit, state, out), &mut limit);
         }
-        stop(self.batch_check(limit, out), &mut limit);
+        let counts = (state.angles.len(), state.lengths.len());
+        stop(self.batch_check(limit, counts, out), &mut limit);
         self.batch_finish(limit, state, out);
         failure.map_or(Ok(()), Err)
     }
 
-    /// The working columns of a batched sweep: every slot at the state's value for every sample
-    /// (the constant slot, the drivers held), the first driver's column the sweep's values, and
-    /// each sample's time for the root choice. The first sample whose value is not finite, if any.
+    /// The working variables of a batched sweep: every slot at the state's value for every sample
+    /// (the constant slot, the drivers held), the first driver's the sweep's values, and each
+    /// sample's time for the root choice. The first sample whose value is not finite, if any.
     fn batch_drivers(
         &self,
         first: DriverValue,
@@ -266,27 +268,24 @@ impl SolvePlan {
         let n = values.len();
         out.angle_slots.clear();
         out.length_slots.clear();
-        for a in &state.angles {
-            out.angle_slots.extend(std::iter::repeat_n(*a, n));
-        }
-        for l in &state.lengths {
-            out.length_slots.extend(std::iter::repeat_n(*l, n));
+        for _ in 0..n {
+            out.angle_slots.extend_from_slice(&state.angles);
+            out.length_slots.extend_from_slice(&state.lengths);
         }
         let (slot, is_angle) = match self.drivers[0] {
             DriverTarget::Angle(a) => (a + 1, true),
             DriverTarget::Length(l) => (l + 1, false),
             DriverTarget::Path { .. } => unreachable!("a path driver is not batched"),
         };
-        let column = if is_angle {
-            &mut out.angle_slots[slot * n..(slot + 1) * n]
+        let (slots, stride, mut old) = if is_angle {
+            (&mut out.angle_slots, state.angles.len(), state.angles[slot])
         } else {
-            &mut out.length_slots[slot * n..(slot + 1) * n]
+            (&mut out.length_slots, state.lengths.len(), state.lengths[slot])
         };
         out.taus.clear();
         out.conditioning.clear();
         out.conditioning.resize(n, 1.0);
-        // The driver's variable before each sample: the state's, then the sample before.
-        let mut old = column[0];
+        // `old`: the driver's variable before each sample (the state's, then the sample before).
         for (i, &value) in values.iter().enumerate() {
             if !(value.is_finite() && first.rate.is_finite() && first.accel.is_finite()) {
                 let what = "the value of driver 1".to_string();
@@ -300,13 +299,13 @@ impl SolvePlan {
                 if tau.is_finite() { tau } else { 0.0 }
             };
             out.taus.push(tau);
-            column[i] = VarState {
+            old = VarState {
                 value,
                 unit: if is_angle { unit(value) } else { DVec2::X },
                 rate: first.rate,
                 accel: first.accel,
             };
-            old = column[i];
+            slots[i * stride + slot] = old;
         }
         None
     }
@@ -323,13 +322,13 @@ impl SolvePlan {
         let (Some(range), Some(p)) = (step.fast, &step.prepared4) else {
             unreachable!("every step of a batched plan is a dyad");
         };
-        let n = out.stride;
-        let mut limit = limit;
+        let (n, na, nl) = (out.stride, state.angles.len(), state.lengths.len());
         let mut failure = None;
         out.frames.clear();
         for i in 0..n.min(limit) {
-            let (angles, lengths) = (&out.angle_slots, &out.length_slots);
-            let [k, v, a] = self.known_sums(step, range, |s| angles[s * n + i], |s| lengths[s * n + i], true);
+            let angles = &out.angle_slots[i * na..(i + 1) * na];
+            let lengths = &out.length_slots[i * nl..(i + 1) * nl];
+            let [k, v, a] = self.known_sums(step, range, |s| angles[s], |s| lengths[s], true);
             match cases::case4_frame(k, p) {
                 Ok(f) => out.frames.push((f, v, a)),
                 Err(e) => {
@@ -338,12 +337,12 @@ impl SolvePlan {
                 }
             }
         }
-        limit = limit.min(out.frames.len());
+        let limit = limit.min(out.frames.len());
         let slots = [step.angles[0] + 1, step.angles[1] + 1];
         // The step's angle as it was before sample i: the state's, then the sample before.
         let before = |out: &Sweep, s: usize, i: usize| match i {
             0 => state.angles[s],
-            _ => out.angle_slots[s * n + i - 1],
+            _ => out.angle_slots[(i - 1) * na + s],
         };
         for i in 0..limit {
             let (f, v, a) = out.frames[i];
@@ -362,7 +361,7 @@ impl SolvePlan {
                 if let Ok((w, al, _)) = &rates {
                     (x.rate, x.accel) = (w[g], al[g]);
                 }
-                out.angle_slots[slot * n + i] = x;
+                out.angle_slots[i * na + slot] = x;
             }
             match rates {
                 Ok((_, _, rel2)) => out.conditioning[i] = out.conditioning[i].min(rel2),
@@ -373,23 +372,22 @@ impl SolvePlan {
     }
 
     /// Each of the first `limit` samples' check, as the solve's: the first that fails.
-    fn batch_check(&self, limit: usize, out: &Sweep) -> Option<(usize, SolveError)> {
-        let n = out.stride;
-        let (na, nl) = (
-            out.angle_slots.len() / n.max(1),
-            out.length_slots.len() / n.max(1),
-        );
+    fn batch_check(
+        &self,
+        limit: usize,
+        (na, nl): (usize, usize),
+        out: &Sweep,
+    ) -> Option<(usize, SolveError)> {
         (0..limit).find_map(|i| {
-            let (angles, lengths) = (&out.angle_slots, &out.length_slots);
-            let angle = |s: usize| angles[s * n + i];
-            let length = |s: usize| lengths[s * n + i];
-            let bad = ((1..na).map(angle).chain((1..nl).map(length)))
+            let angles = &out.angle_slots[i * na..(i + 1) * na];
+            let lengths = &out.length_slots[i * nl..(i + 1) * nl];
+            let bad = (angles[1..].iter().chain(&lengths[1..]))
                 .position(|v| !(v.value.is_finite() && v.rate.is_finite() && v.accel.is_finite()));
             let checked = match bad {
                 Some(bad) => Err(SolveError::NonFinite {
                     what: format!("solved variable {}", bad + 1),
                 }),
-                None => self.verify_with(angle, length, true, self.options.residual),
+                None => self.verify_with(|s| angles[s], |s| lengths[s], true, self.options.residual),
             };
             checked.err().map(|e| (i, e))
         })
@@ -397,21 +395,14 @@ impl SolvePlan {
 
     /// The columns of the first `limit` samples, and the state at the last of them.
     fn batch_finish(&self, limit: usize, state: &mut State, out: &mut Sweep) {
-        let n = out.stride;
-        let (na, nl) = (state.angles.len(), state.lengths.len());
-        for slot in 1..na {
-            for i in 0..limit {
-                let v = out.angle_slots[slot * n + i];
-                let var = slot - 1;
+        let (n, na, nl) = (out.stride, state.angles.len(), state.lengths.len());
+        for i in 0..limit {
+            for (var, v) in out.angle_slots[i * na + 1..(i + 1) * na].iter().enumerate() {
                 out.angles[3 * var * n + i] = v.value;
                 out.angles[(3 * var + 1) * n + i] = v.rate;
                 out.angles[(3 * var + 2) * n + i] = v.accel;
             }
-        }
-        for slot in 1..nl {
-            for i in 0..limit {
-                let v = out.length_slots[slot * n + i];
-                let var = slot - 1;
+            for (var, v) in out.length_slots[i * nl + 1..(i + 1) * nl].iter().enumerate() {
                 out.lengths[3 * var * n + i] = v.value;
                 out.lengths[(3 * var + 1) * n + i] = v.rate;
                 out.lengths[(3 * var + 2) * n + i] = v.accel;
@@ -421,12 +412,12 @@ impl SolvePlan {
         let Some(last) = limit.checked_sub(1) else {
             return;
         };
-        for slot in 1..na {
-            state.angles[slot] = out.angle_slots[slot * n + last];
-        }
-        for slot in 1..nl {
-            state.lengths[slot] = out.length_slots[slot * n + last];
-        }
+        state
+            .angles
+            .copy_from_slice(&out.angle_slots[last * na..(last + 1) * na]);
+        state
+            .lengths
+            .copy_from_slice(&out.length_slots[last * nl..(last + 1) * nl]);
         let b = self.branches;
         state
             .configuration
