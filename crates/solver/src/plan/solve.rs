@@ -472,11 +472,8 @@ impl SolvePlan {
                 let r = cases::case3(k, b[0], b[1]).map_err(|f| self.fail(step, f))?;
                 [r, r]
             }
-            PositionCase::Case4 => match &step.prepared4 {
-                Some(p) => cases::case4_prepared(k, p),
-                None => cases::case4(k, a[0], a[1]),
-            }
-            .map_err(|f| self.fail(step, f))?,
+            // Constant groups (`prepared4`) are solved by the compiled dyad step instead.
+            PositionCase::Case4 => cases::case4(k, a[0], a[1]).map_err(|f| self.fail(step, f))?,
             PositionCase::OneAngle => {
                 let (u, miss) = cases::one_angle(k, a[0]).map_err(|f| self.fail(step, f))?;
                 self.check_closure(step, miss, self.position_tolerance(step, state))?;

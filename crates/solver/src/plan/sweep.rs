@@ -103,6 +103,16 @@ impl Sweep {
     }
 }
 
+/// Writes sample `i`'s variables (`vars`, a state's slots: the constant slot 0 left out) into
+/// the value, rate and acceleration columns of `columns` (`n` long each).
+fn put_sample(columns: &mut [f64], n: usize, i: usize, vars: &[VarState]) {
+    for (var, v) in vars[1..].iter().enumerate() {
+        columns[3 * var * n + i] = v.value;
+        columns[(3 * var + 1) * n + i] = v.rate;
+        columns[(3 * var + 2) * n + i] = v.accel;
+    }
+}
+
 fn column(columns: &[f64], var: usize, stride: usize, n: usize) -> [&[f64]; 3] {
     let at = |f: usize| &columns[(3 * var + f) * stride..(3 * var + f) * stride + n];
     [at(0), at(1), at(2)]
@@ -185,16 +195,8 @@ impl SolvePlan {
                 out.samples = i;
                 return Err(fail(i, e));
             }
-            for (var, v) in state.angles[1..].iter().enumerate() {
-                out.angles[3 * var * n + i] = v.value;
-                out.angles[(3 * var + 1) * n + i] = v.rate;
-                out.angles[(3 * var + 2) * n + i] = v.accel;
-            }
-            for (var, v) in state.lengths[1..].iter().enumerate() {
-                out.lengths[3 * var * n + i] = v.value;
-                out.lengths[(3 * var + 1) * n + i] = v.rate;
-                out.lengths[(3 * var + 2) * n + i] = v.accel;
-            }
+            put_sample(&mut out.angles, n, i, &state.angles);
+            put_sample(&mut out.lengths, n, i, &state.lengths);
             let b = self.branches;
             out.configurations[i * b..(i + 1) * b].copy_from_slice(&state.configuration.0);
         }
@@ -397,16 +399,8 @@ impl SolvePlan {
     fn batch_finish(&self, limit: usize, state: &mut State, out: &mut Sweep) {
         let (n, na, nl) = (out.stride, state.angles.len(), state.lengths.len());
         for i in 0..limit {
-            for (var, v) in out.angle_slots[i * na + 1..(i + 1) * na].iter().enumerate() {
-                out.angles[3 * var * n + i] = v.value;
-                out.angles[(3 * var + 1) * n + i] = v.rate;
-                out.angles[(3 * var + 2) * n + i] = v.accel;
-            }
-            for (var, v) in out.length_slots[i * nl + 1..(i + 1) * nl].iter().enumerate() {
-                out.lengths[3 * var * n + i] = v.value;
-                out.lengths[(3 * var + 1) * n + i] = v.rate;
-                out.lengths[(3 * var + 2) * n + i] = v.accel;
-            }
+            put_sample(&mut out.angles, n, i, &out.angle_slots[i * na..(i + 1) * na]);
+            put_sample(&mut out.lengths, n, i, &out.length_slots[i * nl..(i + 1) * nl]);
         }
         out.samples = limit;
         let Some(last) = limit.checked_sub(1) else {
