@@ -260,6 +260,9 @@ pub struct Simulation<'m> {
     input: Vec<DriverValue>,
     /// The drivers of the solve in progress (a buffer, so that a step allocates nothing).
     next_input: Vec<DriverValue>,
+    /// Whether `next_input` holds the drivers of the step just reached (its one solve was at the
+    /// step), so that accepting it need not evaluate them again.
+    next_input_at_step: bool,
     state: State,
     trial: State,
     /// The last state reached inside the current step while it is subdivided.
@@ -308,6 +311,7 @@ impl<'m> Simulation<'m> {
             segments,
             input: Vec::new(),
             next_input: Vec::new(),
+            next_input_at_step: false,
             state: mechanism.plan.seed_state(sys),
             trial: mechanism.plan.seed_state(sys),
             base: mechanism.plan.seed_state(sys),
@@ -502,6 +506,10 @@ impl<'m> Simulation<'m> {
 
     /// The time a fraction `f` of the way from the current step to step `next`.
     fn time_at(&self, next: usize, f: f64) -> f64 {
+        if f == 1.0 {
+            // The step itself, exactly at its time (t + (T − t) may miss T by an ulp).
+            return self.time_of(next);
+        }
         self.t + f * (self.time_of(next) - self.t)
     }
 
@@ -524,7 +532,12 @@ impl<'m> Simulation<'m> {
                 } else {
                     self.sweep_value(next)
                 };
-                self.sweep_input_into(here + f * (there - here), out);
+                let value = if f == 1.0 {
+                    there
+                } else {
+                    here + f * (there - here)
+                };
+                self.sweep_input_into(value, out);
             }
         }
     }
@@ -539,7 +552,11 @@ impl<'m> Simulation<'m> {
             Schedule::Time { .. } | Schedule::Times(_) => seg.at(self.time_at(next, f)).value,
             Schedule::Sweep { .. } if i == 0 => {
                 let here = self.input.first().map_or(0.0, |d| d.value);
-                here + f * (self.sweep_value(next) - here)
+                if f == 1.0 {
+                    self.sweep_value(next)
+                } else {
+                    here + f * (self.sweep_value(next) - here)
+                }
             }
             Schedule::Sweep { .. } => seg.at(seg.t0).value,
         }
@@ -590,6 +607,22 @@ impl<'m> Simulation<'m> {
     /// [`Self::reach`], the drivers of each solve written into `input`.
     fn reach_with(&mut self, next: usize, input: &mut Vec<DriverValue>) -> Result<Reached, SolveError> {
         let plan = &self.mechanism.plan;
+        // Most steps are one solve that continues the motion, on the same branch, clear of any
+        // singular pose: tried straight from the current state, with no copy of it kept. Anything
+        // else goes the whole way below, from the first solve again.
+        self.value_into(next, 1.0, input);
+        self.trial.copy_variables_from(&self.state);
+        let tau = self.span(next, 0.0, 1.0);
+        self.trial.step_time = Some(tau);
+        if plan.solve(input, Branching::Nearest, &mut self.trial).is_ok()
+            && self.trial.conditioning >= NEAR_SINGULAR
+            && self.trial.configuration == self.state.configuration
+            && consistent(plan, &self.state, &self.trial, tau)
+        {
+            self.next_input_at_step = true;
+            return Ok(Reached::Step);
+        }
+        self.next_input_at_step = false;
         self.base.clone_from(&self.state);
         let (mut f0, mut f) = (0.0f64, 1.0f64);
         // A bound on the solves of one step, so a pathological input cannot hang the run.
@@ -631,7 +664,7 @@ impl<'m> Simulation<'m> {
                         plan.solve(input, Branching::Nearest, &mut self.trial)?;
                     }
                     let flipped = self.trial.configuration != self.base.configuration;
-                    let continues = consistent(&self.base, &self.trial, tau, plan.size());
+                    let continues = consistent(plan, &self.base, &self.trial, tau);
                     if !continues && !tiny(self) {
                         f = 0.5 * (f0 + f);
                         continue;
@@ -660,7 +693,7 @@ impl<'m> Simulation<'m> {
                             self.trial.clone_from(&self.base);
                             self.trial.step_time = Some(tau);
                             let kept = plan.solve(input, Branching::Keep, &mut self.trial);
-                            if kept.is_err() || !consistent(&self.base, &self.trial, tau, plan.size()) {
+                            if kept.is_err() || !consistent(plan, &self.base, &self.trial, tau) {
                                 if tiny(self) {
                                     return Err(kept.err().unwrap_or_else(|| self.fold_reason()));
                                 }
@@ -894,7 +927,7 @@ impl<'m> Simulation<'m> {
             target.clone_from(from);
             target.step_time = Some(tau);
             plan.solve(&input, Branching::Nearest, target)?;
-            if !consistent(from, target, tau, size) {
+            if !consistent(plan, from, target, tau) {
                 return Ok(None);
             }
         }
@@ -998,13 +1031,7 @@ impl<'m> Simulation<'m> {
             0.5 * (lo + hi)
         };
         let low = if lo_probed { &self.near[1] } else { &self.base };
-        let crosses = singular
-            || consistent(
-                low,
-                &self.trial,
-                self.span(next, lo, hi),
-                self.mechanism.plan.size(),
-            );
+        let crosses = singular || consistent(&self.mechanism.plan, low, &self.trial, self.span(next, lo, hi));
         (lo, hi, at, crosses)
     }
 
@@ -1039,9 +1066,14 @@ impl<'m> Simulation<'m> {
 
     fn accept(&mut self, step: usize) {
         std::mem::swap(&mut self.state, &mut self.trial);
-        let mut input = std::mem::take(&mut self.input);
-        self.input_into(step, &mut input);
-        self.input = input;
+        if std::mem::take(&mut self.next_input_at_step) {
+            // The same values `input_into` gives: a step's drivers are evaluated at its own time.
+            std::mem::swap(&mut self.input, &mut self.next_input);
+        } else {
+            let mut input = std::mem::take(&mut self.input);
+            self.input_into(step, &mut input);
+            self.input = input;
+        }
         self.step = step;
         self.t = self.time_of(step);
     }
@@ -1170,20 +1202,19 @@ const STEP_TOLERANCE: f64 = 0.1;
 /// another branch — near a fold, where two branches come close; at a change point, onto the branch
 /// whose velocity jumps; across a gap where the mechanism does not assemble — misses by as much as
 /// it moves, and is subdivided.
-fn consistent(a: &State, b: &State, tau: f64, size: f64) -> bool {
+fn consistent(plan: &crate::SolvePlan, a: &State, b: &State, tau: f64) -> bool {
     if tau == 0.0 {
         return true;
     }
-    let moved_most = (a.joints.iter().zip(&b.joints))
-        .map(|(x, y)| (y.p - x.p).length_squared())
+    // Only the joints the plan moves: the misses of every other joint are zero.
+    let (x, y) = (&a.joints, &b.joints);
+    let moved_most = (plan.moving_joints())
+        .map(|j| (y[j].p - x[j].p).length_squared())
         .fold(0.0f64, f64::max)
         .sqrt();
-    let floor = 0.01 * moved_most + 1e-9 * size;
-    a.joints.iter().zip(&b.joints).all(|(x, y)| {
-        if x == y && x.v == DVec2::ZERO && x.a == DVec2::ZERO {
-            // A joint at rest in both (a ground pivot): every miss below is zero.
-            return true;
-        }
+    let floor = 0.01 * moved_most + 1e-9 * plan.size();
+    plan.moving_joints().all(|j| {
+        let (x, y) = (&x[j], &y[j]);
         let ahead = x.p + tau * (x.v + 0.5 * tau * x.a);
         let back = y.p - tau * (y.v - 0.5 * tau * y.a);
         let speed_ahead = (x.v + tau * x.a - y.v) * tau;

@@ -247,6 +247,13 @@ impl SolvePlan {
         }
     }
 
+    /// The joints a solve moves (every other joint stands still, the same in every state of the
+    /// mechanism), in placement order.
+    #[inline]
+    pub(crate) fn moving_joints(&self) -> impl Iterator<Item = usize> + Clone + '_ {
+        self.joint_terms.iter().map(|j| j.joint as usize)
+    }
+
     /// The unit vector where the motion so far predicts an angle τ later: e^{i(φ + ωτ + ½ατ²)}, or
     /// e^{iφ} itself when τ = 0 or the predicted turn is more than [`MAX_PREDICTED_TURN`] (the input
     /// jumped).
