@@ -233,7 +233,26 @@ fn csv_json_and_mcap_agree() {
             "/nbar/state" => states.push((m.log_time, serde_json::from_slice::<Value>(&m.data).unwrap())),
             "/nbar/scene" => {
                 let v: Value = serde_json::from_slice(&m.data).unwrap();
-                assert_eq!(v["entities"][0]["spheres"].as_array().unwrap().len(), 8);
+                let entity = &v["entities"][0];
+                assert_eq!(entity["spheres"].as_array().unwrap().len(), 8);
+                // The links: one line list over the joints (in system order, drawn to within a
+                // millionth of the mechanism's size), a segment a link and a plate's outline
+                // closed: Jansen's seven links (two of them plates of three joints) are 11 segments.
+                let lines = entity["lines"].as_array().unwrap();
+                assert_eq!(lines.len(), 1);
+                assert_eq!(lines[0]["type"], 2);
+                assert_eq!(lines[0]["indices"].as_array().unwrap().len(), 22);
+                let points = lines[0]["points"].as_array().unwrap();
+                for (j, name) in ["O", "B", "A", "C", "F", "E", "G", "H"].iter().enumerate() {
+                    for axis in ["x", "y"] {
+                        let drawn = points[j][axis].as_f64().unwrap();
+                        let sphere = entity["spheres"][j]["pose"]["position"][axis].as_f64().unwrap();
+                        let exact = table.get(scenes, &format!("{name}.{axis}"));
+                        // 10⁻⁶ × the mechanism's size (its longest vector, k: 61.9).
+                        assert!((drawn - exact).abs() <= 1e-6 * 61.9, "{name}.{axis} at {scenes}");
+                        assert_eq!(drawn, sphere);
+                    }
+                }
                 scenes += 1;
             }
             other => panic!("topic {other}"),
@@ -871,7 +890,12 @@ fn forces_in_the_mcap() {
                     a["pose"]["position"]["x"].as_f64().unwrap(),
                     a["pose"]["position"]["y"].as_f64().unwrap(),
                 );
-                assert!((x - table.get(k, "A.x")).abs() < 1e-12 && (y - table.get(k, "A.y")).abs() < 1e-12);
+                // Drawn to 10⁻⁶ × the mechanism's size (its longest vector, the rocker: 9 m).
+                let tolerance = 1e-6 * 9.0;
+                assert!(
+                    (x - table.get(k, "A.x")).abs() <= tolerance
+                        && (y - table.get(k, "A.y")).abs() <= tolerance
+                );
                 // Along the force on the first body listed at A (L3).
                 let q = &a["pose"]["orientation"];
                 let angle = 2.0 * q["z"].as_f64().unwrap().atan2(q["w"].as_f64().unwrap());

@@ -10,13 +10,15 @@ use serde_json::{Value, json};
 use super::centres::CentreColumns;
 use super::forces::ForceColumns;
 use super::json::{events_json, push_row_json, push_state_json, state_schema};
-use super::number::push_number;
+use super::number::{COORDINATE_TOLERANCE, push_coordinate, push_number};
 use super::pipeline::{Chunk, Pipeline, Row, Text};
 use super::recorder::{Recorder, vector_info};
 
-/// Appends a `foxglove.SceneUpdate` message drawing the mechanism in the x–y plane: each link as a
-/// line through its joints (closed for a plate), each joint as a sphere (ground joints grey), and
-/// each of `arrows` (a tail and the arrow's vector) as a red arrow: the pins' forces.
+/// Appends a `foxglove.SceneUpdate` message drawing the mechanism in the x–y plane: the links as one
+/// line list over the joints (a segment a link, a plate's outline closed), each joint as a sphere
+/// (ground joints grey), and each of `arrows` (a tail and the arrow's vector) as a red arrow: the
+/// pins' forces. Its coordinates are written at the precision they are drawn at (see
+/// [`push_coordinate`]): the state message beside it carries every digit.
 pub fn push_scene_update(
     buf: &mut String,
     system: &LoopSystem,
@@ -28,11 +30,12 @@ pub fn push_scene_update(
     use std::fmt::Write as _;
     const IDENTITY: &str = r#""orientation":{"x":0,"y":0,"z":0,"w":1}"#;
     let size = system.size();
+    let tolerance = COORDINATE_TOLERANCE * size;
     let point = |buf: &mut String, x: f64, y: f64| {
         buf.push_str("{\"x\":");
-        push_number(buf, x);
+        push_coordinate(buf, x, tolerance);
         buf.push_str(",\"y\":");
-        push_number(buf, y);
+        push_coordinate(buf, y, tolerance);
         buf.push_str(",\"z\":0}");
     };
     write!(
@@ -84,25 +87,39 @@ pub fn push_scene_update(
         });
     }
     buf.push_str("],\"lines\":[");
-    let mut first = true;
-    for b in bodies.iter().filter(|b| b.angle.is_some() && b.joints.len() >= 2) {
-        if !first {
-            buf.push(',');
-        }
-        first = false;
-        write!(
-            buf,
-            r#"{{"type":{},"pose":{{"position":{{"x":0,"y":0,"z":0}},{IDENTITY}}},"thickness":"#,
-            if b.joints.len() > 2 { 1 } else { 0 }
-        )
-        .unwrap_or_default();
+    // Every link in one line list over the joints, each joint's position written once: a link
+    // through two joints is one segment, a plate the closed outline of its joints.
+    let mut links = bodies
+        .iter()
+        .filter(|b| b.angle.is_some() && b.joints.len() >= 2)
+        .peekable();
+    if links.peek().is_some() {
+        buf.push_str(r#"{"type":2,"pose":{"position":{"x":0,"y":0,"z":0},"#);
+        buf.push_str(IDENTITY);
+        buf.push_str(r#"},"thickness":"#);
         push_number(buf, 0.01 * size);
-        buf.push_str(r#","scale_invariant":false,"color":{"r":0.2,"g":0.4,"b":0.8,"a":1},"colors":[],"indices":[],"points":["#);
-        for (i, &j) in b.joints.iter().enumerate() {
+        buf.push_str(
+            r#","scale_invariant":false,"color":{"r":0.2,"g":0.4,"b":0.8,"a":1},"colors":[],"indices":["#,
+        );
+        let mut first = true;
+        for b in links {
+            let n = b.joints.len();
+            let segments = if n > 2 { n } else { 1 };
+            for k in 0..segments {
+                let (from, to) = (b.joints[k], b.joints[(k + 1) % n]);
+                if !first {
+                    buf.push(',');
+                }
+                first = false;
+                write!(buf, "{from},{to}").unwrap_or_default();
+            }
+        }
+        buf.push_str("],\"points\":[");
+        for (i, s) in state.joints.iter().enumerate() {
             if i > 0 {
                 buf.push(',');
             }
-            point(buf, state.joints[j].p.x, state.joints[j].p.y);
+            point(buf, s.p.x, s.p.y);
         }
         buf.push_str("]}");
     }
@@ -300,9 +317,11 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
             .compression(chunk_compression(how.compressed))
             .disable_seeking(!seek)
             .library(format!("nbar {}", env!("CARGO_PKG_VERSION")));
-        // zstd's fastest level: a recording is written far more often than it is moved.
+        // zstd's fastest level: a recording is written far more often than it is moved. On the
+        // writing thread: zstd's own workers would split no 1 MB chunk, only copy it about and make
+        // the writer wait for it (a 10⁶-step recording took 7 % longer that way, docs/BENCHMARKS.md).
         #[cfg(not(target_arch = "wasm32"))]
-        let options = options.compression_level(1);
+        let options = options.compression_level(1).compression_threads(0);
         let mut writer = options.create(out).map_err(mcap_error)?;
         let system = &mechanism.system;
         let state_schema = writer
