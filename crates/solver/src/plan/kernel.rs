@@ -35,12 +35,18 @@ impl KnownTerm {
 
     /// The term's vector z = w·r·e^{iθ} and its two derivatives ż = (ṙ + irω)·e, z̈ = ((r̈ − rω²) +
     /// i(2ṙω + rα))·e, with e = w·e^{iθ}, from its angle and length variables.
+    ///
+    /// A fixed length (the constant slot 0: r = 1, ṙ = r̈ = 0) takes the short forms ż = iωe and
+    /// z̈ = iαe − ω²e, the same numbers (the terms dropped are exact zeros).
     #[inline]
     fn eval_of(&self, angle: &VarState, length: &VarState) -> [DVec2; 3] {
         let e = mul(angle.unit, self.w);
-        let (r, rdot, rddot) = (length.value, length.rate, length.accel);
         let (omega, alpha) = (angle.rate, angle.accel);
         let ie = i_times(e);
+        if self.lslot == 0 {
+            return [e, omega * ie, alpha * ie - (omega * omega) * e];
+        }
+        let (r, rdot, rddot) = (length.value, length.rate, length.accel);
         let rw = r * omega;
         [
             r * e,
