@@ -267,3 +267,62 @@ fn a_run_starts_in_any_assembly_of_a_block() {
         ));
     }
 }
+
+/// Past a fold, where the loops cannot close, a block's Newton solve gives up at the first
+/// iteration that no step (down to a millionth of Newton's) can improve — not after all 60
+/// iterations, each halving its step twenty times — and a run still stops at the limit, on the pose
+/// just before it, which solves.
+#[test]
+fn newton_past_a_fold_gives_up_at_once() {
+    // The shipped Stephenson III with its joints moved so that its crank meets a limit.
+    let path = format!(
+        "{}/../../assets/examples/stephenson3-sixbar.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let moved = [
+        ("O2", -0.7714, -1.8563),
+        ("O4", 1.9412, -2.4165),
+        ("O6", -4.0158, 8.431),
+        ("A", -1.5987, -1.7602),
+        ("B", 6.9212, 2.6969),
+        ("C", 5.963, 3.586),
+        ("D", -3.7096, 8.0976),
+    ];
+    for j in v["joints"].as_array_mut().unwrap() {
+        let &(_, x, y) = moved.iter().find(|(id, _, _)| j["id"] == *id).unwrap();
+        (j["x"], j["y"]) = (x.into(), y.into());
+    }
+    let m = Mechanism::from_json(&v.to_string()).unwrap();
+    let options = nbar_solver::SimulationOptions {
+        schedule: nbar_solver::Schedule::Time { dt: DT, steps: N },
+        ..Default::default()
+    };
+    let mut sim = nbar_solver::Simulation::new(&m, options).unwrap();
+    while sim.advance().unwrap() {}
+    let Some(&nbar_solver::Event::Limit { value, .. }) = sim.events().first() else {
+        panic!("no limit: {:?}", sim.events());
+    };
+    let last = sim.input()[0];
+    assert!(value > last.value, "the crank turns forward to its limit");
+    // From the last pose, at a hundredth of a step to three steps past the limit: a third of the
+    // iterations at most (7 to 10 here; before, all 60).
+    for f in [0.01, 0.1, 0.5, 1.0, 3.0] {
+        let mut state = sim.state().clone();
+        let beyond = DriverValue {
+            value: value + f * DT,
+            ..last
+        };
+        match m.plan.solve(&[beyond], Branching::Nearest, &mut state) {
+            Err(SolveError::NoConvergence { iterations, .. }) => {
+                assert!(
+                    iterations <= nbar_solver::MAX_ITERATIONS / 3,
+                    "{f}: {iterations} iterations"
+                )
+            }
+            other => panic!("{f} of a step past the fold: {other:?}"),
+        }
+    }
+    let mut state = sim.state().clone();
+    assert!(m.plan.solve(&[last], Branching::Keep, &mut state).is_ok());
+}

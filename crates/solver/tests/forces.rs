@@ -338,9 +338,9 @@ proptest! {
     #[test]
     fn six_bars_balance_power(c in coords(14)) {
         power_balance_on(watt2(&c), &c, OnLimit::Reverse)?;
-        // Stopped at a limit: turning back at a Stephenson III's limits takes its coupled loops'
-        // Newton solves tens of seconds in a debug build.
-        power_balance_on(stephenson3(&c), &c, OnLimit::Stop)?;
+        // Turning back at its limits too: its coupled loops' Newton solves past a fold give up as
+        // soon as no step lowers the residual.
+        power_balance_on(stephenson3(&c), &c, OnLimit::Reverse)?;
     }
     #[test]
     fn jansen_legs_balance_power(c in unit_coords(16)) { power_balance(perturbed("jansen.json", &c, 0.02), &c)?; }
@@ -359,8 +359,8 @@ proptest! {
     #[test]
     fn six_bars_agree_with_lagrange(c in coords(14)) {
         agrees_with_lagrange_on(watt2(&c), &c, OnLimit::Reverse)?;
-        // Stopped at a limit, as in `six_bars_balance_power`.
-        agrees_with_lagrange_on(stephenson3(&c), &c, OnLimit::Stop)?;
+        // Turning back at its limits, as in `six_bars_balance_power`.
+        agrees_with_lagrange_on(stephenson3(&c), &c, OnLimit::Reverse)?;
     }
     /// At the documented extreme scales (lengths 1e-6 and 1e6; the loads, masses and gravity as they
     /// are), the forces still agree with the independent solver and balance the power.
