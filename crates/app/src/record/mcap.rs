@@ -14,6 +14,9 @@ use super::number::{COORDINATE_TOLERANCE, push_coordinate, push_number};
 use super::pipeline::{Chunk, Pipeline, Row, Text};
 use super::recorder::{Recorder, vector_info};
 
+/// An identity rotation, as a scene's poses write it.
+const IDENTITY: &str = r#""orientation":{"x":0,"y":0,"z":0,"w":1}"#;
+
 /// Appends a `foxglove.SceneUpdate` message drawing the mechanism in the x–y plane: the links as one
 /// line list over the joints (a segment a link, a plate's outline closed), each joint as a sphere
 /// (ground joints grey), and each of `arrows` (a tail and the arrow's vector) as a red arrow: the
@@ -28,7 +31,6 @@ pub fn push_scene_update(
     log_time_ns: u64,
 ) {
     use std::fmt::Write as _;
-    const IDENTITY: &str = r#""orientation":{"x":0,"y":0,"z":0,"w":1}"#;
     let size = system.size();
     let tolerance = COORDINATE_TOLERANCE * size;
     let point = |buf: &mut String, x: f64, y: f64| {
@@ -87,8 +89,20 @@ pub fn push_scene_update(
         });
     }
     buf.push_str("],\"lines\":[");
-    // Every link in one line list over the joints, each joint's position written once: a link
-    // through two joints is one segment, a plate the closed outline of its joints.
+    push_links(buf, bodies, state, size, &point);
+    buf.push_str("]}]}");
+}
+
+/// The links of a scene update: one line list over the joints, each joint's position once (by
+/// `point`), a segment a link and a plate's outline closed; nothing where no link moves.
+fn push_links(
+    buf: &mut String,
+    bodies: &[Body],
+    state: &State,
+    size: f64,
+    point: &dyn Fn(&mut String, f64, f64),
+) {
+    use std::fmt::Write as _;
     let mut links = bodies
         .iter()
         .filter(|b| b.angle.is_some() && b.joints.len() >= 2)
@@ -123,7 +137,6 @@ pub fn push_scene_update(
         }
         buf.push_str("]}");
     }
-    buf.push_str("]}]}");
 }
 
 /// A JSON Schema for the `foxglove.SceneUpdate` messages nbar writes (the parts of the published
