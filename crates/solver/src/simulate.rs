@@ -594,7 +594,8 @@ impl<'m> Simulation<'m> {
     /// step size. A change of sign that does continue it is a change point: bracketed to
     /// [`CHANGE_BRACKET`] of a step from a pose clear of it, stepped across and reported as
     /// [`Event::ChangePoint`]; a pose next to one takes its values from the branch on either side
-    /// ([`Self::through_singular`]). A failure halves the step too (the predictor then starts nearer):
+    /// ([`Self::through_singular`]). A failure halves the step too (the predictor then starts nearer;
+    /// after a success the next try is the nearest fraction that failed, not the step's end):
     /// at a pose with no assembly beyond, located to [`LIMIT_TOLERANCE`], it is a limit; a block of
     /// loops that does not converge even so, away from a fold, is an error, never a limit.
     fn reach(&mut self, next: usize) -> Result<Reached, SolveError> {
@@ -625,6 +626,11 @@ impl<'m> Simulation<'m> {
         self.next_input_at_step = false;
         self.base.clone_from(&self.state);
         let (mut f0, mut f) = (0.0f64, 1.0f64);
+        // The nearest fraction of the step at which a solve failed (no assembly there, or none found
+        // from the base of that time): after a success, the next try goes there rather than back to
+        // the end of the step, so that a limit is bracketed in one bisection, not in one per pose
+        // reached on the way.
+        let mut failed_at = f64::INFINITY;
         // A bound on the solves of one step, so a pathological input cannot hang the run.
         let mut budget = 4096usize;
         loop {
@@ -725,6 +731,7 @@ impl<'m> Simulation<'m> {
                     | SolveError::NoConvergence { .. }),
                 ) => {
                     if !tiny(self) {
+                        failed_at = failed_at.min(f);
                         f = 0.5 * (f0 + f);
                         continue;
                     }
@@ -744,7 +751,11 @@ impl<'m> Simulation<'m> {
                 std::mem::swap(&mut self.base, &mut self.trial);
                 return Ok(Reached::Step);
             }
-            f = 1.0;
+            if f0 >= failed_at {
+                // Reached after all (the failure was of a solve from farther away).
+                failed_at = f64::INFINITY;
+            }
+            f = failed_at.min(1.0);
         }
     }
 
