@@ -610,12 +610,13 @@ impl<'m> Simulation<'m> {
         let plan = &self.mechanism.plan;
         // Most steps are one solve that continues the motion, on the same branch, clear of any
         // singular pose: tried straight from the current state, with no copy of it kept. Anything
-        // else goes the whole way below, from the first solve again.
+        // else goes the whole way below, that solve standing as its first.
         self.value_into(next, 1.0, input);
         self.trial.copy_variables_from(&self.state);
         let tau = self.span(next, 0.0, 1.0);
         self.trial.step_time = Some(tau);
-        if plan.solve(input, Branching::Nearest, &mut self.trial).is_ok()
+        let first = plan.solve(input, Branching::Nearest, &mut self.trial);
+        if first.is_ok()
             && self.trial.conditioning >= NEAR_SINGULAR
             && self.trial.configuration == self.state.configuration
             && consistent(plan, &self.state, &self.trial, tau)
@@ -633,14 +634,20 @@ impl<'m> Simulation<'m> {
         let mut failed_at = f64::INFINITY;
         // A bound on the solves of one step, so a pathological input cannot hang the run.
         let mut budget = 4096usize;
+        let mut first = Some(first);
         loop {
             budget = budget.saturating_sub(1);
-            self.value_into(next, f, input);
-            // The trial's outputs are read only once its solve has succeeded, and it writes them all.
-            self.trial.copy_variables_from(&self.base);
             let tau = self.span(next, f0, f);
-            self.trial.step_time = Some(tau);
-            let result = plan.solve(input, Branching::Nearest, &mut self.trial);
+            // The first try is the one made above (the whole step from the same state, into the
+            // trial); each later one is solved here.
+            let result = first.take().unwrap_or_else(|| {
+                self.value_into(next, f, input);
+                // The trial's outputs are read only once its solve has succeeded, and it writes
+                // them all.
+                self.trial.copy_variables_from(&self.base);
+                self.trial.step_time = Some(tau);
+                plan.solve(input, Branching::Nearest, &mut self.trial)
+            });
             // Whether the step is as small as it gets: asked only where a step went wrong.
             let tiny = move |sim: &Self| budget == 0 || sim.tiny(next, f0, f);
             match result {

@@ -19,9 +19,10 @@ pub const COORDINATE_TOLERANCE: f64 = 1e-6;
 /// mechanism's scale, or out of single precision's range).
 pub fn push_coordinate(buf: &mut String, x: f64, tolerance: f64) {
     // Rounding to single precision and the shortest decimal of that each miss by at most half a
-    // unit in its last place: together by at most ε·|x| (plus the smallest subnormal's step).
+    // unit in its last place, ε/2·|x| and ε/2·(1 + ε/2)·|x|: together by less than 1.01·ε·|x|
+    // (plus the smallest subnormal's step).
     let single = x as f32;
-    let miss = x.abs() * f64::from(f32::EPSILON) + f64::from(f32::from_bits(1));
+    let miss = x.abs() * 1.01 * f64::from(f32::EPSILON) + f64::from(f32::from_bits(1));
     if single.is_finite() && miss <= tolerance {
         buf.push_str(zmij::Buffer::new().format(single));
     } else {

@@ -133,8 +133,8 @@ impl SolvePlan {
     /// Solves a block's positions by damped Newton–Raphson from the state's current values, then (with
     /// `rates`) its velocities and accelerations. Each iteration takes the Newton step, halved until
     /// |F| decreases (down to a millionth of it); the solve fails ([`SolveError::NoConvergence`])
-    /// after [`SolveOptions::block_iterations`], or at once when no such step lowers |F| while it is
-    /// still above a hundred times the tolerance: u is then at a stationary point of |F|² that is no
+    /// after [`SolveOptions::block_iterations`], or at once when no such step lowers |F| from above
+    /// the tolerance while it stays above a hundred times it: u is then at a stationary point of |F|² that is no
     /// solution (past a fold, where the loops do not close), which further iterations only revisit.
     pub(crate) fn block_step(&self, block: &Block, state: &mut State, rates: bool) -> Result<(), SolveError> {
         let n = block.unknowns.len();
@@ -244,7 +244,7 @@ impl SolvePlan {
                 }
                 lambda *= 0.5;
             }
-            if !(residual < before) && residual > 100.0 * tol {
+            if before > tol && !(residual < before) && residual > 100.0 * tol {
                 // Not even a millionth of the Newton step lowers |F|: u is at a stationary point of
                 // |F|² away from a solution — past a fold, where the loops do not close — and
                 // further iterations would only repeat this search.
