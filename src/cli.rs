@@ -627,7 +627,7 @@ fn check(path: Option<&Path>) -> anyhow::Result<()> {
     writeln!(out, "inversions (--ground LINK): {}", inversions.join(", "))?;
     print_state(&mut out, &m, &state)?;
     print_centres(&mut out, sys, &state)?;
-    if sys.dynamics.is_some() {
+    if m.dynamics.is_some() {
         print_forces(&mut out, &m, &state).with_context(|| label.clone())?;
     }
     Ok(())
@@ -1116,10 +1116,10 @@ fn print_forces(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> 
             fmt(*mo)
         )?;
     }
-    for (s, t) in sys.dynamics.iter().flat_map(|d| &d.springs).zip(&f.springs) {
+    for (s, t) in m.dynamics.iter().flat_map(|d| &d.springs).zip(&f.springs) {
         writeln!(out, "  spring {}: tension {}", s.id, fmt(*t))?;
     }
-    for (d, x) in sys.dynamics.iter().flat_map(|d| &d.dampers).zip(&f.dampers) {
+    for (d, x) in m.dynamics.iter().flat_map(|d| &d.dampers).zip(&f.dampers) {
         let what = if d.links.is_some() { "torque" } else { "force" };
         writeln!(out, "  damper {}: {what} {}", d.id, fmt(*x))?;
     }
@@ -1426,7 +1426,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         } else {
             "--contour force"
         };
-        if m.system.dynamics.is_none() {
+        if m.dynamics.is_none() {
             bail!(
                 "{label}: {what}: the file has no `dynamics` (masses, gravity, loads): there are no forces to draw"
             );

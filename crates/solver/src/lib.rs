@@ -21,18 +21,17 @@
 mod block;
 pub mod cases;
 mod centres;
+mod compile;
 mod complex;
 pub mod contour;
+mod defaults;
 pub mod error;
-mod file;
 pub mod forces;
+mod format;
 mod fourbar;
-mod graph;
 mod invert;
 mod links;
-mod loopfile;
 mod mechanism;
-mod model;
 pub mod open;
 mod plan;
 mod simulate;
@@ -46,16 +45,15 @@ pub use centres::{
     collinearity, intersect,
 };
 pub use error::{Error, ModelError, PlanError, SolveError, StuckLoop};
-pub use file::{MAX_FILE_BYTES, MechanismFile};
+pub use format::{
+    DriverKind, DriverSpec, LinePoint, LoopFile, LoopSpec, LoopVector, MAX_FILE_BYTES, MechanismFile, Origin,
+    Sketch, SketchEnd, SketchJoint, SketchLink, SketchPoint, SketchSlider, end_base_name, line_point_name,
+    virtual_name,
+};
 pub use fourbar::{FourBar, Grashof, grashof};
 pub use invert::Frame;
 pub use links::Body;
-pub use loopfile::{LoopFile, LoopSpec, LoopVector, Origin};
 pub use mechanism::{DEFAULT_DT, Mechanism};
-pub use model::{
-    DriverKind, DriverSpec, LinePoint, Sketch, SketchEnd, SketchJoint, SketchLink, SketchPoint, SketchSlider,
-    end_base_name, line_point_name, virtual_name,
-};
 pub use plan::{
     Branching, Configuration, DriverValue, JointState, MAX_ENUMERATED_BRANCHES, RESIDUAL_TOL, SolveOptions,
     SolvePlan, State, Step, Sweep, SweepError, Unknown, VectorState,

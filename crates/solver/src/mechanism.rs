@@ -4,9 +4,9 @@
 use std::collections::BTreeMap;
 
 use crate::error::{Error, ModelError, PlanError, SolveError};
-use crate::file::MechanismFile;
-use crate::loopfile::LoopFile;
-use crate::model::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
+use crate::format::LoopFile;
+use crate::format::MechanismFile;
+use crate::format::{DriverKind, DriverSpec, Dynamics, Sketch, SketchJoint, SketchLink, SketchSlider};
 use crate::plan::{Branching, Configuration, DriverValue, SolvePlan, State};
 use crate::system::{Driver, DriverTarget, EndPath, LoopSystem, Role};
 
@@ -19,6 +19,8 @@ pub struct Mechanism {
     pub plan: SolvePlan,
     /// The sketch it was built from (with default drivers applied), if any.
     pub sketch: Option<Sketch>,
+    /// The file's masses, gravity, loads, springs and dampers, for the forces.
+    pub dynamics: Option<Dynamics>,
 }
 
 impl Driver {
@@ -110,6 +112,7 @@ impl Mechanism {
         Ok(Mechanism {
             system,
             plan,
+            dynamics: sketch.dynamics.clone(),
             sketch: Some(sketch),
         })
     }
@@ -131,6 +134,7 @@ impl Mechanism {
             let m = Mechanism {
                 system,
                 plan,
+                dynamics: sketch.dynamics.clone(),
                 sketch: Some(sketch),
             };
             return Ok((m, true));
@@ -139,6 +143,7 @@ impl Mechanism {
         let m = Mechanism {
             system,
             plan,
+            dynamics: sketch.dynamics.clone(),
             sketch: Some(sketch),
         };
         Ok((m, false))
@@ -155,6 +160,7 @@ impl Mechanism {
             system,
             plan,
             sketch: None,
+            dynamics: file.dynamics.clone(),
         })
     }
 
@@ -174,11 +180,8 @@ impl Mechanism {
     /// See [`crate::forces::ForcePlan::new`].
     pub fn force_plan(&self, inertial: bool) -> Result<crate::forces::ForcePlan, crate::forces::ForceError> {
         let none = crate::forces::Dynamics::default();
-        let plan = crate::forces::ForcePlan::new(
-            &self.system,
-            self.system.dynamics.as_ref().unwrap_or(&none),
-            inertial,
-        )?;
+        let plan =
+            crate::forces::ForcePlan::new(&self.system, self.dynamics.as_ref().unwrap_or(&none), inertial)?;
         if let Ok(state) = self.initial_state() {
             // Singular at the sketched pose (a dead centre): the first step solved finds the order.
             plan.prepare(&self.system, &state).ok();
@@ -277,6 +280,7 @@ impl Mechanism {
     /// The mechanism in loop form.
     pub fn to_loop_file(&self) -> LoopFile {
         let mut file = self.system.to_loop_file();
+        file.dynamics = self.dynamics.clone();
         if let Some(s) = &self.sketch {
             file.description = s.description.clone();
         }
@@ -395,7 +399,7 @@ impl Mechanism {
             sliders,
             points: Vec::new(),
             ends,
-            dynamics: sys.dynamics.clone(),
+            dynamics: self.dynamics.clone(),
             drivers,
         })
     }

@@ -293,8 +293,6 @@ pub struct LoopSystem {
     pub drivers: Vec<Driver>,
     /// Joint placements in an order where each parent comes first.
     pub placement: Vec<(usize, JointPlacement)>,
-    /// The file's masses, gravity, loads and springs, for the forces (not the kinematics).
-    pub dynamics: Option<crate::forces::Dynamics>,
 }
 
 impl LoopSystem {

@@ -15,6 +15,7 @@ pub use nbar_solver::forces::POWER_TOLERANCE;
 pub struct ForceColumns {
     plan: ForcePlan,
     system: LoopSystem,
+    dynamics: Option<nbar_solver::forces::Dynamics>,
     names: Vec<String>,
     forces: Forces,
     /// Whether the last update solved (false at a singular pose: the fields are left empty).
@@ -40,14 +41,14 @@ impl ForceColumns {
                 names.push(format!("slider.{}.moment", v.name));
             }
         }
-        for s in sys.dynamics.iter().flat_map(|d| &d.springs) {
+        for s in m.dynamics.iter().flat_map(|d| &d.springs) {
             names.push(format!("spring.{}.tension", s.id));
         }
-        for d in sys.dynamics.iter().flat_map(|d| &d.dampers) {
+        for d in m.dynamics.iter().flat_map(|d| &d.dampers) {
             let what = if d.links.is_some() { "torque" } else { "force" };
             names.push(format!("damper.{}.{what}", d.id));
         }
-        if sys.dynamics.as_ref().is_some_and(|d| d.output.is_some()) {
+        if m.dynamics.as_ref().is_some_and(|d| d.output.is_some()) {
             names.push("mechanical_advantage".into());
         }
         names.push("power.input".into());
@@ -55,6 +56,7 @@ impl ForceColumns {
         Ok(ForceColumns {
             plan,
             system: sys.clone(),
+            dynamics: m.dynamics.clone(),
             names,
             forces: Forces::default(),
             solved: false,
@@ -118,7 +120,7 @@ impl ForceColumns {
         }
         v.extend(&f.springs);
         v.extend(&f.dampers);
-        if self.system.dynamics.as_ref().is_some_and(|d| d.output.is_some()) {
+        if self.dynamics.as_ref().is_some_and(|d| d.output.is_some()) {
             // No advantage where the effort is zero: an empty field, not a number.
             v.push(f.mechanical_advantage.unwrap_or(f64::NAN));
         }

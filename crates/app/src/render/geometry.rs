@@ -3,7 +3,7 @@
 //! that close open chains.
 
 use glam::DVec2;
-use nbar_solver::{LoopSystem, Role, State};
+use nbar_solver::{LoopSystem, Mechanism, Role, State};
 
 use super::theme::Rgba;
 
@@ -21,17 +21,18 @@ pub struct Polyline {
 /// The construction lines of open chains: their virtual vectors (labelled into `labels`) and, seen
 /// from the ground (not `inverted`), their ends' workspaces and driven paths, faint.
 pub(super) fn construction(
-    system: &LoopSystem,
+    m: &Mechanism,
     state: &State,
     theme: super::theme::Theme,
     unit: f64,
     inverted: bool,
     labels: &mut Vec<LinkLabel>,
 ) -> Vec<Polyline> {
+    let system = &m.system;
     let mut out = virtual_vectors(system, state, theme.construction(), unit, labels);
     // Not in an inversion: a spring's fixed end is fixed in the real ground's frame.
     if !inverted {
-        out.extend(springs_and_dampers(system, state, theme.construction(), unit));
+        out.extend(springs_and_dampers(m, state, theme.construction(), unit));
         out.extend(workspace_rings(system, theme.faint_construction(), unit));
         out.extend(end_paths(system, theme.faint_construction(), unit));
     }
@@ -40,9 +41,10 @@ pub(super) fn construction(
 
 /// The springs (a zigzag of eight teeth between straight ends) and linear dampers (a rod into an
 /// open box) of the system's dynamics at `state`, between their attachments.
-fn springs_and_dampers(system: &LoopSystem, state: &State, colour: Rgba, unit: f64) -> Vec<Polyline> {
+fn springs_and_dampers(m: &Mechanism, state: &State, colour: Rgba, unit: f64) -> Vec<Polyline> {
     use nbar_solver::forces::attachment_point;
-    let Some(d) = &system.dynamics else {
+    let system = &m.system;
+    let Some(d) = &m.dynamics else {
         return Vec::new();
     };
     let ends = |a, b| {

@@ -357,7 +357,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
     }
     scene.centrodes = centrode_lines(&options.centrodes, theme, unit);
     let inverted = options.ground.is_some();
-    scene.construction = construction(sys, state, theme, unit, inverted, &mut scene.links);
+    scene.construction = construction(m, state, theme, unit, inverted, &mut scene.links);
     if let Some((centres, pairs)) = &options.centres {
         scene.centres = centre_marks(m, centres, pairs, state);
     }

@@ -216,7 +216,7 @@ impl NbarApp {
             crate::record::CentreColumns::with_pairs(&s.mechanism.system, (*s.centres).clone(), pairs)
         });
         // The forces, when the sketch has dynamics whose equations can be planned.
-        let forces = (s.mechanism.system.dynamics.as_ref())
+        let forces = (s.mechanism.dynamics.as_ref())
             .and_then(|_| crate::record::ForceColumns::new(&s.mechanism, false).ok());
         match kind {
             Export::PlotCsv => {

@@ -71,11 +71,9 @@ impl Value {
                 output: b,
             }
             | Value::Advantage { input: a, output: b } => a.max(b) < m.system.vectors.len(),
-            Value::Effort(d) => d < m.system.drivers.len() && m.system.dynamics.is_some(),
-            Value::Tension(k) => m.system.dynamics.as_ref().is_some_and(|d| k < d.springs.len()),
-            Value::Reaction(_) | Value::LoadAdvantage | Value::Power | Value::Energy => {
-                m.system.dynamics.is_some()
-            }
+            Value::Effort(d) => d < m.system.drivers.len() && m.dynamics.is_some(),
+            Value::Tension(k) => m.dynamics.as_ref().is_some_and(|d| k < d.springs.len()),
+            Value::Reaction(_) | Value::LoadAdvantage | Value::Power | Value::Energy => m.dynamics.is_some(),
         }
     }
 
@@ -188,7 +186,7 @@ impl Value {
                 None => "|F| pin ?".into(),
             },
             Value::Tension(s) => {
-                let spring = m.system.dynamics.as_ref().and_then(|d| d.springs.get(s));
+                let spring = m.dynamics.as_ref().and_then(|d| d.springs.get(s));
                 format!("tension({})", spring.map_or("?", |s| s.id.as_str()))
             }
             Value::LoadAdvantage => "MA = load/effort".into(),

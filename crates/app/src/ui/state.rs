@@ -49,7 +49,7 @@ impl Solved {
     /// The forces of every step of the run (solved on first use), when the sketch has dynamics
     /// whose equations can be planned.
     pub fn force_run(&self) -> Option<Rc<super::force_run::ForceRun>> {
-        self.mechanism.system.dynamics.as_ref()?;
+        self.mechanism.dynamics.as_ref()?;
         let plan = self.forces.as_ref().ok()?;
         let mut cache = self.force_run.borrow_mut();
         let run = cache.get_or_insert_with(|| {

@@ -9,7 +9,7 @@ use super::{
 };
 use crate::complex::{cross, mul, mul_conj, unit};
 use crate::error::ModelError;
-use crate::model::check_number;
+use crate::format::check_number;
 use crate::system::{DriverTarget, LoopSystem, Role, VarKind};
 
 /// The polar second moment about its centroid of the polygon `pts` (counter-clockwise or not),

@@ -20,12 +20,11 @@
 
 mod build;
 mod sparse;
-mod spec;
 
 use glam::DVec2;
 
+pub use crate::format::{Attachment, DamperSpec, Dynamics, Frame, LoadSpec, MassSpec, SpringSpec, Table};
 pub use build::default_inertia;
-pub use spec::{Attachment, DamperSpec, Dynamics, Frame, LoadSpec, MassSpec, SpringSpec, Table};
 
 use crate::complex::{cross, i_times, mul, unit};
 use crate::error::ModelError;

@@ -25,7 +25,7 @@ pub(super) fn check_scales(system: &LoopSystem) -> Result<(), PlanError> {
         };
         let speed = d.rate.abs() * scale;
         let accel = (d.accel.abs() * scale).max(d.rate * d.rate * size);
-        let too_large = |reached: f64| !(reached < crate::model::MAX_MAGNITUDE);
+        let too_large = |reached: f64| !(reached < crate::format::MAX_MAGNITUDE);
         let (what, value, reached) = if too_large(speed) {
             (names.0, d.rate, speed)
         } else if too_large(accel) {
@@ -43,7 +43,7 @@ pub(super) fn check_scales(system: &LoopSystem) -> Result<(), PlanError> {
             value,
             size,
             reached,
-            limit: crate::model::MAX_MAGNITUDE,
+            limit: crate::format::MAX_MAGNITUDE,
         });
     }
     Ok(())

@@ -14,70 +14,21 @@
 
 use super::*;
 
-/// A known moving term of a dyad step, its constant factors folded when the plan is built: the term
-/// is `w · L[lslot] · e^{i·A[aslot]}`, with `w = sign · scale · e^{i·offset}` (a fixed length points
-/// at the constant slot 0, whose value is 1 and rates 0).
-#[derive(Debug, Clone, Copy)]
-pub(super) struct KnownTerm {
-    w: DVec2,
-    lslot: u32,
-    aslot: u32,
-}
-
-impl KnownTerm {
-    fn of(sign: f64, s: &Source) -> KnownTerm {
-        KnownTerm {
-            w: sign * s.scale * s.unit,
-            lslot: s.lslot as u32,
-            aslot: s.aslot as u32,
-        }
-    }
-
-    /// The term's vector z = w·r·e^{iθ} and its two derivatives ż = (ṙ + irω)·e, z̈ = ((r̈ − rω²) +
-    /// i(2ṙω + rα))·e, with e = w·e^{iθ}, from its angle and length variables.
-    ///
-    /// A fixed length (the constant slot 0: r = 1, ṙ = r̈ = 0) takes the short forms ż = iωe and
-    /// z̈ = iαe − ω²e, the same numbers (the terms dropped are exact zeros).
-    #[inline]
-    fn eval_of(&self, angle: &VarState, length: &VarState) -> [DVec2; 3] {
-        let e = mul(angle.unit, self.w);
-        let (omega, alpha) = (angle.rate, angle.accel);
-        let ie = i_times(e);
-        if self.lslot == 0 {
-            return [e, omega * ie, alpha * ie - (omega * omega) * e];
-        }
-        let (r, rdot, rddot) = (length.value, length.rate, length.accel);
-        let rw = r * omega;
-        [
-            r * e,
-            rdot * e + rw * ie,
-            (rddot - rw * omega) * e + (2.0 * rdot * omega + r * alpha) * ie,
-        ]
-    }
-
-    /// [`KnownTerm::eval_of`] in `state`.
-    #[inline]
-    fn eval(&self, state: &State) -> [DVec2; 3] {
-        self.eval_of(
-            &state.angles[self.aslot as usize],
-            &state.lengths[self.lslot as usize],
+/// The largest turn (rad; for lengths, this fraction of the size) a root choice predicts over.
+pub(super) const MAX_PREDICTED_TURN: f64 = 0.5;
+/// e^{iδ}, by its Taylor series for the small turns of one step (a prediction needs no more than
+/// that) and by `sin_cos` beyond.
+#[inline]
+pub(super) fn turn(delta: f64) -> DVec2 {
+    if delta.abs() < 0.25 {
+        let d2 = delta * delta;
+        DVec2::new(
+            1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0)),
+            delta * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0)),
         )
+    } else {
+        unit(delta)
     }
-
-    /// The term's vector alone.
-    #[inline]
-    fn position_of(&self, angle: &VarState, length: &VarState) -> DVec2 {
-        length.value * mul(angle.unit, self.w)
-    }
-}
-
-/// A moving joint placed from its parent along a vector (the placement tree, parents first), the
-/// vector's constant factors folded: p = p_parent + z, with z the [`KnownTerm`] of sign · vector.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct JointTerm {
-    joint: u32,
-    parent: u32,
-    term: KnownTerm,
 }
 
 impl SolvePlan {
@@ -266,10 +217,10 @@ impl SolvePlan {
     #[inline]
     pub(super) fn predicted(&self, v: &VarState, tau: f64) -> DVec2 {
         let delta = tau * (v.rate + 0.5 * tau * v.accel);
-        if tau == 0.0 || !(delta.abs() < super::solve::MAX_PREDICTED_TURN) {
+        if tau == 0.0 || !(delta.abs() < MAX_PREDICTED_TURN) {
             v.unit
         } else {
-            mul(v.unit, super::solve::turn(delta))
+            mul(v.unit, turn(delta))
         }
     }
 }

@@ -39,6 +39,72 @@ use crate::state::{FIXED, VarState};
 pub(crate) use build::default_driven_angles;
 pub use sweep::{Sweep, SweepError};
 
+/// A known moving term of a dyad step, its constant factors folded when the plan is built: the term
+/// is `w · L[lslot] · e^{i·A[aslot]}`, with `w = sign · scale · e^{i·offset}` (a fixed length points
+/// at the constant slot 0, whose value is 1 and rates 0).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct KnownTerm {
+    w: DVec2,
+    lslot: u32,
+    aslot: u32,
+}
+
+impl KnownTerm {
+    fn of(sign: f64, s: &Source) -> KnownTerm {
+        KnownTerm {
+            w: sign * s.scale * s.unit,
+            lslot: s.lslot as u32,
+            aslot: s.aslot as u32,
+        }
+    }
+
+    /// The term's vector z = w·r·e^{iθ} and its two derivatives ż = (ṙ + irω)·e, z̈ = ((r̈ − rω²) +
+    /// i(2ṙω + rα))·e, with e = w·e^{iθ}, from its angle and length variables.
+    ///
+    /// A fixed length (the constant slot 0: r = 1, ṙ = r̈ = 0) takes the short forms ż = iωe and
+    /// z̈ = iαe − ω²e, the same numbers (the terms dropped are exact zeros).
+    #[inline]
+    fn eval_of(&self, angle: &VarState, length: &VarState) -> [DVec2; 3] {
+        let e = mul(angle.unit, self.w);
+        let (omega, alpha) = (angle.rate, angle.accel);
+        let ie = i_times(e);
+        if self.lslot == 0 {
+            return [e, omega * ie, alpha * ie - (omega * omega) * e];
+        }
+        let (r, rdot, rddot) = (length.value, length.rate, length.accel);
+        let rw = r * omega;
+        [
+            r * e,
+            rdot * e + rw * ie,
+            (rddot - rw * omega) * e + (2.0 * rdot * omega + r * alpha) * ie,
+        ]
+    }
+
+    /// [`KnownTerm::eval_of`] in `state`.
+    #[inline]
+    fn eval(&self, state: &State) -> [DVec2; 3] {
+        self.eval_of(
+            &state.angles[self.aslot as usize],
+            &state.lengths[self.lslot as usize],
+        )
+    }
+
+    /// The term's vector alone.
+    #[inline]
+    fn position_of(&self, angle: &VarState, length: &VarState) -> DVec2 {
+        length.value * mul(angle.unit, self.w)
+    }
+}
+
+/// A moving joint placed from its parent along a vector (the placement tree, parents first), the
+/// vector's constant factors folded: p = p_parent + z, with z the [`KnownTerm`] of sign · vector.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct JointTerm {
+    joint: u32,
+    parent: u32,
+    term: KnownTerm,
+}
+
 /// The most two-root steps whose configurations [`SolvePlan::configurations`] enumerates (2ⁿ solves).
 pub const MAX_ENUMERATED_BRANCHES: usize = 16;
 
@@ -171,9 +237,9 @@ pub struct SolvePlan {
     options: SolveOptions,
     pub(crate) blocks: Vec<Block>,
     /// The known moving terms of the compiled dyad steps, their constant factors folded.
-    known: Vec<kernel::KnownTerm>,
+    known: Vec<KnownTerm>,
     /// The moving joints, compiled from `moving_joints` (see [`SolvePlan::compile`]).
-    joint_terms: Vec<kernel::JointTerm>,
+    joint_terms: Vec<JointTerm>,
     /// Every loop's moving terms, for the check of each solved state: loop l's are
     /// `check_terms[check_loops[l].terms.0..check_loops[l].terms.2]`, those of fixed length first
     /// (up to `terms.1`).

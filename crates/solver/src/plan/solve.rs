@@ -3,22 +3,7 @@
 
 use super::*;
 
-/// The largest turn (rad; for lengths, this fraction of the size) a root choice predicts over.
-pub(super) const MAX_PREDICTED_TURN: f64 = 0.5;
-/// e^{iδ}, by its Taylor series for the small turns of one step (a prediction needs no more than
-/// that) and by `sin_cos` beyond.
-#[inline]
-pub(super) fn turn(delta: f64) -> DVec2 {
-    if delta.abs() < 0.25 {
-        let d2 = delta * delta;
-        DVec2::new(
-            1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0)),
-            delta * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0)),
-        )
-    } else {
-        unit(delta)
-    }
-}
+use super::kernel::MAX_PREDICTED_TURN;
 
 impl SolvePlan {
     /// Solves positions, velocities and accelerations at the drivers' values `input` (one per driver,

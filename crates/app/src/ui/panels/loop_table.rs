@@ -110,7 +110,10 @@ fn force_rows(app: &NbarApp) -> Option<Result<Vec<ForceRow>, String>> {
             [Some(r.x), Some(r.y), Some(r.length())],
         ));
     }
-    for (s, t) in (sys.dynamics.iter()).flat_map(|d| &d.springs).zip(&f.springs) {
+    for (s, t) in (solved.mechanism.dynamics.iter())
+        .flat_map(|d| &d.springs)
+        .zip(&f.springs)
+    {
         rows.push((format!("spring {} tension", s.id), scalar(*t)));
     }
     if let Some(ma) = f.mechanical_advantage {

@@ -152,7 +152,7 @@ fn series_menu(solved: &super::super::state::Solved, ui: &mut egui::Ui) -> Optio
             }
         });
     }
-    if m.system.dynamics.is_some() {
+    if m.dynamics.is_some() {
         ui.menu_button("Forces", |ui| add = add.or(forces_menu(solved, ui)));
     }
     add
@@ -182,10 +182,10 @@ fn forces_menu(solved: &super::super::state::Solved, ui: &mut egui::Ui) -> Optio
             item(ui, format!("pin {j} on {b}"), Value::Reaction(k));
         }
     });
-    for (k, s) in (m.system.dynamics.iter()).flat_map(|d| &d.springs).enumerate() {
+    for (k, s) in (m.dynamics.iter()).flat_map(|d| &d.springs).enumerate() {
         item(ui, format!("Spring tension ({})", s.id), Value::Tension(k));
     }
-    if m.system.dynamics.as_ref().is_some_and(|d| d.output.is_some()) {
+    if m.dynamics.as_ref().is_some_and(|d| d.output.is_some()) {
         item(
             ui,
             "Mechanical advantage (load/effort)".into(),

@@ -8,6 +8,8 @@
 
 use std::collections::VecDeque;
 
+use crate::system::{Loop, LoopSystem, Role, Term};
+
 /// The work (vertices and edges visited by the candidates' searches) after which Horton's method
 /// gives way to the fundamental cycles: graphs whose loops are long (one big polygon) would take
 /// time quadratic in their size to search.
@@ -346,6 +348,32 @@ fn walk_members(
         }
     }
     out
+}
+
+/// The loops of a system's joint graph, named L1, L2, … in the order found (shortest first).
+pub(crate) fn find_loops(system: &LoopSystem) -> Vec<Loop> {
+    let edges: Vec<(usize, usize)> = system
+        .vectors
+        .iter()
+        .map(|v| (v.from.unwrap_or(0), v.to.unwrap_or(0)))
+        .collect();
+    let ground: Vec<bool> = system.joints.iter().map(|j| j.ground).collect();
+    let late: Vec<bool> = system
+        .vectors
+        .iter()
+        .map(|v| matches!(v.role, Role::Ground))
+        .collect();
+    cycle_basis(system.joints.len(), &edges, &ground, &late)
+        .into_iter()
+        .enumerate()
+        .map(|(k, cycle)| Loop {
+            name: format!("{}", k + 1),
+            terms: cycle
+                .into_iter()
+                .map(|(vector, sign)| Term { sign, vector })
+                .collect(),
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::check::check_number;
 use crate::error::ModelError;
-use crate::model::check_number;
 
 /// The dynamics of a mechanism file, in either form: mass properties of its links, gravity, loads,
 /// springs and dampers, and the load whose ratio to the driver's effort is the mechanical

@@ -3,9 +3,9 @@
 use serde::Deserialize;
 use serde::de::IgnoredAny;
 
+use super::loops::LoopFile;
+use super::sketch::Sketch;
 use crate::error::ModelError;
-use crate::loopfile::LoopFile;
-use crate::model::Sketch;
 
 /// The largest mechanism file read (bytes): 64 MiB, far above the 20 000 items a file may hold, so
 /// that reading stays bounded on any input (`/dev/zero`, a runaway generator). Readers of files read

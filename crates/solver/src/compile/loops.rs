@@ -1,0 +1,727 @@
+//! A loop-form file compiled to its loop system: each vector's r and θ read as a number, an unknown
+//! (with its guess), a driver's or a tie to another vector's angle; each loop's signed terms
+//! checked to walk a closed path over the joints when the vectors name them.
+
+use std::collections::BTreeMap;
+
+use glam::DVec2;
+use serde_json::Value;
+
+use crate::error::ModelError;
+use crate::format::{DriverKind, DriverSpec, LoopFile, check_count, check_ids, check_number, driver_numbers};
+use crate::system::{
+    Angle, Driver, DriverTarget, Joint, Length, Loop, LoopSystem, Role, Term, Var, VarKind, Vector,
+};
+
+enum RSpec {
+    Fixed(f64),
+    Unknown(f64),
+    Driven,
+}
+
+enum ThetaSpec {
+    Fixed(f64),
+    Unknown(f64),
+    Driven,
+    Tie(String, f64),
+}
+
+fn bad(item: &str, field: &'static str, message: &str) -> ModelError {
+    ModelError::BadValue {
+        item: format!("vector `{item}`"),
+        field,
+        message: message.into(),
+    }
+}
+
+fn number(item: &str, field: &'static str, v: &Value) -> Result<f64, ModelError> {
+    match v.as_f64() {
+        Some(x) => check_number(&format!("vector `{item}`"), field, x),
+        None => Err(bad(item, field, &format!("expected a number, got {v}"))),
+    }
+}
+
+fn parse_r(id: &str, v: &Value) -> Result<RSpec, ModelError> {
+    const ALLOWED: &str = "expected a positive number, \"unknown\", {\"unknown\": guess} or \"driven\"";
+    match v {
+        Value::Number(_) => {
+            let r = number(id, "r", v)?;
+            if !(r > 0.0) || r < f64::MIN_POSITIVE {
+                return Err(ModelError::BadLength {
+                    item: format!("vector `{id}`"),
+                    value: r,
+                });
+            }
+            Ok(RSpec::Fixed(r))
+        }
+        Value::String(s) if s == "unknown" => Ok(RSpec::Unknown(0.0)),
+        Value::String(s) if s == "driven" => Ok(RSpec::Driven),
+        Value::Object(m) if m.len() == 1 && m.contains_key("unknown") => {
+            Ok(RSpec::Unknown(number(id, "r", &m["unknown"])?))
+        }
+        _ => Err(bad(id, "r", &format!("{ALLOWED}, got {v}"))),
+    }
+}
+
+fn parse_theta(id: &str, v: &Value) -> Result<ThetaSpec, ModelError> {
+    const ALLOWED: &str = "expected degrees, \"unknown\", {\"unknown\": guess_deg}, \"driven\" or {\"tie\": vector, \"plus_deg\": offset}";
+    match v {
+        Value::Number(_) => Ok(ThetaSpec::Fixed(number(id, "theta_deg", v)?.to_radians())),
+        Value::String(s) if s == "unknown" => Ok(ThetaSpec::Unknown(0.0)),
+        Value::String(s) if s == "driven" => Ok(ThetaSpec::Driven),
+        Value::Object(m) if m.len() == 1 && m.contains_key("unknown") => Ok(ThetaSpec::Unknown(
+            number(id, "theta_deg", &m["unknown"])?.to_radians(),
+        )),
+        Value::Object(m) if m.contains_key("tie") && m.keys().all(|k| k == "tie" || k == "plus_deg") => {
+            let Some(target) = m["tie"].as_str() else {
+                return Err(bad(id, "theta_deg", "`tie` must name a vector"));
+            };
+            let plus = match m.get("plus_deg") {
+                Some(p) => number(id, "theta_deg", p)?.to_radians(),
+                None => 0.0,
+            };
+            Ok(ThetaSpec::Tie(target.into(), plus))
+        }
+        _ => Err(bad(id, "theta_deg", &format!("{ALLOWED}, got {v}"))),
+    }
+}
+
+/// Splits `"+r2"`, `"-r2"`, `"r2"` into sign and id. The id is what follows the sign exactly (ids may
+/// hold spaces), so a written file reads back; a hand-written `"+ r2"` falls back to the trimmed id.
+fn parse_term(t: &str) -> (f64, &str, &str) {
+    let (sign, rest) = if let Some(rest) = t.strip_prefix('-') {
+        (-1.0, rest)
+    } else if let Some(rest) = t.strip_prefix('+') {
+        (1.0, rest)
+    } else {
+        (1.0, t)
+    };
+    (sign, rest, rest.trim())
+}
+
+/// When every vector of a loop names its joints, the loop must walk them head to tail back to its
+/// start (Σ sᵢ rᵢ e^{iθᵢ} = 0 is then the closure of a real chain of links); otherwise the joints
+/// contradict the loop, and a sketch made from them would not be the same mechanism.
+fn check_closed_walk(system: &LoopSystem, loop_id: &str, terms: &[Term]) -> Result<(), ModelError> {
+    let ends: Option<Vec<(usize, usize)>> = terms
+        .iter()
+        .map(|t| {
+            let v = &system.vectors[t.vector];
+            let (a, b) = (v.from?, v.to?);
+            Some(if t.sign > 0.0 { (a, b) } else { (b, a) })
+        })
+        .collect();
+    let Some(ends) = ends else { return Ok(()) };
+    let name = |j: usize| system.joints[j].name.as_str();
+    for (k, pair) in ends.iter().enumerate() {
+        let next = ends[(k + 1) % ends.len()];
+        if pair.1 != next.0 {
+            let next_vector = &system.vectors[terms[(k + 1) % terms.len()].vector].name;
+            return Err(ModelError::BadValue {
+                item: format!("loop `{loop_id}`"),
+                field: "terms",
+                message: format!(
+                    "the vectors do not run head to tail: `{}` ends at joint `{}` but the next one, `{next_vector}`, starts at `{}`",
+                    system.vectors[terms[k].vector].name,
+                    name(pair.1),
+                    name(next.0)
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// A loop-form path driver's vector at its initial value: its polar form (see
+/// [`crate::EndPath::polar`]), or an error naming the driver when the path starts at the vector's tail.
+fn path_start(
+    path: &crate::system::EndPath,
+    spec: &DriverSpec,
+    d: usize,
+    v0: f64,
+    rate: f64,
+    accel: f64,
+) -> Result<([f64; 3], [f64; 3]), ModelError> {
+    path.polar(v0, rate, accel, 0.0)
+        .map_err(|stop| ModelError::BadDriver {
+            driver: spec.label(d),
+            message: match stop {
+                crate::system::PathStop::AtBase => {
+                    "the path starts at the virtual vector's tail, where its angle is undefined".into()
+                }
+                crate::system::PathStop::PastEnd => "its `s0` is past the ends of its points".into(),
+            },
+        })
+}
+
+/// One loop-form file's compilation in progress: its lookups, its parsed r and θ, and the system as
+/// built so far. Its methods are the stages, run in order by [`LoopFile::compile`].
+struct LoopCompiler<'a> {
+    file: &'a LoopFile,
+    index: BTreeMap<&'a str, usize>,
+    rs: Vec<RSpec>,
+    thetas: Vec<ThetaSpec>,
+    /// The driver of each driven angle and length, by vector.
+    angle_driver: BTreeMap<usize, usize>,
+    length_driver: BTreeMap<usize, usize>,
+    system: LoopSystem,
+    drivers: Vec<Option<Driver>>,
+    /// The angle variable of each vector that is a root (unknown or driven), and every vector's
+    /// angle once its ties are resolved.
+    var_of: Vec<Option<usize>>,
+    angles: Vec<Option<Angle>>,
+    joint_of: BTreeMap<String, usize>,
+}
+
+impl LoopFile {
+    /// Compiles the loop form into a loop system.
+    ///
+    /// # Errors
+    /// When an id is repeated or unknown, a value is out of range, or the loops do not make a system (the error names the loop, vector or value).
+    pub fn compile(&self) -> Result<LoopSystem, ModelError> {
+        let mut c = LoopCompiler::new(self)?;
+        for (d, spec) in self.drivers.iter().enumerate() {
+            c.driver(d, spec)?;
+        }
+        c.driven_have_drivers()?;
+        c.angle_vars()?;
+        c.resolve_ties()?;
+        c.joints_by_name();
+        for k in 0..self.vectors.len() {
+            c.vector(k)?;
+        }
+        c.check_bodies()?;
+        c.loops()?;
+        c.place()
+    }
+}
+
+impl<'a> LoopCompiler<'a> {
+    /// The file's form, counts and ids checked, its vectors indexed and their r and θ parsed.
+    fn new(file: &'a LoopFile) -> Result<LoopCompiler<'a>, ModelError> {
+        if let Some(f) = &file.form
+            && f != "loops"
+        {
+            return Err(ModelError::UnknownForm(f.clone()));
+        }
+        check_count("vectors", file.vectors.len())?;
+        check_count("loops", file.loops.len())?;
+        check_count("drivers", file.drivers.len())?;
+        check_ids(
+            "vector",
+            file.vectors
+                .iter()
+                .enumerate()
+                .map(|(k, v)| ("vectors", k, v.id.as_str())),
+        )?;
+        check_ids(
+            "loop",
+            file.loops
+                .iter()
+                .enumerate()
+                .map(|(k, l)| ("loops", k, l.id.as_str())),
+        )?;
+        let index: BTreeMap<&str, usize> = file
+            .vectors
+            .iter()
+            .enumerate()
+            .map(|(k, v)| (v.id.as_str(), k))
+            .collect();
+        let rs: Vec<RSpec> = file
+            .vectors
+            .iter()
+            .map(|v| parse_r(&v.id, &v.r))
+            .collect::<Result<_, _>>()?;
+        let thetas: Vec<ThetaSpec> = file
+            .vectors
+            .iter()
+            .map(|v| parse_theta(&v.id, &v.theta_deg))
+            .collect::<Result<_, _>>()?;
+        Ok(LoopCompiler {
+            file,
+            index,
+            rs,
+            thetas,
+            angle_driver: BTreeMap::new(),
+            length_driver: BTreeMap::new(),
+            system: LoopSystem {
+                name: file.name.clone(),
+                joints: Vec::new(),
+                vectors: Vec::new(),
+                angles: Vec::new(),
+                lengths: Vec::new(),
+                loops: Vec::new(),
+                drivers: Vec::new(),
+                placement: Vec::new(),
+            },
+            drivers: vec![None; file.drivers.len()],
+            var_of: vec![None; file.vectors.len()],
+            angles: vec![None; file.vectors.len()],
+            joint_of: BTreeMap::new(),
+        })
+    }
+
+    /// A driver: the `vector` it names (driven in the fields its kind drives, once), a virtual one
+    /// for a path, and its initial value given.
+    fn driver(&mut self, d: usize, spec: &DriverSpec) -> Result<(), ModelError> {
+        let label = spec.label(d);
+        let bad_driver = |message: String| ModelError::BadDriver {
+            driver: label.clone(),
+            message,
+        };
+        if spec.link.is_some() || spec.slider.is_some() || spec.about.is_some() || spec.toward.is_some() {
+            return Err(bad_driver("in loop form a driver names a `vector`".into()));
+        }
+        let Some(vid) = &spec.vector else {
+            return Err(bad_driver("a loop-form driver needs a `vector`".into()));
+        };
+        let Some(&k) = self.index.get(vid.as_str()) else {
+            return Err(ModelError::UnknownId {
+                kind: "vector",
+                id: vid.clone(),
+                referrer: format!("driver `{label}`"),
+            });
+        };
+        super::open::check_path_fields(spec, &label)?;
+        let path = matches!(
+            spec.kind,
+            DriverKind::Line | DriverKind::Circle | DriverKind::Points
+        );
+        let angle = path || spec.kind == DriverKind::Angle;
+        let length = path || spec.kind == DriverKind::Length;
+        for (on, map, ok, field) in [
+            (
+                angle,
+                &mut self.angle_driver,
+                matches!(self.thetas[k], ThetaSpec::Driven),
+                "theta_deg",
+            ),
+            (
+                length,
+                &mut self.length_driver,
+                matches!(self.rs[k], RSpec::Driven),
+                "r",
+            ),
+        ] {
+            if !on {
+                continue;
+            }
+            if !ok {
+                return Err(bad_driver(format!(
+                    "vector `{vid}` must have `{field}: \"driven\"`"
+                )));
+            }
+            if map.insert(k, d).is_some() {
+                return Err(bad_driver(format!("vector `{vid}` has two drivers")));
+            }
+        }
+        if path && !self.file.vectors[k].r#virtual {
+            return Err(bad_driver(format!(
+                "a line, circle or points driver moves a free end: vector `{vid}` must be `\"virtual\": true`"
+            )));
+        }
+        let missing = match spec.kind {
+            DriverKind::Angle | DriverKind::Circle => spec.theta0_deg.is_none().then_some("theta0_deg"),
+            DriverKind::Length | DriverKind::Line | DriverKind::Points => spec.s0.is_none().then_some("s0"),
+        };
+        if let Some(f) = missing {
+            return Err(bad_driver(format!(
+                "in loop form the initial value `{f}` is required"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Every `"driven"` r and θ is named by a driver.
+    fn driven_have_drivers(&self) -> Result<(), ModelError> {
+        for (k, v) in self.file.vectors.iter().enumerate() {
+            if matches!(self.thetas[k], ThetaSpec::Driven) && !self.angle_driver.contains_key(&k) {
+                return Err(bad(
+                    &v.id,
+                    "theta_deg",
+                    "is \"driven\" but no angle driver names this vector",
+                ));
+            }
+            if matches!(self.rs[k], RSpec::Driven) && !self.length_driver.contains_key(&k) {
+                return Err(bad(
+                    &v.id,
+                    "r",
+                    "is \"driven\" but no length driver names this vector",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Angle variables for the unknown and driven roots (a driver of an angle alone made here).
+    fn angle_vars(&mut self) -> Result<(), ModelError> {
+        for (k, v) in self.file.vectors.iter().enumerate() {
+            let (kind, seed) = match self.thetas[k] {
+                ThetaSpec::Unknown(g) => (VarKind::Unknown, g),
+                ThetaSpec::Driven => {
+                    let d = self.angle_driver[&k];
+                    let spec = &self.file.drivers[d];
+                    let (v0, rate, accel) = driver_numbers(spec, &spec.label(d), 0.0)?;
+                    if let Some(path) = super::open::loop_path(spec, &spec.label(d))? {
+                        // The vector's angle at the path's start; its driver is made with its length.
+                        let (_, [theta, ..]) = path_start(&path, spec, d, v0, rate, accel)?;
+                        (VarKind::Driven(d), theta)
+                    } else {
+                        self.drivers[d] = Some(Driver {
+                            name: spec.label(d),
+                            target: DriverTarget::Angle(self.system.angles.len()),
+                            value: v0,
+                            rate,
+                            accel,
+                            path: None,
+                        });
+                        (VarKind::Driven(d), v0)
+                    }
+                }
+                _ => continue,
+            };
+            self.var_of[k] = Some(self.system.angles.len());
+            self.system.angles.push(Var {
+                name: format!("θ({})", v.body.clone().unwrap_or_else(|| v.id.clone())),
+                kind,
+                root: k,
+                seed,
+                nonnegative: false,
+            });
+        }
+        Ok(())
+    }
+
+    /// Ties resolved to a root: a fixed angle or a variable, plus the accumulated offset. Each chain
+    /// of ties is walked once: every vector on it is resolved with it (linear in the vectors), and a
+    /// vector met again on the chain being walked closes a cycle.
+    fn resolve_ties(&mut self) -> Result<(), ModelError> {
+        let mut on_chain = vec![false; self.file.vectors.len()];
+        let mut chain: Vec<(usize, f64)> = Vec::new();
+        for k in 0..self.file.vectors.len() {
+            chain.clear();
+            let mut at = k;
+            // The sum of the offsets from k to `at`.
+            let mut offset = 0.0;
+            let resolved = loop {
+                if let Some(a) = self.angles[at] {
+                    break a;
+                }
+                match &self.thetas[at] {
+                    ThetaSpec::Fixed(t) => break Angle::Fixed(*t),
+                    ThetaSpec::Unknown(_) | ThetaSpec::Driven => {
+                        break Angle::Var {
+                            var: self.var_of[at].unwrap_or(0),
+                            offset: 0.0,
+                        };
+                    }
+                    ThetaSpec::Tie(target, plus) => {
+                        if on_chain[at] {
+                            for &(c, _) in &chain {
+                                on_chain[c] = false;
+                            }
+                            return Err(ModelError::TieCycle(self.file.vectors[k].id.clone()));
+                        }
+                        on_chain[at] = true;
+                        chain.push((at, offset));
+                        let Some(&next) = self.index.get(target.as_str()) else {
+                            return Err(ModelError::UnknownId {
+                                kind: "vector",
+                                id: target.clone(),
+                                referrer: format!("vector `{}` (its angle tie)", self.file.vectors[at].id),
+                            });
+                        };
+                        offset += plus;
+                        at = next;
+                    }
+                }
+            };
+            let shifted = |by: f64| match resolved {
+                Angle::Fixed(t) => Angle::Fixed(t + by),
+                Angle::Var { var, offset: o } => Angle::Var { var, offset: o + by },
+            };
+            // The root itself (reached untied) keeps its own angle.
+            if self.angles[at].is_none() {
+                self.angles[at] = Some(resolved);
+            }
+            for &(c, before) in &chain {
+                on_chain[c] = false;
+                self.angles[c] = Some(shifted(offset - before));
+            }
+        }
+        Ok(())
+    }
+
+    /// Joints by name, in order of first appearance.
+    fn joints_by_name(&mut self) {
+        for v in &self.file.vectors {
+            for name in [&v.from, &v.to].into_iter().flatten() {
+                if !self.joint_of.contains_key(name) {
+                    self.joint_of.insert(name.clone(), self.system.joints.len());
+                    self.system.joints.push(Joint {
+                        name: name.clone(),
+                        ground: false,
+                        seed: DVec2::ZERO,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Vector `k`: its length (fixed, unknown, or driven — a driver of a length or a path made
+    /// here), its angle as resolved, and its role (virtual, ground, link, slider or extensible).
+    fn vector(&mut self, k: usize) -> Result<(), ModelError> {
+        let v = &self.file.vectors[k];
+        let theta = self.angles[k].unwrap_or(Angle::Fixed(0.0));
+        let (r, seed_r) = match self.rs[k] {
+            RSpec::Fixed(r) => (Length::Fixed(r), r),
+            RSpec::Unknown(g) => {
+                self.system.lengths.push(Var {
+                    name: format!("r({})", v.slider.clone().unwrap_or_else(|| v.id.clone())),
+                    kind: VarKind::Unknown,
+                    root: k,
+                    seed: g,
+                    nonnegative: false,
+                });
+                (Length::Var(self.system.lengths.len() - 1), g)
+            }
+            RSpec::Driven => {
+                let d = self.length_driver[&k];
+                let spec = &self.file.drivers[d];
+                let (v0, rate, accel) = driver_numbers(spec, &spec.label(d), 0.0)?;
+                let lv = self.system.lengths.len();
+                let (target, path, seed) = match super::open::loop_path(spec, &spec.label(d))? {
+                    Some(path) => {
+                        let ([r, ..], _) = path_start(&path, spec, d, v0, rate, accel)?;
+                        let angle = match theta {
+                            Angle::Var { var, .. } => var,
+                            Angle::Fixed(_) => unreachable!("a path driver's vector has a driven angle"),
+                        };
+                        (DriverTarget::Path { length: lv, angle }, Some(path), r)
+                    }
+                    None => (DriverTarget::Length(lv), None, v0),
+                };
+                self.drivers[d] = Some(Driver {
+                    name: spec.label(d),
+                    target,
+                    value: v0,
+                    rate,
+                    accel,
+                    path,
+                });
+                self.system.lengths.push(Var {
+                    name: format!("r({})", v.slider.clone().unwrap_or_else(|| v.id.clone())),
+                    kind: VarKind::Driven(d),
+                    root: k,
+                    seed,
+                    nonnegative: v.r#virtual,
+                });
+                (Length::Var(lv), seed)
+            }
+        };
+        let seed_theta = match theta {
+            Angle::Fixed(t) => t,
+            Angle::Var { var, offset } => self.system.angles[var].seed + offset,
+        };
+        let body_of_var = |var: usize| -> String {
+            let root = self.system.angles[var].root;
+            self.file.vectors[root]
+                .body
+                .clone()
+                .unwrap_or_else(|| self.file.vectors[root].id.clone())
+        };
+        let role = match (r, theta) {
+            _ if v.r#virtual => {
+                if !matches!((r, theta), (Length::Var(_), Angle::Var { .. })) {
+                    return Err(bad(
+                        &v.id,
+                        "virtual",
+                        "a virtual vector's `r` and `theta_deg` must each be unknown or driven",
+                    ));
+                }
+                Role::Virtual {
+                    end: v.to.clone().unwrap_or_else(|| v.id.clone()),
+                }
+            }
+            // A body named in the file is kept: a block of a prismatic pair shares its
+            // carrier's angle (or, on the ground, a fixed one) yet is a body of its own.
+            (Length::Fixed(_), Angle::Fixed(_)) => match v.body.as_deref() {
+                Some(b) if b != "ground" => Role::Link { link: b.to_string() },
+                _ => Role::Ground,
+            },
+            (Length::Fixed(_), Angle::Var { var, .. }) => Role::Link {
+                link: v.body.clone().unwrap_or_else(|| body_of_var(var)),
+            },
+            (Length::Var(_), Angle::Fixed(_)) => Role::Slider {
+                slider: v.slider.clone().unwrap_or_else(|| v.id.clone()),
+                on: v.body.clone().filter(|b| b != "ground"),
+            },
+            (Length::Var(_), Angle::Var { var, .. }) => {
+                let shared = self.file.vectors.iter().enumerate().any(|(j, _)| {
+                    j != k && matches!(self.angles[j], Some(Angle::Var { var: w, .. }) if w == var)
+                });
+                if v.slider.is_none() && self.system.angles[var].root == k && !shared {
+                    Role::Extensible {
+                        link: v.body.clone().unwrap_or_else(|| v.id.clone()),
+                    }
+                } else {
+                    Role::Slider {
+                        slider: v.slider.clone().unwrap_or_else(|| v.id.clone()),
+                        on: Some(v.body.clone().unwrap_or_else(|| body_of_var(var))),
+                    }
+                }
+            }
+        };
+        if let (Role::Extensible { .. }, Length::Var(l)) = (&role, r) {
+            self.system.lengths[l].nonnegative = true;
+        }
+        self.system.vectors.push(Vector {
+            name: v.id.clone(),
+            from: v.from.as_ref().map(|n| self.joint_of[n]),
+            to: v.to.as_ref().map(|n| self.joint_of[n]),
+            r,
+            theta,
+            role,
+            seed_r,
+            seed_theta,
+        });
+        Ok(())
+    }
+
+    /// Bodies named in the file agree with the angles: the vectors of one body share one angle
+    /// variable, and the ground's angles are fixed (a vector of variable length on the ground is
+    /// the travel of a slider along a ground line).
+    fn check_bodies(&self) -> Result<(), ModelError> {
+        let mut body_var: BTreeMap<&str, (Option<usize>, &str)> = BTreeMap::new();
+        for (v, spec) in self.system.vectors.iter().zip(&self.file.vectors) {
+            let Some(body) = spec.body.as_deref() else {
+                continue;
+            };
+            if spec.slider.is_some() {
+                continue;
+            }
+            let var = match v.theta {
+                Angle::Var { var, .. } => Some(var),
+                Angle::Fixed(_) => None,
+            };
+            if body == "ground" && !matches!(v.theta, Angle::Fixed(_)) {
+                return Err(bad(
+                    &spec.id,
+                    "theta_deg",
+                    "belongs to `ground` but its angle is not fixed",
+                ));
+            }
+            match body_var.get(body) {
+                Some(&(other, first)) if other != var => {
+                    return Err(ModelError::BadValue {
+                        item: format!("vector `{}`", spec.id),
+                        field: "body",
+                        message: format!(
+                            "it is on body `{body}` with `{first}`, but its angle is not tied to `{first}`'s: the vectors of one body share one angle"
+                        ),
+                    });
+                }
+                Some(_) => {}
+                None => {
+                    body_var.insert(body, (var, spec.id.as_str()));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The loops: each at least two terms, naming known vectors, walking a closed path.
+    fn loops(&mut self) -> Result<(), ModelError> {
+        for l in &self.file.loops {
+            if l.terms.len() < 2 {
+                return Err(ModelError::ShortLoop(l.id.clone()));
+            }
+            let mut terms = Vec::with_capacity(l.terms.len());
+            for t in &l.terms {
+                let (sign, exact, trimmed) = parse_term(t);
+                let id = if self.index.contains_key(exact) {
+                    exact
+                } else {
+                    trimmed
+                };
+                let Some(&vector) = self.index.get(id) else {
+                    return Err(ModelError::UnknownId {
+                        kind: "vector",
+                        id: id.into(),
+                        referrer: format!("loop `{}`", l.id),
+                    });
+                };
+                terms.push(Term { sign, vector });
+            }
+            check_closed_walk(&self.system, &l.id, &terms)?;
+            self.system.loops.push(Loop {
+                name: l.id.clone(),
+                terms,
+            });
+        }
+        if self.system.loops.is_empty() {
+            return Err(ModelError::NoLoops);
+        }
+        Ok(())
+    }
+
+    /// The drivers in order, and the joints: ground joints are those fixed relative to the origin;
+    /// seeds by walking the seeds.
+    fn place(mut self) -> Result<LoopSystem, ModelError> {
+        self.system.drivers = self.drivers.into_iter().flatten().collect();
+        // Joints: ground joints are those fixed relative to the origin; seeds by walking the seeds.
+        let origin = match &self.file.origin {
+            Some(o) => {
+                let Some(&j) = self.joint_of.get(&o.joint) else {
+                    return Err(ModelError::UnknownId {
+                        kind: "joint",
+                        id: o.joint.clone(),
+                        referrer: "origin".into(),
+                    });
+                };
+                self.system.joints[j].seed = DVec2::new(
+                    check_number("origin", "x", o.x)?,
+                    check_number("origin", "y", o.y)?,
+                );
+                Some(j)
+            }
+            None => (!self.system.joints.is_empty()).then_some(0),
+        };
+        if let Some(o) = origin {
+            // Pass 1: place by seeds from the origin to get every joint's sketched position.
+            let unreached = self.system.place_joints(Some(o));
+            if let Some(&j) = unreached.first() {
+                return Err(ModelError::Disconnected(self.system.joints[j].name.clone()));
+            }
+            let order = self.system.placement.clone();
+            for (j, p) in order {
+                if let crate::system::JointPlacement::Along { parent, vector, sign } = p {
+                    let v = &self.system.vectors[vector];
+                    self.system.joints[j].seed = self.system.joints[parent].seed
+                        + sign * v.seed_r * crate::complex::unit(v.seed_theta);
+                }
+            }
+            // Pass 2: ground joints are reached from the origin through fixed vectors only.
+            let mut ground = vec![false; self.system.joints.len()];
+            ground[o] = true;
+            let mut changed = true;
+            while changed {
+                changed = false;
+                for v in &self.system.vectors {
+                    if let (Role::Ground, Some(a), Some(b)) = (&v.role, v.from, v.to)
+                        && ground[a] != ground[b]
+                    {
+                        ground[a] = true;
+                        ground[b] = true;
+                        changed = true;
+                    }
+                }
+            }
+            for (j, g) in ground.into_iter().enumerate() {
+                self.system.joints[j].ground = g;
+            }
+            self.system.place_joints(Some(o));
+        }
+        Ok(self.system)
+    }
+}

@@ -1,0 +1,23 @@
+//! The ground floor: a mechanism file in either form as serde reads and writes it — the sketch
+//! (joints, links, sliders, points, ends, drivers), the loop form (vectors and loops), their
+//! `dynamics` — with the limits and checks of its numbers and ids. Nothing here plans or solves:
+//! `compile` turns a file into a loop system.
+
+mod check;
+mod driver;
+mod dynamics;
+mod file;
+mod loops;
+mod sketch;
+
+pub(crate) use check::{MAX_MAGNITUDE, MIN_RELATIVE_LENGTH};
+pub(crate) use check::{check_count, check_ids, check_number};
+pub(crate) use driver::driver_numbers;
+pub use driver::{DriverKind, DriverSpec};
+pub use dynamics::{Attachment, DamperSpec, Dynamics, Frame, LoadSpec, MassSpec, SpringSpec, Table};
+pub use file::{MAX_FILE_BYTES, MechanismFile};
+pub use loops::{LoopFile, LoopSpec, LoopVector, Origin};
+pub use sketch::{
+    LinePoint, Sketch, SketchEnd, SketchJoint, SketchLink, SketchPoint, SketchSlider, end_base_name,
+    line_point_name, virtual_name,
+};
