@@ -470,7 +470,8 @@ fn the_scan_sees_a_planted_circle() {
     let mut open = grouped.clone();
     open[3].1 = "use std::fmt;\n".into();
     assert!(circle(&graph_of_texts(&open)).is_none());
-    // The real solver with one planted import closing a circle: the plan used by the file form.
+    // The real solver with one planted import closing a circle: the file form's checks using the
+    // sketch compiler (which reads them).
     let src = workspace().join("crates/solver/src");
     let mut files = Vec::new();
     sources(&src, &mut files);
@@ -482,13 +483,10 @@ fn the_scan_sees_a_planted_circle() {
         circle(&graph_of_texts(&texts)).is_none(),
         "the solver has a circle already"
     );
-    let plan = texts
-        .iter()
-        .position(|(m, _)| *m == vec!["plan".to_string()])
-        .unwrap();
-    texts[plan]
+    let check = texts.iter().position(|(m, _)| *m == m("format::check")).unwrap();
+    texts[check]
         .1
-        .insert_str(0, "//! planted\nuse crate::MechanismFile;\n");
+        .insert_str(0, "//! planted\nuse crate::compile::sketch::Compiler;\n");
     assert!(
         circle(&graph_of_texts(&texts)).is_some(),
         "a planted circle goes unseen"

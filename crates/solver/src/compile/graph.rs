@@ -124,105 +124,167 @@ pub(crate) fn cycle_basis(
     // the rank and the searches stay local, instead of every vertex's whole tree and every candidate
     // of every length (quadratic in time, and in memory for their bit sets). Within and across the
     // rounds candidates are taken in order of (length, bit set), exactly as one sorted list would be.
-    let words = m.div_ceil(64);
-    // The kept candidates reduced to echelon form, by pivot (each row's lowest edge).
-    let mut rows: std::collections::HashMap<usize, Bits> = std::collections::HashMap::new();
-    let mut chosen: Vec<Bits> = Vec::new();
-    let mut work = 0usize;
-    let mut dist = vec![NONE; n];
-    let mut parent = vec![NONE; n];
-    let mut parent_edge = vec![NONE; n];
-    let mut mark = vec![NONE; n];
-    let mut stamp = 0usize;
-    let mut touched: Vec<usize> = Vec::new();
+    let mut basis = Basis {
+        rows: std::collections::HashMap::new(),
+        chosen: Vec::new(),
+        rank,
+    };
+    let mut search = Search::new(n, m.div_ceil(64));
     let (mut lo, mut hi) = (0usize, 4usize);
     loop {
         let mut candidates: Vec<(usize, Bits)> = Vec::new();
         for root in 0..n {
-            // Breadth-first from the root to depth hi − 1.
-            touched.clear();
-            dist[root] = 0;
-            touched.push(root);
-            let mut head = 0;
-            while head < touched.len() {
-                let v = touched[head];
-                head += 1;
-                work += 1 + adjacency[v].len();
-                if dist[v] + 1 >= hi {
-                    continue;
-                }
-                for &(w, e) in &adjacency[v] {
-                    if dist[w] == NONE {
-                        dist[w] = dist[v] + 1;
-                        parent[w] = v;
-                        parent_edge[w] = e;
-                        touched.push(w);
-                    }
-                }
-            }
-            for &x in &touched {
-                for &(y, e) in &adjacency[x] {
-                    // Each edge once, from its tail.
-                    if edges[e].0 != x || x == y || dist[y] == NONE {
-                        continue;
-                    }
-                    let len = dist[x] + dist[y] + 1;
-                    if len <= lo || len > hi || parent_edge[x] == e || parent_edge[y] == e {
-                        continue;
-                    }
-                    // Paths x → root and y → root must meet only at the root.
-                    stamp += 1;
-                    let mut v = x;
-                    while v != root {
-                        mark[v] = stamp;
-                        v = parent[v];
-                    }
-                    let mut ok = true;
-                    let mut v = y;
-                    while v != root {
-                        if mark[v] == stamp {
-                            ok = false;
-                            break;
-                        }
-                        v = parent[v];
-                    }
-                    if !ok {
-                        continue;
-                    }
-                    let mut bits = vec![0u64; words];
-                    bit_set(&mut bits, e);
-                    for start in [x, y] {
-                        let mut v = start;
-                        while v != root {
-                            bit_set(&mut bits, parent_edge[v]);
-                            v = parent[v];
-                        }
-                    }
-                    candidates.push((len, bits));
-                }
-            }
-            for &v in &touched {
-                dist[v] = NONE;
-                parent[v] = NONE;
-                parent_edge[v] = NONE;
-            }
-            if work > HORTON_WORK {
+            search.candidates_from(root, (lo, hi), &adjacency, edges, &mut candidates);
+            if search.work > HORTON_WORK {
                 return fundamental_cycles(edges, &adjacency, &components, start_pref, edge_late, rank);
             }
         }
         candidates.sort();
         candidates.dedup();
-        // Independent candidates, shortest first: each is reduced by the rows whose pivots it holds,
-        // lowest first (a row changes only edges above its pivot), until it vanishes (dependent) or
-        // its lowest edge is no row's pivot (independent: a new row). Cycles are sparse, so this
-        // touches a few rows, not all of them.
+        basis.take(candidates);
+        // A simple cycle has at most n edges.
+        if basis.chosen.len() == rank || hi > n {
+            break;
+        }
+        (lo, hi) = (hi, 2 * hi);
+    }
+    basis
+        .chosen
+        .iter()
+        .map(|bits| walk(bits, edges, start_pref, edge_late))
+        .collect()
+}
+
+/// The breadth-first searches of Horton's candidates, their buffers kept from root to root (reset
+/// over the vertices each search touched), and the work done so far.
+struct Search {
+    dist: Vec<usize>,
+    parent: Vec<usize>,
+    parent_edge: Vec<usize>,
+    mark: Vec<usize>,
+    stamp: usize,
+    touched: Vec<usize>,
+    words: usize,
+    work: usize,
+}
+
+impl Search {
+    fn new(n: usize, words: usize) -> Search {
+        Search {
+            dist: vec![NONE; n],
+            parent: vec![NONE; n],
+            parent_edge: vec![NONE; n],
+            mark: vec![NONE; n],
+            stamp: 0,
+            touched: Vec::new(),
+            words,
+            work: 0,
+        }
+    }
+
+    /// The candidates of length in (lo, hi] through `root`: a breadth-first tree from the root to
+    /// depth hi − 1, and each edge (x, y) off the tree whose paths to the root meet only there.
+    fn candidates_from(
+        &mut self,
+        root: usize,
+        (lo, hi): (usize, usize),
+        adjacency: &[Vec<(usize, usize)>],
+        edges: &[(usize, usize)],
+        out: &mut Vec<(usize, Bits)>,
+    ) {
+        self.touched.clear();
+        self.dist[root] = 0;
+        self.touched.push(root);
+        let mut head = 0;
+        while head < self.touched.len() {
+            let v = self.touched[head];
+            head += 1;
+            self.work += 1 + adjacency[v].len();
+            if self.dist[v] + 1 >= hi {
+                continue;
+            }
+            for &(w, e) in &adjacency[v] {
+                if self.dist[w] == NONE {
+                    self.dist[w] = self.dist[v] + 1;
+                    self.parent[w] = v;
+                    self.parent_edge[w] = e;
+                    self.touched.push(w);
+                }
+            }
+        }
+        for i in 0..self.touched.len() {
+            let x = self.touched[i];
+            for &(y, e) in &adjacency[x] {
+                // Each edge once, from its tail.
+                if edges[e].0 != x || x == y || self.dist[y] == NONE {
+                    continue;
+                }
+                let len = self.dist[x] + self.dist[y] + 1;
+                if len <= lo || len > hi || self.parent_edge[x] == e || self.parent_edge[y] == e {
+                    continue;
+                }
+                if let Some(bits) = self.cycle(root, x, y, e) {
+                    out.push((len, bits));
+                }
+            }
+        }
+        for &v in &self.touched {
+            self.dist[v] = NONE;
+            self.parent[v] = NONE;
+            self.parent_edge[v] = NONE;
+        }
+    }
+
+    /// The edges of the cycle root → x, the edge e, y → root, when the paths x → root and y → root
+    /// meet only at the root.
+    fn cycle(&mut self, root: usize, x: usize, y: usize, e: usize) -> Option<Bits> {
+        self.stamp += 1;
+        let mut v = x;
+        while v != root {
+            self.mark[v] = self.stamp;
+            v = self.parent[v];
+        }
+        let mut v = y;
+        while v != root {
+            if self.mark[v] == self.stamp {
+                return None;
+            }
+            v = self.parent[v];
+        }
+        let mut bits = vec![0u64; self.words];
+        bit_set(&mut bits, e);
+        for start in [x, y] {
+            let mut v = start;
+            while v != root {
+                bit_set(&mut bits, self.parent_edge[v]);
+                v = self.parent[v];
+            }
+        }
+        Some(bits)
+    }
+}
+
+/// The cycles kept so far, reduced to echelon form by pivot (each row's lowest edge), until there
+/// are `rank` of them.
+struct Basis {
+    rows: std::collections::HashMap<usize, Bits>,
+    chosen: Vec<Bits>,
+    rank: usize,
+}
+
+impl Basis {
+    /// Independent candidates, shortest first: each is reduced by the rows whose pivots it holds,
+    /// lowest first (a row changes only edges above its pivot), until it vanishes (dependent) or
+    /// its lowest edge is no row's pivot (independent: a new row). Cycles are sparse, so this
+    /// touches a few rows, not all of them.
+    fn take(&mut self, candidates: Vec<(usize, Bits)>) {
         for (_, cand) in candidates {
             let mut c = cand.clone();
             let mut from = 0;
             let pivot = loop {
                 match lowest_bit_from(&c, from) {
                     None => break None,
-                    Some(p) => match rows.get(&p) {
+                    Some(p) => match self.rows.get(&p) {
                         Some(row) => {
                             for (a, b) in c.iter_mut().zip(row) {
                                 *a ^= *b;
@@ -234,23 +296,14 @@ pub(crate) fn cycle_basis(
                 }
             };
             if let Some(p) = pivot {
-                rows.insert(p, c);
-                chosen.push(cand);
-                if chosen.len() == rank {
+                self.rows.insert(p, c);
+                self.chosen.push(cand);
+                if self.chosen.len() == self.rank {
                     break;
                 }
             }
         }
-        // A simple cycle has at most n edges.
-        if chosen.len() == rank || hi > n {
-            break;
-        }
-        (lo, hi) = (hi, 2 * hi);
     }
-    chosen
-        .iter()
-        .map(|bits| walk(bits, edges, start_pref, edge_late))
-        .collect()
 }
 
 /// For graphs too large for Horton's candidates: the fundamental cycles of a breadth-first forest

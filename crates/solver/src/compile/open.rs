@@ -383,6 +383,22 @@ impl Sketch {
         end_drivers: &[(usize, usize)],
         drivers: &mut [Option<Driver>],
     ) -> Result<Option<Vec<Loop>>, ModelError> {
+        let mut declared = self.declared_ends(system)?;
+        for &(_, end) in end_drivers {
+            if !declared.iter().any(|d| d.0 == end) {
+                declared.push((end, None));
+            }
+        }
+        let (ends, loops) = free_ends(system, &declared);
+        let vectors = add_virtual_vectors(system, &ends)?;
+        for &(d, end) in end_drivers {
+            self.drive_end(system, d, end, (&ends, &vectors), drivers)?;
+        }
+        Ok(ends.is_empty().then_some(loops))
+    }
+
+    /// The ends the sketch lists, each a moving joint, with its base (a ground joint) if given.
+    fn declared_ends(&self, system: &LoopSystem) -> Result<Vec<(usize, Option<usize>)>, ModelError> {
         let mut declared: Vec<(usize, Option<usize>)> = Vec::new();
         for e in &self.ends {
             let item = format!("end `{}`", e.joint);
@@ -427,74 +443,79 @@ impl Sketch {
             }
             declared.push((end, base));
         }
-        for &(_, end) in end_drivers {
-            if !declared.iter().any(|d| d.0 == end) {
-                declared.push((end, None));
-            }
-        }
-        let (ends, loops) = free_ends(system, &declared);
-        let vectors = add_virtual_vectors(system, &ends)?;
-        for &(d, end) in end_drivers {
-            let spec = &self.drivers[d];
-            let label = spec.label(d);
-            let Some(k) = (ends.iter().position(|e| e.0 == end)).map(|i| vectors[i]) else {
-                return Err(ModelError::BadDriver {
-                    driver: label,
-                    message: format!("`{}` is not connected to the ground", system.joints[end].name),
-                });
-            };
-            let v = &system.vectors[k];
-            let (Length::Var(lv), Angle::Var { var: av, .. }) = (v.r, v.theta) else {
-                unreachable!("a virtual vector's length and angle are variables")
-            };
-            let (seed_r, seed_theta) = (v.seed_r, v.seed_theta);
-            let base = v.from.map_or(DVec2::ZERO, |b| system.joints[b].seed);
-            let take = |var: &mut Var, what: &str| {
-                if var.kind != VarKind::Unknown {
-                    return Err(ModelError::BadDriver {
-                        driver: label.clone(),
-                        message: format!(
-                            "the {what} of end `{}`'s virtual vector has two drivers",
-                            system.joints[end].name
-                        ),
-                    });
-                }
-                var.kind = VarKind::Driven(d);
-                Ok(())
-            };
-            let (target, path, seed) = match spec.kind {
-                DriverKind::Angle => {
-                    take(&mut system.angles[av], "angle")?;
-                    (DriverTarget::Angle(av), None, seed_theta)
-                }
-                DriverKind::Length => {
-                    take(&mut system.lengths[lv], "length")?;
-                    (DriverTarget::Length(lv), None, seed_r)
-                }
-                DriverKind::Line | DriverKind::Circle | DriverKind::Points => {
-                    take(&mut system.angles[av], "angle")?;
-                    take(&mut system.lengths[lv], "length")?;
-                    let (path, seed) = path_of(spec, &label, base, system.joints[end].seed)?;
-                    (
-                        DriverTarget::Path {
-                            length: lv,
-                            angle: av,
-                        },
-                        Some(path),
-                        seed,
-                    )
-                }
-            };
-            let (value, rate, accel) = driver_numbers(spec, &label, seed)?;
-            drivers[d] = Some(Driver {
-                name: label,
-                target,
-                value,
-                rate,
-                accel,
-                path,
+        Ok(declared)
+    }
+
+    /// Gives driver `d` of the free end `end` its variables: the virtual vector's angle, length,
+    /// or both along a path; `closed` holds the ends found and their virtual vectors.
+    fn drive_end(
+        &self,
+        system: &mut LoopSystem,
+        d: usize,
+        end: usize,
+        closed: (&[(usize, usize)], &[usize]),
+        drivers: &mut [Option<Driver>],
+    ) -> Result<(), ModelError> {
+        let (ends, vectors) = closed;
+        let spec = &self.drivers[d];
+        let label = spec.label(d);
+        let Some(k) = (ends.iter().position(|e| e.0 == end)).map(|i| vectors[i]) else {
+            return Err(ModelError::BadDriver {
+                driver: label,
+                message: format!("`{}` is not connected to the ground", system.joints[end].name),
             });
-        }
-        Ok(ends.is_empty().then_some(loops))
+        };
+        let v = &system.vectors[k];
+        let (Length::Var(lv), Angle::Var { var: av, .. }) = (v.r, v.theta) else {
+            unreachable!("a virtual vector's length and angle are variables")
+        };
+        let (seed_r, seed_theta) = (v.seed_r, v.seed_theta);
+        let base = v.from.map_or(DVec2::ZERO, |b| system.joints[b].seed);
+        let take = |var: &mut Var, what: &str| {
+            if var.kind != VarKind::Unknown {
+                return Err(ModelError::BadDriver {
+                    driver: label.clone(),
+                    message: format!(
+                        "the {what} of end `{}`'s virtual vector has two drivers",
+                        system.joints[end].name
+                    ),
+                });
+            }
+            var.kind = VarKind::Driven(d);
+            Ok(())
+        };
+        let (target, path, seed) = match spec.kind {
+            DriverKind::Angle => {
+                take(&mut system.angles[av], "angle")?;
+                (DriverTarget::Angle(av), None, seed_theta)
+            }
+            DriverKind::Length => {
+                take(&mut system.lengths[lv], "length")?;
+                (DriverTarget::Length(lv), None, seed_r)
+            }
+            DriverKind::Line | DriverKind::Circle | DriverKind::Points => {
+                take(&mut system.angles[av], "angle")?;
+                take(&mut system.lengths[lv], "length")?;
+                let (path, seed) = path_of(spec, &label, base, system.joints[end].seed)?;
+                (
+                    DriverTarget::Path {
+                        length: lv,
+                        angle: av,
+                    },
+                    Some(path),
+                    seed,
+                )
+            }
+        };
+        let (value, rate, accel) = driver_numbers(spec, &label, seed)?;
+        drivers[d] = Some(Driver {
+            name: label,
+            target,
+            value,
+            rate,
+            accel,
+            path,
+        });
+        Ok(())
     }
 }

@@ -2,10 +2,11 @@
 //! (with its guess), a driver's or a tie to another vector's angle; each loop's signed terms
 //! checked to walk a closed path over the joints when the vectors name them.
 
+mod parse;
+
 use std::collections::BTreeMap;
 
 use glam::DVec2;
-use serde_json::Value;
 
 use crate::error::ModelError;
 use crate::format::{DriverKind, DriverSpec, LoopFile, check_count, check_ids, check_number, driver_numbers};
@@ -13,146 +14,7 @@ use crate::system::{
     Angle, Driver, DriverTarget, Joint, Length, Loop, LoopSystem, Role, Term, Var, VarKind, Vector,
 };
 
-enum RSpec {
-    Fixed(f64),
-    Unknown(f64),
-    Driven,
-}
-
-enum ThetaSpec {
-    Fixed(f64),
-    Unknown(f64),
-    Driven,
-    Tie(String, f64),
-}
-
-fn bad(item: &str, field: &'static str, message: &str) -> ModelError {
-    ModelError::BadValue {
-        item: format!("vector `{item}`"),
-        field,
-        message: message.into(),
-    }
-}
-
-fn number(item: &str, field: &'static str, v: &Value) -> Result<f64, ModelError> {
-    match v.as_f64() {
-        Some(x) => check_number(&format!("vector `{item}`"), field, x),
-        None => Err(bad(item, field, &format!("expected a number, got {v}"))),
-    }
-}
-
-fn parse_r(id: &str, v: &Value) -> Result<RSpec, ModelError> {
-    const ALLOWED: &str = "expected a positive number, \"unknown\", {\"unknown\": guess} or \"driven\"";
-    match v {
-        Value::Number(_) => {
-            let r = number(id, "r", v)?;
-            if !(r > 0.0) || r < f64::MIN_POSITIVE {
-                return Err(ModelError::BadLength {
-                    item: format!("vector `{id}`"),
-                    value: r,
-                });
-            }
-            Ok(RSpec::Fixed(r))
-        }
-        Value::String(s) if s == "unknown" => Ok(RSpec::Unknown(0.0)),
-        Value::String(s) if s == "driven" => Ok(RSpec::Driven),
-        Value::Object(m) if m.len() == 1 && m.contains_key("unknown") => {
-            Ok(RSpec::Unknown(number(id, "r", &m["unknown"])?))
-        }
-        _ => Err(bad(id, "r", &format!("{ALLOWED}, got {v}"))),
-    }
-}
-
-fn parse_theta(id: &str, v: &Value) -> Result<ThetaSpec, ModelError> {
-    const ALLOWED: &str = "expected degrees, \"unknown\", {\"unknown\": guess_deg}, \"driven\" or {\"tie\": vector, \"plus_deg\": offset}";
-    match v {
-        Value::Number(_) => Ok(ThetaSpec::Fixed(number(id, "theta_deg", v)?.to_radians())),
-        Value::String(s) if s == "unknown" => Ok(ThetaSpec::Unknown(0.0)),
-        Value::String(s) if s == "driven" => Ok(ThetaSpec::Driven),
-        Value::Object(m) if m.len() == 1 && m.contains_key("unknown") => Ok(ThetaSpec::Unknown(
-            number(id, "theta_deg", &m["unknown"])?.to_radians(),
-        )),
-        Value::Object(m) if m.contains_key("tie") && m.keys().all(|k| k == "tie" || k == "plus_deg") => {
-            let Some(target) = m["tie"].as_str() else {
-                return Err(bad(id, "theta_deg", "`tie` must name a vector"));
-            };
-            let plus = match m.get("plus_deg") {
-                Some(p) => number(id, "theta_deg", p)?.to_radians(),
-                None => 0.0,
-            };
-            Ok(ThetaSpec::Tie(target.into(), plus))
-        }
-        _ => Err(bad(id, "theta_deg", &format!("{ALLOWED}, got {v}"))),
-    }
-}
-
-/// Splits `"+r2"`, `"-r2"`, `"r2"` into sign and id. The id is what follows the sign exactly (ids may
-/// hold spaces), so a written file reads back; a hand-written `"+ r2"` falls back to the trimmed id.
-fn parse_term(t: &str) -> (f64, &str, &str) {
-    let (sign, rest) = if let Some(rest) = t.strip_prefix('-') {
-        (-1.0, rest)
-    } else if let Some(rest) = t.strip_prefix('+') {
-        (1.0, rest)
-    } else {
-        (1.0, t)
-    };
-    (sign, rest, rest.trim())
-}
-
-/// When every vector of a loop names its joints, the loop must walk them head to tail back to its
-/// start (Σ sᵢ rᵢ e^{iθᵢ} = 0 is then the closure of a real chain of links); otherwise the joints
-/// contradict the loop, and a sketch made from them would not be the same mechanism.
-fn check_closed_walk(system: &LoopSystem, loop_id: &str, terms: &[Term]) -> Result<(), ModelError> {
-    let ends: Option<Vec<(usize, usize)>> = terms
-        .iter()
-        .map(|t| {
-            let v = &system.vectors[t.vector];
-            let (a, b) = (v.from?, v.to?);
-            Some(if t.sign > 0.0 { (a, b) } else { (b, a) })
-        })
-        .collect();
-    let Some(ends) = ends else { return Ok(()) };
-    let name = |j: usize| system.joints[j].name.as_str();
-    for (k, pair) in ends.iter().enumerate() {
-        let next = ends[(k + 1) % ends.len()];
-        if pair.1 != next.0 {
-            let next_vector = &system.vectors[terms[(k + 1) % terms.len()].vector].name;
-            return Err(ModelError::BadValue {
-                item: format!("loop `{loop_id}`"),
-                field: "terms",
-                message: format!(
-                    "the vectors do not run head to tail: `{}` ends at joint `{}` but the next one, `{next_vector}`, starts at `{}`",
-                    system.vectors[terms[k].vector].name,
-                    name(pair.1),
-                    name(next.0)
-                ),
-            });
-        }
-    }
-    Ok(())
-}
-
-/// A loop-form path driver's vector at its initial value: its polar form (see
-/// [`crate::EndPath::polar`]), or an error naming the driver when the path starts at the vector's tail.
-fn path_start(
-    path: &crate::system::EndPath,
-    spec: &DriverSpec,
-    d: usize,
-    v0: f64,
-    rate: f64,
-    accel: f64,
-) -> Result<([f64; 3], [f64; 3]), ModelError> {
-    path.polar(v0, rate, accel, 0.0)
-        .map_err(|stop| ModelError::BadDriver {
-            driver: spec.label(d),
-            message: match stop {
-                crate::system::PathStop::AtBase => {
-                    "the path starts at the virtual vector's tail, where its angle is undefined".into()
-                }
-                crate::system::PathStop::PastEnd => "its `s0` is past the ends of its points".into(),
-            },
-        })
-}
+use parse::{RSpec, ThetaSpec, bad, check_closed_walk, parse_r, parse_term, parse_theta, path_start};
 
 /// One loop-form file's compilation in progress: its lookups, its parsed r and θ, and the system as
 /// built so far. Its methods are the stages, run in order by [`LoopFile::compile`].
@@ -473,7 +335,33 @@ impl<'a> LoopCompiler<'a> {
     fn vector(&mut self, k: usize) -> Result<(), ModelError> {
         let v = &self.file.vectors[k];
         let theta = self.angles[k].unwrap_or(Angle::Fixed(0.0));
-        let (r, seed_r) = match self.rs[k] {
+        let (r, seed_r) = self.length_of(k, theta)?;
+        let seed_theta = match theta {
+            Angle::Fixed(t) => t,
+            Angle::Var { var, offset } => self.system.angles[var].seed + offset,
+        };
+        let role = self.role_of(k, r, theta)?;
+        if let (Role::Extensible { .. }, Length::Var(l)) = (&role, r) {
+            self.system.lengths[l].nonnegative = true;
+        }
+        self.system.vectors.push(Vector {
+            name: v.id.clone(),
+            from: v.from.as_ref().map(|n| self.joint_of[n]),
+            to: v.to.as_ref().map(|n| self.joint_of[n]),
+            r,
+            theta,
+            role,
+            seed_r,
+            seed_theta,
+        });
+        Ok(())
+    }
+
+    /// Vector `k`'s length and its seed: fixed, a new unknown, or a new driven variable (its
+    /// driver made here, of a length or, with the angle `theta`, of a path).
+    fn length_of(&mut self, k: usize, theta: Angle) -> Result<(Length, f64), ModelError> {
+        let v = &self.file.vectors[k];
+        Ok(match self.rs[k] {
             RSpec::Fixed(r) => (Length::Fixed(r), r),
             RSpec::Unknown(g) => {
                 self.system.lengths.push(Var {
@@ -518,11 +406,14 @@ impl<'a> LoopCompiler<'a> {
                 });
                 (Length::Var(lv), seed)
             }
-        };
-        let seed_theta = match theta {
-            Angle::Fixed(t) => t,
-            Angle::Var { var, offset } => self.system.angles[var].seed + offset,
-        };
+        })
+    }
+
+    /// Vector `k`'s role from its file entry and whether its length and angle are variables: a
+    /// virtual vector, the ground, a link (the body named, else its angle's root), a slider, or an
+    /// extensible link (a root of variable length whose angle no other vector shares).
+    fn role_of(&self, k: usize, r: Length, theta: Angle) -> Result<Role, ModelError> {
+        let v = &self.file.vectors[k];
         let body_of_var = |var: usize| -> String {
             let root = self.system.angles[var].root;
             self.file.vectors[root]
@@ -530,7 +421,7 @@ impl<'a> LoopCompiler<'a> {
                 .clone()
                 .unwrap_or_else(|| self.file.vectors[root].id.clone())
         };
-        let role = match (r, theta) {
+        Ok(match (r, theta) {
             _ if v.r#virtual => {
                 if !matches!((r, theta), (Length::Var(_), Angle::Var { .. })) {
                     return Err(bad(
@@ -571,21 +462,7 @@ impl<'a> LoopCompiler<'a> {
                     }
                 }
             }
-        };
-        if let (Role::Extensible { .. }, Length::Var(l)) = (&role, r) {
-            self.system.lengths[l].nonnegative = true;
-        }
-        self.system.vectors.push(Vector {
-            name: v.id.clone(),
-            from: v.from.as_ref().map(|n| self.joint_of[n]),
-            to: v.to.as_ref().map(|n| self.joint_of[n]),
-            r,
-            theta,
-            role,
-            seed_r,
-            seed_theta,
-        });
-        Ok(())
+        })
     }
 
     /// Bodies named in the file agree with the angles: the vectors of one body share one angle
