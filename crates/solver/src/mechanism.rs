@@ -316,86 +316,14 @@ impl Mechanism {
                 ground: j.ground,
             })
             .collect();
-        let name = |j: Option<usize>| j.map(|j| sys.joints[j].name.clone()).unwrap_or_default();
-        let mut links: BTreeMap<String, (usize, Vec<String>, bool)> = BTreeMap::new();
-        let mut sliders = Vec::new();
-        let mut ends = Vec::new();
-        for (k, v) in sys.vectors.iter().enumerate() {
-            match &v.role {
-                Role::Ground => {}
-                Role::Link { link } | Role::Extensible { link } => {
-                    let entry = links.entry(link.clone()).or_insert((
-                        k,
-                        Vec::new(),
-                        matches!(v.role, Role::Extensible { .. }),
-                    ));
-                    for j in [name(v.from), name(v.to)] {
-                        if !entry.1.contains(&j) {
-                            entry.1.push(j);
-                        }
-                    }
-                }
-                Role::Virtual { end } => ends.push(crate::SketchEnd {
-                    joint: end.clone(),
-                    from: v.from.map(|b| crate::LinePoint::Joint(name(Some(b)))),
-                }),
-                Role::Slider { slider, on } => sliders.push(SketchSlider {
-                    id: slider.clone(),
-                    joint: name(v.to),
-                    on: on.clone().unwrap_or_else(|| "ground".into()),
-                    through: crate::LinePoint::Joint(name(v.from)),
-                    toward: None,
-                    angle_deg: Some(state.vectors[k].theta.to_degrees()),
-                    block: sys.block_of_slider(k),
-                }),
-            }
-        }
-        let mut links: Vec<(usize, SketchLink)> = links
-            .into_iter()
-            .map(|(id, (first, joints, extensible))| {
-                (
-                    first,
-                    SketchLink {
-                        id,
-                        joints,
-                        ground: false,
-                        extensible,
-                    },
-                )
-            })
-            .collect();
-        links.sort_by_key(|(first, _)| *first);
-        let drivers = sys
-            .drivers
-            .iter()
-            .map(|d| {
-                let var = match d.target {
-                    DriverTarget::Angle(a) => &sys.angles[a],
-                    DriverTarget::Length(l) | DriverTarget::Path { length: l, .. } => &sys.lengths[l],
-                };
-                let root = &sys.vectors[var.root];
-                let base = root.from.map_or(glam::DVec2::ZERO, |b| state.joints[b].p);
-                let mut spec = DriverSpec::of_driver(d, base, false);
-                let angle = spec.kind == DriverKind::Angle;
-                match &root.role {
-                    Role::Slider { slider, .. } => spec.slider = Some(slider.clone()),
-                    Role::Link { link } | Role::Extensible { link } => {
-                        spec.link = Some(link.clone());
-                        spec.about = angle.then(|| name(root.from));
-                        spec.toward = angle.then(|| name(root.to));
-                    }
-                    Role::Virtual { end } => spec.end = Some(end.clone()),
-                    Role::Ground => {}
-                }
-                spec
-            })
-            .collect();
+        let (links, sliders, ends) = sketch_parts(sys, &state);
+        let drivers = sys.drivers.iter().map(|d| driver_spec(sys, &state, d)).collect();
         Ok(Sketch {
             form: Some("sketch".into()),
             name: sys.name.clone(),
             description: None,
             joints,
-            links: links.into_iter().map(|(_, l)| l).collect(),
+            links,
             sliders,
             points: Vec::new(),
             ends,
@@ -403,6 +331,89 @@ impl Mechanism {
             drivers,
         })
     }
+}
+
+/// A loop system's links (each with its joints in the order its vectors reach them, in the order of
+/// their first vectors), sliders and free ends, as a sketch lists them, at `state`.
+fn sketch_parts(
+    sys: &LoopSystem,
+    state: &State,
+) -> (Vec<SketchLink>, Vec<SketchSlider>, Vec<crate::SketchEnd>) {
+    let name = |j: Option<usize>| j.map(|j| sys.joints[j].name.clone()).unwrap_or_default();
+    let mut links: BTreeMap<String, (usize, Vec<String>, bool)> = BTreeMap::new();
+    let mut sliders = Vec::new();
+    let mut ends = Vec::new();
+    for (k, v) in sys.vectors.iter().enumerate() {
+        match &v.role {
+            Role::Ground => {}
+            Role::Link { link } | Role::Extensible { link } => {
+                let entry = links.entry(link.clone()).or_insert((
+                    k,
+                    Vec::new(),
+                    matches!(v.role, Role::Extensible { .. }),
+                ));
+                for j in [name(v.from), name(v.to)] {
+                    if !entry.1.contains(&j) {
+                        entry.1.push(j);
+                    }
+                }
+            }
+            Role::Virtual { end } => ends.push(crate::SketchEnd {
+                joint: end.clone(),
+                from: v.from.map(|b| crate::LinePoint::Joint(name(Some(b)))),
+            }),
+            Role::Slider { slider, on } => sliders.push(SketchSlider {
+                id: slider.clone(),
+                joint: name(v.to),
+                on: on.clone().unwrap_or_else(|| "ground".into()),
+                through: crate::LinePoint::Joint(name(v.from)),
+                toward: None,
+                angle_deg: Some(state.vectors[k].theta.to_degrees()),
+                block: sys.block_of_slider(k),
+            }),
+        }
+    }
+    let mut links: Vec<(usize, SketchLink)> = links
+        .into_iter()
+        .map(|(id, (first, joints, extensible))| {
+            (
+                first,
+                SketchLink {
+                    id,
+                    joints,
+                    ground: false,
+                    extensible,
+                },
+            )
+        })
+        .collect();
+    links.sort_by_key(|(first, _)| *first);
+    (links.into_iter().map(|(_, l)| l).collect(), sliders, ends)
+}
+
+/// The sketch's driver spec of a system's driver: its law, and the link (about and toward its
+/// vector's joints), slider or end it drives; a path's points measured from the base at `state`.
+fn driver_spec(sys: &LoopSystem, state: &State, d: &Driver) -> DriverSpec {
+    let name = |j: Option<usize>| j.map(|j| sys.joints[j].name.clone()).unwrap_or_default();
+    let var = match d.target {
+        DriverTarget::Angle(a) => &sys.angles[a],
+        DriverTarget::Length(l) | DriverTarget::Path { length: l, .. } => &sys.lengths[l],
+    };
+    let root = &sys.vectors[var.root];
+    let base = root.from.map_or(glam::DVec2::ZERO, |b| state.joints[b].p);
+    let mut spec = DriverSpec::of_driver(d, base, false);
+    let angle = spec.kind == DriverKind::Angle;
+    match &root.role {
+        Role::Slider { slider, .. } => spec.slider = Some(slider.clone()),
+        Role::Link { link } | Role::Extensible { link } => {
+            spec.link = Some(link.clone());
+            spec.about = angle.then(|| name(root.from));
+            spec.toward = angle.then(|| name(root.to));
+        }
+        Role::Virtual { end } => spec.end = Some(end.clone()),
+        Role::Ground => {}
+    }
+    spec
 }
 
 #[cfg(test)]

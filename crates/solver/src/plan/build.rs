@@ -3,6 +3,7 @@
 //! only together, the folded constants of each step and of the state check; and refitting a plan to
 //! new geometry of the same structure.
 
+use super::mobility::{known_variables, mobility_culprits};
 use super::*;
 
 /// Refuses a system whose scale doubles cannot carry: below [`MIN_SIZE`] the squares the closed forms
@@ -322,160 +323,6 @@ impl Picker {
         }
     }
 }
-/// Which angle and length variables are known before any loop is solved (fixed or driven).
-pub(super) fn known_variables(system: &LoopSystem) -> (Vec<bool>, Vec<bool>) {
-    let known = |kind: VarKind| kind != VarKind::Unknown;
-    (
-        system.angles.iter().map(|v| known(v.kind)).collect(),
-        system.lengths.iter().map(|v| known(v.kind)).collect(),
-    )
-}
-/// What makes a mobility count wrong, where it can be named (at most 8 items):
-/// - an unknown variable in no loop's equations — its vectors appear in no loop, or only as +v and
-///   −v in one loop, which cancel — counts as a degree of freedom that nothing fixes;
-/// - a loop with no unknown at all (every vector fixed or driven) adds two equations and solves
-///   nothing; when its vectors are all fixed, how far they miss closing is given too.
-pub(super) fn mobility_culprits(system: &LoopSystem) -> Vec<String> {
-    const MOST: usize = 8;
-    let mut out = Vec::new();
-    // Whether each variable appears in some loop with a net coefficient (its vector's signs in that
-    // loop do not cancel), and where a vector cancels.
-    let mut in_angle = vec![false; system.angles.len()];
-    let mut in_length = vec![false; system.lengths.len()];
-    let mut cancelled: Vec<(usize, usize)> = Vec::new();
-    for (l, lp) in system.loops.iter().enumerate() {
-        let mut net: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
-        for t in &lp.terms {
-            *net.entry(t.vector).or_default() += t.sign;
-        }
-        for (&k, &sum) in &net {
-            let v = &system.vectors[k];
-            if sum == 0.0 {
-                cancelled.push((l, k));
-                continue;
-            }
-            if let Angle::Var { var, .. } = v.theta {
-                in_angle[var] = true;
-            }
-            if let Length::Var(var) = v.r {
-                in_length[var] = true;
-            }
-        }
-    }
-    let vectors_of = |angle: Option<usize>, length: Option<usize>| -> Vec<usize> {
-        (0..system.vectors.len())
-            .filter(|&k| {
-                let v = &system.vectors[k];
-                matches!(v.theta, Angle::Var { var, .. } if Some(var) == angle)
-                    || matches!(v.r, Length::Var(var) if Some(var) == length)
-            })
-            .collect()
-    };
-    let unused = |name: &str, vectors: Vec<usize>, out: &mut Vec<String>| {
-        let cancels: Vec<String> = (cancelled.iter())
-            .filter(|(_, k)| vectors.contains(k))
-            .map(|&(l, k)| {
-                let v = &system.vectors[k].name;
-                format!("loop {} has +{v} and −{v}, which cancel", system.loops[l].name)
-            })
-            .collect();
-        let of: Vec<&str> = vectors.iter().map(|&k| system.vectors[k].name.as_str()).collect();
-        let of = of.join(", ");
-        out.push(if cancels.is_empty() {
-            format!("{name} (of {of}) is in no loop, so nothing determines it")
-        } else {
-            format!(
-                "{name} (of {of}) is in no loop's equations ({})",
-                cancels.join(", ")
-            )
-        });
-    };
-    for (a, var) in system.angles.iter().enumerate() {
-        if var.kind == VarKind::Unknown && !in_angle[a] && out.len() < MOST {
-            unused(&var.name, vectors_of(Some(a), None), &mut out);
-        }
-    }
-    for (a, var) in system.lengths.iter().enumerate() {
-        if var.kind == VarKind::Unknown && !in_length[a] && out.len() < MOST {
-            unused(&var.name, vectors_of(None, Some(a)), &mut out);
-        }
-    }
-    // Only the unknowns count as not known.
-    let (no_angle, no_length) = known_variables(system);
-    for (l, lp) in system.loops.iter().enumerate() {
-        if out.len() >= MOST {
-            break;
-        }
-        let unknown = lp.terms.iter().any(|t| {
-            let v = &system.vectors[t.vector];
-            matches!(v.theta, Angle::Var { var, .. } if system.angles[var].kind == VarKind::Unknown)
-                || matches!(v.r, Length::Var(var) if system.lengths[var].kind == VarKind::Unknown)
-        });
-        if unknown {
-            // With fewer than two unknowns a loop over-determines them.
-            let u = unknowns_of_loops(system, &[l], &no_angle, &no_length);
-            if u.len() == 1 && system.mobility() < system.driven_scalars() as i64 {
-                let name = match u[0] {
-                    Unknown::Angle(a) => &system.angles[a].name,
-                    Unknown::Length(a) => &system.lengths[a].name,
-                };
-                out.push(format!(
-                    "loop {} has one unknown, {name}, for its two equations",
-                    lp.name
-                ));
-            }
-            continue;
-        }
-        let fixed = |t: &crate::system::Term| {
-            let v = &system.vectors[t.vector];
-            match (v.r, v.theta) {
-                (Length::Fixed(r), Angle::Fixed(th)) => Some(t.sign * r * unit(th)),
-                _ => None,
-            }
-        };
-        let sums: Option<Vec<DVec2>> = lp.terms.iter().map(fixed).collect();
-        let miss = sums.map(|s| {
-            let size = s.iter().map(|x| x.length()).sum::<f64>();
-            (s.iter().copied().sum::<DVec2>().length(), size)
-        });
-        out.push(match miss {
-            Some((miss, size)) if miss > 1e-9 * size => format!(
-                "loop {} has no unknown: its vectors are all fixed, and they miss closing by {miss:.6e}",
-                lp.name
-            ),
-            Some(_) => format!(
-                "loop {} has no unknown: its vectors are all fixed, so it adds two equations and solves nothing",
-                lp.name
-            ),
-            None => format!(
-                "loop {} has no unknown (its vectors are fixed or driven): it adds two equations and solves nothing",
-                lp.name
-            ),
-        });
-    }
-    // An open chain short of drivers: its virtual vector's loop has more unknowns than it solves.
-    if system.mobility() > system.driven_scalars() as i64 {
-        for (k, v) in system.vectors.iter().enumerate() {
-            let crate::system::Role::Virtual { end } = &v.role else {
-                continue;
-            };
-            let Some(l) = (system.loops.iter()).position(|lp| lp.terms.iter().any(|t| t.vector == k)) else {
-                continue;
-            };
-            let u = unknowns_of_loops(system, &[l], &no_angle, &no_length);
-            if u.len() > 2 && out.len() < MOST {
-                out.push(format!(
-                    "the open chain to `{end}` leaves {} unknowns in loop {}, which solves two: drive {} more of its joints, or its end (its angle, its length, or both along a line or circle)",
-                    u.len(),
-                    system.loops[l].name,
-                    u.len() - 2
-                ));
-            }
-        }
-    }
-    out
-}
-
 /// The angle variables that `count` default drivers should drive so that every part of the
 /// mechanism is driven: the loops are taken in the plan's order (a loop with at most two unknowns,
 /// else a block of loops with two unknowns a loop), and wherever that order sticks, the next driver
@@ -616,175 +463,226 @@ impl SolvePlan {
                 culprits: mobility_culprits(system),
             });
         }
-        let (mut known_angle, mut known_length) = known_variables(system);
-        let unknowns_of = |l: usize, ka: &[bool], kl: &[bool]| -> Vec<Unknown> {
-            let mut u = unknowns_of_loops(system, &[l], ka, kl);
-            // Angles first, then lengths.
-            u.sort_by_key(|x| matches!(x, Unknown::Length(_)));
-            u
-        };
-        let mut remaining: Vec<usize> = (0..system.loops.len()).collect();
-        let mut steps = Vec::new();
-        let mut terms = Vec::new();
-        let mut last: Vec<Unknown> = Vec::new();
-        let mut branches = 0;
-        let mut blocks: Vec<Block> = Vec::new();
-        let mut picker = Picker::new(system, &known_angle, &known_length);
-        while !remaining.is_empty() {
-            let pick = picker
-                .pick(&last)
-                .map(|l| (l, unknowns_of(l, &known_angle, &known_length)));
+        let mut p = Planner::new(system);
+        while !p.remaining.is_empty() {
+            let pick = p.picker.pick(&p.last).map(|l| (l, p.unknowns_of(l)));
             if pick.is_none()
-                && let Some((loops, unknowns)) = picker.block(system, &known_angle, &known_length)
+                && let Some((loops, unknowns)) = p.picker.block(system, &p.known_angle, &p.known_length)
             {
-                for u in &unknowns {
-                    match *u {
-                        Unknown::Angle(a) => known_angle[a] = true,
-                        Unknown::Length(a) => known_length[a] = true,
-                    }
-                    picker.now_known(*u);
-                }
-                for &l in &loops {
-                    picker.remove(l);
-                }
-                remaining.retain(|x| !loops.contains(x));
-                last = unknowns.clone();
-                blocks.push(Block::new(system, loops.clone(), unknowns.clone()));
-                steps.push(Step {
-                    loop_index: loops[0],
-                    case: PositionCase::Block,
-                    unknowns,
-                    branch: None,
-                    block_loops: loops,
-                    block: Some(blocks.len() - 1),
-                    angles: [usize::MAX; 2],
-                    lengths: [usize::MAX; 2],
-                    n_angles: 0,
-                    n_lengths: 0,
-                    nonnegative: false,
-                    terms: (0, 0),
-                    k_const: DVec2::ZERO,
-                    a_const: None,
-                    prepared4: None,
-                    fast: None,
-                });
+                p.block_step(loops, unknowns);
                 continue;
             }
             let Some((l, unknowns)) = pick else {
-                return Err(PlanError::NotSequential(
-                    remaining
+                return Err(p.stuck());
+            };
+            p.loop_step(l, unknowns);
+        }
+        Ok(p.finish(options))
+    }
+}
+
+/// The loops ordered into steps: the variables known so far, the loops not yet solved, the steps
+/// and their terms, the two-root steps counted (each a configuration slot) and the blocks.
+struct Planner<'s> {
+    system: &'s LoopSystem,
+    known_angle: Vec<bool>,
+    known_length: Vec<bool>,
+    picker: Picker,
+    remaining: Vec<usize>,
+    steps: Vec<Step>,
+    terms: Vec<PlanTerm>,
+    /// The unknowns of the last step (the picker prefers a loop that uses them).
+    last: Vec<Unknown>,
+    branches: usize,
+    blocks: Vec<Block>,
+}
+
+impl<'s> Planner<'s> {
+    fn new(system: &'s LoopSystem) -> Planner<'s> {
+        let (known_angle, known_length) = known_variables(system);
+        Planner {
+            system,
+            picker: Picker::new(system, &known_angle, &known_length),
+            known_angle,
+            known_length,
+            remaining: (0..system.loops.len()).collect(),
+            steps: Vec::new(),
+            terms: Vec::new(),
+            last: Vec::new(),
+            branches: 0,
+            blocks: Vec::new(),
+        }
+    }
+
+    /// Loop `l`'s unknowns now, angles first, then lengths.
+    fn unknowns_of(&self, l: usize) -> Vec<Unknown> {
+        let mut u = unknowns_of_loops(self.system, &[l], &self.known_angle, &self.known_length);
+        u.sort_by_key(|x| matches!(x, Unknown::Length(_)));
+        u
+    }
+
+    /// The unknowns made known by a step.
+    fn learn(&mut self, unknowns: &[Unknown]) {
+        for u in unknowns {
+            match *u {
+                Unknown::Angle(a) => self.known_angle[a] = true,
+                Unknown::Length(a) => self.known_length[a] = true,
+            }
+            self.picker.now_known(*u);
+        }
+    }
+
+    /// The error when no loop can be solved next: every remaining loop with its unknowns.
+    fn stuck(&self) -> PlanError {
+        let (system, remaining) = (self.system, &self.remaining);
+        let unknowns_of = |l: usize| self.unknowns_of(l);
+        PlanError::NotSequential(
+            remaining
+                .iter()
+                .map(|&l| (l, unknowns_of(l)))
+                .map(|(l, u)| StuckLoop {
+                    name: system.loops[l].name.clone(),
+                    unknowns: u
                         .iter()
-                        .map(|&l| (l, unknowns_of(l, &known_angle, &known_length)))
-                        .map(|(l, u)| StuckLoop {
-                            name: system.loops[l].name.clone(),
-                            unknowns: u
-                                .iter()
-                                .map(|x| match *x {
-                                    Unknown::Angle(a) => system.angles[a].name.clone(),
-                                    Unknown::Length(a) => system.lengths[a].name.clone(),
-                                })
-                                .collect(),
+                        .map(|x| match *x {
+                            Unknown::Angle(a) => system.angles[a].name.clone(),
+                            Unknown::Length(a) => system.lengths[a].name.clone(),
                         })
                         .collect(),
-                ));
-            };
-            remaining.retain(|&x| x != l);
-            picker.remove(l);
-            let mut angles = [usize::MAX; 2];
-            let mut lengths = [usize::MAX; 2];
-            let (mut na, mut nl) = (0u8, 0u8);
-            for u in &unknowns {
-                match *u {
-                    Unknown::Angle(a) => {
-                        angles[na as usize] = a;
-                        na += 1;
-                    }
-                    Unknown::Length(a) => {
-                        lengths[nl as usize] = a;
-                        nl += 1;
-                    }
+                })
+                .collect(),
+        )
+    }
+
+    /// A block of loops solved together for `unknowns`: one step.
+    fn block_step(&mut self, loops: Vec<usize>, unknowns: Vec<Unknown>) {
+        self.learn(&unknowns);
+        for &l in &loops {
+            self.picker.remove(l);
+        }
+        self.remaining.retain(|x| !loops.contains(x));
+        self.last = unknowns.clone();
+        self.blocks
+            .push(Block::new(self.system, loops.clone(), unknowns.clone()));
+        self.steps.push(Step {
+            loop_index: loops[0],
+            case: PositionCase::Block,
+            unknowns,
+            branch: None,
+            block_loops: loops,
+            block: Some(self.blocks.len() - 1),
+            angles: [usize::MAX; 2],
+            lengths: [usize::MAX; 2],
+            n_angles: 0,
+            n_lengths: 0,
+            nonnegative: false,
+            terms: (0, 0),
+            k_const: DVec2::ZERO,
+            a_const: None,
+            prepared4: None,
+            fast: None,
+        });
+    }
+
+    /// Loop `l` solved for `unknowns` in closed form: its terms classed by the unknowns they carry,
+    /// its case, its configuration slot when it has two roots, its constants folded.
+    fn loop_step(&mut self, l: usize, unknowns: Vec<Unknown>) {
+        self.remaining.retain(|&x| x != l);
+        self.picker.remove(l);
+        let mut angles = [usize::MAX; 2];
+        let mut lengths = [usize::MAX; 2];
+        let (mut na, mut nl) = (0u8, 0u8);
+        for u in &unknowns {
+            match *u {
+                Unknown::Angle(a) => {
+                    angles[na as usize] = a;
+                    na += 1;
+                }
+                Unknown::Length(a) => {
+                    lengths[nl as usize] = a;
+                    nl += 1;
                 }
             }
-            let start = terms.len() as u32;
-            let mut length_in_group = false;
-            for t in &system.loops[l].terms {
-                let v = &system.vectors[t.vector];
-                let a_slot = match v.theta {
-                    Angle::Var { var, .. } => angles.iter().position(|&x| x == var).map(|p| p as u8),
-                    Angle::Fixed(_) => None,
-                };
-                let l_slot = match v.r {
-                    Length::Var(var) => lengths.iter().position(|&x| x == var).map(|p| p as u8),
-                    Length::Fixed(_) => None,
-                };
-                let class = match (a_slot, l_slot) {
-                    (None, None) => Class::Known,
-                    (Some(a), None) => Class::Angle(a),
-                    (None, Some(b)) => Class::Length(b),
-                    (Some(a), Some(b)) => {
-                        length_in_group = true;
-                        Class::Both(a, b)
-                    }
-                };
-                let constant = matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)));
-                terms.push(PlanTerm {
-                    sign: t.sign,
-                    vector: t.vector as u32,
-                    class,
-                    constant,
-                });
-            }
-            let end = terms.len() as u32;
-            let nonnegative = nl == 1 && system.lengths[lengths[0]].nonnegative;
-            let case = match (na, nl) {
-                (2, 0) => PositionCase::Case4,
-                (0, 2) => PositionCase::Case3,
-                (1, 1) if length_in_group => PositionCase::Case1,
-                (1, 1) => PositionCase::Case2,
-                (1, 0) => PositionCase::OneAngle,
-                (0, 1) => PositionCase::OneLength,
-                _ => PositionCase::Closure,
+        }
+        let start = self.terms.len() as u32;
+        let mut length_in_group = false;
+        for t in &self.system.loops[l].terms {
+            let v = &self.system.vectors[t.vector];
+            let a_slot = match v.theta {
+                Angle::Var { var, .. } => angles.iter().position(|&x| x == var).map(|p| p as u8),
+                Angle::Fixed(_) => None,
             };
-            let group_has_fixed_length = terms[start as usize..end as usize]
-                .iter()
-                .any(|t| matches!(t.class, Class::Angle(_)));
-            let two_roots = match case {
-                PositionCase::Case2 | PositionCase::Case4 => true,
-                PositionCase::Case1 => group_has_fixed_length || !nonnegative,
-                _ => false,
+            let l_slot = match v.r {
+                Length::Var(var) => lengths.iter().position(|&x| x == var).map(|p| p as u8),
+                Length::Fixed(_) => None,
             };
-            let branch = two_roots.then(|| {
-                branches += 1;
-                branches - 1
-            });
-            for u in &unknowns {
-                match *u {
-                    Unknown::Angle(a) => known_angle[a] = true,
-                    Unknown::Length(a) => known_length[a] = true,
+            let class = match (a_slot, l_slot) {
+                (None, None) => Class::Known,
+                (Some(a), None) => Class::Angle(a),
+                (None, Some(b)) => Class::Length(b),
+                (Some(a), Some(b)) => {
+                    length_in_group = true;
+                    Class::Both(a, b)
                 }
-                picker.now_known(*u);
-            }
-            last = unknowns.clone();
-            let (k_const, a_const, prepared4) = fold_step(system, &terms[start as usize..end as usize], case);
-            steps.push(Step {
-                loop_index: l,
-                case,
-                unknowns,
-                branch,
-                block_loops: Vec::new(),
-                block: None,
-                angles,
-                lengths,
-                n_angles: na,
-                n_lengths: nl,
-                nonnegative,
-                terms: (start, end),
-                k_const,
-                a_const,
-                prepared4,
-                fast: None,
+            };
+            let constant = matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)));
+            self.terms.push(PlanTerm {
+                sign: t.sign,
+                vector: t.vector as u32,
+                class,
+                constant,
             });
         }
+        let end = self.terms.len() as u32;
+        let nonnegative = nl == 1 && self.system.lengths[lengths[0]].nonnegative;
+        let case = match (na, nl) {
+            (2, 0) => PositionCase::Case4,
+            (0, 2) => PositionCase::Case3,
+            (1, 1) if length_in_group => PositionCase::Case1,
+            (1, 1) => PositionCase::Case2,
+            (1, 0) => PositionCase::OneAngle,
+            (0, 1) => PositionCase::OneLength,
+            _ => PositionCase::Closure,
+        };
+        let group_has_fixed_length = self.terms[start as usize..end as usize]
+            .iter()
+            .any(|t| matches!(t.class, Class::Angle(_)));
+        let two_roots = match case {
+            PositionCase::Case2 | PositionCase::Case4 => true,
+            PositionCase::Case1 => group_has_fixed_length || !nonnegative,
+            _ => false,
+        };
+        let branch = two_roots.then(|| {
+            self.branches += 1;
+            self.branches - 1
+        });
+        self.learn(&unknowns);
+        self.last = unknowns.clone();
+        let (k_const, a_const, prepared4) =
+            fold_step(self.system, &self.terms[start as usize..end as usize], case);
+        self.steps.push(Step {
+            loop_index: l,
+            case,
+            unknowns,
+            branch,
+            block_loops: Vec::new(),
+            block: None,
+            angles,
+            lengths,
+            n_angles: na,
+            n_lengths: nl,
+            nonnegative,
+            terms: (start, end),
+            k_const,
+            a_const,
+            prepared4,
+            fast: None,
+        });
+    }
+
+    /// The plan of the steps made, with the sources, joints, state check and dyad kernels built.
+    fn finish(self, options: SolveOptions) -> SolvePlan {
+        let system = self.system;
         let sources = sources_of(system);
         let constant = |k: usize| {
             let v = &system.vectors[k];
@@ -792,8 +690,8 @@ impl SolvePlan {
         };
         let (check_terms, check_loops) = check_of(system, &sources, &constant);
         let mut plan = SolvePlan {
-            steps,
-            terms,
+            steps: self.steps,
+            terms: self.terms,
             sources,
             placement: system.placement.clone(),
             moving_joints: system
@@ -816,15 +714,15 @@ impl SolvePlan {
             ends: plan_ends(system),
             loop_names: system.loops.iter().map(|l| l.name.clone()).collect(),
             size: system.size(),
-            branches,
+            branches: self.branches,
             options,
-            blocks,
+            blocks: self.blocks,
             known: Vec::new(),
             joint_terms: Vec::new(),
             check_terms,
             check_loops,
         };
         plan.compile();
-        Ok(plan)
+        plan
     }
 }

@@ -27,6 +27,7 @@ use crate::system::{Angle, DriverTarget, JointPlacement, Length, LoopSystem, Var
 mod blocks;
 mod build;
 mod kernel;
+mod mobility;
 mod rates;
 mod solve;
 mod sweep;
