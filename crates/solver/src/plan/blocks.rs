@@ -162,33 +162,10 @@ impl SolvePlan {
         let u1 = &mut rest[..n];
         let mut piv = [0usize; 2 * MAX_BLOCK_LOOPS];
         let tol = self.options.block_tolerance * self.size();
-        let norm = |f: &[f64]| f.iter().map(|x| x * x).sum::<f64>().sqrt();
         let singular = || SolveError::Singular {
             loop_name: block.names.clone(),
         };
-        // Predict the pose from the previous one and its rates; keep the prediction only if it closes
-        // the loops better than the previous pose.
-        let tau = state.step_hint;
-        self.block_eval(block, state, f, None);
-        let mut residual = norm(f);
-        if tau != 0.0 && tau.is_finite() {
-            self.block_get(block, state, u0);
-            for (k, x) in block.unknowns.iter().enumerate() {
-                let (_, rate, accel) = match *x {
-                    Unknown::Angle(a) => state.angle_var(a),
-                    Unknown::Length(l) => state.length_var(l),
-                };
-                u1[k] = u0[k] + tau * (rate + 0.5 * tau * accel);
-            }
-            self.block_set(block, state, u1);
-            self.block_eval(block, state, f, None);
-            let predicted = norm(f);
-            if predicted < residual {
-                residual = predicted;
-            } else {
-                self.block_set(block, state, u0);
-            }
-        }
+        let mut residual = self.block_predict(block, state, f, u0, u1);
         self.block_eval(block, state, f, Some(&mut *jac));
         let mut jac_current = true;
         let mut iterations = 0;
@@ -225,25 +202,8 @@ impl SolvePlan {
             lu_solve(n, jac, &piv, delta);
             self.block_get(block, state, u0);
             let step_size = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-            // Backtracking: halve the step until |F| decreases. The full step evaluates F and J
-            // together, since it is almost always taken and the next iteration needs J there.
-            let mut lambda = 1.0;
             let before = residual;
-            loop {
-                for k in 0..n {
-                    u1[k] = u0[k] + lambda * delta[k];
-                }
-                self.block_set(block, state, u1);
-                let with_jac = lambda == 1.0;
-                self.block_eval(block, state, f, if with_jac { Some(&mut *jac) } else { None });
-                jac_current = with_jac;
-                let r = norm(f);
-                if r < residual || lambda < 1e-6 {
-                    residual = r;
-                    break;
-                }
-                lambda *= 0.5;
-            }
+            (residual, jac_current) = self.block_line_search(block, state, (u0, u1, delta), f, jac, residual);
             if before > tol && !(residual < before) && residual > 100.0 * tol {
                 // Not even a millionth of the Newton step lowers |F|: u is at a stationary point of
                 // |F|² away from a solution — past a fold, where the loops do not close — and
@@ -276,12 +236,97 @@ impl SolvePlan {
         if !rates {
             return Ok(());
         }
-        // Velocities and accelerations: J u̇ = −R_v, J ü = −R_a at the converged pose.
+        self.block_rates(block, state, (jac, f, delta), &mut piv, jac_current)
+    }
+
+    /// Backtracking along the Newton step `delta` from `u0`: halved until |F| decreases (or below a
+    /// millionth). The full step evaluates F and J together, since it is almost always taken and
+    /// the next iteration needs J there. Returns |F| at the pose taken and whether J is of it.
+    fn block_line_search(
+        &self,
+        block: &Block,
+        state: &mut State,
+        (u0, u1, delta): (&[f64], &mut [f64], &[f64]),
+        f: &mut [f64],
+        jac: &mut [f64],
+        mut residual: f64,
+    ) -> (f64, bool) {
+        let n = f.len();
+        let norm = |f: &[f64]| f.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut jac_current;
+        let mut lambda = 1.0;
+        loop {
+            for k in 0..n {
+                u1[k] = u0[k] + lambda * delta[k];
+            }
+            self.block_set(block, state, u1);
+            let with_jac = lambda == 1.0;
+            self.block_eval(block, state, f, if with_jac { Some(&mut *jac) } else { None });
+            jac_current = with_jac;
+            let r = norm(f);
+            if r < residual || lambda < 1e-6 {
+                residual = r;
+                break;
+            }
+            lambda *= 0.5;
+        }
+        (residual, jac_current)
+    }
+
+    /// Predicts a block's pose from the previous one and its rates over the step's `state.step_hint`,
+    /// keeping the prediction only if it closes the loops better; returns |F| at the pose kept.
+    fn block_predict(
+        &self,
+        block: &Block,
+        state: &mut State,
+        f: &mut [f64],
+        u0: &mut [f64],
+        u1: &mut [f64],
+    ) -> f64 {
+        let norm = |f: &[f64]| f.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let tau = state.step_hint;
+        self.block_eval(block, state, f, None);
+        let mut residual = norm(f);
+        if tau != 0.0 && tau.is_finite() {
+            self.block_get(block, state, u0);
+            for (k, x) in block.unknowns.iter().enumerate() {
+                let (_, rate, accel) = match *x {
+                    Unknown::Angle(a) => state.angle_var(a),
+                    Unknown::Length(l) => state.length_var(l),
+                };
+                u1[k] = u0[k] + tau * (rate + 0.5 * tau * accel);
+            }
+            self.block_set(block, state, u1);
+            self.block_eval(block, state, f, None);
+            let predicted = norm(f);
+            if predicted < residual {
+                residual = predicted;
+            } else {
+                self.block_set(block, state, u0);
+            }
+        }
+        residual
+    }
+
+    /// A converged block's velocities and accelerations: J u̇ = −R_v, J ü = −R_a at its pose (J
+    /// rebuilt unless `jac_current`; `f` is the residual's buffer, of the block's size), and the
+    /// state's conditioning from J's pivots.
+    fn block_rates(
+        &self,
+        block: &Block,
+        state: &mut State,
+        (jac, f, delta): (&mut [f64], &mut [f64], &mut [f64]),
+        piv: &mut [usize],
+        jac_current: bool,
+    ) -> Result<(), SolveError> {
+        let n = f.len();
         if !jac_current {
             self.block_eval(block, state, f, Some(&mut *jac));
         }
-        if !lu_factor(n, jac, &mut piv) {
-            return Err(singular());
+        if !lu_factor(n, jac, piv) {
+            return Err(SolveError::Singular {
+                loop_name: block.names.clone(),
+            });
         }
         let (lo, hi) = (0..n)
             .map(|k| jac[k * n + k].abs())
@@ -309,7 +354,7 @@ impl SolvePlan {
                 delta[2 * t.row] -= z.x;
                 delta[2 * t.row + 1] -= z.y;
             }
-            lu_solve(n, jac, &piv, delta);
+            lu_solve(n, jac, piv, delta);
             for (k, x) in block.unknowns.iter().enumerate() {
                 match (*x, pass) {
                     (Unknown::Angle(a), 0) => state.set_angle_rate(a, delta[k]),

@@ -26,8 +26,10 @@ use crate::error::{PlanError, SolveError, StuckLoop};
 use crate::system::{Angle, DriverTarget, JointPlacement, Length, LoopSystem, VarKind};
 mod blocks;
 mod build;
+mod check;
 mod kernel;
 mod mobility;
+mod order;
 mod rates;
 mod solve;
 mod sweep;
@@ -37,7 +39,7 @@ mod tests;
 
 pub use crate::state::{Branching, Configuration, DriverValue, JointState, State, Unknown, VectorState};
 use crate::state::{FIXED, VarState};
-pub(crate) use build::default_driven_angles;
+pub(crate) use order::default_driven_angles;
 pub use sweep::{Sweep, SweepError};
 
 /// A known moving term of a dyad step, its constant factors folded when the plan is built: the term
