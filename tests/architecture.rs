@@ -483,7 +483,10 @@ fn the_scan_sees_a_planted_circle() {
         circle(&graph_of_texts(&texts)).is_none(),
         "the solver has a circle already"
     );
-    let check = texts.iter().position(|(m, _)| *m == m("format::check")).unwrap();
+    let check = texts
+        .iter()
+        .position(|(module, _)| *module == m("format::check"))
+        .unwrap();
     texts[check]
         .1
         .insert_str(0, "//! planted\nuse crate::compile::sketch::Compiler;\n");

@@ -29,6 +29,7 @@ pub mod error;
 pub mod forces;
 mod format;
 mod fourbar;
+mod gruebler;
 mod invert;
 mod links;
 mod mechanism;
@@ -51,6 +52,7 @@ pub use format::{
     virtual_name,
 };
 pub use fourbar::{FourBar, Grashof, grashof};
+pub use gruebler::GrueblerKutzbach;
 pub use invert::Frame;
 pub use links::Body;
 pub use mechanism::{DEFAULT_DT, Mechanism};

@@ -182,7 +182,7 @@ fn set_masses(
             }
             .into());
         }
-        let Some(e) = body_index(&m.link, &bodies) else {
+        let Some(e) = body_index(&m.link, bodies) else {
             return Err(ModelError::UnknownId {
                 kind: "moving rigid link",
                 id: m.link.clone(),
@@ -221,7 +221,7 @@ fn slider_pairs(system: &LoopSystem, bodies: &mut Vec<EqBody>) -> Vec<SliderPair
             continue;
         };
         let Some(joint) = v.to else { continue };
-        let block = match system.block_of_slider(k).and_then(|b| body_index(&b, &bodies)) {
+        let block = match system.block_of_slider(k).and_then(|b| body_index(&b, bodies)) {
             Some(b) => b,
             None => {
                 bodies.push(EqBody {
@@ -237,7 +237,7 @@ fn slider_pairs(system: &LoopSystem, bodies: &mut Vec<EqBody>) -> Vec<SliderPair
                 bodies.len() - 1
             }
         };
-        let carrier = on.as_deref().and_then(|c| body_index(c, &bodies));
+        let carrier = on.as_deref().and_then(|c| body_index(c, bodies));
         sliders.push(SliderPair {
             vector: k,
             joint,

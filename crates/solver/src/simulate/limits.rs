@@ -107,7 +107,7 @@ impl Simulation<'_> {
         step: Try,
         f0: &mut f64,
         f: &mut f64,
-        input: &mut Vec<DriverValue>,
+        input: &mut [DriverValue],
     ) -> Result<Flow, SolveError> {
         let plan = &self.mechanism.plan;
         // Next to a change point (nearly singular, yet moving at its usual speed and

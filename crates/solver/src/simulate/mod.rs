@@ -375,6 +375,11 @@ impl<'m> Simulation<'m> {
         Ok(sim)
     }
 
+    /// The mechanism it runs.
+    pub fn mechanism(&self) -> &'m Mechanism {
+        self.mechanism
+    }
+
     /// The current state.
     pub fn state(&self) -> &State {
         &self.state
