@@ -539,3 +539,59 @@ fn the_force_contour_needs_dynamics_and_the_real_ground() {
         assert!(!o.status.success() && err.contains(needle), "{err}");
     }
 }
+
+/// Regression (the driver arrow read the file's rate): after a run turns back at a limit, the
+/// driver's arrow points the way the driver turns now. The triple rocker's input rocks between its
+/// limits; every state of the run is drawn and each arrow's sense compared with the state's θ̇,
+/// and both senses occur.
+#[test]
+fn the_driver_arrow_turns_back_with_the_driver() {
+    use nbar_solver::{OnLimit, Schedule, Simulation, SimulationOptions};
+    let m = Mechanism::from_json(&std::fs::read_to_string("assets/examples/triple-rocker.json").unwrap())
+        .unwrap();
+    let nbar_solver::DriverTarget::Angle(a) = m.system.drivers[0].target else {
+        panic!("the triple rocker is driven by an angle");
+    };
+    let file_ccw = m.system.drivers[0].rate >= 0.0;
+    let options = SimulationOptions {
+        schedule: Schedule::Time {
+            dt: m.turn_dt(),
+            steps: 500,
+        },
+        on_limit: OnLimit::Reverse,
+        ..SimulationOptions::default()
+    };
+    let mut sim = Simulation::new(&m, options).unwrap();
+    let (mut with_file, mut against_file) = (0, 0);
+    loop {
+        let state = sim.state();
+        let rate = state.angle_var(a).1;
+        let scene = build_scene(&m, state, &[], &SceneOptions::default());
+        assert_eq!(scene.drivers.len(), 1);
+        if rate != 0.0 {
+            assert_eq!(
+                scene.drivers[0].ccw,
+                rate > 0.0,
+                "step {}: θ̇ = {rate}",
+                sim.step()
+            );
+            if scene.drivers[0].ccw == file_ccw {
+                with_file += 1;
+            } else {
+                against_file += 1;
+            }
+        }
+        if !sim.advance().unwrap() {
+            break;
+        }
+    }
+    assert!(
+        sim.events()
+            .iter()
+            .any(|e| matches!(e, nbar_solver::Event::Reversed { .. }))
+    );
+    assert!(
+        with_file > 10 && against_file > 10,
+        "{with_file} steps one way, {against_file} the other"
+    );
+}

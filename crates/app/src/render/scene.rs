@@ -99,7 +99,7 @@ pub struct DriverMark {
     pub pivot: DVec2,
     /// The driven link's other joint.
     pub moving: DVec2,
-    /// It turns counter-clockwise (ω ≥ 0).
+    /// It turns counter-clockwise at this state (θ̇ > 0; at rest, the file's ω ≥ 0).
     pub ccw: bool,
 }
 
@@ -410,10 +410,12 @@ fn add_pins_and_drivers(
         if let nbar_solver::DriverTarget::Angle(a) = d.target {
             let root = &sys.vectors[sys.angles[a].root];
             if let (Some(f), Some(t)) = (root.from, root.to) {
+                // The way the driver turns now (it rocks back after a limit), the file's way at rest.
+                let rate = state.angle_var(a).1;
                 scene.drivers.push(DriverMark {
                     pivot: state.joints[f].p,
                     moving: state.joints[t].p,
-                    ccw: d.rate >= 0.0,
+                    ccw: if rate == 0.0 { d.rate >= 0.0 } else { rate > 0.0 },
                 });
             }
         }
