@@ -62,6 +62,16 @@ $nbar simulate assets/examples/jansen.json --steps 360 --mcap - 2>/dev/null | ca
 mcaps=$(for f in "$rec"/*.mcap; do case $f in *uncompressed*) echo "$f:none" ;; *) echo "$f:zstd" ;; esac; done)
 python3 scripts/mcap-check/validate.py $mcaps
 node scripts/mcap-check/validate.mjs $mcaps
+echo "== CSV read by Python's csv module (no comment lines unless --csv-metadata)"
+$nbar simulate assets/examples/fourbar-weight.json --steps 90 --forces --centres --csv "$rec/plain.csv" 2>/dev/null
+python3 - "$rec/plain.csv" <<'PY'
+import csv, sys
+rows = list(csv.reader(open(sys.argv[1], newline="")))
+assert rows[0][:2] == ["step", "t"], rows[0][:4]
+assert len(rows) == 92 and all(len(r) == len(rows[0]) for r in rows), "ragged CSV"
+float(rows[1][1])
+print("CSV:", len(rows) - 1, "rows of", len(rows[0]), "columns read by the csv module")
+PY
 echo "== SVG drawings parse as XML"
 $nbar render assets/examples/jansen.json --svg "$rec/jansen.svg" --trace H --contour v --gradient
 $nbar render assets/examples/watt2-sixbar.json --svg "$rec/watt.svg" --ground L4 --contour a --map turbo --theme dark

@@ -261,7 +261,7 @@ fn a_killed_runs_temporary_is_removed_by_the_next_run() {
     assert!(
         std::fs::read_to_string(s.path("out.csv"))
             .unwrap()
-            .starts_with("# nbar")
+            .starts_with("step,t,")
     );
 }
 
@@ -431,6 +431,6 @@ fn a_device_or_a_link_as_output_is_written_through() {
         "the link stays"
     );
     let text = std::fs::read_to_string(&real).unwrap();
-    assert!(text.starts_with("# nbar ") && text.lines().filter(|l| !l.starts_with('#')).count() == 12);
+    assert!(text.starts_with("step,t,") && text.lines().count() == 12);
     assert!(s.temporaries().is_empty(), "{:?}", s.names());
 }

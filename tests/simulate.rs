@@ -299,7 +299,17 @@ fn outputs_name_what_each_vector_stands_for() {
         let file = path.to_str().unwrap();
         let (csv, json, mcap) = (dir.file("v.csv"), dir.file("v.json"), dir.file("v.mcap"));
         let o = nbar(&[
-            "simulate", file, "--steps", "40", "--csv", &csv, "--json", &json, "--mcap", &mcap,
+            "simulate",
+            file,
+            "--steps",
+            "40",
+            "--csv",
+            &csv,
+            "--csv-metadata",
+            "--json",
+            &json,
+            "--mcap",
+            &mcap,
         ]);
         assert!(o.status.code() != Some(1), "{file}: {}", stderr(&o));
         let table = Table::parse(&std::fs::read_to_string(&csv).unwrap());
@@ -701,6 +711,7 @@ fn instant_centres_in_every_output() {
         "1:3,L2:L4",
         "--csv",
         &csv,
+        "--csv-metadata",
         "--json",
         &json,
         "--mcap",
@@ -770,7 +781,13 @@ fn instant_centres_in_every_output() {
 /// `dynamics` naming no link, it says why.
 #[test]
 fn forces_in_the_csv() {
-    let t = run_csv(&["assets/examples/fourbar-weight.json", "--forces", "--steps", "90"]);
+    let t = run_csv(&[
+        "assets/examples/fourbar-weight.json",
+        "--forces",
+        "--steps",
+        "90",
+        "--csv-metadata",
+    ]);
     assert_eq!(t.rows.len(), 91);
     for k in 0..t.rows.len() {
         let torque = t.get(k, "effort.L2");
@@ -911,4 +928,51 @@ fn forces_in_the_mcap() {
         }
     }
     assert_eq!(states, 41);
+}
+
+/// The CSV is plain RFC 4180 by default — its first line the header, every row as many fields as
+/// the header, no comment lines — so that Python's `csv`, R's `read.csv` and spreadsheets read it as
+/// pandas does; `--csv-metadata` puts the comment lines back before the same header and rows, and
+/// is refused without `--csv`.
+#[test]
+fn the_csv_is_plain_unless_metadata_is_asked_for() {
+    let dir = TempDir::new("plain-csv");
+    let (plain, noted) = (dir.file("plain.csv"), dir.file("noted.csv"));
+    for example in ["fourbar-crank-rocker.json", "jansen.json", "slider-crank.json"] {
+        let file = format!("assets/examples/{example}");
+        let o = nbar(&["simulate", &file, "--steps", "30", "--csv", &plain]);
+        assert!(o.status.success(), "{example}: {}", stderr(&o));
+        let o = nbar(&[
+            "simulate",
+            &file,
+            "--steps",
+            "30",
+            "--csv",
+            &noted,
+            "--csv-metadata",
+        ]);
+        assert!(o.status.success(), "{example}: {}", stderr(&o));
+        let plain = std::fs::read_to_string(&plain).unwrap();
+        let noted = std::fs::read_to_string(&noted).unwrap();
+        let mut lines = plain.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(&header[..2], ["step", "t"], "{example}");
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), 31, "{example}");
+        assert!(
+            rows.iter().all(|r| r.split(',').count() == header.len()),
+            "{example}"
+        );
+        assert!(!plain.contains('#'), "{example}: a comment in the plain CSV");
+        // The metadata file is the same table after its comment lines.
+        let comments = noted.lines().take_while(|l| l.starts_with('#')).count();
+        assert!(comments > 1, "{example}");
+        assert_eq!(
+            noted.lines().skip(comments).collect::<Vec<_>>(),
+            plain.lines().collect::<Vec<_>>()
+        );
+    }
+    let o = nbar(&["simulate", "assets/examples/jansen.json", "--csv-metadata"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--csv"), "{}", stderr(&o));
 }

@@ -288,8 +288,8 @@ async function runMode(mode, url) {
     for (let i = 0; i < pic.data.length; i += 4) if (pic.data[i] < 200) inked++;
     check(pic.width === 1280 && pic.height === 800 && inked > 1000, `PNG download: ${png.name}, ${pic.width}×${pic.height}, ${inked} dark pixels`);
     const csv = (await download('csv')).bytes.toString();
-    const rows = csv.trim().split('\n').filter((l) => !l.startsWith('#'));
-    check(csv.startsWith('# nbar ') && csv.includes('# vector ') && rows[0].startsWith('step,t,') && rows.length === 362, `CSV download of the run (${rows.length} rows after its comment lines)`);
+    const rows = csv.trim().split('\n');
+    check(rows[0].startsWith('step,t,') && !csv.includes('#') && rows.length === 362 && rows.every((r) => r.split(',').length === rows[0].split(',').length), `CSV download of the run: plain, a header and ${rows.length - 1} rows`);
     const mcap = (await download('mcap')).bytes;
     check(mcap.subarray(0, 8).equals(Buffer.from([0x89, 0x4d, 0x43, 0x41, 0x50, 0x30, 0x0d, 0x0a])), `MCAP download (${mcap.length} bytes)`);
     // The animation: drawn a frame at a time on the page's GPU and read back asynchronously.

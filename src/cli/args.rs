@@ -194,9 +194,14 @@ pub(super) struct SimulateArgs {
     /// all its links in line).
     #[arg(long, value_enum, default_value = "continue")]
     pub(super) at_change_point: ChangePointChoice,
-    /// Write CSV here (`-`: standard output).
+    /// Write CSV here (`-`: standard output): one header row, one row per step (RFC 4180).
     #[arg(long, value_name = "OUT")]
     pub(super) csv: Option<PathBuf>,
+    /// Start the CSV with `#` comment lines naming the mechanism, each vector (its joints, body,
+    /// slider and kind), each centre pair and the forces' columns; readers must skip them (pandas:
+    /// `comment="#"`). The JSON and MCAP outputs carry the same always.
+    #[arg(long, requires = "csv")]
+    pub(super) csv_metadata: bool,
     /// Write JSON here (`-`: standard output).
     #[arg(long, value_name = "OUT")]
     pub(super) json: Option<PathBuf>,

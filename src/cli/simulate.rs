@@ -207,11 +207,12 @@ fn open_outputs<'a>(
     }
     if let Some(path) = &args.csv {
         outputs.push(open_output(path, |w| {
-            Ok(Box::new(CsvRecorder::with_forces(
+            Ok(Box::new(CsvRecorder::with_metadata(
                 w,
                 &m_ref.system,
                 centres.clone(),
                 forces.clone(),
+                args.csv_metadata,
             )?))
         })?);
     }

@@ -1,5 +1,6 @@
-//! The CSV recorder: comment lines naming the mechanism and its vectors, a header, one row per
-//! step; and CSV quoting (RFC 4180), which the sketcher's plot export uses too.
+//! The CSV recorder: plain RFC 4180 CSV — one header row, one row per step — that every reader
+//! opens (Python's `csv`, pandas, R, spreadsheets); on request, comment lines naming the mechanism
+//! and its vectors before the header. And CSV quoting, which the sketcher's plot export uses too.
 
 use std::io::{self, Write};
 
@@ -20,9 +21,10 @@ pub fn csv_field(s: &str) -> String {
     }
 }
 
-/// CSV: comment lines (`#`) naming the mechanism and, per vector, what [`vector_info`] gives; one
-/// header row of [`columns`] (then the centres' columns, when asked for); one row per step. Numbers
-/// in the shortest form that reads back to the same double ([`push_number`]).
+/// CSV: one header row of [`columns`] (then the centres' and the forces' columns, when asked for)
+/// and one row per step, numbers in the shortest form that reads back to the same double
+/// ([`push_number`]). With metadata, comment lines (`#`) first: the mechanism, what
+/// [`vector_info`] gives per vector, each centre pair, the forces' columns.
 pub struct CsvRecorder<W: Write> {
     out: W,
     line: String,
@@ -45,17 +47,36 @@ impl<W: Write> CsvRecorder<W> {
     /// --forces`).
     ///
     /// # Errors
-    /// When the comment lines or the header cannot be written to `out`.
+    /// When the header cannot be written to `out`.
     pub fn with_forces(
-        mut out: W,
+        out: W,
         system: &LoopSystem,
         centres: Option<CentreColumns>,
         forces: Option<ForceColumns>,
     ) -> io::Result<Self> {
+        Self::with_metadata(out, system, centres, forces, false)
+    }
+
+    /// As [`CsvRecorder::with_forces`], with the comment lines before the header when `metadata`
+    /// (`nbar simulate --csv-metadata`; readers then skip them, as pandas does with `comment="#"`).
+    ///
+    /// # Errors
+    /// When the comment lines or the header cannot be written to `out`.
+    pub fn with_metadata(
+        mut out: W,
+        system: &LoopSystem,
+        centres: Option<CentreColumns>,
+        forces: Option<ForceColumns>,
+        metadata: bool,
+    ) -> io::Result<Self> {
         // One line each; a name cannot break out of its comment line.
         let one_line = |s: &str| s.replace(['\n', '\r'], " ");
+        let mut notes = Comments {
+            out: &mut out,
+            on: metadata,
+        };
         writeln!(
-            out,
+            notes,
             "# nbar {}: {}",
             env!("CARGO_PKG_VERSION"),
             one_line(system.name.as_deref().unwrap_or("unnamed mechanism"))
@@ -63,7 +84,7 @@ impl<W: Write> CsvRecorder<W> {
         for v in vector_info(system).as_array().into_iter().flatten() {
             let field = |k: &str| one_line(v[k].as_str().unwrap_or("-"));
             writeln!(
-                out,
+                notes,
                 "# vector {}: from {} to {}, body {}, slider {}, kind {}",
                 field("name"),
                 field("from"),
@@ -77,7 +98,7 @@ impl<W: Write> CsvRecorder<W> {
         if let Some(c) = &centres {
             for (n, d) in c.names().iter().zip(c.described()) {
                 writeln!(
-                    out,
+                    notes,
                     "# centre {n}: {}; x, y, at_infinity = 0, or the direction and 1 at infinity, or empty where the bodies do not move relative to each other",
                     one_line(d)
                 )?;
@@ -86,12 +107,12 @@ impl<W: Write> CsvRecorder<W> {
         }
         if let Some(f) = &forces {
             writeln!(
-                out,
+                notes,
                 "# forces: each driver's effort, the force each pin exerts on each body at it (x, y), each slider's normal force and moment on its block, each spring's tension, the drivers' power and the kinetic energy; empty where the force equations are singular"
             )?;
             header.extend(f.csv_header().iter().map(|f| csv_field(f)));
         }
-        writeln!(out, "{}", header.join(","))?;
+        writeln!(notes.out, "{}", header.join(","))?;
         let pipeline = (centres.is_none() && forces.is_none()).then(|| {
             Pipeline::new(std::sync::Arc::new(|row: &Row, line: &mut Text| {
                 push_row(&mut line.text, row.step, row.t, &row.input, &row.state);
@@ -105,6 +126,26 @@ impl<W: Write> CsvRecorder<W> {
             forces,
             pipeline,
         })
+    }
+}
+
+/// The comment lines' writer: passes them on when metadata is asked for, drops them otherwise.
+struct Comments<'a, W: Write> {
+    out: &'a mut W,
+    on: bool,
+}
+
+impl<W: Write> Write for Comments<'_, W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        if self.on {
+            self.out.write(buf)
+        } else {
+            Ok(buf.len())
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
     }
 }
 
