@@ -143,6 +143,11 @@ fn free_space(path: &Path) -> Option<(u64, u64)> {
         use std::os::unix::fs::MetadataExt;
         let device = std::fs::metadata(dir).ok()?.dev();
         let stat = rustix::fs::statvfs(dir).ok()?;
+        // A file system of no blocks at all (/proc, /sys) holds no files: there is no free space to
+        // compare, and creating the file says why it cannot be written there.
+        if stat.f_blocks == 0 {
+            return None;
+        }
         Some((device, stat.f_bavail.saturating_mul(stat.f_frsize)))
     }
     #[cfg(not(unix))]

@@ -434,3 +434,18 @@ fn a_device_or_a_link_as_output_is_written_through() {
     assert!(text.starts_with("step,t,") && text.lines().count() == 12);
     assert!(s.temporaries().is_empty(), "{:?}", s.names());
 }
+
+/// Regression (a file system of no blocks was told it had 0 kB free): an output under `/proc` or
+/// `/sys`, which hold no files, is told it cannot be written there, and nothing is written.
+#[cfg(target_os = "linux")]
+#[test]
+fn an_output_on_a_file_system_of_no_files_says_it_cannot_be_written() {
+    for target in ["/proc/nbar-out.csv", "/sys/nbar-out.csv"] {
+        let o = nbar(&["simulate", "assets/examples/jansen.json", "--csv", target]);
+        let err = text(&o).1;
+        assert_eq!(o.status.code(), Some(1), "{target}: {err}");
+        assert!(err.contains(&format!("cannot write {target}")), "{target}: {err}");
+        assert!(!err.contains("free"), "{target}: {err}");
+        assert!(!Path::new(target).exists());
+    }
+}

@@ -124,6 +124,48 @@ pub enum ModelError {
         /// What is wrong.
         message: String,
     },
+    /// Occurs when an edge of a sketch is shorter than a billionth of the sketch's span while its
+    /// joints do not coincide: the mechanism's sizes spread over more than nbar solves to full
+    /// accuracy (a coordinate of 2⁶⁴ beside links of a few units).
+    #[error(
+        "{item}: joints `{from}` and `{to}` are {length} apart, under {ratio:e} of the sketch's span {size:.3e}: nbar solves a mechanism whose links are from {ratio:e} of its size up; redraw the far joint, or draw the mechanism at one scale"
+    )]
+    TooShort {
+        /// The link, the ground or the slider.
+        item: String,
+        /// One joint of the edge.
+        from: String,
+        /// The edge's other joint.
+        to: String,
+        /// Their distance.
+        length: f64,
+        /// The sketch's span (the larger side of its joints' bounding box).
+        size: f64,
+        /// The smallest edge as a fraction of the span.
+        ratio: f64,
+    },
+    /// Occurs when a whole sketch is smaller than nbar solves (its span below 1e-100), before its
+    /// lengths underflow into coincident joints.
+    #[error(
+        "the sketch spans {size:.3e}, below {min:e}: scale it up (sizes from 1e-100 to 1e100 are solved to full accuracy)"
+    )]
+    SketchTooSmall {
+        /// The sketch's span.
+        size: f64,
+        /// The smallest span accepted.
+        min: f64,
+    },
+    /// Occurs when a loop-form file's `vectors` or `loops` list is empty.
+    #[error("`{0}` is empty: a loop-form file lists its vectors and the loops they close")]
+    EmptyList(&'static str),
+    /// Occurs when every term of a loop cancels another (`+r5` and `−r5`): the loop has no equation.
+    #[error("loop `{loop_id}`: {terms} cancel, so the loop is no equation at all")]
+    CancellingLoop {
+        /// The loop.
+        loop_id: String,
+        /// The cancelling pairs, as `+r5 and −r5`.
+        terms: String,
+    },
     /// Occurs when angle ties between vectors form a cycle.
     #[error("vector `{0}`: its angle tie forms a cycle")]
     TieCycle(String),
@@ -197,12 +239,7 @@ pub enum PlanError {
     /// Occurs when the number of drivers differs from the mobility. `culprits` names what makes the
     /// count wrong where it can be found: a variable in no loop's equations, a loop that solves
     /// nothing.
-    #[error(
-        "mobility is {mobility} (degrees of freedom: {variables} free variables − 2 × {loops} loop equations) but there {} {drivers} driver{}{}",
-        if *drivers == 1 { "is" } else { "are" },
-        if *drivers == 1 { "" } else { "s" },
-        culprits.iter().map(|c| format!("; {c}")).collect::<String>()
-    )]
+    #[error("{}", mobility_message(*mobility, *variables, *loops, *drivers, culprits))]
     Mobility {
         /// Degrees of freedom: free (unknown or driven) scalars minus two per loop.
         mobility: i64,
@@ -380,4 +417,24 @@ pub enum Error {
     /// The mechanism cannot be solved at its initial input.
     #[error(transparent)]
     Solve(#[from] SolveError),
+}
+
+/// The mobility error's words: what makes the count wrong first, where it is known, then the count.
+fn mobility_message(
+    mobility: i64,
+    variables: usize,
+    loops: usize,
+    drivers: usize,
+    culprits: &[String],
+) -> String {
+    let count = format!(
+        "mobility is {mobility} (degrees of freedom: {variables} free variables − 2 × {loops} loop equations) but there {} {drivers} driver{}",
+        if drivers == 1 { "is" } else { "are" },
+        if drivers == 1 { "" } else { "s" },
+    );
+    if culprits.is_empty() {
+        count
+    } else {
+        format!("{}; the {count}", culprits.join("; "))
+    }
 }

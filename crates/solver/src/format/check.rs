@@ -10,6 +10,9 @@ use crate::error::ModelError;
 pub const MAX_MAGNITUDE: f64 = 1e100;
 /// A link edge shorter than this fraction of the mechanism's size counts as two coincident joints.
 pub const MIN_RELATIVE_LENGTH: f64 = 1e-9;
+/// The smallest mechanism solved (its largest vector length, a sketch's span); the largest is
+/// bounded by [`MAX_MAGNITUDE`].
+pub const MIN_SIZE: f64 = 1e-100;
 /// The most joints, links, sliders or vectors a mechanism may have.
 pub const MAX_ITEMS: usize = 20_000;
 

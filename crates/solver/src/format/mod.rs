@@ -10,7 +10,7 @@ mod file;
 mod loops;
 mod sketch;
 
-pub(crate) use check::{MAX_MAGNITUDE, MIN_RELATIVE_LENGTH};
+pub(crate) use check::{MAX_MAGNITUDE, MIN_RELATIVE_LENGTH, MIN_SIZE};
 pub(crate) use check::{check_count, check_ids, check_number};
 pub(crate) use driver::driver_numbers;
 pub use driver::{DriverKind, DriverSpec};

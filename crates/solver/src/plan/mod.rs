@@ -307,9 +307,7 @@ impl Default for SolveOptions {
         }
     }
 }
-/// The smallest mechanism solved (its largest vector length); the largest is bounded by the file
-/// format's 1e100.
-pub const MIN_SIZE: f64 = 1e-100;
+pub(crate) use crate::format::MIN_SIZE;
 
 impl SolvePlan {
     /// The steps, in solve order.

@@ -67,6 +67,14 @@ impl<'a> LoopCompiler<'a> {
         {
             return Err(ModelError::UnknownForm(f.clone()));
         }
+        for (what, empty) in [
+            ("vectors", file.vectors.is_empty()),
+            ("loops", file.loops.is_empty()),
+        ] {
+            if empty {
+                return Err(ModelError::EmptyList(what));
+            }
+        }
         check_count("vectors", file.vectors.len())?;
         check_count("loops", file.loops.len())?;
         check_count("drivers", file.drivers.len())?;
@@ -471,6 +479,7 @@ impl<'a> LoopCompiler<'a> {
                 };
                 terms.push(Term { sign, vector });
             }
+            self.check_cancelling(&l.id, &terms)?;
             check_closed_walk(&self.system, &l.id, &terms)?;
             self.system.loops.push(Loop {
                 name: l.id.clone(),
@@ -481,6 +490,28 @@ impl<'a> LoopCompiler<'a> {
             return Err(ModelError::NoLoops);
         }
         Ok(())
+    }
+
+    /// A loop whose every vector cancels (its signs sum to zero for each: `+r5 −r5`) is no equation:
+    /// an error naming the pairs.
+    fn check_cancelling(&self, loop_id: &str, terms: &[Term]) -> Result<(), ModelError> {
+        let mut net: BTreeMap<usize, f64> = BTreeMap::new();
+        for t in terms {
+            *net.entry(t.vector).or_default() += t.sign;
+        }
+        if net.values().any(|&s| s != 0.0) {
+            return Ok(());
+        }
+        let pairs: Vec<String> = (net.keys())
+            .map(|&k| {
+                let id = &self.file.vectors[k].id;
+                format!("+{id} and −{id}")
+            })
+            .collect();
+        Err(ModelError::CancellingLoop {
+            loop_id: loop_id.into(),
+            terms: pairs.join(", "),
+        })
     }
 
     /// The drivers in order, and the joints: ground joints are those fixed relative to the origin;

@@ -19,7 +19,9 @@ mod drivers;
 
 use super::graph::find_loops;
 use crate::error::ModelError;
-use crate::format::{MIN_RELATIVE_LENGTH, Sketch, SketchSlider, check_count, check_ids, check_number};
+use crate::format::{
+    MIN_RELATIVE_LENGTH, MIN_SIZE, Sketch, SketchSlider, check_count, check_ids, check_number,
+};
 use crate::system::{Angle, Driver, Joint, Length, LoopSystem, Role, Vector};
 
 /// The name of the frame as a carrier (`"on": "ground"`).
@@ -187,6 +189,9 @@ impl<'a> Compiler<'a> {
         } else {
             (hi - lo).max_element()
         };
+        if size > 0.0 && size < MIN_SIZE {
+            return Err(ModelError::SketchTooSmall { size, min: MIN_SIZE });
+        }
         Ok(Compiler {
             sketch,
             link_index: (sketch.links.iter().enumerate())
@@ -233,7 +238,18 @@ impl<'a> Compiler<'a> {
     /// `item` when they coincide.
     fn edge(&self, a: usize, b: usize, item: &str) -> Result<(f64, f64), ModelError> {
         let d = self.joints[b].seed - self.joints[a].seed;
+        // The length from the larger coordinate, so that tiny sketches' squares do not underflow.
         let r = d.length();
+        if r > 0.0 && r.is_finite() && !(r > self.min_len) && self.size * MIN_RELATIVE_LENGTH > r {
+            return Err(ModelError::TooShort {
+                item: item.to_string(),
+                from: self.joints[a].name.clone(),
+                to: self.joints[b].name.clone(),
+                length: r,
+                size: self.size,
+                ratio: MIN_RELATIVE_LENGTH,
+            });
+        }
         if !(r > self.min_len) {
             return Err(ModelError::BadLength {
                 item: format!(
