@@ -1,14 +1,11 @@
-//! Any bytes: reading a mechanism file of either form returns a value or a typed error, and a file
-//! that reads writes back to JSON that reads again to the same file.
+//! The `parse` property of `fuzz/properties.rs` on any bytes (a test replays its reproducers).
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
-use nbar_solver::MechanismFile;
+// Each target checks one of the properties.
+#[allow(dead_code)]
+#[path = "../properties.rs"]
+mod properties;
 
-fuzz_target!(|data: &[u8]| {
-    if let Ok(file) = MechanismFile::from_bytes(data) {
-        let text = file.to_json();
-        let again = MechanismFile::from_json(&text).expect("a written file reads back");
-        assert_eq!(again.to_json(), text);
-    }
-});
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| properties::parse(data));

@@ -21,7 +21,10 @@ import { fileURLToPath } from 'node:url';
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../..');
 const bundle = path.resolve(process.argv[2] ?? path.join(root, 'target/web'));
-const update = process.argv.includes('--update') || process.env.UPDATE_SNAPSHOTS === '1';
+// As the Rust snapshot tests: `UPDATE_SNAPSHOTS=1` (or --update) rewrites the failing goldens,
+// `UPDATE_SNAPSHOTS=force` every one.
+const force = process.env.UPDATE_SNAPSHOTS === 'force';
+const update = force || process.argv.includes('--update') || ['1', 'true', 'yes', 'on'].includes(process.env.UPDATE_SNAPSHOTS);
 const goldens = path.join(root, 'crates/app/tests/snapshots');
 
 const BASE_FLAGS = [
@@ -132,7 +135,7 @@ function compare(name, img) {
   }
   const inkShare = ink / (img.width * img.height);
   check(inkShare > 0.01, `${name}: the canvas is drawn (${(inkShare * 100).toFixed(1)} % ink)`);
-  if (update || !fs.existsSync(file)) {
+  if (force || !fs.existsSync(file)) {
     if (!update) {
       check(false, `${name}: golden ${file} is missing (UPDATE_SNAPSHOTS=1 writes it)`);
       return;
@@ -143,6 +146,11 @@ function compare(name, img) {
   }
   const gold = PNG.sync.read(fs.readFileSync(file));
   if (gold.width !== img.width || gold.height !== img.height) {
+    if (update) {
+      fs.writeFileSync(file, PNG.sync.write(img));
+      console.log(`  wrote ${file} (its size changed)`);
+      return;
+    }
     check(false, `${name}: size ${img.width}×${img.height} vs golden ${gold.width}×${gold.height}`);
     return;
   }
@@ -153,6 +161,11 @@ function compare(name, img) {
     }
   }
   const share = bad / (img.width * img.height);
+  if (share > 0.01 && update) {
+    fs.writeFileSync(file, PNG.sync.write(img));
+    console.log(`  wrote ${file} (${(share * 100).toFixed(3)} % of pixels differed)`);
+    return;
+  }
   if (share > 0.01) fs.writeFileSync(path.join(goldens, `${name}.new.png`), PNG.sync.write(img));
   check(share <= 0.01, `${name}: matches the golden (${(share * 100).toFixed(3)} % of pixels differ)`);
 }

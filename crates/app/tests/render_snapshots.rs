@@ -3,8 +3,9 @@
 //! `crates/app/tests/snapshots/` (beside the sketcher's UI snapshots). A pixel differs when a channel
 //! is off by more than 16 of 255; up to 0.5 % of the pixels may differ (llvmpipe is deterministic on one machine — the same input gives the same bytes —
 //! and the slack covers another llvmpipe build's antialiasing). On a failure `NAME.new.png` and
-//! `NAME.diff.png` are written beside the golden; `UPDATE_SNAPSHOTS=1` rewrites the goldens. A missing
-//! golden fails unless updating; a missing adapter fails.
+//! `NAME.diff.png` are written beside the golden; `UPDATE_SNAPSHOTS=1` rewrites only the goldens that
+//! fail (or are missing), `UPDATE_SNAPSHOTS=force` every one — as the sketcher's UI snapshots do. A
+//! missing golden fails unless updating; a missing adapter fails.
 #![allow(clippy::unwrap_used)]
 
 use std::path::PathBuf;
@@ -223,7 +224,10 @@ fn render_snapshots() {
             },
         ),
     ];
-    let update = std::env::var_os("UPDATE_SNAPSHOTS").is_some();
+    // As egui_kittest reads it: `1`/`true`/`yes`/`on` rewrites the failing goldens, `force` all.
+    let mode = std::env::var("UPDATE_SNAPSHOTS").unwrap_or_default();
+    let force = mode == "force";
+    let update = force || matches!(mode.as_str(), "1" | "true" | "yes" | "on");
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots");
     let mut failures = Vec::new();
     for (name, m, options) in &cases {
@@ -237,11 +241,15 @@ fn render_snapshots() {
         );
         let png = encode_png(&pixels, camera.size).unwrap();
         let golden = dir.join(format!("{name}.png"));
-        if update {
+        if force {
             std::fs::write(&golden, &png).unwrap();
             continue;
         }
         let Ok(expected) = std::fs::read(&golden) else {
+            if update {
+                std::fs::write(&golden, &png).unwrap();
+                continue;
+            }
             failures.push(format!(
                 "{name}: no golden {} (run with UPDATE_SNAPSHOTS=1 to create it)",
                 golden.display()
@@ -251,6 +259,10 @@ fn render_snapshots() {
         };
         let (want, want_size) = decode(&expected);
         if want_size != camera.size {
+            if update {
+                std::fs::write(&golden, &png).unwrap();
+                continue;
+            }
             failures.push(format!(
                 "{name}: golden is {want_size:?}, rendered {:?}",
                 camera.size
@@ -274,6 +286,10 @@ fn render_snapshots() {
         }
         let total = pixels.len() / 4;
         if differing as f64 > MAX_DIFFERING * total as f64 {
+            if update {
+                std::fs::write(&golden, &png).unwrap();
+                continue;
+            }
             std::fs::write(dir.join(format!("{name}.new.png")), &png).unwrap();
             std::fs::write(
                 dir.join(format!("{name}.diff.png")),

@@ -2,7 +2,7 @@
 //! keys on the real eframe app (with its wgpu renderer on whatever adapter wgpu finds — lavapipe on a
 //! machine without a GPU), asserting the model and its solution; and UI snapshots.
 //!
-//! Snapshots: goldens in `crates/app/tests/snapshots/`, rewritten with `UPDATE_SNAPSHOTS=1`; a failure
+//! Snapshots: goldens in `crates/app/tests/snapshots/`, the failing ones rewritten with `UPDATE_SNAPSHOTS=1` (every one with `force`); a failure
 //! writes `.new.png` and `.diff.png` beside the golden. Tolerance as for the renderer snapshots:
 //! at most 0.5 % of the pixels may differ (lavapipe and GPUs rasterise edges a little differently).
 

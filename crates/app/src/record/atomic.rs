@@ -21,7 +21,7 @@ const WRITE_BUFFER: usize = 1 << 20;
 /// temporary left by a killed run is recognisable: creating an atomic file removes the temporaries of
 /// the same target whose process no longer runs.
 ///
-/// A long output is handed to the disk as it is written: every [`SYNC_EVERY`] bytes a thread of
+/// A long output is handed to the disk as it is written: every `SYNC_EVERY` bytes a thread of
 /// its own syncs what has been written so far, so that the sync before the rename has only the
 /// rest left to wait for, and the run's computing overlaps the disk's writing. The first error of
 /// those syncs is the commit's error.

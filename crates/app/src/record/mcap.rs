@@ -21,7 +21,7 @@ const IDENTITY: &str = r#""orientation":{"x":0,"y":0,"z":0,"w":1}"#;
 /// line list over the joints (a segment a link, a plate's outline closed), each joint as a sphere
 /// (ground joints grey), and each of `arrows` (a tail and the arrow's vector) as a red arrow: the
 /// pins' forces. Its coordinates are written at the precision they are drawn at (see
-/// [`push_coordinate`]): the state message beside it carries every digit.
+/// `push_coordinate`): the state message beside it carries every digit.
 pub fn push_scene_update(
     buf: &mut String,
     system: &LoopSystem,

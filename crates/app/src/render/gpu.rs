@@ -128,7 +128,7 @@ struct ViewUniform {
 }
 
 /// The long-lived part of drawing: pipelines and layouts, made once per device and target format,
-/// and one [`Slot`] of growable GPU buffers per view (the window's canvas, each small inversion
+/// and one `Slot` of growable GPU buffers per view (the window's canvas, each small inversion
 /// view, the off-screen target), so a frame uploads into existing buffers instead of making new ones.
 pub struct Renderer {
     capsules: wgpu::RenderPipeline,

@@ -1,7 +1,7 @@
 //! What the sketcher needs from where it runs — file dialogs or the page's picker, writing files or
 //! downloads, the address bar, storage — behind one small trait, so that the rest of `ui` is the
 //! same code natively and in a browser. The native implementation is [`crate::native`], the
-//! browser's [`crate::web`]. The trait depends on no other module of `ui`.
+//! browser's `crate::web`. The trait depends on no other module of `ui`.
 
 use eframe::egui;
 

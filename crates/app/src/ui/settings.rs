@@ -158,7 +158,7 @@ impl CentreSetting {
     }
 }
 
-/// The settings that survive restarts (no sketch inside: that is the [`Document`]'s).
+/// The settings that survive restarts (no sketch inside: that is the [`Document`](super::document::Document)'s).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Settings {

@@ -1,7 +1,7 @@
 //! The sketcher's state, in named parts, and what can be read from it without changing it: the
 //! persisted [`Settings`], the [`Document`], the mechanism and its run ([`Solved`]), [`Playback`],
 //! the tool and the canvas gesture ([`Gesture`]). Nothing here edits: every change is a
-//! [`Command`](super::command::Command) applied by [`NbarApp::execute`](super::NbarApp::execute).
+//! [`Command`] applied by [`NbarApp::execute`](super::NbarApp::execute).
 //!
 //! The module depends on the document, the run and the view, never on the panels or the canvas
 //! that read it (so the modules of `ui` import each other in one direction only).

@@ -2,7 +2,7 @@
 //! colours (the contour values through the colour map), its framing and its determinism.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::nbar;
 

@@ -2,7 +2,7 @@
 //! delays, looping, size and for closing seamlessly over a turn; and their errors.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::nbar;
 use nbar_solver::Mechanism;

@@ -2,7 +2,7 @@
 //! mechanism that cannot be solved loop by loop.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::{assert_closes, check_rates_by_finite_differences, example, sweep};
 use glam::DVec2;

@@ -2,7 +2,7 @@
 //! closed forms, limits, inversion, and errors.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::nbar;
 

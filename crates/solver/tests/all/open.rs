@@ -6,7 +6,7 @@
 //! classes against the independent natural-coordinate solver are in `differential.rs`.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::{check_rates_by_finite_differences, sweep};
 use glam::DVec2;

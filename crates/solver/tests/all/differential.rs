@@ -11,7 +11,7 @@
 //! (documented in docs/ACCURACY.md).
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::natural::{Natural, Solution, march};
 use common::shapes::*;

@@ -1,7 +1,7 @@
 //! End-to-end tests of the `nbar` binary.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::{nbar, text};
 

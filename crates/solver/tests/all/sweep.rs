@@ -5,7 +5,7 @@
 //! sample where the solves stop, with the samples before it kept.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use nbar_solver::{Branching, Mechanism, Sweep};
 

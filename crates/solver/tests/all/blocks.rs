@@ -2,7 +2,7 @@
 //! five-link loop, and a ten-bar with a class-III triad between two closed-form loops.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::{assert_closes, check_rates_by_finite_differences, example, sweep};
 use nbar_solver::cases::PositionCase;

@@ -16,7 +16,7 @@
 //!   equals the solved ratio (1e-9).
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::shapes::*;
 use glam::DVec2;

@@ -2,7 +2,7 @@
 //! sketched pose, and agree with central finite differences to 1e-6 relative.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::assert_closes;
 use glam::DVec2;
@@ -219,40 +219,40 @@ fn example_sketches() -> Vec<(&'static str, Sketch)> {
     let files: [(&str, &str); 10] = [
         (
             "crank-cylinder",
-            include_str!("../../../assets/examples/crank-cylinder.json"),
+            include_str!("../../../../assets/examples/crank-cylinder.json"),
         ),
         (
             "elliptical-trammel",
-            include_str!("../../../assets/examples/elliptical-trammel.json"),
+            include_str!("../../../../assets/examples/elliptical-trammel.json"),
         ),
         (
             "fourbar-crank-rocker",
-            include_str!("../../../assets/examples/fourbar-crank-rocker.json"),
+            include_str!("../../../../assets/examples/fourbar-crank-rocker.json"),
         ),
-        ("jansen", include_str!("../../../assets/examples/jansen.json")),
+        ("jansen", include_str!("../../../../assets/examples/jansen.json")),
         (
             "quick-return",
-            include_str!("../../../assets/examples/quick-return.json"),
+            include_str!("../../../../assets/examples/quick-return.json"),
         ),
         (
             "slider-crank",
-            include_str!("../../../assets/examples/slider-crank.json"),
+            include_str!("../../../../assets/examples/slider-crank.json"),
         ),
         (
             "stephenson3-sixbar",
-            include_str!("../../../assets/examples/stephenson3-sixbar.json"),
+            include_str!("../../../../assets/examples/stephenson3-sixbar.json"),
         ),
         (
             "triad-tenbar",
-            include_str!("../../../assets/examples/triad-tenbar.json"),
+            include_str!("../../../../assets/examples/triad-tenbar.json"),
         ),
         (
             "triple-rocker",
-            include_str!("../../../assets/examples/triple-rocker.json"),
+            include_str!("../../../../assets/examples/triple-rocker.json"),
         ),
         (
             "watt2-sixbar",
-            include_str!("../../../assets/examples/watt2-sixbar.json"),
+            include_str!("../../../../assets/examples/watt2-sixbar.json"),
         ),
     ];
     files

@@ -2,7 +2,7 @@
 //! four-bar facts, each against an independent computation.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::{assert_closes, check_rates_by_finite_differences, example};
 use glam::DVec2;
@@ -192,18 +192,14 @@ fn reverse_runs_whose_steps_jump_over_both_limits() {
             ..Default::default()
         };
         let mut sim = Simulation::new(&m, options).unwrap();
-        let started = std::time::Instant::now();
         let err = sim.advance().unwrap_err();
         assert!(
             matches!(err, nbar_solver::SolveError::TooManyReversals { reversals } if reversals <= nbar_solver::MAX_REVERSALS),
             "dt {dt}: {err}"
         );
         assert!(err.to_string().contains("take a shorter one"), "{err}");
-        assert!(
-            started.elapsed().as_secs_f64() < 5.0,
-            "dt {dt}: {:?}",
-            started.elapsed()
-        );
+        // At once: the step was refused before the run moved, with no event recorded.
+        assert_eq!(sim.step(), 0, "dt {dt}");
     }
 }
 

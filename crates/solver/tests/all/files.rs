@@ -2,7 +2,7 @@
 //! without loss of meaning, and the paper's default drivers.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::{assert_closes, example};
 use nbar_solver::cases::PositionCase;

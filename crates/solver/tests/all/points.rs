@@ -3,7 +3,7 @@
 //! and points of links (`"points"`, a coupler point) against the coupler's rigid motion.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use glam::DVec2;
 use nbar_solver::{Branching, LinePoint, Mechanism};

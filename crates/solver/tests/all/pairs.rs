@@ -6,7 +6,7 @@
 //! natural-coordinate solver are in `differential.rs`.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::sweep;
 use glam::DVec2;

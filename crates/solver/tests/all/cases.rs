@@ -3,7 +3,7 @@
 //! against central finite differences.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::{assert_close, assert_closes, check_rates_by_finite_differences, example, sweep};
 use glam::DVec2;

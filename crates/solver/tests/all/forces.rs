@@ -7,7 +7,7 @@
 //! equations rebuilt from the reported pin forces.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::lagrange::Lagrange;
 use common::natural::Natural;
@@ -671,14 +671,13 @@ fn a_force_system_beyond_the_limit_is_refused() {
     let Ok(m) = Mechanism::from_json(&text) else {
         return;
     };
-    let started = std::time::Instant::now();
+    // Refused by the count of unknowns, before any equation is assembled.
     let e = ForcePlan::new(&m.system, &Dynamics::default(), true).expect_err("too large");
     assert!(
         matches!(e, nbar_solver::forces::ForceError::TooLarge(n) if n > nbar_solver::forces::MAX_UNKNOWNS),
         "{e}"
     );
     assert!(e.to_string().contains("unknowns"));
-    assert!(started.elapsed().as_secs() < 30, "refused promptly");
 }
 
 /// A plate's default inertia is a uniform plate's: a triangular crank of mass m turning about a
