@@ -32,7 +32,9 @@ pub fn solve(data: &[u8]) {
     };
     let Ok(state) = m.initial_state() else { return };
     assert_finite(&state);
-    let _ = m.configurations(&m.initial_input());
+    if let Ok(configurations) = m.configurations(&m.initial_input()) {
+        assert!(!configurations.is_empty(), "a mechanism that solves has a configuration");
+    }
     for on_limit in [OnLimit::Stop, OnLimit::Reverse] {
         let options = SimulationOptions {
             schedule: Schedule::Time { dt: 0.05, steps: 8 },

@@ -9,6 +9,9 @@ mod properties;
 
 use std::path::{Path, PathBuf};
 
+/// A fuzz target's property: panics where it fails.
+type Property = fn(&[u8]);
+
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -36,7 +39,7 @@ fn every_fuzz_reproducer_passes_every_property() {
     inputs.extend(files_in(&root.join("assets/examples")));
     inputs.extend(files_in(&root.join("tests/bad-inputs")));
     assert!(regressions >= 4, "the regressions are missing: {regressions}");
-    let properties: [(&str, fn(&[u8])); 3] = [
+    let properties: [(&str, Property); 3] = [
         ("parse", properties::parse),
         ("solve", properties::solve),
         ("convert", properties::convert),
