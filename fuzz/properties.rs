@@ -33,7 +33,10 @@ pub fn solve(data: &[u8]) {
     let Ok(state) = m.initial_state() else { return };
     assert_finite(&state);
     if let Ok(configurations) = m.configurations(&m.initial_input()) {
-        assert!(!configurations.is_empty(), "a mechanism that solves has a configuration");
+        assert!(
+            !configurations.is_empty(),
+            "a mechanism that solves has a configuration"
+        );
     }
     for on_limit in [OnLimit::Stop, OnLimit::Reverse] {
         let options = SimulationOptions {

@@ -490,16 +490,14 @@ fn a_bad_file_leaves_the_sketch_and_says_why() {
 fn exports_of_the_run() {
     let h = harness();
     let csv = String::from_utf8(h.state().export_bytes(Export::Csv).unwrap()).unwrap();
-    // The comment lines naming the mechanism and its vectors, the header, one row per step.
-    assert!(csv.starts_with("# nbar "));
-    let table: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
+    // Plain RFC 4180: the header, one row per step, as many fields each; no comment lines.
+    let table: Vec<&str> = csv.lines().collect();
     assert_eq!(table.len(), 1 + 361);
-    assert!(table[0].starts_with("step,t,"));
-    assert!(
-        csv.contains("# vector L2: from O2 to A, body L2, slider -, kind link"),
-        "{}",
-        &csv[..400]
-    );
+    assert!(table[0].starts_with("step,t,"), "{}", &csv[..200]);
+    assert!(!csv.contains('#'));
+    let fields = table[0].split(',').count();
+    assert!(table.iter().all(|r| r.split(',').count() == fields));
+    assert!(table[0].contains("L2.theta"), "{}", table[0]);
     let mcap = h.state().export_bytes(Export::Mcap).unwrap();
     assert_eq!(&mcap[..8], b"\x89MCAP0\r\n");
     let png = h.state().export_bytes(Export::Png).unwrap();
