@@ -54,10 +54,10 @@ pub fn solve(data: &[u8]) {
 }
 
 fn same_pose(a: &Mechanism, sa: &State, b: &Mechanism, sb: &State) {
-    let size = a.system.size();
-    for (j, p) in a.system.joints.iter().zip(&sa.joints) {
+    let size = a.system().size();
+    for (j, p) in a.system().joints.iter().zip(&sa.joints) {
         let k = b
-            .system
+            .system()
             .joint_index(&j.name)
             .expect("every joint survives the conversion");
         let q = sb.joints[k].p;

@@ -56,7 +56,7 @@ pub(super) fn render(args: &RenderArgs) -> anyhow::Result<()> {
 /// the step or angle, the contour, theme, labels, centres and arrows.
 fn frame_options(args: &RenderArgs, m: &Mechanism, label: &str) -> anyhow::Result<FrameOptions> {
     use nbar_solver::contour::{ColourMap, Quantity, Range};
-    let sys = &m.system;
+    let sys = &m.system();
     let size = parse_size(&args.size)?;
     let ground = args
         .ground
@@ -155,7 +155,7 @@ fn check_forces(args: &RenderArgs, m: &Mechanism, options: &FrameOptions, label:
         } else {
             "--contour force"
         };
-        if m.dynamics.is_none() {
+        if m.dynamics().is_none() {
             bail!(
                 "{label}: {what}: the file has no `dynamics` (masses, gravity, loads): there are no forces to draw"
             );

@@ -7,7 +7,8 @@ use std::process::ExitCode;
 use anyhow::{Context, bail};
 use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
 use nbar_solver::{
-    AtChangePoint, Event, Frame, Mechanism, OnLimit, Schedule, Simulation, SimulationOptions, State,
+    AtChangePoint, Event, Frame, Mechanism, OnLimit, RunSettings, Schedule, Simulation, SimulationOptions,
+    State,
 };
 
 use super::args::{ChangePointChoice, LimitChoice, SimulateArgs, parse_sweep, parse_times};
@@ -35,33 +36,18 @@ pub(super) fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         bytes: file_bytes,
         ..
     } = load(Some(&args.file))?;
-    let sys = &m.system;
+    let sys = &m.system();
     let Some(first) = sys.drivers.first() else {
         bail!("{label}: the mechanism has no driver to run");
     };
-    let schedule = schedule_of(args, &m, &label)?;
-    let configuration = configuration_of(args, &m)?;
+    let options = options_of(args, &m, &label)?;
     let ground = args
         .ground
         .as_deref()
         .map(|name| ground_link(sys, name))
         .transpose()?;
-    let on_limit = match args.on_limit {
-        LimitChoice::Stop => OnLimit::Stop,
-        LimitChoice::Reverse => OnLimit::Reverse,
-    };
-    let at_change_point = match args.at_change_point {
-        ChangePointChoice::Continue => AtChangePoint::Continue,
-        ChangePointChoice::Switch => AtChangePoint::Switch,
-    };
-    let sweep = matches!(schedule, Schedule::Sweep { .. });
-    let options = SimulationOptions {
-        schedule,
-        on_limit,
-        configuration,
-        at_change_point,
-        start: None,
-    };
+    let on_limit = options.on_limit;
+    let sweep = matches!(options.schedule, Schedule::Sweep { .. });
     let mut sim = Simulation::new(&m, options).with_context(|| format!("{label}: at the initial input"))?;
     check_space(args, sys, sim.planned_steps())?;
     let file_name = args
@@ -89,11 +75,11 @@ pub(super) fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     Ok(report_events(&sim, first, &label, on_limit, sweep))
 }
 
-/// The run's schedule: the times given, a sweep of the first driver, steps of `--dt`, or a 360th
-/// of the first driver's turn.
-fn schedule_of(args: &SimulateArgs, m: &Mechanism, label: &str) -> anyhow::Result<Schedule> {
-    let first = &m.system.drivers[0];
-    let steps = args.steps.unwrap_or(360);
+/// The run's options from the flags, through the solver's one mapping from run settings to
+/// options ([`RunSettings`], which the sketcher uses too): the times given, a sweep of the first
+/// driver, steps of `--dt` or of a 360th of the first driver's turn (360 steps unless `--steps`);
+/// what to do at limits and change points; the configuration to start in.
+fn options_of(args: &SimulateArgs, m: &Mechanism, label: &str) -> anyhow::Result<SimulationOptions> {
     let times = match (&args.times, &args.times_file) {
         (Some(list), _) => Some(parse_times(list).context("--times")?),
         (None, Some(path)) => {
@@ -105,35 +91,35 @@ fn schedule_of(args: &SimulateArgs, m: &Mechanism, label: &str) -> anyhow::Resul
         }
         (None, None) => None,
     };
-    Ok(match (&args.sweep, args.dt) {
-        _ if times.is_some() => Schedule::Times(times.unwrap_or_default()),
-        (Some(s), _) => {
-            let (from, to) = parse_sweep(s)?;
-            let (from, to) = if first.is_angle() {
-                (from.to_radians(), to.to_radians())
-            } else {
-                (from, to)
-            };
-            Schedule::Sweep { from, to, steps }
+    let sweep = args.sweep.as_deref().map(parse_sweep).transpose()?;
+    let dt = match args.dt {
+        Some(dt) if !(dt.is_finite() && dt > 0.0) => {
+            bail!("--dt must be a positive number of seconds, got {dt}")
         }
-        (None, Some(dt)) => {
-            if !(dt.is_finite() && dt > 0.0) {
-                bail!("--dt must be a positive number of seconds, got {dt}");
-            }
-            Schedule::Time { dt, steps }
-        }
-        (None, None) => {
-            let dt = m.turn_dt();
-            if !(dt.is_finite() && dt > 0.0) {
-                bail!(
-                    "{label}: driver {} turns at ω = {:e} rad/s: a 360th of its turn takes {dt:e} s, which cannot be stepped; give --dt",
-                    first.name,
-                    first.rate
-                );
-            }
-            Schedule::Time { dt, steps }
-        }
-    })
+        Some(dt) => dt,
+        None => 0.0,
+    };
+    let settings = RunSettings {
+        dt,
+        steps: args.steps.unwrap_or(360),
+        sweep,
+        reverse_at_limit: matches!(args.on_limit, LimitChoice::Reverse),
+        switch_at_change_point: matches!(args.at_change_point, ChangePointChoice::Switch),
+    };
+    let mut options = match times {
+        Some(times) => settings.with_schedule(Schedule::Times(times)),
+        None => settings
+            .options(m, usize::MAX)
+            .map_err(|e| anyhow::anyhow!("{label}: {e} (--dt)"))?,
+    };
+    // `--steps 0` records the initial state alone (0 in the settings is a whole turn).
+    if args.steps == Some(0)
+        && let Schedule::Time { steps, .. } | Schedule::Sweep { steps, .. } = &mut options.schedule
+    {
+        *steps = 0;
+    }
+    options.configuration = configuration_of(args, m)?;
+    Ok(options)
 }
 
 /// The configuration `--configuration K` names among those at the start.
@@ -186,7 +172,7 @@ fn open_outputs<'a>(
     sweep: bool,
     (file_name, file_bytes): (&'a str, &'a [u8]),
 ) -> anyhow::Result<Vec<Output<'a>>> {
-    let sys = &m.system;
+    let sys = &m.system();
     let centres = args
         .centres
         .as_deref()
@@ -209,7 +195,7 @@ fn open_outputs<'a>(
         outputs.push(open_output(path, |w| {
             Ok(Box::new(CsvRecorder::with_metadata(
                 w,
-                &m_ref.system,
+                m_ref.system(),
                 centres.clone(),
                 forces.clone(),
                 args.csv_metadata,
@@ -220,7 +206,7 @@ fn open_outputs<'a>(
         outputs.push(open_output(path, |w| {
             Ok(Box::new(JsonRecorder::with_forces(
                 w,
-                &m_ref.system,
+                m_ref.system(),
                 centres.clone(),
                 forces.clone(),
             )?))
@@ -246,7 +232,7 @@ fn mcap_output<'a>(
     (file_name, file_bytes): (&'a str, &'a [u8]),
     how: nbar_app::record::McapOptions,
 ) -> anyhow::Result<Output<'a>> {
-    let bodies = m_ref.system.bodies();
+    let bodies = m_ref.system().bodies();
     if is_stdout(path) {
         // Standard output cannot seek: the recording streams, chunk by chunk.
         let out = std::io::BufWriter::new(std::io::stdout());
@@ -295,7 +281,7 @@ fn run(
     outputs: &mut Vec<Output>,
     ground: Option<&nbar_solver::Body>,
 ) -> anyhow::Result<Option<nbar_solver::SolveError>> {
-    let sys = &sim.mechanism().system;
+    let sys = &sim.mechanism().system();
     let progress = if std::io::IsTerminal::is_terminal(&std::io::stderr()) && sim.planned_steps() >= 10_000 {
         let bar = indicatif::ProgressBar::new(sim.planned_steps() as u64);
         if let Ok(style) = indicatif::ProgressStyle::with_template(

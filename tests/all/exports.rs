@@ -223,7 +223,7 @@ fn the_frame_after_the_last_is_the_first() {
             states.push(sim.state().clone());
         }
         assert_eq!(states.len(), n + 1, "{file}");
-        let size = m.system.size();
+        let size = m.system().size();
         for (k, s) in film.states().iter().enumerate() {
             for (a, b) in s.joints.iter().zip(&states[k].joints) {
                 assert!(
@@ -281,13 +281,13 @@ fn a_dxf_of_the_four_bar_has_every_link_hole_and_trace() {
     let m =
         Mechanism::from_json(&std::fs::read_to_string("assets/examples/fourbar-crank-rocker.json").unwrap())
             .unwrap();
-    let moving = m.system.bodies().len() - 1;
+    let moving = m.system().bodies().len() - 1;
     assert_eq!(count("LINE", "LINKS"), 2 * moving, "two sides a link");
     assert_eq!(count("ARC", "LINKS"), 2 * moving, "two ends a link");
-    assert_eq!(count("CIRCLE", "HOLES"), m.system.joints.len());
+    assert_eq!(count("CIRCLE", "HOLES"), m.system().joints.len());
     assert_eq!(count("CIRCLE", "GROUND"), 2, "O2 and O4");
     assert_eq!(count("POLYLINE", "TRACES"), 1);
-    assert_eq!(count("TEXT", "LABELS"), m.system.joints.len());
+    assert_eq!(count("TEXT", "LABELS"), m.system().joints.len());
     // The trace's vertices are the run's 361 positions of B.
     let trace = entities.iter().position(|e| e.0 == "POLYLINE").unwrap();
     let vertices = entities[trace + 1..]

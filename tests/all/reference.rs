@@ -126,12 +126,12 @@ fn compare(m: &Mechanism, r: &Value) {
     let samples = r["samples"].as_array().unwrap();
     assert_eq!(samples.len(), 72);
     let mut state: State = m.initial_state().unwrap();
-    let sys = &m.system;
+    let sys = &m.system();
     let joint = |s: &State, name: &str| s.joints[sys.joint_index(name).unwrap()];
     for sample in samples {
         let k = sample["k"].as_u64().unwrap() as usize;
         let t = sample["t"].as_f64().unwrap();
-        m.plan
+        m.plan()
             .solve(&m.input_at(t), Branching::Nearest, &mut state)
             .unwrap();
         for (name, j) in sample["joints"].as_object().unwrap() {
@@ -228,7 +228,7 @@ fn compare(m: &Mechanism, r: &Value) {
                 close(&format!("slider {name} s̈"), k, ours.a, &s["s_ddot"]);
             }
         }
-        let [p, v, a] = m.plan.residuals(sys, &state);
+        let [p, v, a] = m.plan().residuals(sys, &state);
         assert!(
             p.max(v).max(a) <= 1e-12 * sys.size(),
             "sample {k}: residuals {p:e} {v:e} {a:e}"

@@ -134,7 +134,7 @@ fn the_camera_holds_the_whole_turn() {
         let mut s = m.initial_state().unwrap();
         (0..360)
             .map(|k| {
-                m.plan
+                m.plan()
                     .solve(
                         &m.input_at(k as f64 * std::f64::consts::TAU / 360.0),
                         nbar_solver::Branching::Nearest,
@@ -367,7 +367,7 @@ fn ghosts_are_the_nearest_two_unless_more_are_asked_for() {
     let others = m.configurations(&m.initial_input()).unwrap().len() - 1;
     assert!(others >= 3, "{others}");
     let per_ghost: usize = m
-        .system
+        .system()
         .bodies()
         .iter()
         .filter(|b| b.name != "ground")
@@ -460,8 +460,8 @@ fn force_arrows_follow_the_pin_forces() {
     };
     let scene = build_scene(&m, &state, &[], &options);
     let mut f = nbar_solver::forces::Forces::default();
-    plan.solve(&m.system, &state, 0.0, &mut f).unwrap();
-    let joint = |n: &str| m.system.joint_index(n).unwrap();
+    plan.solve(m.system(), &state, 0.0, &mut f).unwrap();
+    let joint = |n: &str| m.system().joint_index(n).unwrap();
     let want = [("O2", "ground"), ("O4", "ground"), ("A", "L3"), ("B", "L4")];
     assert_eq!(scene.arrows.len(), want.len(), "{:?}", scene.arrows);
     let longest = scene
@@ -469,7 +469,7 @@ fn force_arrows_follow_the_pin_forces() {
         .iter()
         .map(|a| (a.to - a.from).length())
         .fold(0.0, f64::max);
-    assert!((longest - 0.25 * m.system.size()).abs() <= 1e-12 * longest);
+    assert!((longest - 0.25 * m.system().size()).abs() <= 1e-12 * longest);
     for (j, body) in want {
         let force = f
             .reactions
@@ -549,10 +549,10 @@ fn the_driver_arrow_turns_back_with_the_driver() {
     use nbar_solver::{OnLimit, Schedule, Simulation, SimulationOptions};
     let m = Mechanism::from_json(&std::fs::read_to_string("assets/examples/triple-rocker.json").unwrap())
         .unwrap();
-    let nbar_solver::DriverTarget::Angle(a) = m.system.drivers[0].target else {
+    let nbar_solver::DriverTarget::Angle(a) = m.system().drivers[0].target else {
         panic!("the triple rocker is driven by an angle");
     };
-    let file_ccw = m.system.drivers[0].rate >= 0.0;
+    let file_ccw = m.system().drivers[0].rate >= 0.0;
     let options = SimulationOptions {
         schedule: Schedule::Time {
             dt: m.turn_dt(),

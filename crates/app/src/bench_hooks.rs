@@ -20,13 +20,13 @@ pub fn jansen_sweeps(reps: u32) -> f64 {
     };
     let mut input = m.initial_input();
     let theta0 = input.first().map_or(0.0, |d| d.value);
-    let h = m.system.joints.iter().position(|j| j.name == "H").unwrap_or(0);
+    let h = m.system().joints.iter().position(|j| j.name == "H").unwrap_or(0);
     for _ in 0..reps {
         for k in 0..=360 {
             if let Some(first) = input.first_mut() {
                 first.value = theta0 + std::f64::consts::TAU * k as f64 / 360.0;
             }
-            if m.plan
+            if m.plan()
                 .solve(&input, nbar_solver::Branching::Nearest, &mut state)
                 .is_err()
             {

@@ -57,9 +57,9 @@ fn render_snapshots() {
         ..Default::default()
     };
     let watt = example("watt2-sixbar.json");
-    let l4 = watt.system.body("L4").unwrap();
+    let l4 = watt.system().body("L4").unwrap();
     let jansen = example("jansen.json");
-    let foot = jansen.system.joint_index("H").unwrap();
+    let foot = jansen.system().joint_index("H").unwrap();
     let cases: Vec<(&str, Mechanism, FrameOptions)> = vec![
         ("four-bar", Mechanism::default_four_bar(), base.clone()),
         (
@@ -182,7 +182,7 @@ fn render_snapshots() {
             FrameOptions {
                 step: Some(100),
                 all_configurations: true,
-                traces: vec![example("arm-2r-line.json").system.joint_index("E").unwrap()],
+                traces: vec![example("arm-2r-line.json").system().joint_index("E").unwrap()],
                 labels: Labels {
                     links: true,
                     ..Labels::default()
@@ -307,13 +307,13 @@ fn render_snapshots() {
 /// Jansen's leg: the crank's and the foot link's centres with the ground.
 fn jansen_pairs() -> Vec<usize> {
     let m = example("jansen.json");
-    let c = nbar_solver::Centres::new(&m.system);
+    let c = nbar_solver::Centres::new(m.system());
     c.parse_pairs("ground:j,ground:ghi").unwrap()
 }
 
 /// The pairs that are not pins or slides.
 fn secondary(m: &Mechanism) -> Vec<usize> {
-    let c = nbar_solver::Centres::new(&m.system);
+    let c = nbar_solver::Centres::new(m.system());
     nbar_app::render::centres::chosen_pairs(&c, None).unwrap()
 }
 
@@ -384,7 +384,7 @@ fn traces_are_drawn_over_plates() {
     let gpu = Gpu::new().unwrap();
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT);
     let m = example("stephenson3-sixbar.json");
-    let c = m.system.joint_index("C").unwrap();
+    let c = m.system().joint_index("C").unwrap();
     let options = FrameOptions {
         size: [640, 480],
         traces: vec![c],

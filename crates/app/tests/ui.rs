@@ -212,13 +212,17 @@ fn a_four_bar_drawn_from_empty_by_clicks_and_drags_solves() {
     assert!(app.is_current(), "{:?}", app.error);
     let solved = app.solved.as_ref().unwrap();
     let m = &solved.mechanism;
-    assert_eq!(m.system.drivers.len(), 1, "the paper's default driver: the crank");
+    assert_eq!(
+        m.system().drivers.len(),
+        1,
+        "the paper's default driver: the crank"
+    );
     let d = &nbar_app::ui::document::effective_drivers(s)[0];
     assert_eq!((d.link.as_deref(), d.about.as_deref()), (Some("L1"), Some("J1")));
     // Grashof: 1.414 + 6 < 4.472 + 3.162, so the crank turns fully; every step closes its loop.
     assert!(solved.run.states.len() > 300);
     for st in &solved.run.states {
-        let [p, v, a] = m.plan.residuals(&m.system, st);
+        let [p, v, a] = m.plan().residuals(m.system(), st);
         assert!(p < 1e-12 && v < 1e-12 && a < 1e-12, "{p} {v} {a}");
     }
 }
@@ -616,8 +620,8 @@ fn the_assemblies_of_a_block_are_listed_and_switched_to() {
             .as_ref()
             .unwrap()
             .mechanism
-            .plan
-            .residuals(&app.solved.as_ref().unwrap().mechanism.system, s);
+            .plan()
+            .residuals(app.solved.as_ref().unwrap().mechanism.system(), s);
         assert!(p < 1e-12, "{p:e}");
     }
     // Framed: every joint of the new assembly is on the canvas.
@@ -779,7 +783,7 @@ fn a_four_bar_drawn_with_its_ground_link_solves() {
     assert!(app.is_current(), "{:?}", app.error);
     let solved = app.solved.as_ref().unwrap();
     let m = &solved.mechanism;
-    assert_eq!(m.system.loops.len(), 1, "the ground link is part of the frame");
+    assert_eq!(m.system().loops.len(), 1, "the ground link is part of the frame");
     let d = &nbar_app::ui::document::effective_drivers(&app.doc.sketch)[0];
     assert_eq!((d.link.as_deref(), d.about.as_deref()), (Some("L1"), Some("J1")));
     assert!(solved.run.states.len() > 300, "{}", solved.run.states.len());
@@ -800,7 +804,7 @@ fn a_change_point_is_shown_and_the_other_branch_can_be_chosen() {
     h.run_steps(2);
     let coupler_turn = |app: &NbarApp| {
         let solved = app.solved.as_ref().unwrap();
-        let sys = &solved.mechanism.system;
+        let sys = &solved.mechanism.system();
         let (a, b) = (sys.joint_index("A").unwrap(), sys.joint_index("B").unwrap());
         solved
             .run
@@ -1026,7 +1030,7 @@ fn a_drag_on_jansens_leg_keeps_the_plan() {
         .as_ref()
         .unwrap()
         .mechanism
-        .system
+        .system()
         .joint_index("E")
         .unwrap();
     assert!(
@@ -1283,7 +1287,7 @@ fn instant_centres_and_four_bar_series_from_the_panels() {
     {
         let app = h.state();
         let m = &app.solved.as_ref().unwrap().mechanism;
-        let c = nbar_solver::Centres::new(&m.system);
+        let c = nbar_solver::Centres::new(m.system());
         let state = app.state().unwrap();
         for mark in &scene.centres {
             let k = (0..c.pairs.len()).find(|&k| c.label(k) == mark.label).unwrap();
@@ -1340,7 +1344,7 @@ fn instant_centres_and_four_bar_series_from_the_panels() {
     }
     let app = h.state();
     let m = &app.solved.as_ref().unwrap().mechanism;
-    let fb = &m.system.four_bars()[0];
+    let fb = &m.system().four_bars()[0];
     let run = &app.solved.as_ref().unwrap().run;
     let n = app.plots.series.len();
     use nbar_app::ui::series::Value;
@@ -1354,7 +1358,7 @@ fn instant_centres_and_four_bar_series_from_the_panels() {
         let mu = app.plots.series[n - 2].of(s);
         assert!((mu - fb.transmission_angle(s).to_degrees()).abs() < 1e-12);
         let ma = app.plots.series[n - 1].of(s);
-        if let Some(ratio) = fb.velocity_ratio(&m.system, s) {
+        if let Some(ratio) = fb.velocity_ratio(m.system(), s) {
             assert!(
                 (ma * ratio - 1.0).abs() < 1e-9,
                 "MA {ma} × ω ratio from the centres {ratio}"
@@ -1386,8 +1390,8 @@ fn an_open_arm_is_drawn_driven_at_its_end_and_switched_between_elbows() {
     let app = h.state();
     assert!(app.is_current(), "{:?}", app.error);
     let m = &app.solved.as_ref().unwrap().mechanism;
-    assert!(m.system.vector_index("virtual:J3").is_some());
-    assert_eq!(m.system.drivers.len(), 2, "both joints driven by default");
+    assert!(m.system().vector_index("virtual:J3").is_some());
+    assert_eq!(m.system().drivers.len(), 2, "both joints driven by default");
     // Select the end and drive it along a line (+x through its place).
     key(&mut h, egui::Key::S);
     click(&mut h, e + off);
@@ -1402,11 +1406,11 @@ fn an_open_arm_is_drawn_driven_at_its_end_and_switched_between_elbows() {
     assert_eq!(drivers[0].end.as_deref(), Some("J3"));
     let solved = app.solved.as_ref().unwrap();
     assert_eq!(
-        solved.mechanism.plan.branch_count(),
+        solved.mechanism.plan().branch_count(),
         1,
         "a two-root step: the elbows"
     );
-    let j3 = solved.mechanism.system.joint_index("J3").unwrap();
+    let j3 = solved.mechanism.system().joint_index("J3").unwrap();
     for st in &solved.run.states {
         assert!(
             (st.joints[j3].p.y - 3.0).abs() < 1e-9,
@@ -1518,9 +1522,9 @@ fn a_point_of_a_link_is_dragged_and_typed_like_a_joint() {
     assert!(app.is_current(), "{:?}", app.error);
     let m = &app.solved.as_ref().unwrap().mechanism;
     let (a, b, pj) = (
-        m.system.joint_index("A").unwrap(),
-        m.system.joint_index("B").unwrap(),
-        m.system.joint_index("P").unwrap(),
+        m.system().joint_index("A").unwrap(),
+        m.system().joint_index("B").unwrap(),
+        m.system().joint_index("P").unwrap(),
     );
     let first = &app.solved.as_ref().unwrap().run.states[0];
     let (da, db) = (
@@ -1570,7 +1574,7 @@ fn a_point_is_added_to_a_link_from_its_inspector() {
             .as_ref()
             .unwrap()
             .mechanism
-            .system
+            .system()
             .joint_index("P1")
             .is_some()
     );
@@ -1619,9 +1623,9 @@ fn masses_loads_and_gravity_give_the_driver_torque_and_pin_forces() {
     let st = h.state().state().unwrap();
     let mut f = nbar_solver::forces::Forces::default();
     let t = solved.run.times[h.state().step()];
-    plan.solve(&m.system, st, t, &mut f).unwrap();
+    plan.solve(m.system(), st, t, &mut f).unwrap();
     assert!(
-        (f.input_power - plan.power_needed(st, &m.system, t)).abs() <= 1e-9 * f.input_power.abs().max(1.0)
+        (f.input_power - plan.power_needed(st, m.system(), t)).abs() <= 1e-9 * f.input_power.abs().max(1.0)
     );
     let want = format!("now: driver torque {:.4}", f.efforts[0]);
     assert!(h.query_by_label_contains(&want).is_some(), "{want}");
@@ -1700,14 +1704,14 @@ fn dynamics_typed_in_the_inspector_plot_the_driver_torque() {
         let cells: Vec<&str> = row.split(',').collect();
         let torque: f64 = cells[torque_col].parse().unwrap();
         let (s, t) = (&run.states[k], run.times[k]);
-        let need = plan.power_needed(s, &m.system, t);
-        let omega = s.vectors[m.system.vector_index("L2").unwrap()].omega;
+        let need = plan.power_needed(s, m.system(), t);
+        let omega = s.vectors[m.system().vector_index("L2").unwrap()].omega;
         assert!(
             (torque * omega - need).abs() <= 1e-9 * need.abs().max(1.0),
             "step {k}"
         );
-        plan.solve(&m.system, s, t, &mut f).unwrap();
-        let names = plan.reaction_names(&m.system);
+        plan.solve(m.system(), s, t, &mut f).unwrap();
+        let names = plan.reaction_names(m.system());
         let r = names.iter().position(|(j, b)| j == "B" && b == "L4").unwrap();
         assert_eq!(cells[pin_col].parse::<f64>().unwrap(), f.reactions[r].2.length());
     }

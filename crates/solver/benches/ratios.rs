@@ -77,7 +77,7 @@ fn solves<'a>(m: &'a Mechanism, inputs: &'a [Vec<DriverValue>]) -> impl FnMut() 
     let mut state = m.initial_state().unwrap_or_else(|e| panic!("{e}"));
     move || {
         for input in inputs {
-            let r = m.plan.solve(black_box(input), Branching::Nearest, &mut state);
+            let r = m.plan().solve(black_box(input), Branching::Nearest, &mut state);
             black_box(r.is_ok());
         }
     }
@@ -107,7 +107,7 @@ fn sweep<'a>(m: &'a Mechanism, inputs: &'a [Vec<DriverValue>]) -> impl FnMut() +
     let mut state = m.initial_state().unwrap_or_else(|e| panic!("{e}"));
     let mut out = Sweep::default();
     move || {
-        let r = m.plan.sweep(&base, black_box(&values), &mut state, &mut out);
+        let r = m.plan().sweep(&base, black_box(&values), &mut state, &mut out);
         black_box(r.is_ok());
     }
 }

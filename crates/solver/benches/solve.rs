@@ -55,7 +55,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 k = (k + 1) % inputs.len();
                 let r = m
-                    .plan
+                    .plan()
                     .solve(black_box(&inputs[k]), Branching::Nearest, &mut state);
                 black_box(r.is_ok())
             })
@@ -65,7 +65,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 k = (k + 1) % inputs.len();
                 let r = m
-                    .plan
+                    .plan()
                     .solve_vectors(black_box(&inputs[k]), Branching::Nearest, &mut state);
                 black_box(r.is_ok())
             })
@@ -87,7 +87,7 @@ fn bench(c: &mut Criterion) {
         });
         // Every pair's instant centre at a solved state (what `--centres` adds to a step), against
         // the step above.
-        let centres = nbar_solver::Centres::new(&m.system);
+        let centres = nbar_solver::Centres::new(m.system());
         let mut out = Vec::new();
         c.bench_function(&format!("{name}/centres-all-pairs"), |b| {
             b.iter(|| {
@@ -102,14 +102,14 @@ fn bench(c: &mut Criterion) {
         let mut sweep = nbar_solver::Sweep::default();
         c.bench_function(&format!("{name}/sweep-batched-360"), |b| {
             b.iter(|| {
-                let r = m.plan.sweep(&base, black_box(&values), &mut state, &mut sweep);
+                let r = m.plan().sweep(&base, black_box(&values), &mut state, &mut sweep);
                 black_box(r.is_ok())
             })
         });
         c.bench_function(&format!("{name}/sweep-360"), |b| {
             b.iter(|| {
                 for input in &inputs {
-                    let r = m.plan.solve(black_box(input), Branching::Nearest, &mut state);
+                    let r = m.plan().solve(black_box(input), Branching::Nearest, &mut state);
                     black_box(r.is_ok());
                 }
             })
@@ -179,23 +179,23 @@ fn forces(c: &mut Criterion) {
             b.iter(|| {
                 k = (k + 1) % inputs.len();
                 black_box(
-                    m.plan
+                    m.plan()
                         .solve(black_box(&inputs[k]), Branching::Nearest, &mut state)
                         .is_ok(),
                 )
             })
         });
         c.bench_function(&format!("{name}/forces-solve"), |b| {
-            b.iter(|| black_box(plan.solve(&m.system, black_box(&state), 0.0, &mut f).is_ok()))
+            b.iter(|| black_box(plan.solve(m.system(), black_box(&state), 0.0, &mut f).is_ok()))
         });
         c.bench_function(&format!("{name}/forces-step"), |b| {
             b.iter(|| {
                 k = (k + 1) % inputs.len();
                 let ok = m
-                    .plan
+                    .plan()
                     .solve(black_box(&inputs[k]), Branching::Nearest, &mut state)
                     .is_ok();
-                black_box(ok && plan.solve(&m.system, &state, 0.0, &mut f).is_ok())
+                black_box(ok && plan.solve(m.system(), &state, 0.0, &mut f).is_ok())
             })
         });
     }

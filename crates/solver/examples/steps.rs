@@ -32,7 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut state = m.initial_state()?;
         for _ in 0..sweeps {
             for input in &inputs {
-                m.plan
+                m.plan()
                     .solve(std::hint::black_box(input), Branching::Nearest, &mut state)?;
                 solved += 1;
             }

@@ -402,6 +402,10 @@ pub enum SolveError {
         /// Roots in the configuration.
         got: usize,
     },
+    /// Occurs when a run's schedule makes no run: a time step that is not positive, times that do
+    /// not increase, a sweep between values that are not numbers.
+    #[error(transparent)]
+    Schedule(#[from] crate::simulate::ScheduleError),
 }
 
 /// Any error of reading, planning or solving a mechanism.

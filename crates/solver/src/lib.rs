@@ -61,8 +61,8 @@ pub use plan::{
     SolvePlan, State, Step, Sweep, SweepError, Unknown, VectorState,
 };
 pub use simulate::{
-    AtChangePoint, Event, LIMIT_TOLERANCE, MAX_REVERSALS, MAX_TIMES, OnLimit, Schedule, Simulation,
-    SimulationOptions, TracePoint, check_times, trace,
+    AtChangePoint, Event, LIMIT_TOLERANCE, MAX_REVERSALS, MAX_TIMES, OnLimit, RunSettings, Schedule,
+    ScheduleError, Simulation, SimulationOptions, TracePoint, check_times, trace,
 };
 pub use system::{
     Angle, Driver, DriverTarget, EndPath, Joint, JointPlacement, Length, Loop, LoopSystem, PathStop, Role,

@@ -14,13 +14,13 @@ use crate::system::{Driver, DriverTarget, EndPath, LoopSystem, Role};
 #[derive(Debug, Clone)]
 pub struct Mechanism {
     /// The loops, vectors, variables, drivers and joints.
-    pub system: LoopSystem,
+    pub(crate) system: LoopSystem,
     /// The plan built from them.
-    pub plan: SolvePlan,
+    pub(crate) plan: SolvePlan,
     /// The sketch it was built from (with default drivers applied), if any.
-    pub sketch: Option<Sketch>,
+    pub(crate) sketch: Option<Sketch>,
     /// The file's masses, gravity, loads, springs and dampers, for the forces.
-    pub dynamics: Option<Dynamics>,
+    pub(crate) dynamics: Option<Dynamics>,
 }
 
 impl Driver {
@@ -49,6 +49,27 @@ impl Driver {
 pub const DEFAULT_DT: f64 = 0.01;
 
 impl Mechanism {
+    /// Its loop system: the loops, vectors, variables, drivers and joints.
+    pub fn system(&self) -> &LoopSystem {
+        &self.system
+    }
+
+    /// Its solve plan, built once from the system.
+    pub fn plan(&self) -> &SolvePlan {
+        &self.plan
+    }
+
+    /// The sketch it was built from (with the default drivers applied); `None` for a loop-form file.
+    pub fn sketch(&self) -> Option<&Sketch> {
+        self.sketch.as_ref()
+    }
+
+    /// The file's masses, gravity, loads, springs and dampers, for the forces; `None` when it has
+    /// none.
+    pub fn dynamics(&self) -> Option<&Dynamics> {
+        self.dynamics.as_ref()
+    }
+
     /// Whether its first driver drives an angle (the sweep and the plots' axis are then in degrees).
     pub fn first_driver_is_angle(&self) -> bool {
         self.system.drivers.first().is_some_and(Driver::is_angle)

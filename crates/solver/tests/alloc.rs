@@ -83,7 +83,7 @@ fn a_step_allocates_nothing() {
         let n = allocations_during(|| {
             for k in 1..=90 {
                 input[0].value = theta0 + 0.01 * k as f64;
-                m.plan.solve(&input, Branching::Nearest, &mut state).unwrap();
+                m.plan().solve(&input, Branching::Nearest, &mut state).unwrap();
             }
         });
         assert_eq!(n, 0, "{name}: SolvePlan::solve allocated {n} times in 90 steps");
@@ -92,10 +92,10 @@ fn a_step_allocates_nothing() {
         let mut sweep = nbar_solver::Sweep::default();
         let mut swept = m.initial_state().unwrap();
         let start = swept.clone();
-        m.plan.sweep(&input, &values, &mut swept, &mut sweep).unwrap();
+        m.plan().sweep(&input, &values, &mut swept, &mut sweep).unwrap();
         let n = allocations_during(|| {
             swept.clone_from(&start);
-            m.plan.sweep(&input, &values, &mut swept, &mut sweep).unwrap();
+            m.plan().sweep(&input, &values, &mut swept, &mut sweep).unwrap();
         });
         assert_eq!(n, 0, "{name}: SolvePlan::sweep of 90 samples allocated {n} times");
         // Simulation::advance, once warmed up (its event list and buffers made).
@@ -130,9 +130,9 @@ fn a_step_allocates_nothing() {
         assert_eq!(n, 0, "{name}: keeping 50 states allocated {n} times");
         // trace(): its allocations (the simulation, the paths, the events) do not grow with the
         // steps, for a joint and a point of a link.
-        let body = m.system.bodies()[1].clone();
+        let body = m.system().bodies()[1].clone();
         let points = [
-            nbar_solver::TracePoint::Joint(m.system.joints.len() - 1),
+            nbar_solver::TracePoint::Joint(m.system().joints.len() - 1),
             nbar_solver::TracePoint::OnBody(body, glam::DVec2::new(0.3, 0.2)),
         ];
         let traced = |steps: usize| {
@@ -156,7 +156,7 @@ fn a_step_allocates_nothing() {
         );
         // Every instant centre of a step, into a buffer kept for the run (what a recording with
         // --centres does each step).
-        let centres = nbar_solver::Centres::new(&m.system);
+        let centres = nbar_solver::Centres::new(m.system());
         let all: Vec<usize> = (0..centres.pairs.len()).collect();
         let mut out = Vec::new();
         centres.compute_some(sim.state(), &all, &mut out);
@@ -170,7 +170,7 @@ fn a_step_allocates_nothing() {
         assert_eq!(n, 0, "{name}: the centres of 50 steps allocated {n} times");
         // The forces of a step (every rigid link given a mass, gravity on), into a buffer kept for
         // the run (what a recording with --forces does each step).
-        let links: Vec<String> = (m.system.bodies().into_iter())
+        let links: Vec<String> = (m.system().bodies().into_iter())
             .filter(|b| b.name != "ground" && b.joints.len() >= 2)
             .map(|b| b.name)
             .collect();
@@ -216,14 +216,14 @@ fn a_step_allocates_nothing() {
             }],
             output: Some("out".into()),
         };
-        let plan = nbar_solver::forces::ForcePlan::new(&m.system, &dynamics, true).unwrap();
+        let plan = nbar_solver::forces::ForcePlan::new(m.system(), &dynamics, true).unwrap();
         let mut forces = nbar_solver::forces::Forces::default();
-        plan.solve(&m.system, sim.state(), sim.time(), &mut forces)
+        plan.solve(m.system(), sim.state(), sim.time(), &mut forces)
             .unwrap();
         let n = allocations_during(|| {
             for _ in 0..50 {
                 sim.advance().unwrap();
-                plan.solve(&m.system, sim.state(), sim.time(), &mut forces)
+                plan.solve(m.system(), sim.state(), sim.time(), &mut forces)
                     .unwrap();
             }
         });

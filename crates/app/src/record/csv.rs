@@ -221,7 +221,7 @@ mod tests {
             ..Default::default()
         };
         let mut sim = nbar_solver::Simulation::new(&m, options).unwrap();
-        let mut threaded = Box::new(CsvRecorder::new(Vec::new(), &m.system, None).unwrap());
+        let mut threaded = Box::new(CsvRecorder::new(Vec::new(), m.system(), None).unwrap());
         assert!(threaded.pipeline.is_some());
         let mut expected = String::new();
         loop {

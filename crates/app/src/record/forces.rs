@@ -29,7 +29,7 @@ impl ForceColumns {
     /// When the force equations cannot be planned (see [`ForcePlan::new`]).
     pub fn new(m: &Mechanism, statics: bool) -> Result<ForceColumns, ForceError> {
         let plan = m.force_plan(!statics)?;
-        let sys = &m.system;
+        let sys = m.system();
         let mut names: Vec<String> = sys.drivers.iter().map(|d| format!("effort.{}", d.name)).collect();
         for (j, b) in plan.reaction_names(sys) {
             names.push(format!("reaction.{j}.{b}.x"));
@@ -41,14 +41,14 @@ impl ForceColumns {
                 names.push(format!("slider.{}.moment", v.name));
             }
         }
-        for s in m.dynamics.iter().flat_map(|d| &d.springs) {
+        for s in m.dynamics().iter().flat_map(|d| &d.springs) {
             names.push(format!("spring.{}.tension", s.id));
         }
-        for d in m.dynamics.iter().flat_map(|d| &d.dampers) {
+        for d in m.dynamics().iter().flat_map(|d| &d.dampers) {
             let what = if d.links.is_some() { "torque" } else { "force" };
             names.push(format!("damper.{}.{what}", d.id));
         }
-        if m.dynamics.as_ref().is_some_and(|d| d.output.is_some()) {
+        if m.dynamics().is_some_and(|d| d.output.is_some()) {
             names.push("mechanical_advantage".into());
         }
         names.push("power.input".into());
@@ -56,7 +56,7 @@ impl ForceColumns {
         Ok(ForceColumns {
             plan,
             system: sys.clone(),
-            dynamics: m.dynamics.clone(),
+            dynamics: m.dynamics().cloned(),
             names,
             forces: Forces::default(),
             solved: false,

@@ -336,7 +336,7 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
         #[cfg(not(target_arch = "wasm32"))]
         let options = options.compression_level(1).compression_threads(0);
         let mut writer = options.create(out).map_err(mcap_error)?;
-        let system = &mechanism.system;
+        let system = mechanism.system();
         let state_schema = writer
             .add_schema(
                 "nbar.State",
@@ -436,7 +436,7 @@ impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
             );
         }
         let ns = log_time(self.sweep, step, t);
-        let system = &self.mechanism.system;
+        let system = self.mechanism.system();
         let sequence = step as u32;
         self.buf.clear();
         if let Some(c) = &mut self.centres {
@@ -498,7 +498,7 @@ impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
         let mut meta = BTreeMap::new();
         meta.insert(
             "events".to_string(),
-            events_json(&self.mechanism.system, events).to_string(),
+            events_json(self.mechanism.system(), events).to_string(),
         );
         self.writer
             .write_metadata(&mcap::records::Metadata {
@@ -536,7 +536,7 @@ mod tests {
             centres: None,
             forces: None,
         };
-        let bodies = m.system.bodies();
+        let bodies = m.system().bodies();
         let mut out = std::io::Cursor::new(Vec::new());
         let mut rec =
             Box::new(McapRecorder::new(&mut out, &m, ("jansen.json", b"{}"), how, bodies.clone()).unwrap());
@@ -547,9 +547,9 @@ mod tests {
             rec.record(step, t, sim.input(), s).unwrap();
             let ns = log_time(false, step, t);
             let mut state = String::new();
-            push_state_json(&mut state, &m.system, step, t, sim.input(), s, None);
+            push_state_json(&mut state, m.system(), step, t, sim.input(), s, None);
             let mut scene = String::new();
-            push_scene_update(&mut scene, &m.system, &bodies, s, &[], ns);
+            push_scene_update(&mut scene, m.system(), &bodies, s, &[], ns);
             expected.push((STATE_TOPIC, step as u32, ns, state));
             expected.push((SCENE_TOPIC, step as u32, ns, scene));
             if !sim.advance().unwrap() {

@@ -48,7 +48,7 @@ fn middle(m: &Mechanism, state: &State) -> (DVec2, f64) {
     let n = state.joints.len().max(1) as f64;
     (
         state.joints.iter().map(|j| j.p).sum::<DVec2>() / n,
-        m.system.size(),
+        m.system().size(),
     )
 }
 

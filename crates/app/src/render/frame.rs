@@ -71,7 +71,7 @@ fn scene_options(
         labels: options.labels,
         // The bodies and their pairs found once, for every frame drawn with these options.
         centres: (options.centres.clone())
-            .map(|pairs| (std::sync::Arc::new(nbar_solver::Centres::new(&m.system)), pairs)),
+            .map(|pairs| (std::sync::Arc::new(nbar_solver::Centres::new(m.system())), pairs)),
         centrodes: Default::default(),
         forces: options
             .forces
@@ -132,14 +132,14 @@ fn ghosts_at(
     state: &State,
     seen: &dyn Fn(&State) -> State,
 ) -> Result<Vec<State>, FrameError> {
-    let sys = &m.system;
+    let sys = m.system();
     Ok(m.configurations(input)?
         .iter()
         .filter(|c| **c != state.configuration)
         .filter_map(|c| {
-            let mut s = m.plan.seed_state(sys);
+            let mut s = m.plan().seed_state(sys);
             s.configuration = c.clone();
-            m.plan
+            m.plan()
                 .solve_position(input, Branching::Keep, &mut s)
                 .ok()
                 .map(|()| seen(&s))
@@ -150,7 +150,7 @@ fn ghosts_at(
 /// `s` as seen from `ground` (a copy of it for the real ground).
 fn seen_from(m: &Mechanism, ground: Option<&Body>, s: &State) -> State {
     match ground {
-        Some(g) => Frame::of(&m.system, g, s).invert(s),
+        Some(g) => Frame::of(m.system(), g, s).invert(s),
         None => s.clone(),
     }
 }
@@ -185,7 +185,7 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
                 first.value = angle;
             }
             let mut s = m.initial_state()?;
-            m.plan.solve(&input, Branching::Nearest, &mut s)?;
+            m.plan().solve(&input, Branching::Nearest, &mut s)?;
             (seen(&s), input, 0.0)
         }
         (None, None) => (run[0].clone(), m.initial_input(), 0.0),
@@ -273,11 +273,16 @@ impl Film {
         if let Some(c) = &mut contour
             && c.range == nbar_solver::contour::Range::Auto
         {
-            let bodies = m.system.bodies();
+            let bodies = m.system().bodies();
             let (min, max) = match (c.quantity, m.force_plan(true)) {
                 (nbar_solver::contour::Quantity::Force, Ok(plan)) => {
                     let times = (0..states.len()).map(|k| k as f64 * dt);
-                    nbar_solver::contour::force_run_range(&bodies, &m.system, &plan, states.iter().zip(times))
+                    nbar_solver::contour::force_run_range(
+                        &bodies,
+                        m.system(),
+                        &plan,
+                        states.iter().zip(times),
+                    )
                 }
                 _ => nbar_solver::contour::run_range(&bodies, &states, c.quantity),
             };
@@ -340,7 +345,7 @@ impl Film {
                 .scene_options
                 .ground
                 .as_deref()
-                .and_then(|g| m.system.body(g));
+                .and_then(|g| m.system().body(g));
             // The ghosts are solved in the real ground's frame, then seen like the frame itself.
             let all = ghosts_at(m, &self.inputs[k], state, &|s| seen_from(m, ground.as_ref(), s))?;
             nearest_ghosts(state, all, n)

@@ -28,7 +28,7 @@ pub(super) fn construction(
     inverted: bool,
     labels: &mut Vec<LinkLabel>,
 ) -> Vec<Polyline> {
-    let system = &m.system;
+    let system = m.system();
     let mut out = virtual_vectors(system, state, theme.construction(), unit, labels);
     // Not in an inversion: a spring's fixed end is fixed in the real ground's frame.
     if !inverted {
@@ -43,8 +43,8 @@ pub(super) fn construction(
 /// open box) of the system's dynamics at `state`, between their attachments.
 fn springs_and_dampers(m: &Mechanism, state: &State, colour: Rgba, unit: f64) -> Vec<Polyline> {
     use nbar_solver::forces::attachment_point;
-    let system = &m.system;
-    let Some(d) = &m.dynamics else {
+    let system = m.system();
+    let Some(d) = &m.dynamics() else {
         return Vec::new();
     };
     let ends = |a, b| {

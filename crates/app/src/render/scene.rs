@@ -283,7 +283,7 @@ fn add_ghosts(scene: &mut Scene, joints: &[usize], ghosts: &[State], radius: f64
 
 /// Builds the scene of `state` (and of `ghosts`, other configurations at the same input).
 pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &SceneOptions) -> Scene {
-    let sys = &m.system;
+    let sys = m.system();
     let theme = options.theme;
     let unit = sys.size();
     let radius = 0.022 * unit;
@@ -426,12 +426,12 @@ fn add_pins_and_drivers(
 /// length (constant over a run, so the barrel does not change in an animation); `None` for a link
 /// of fixed length.
 fn extensible_barrel(m: &Mechanism, body: &Body) -> Option<f64> {
-    let sys = &m.system;
+    let sys = m.system();
     sys.vectors
         .iter()
         .any(|v| matches!(&v.role, Role::Extensible { link } if *link == body.name))
         .then_some(())?;
-    let sketch = m.sketch.as_ref()?;
+    let sketch = m.sketch()?;
     let at = |j: usize| {
         let name = &sys.joints[j].name;
         let sj = sketch.joints.iter().find(|x| x.id == *name)?;
@@ -545,7 +545,7 @@ fn add_arrows(scene: &mut Scene, m: &Mechanism, state: &State, options: &SceneOp
     };
     if let (Some(plan), None) = (&options.forces, &options.ground) {
         push(
-            super::forces::pin_forces(&m.system, plan, state, options.time),
+            super::forces::pin_forces(m.system(), plan, state, options.time),
             [0.80, 0.12, 0.12, 1.0],
         );
     }

@@ -32,7 +32,7 @@ impl NbarApp {
     pub fn animation_steps(&self) -> Result<(Vec<usize>, f64), ExportError> {
         let s = self.current().ok_or(ExportError::NoRun)?;
         let run = &s.run;
-        let size = s.mechanism.system.size();
+        let size = s.mechanism.system().size();
         let mut last = run.last();
         let (first, end) = (&run.states[0], &run.states[last]);
         let closed = last > 1

@@ -197,7 +197,7 @@ impl NbarApp {
             Ok(s) => {
                 self.playback.cursor = self.playback.cursor.min(s.run.last() as f64);
                 if let Some(g) = &self.settings.ground
-                    && s.mechanism.system.body(g).is_none()
+                    && s.mechanism.system().body(g).is_none()
                 {
                     self.settings.ground = None;
                 }
@@ -242,7 +242,7 @@ impl NbarApp {
         self.solves.set(self.solves.get() + run.states.len() as u64);
         let listings = run::Listings::new(run.states.len(), self.solves.clone());
         Ok(Solved {
-            centres: std::sync::Arc::new(nbar_solver::Centres::new(&m.system)),
+            centres: std::sync::Arc::new(nbar_solver::Centres::new(m.system())),
             forces: m
                 .force_plan(true)
                 .map(std::sync::Arc::new)
@@ -577,7 +577,7 @@ mod tests {
         let mut app = app();
         let text = crate::ui::example("Jansen linkage").unwrap();
         app.open_example("Jansen linkage", text);
-        assert!(app.solved.as_ref().unwrap().mechanism.system.size() > 10.0);
+        assert!(app.solved.as_ref().unwrap().mechanism.system().size() > 10.0);
         app.execute(Command::new_sketch());
         for x in [0.0, 1.0] {
             app.execute(Command::edit(Edit::AddJoint {
@@ -615,7 +615,7 @@ mod tests {
             .collect();
         assert!(ranges.windows(2).all(|w| w[0] == w[1]), "{ranges:?}");
         let solved = app.current().unwrap();
-        let bodies = solved.mechanism.system.bodies();
+        let bodies = solved.mechanism.system().bodies();
         let whole = nbar_solver::contour::run_range(&bodies, &solved.run.states, s.contour.options.quantity);
         assert_eq!(ranges[0], whole);
         s.contour.per_frame = true;
@@ -787,7 +787,7 @@ mod tests {
                 let bodies = app
                     .solved
                     .as_ref()
-                    .map(|s| s.mechanism.system.inversions())
+                    .map(|s| s.mechanism.system().inversions())
                     .unwrap_or_default();
                 Command::SeeFrom(bodies.get(b % bodies.len().max(1)).map(|b| b.name.clone()))
             }

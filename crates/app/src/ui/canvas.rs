@@ -352,10 +352,10 @@ impl NbarApp {
             return Some(TraceSpec::Joint(j));
         }
         let (l, solved, state) = (link?, self.solved.as_ref()?, self.state()?);
-        let body = solved.mechanism.system.body(&l)?;
+        let body = solved.mechanism.system().body(&l)?;
         let seen = self.seen(state);
         let w = self.settings.view.to_world(rect, pos);
-        let local = body.local(&solved.mechanism.system, &seen, w);
+        let local = body.local(solved.mechanism.system(), &seen, w);
         Some(TraceSpec::OnLink(l, local.into()))
     }
 
@@ -505,7 +505,7 @@ impl NbarApp {
         else {
             return;
         };
-        let system = &solved.mechanism.system;
+        let system = solved.mechanism.system();
         let centres = &solved.centres;
         let seen = self.seen(state);
         let c = colour(self.settings.theme().centre());

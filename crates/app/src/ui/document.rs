@@ -618,11 +618,11 @@ mod tests {
     fn edits_build_a_four_bar_that_solves_with_the_default_driver() {
         let s = four_bar_by_edits();
         let m = Mechanism::from_sketch(&s).unwrap();
-        assert_eq!(m.system.drivers.len(), 1);
+        assert_eq!(m.system().drivers.len(), 1);
         let d = &effective_drivers(&s)[0];
         assert_eq!((d.link.as_deref(), d.about.as_deref()), (Some("L1"), Some("J1")));
         let st = m.initial_state().unwrap();
-        let [p, v, a] = m.plan.residuals(&m.system, &st);
+        let [p, v, a] = m.plan().residuals(m.system(), &st);
         assert!(p < 1e-12 && v < 1e-12 && a < 1e-12);
     }
 

@@ -213,11 +213,11 @@ impl NbarApp {
         // With the centre layer on, the run's outputs carry the centres it shows.
         let centres = self.settings.centres.show.then(|| {
             let pairs = self.settings.centres.chosen(&s.centres);
-            crate::record::CentreColumns::with_pairs(&s.mechanism.system, (*s.centres).clone(), pairs)
+            crate::record::CentreColumns::with_pairs(s.mechanism.system(), (*s.centres).clone(), pairs)
         });
         // The forces, when the sketch has dynamics whose equations can be planned.
-        let forces = (s.mechanism.dynamics.as_ref())
-            .and_then(|_| crate::record::ForceColumns::new(&s.mechanism, false).ok());
+        let forces =
+            (s.mechanism.dynamics()).and_then(|_| crate::record::ForceColumns::new(&s.mechanism, false).ok());
         match kind {
             Export::PlotCsv => {
                 let forces = (self.plots.series.iter().any(|v| v.is_force()))
@@ -231,7 +231,7 @@ impl NbarApp {
             Export::Csv => {
                 let mut out = Vec::new();
                 let rec =
-                    crate::record::CsvRecorder::with_forces(&mut out, &s.mechanism.system, centres, forces);
+                    crate::record::CsvRecorder::with_forces(&mut out, s.mechanism.system(), centres, forces);
                 let record = |source| ExportError::Record { kind: "CSV", source };
                 s.run.record(Box::new(rec.map_err(record)?)).map_err(record)?;
                 Ok(out)
@@ -250,7 +250,7 @@ impl NbarApp {
                         centres,
                         forces,
                     },
-                    s.mechanism.system.bodies(),
+                    s.mechanism.system().bodies(),
                 )
                 .map_err(record)?;
                 s.run.record(Box::new(rec)).map_err(record)?;

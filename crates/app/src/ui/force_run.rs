@@ -36,7 +36,7 @@ pub struct ForceRun {
 impl ForceRun {
     /// Solves the forces of every step of `run` with `plan`, checked by the power balance.
     pub fn new(m: &Mechanism, plan: &ForcePlan, run: &Run) -> ForceRun {
-        let sys = &m.system;
+        let sys = m.system();
         let mut f = Forces::default();
         let steps = (run.states.iter().zip(&run.times))
             .map(|(s, &t)| {

@@ -86,7 +86,7 @@ mod tests {
         assert_eq!(add_point(&mut s, "L3").as_deref(), Some("P2"));
         assert_eq!(add_point(&mut s, "nope"), None);
         let m = nbar_solver::Mechanism::from_sketch(&s).unwrap();
-        assert!(m.system.joint_index("P2").is_some());
+        assert!(m.system().joint_index("P2").is_some());
     }
 
     #[test]

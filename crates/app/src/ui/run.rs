@@ -3,41 +3,13 @@
 //! run's settings change, so playing, scrubbing and plotting never solve.
 
 use nbar_solver::{
-    AtChangePoint, DriverValue, Event, Mechanism, OnLimit, Schedule, Simulation, SimulationOptions,
-    SolveError, State,
+    AtChangePoint, DriverValue, Event, Mechanism, Schedule, Simulation, SimulationOptions, SolveError, State,
 };
-use serde::{Deserialize, Serialize};
 
 /// The most states one run holds.
 pub const MAX_RUN_STEPS: usize = 100_000;
 
-/// How a run advances.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct RunSettings {
-    /// Time step (s).
-    pub dt: f64,
-    /// Number of steps; 0: one turn of the first driver (360 steps when it is not an angle).
-    pub steps: usize,
-    /// Sweep the first driver from..to (degrees for an angle) instead of stepping time.
-    pub sweep: Option<(f64, f64)>,
-    /// Stop or reverse at a limit position.
-    pub reverse_at_limit: bool,
-    /// At a change point, take the other branch (the velocities jump) instead of the continuous one.
-    pub switch_at_change_point: bool,
-}
-
-impl Default for RunSettings {
-    fn default() -> Self {
-        RunSettings {
-            dt: 0.0,
-            steps: 0,
-            sweep: None,
-            reverse_at_limit: true,
-            switch_at_change_point: false,
-        }
-    }
-}
+pub use nbar_solver::RunSettings;
 
 /// A computed run.
 #[derive(Debug, Clone)]
@@ -92,52 +64,14 @@ impl Run {
         t0: f64,
         start: Option<&State>,
     ) -> Result<(), SolveError> {
-        let dt = if settings.dt > 0.0 {
-            settings.dt
-        } else {
-            m.turn_dt()
-        };
-        let steps = match settings.steps {
-            0 => m.turn_steps(dt),
-            n => n,
-        }
-        .min(MAX_RUN_STEPS);
-        let shifted;
-        let m = if t0 != 0.0 {
-            let mut s = m.clone();
-            for d in &mut s.system.drivers {
-                let now = d.at(t0);
-                d.value = now.value;
-                d.rate = now.rate;
-            }
-            shifted = s;
-            &shifted
-        } else {
-            m
-        };
-        let schedule = match settings.sweep {
-            Some((from, to)) if m.first_driver_is_angle() => Schedule::Sweep {
-                from: from.to_radians(),
-                to: to.to_radians(),
-                steps,
-            },
-            Some((from, to)) => Schedule::Sweep { from, to, steps },
-            None => Schedule::Time { dt, steps },
-        };
         let options = SimulationOptions {
-            schedule,
-            on_limit: if settings.reverse_at_limit {
-                OnLimit::Reverse
-            } else {
-                OnLimit::Stop
-            },
-            configuration: None,
-            at_change_point: if settings.switch_at_change_point {
-                AtChangePoint::Switch
-            } else {
-                AtChangePoint::Continue
-            },
             start: start.cloned(),
+            start_time: t0,
+            ..settings.options(m, MAX_RUN_STEPS)?
+        };
+        let dt = match options.schedule {
+            Schedule::Time { dt, .. } => dt,
+            _ => settings.time_step(m).unwrap_or(0.0),
         };
         let mut sim = Simulation::new(m, options)?;
         // From here on the run succeeds (a failure that is not a limit ends it where it is; the
@@ -305,15 +239,15 @@ impl Listings {
         let list = m.assemblies_at(input, BLOCK_SEEDS);
         let tried = match &list {
             Ok(found) => {
-                let seeds = if m.plan.blocks() > 0 { BLOCK_SEEDS } else { 0 };
-                (1u64 << m.plan.branches()) + (seeds + found.len()) as u64
+                let seeds = if m.plan().blocks() > 0 { BLOCK_SEEDS } else { 0 };
+                (1u64 << m.plan().branches()) + (seeds + found.len()) as u64
             }
             Err(_) => 0,
         };
         self.solves.set(self.solves.get() + tried);
         let listing = std::rc::Rc::new(Listing {
             list,
-            tolerance: 1e-9 * m.system.size(),
+            tolerance: 1e-9 * m.system().size(),
         });
         if let Some(slot) = self.steps.borrow_mut().get_mut(k) {
             *slot = Some(listing.clone());
@@ -326,7 +260,7 @@ impl Listings {
     /// listed.
     pub fn prepare_all(&self, m: &Mechanism, run: &Run) -> bool {
         if 1usize
-            .checked_shl(m.plan.branches() as u32)
+            .checked_shl(m.plan().branches() as u32)
             .is_none_or(|n| n > MAX_PREPARED_CONFIGURATIONS)
         {
             return false;
@@ -348,7 +282,7 @@ mod tests {
         let x = crate::bench_hooks::jansen_sweeps(2);
         let m = Mechanism::from_json(crate::bench_hooks::JANSEN).unwrap();
         let s = m.initial_state().unwrap();
-        let h = m.system.joints.iter().position(|j| j.name == "H").unwrap();
+        let h = m.system().joints.iter().position(|j| j.name == "H").unwrap();
         // Whole turns of the crank bring the foot back to where it started.
         let x0 = s.joints[h].p.x;
         assert!((x - x0).abs() < 1e-9, "{x} vs {x0}");

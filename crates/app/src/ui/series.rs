@@ -63,17 +63,19 @@ impl Value {
     pub fn fits(self, m: &Mechanism) -> bool {
         match self {
             Value::Theta(k) | Value::Omega(k) | Value::Alpha(k) | Value::R(k) | Value::V(k) | Value::A(k) => {
-                k < m.system.vectors.len()
+                k < m.system().vectors.len()
             }
-            Value::X(k) | Value::Y(k) => k < m.system.joints.len(),
+            Value::X(k) | Value::Y(k) => k < m.system().joints.len(),
             Value::Transmission {
                 coupler: a,
                 output: b,
             }
-            | Value::Advantage { input: a, output: b } => a.max(b) < m.system.vectors.len(),
-            Value::Effort(d) => d < m.system.drivers.len() && m.dynamics.is_some(),
-            Value::Tension(k) => m.dynamics.as_ref().is_some_and(|d| k < d.springs.len()),
-            Value::Reaction(_) | Value::LoadAdvantage | Value::Power | Value::Energy => m.dynamics.is_some(),
+            | Value::Advantage { input: a, output: b } => a.max(b) < m.system().vectors.len(),
+            Value::Effort(d) => d < m.system().drivers.len() && m.dynamics().is_some(),
+            Value::Tension(k) => m.dynamics().is_some_and(|d| k < d.springs.len()),
+            Value::Reaction(_) | Value::LoadAdvantage | Value::Power | Value::Energy => {
+                m.dynamics().is_some()
+            }
         }
     }
 
@@ -159,8 +161,8 @@ impl Value {
 
     /// "θ(r3) (°)"; a reaction named from `forces` (its joint and body).
     pub fn label(self, m: &Mechanism, forces: Option<&ForceRun>) -> String {
-        let v = |k: usize| m.system.vectors.get(k).map_or("?".into(), |v| v.name.clone());
-        let j = |k: usize| m.system.joints.get(k).map_or("?".into(), |v| v.name.clone());
+        let v = |k: usize| m.system().vectors.get(k).map_or("?".into(), |v| v.name.clone());
+        let j = |k: usize| m.system().joints.get(k).map_or("?".into(), |v| v.name.clone());
         match self {
             Value::Theta(k) => format!("θ({}) (°)", v(k)),
             Value::Omega(k) => format!("ω({}) (rad/s)", v(k)),
@@ -173,7 +175,7 @@ impl Value {
             Value::Transmission { coupler, output } => format!("μ({}, {}) (°)", v(coupler), v(output)),
             Value::Advantage { input, output } => format!("MA = ω({})/ω({})", v(input), v(output)),
             Value::Effort(d) => {
-                let driver = m.system.drivers.get(d);
+                let driver = m.system().drivers.get(d);
                 let what = if driver.is_some_and(|d| d.is_angle()) {
                     "torque"
                 } else {
@@ -186,7 +188,7 @@ impl Value {
                 None => "|F| pin ?".into(),
             },
             Value::Tension(s) => {
-                let spring = m.dynamics.as_ref().and_then(|d| d.springs.get(s));
+                let spring = m.dynamics().and_then(|d| d.springs.get(s));
                 format!("tension({})", spring.map_or("?", |s| s.id.as_str()))
             }
             Value::LoadAdvantage => "MA = load/effort".into(),
@@ -237,14 +239,14 @@ pub struct Plots {
 /// four-bar θ of the coupler and the rocker, as in the paper's Fig. 6).
 pub fn default_series(m: &Mechanism) -> Vec<Value> {
     use nbar_solver::{Angle, VarKind};
-    m.system
+    m.system()
         .vectors
         .iter()
         .enumerate()
         .filter(|(_, v)| match v.theta {
             Angle::Var { var, offset } => {
                 offset == 0.0
-                    && m.system
+                    && m.system()
                         .angles
                         .get(var)
                         .is_some_and(|a| a.kind == VarKind::Unknown)

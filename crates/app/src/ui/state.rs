@@ -49,7 +49,7 @@ impl Solved {
     /// The forces of every step of the run (solved on first use), when the sketch has dynamics
     /// whose equations can be planned.
     pub fn force_run(&self) -> Option<Rc<super::force_run::ForceRun>> {
-        self.mechanism.dynamics.as_ref()?;
+        self.mechanism.dynamics()?;
         let plan = self.forces.as_ref().ok()?;
         let mut cache = self.force_run.borrow_mut();
         let run = cache.get_or_insert_with(|| {
@@ -63,11 +63,11 @@ impl Solved {
         if let Some(&(_, r)) = self.run_ranges.borrow().iter().find(|(q, _)| *q == quantity) {
             return r;
         }
-        let bodies = self.mechanism.system.bodies();
+        let bodies = self.mechanism.system().bodies();
         let r = match (quantity, &self.forces) {
             (Quantity::Force, Ok(plan)) => nbar_solver::contour::force_run_range(
                 &bodies,
-                &self.mechanism.system,
+                self.mechanism.system(),
                 plan,
                 self.run.states.iter().zip(self.run.times.iter().copied()),
             ),
@@ -255,8 +255,8 @@ impl NbarApp {
     /// ground).
     pub fn seen<'a>(&self, state: &'a State) -> Cow<'a, State> {
         match (&self.solved, &self.settings.ground) {
-            (Some(s), Some(g)) => match s.mechanism.system.body(g) {
-                Some(body) => Cow::Owned(Frame::of(&s.mechanism.system, &body, state).invert(state)),
+            (Some(s), Some(g)) => match s.mechanism.system().body(g) {
+                Some(body) => Cow::Owned(Frame::of(s.mechanism.system(), &body, state).invert(state)),
                 None => Cow::Borrowed(state),
             },
             _ => Cow::Borrowed(state),
@@ -270,7 +270,7 @@ impl NbarApp {
             let seen = self.seen(state);
             return solved
                 .mechanism
-                .system
+                .system()
                 .joints
                 .iter()
                 .zip(&seen.joints)
@@ -292,13 +292,13 @@ impl NbarApp {
             .iter()
             .filter_map(|t| match t {
                 TraceSpec::Joint(id) => m
-                    .system
+                    .system()
                     .joints
                     .iter()
                     .position(|j| &j.name == id)
                     .map(TracePoint::Joint),
                 TraceSpec::OnLink(link, local) => m
-                    .system
+                    .system()
                     .body(link)
                     .map(|b| TracePoint::OnBody(b, DVec2::from(*local))),
             })
@@ -471,7 +471,7 @@ impl NbarApp {
             "joints": self.doc.sketch.joints.len(),
             "links": self.doc.sketch.links.len(),
             "ground": self.doc.sketch.joints.iter().filter(|j| j.ground).count(),
-            "drivers": self.solved.as_ref().filter(|_| self.is_current()).map_or(0, |s| s.mechanism.system.drivers.len()),
+            "drivers": self.solved.as_ref().filter(|_| self.is_current()).map_or(0, |s| s.mechanism.system().drivers.len()),
             "step": self.step(),
             "configuration": self.state().map(|s| s.configuration.to_string()),
             "tool": self.tool.name(),

@@ -47,7 +47,7 @@ impl NbarApp {
     /// `None` when the sketch does not solve or has no such joint.
     pub(crate) fn joint_now(&self, id: &str) -> Option<String> {
         let (solved, state) = (self.current()?, self.state()?);
-        let k = solved.mechanism.system.joint_index(id)?;
+        let k = solved.mechanism.system().joint_index(id)?;
         let s = self.seen(state).joints[k];
         Some(format!(
             "({:.4}, {:.4}), |v| = {:.4}, |a| = {:.4}",
@@ -62,7 +62,7 @@ impl NbarApp {
     /// α = … rad/s²"; `None` when the sketch does not solve or has no such link.
     pub(crate) fn link_now(&self, id: &str) -> Option<String> {
         let (solved, state) = (self.current()?, self.state()?);
-        let r = solved.mechanism.system.body(id)?.reference?;
+        let r = solved.mechanism.system().body(id)?.reference?;
         let v = self.seen(state).vectors[r];
         Some(format!(
             "θ = {:.3}°, ω = {:.4} rad/s, α = {:.4} rad/s²",
@@ -78,7 +78,7 @@ impl NbarApp {
         let (solved, state) = (self.current()?, self.state()?);
         let k = solved
             .mechanism
-            .system
+            .system()
             .vector_index(&nbar_solver::virtual_name(id))?;
         let v = self.seen(state).vectors[k];
         Some(format!(
@@ -113,7 +113,7 @@ impl NbarApp {
     pub(crate) fn effort_now(&self, id: &str) -> Option<String> {
         let run = self.forces_now()?;
         let f = run.at(self.step())?;
-        let sys = &self.current()?.mechanism.system;
+        let sys = &self.current()?.mechanism.system();
         let k = (sys.drivers.iter()).position(|d| {
             let root = match d.target {
                 nbar_solver::DriverTarget::Angle(a) => sys.angles[a].root,

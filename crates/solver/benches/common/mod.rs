@@ -151,7 +151,7 @@ impl HandJansen {
     /// The leg's dimensions and assembly, read from the shipped mechanism's sketch.
     pub fn new(m: &Mechanism) -> HandJansen {
         let at = |id: &str| {
-            let j = m.system.joints.iter().find(|j| j.name == id);
+            let j = m.system().joints.iter().find(|j| j.name == id);
             j.map_or(DVec2::ZERO, |j| j.seed)
         };
         let (a, b, c, e, f, g, h) = (at("A"), at("B"), at("C"), at("E"), at("F"), at("G"), at("H"));
@@ -176,10 +176,10 @@ impl HandJansen {
         let Ok(mut state) = m.initial_state() else {
             panic!("jansen does not solve");
         };
-        let foot = m.system.joints.iter().position(|j| j.name == "H");
+        let foot = m.system().joints.iter().position(|j| j.name == "H");
         for step in 0..360 {
             let theta = step as f64 * std::f64::consts::TAU / 360.0;
-            let ok = m.plan.solve(&m.input_at(theta), Branching::Nearest, &mut state);
+            let ok = m.plan().solve(&m.input_at(theta), Branching::Nearest, &mut state);
             hand.step(theta, 1.0, 0.0, &mut joints, &mut angles);
             let h = foot.map(|f| state.joints[f]);
             let agree = h.is_some_and(|h| {

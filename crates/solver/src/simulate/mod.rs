@@ -9,7 +9,10 @@
 mod change;
 mod limits;
 mod schedule;
+mod settings;
 mod trace;
+
+pub use settings::{RunSettings, ScheduleError, check_times};
 
 pub use trace::{TracePoint, trace};
 
@@ -115,35 +118,6 @@ pub const MAX_TIMES: usize = 10_000_000;
 /// than walked through, limit by limit).
 pub const MAX_REVERSALS: usize = 32;
 
-/// Checks the times of a [`Schedule::Times`]: at least one, at most [`MAX_TIMES`], each finite and
-/// each after the one before. The error names the first time that is not (0-based index).
-///
-/// # Errors
-/// When a time is not finite or the times do not increase (the message gives its index).
-pub fn check_times(times: &[f64]) -> Result<(), String> {
-    if times.is_empty() {
-        return Err("no times given".into());
-    }
-    if times.len() > MAX_TIMES {
-        return Err(format!("{} times given; at most {MAX_TIMES}", times.len()));
-    }
-    for (k, &t) in times.iter().enumerate() {
-        if !t.is_finite() {
-            return Err(format!(
-                "time {k} is {t}: times must be finite numbers of seconds"
-            ));
-        }
-        if k > 0 && t <= times[k - 1] {
-            return Err(format!(
-                "time {k} ({t} s) is not after time {} ({} s): times must increase",
-                k - 1,
-                times[k - 1]
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// Options of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulationOptions {
@@ -161,6 +135,10 @@ pub struct SimulationOptions {
     ///
     /// [`Mechanism::assemblies_at`]: crate::Mechanism::assemblies_at
     pub start: Option<State>,
+    /// The time the run starts at on the drivers' laws (s): each driver starts from its value and
+    /// rate at this time, θ(t₀) = θ₀ + ωt₀ + ½αt₀², θ̇(t₀) = ω + αt₀, with its acceleration, and
+    /// the run's own times count from 0 there (the sketcher's playback restarted mid-run).
+    pub start_time: f64,
 }
 
 /// What a run does at a change point, where two assembly branches meet and cross (a parallelogram or
@@ -184,6 +162,7 @@ impl Default for SimulationOptions {
             configuration: None,
             at_change_point: AtChangePoint::Continue,
             start: None,
+            start_time: 0.0,
         }
     }
 }
@@ -295,11 +274,20 @@ impl<'m> Simulation<'m> {
         let segments: Vec<Segment> = sys
             .drivers
             .iter()
-            .map(|d| Segment {
-                t0: 0.0,
-                value: d.value,
-                rate: d.rate,
-                accel: d.accel,
+            .map(|d| {
+                // At t₀ = 0 the law's own numbers, not re-evaluated (the same digits).
+                let (value, rate) = if options.start_time == 0.0 {
+                    (d.value, d.rate)
+                } else {
+                    let now = d.at(options.start_time);
+                    (now.value, now.rate)
+                };
+                Segment {
+                    t0: 0.0,
+                    value,
+                    rate,
+                    accel: d.accel,
+                }
             })
             .collect();
         let tolerance = sys

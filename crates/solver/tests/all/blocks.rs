@@ -14,11 +14,11 @@ const DT: f64 = std::f64::consts::TAU / N as f64;
 #[test]
 fn stephenson_iii_full_turn_closes_to_1e_12_and_agrees_with_finite_differences() {
     let m = example("stephenson3-sixbar.json");
-    let cases: Vec<PositionCase> = m.plan.steps().iter().map(|s| s.case).collect();
+    let cases: Vec<PositionCase> = m.plan().steps().iter().map(|s| s.case).collect();
     assert_eq!(cases, [PositionCase::Block]);
-    assert_eq!(m.plan.steps()[0].block_loops.len(), 2);
+    assert_eq!(m.plan().steps()[0].block_loops.len(), 2);
     for (k, s) in sweep(&m, N, DT).iter().enumerate() {
-        let [p, v, a] = m.plan.residuals(&m.system, s);
+        let [p, v, a] = m.plan().residuals(m.system(), s);
         assert!(
             p <= 1e-12 && v <= 1e-12 && a <= 1e-12,
             "step {k}: {p:e} {v:e} {a:e}"
@@ -51,10 +51,10 @@ fn stephenson_iii_matches_the_same_linkage_driven_sequentially() {
     );
     let seq = Mechanism::from_json(&text).unwrap();
     assert!(
-        seq.plan.steps().iter().all(|s| s.case != PositionCase::Block),
+        seq.plan().steps().iter().all(|s| s.case != PositionCase::Block),
         "driven from L2 it is sequential"
     );
-    let l2 = block.system.vector_index("L2").unwrap();
+    let l2 = block.system().vector_index("L2").unwrap();
     let states = sweep(&block, N, DT);
     let w_max = states
         .iter()
@@ -80,9 +80,9 @@ fn stephenson_iii_matches_the_same_linkage_driven_sequentially() {
         let best = candidates
             .iter()
             .filter_map(|c| {
-                let mut st = seq.plan.seed_state(&seq.system);
+                let mut st = seq.plan().seed_state(seq.system());
                 st.configuration = c.clone();
-                seq.plan
+                seq.plan()
                     .solve_position(&input, Branching::Keep, &mut st)
                     .ok()
                     .map(|()| st)
@@ -115,7 +115,7 @@ fn stephenson_iii_matches_the_same_linkage_driven_sequentially() {
 #[test]
 fn triad_ten_bar_keeps_closed_forms_before_and_after_the_block() {
     let m = example("triad-tenbar.json");
-    let cases: Vec<PositionCase> = m.plan.steps().iter().map(|s| s.case).collect();
+    let cases: Vec<PositionCase> = m.plan().steps().iter().map(|s| s.case).collect();
     assert_eq!(
         cases,
         [PositionCase::Case4, PositionCase::Block, PositionCase::Case4]
@@ -145,7 +145,7 @@ fn newton_failure_is_a_clear_bounded_error() {
         rate: 1.0,
         accel: 0.0,
     }];
-    let err = m.plan.solve(&input, Branching::Nearest, &mut s).unwrap_err();
+    let err = m.plan().solve(&input, Branching::Nearest, &mut s).unwrap_err();
     match &err {
         SolveError::NoConvergence {
             loop_names,
@@ -183,7 +183,7 @@ fn newton_failure_is_a_clear_bounded_error() {
 fn other_assemblies_of_a_block_are_found_from_seeds() {
     let m = example("stephenson3-sixbar.json");
     let input = m.initial_input();
-    let found = m.plan.assemblies(&m.system, &input, 64);
+    let found = m.plan().assemblies(m.system(), &input, 64);
     assert!(found.len() >= 2, "found {}", found.len());
     let first = m.initial_state().unwrap();
     assert!(
@@ -194,12 +194,12 @@ fn other_assemblies_of_a_block_are_found_from_seeds() {
             .all(|(a, b)| (a.p - b.p).length() < 1e-9)
     );
     for s in &found {
-        let [p, _, _] = m.plan.residuals(&m.system, s);
+        let [p, _, _] = m.plan().residuals(m.system(), s);
         assert!(p < 1e-12, "{p:e}");
         // Every assembly keeps the link lengths: |A − B| of the plate is that of the sketch.
         let (a, b) = (
-            m.system.joint_index("A").unwrap(),
-            m.system.joint_index("B").unwrap(),
+            m.system().joint_index("A").unwrap(),
+            m.system().joint_index("B").unwrap(),
         );
         let d0 = (first.joints[a].p - first.joints[b].p).length();
         assert!(((s.joints[a].p - s.joints[b].p).length() - d0).abs() < 1e-12);
@@ -230,7 +230,7 @@ fn a_run_starts_in_any_assembly_of_a_block() {
             "{file}: the sketch's assembly first"
         );
         for (n, pose) in all.iter().enumerate() {
-            let [p, v, a] = m.plan.residuals(&m.system, pose);
+            let [p, v, a] = m.plan().residuals(m.system(), pose);
             assert!(
                 p < 1e-12 && v < 1e-9 && a < 1e-9,
                 "{file} #{n}: {p:e} {v:e} {a:e}"
@@ -242,7 +242,7 @@ fn a_run_starts_in_any_assembly_of_a_block() {
             };
             let mut sim = Simulation::new(&m, options).unwrap();
             assert!(
-                distance(sim.state(), pose) < 1e-9 * m.system.size(),
+                distance(sim.state(), pose) < 1e-9 * m.system().size(),
                 "{file} #{n}: starts there"
             );
             assert!(sim.advance().unwrap());
@@ -313,7 +313,7 @@ fn newton_past_a_fold_gives_up_at_once() {
             value: value + f * DT,
             ..last
         };
-        match m.plan.solve(&[beyond], Branching::Nearest, &mut state) {
+        match m.plan().solve(&[beyond], Branching::Nearest, &mut state) {
             Err(SolveError::NoConvergence { iterations, .. }) => {
                 assert!(
                     iterations <= nbar_solver::MAX_ITERATIONS / 3,
@@ -324,5 +324,5 @@ fn newton_past_a_fold_gives_up_at_once() {
         }
     }
     let mut state = sim.state().clone();
-    assert!(m.plan.solve(&[last], Branching::Keep, &mut state).is_ok());
+    assert!(m.plan().solve(&[last], Branching::Keep, &mut state).is_ok());
 }

@@ -11,15 +11,15 @@ use nbar_solver::cases::PositionCase;
 use nbar_solver::{Mechanism, State};
 
 fn joint(m: &Mechanism, s: &State, name: &str) -> DVec2 {
-    s.joints[m.system.joint_index(name).unwrap()].p
+    s.joints[m.system().joint_index(name).unwrap()].p
 }
 
 fn vector<'a>(m: &Mechanism, s: &'a State, name: &str) -> &'a nbar_solver::VectorState {
-    &s.vectors[m.system.vector_index(name).unwrap()]
+    &s.vectors[m.system().vector_index(name).unwrap()]
 }
 
 fn cases_of(m: &Mechanism) -> Vec<(&'static str, &'static str, &'static str)> {
-    m.plan
+    m.plan()
         .steps()
         .iter()
         .map(|s| {
@@ -47,7 +47,7 @@ fn case_4_four_bar_matches_circle_intersection() {
         cases_of(&m),
         [("case 4 (θ_p, θ_q)", "case 4 (ω_p, ω_q)", "case 4 (α_p, α_q)")]
     );
-    assert_eq!(m.plan.steps()[0].case, PositionCase::Case4);
+    assert_eq!(m.plan().steps()[0].case, PositionCase::Case4);
     let o4 = DVec2::new(6.0, 0.0);
     for (k, s) in sweep(&m, N, DT).iter().enumerate() {
         let th = k as f64 * DT;

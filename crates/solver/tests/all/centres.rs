@@ -52,7 +52,7 @@ fn normalise(h: [f64; 3]) -> [f64; 3] {
 fn speed(m: &Mechanism, s: &State) -> f64 {
     let v = s.joints.iter().map(|j| j.v.length()).fold(0.0, f64::max);
     let w = s.vectors.iter().map(|v| v.omega.abs()).fold(0.0, f64::max);
-    v.max(w * m.system.size())
+    v.max(w * m.system().size())
 }
 
 /// Body `b`'s velocity field at `p`: v(anchor) + ω J (p − anchor), from the state's joints.
@@ -67,7 +67,7 @@ fn field(c: &Centres, b: usize, s: &State, p: DVec2) -> DVec2 {
 
 /// The checks of the module's doc at one state; `before`/`after` are the solves at t ∓ h.
 fn check_state(m: &Mechanism, c: &Centres, s: &State, fd: Option<&Differences>) -> Result<(), String> {
-    let size = m.system.size();
+    let size = m.system().size();
     let centre = s.joints.iter().map(|j| j.p).sum::<DVec2>() / s.joints.len().max(1) as f64;
     let fast = speed(m, s);
     let mut out = Vec::new();
@@ -167,12 +167,12 @@ fn check_state(m: &Mechanism, c: &Centres, s: &State, fd: Option<&Differences>) 
         }
     }
     // Four-bar loops: ω_out/ω_in from the centres (positions only).
-    for fb in m.system.four_bars() {
+    for fb in m.system().four_bars() {
         let (wi, wo) = (s.vectors[fb.input].omega, s.vectors[fb.output].omega);
         if wi.abs() < 1e-6 * fast / size {
             continue;
         }
-        if let Some(r) = fb.velocity_ratio(&m.system, s) {
+        if let Some(r) = fb.velocity_ratio(m.system(), s) {
             let want = wo / wi;
             if (r - want).abs() > 1e-9 * want.abs().max(1.0) {
                 return Err(format!(
@@ -210,7 +210,7 @@ fn differences(m: &Mechanism, t: f64, s: &State) -> Option<Differences> {
     let h = 1e-4 * (1.0 / w).min(1.0 / al.sqrt());
     let at = |dt: f64| -> Option<State> {
         let mut x = s.clone();
-        m.plan
+        m.plan()
             .solve(&m.input_at(t + dt), Branching::Keep, &mut x)
             .ok()
             .map(|()| x)
@@ -247,7 +247,7 @@ fn run(
     let Ok(m) = Mechanism::from_json(&sketch.to_string()) else {
         return Err(TestCaseError::reject("not a mechanism"));
     };
-    let c = Centres::new(&m.system);
+    let c = Centres::new(m.system());
     let Ok(mut s) = m.initial_state() else {
         return Err(TestCaseError::reject("does not assemble"));
     };
@@ -255,7 +255,7 @@ fn run(
     for k in 0..STEPS {
         let t = k as f64 * DT;
         let mut next = s.clone();
-        if m.plan
+        if m.plan()
             .solve(&m.input_at(t), Branching::Nearest, &mut next)
             .is_err()
         {
@@ -285,9 +285,9 @@ fn point(c: &Centres, s: &State, a: &str, b: &str) -> Result<DVec2, String> {
 
 /// The four-bar's secondary centres by construction.
 fn four_bar_closed_form(m: &Mechanism, c: &Centres, s: &State) -> Result<(), String> {
-    let p = |name: &str| s.joints[m.system.joints.iter().position(|j| j.name == name).unwrap()].p;
+    let p = |name: &str| s.joints[m.system().joints.iter().position(|j| j.name == name).unwrap()].p;
     let (o2, o4, a, b) = (p("O2"), p("O4"), p("A"), p("B"));
-    let size = m.system.size();
+    let size = m.system().size();
     for (pair, want) in [
         (("ground", "coupler"), intersect(o2, a - o2, o4, b - o4)),
         (("crank", "rocker"), intersect(o2, o4 - o2, a, b - a)),
@@ -306,16 +306,16 @@ fn four_bar_closed_form(m: &Mechanism, c: &Centres, s: &State) -> Result<(), Str
 
 /// The slider-crank's rod centre: the crank line and the slide's normal at the slider.
 fn slider_crank_closed_form(m: &Mechanism, c: &Centres, s: &State) -> Result<(), String> {
-    let p = |name: &str| s.joints[m.system.joints.iter().position(|j| j.name == name).unwrap()].p;
+    let p = |name: &str| s.joints[m.system().joints.iter().position(|j| j.name == name).unwrap()].p;
     let (o, a, b) = (p("O"), p("A"), p("B"));
     let slide = m
-        .system
+        .system()
         .vectors
         .iter()
         .position(|v| matches!(v.role, nbar_solver::Role::Slider { .. }))
         .unwrap();
     let dir = DVec2::from_angle(s.vectors[slide].theta);
-    let size = m.system.size();
+    let size = m.system().size();
     if let Some(want) = intersect(o, a - o, b, j(dir))
         && want.length() < 1e4 * size
     {
@@ -411,7 +411,7 @@ fn every_example() {
 #[test]
 fn the_four_bar_has_six_centres_four_of_them_pins() {
     let m = Mechanism::default_four_bar();
-    let c = Centres::new(&m.system);
+    let c = Centres::new(m.system());
     assert_eq!(c.bodies.len(), 4);
     assert_eq!(c.pairs.len(), 6);
     assert_eq!(
@@ -433,7 +433,7 @@ fn the_four_bar_has_six_centres_four_of_them_pins() {
 #[test]
 fn translations_put_centres_at_infinity() {
     let m = common::example("slider-crank.json");
-    let c = Centres::new(&m.system);
+    let c = Centres::new(m.system());
     let block = c
         .bodies
         .iter()
@@ -453,7 +453,7 @@ fn translations_put_centres_at_infinity() {
     let chain = change_point_four_bar(2.0, 1.0, 2.0, 0, 1.0, true).unwrap();
     let text = chain.to_string();
     let m = Mechanism::from_json(&text).unwrap();
-    let c = Centres::new(&m.system);
+    let c = Centres::new(m.system());
     let s = m.initial_state().unwrap();
     let (g, coupler) = (c.body_index("ground").unwrap(), c.body_index("coupler").unwrap());
     let centre = c.centre(c.pair_index(g, coupler).unwrap(), &s);
@@ -467,13 +467,13 @@ fn translations_put_centres_at_infinity() {
 fn centres_do_not_depend_on_the_frame() {
     for name in ["jansen.json", "slider-crank.json", "crank-cylinder.json"] {
         let m = common::example(name);
-        let c = Centres::new(&m.system);
-        let size = m.system.size();
+        let c = Centres::new(m.system());
+        let size = m.system().size();
         let (mut here, mut there) = (Vec::new(), Vec::new());
         for s in common::sweep(&m, 24, 0.25) {
             c.compute(&s, &mut here);
-            for body in m.system.inversions() {
-                let frame = nbar_solver::Frame::of(&m.system, &body, &s);
+            for body in m.system().inversions() {
+                let frame = nbar_solver::Frame::of(m.system(), &body, &s);
                 let seen = frame.invert(&s);
                 c.compute(&seen, &mut there);
                 for (k, (a, b)) in here.iter().zip(&there).enumerate() {
@@ -505,7 +505,7 @@ fn centres_do_not_depend_on_the_frame() {
 #[test]
 fn pair_lists() {
     let m = common::example("slider-crank.json");
-    let c = Centres::new(&m.system);
+    let c = Centres::new(m.system());
     assert_eq!(c.parse_pairs("all").unwrap().len(), 6);
     assert_eq!(c.parse_pairs("").unwrap().len(), 6);
     let two = c.parse_pairs("3:1, ground:crank, 1:3").unwrap();
@@ -535,7 +535,7 @@ fn centrodes_roll_without_slipping() {
         ("jansen.json", "ground", "ghi"),
     ] {
         let m = common::example(name);
-        let c = Centres::new(&m.system);
+        let c = Centres::new(m.system());
         let (ia, ib) = (
             c.body_index(a).unwrap_or_else(|| panic!("{name}: {a}")),
             c.body_index(b).unwrap_or_else(|| panic!("{name}: {b}")),
@@ -544,7 +544,7 @@ fn centrodes_roll_without_slipping() {
         let run = common::sweep(&m, 3600, m.turn_dt() / 10.0);
         let now = &run[1234];
         let here = c.centre(pair, now).point().unwrap();
-        let size = m.system.size();
+        let size = m.system().size();
         let [fixed, moving] = c.centrodes(pair, &run, now, here, 1e3 * size);
         let length = |lines: &Vec<Vec<DVec2>>| -> f64 {
             lines
@@ -577,8 +577,8 @@ fn centrodes_roll_without_slipping() {
 #[test]
 fn kennedy_lines_pass_through_their_centre() {
     let m = common::example("jansen.json");
-    let c = Centres::new(&m.system);
-    let size = m.system.size();
+    let c = Centres::new(m.system());
+    let size = m.system().size();
     for s in common::sweep(&m, 6, 1.0) {
         let centre = s.joints.iter().map(|j| j.p).sum::<DVec2>() / s.joints.len() as f64;
         for k in 0..c.pairs.len() {

@@ -101,9 +101,9 @@ fn compare(m: &Mechanism, steps: usize, dt: f64, text: &str) -> Result<Worst, Te
     let order: Vec<usize> = natural
         .ids
         .iter()
-        .map(|id| m.system.joint_index(id).unwrap())
+        .map(|id| m.system().joint_index(id).unwrap())
         .collect();
-    let size = m.system.size();
+    let size = m.system().size();
     let guess: Vec<DVec2> = sketch.joints.iter().map(|j| DVec2::new(j.x, j.y)).collect();
     let input_at = |t: f64| m.input_at(t);
     let mut last: Option<(f64, Solution)> = None;
@@ -305,7 +305,7 @@ fn long_run(cases: u32) -> ProptestConfig {
 fn the_reported_stephenson3_keeps_its_links_rigid() {
     let text = r#"{"form":"sketch","name":"st3","joints":[{"id":"Oa","x":0,"y":0,"ground":true},{"id":"Ob","x":4,"y":0,"ground":true},{"id":"R","x":4.8,"y":-0.3},{"id":"P","x":-0.7,"y":2.1},{"id":"Q","x":1.3,"y":2.9},{"id":"S","x":2.6,"y":5.8},{"id":"U","x":-0.9,"y":4.7}],"links":[{"id":"crank","joints":["Ob","R"]},{"id":"T1","joints":["Oa","P","Q"]},{"id":"T2","joints":["R","S","U"]},{"id":"B1","joints":["P","S"]},{"id":"B2","joints":["Q","U"]}],"drivers":[{"kind":"angle","link":"crank","about":"Ob","omega":1.0,"alpha":0.0}]}"#;
     let m = Mechanism::from_json(text).unwrap();
-    let sketch = m.sketch.clone().unwrap();
+    let sketch = m.sketch().cloned().unwrap();
     let mut sim = Simulation::new(
         &m,
         SimulationOptions {
@@ -321,7 +321,7 @@ fn the_reported_stephenson3_keeps_its_links_rigid() {
             let js: Vec<usize> = l
                 .joints
                 .iter()
-                .map(|j| m.system.joint_index(j).unwrap())
+                .map(|j| m.system().joint_index(j).unwrap())
                 .collect();
             for (i, &a) in js.iter().enumerate() {
                 for &b in &js[i + 1..] {
@@ -389,7 +389,7 @@ fn parallelogram_chains_turn_through_their_change_points() {
         )
         .unwrap();
         let crank = |k: usize| {
-            m.system
+            m.system()
                 .vectors
                 .iter()
                 .position(|v| v.name.starts_with(&format!("crank{k}")))
@@ -489,8 +489,8 @@ fn the_motion_does_not_depend_on_the_step() {
     ];
     for text in &texts {
         let m = Mechanism::from_json(text).unwrap();
-        let size = m.system.size();
-        let theta0 = m.system.drivers[0].value;
+        let size = m.system().size();
+        let theta0 = m.system().drivers[0].value;
         let run = |step_deg: f64| {
             let steps = (360.0 / step_deg).round() as usize;
             let mut sim = Simulation::new(
@@ -527,7 +527,7 @@ fn the_motion_does_not_depend_on_the_step() {
                     assert!(
                         (*p - *q).length() <= 1e-9 * size,
                         "{}: pose {k} ({step}°): {p} vs {q}",
-                        m.system.name.clone().unwrap_or_default()
+                        m.system().name.clone().unwrap_or_default()
                     );
                 }
             }

@@ -40,19 +40,19 @@ fn the_loop_form_four_bar_solves_like_the_sketch() {
     let sketch = Mechanism::default_four_bar();
     let (a, b) = (loops.initial_state().unwrap(), sketch.initial_state().unwrap());
     for name in ["A", "B"] {
-        let pa = a.joints[loops.system.joint_index(name).unwrap()].p;
-        let pb = b.joints[sketch.system.joint_index(name).unwrap()].p;
+        let pa = a.joints[loops.system().joint_index(name).unwrap()].p;
+        let pb = b.joints[sketch.system().joint_index(name).unwrap()].p;
         assert!((pa - pb).length() < 1e-14, "{name}: {pa} vs {pb}");
-        let va = a.joints[loops.system.joint_index(name).unwrap()].a;
-        let vb = b.joints[sketch.system.joint_index(name).unwrap()].a;
+        let va = a.joints[loops.system().joint_index(name).unwrap()].a;
+        let vb = b.joints[sketch.system().joint_index(name).unwrap()].a;
         assert!((va - vb).length() < 1e-14, "{name}: {va} vs {vb}");
     }
 }
 
 fn same_motion(m1: &Mechanism, s1: &State, m2: &Mechanism, s2: &State) {
-    for (j, js) in m1.system.joints.iter().zip(&s1.joints) {
+    for (j, js) in m1.system().joints.iter().zip(&s1.joints) {
         let k = m2
-            .system
+            .system()
             .joint_index(&j.name)
             .unwrap_or_else(|| panic!("joint {} lost", j.name));
         let other = s2.joints[k];
@@ -72,13 +72,13 @@ fn same_motion(m1: &Mechanism, s1: &State, m2: &Mechanism, s2: &State) {
 fn sketch_to_loop_form_and_back_keeps_the_meaning() {
     for name in SKETCHES {
         let m = example(name);
-        let original = m.sketch.clone().unwrap();
+        let original = m.sketch().cloned().unwrap();
         // Sketch → loop-form JSON → mechanism: same motion.
         let json = MechanismFile::Loops(m.to_loop_file()).to_json();
         let via_loops = Mechanism::from_json(&json).unwrap_or_else(|e| panic!("{name}: {e}\n{json}"));
         let (s1, s2) = (m.initial_state().unwrap(), via_loops.initial_state().unwrap());
         same_motion(&m, &s1, &via_loops, &s2);
-        assert_eq!(m.plan.steps().len(), via_loops.plan.steps().len());
+        assert_eq!(m.plan().steps().len(), via_loops.plan().steps().len());
         // … → sketch again: the same joints, links, sliders and drivers.
         let back = via_loops.to_sketch().unwrap();
         assert_eq!(back.joints.len(), original.joints.len(), "{name}");
@@ -120,11 +120,11 @@ fn sketch_to_loop_form_and_back_keeps_the_meaning() {
         let mut b = again.initial_state().unwrap();
         for k in 0..20 {
             let t = k as f64 * 0.05; // 0.95 s: within the triple-rocker's ±68° swing
-            m.plan
+            m.plan()
                 .solve(&m.input_at(t), nbar_solver::Branching::Nearest, &mut a)
                 .unwrap();
             again
-                .plan
+                .plan()
                 .solve(&again.input_at(t), nbar_solver::Branching::Nearest, &mut b)
                 .unwrap();
             same_motion(&m, &a, &again, &b);
@@ -161,11 +161,11 @@ fn default_drivers_four_bar_drives_the_first_moving_link() {
             {"id":"A","x":2,"y":0},{"id":"B","x":0,"y":6.708203932499369}],
            "links":[{"id":"L2","joints":["O2","A"]},{"id":"L3","joints":["A","B"]},{"id":"L4","joints":["O4","B"]}]}"#,
     );
-    let drivers = &m.sketch.as_ref().unwrap().drivers;
+    let drivers = &m.sketch().unwrap().drivers;
     assert_eq!(drivers.len(), 1);
     assert_eq!(drivers[0].link.as_deref(), Some("L2"));
     assert_eq!(drivers[0].about.as_deref(), Some("O2"));
-    assert_eq!(m.system.drivers[0].rate, 1.0);
+    assert_eq!(m.system().drivers[0].rate, 1.0);
 }
 
 #[test]
@@ -177,7 +177,7 @@ fn default_drivers_five_bar_drives_all_but_the_last_two() {
            "links":[{"id":"a","joints":["O1","P"]},{"id":"b","joints":["P","Q"]},{"id":"c","joints":["Q","R"]},{"id":"d","joints":["R","O5"]}]}"#,
     );
     let driven: Vec<&str> = m
-        .sketch
+        .sketch()
         .as_ref()
         .unwrap()
         .drivers
@@ -185,7 +185,7 @@ fn default_drivers_five_bar_drives_all_but_the_last_two() {
         .map(|d| d.link.as_deref().unwrap())
         .collect();
     assert_eq!(driven, ["a", "b"]);
-    assert_eq!(m.plan.steps()[0].case, PositionCase::Case4);
+    assert_eq!(m.plan().steps()[0].case, PositionCase::Case4);
     assert_closes(&m, &m.initial_state().unwrap(), 1e-12);
 }
 
@@ -195,12 +195,12 @@ fn default_three_link_loop_makes_the_last_link_variable_in_length() {
         r#"{"joints":[{"id":"O2","x":0,"y":0,"ground":true},{"id":"O3","x":5,"y":1,"ground":true},{"id":"A","x":2,"y":0}],
            "links":[{"id":"crank","joints":["O2","A"]},{"id":"arm","joints":["A","O3"]}]}"#,
     );
-    let s = m.sketch.as_ref().unwrap();
+    let s = m.sketch().unwrap();
     assert!(s.links.iter().find(|l| l.id == "arm").unwrap().extensible);
     assert_eq!(s.drivers[0].link.as_deref(), Some("crank"));
-    assert_eq!(m.plan.steps()[0].case, PositionCase::Case1);
+    assert_eq!(m.plan().steps()[0].case, PositionCase::Case1);
     let st = m.initial_state().unwrap();
-    assert!((st.vectors[m.system.vector_index("arm").unwrap()].r - 10f64.sqrt()).abs() < 1e-14);
+    assert!((st.vectors[m.system().vector_index("arm").unwrap()].r - 10f64.sqrt()).abs() < 1e-14);
 }
 
 #[test]
@@ -223,16 +223,16 @@ fn the_examples_in_the_format_document_load_and_solve() {
         .collect();
     assert_eq!(blocks.len(), 2, "one example of each form");
     let sketch = Mechanism::from_json(blocks[0]).unwrap();
-    assert!(sketch.sketch.is_some());
+    assert!(sketch.sketch().is_some());
     assert_eq!(
         sketch.initial_state().unwrap().joints[3].p,
         example("slider-crank.json").initial_state().unwrap().joints[3].p
     );
     let loops = Mechanism::from_json(blocks[1]).unwrap();
-    assert!(loops.sketch.is_none());
+    assert!(loops.sketch().is_none());
     // The loop-form Watt II takes the sketched assembly: D = (5.0654…, 2.3767…) at θ₂ = 0.
     let s = loops.initial_state().unwrap();
-    let d = s.joints[loops.system.joint_index("D").unwrap()].p;
+    let d = s.joints[loops.system().joint_index("D").unwrap()].p;
     assert!(
         (d - glam::DVec2::new(5.065446847434773, 2.3767843111975697)).length() < 1e-12,
         "{d}"
@@ -251,7 +251,7 @@ fn regression_ids_with_spaces_survive_the_loop_form() {
     );
     let text = MechanismFile::Loops(m.to_loop_file()).to_json();
     let back = Mechanism::from_json(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
-    assert!(back.system.vector_index(" coupler").is_some());
+    assert!(back.system().vector_index(" coupler").is_some());
     same_motion(
         &m,
         &m.initial_state().unwrap(),
@@ -270,7 +270,7 @@ fn a_link_between_ground_joints_is_ground() {
       "links":[{"id":"L1","joints":["J1","J2"]},{"id":"L2","joints":["J2","J3"]},{"id":"L3","joints":["J3","J4"]}]}"#;
     let a = nbar_solver::Mechanism::from_json(with).unwrap();
     let b = nbar_solver::Mechanism::from_json(without).unwrap();
-    assert_eq!(a.system.loops.len(), 1);
+    assert_eq!(a.system().loops.len(), 1);
     let (sa, sb) = (a.initial_state().unwrap(), b.initial_state().unwrap());
     for (p, q) in sa.joints.iter().zip(&sb.joints) {
         assert!((p.p - q.p).length() < 1e-15 && (p.v - q.v).length() < 1e-15);
@@ -300,7 +300,7 @@ fn ids_like_made_up_vector_names_and_empty_ids() {
     for (coupler, rocker) in [("ground:O4", "L4"), ("L3", "L3:C"), ("ground:O4", "ground:O4~2")] {
         let m = Mechanism::from_json(&four_bar(coupler, rocker))
             .unwrap_or_else(|e| panic!("{coupler}, {rocker}: {e}"));
-        let names: Vec<&str> = m.system.vectors.iter().map(|v| v.name.as_str()).collect();
+        let names: Vec<&str> = m.system().vectors.iter().map(|v| v.name.as_str()).collect();
         let mut unique = names.clone();
         unique.sort();
         unique.dedup();

@@ -28,29 +28,29 @@ use serde_json::Value;
 /// joint; a force at the first moving joint turning with the first link; a linear damper between two moving joints and a rotational one between the first link
 /// and the ground; a force along every slider against its travel.
 fn loaded(m: &Mechanism, c: &[f64]) -> Dynamics {
-    let bodies: Vec<_> = (m.system.bodies().into_iter())
+    let bodies: Vec<_> = (m.system().bodies().into_iter())
         .filter(|b| b.name != "ground" && b.joints.len() >= 2)
         .filter(|b| {
             !b.reference
-                .is_some_and(|r| matches!(m.system.vectors[r].role, nbar_solver::Role::Extensible { .. }))
+                .is_some_and(|r| matches!(m.system().vectors[r].role, nbar_solver::Role::Extensible { .. }))
         })
         .collect();
     let links: Vec<String> = bodies.iter().map(|b| b.name.clone()).collect();
-    let seed = |j: usize| m.system.joints[j].seed;
+    let seed = |j: usize| m.system().joints[j].seed;
     // A point of a body: off its first joint toward its second, and to the side.
     let point_of = |b: &nbar_solver::Body, k: f64| {
         let (p, q) = (seed(b.joints[0]), seed(b.joints[1]));
         let d = q - p;
         (p + 0.4 * d + DVec2::new(-d.y, d.x) * (0.2 * k)).to_array()
     };
-    let moving: Vec<usize> = (0..m.system.joints.len())
-        .filter(|&j| !m.system.joints[j].ground)
+    let moving: Vec<usize> = (0..m.system().joints.len())
+        .filter(|&j| !m.system().joints[j].ground)
         .collect();
-    let ground = (0..m.system.joints.len())
-        .find(|&j| m.system.joints[j].ground)
+    let ground = (0..m.system().joints.len())
+        .find(|&j| m.system().joints[j].ground)
         .unwrap();
     let last = *moving.last().unwrap();
-    let name = |j: usize| m.system.joints[j].name.clone();
+    let name = |j: usize| m.system().joints[j].name.clone();
     let (first, final_body) = (&bodies[0], bodies.last().unwrap());
     let mut loads = vec![
         LoadSpec {
@@ -80,7 +80,7 @@ fn loaded(m: &Mechanism, c: &[f64]) -> Dynamics {
             ..LoadSpec::default()
         },
     ];
-    for v in &m.system.vectors {
+    for v in &m.system().vectors {
         if let nbar_solver::Role::Slider { slider, .. } = &v.role {
             let r = v.seed_r.abs().max(1.0);
             loads.push(LoadSpec {
@@ -177,7 +177,7 @@ fn power_balance_on(sketch: Value, c: &[f64], on_limit: OnLimit) -> Result<(), T
         return Err(TestCaseError::reject("not a mechanism"));
     };
     let dynamics = loaded(&m, c);
-    let plan = ForcePlan::new(&m.system, &dynamics, true)
+    let plan = ForcePlan::new(m.system(), &dynamics, true)
         .map_err(|e| TestCaseError::fail(format!("{e}\n{sketch}")))?;
     let mut sim = one_turn(&m, 96, on_limit)?;
     let mut f = Forces::default();
@@ -185,9 +185,9 @@ fn power_balance_on(sketch: Value, c: &[f64], on_limit: OnLimit) -> Result<(), T
     loop {
         let s = sim.state();
         steps += 1;
-        if plan.solve(&m.system, s, sim.time(), &mut f).is_ok() {
+        if plan.solve(m.system(), s, sim.time(), &mut f).is_ok() {
             solved += 1;
-            let need = plan.power_needed(s, &m.system, sim.time());
+            let need = plan.power_needed(s, m.system(), sim.time());
             let scale = f.input_power.abs().max(need.abs()).max(1e-6);
             prop_assert!(
                 (f.input_power - need).abs() <= 1e-9 * scale,
@@ -225,16 +225,16 @@ fn agrees_with_lagrange_on(sketch: Value, c: &[f64], on_limit: OnLimit) -> Resul
         return Err(TestCaseError::reject("not a mechanism"));
     };
     let dynamics = loaded(&m, c);
-    let plan = ForcePlan::new(&m.system, &dynamics, true)
+    let plan = ForcePlan::new(m.system(), &dynamics, true)
         .map_err(|e| TestCaseError::fail(format!("{e}\n{sketch}")))?;
     let sk = m.to_sketch().unwrap().with_default_drivers().unwrap();
     let natural = Natural::new(&sk);
     let lagrange = Lagrange::new(&sk, &dynamics);
     let order: Vec<usize> = (natural.ids.iter())
-        .map(|id| m.system.joint_index(id).unwrap())
+        .map(|id| m.system().joint_index(id).unwrap())
         .collect();
     let mut sim = one_turn(&m, 48, on_limit)?;
-    let size = m.system.size();
+    let size = m.system().size();
     let mut f = Forces::default();
     let (mut compared, mut steps) = (0, 0);
     let mut missed = [0; 4];
@@ -243,7 +243,7 @@ fn agrees_with_lagrange_on(sketch: Value, c: &[f64], on_limit: OnLimit) -> Resul
         steps += 1;
         let guess: Vec<DVec2> = order.iter().map(|&j| s.joints[j].p).collect();
         let sol = natural.solve(sim.input(), &guess);
-        let ours = plan.solve(&m.system, s, t, &mut f);
+        let ours = plan.solve(m.system(), s, t, &mut f);
         let want = sol.as_ref().and_then(|sol| lagrange.solve(sol, t, true));
         missed[0] += usize::from(sol.is_none());
         missed[1] += usize::from(ours.is_err());
@@ -262,14 +262,15 @@ fn agrees_with_lagrange_on(sketch: Value, c: &[f64], on_limit: OnLimit) -> Resul
                 let Some(w) = (want.pins.iter()).find(|(k, b, _)| *k == natural_index(j) && b == name) else {
                     return Err(TestCaseError::fail(format!(
                         "no pin {} on {name} in {:?}",
-                        m.system.joints[j].name, want.pins
+                        m.system().joints[j].name,
+                        want.pins
                     )));
                 };
                 prop_assert!(
                     (force - w.2).length() <= tol,
                     "step {}: pin {} on {name}: {force} vs {} (of {big})\n{sketch}",
                     sim.step(),
-                    m.system.joints[j].name,
+                    m.system().joints[j].name,
                     w.2
                 );
             }
@@ -281,7 +282,7 @@ fn agrees_with_lagrange_on(sketch: Value, c: &[f64], on_limit: OnLimit) -> Resul
                 );
             }
             for &(k, n, moment) in &f.sliders {
-                let nbar_solver::Role::Slider { slider, .. } = &m.system.vectors[k].role else {
+                let nbar_solver::Role::Slider { slider, .. } = &m.system().vectors[k].role else {
                     unreachable!()
                 };
                 let w = want.sliders.iter().find(|(id, _, _)| id == slider).unwrap();
@@ -401,9 +402,9 @@ fn the_static_slider_crank_torque_is_the_textbook_one() {
             }],
             ..Dynamics::default()
         };
-        let plan = ForcePlan::new(&m.system, &dynamics, false).unwrap();
+        let plan = ForcePlan::new(m.system(), &dynamics, false).unwrap();
         let mut out = Forces::default();
-        plan.solve(&m.system, &m.initial_state().unwrap(), 0.0, &mut out)
+        plan.solve(m.system(), &m.initial_state().unwrap(), 0.0, &mut out)
             .unwrap();
         // The load turns the crank with F·r·sin(θ + φ)/cos φ counter-clockwise: the driver holds it
         // with the opposite.
@@ -439,7 +440,7 @@ fn the_four_bar_torque_ratio_follows_its_instant_centres() {
         let Ok(m) = Mechanism::from_json(&four_bar(&c).to_string()) else {
             continue;
         };
-        let Some(fb) = m.system.four_bars().into_iter().next() else {
+        let Some(fb) = m.system().four_bars().into_iter().next() else {
             continue;
         };
         let dynamics = Dynamics {
@@ -452,7 +453,7 @@ fn the_four_bar_torque_ratio_follows_its_instant_centres() {
             }],
             ..Dynamics::default()
         };
-        let plan = ForcePlan::new(&m.system, &dynamics, false).unwrap();
+        let plan = ForcePlan::new(m.system(), &dynamics, false).unwrap();
         let mut out = Forces::default();
         let options = SimulationOptions {
             schedule: Schedule::Time { dt: 0.1, steps: 60 },
@@ -466,10 +467,10 @@ fn the_four_bar_torque_ratio_follows_its_instant_centres() {
             states.push(sim.state().clone());
         }
         for s in states {
-            let Some(ratio) = fb.velocity_ratio(&m.system, &s) else {
+            let Some(ratio) = fb.velocity_ratio(m.system(), &s) else {
                 continue;
             };
-            if plan.solve(&m.system, &s, 0.0, &mut out).is_err() || ratio.abs() > 50.0 {
+            if plan.solve(m.system(), &s, 0.0, &mut out).is_err() || ratio.abs() > 50.0 {
                 continue;
             }
             let want = 2.0 * ratio;
@@ -631,12 +632,12 @@ fn bad_dynamics_are_refused_by_name() {
     ];
     let cases = cases.into_iter().chain(more);
     for (d, want) in cases {
-        let e = ForcePlan::new(&m.system, &d, true).expect_err(want).to_string();
+        let e = ForcePlan::new(m.system(), &d, true).expect_err(want).to_string();
         assert!(e.contains(want), "{e} (wanted {want})");
     }
     let arm = Mechanism::from_json(&arm_2r_line(&[0.0, 0.0, 2.0, 0.0, 3.0, 1.0, 0.0, 1.0, 0.0]).to_string())
         .unwrap();
-    let e = ForcePlan::new(&arm.system, &Dynamics::default(), true)
+    let e = ForcePlan::new(arm.system(), &Dynamics::default(), true)
         .expect_err("end driver")
         .to_string();
     assert!(e.contains("open chain's end"), "{e}");
@@ -672,7 +673,7 @@ fn a_force_system_beyond_the_limit_is_refused() {
         return;
     };
     // Refused by the count of unknowns, before any equation is assembled.
-    let e = ForcePlan::new(&m.system, &Dynamics::default(), true).expect_err("too large");
+    let e = ForcePlan::new(m.system(), &Dynamics::default(), true).expect_err("too large");
     assert!(
         matches!(e, nbar_solver::forces::ForceError::TooLarge(n) if n > nbar_solver::forces::MAX_UNKNOWNS),
         "{e}"
@@ -714,9 +715,9 @@ fn a_triangle_plate_has_its_polar_moment() {
             }],
             ..Dynamics::default()
         };
-        let plan = ForcePlan::new(&m.system, &dynamics, true).unwrap();
+        let plan = ForcePlan::new(m.system(), &dynamics, true).unwrap();
         let mut out = Forces::default();
-        plan.solve(&m.system, &m.initial_state().unwrap(), 0.0, &mut out)
+        plan.solve(m.system(), &m.initial_state().unwrap(), 0.0, &mut out)
             .unwrap();
         let g = joints.iter().copied().sum::<DVec2>() / joints.len() as f64;
         let want = 0.5 * (mass * want_i + mass * g.length_squared()) * 4.0;
@@ -733,7 +734,7 @@ fn a_triangle_plate_has_its_polar_moment() {
 #[test]
 fn the_mechanical_advantage_is_the_inverse_velocity_ratio() {
     let m = Mechanism::default_four_bar();
-    let fb = m.system.four_bars().into_iter().next().unwrap();
+    let fb = m.system().four_bars().into_iter().next().unwrap();
     let dynamics = Dynamics {
         loads: vec![LoadSpec {
             id: Some("out".into()),
@@ -744,7 +745,7 @@ fn the_mechanical_advantage_is_the_inverse_velocity_ratio() {
         output: Some("out".into()),
         ..Dynamics::default()
     };
-    let plan = ForcePlan::new(&m.system, &dynamics, false).unwrap();
+    let plan = ForcePlan::new(m.system(), &dynamics, false).unwrap();
     let mut out = Forces::default();
     let options = SimulationOptions {
         schedule: Schedule::Time { dt: 0.1, steps: 60 },
@@ -754,8 +755,8 @@ fn the_mechanical_advantage_is_the_inverse_velocity_ratio() {
     let mut checked = 0;
     loop {
         let s = sim.state();
-        if let Some(ratio) = fb.velocity_ratio(&m.system, s)
-            && plan.solve(&m.system, s, sim.time(), &mut out).is_ok()
+        if let Some(ratio) = fb.velocity_ratio(m.system(), s)
+            && plan.solve(m.system(), s, sim.time(), &mut out).is_ok()
             && ratio.abs() > 1e-3
         {
             let ma = out.mechanical_advantage.unwrap();
@@ -771,7 +772,7 @@ fn the_mechanical_advantage_is_the_inverse_velocity_ratio() {
         output: Some("nothing".into()),
         ..dynamics
     };
-    let e = ForcePlan::new(&m.system, &bad, false).unwrap_err().to_string();
+    let e = ForcePlan::new(m.system(), &bad, false).unwrap_err().to_string();
     assert!(e.contains("`nothing`"), "{e}");
 }
 
@@ -800,11 +801,11 @@ fn the_force_contour_colours_links_by_their_largest_pin_force() {
         }],
         ..Dynamics::default()
     };
-    let plan = ForcePlan::new(&m.system, &dynamics, false).unwrap();
+    let plan = ForcePlan::new(m.system(), &dynamics, false).unwrap();
     let state = m.initial_state().unwrap();
     let mut out = Forces::default();
-    plan.solve_checked(&m.system, &state, 0.0, &mut out).unwrap();
-    let bodies = m.system.bodies();
+    plan.solve_checked(m.system(), &state, 0.0, &mut out).unwrap();
+    let bodies = m.system().bodies();
     let c = contour_of(&bodies, &state, Quantity::Force, Range::Auto, Some((&plan, &out)));
     let phi = (r * th.sin() / l).asin();
     let want = f / phi.cos();
@@ -858,9 +859,9 @@ fn a_dead_centre_is_singular_and_says_which_force() {
         }],
         ..Dynamics::default()
     };
-    let plan = ForcePlan::new(&piston.system, &dynamics, false).unwrap();
+    let plan = ForcePlan::new(piston.system(), &dynamics, false).unwrap();
     let e = plan
-        .solve(&piston.system, &state, 0.0, &mut Forces::default())
+        .solve(piston.system(), &state, 0.0, &mut Forces::default())
         .unwrap_err();
     let text = e.to_string();
     assert!(

@@ -14,7 +14,7 @@ const DT: f64 = std::f64::consts::TAU / N as f64;
 #[test]
 fn watt_ii_full_turn_closes_and_agrees_with_finite_differences() {
     let m = example("watt2-sixbar.json");
-    assert_eq!(m.plan.steps().len(), 2);
+    assert_eq!(m.plan().steps().len(), 2);
     for (k, s) in sweep(&m, N, DT).iter().enumerate() {
         assert_closes(&m, s, 1e-12);
         if k % 30 == 0 {
@@ -26,9 +26,9 @@ fn watt_ii_full_turn_closes_and_agrees_with_finite_differences() {
 #[test]
 fn jansen_full_turn_closes_keeps_its_shape_and_agrees_with_finite_differences() {
     let m = example("jansen.json");
-    assert_eq!(m.plan.steps().len(), 3);
+    assert_eq!(m.plan().steps().len(), 3);
     let states = sweep(&m, N, DT);
-    let j = |s: &nbar_solver::State, name: &str| s.joints[m.system.joint_index(name).unwrap()].p;
+    let j = |s: &nbar_solver::State, name: &str| s.joints[m.system().joint_index(name).unwrap()].p;
     // The holy numbers, checked as distances between the solved joints.
     let bars = [
         ("B", "C", 41.5),
@@ -112,7 +112,7 @@ fn four_bar_has_two_configurations_open_and_crossed() {
             .perp_dot(s.joints[3].p - s.joints[2].p)
             .signum();
         for k in 1..N {
-            m.plan
+            m.plan()
                 .solve(
                     &m.input_at(k as f64 * DT),
                     nbar_solver::Branching::Nearest,
@@ -173,7 +173,7 @@ fn a_toggle_is_a_typed_error_not_a_nan() {
     .unwrap();
     let mut s = m.initial_state().unwrap();
     let err = m
-        .plan
+        .plan()
         .solve(
             &m.input_at(std::f64::consts::PI),
             nbar_solver::Branching::Nearest,

@@ -30,13 +30,13 @@ impl Rng {
 }
 
 fn vector(m: &Mechanism, name: &str) -> usize {
-    m.system
+    m.system()
         .vector_index(name)
         .unwrap_or_else(|| panic!("vector {name}"))
 }
 
 fn joint(m: &Mechanism, name: &str) -> usize {
-    m.system.joint_index(name).unwrap()
+    m.system().joint_index(name).unwrap()
 }
 
 /// The polar form of a point moving as (p, ṗ, p̈) about the origin: r = |p|, ṙ = p·ṗ/r,
@@ -85,8 +85,8 @@ fn serial_arms_follow_their_forward_kinematics() {
         let m = Mechanism::from_json(&text).unwrap();
         let end = format!("J{n}");
         let virt = vector(&m, &format!("virtual:{end}"));
-        assert!(matches!(&m.system.vectors[virt].role, Role::Virtual { end: e } if *e == end));
-        assert_eq!(m.system.loops.len(), 1, "{text}");
+        assert!(matches!(&m.system().vectors[virt].role, Role::Virtual { end: e } if *e == end));
+        assert_eq!(m.system().loops.len(), 1, "{text}");
         let dt = 0.05;
         for (k, s) in sweep(&m, 80, dt).iter().enumerate() {
             let t = k as f64 * dt;
@@ -146,11 +146,11 @@ fn a_2r_arm_follows_its_inverse_kinematics_in_both_elbows() {
         })
         .to_string();
         let m = Mechanism::from_json(&text).unwrap();
-        assert_eq!(m.plan.branch_count(), 1, "one two-root step: elbow up and down");
+        assert_eq!(m.plan().branch_count(), 1, "one two-root step: elbow up and down");
         let u = DVec2::from_angle(dir);
         let (ia, ib) = (
-            m.system.vector_index("upper").unwrap(),
-            m.system.vector_index("fore").unwrap(),
+            m.system().vector_index("upper").unwrap(),
+            m.system().vector_index("fore").unwrap(),
         );
         for root in [0u8, 1] {
             let mut state = None;
@@ -164,7 +164,7 @@ fn a_2r_arm_follows_its_inverse_kinematics_in_both_elbows() {
                     },
                     Some(prev) => {
                         let mut s: nbar_solver::State = prev;
-                        if m.plan
+                        if m.plan()
                             .solve(&input, nbar_solver::Branching::Keep, &mut s)
                             .is_err()
                         {
@@ -270,7 +270,10 @@ fn the_end_goes_round_a_circle() {
     })
     .to_string();
     let m = Mechanism::from_json(&text).unwrap();
-    assert!(m.system.drivers[0].is_angle(), "a circle's parameter is an angle");
+    assert!(
+        m.system().drivers[0].is_angle(),
+        "a circle's parameter is an angle"
+    );
     let dt = m.turn_dt();
     for (k, s) in sweep(&m, 360, dt).iter().enumerate() {
         let t = k as f64 * dt;
@@ -338,7 +341,7 @@ fn default_drivers_drive_the_chain_not_its_virtual_vector() {
     .to_string();
     let m = Mechanism::from_json(&text).unwrap();
     let driven: Vec<&str> = m
-        .sketch
+        .sketch()
         .as_ref()
         .unwrap()
         .drivers
@@ -346,7 +349,7 @@ fn default_drivers_drive_the_chain_not_its_virtual_vector() {
         .map(|d| d.link.as_deref().unwrap())
         .collect();
     assert_eq!(driven, ["l1", "l2", "l3"]);
-    let mut four = Mechanism::default_four_bar().sketch.unwrap();
+    let mut four = Mechanism::default_four_bar().sketch().cloned().unwrap();
     four.drivers.clear();
     four.joints.push(nbar_solver::SketchJoint {
         id: "E".into(),
@@ -362,7 +365,7 @@ fn default_drivers_drive_the_chain_not_its_virtual_vector() {
     });
     let m = Mechanism::from_sketch(&four).unwrap();
     let driven: Vec<&str> = m
-        .sketch
+        .sketch()
         .as_ref()
         .unwrap()
         .drivers
@@ -371,11 +374,11 @@ fn default_drivers_drive_the_chain_not_its_virtual_vector() {
         .collect();
     assert_eq!(driven.len(), 2);
     assert!(driven.contains(&"branch"), "{driven:?}");
-    assert!(m.system.vector_index("virtual:E").is_some());
+    assert!(m.system().vector_index("virtual:E").is_some());
     // A coupler point of a closed loop needs no virtual vector.
     let m = common::example("coupler-point.json");
     assert!(
-        !m.system
+        !m.system()
             .vectors
             .iter()
             .any(|v| matches!(v.role, Role::Virtual { .. }))
@@ -399,7 +402,7 @@ fn listed_ends_take_their_base() {
     assert_eq!(base, DVec2::new(5.0, 0.0));
     assert!((s.vectors[k].r - 5f64.sqrt()).abs() <= 1e-14);
     let m = common::example("fourbar-crank-rocker.json");
-    let mut sketch = m.sketch.clone().unwrap();
+    let mut sketch = m.sketch().cloned().unwrap();
     sketch.ends.push(nbar_solver::SketchEnd {
         joint: "B".into(),
         from: Some("O4".into()),
@@ -560,7 +563,7 @@ fn workspaces_are_the_annuli_of_serial_arms() {
         let angles: Vec<f64> = (0..n).map(|_| rng.range(-3.0, 3.0)).collect();
         let text = arm(&lengths, &angles, &vec![0.0; n], &vec![0.0; n]).to_string();
         let m = Mechanism::from_json(&text).unwrap();
-        let w = nbar_solver::open::workspaces(&m.system);
+        let w = nbar_solver::open::workspaces(m.system());
         assert_eq!(w.len(), 1, "{text}");
         let total: f64 = lengths.iter().sum();
         let longest = lengths.iter().copied().fold(0.0, f64::max);
@@ -589,7 +592,7 @@ fn workspaces_are_the_annuli_of_serial_arms() {
         );
     }
     let m = Mechanism::from_json(&json!(common::shapes_branched()).to_string()).unwrap();
-    assert!(nbar_solver::open::workspaces(&m.system).is_empty());
+    assert!(nbar_solver::open::workspaces(m.system()).is_empty());
     let rp = json!({
         "joints": [{"id": "O", "x": 0, "y": 0, "ground": true}, {"id": "A", "x": 2, "y": 0}, {"id": "E", "x": 1, "y": 0}],
         "links": [{"id": "arm", "joints": ["O", "A"]}],
@@ -597,10 +600,10 @@ fn workspaces_are_the_annuli_of_serial_arms() {
         "drivers": [{"kind": "angle", "link": "arm", "omega": 1}, {"kind": "length", "slider": "s", "v": 0.1}],
     });
     let m = Mechanism::from_json(&rp.to_string()).unwrap();
-    let w = nbar_solver::open::workspaces(&m.system);
+    let w = nbar_solver::open::workspaces(m.system());
     assert!(
         w.iter()
-            .all(|w| m.system.vectors[w.vector].to != m.system.joint_index("E")),
+            .all(|w| m.system().vectors[w.vector].to != m.system().joint_index("E")),
         "{w:?}"
     );
 }

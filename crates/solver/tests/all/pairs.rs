@@ -20,9 +20,9 @@ use serde_json::json;
 fn the_scotch_yoke_moves_in_simple_harmonic_motion() {
     let m = common::example("scotch-yoke.json");
     let (y, r, a) = (
-        m.system.joint_index("Y").unwrap(),
-        m.system.joint_index("R").unwrap(),
-        m.system.joint_index("A").unwrap(),
+        m.system().joint_index("Y").unwrap(),
+        m.system().joint_index("R").unwrap(),
+        m.system().joint_index("A").unwrap(),
     );
     let dt = m.turn_dt();
     for (k, s) in sweep(&m, 360, dt).iter().enumerate() {
@@ -42,7 +42,7 @@ fn the_scotch_yoke_moves_in_simple_harmonic_motion() {
         assert!((s.joints[a].p.y - 1.5 * th.sin()).abs() <= 1e-12);
     }
     // The centres: yoke–ground and pin block–yoke are slides (at infinity, primary).
-    let c = Centres::new(&m.system);
+    let c = Centres::new(m.system());
     let s = m.initial_state().unwrap();
     let body = |n: &str| c.bodies.iter().position(|b| b.name == n).unwrap();
     let pair = |a: usize, b: usize| {
@@ -81,10 +81,10 @@ fn a_piston_block_carries_its_crown_with_the_wrist_pin() {
     })
     .to_string();
     let m = Mechanism::from_json(&text).unwrap();
-    assert_eq!(m.system.mobility(), 1);
+    assert_eq!(m.system().mobility(), 1);
     let (b, c) = (
-        m.system.joint_index("B").unwrap(),
-        m.system.joint_index("C").unwrap(),
+        m.system().joint_index("B").unwrap(),
+        m.system().joint_index("C").unwrap(),
     );
     for (k, s) in sweep(&m, 200, 0.02).iter().enumerate() {
         let th = th0 + 2.0 * 0.02 * k as f64;
@@ -98,7 +98,7 @@ fn a_piston_block_carries_its_crown_with_the_wrist_pin() {
     let back = loops.to_sketch().unwrap();
     assert_eq!(back.sliders[0].block.as_deref(), Some("piston"));
     let again = Mechanism::from_sketch(&back).unwrap();
-    let c2 = again.system.joint_index("C").unwrap();
+    let c2 = again.system().joint_index("C").unwrap();
     for (p, q) in sweep(&m, 50, 0.02).iter().zip(&sweep(&again, 50, 0.02)) {
         assert!(
             (p.joints[c].p - q.joints[c2].p).length() <= 1e-12,

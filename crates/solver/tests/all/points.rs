@@ -31,12 +31,12 @@ fn an_offset_slider_crank_follows_its_closed_form() {
         "drivers": [{"kind": "angle", "link": "crank", "about": "O", "omega": 1.0, "alpha": 0.0}],
     });
     let m = Mechanism::from_json(&sketch.to_string()).unwrap();
-    let b = m.system.joint_index("B").unwrap();
-    let slide = m.system.vectors.iter().position(|v| v.name == "s").unwrap();
+    let b = m.system().joint_index("B").unwrap();
+    let slide = m.system().vectors.iter().position(|v| v.name == "s").unwrap();
     let mut state = m.initial_state().unwrap();
     for k in 0..72 {
         let t = k as f64 * std::f64::consts::TAU / 72.0;
-        m.plan
+        m.plan()
             .solve(&m.input_at(t), Branching::Nearest, &mut state)
             .unwrap();
         let want = p + u * s_of(t);
@@ -53,23 +53,26 @@ fn an_offset_slider_crank_follows_its_closed_form() {
         assert!((state.vectors[slide].a - a).abs() < 1e-4, "s̈ at {t}");
     }
     // The point is the slider line's origin, a point of the frame named after the slider.
-    let line = m.system.joint_index(&nbar_solver::line_point_name("s")).unwrap();
-    assert!(m.system.joints[line].ground);
-    assert_eq!(m.system.joints[line].seed, p);
+    let line = m
+        .system()
+        .joint_index(&nbar_solver::line_point_name("s"))
+        .unwrap();
+    assert!(m.system().joints[line].ground);
+    assert_eq!(m.system().joints[line].seed, p);
 
     // The file keeps the coordinates; the loop form (where the point is a joint) moves the same way.
-    let file = m.sketch.clone().unwrap();
+    let file = m.sketch().cloned().unwrap();
     assert_eq!(file.sliders[0].through, LinePoint::At([p.x, p.y]));
     let again = Mechanism::from_json(&serde_json::to_string(&file).unwrap()).unwrap();
     let looped = Mechanism::from_json(&serde_json::to_string(&m.to_loop_file()).unwrap()).unwrap();
     for other in [again, looped] {
         let mut s = other.initial_state().unwrap();
         other
-            .plan
+            .plan()
             .solve(&other.input_at(1.0), Branching::Nearest, &mut s)
             .unwrap();
         let want = p + u * s_of(1.0);
-        let j = other.system.joint_index("B").unwrap();
+        let j = other.system().joint_index("B").unwrap();
         assert!((s.joints[j].p - want).length() < 1e-12);
     }
 }
@@ -98,15 +101,15 @@ fn an_offset_slot_on_a_link_moves_with_it() {
     let w = Mechanism::from_json(&helper.to_string()).unwrap();
     let (mut s, mut t) = (m.initial_state().unwrap(), w.initial_state().unwrap());
     let a = (
-        m.system.joint_index("A").unwrap(),
-        w.system.joint_index("A").unwrap(),
+        m.system().joint_index("A").unwrap(),
+        w.system().joint_index("A").unwrap(),
     );
     for k in 0..36 {
         let time = k as f64 * 0.1;
-        m.plan
+        m.plan()
             .solve(&m.input_at(time), Branching::Nearest, &mut s)
             .unwrap();
-        w.plan
+        w.plan()
             .solve(&w.input_at(time), Branching::Nearest, &mut t)
             .unwrap();
         assert!((s.joints[a.0].p - t.joints[a.1].p).length() < 1e-12, "step {k}");
@@ -135,14 +138,14 @@ fn a_coupler_point_moves_with_its_link() {
     sketch["points"] = json!([{"id": "P", "on": "L3", "x": p0.x, "y": p0.y}]);
     let m = Mechanism::from_json(&sketch.to_string()).unwrap();
     let (a, p) = (
-        m.system.joint_index("A").unwrap(),
-        m.system.joint_index("P").unwrap(),
+        m.system().joint_index("A").unwrap(),
+        m.system().joint_index("P").unwrap(),
     );
-    let coupler = m.system.vectors.iter().position(|v| v.name == "L3").unwrap();
+    let coupler = m.system().vectors.iter().position(|v| v.name == "L3").unwrap();
     let mut s = m.initial_state().unwrap();
     let (a0, th0) = (s.joints[a].p, s.vectors[coupler].theta);
     for k in 0..90 {
-        m.plan
+        m.plan()
             .solve(&m.input_at(k as f64 * 0.07), Branching::Nearest, &mut s)
             .unwrap();
         let (ja, v) = (s.joints[a], s.vectors[coupler]);
@@ -156,7 +159,7 @@ fn a_coupler_point_moves_with_its_link() {
         let acc = ja.a + v.alpha * j(d) - v.omega * v.omega * d;
         assert!((s.joints[p].a - acc).length() < 1e-10, "step {k}");
     }
-    let file = m.sketch.clone().unwrap();
+    let file = m.sketch().cloned().unwrap();
     assert_eq!(file.points.len(), 1);
     assert_eq!(
         file.links.iter().find(|l| l.id == "L3").unwrap().joints,

@@ -32,7 +32,7 @@ fn check_pose(m: &Mechanism, sketch: &Sketch) {
     let s = m.initial_state().unwrap();
     for (js, st) in sketch.joints.iter().zip(&s.joints) {
         let d = (DVec2::new(js.x, js.y) - st.p).length();
-        assert!(d <= 1e-12 * m.system.size(), "joint {} off by {d:e}", js.id);
+        assert!(d <= 1e-12 * m.system().size(), "joint {} off by {d:e}", js.id);
     }
     assert_closes(m, &s, 1e-12);
     // Random poses include violent ones (a link turning 16 times faster than the crank): check the
@@ -163,7 +163,7 @@ proptest! {
         prop_assume!(ratio_ok(&lengths) && lengths.iter().all(|&x| x > 0.5));
         let sketch = Sketch { form: None, name: None, description: None, joints, links, sliders: vec![], points: vec![], ends: vec![], dynamics: None, drivers: vec![DriverSpec::angle("a", "O2", 1.0)] };
         let m = Mechanism::from_sketch(&sketch).unwrap();
-        prop_assert_eq!(m.plan.steps().len(), 1 + dyads.len());
+        prop_assert_eq!(m.plan().steps().len(), 1 + dyads.len());
         check_pose(&m, &sketch);
     }
 
@@ -183,9 +183,9 @@ proptest! {
         };
         let m = Mechanism::from_sketch(&sketch).unwrap();
         let s = m.initial_state().unwrap();
-        let size = m.system.size();
-        for g in m.system.inversions() {
-            let inv = nbar_solver::Frame::of(&m.system, &g, &s).invert(&s);
+        let size = m.system().size();
+        for g in m.system().inversions() {
+            let inv = nbar_solver::Frame::of(m.system(), &g, &s).invert(&s);
             let w = s.vectors[g.reference.unwrap()].omega;
             for &jj in &g.joints {
                 prop_assert!(inv.joints[jj].v.length() <= 1e-12 * size * (1.0 + w.abs()));
@@ -287,7 +287,7 @@ proptest! {
     ) {
         let (name, sketch) = example_sketches().swap_remove(pick);
         let m = Mechanism::from_sketch(&sketch).unwrap();
-        let size = m.system.size();
+        let size = m.system().size();
         let mut moved = sketch.clone();
         for (j, dx, dy) in &moves {
             let n = moved.joints.len();

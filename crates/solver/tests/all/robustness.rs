@@ -81,7 +81,7 @@ fn the_output_dead_point_of_a_crank_rocker_is_exact_and_finite() {
     assert!(events.is_empty());
     assert!((seen.last().unwrap() - th).abs() < 1e-15);
     let mut s = m.initial_state().unwrap();
-    m.plan
+    m.plan()
         .solve(
             &[nbar_solver::DriverValue {
                 value: th,
@@ -92,9 +92,9 @@ fn the_output_dead_point_of_a_crank_rocker_is_exact_and_finite() {
             &mut s,
         )
         .unwrap();
-    let w4 = s.vectors[m.system.vector_index("L4").unwrap()].omega;
+    let w4 = s.vectors[m.system().vector_index("L4").unwrap()].omega;
     assert!(w4.abs() < 1e-13, "ω₄ = {w4}");
-    let b = s.joints[m.system.joint_index("B").unwrap()].p;
+    let b = s.joints[m.system().joint_index("B").unwrap()].p;
     assert!((b - glam::DVec2::new(3.0, 72f64.sqrt())).length() < 1e-13, "{b}");
 }
 
@@ -117,14 +117,14 @@ fn soak_jansen_ten_million_steps() {
     assert_eq!(sim.step(), steps);
     assert!(sim.events().is_empty(), "{:?}", sim.events());
     let t = steps as f64 * dt;
-    let expected = m.system.drivers[0].value + m.system.drivers[0].rate * t;
+    let expected = m.system().drivers[0].value + m.system().drivers[0].rate * t;
     let got = sim.input()[0].value;
     assert!(
         (got - expected).abs() <= 1e-12 * expected.abs(),
         "{got} vs {expected}"
     );
-    let [p, v, a] = m.plan.residuals(&m.system, sim.state());
-    let size = m.system.size();
+    let [p, v, a] = m.plan().residuals(m.system(), sim.state());
+    let size = m.system().size();
     assert!(
         p <= 1e-12 * size && v <= 1e-12 * size && a <= 1e-12 * size,
         "{p:e} {v:e} {a:e}"
@@ -163,8 +163,8 @@ fn worst_cases_within_the_limits_are_built_in_near_linear_time() {
     // The first of the chain is tied to r3 through all the others: its offset is their sum.
     let s = m.initial_state().unwrap();
     let (t0, r3) = (
-        m.system.vector_index("t0").unwrap(),
-        m.system.vector_index("r3").unwrap(),
+        m.system().vector_index("t0").unwrap(),
+        m.system().vector_index("r3").unwrap(),
     );
     let d = (s.vectors[t0].theta - s.vectors[r3].theta).to_degrees();
     assert!((d - 0.001 * n as f64).abs() < 1e-6, "{d}");
@@ -188,9 +188,9 @@ fn worst_cases_within_the_limits_are_built_in_near_linear_time() {
     let m = Mechanism::from_json(&text).unwrap();
     let s = m.initial_state().unwrap();
     eprintln!("5 000 dyads: built and solved in {:?}", start.elapsed());
-    assert_eq!(m.system.loops.len(), 5000);
-    assert!(m.system.loops.iter().all(|l| l.terms.len() <= 5), "short loops");
-    assert!(m.plan.residuals(&m.system, &s).iter().all(|r| *r < 1e-9));
+    assert_eq!(m.system().loops.len(), 5000);
+    assert!(m.system().loops.iter().all(|l| l.terms.len() <= 5), "short loops");
+    assert!(m.plan().residuals(m.system(), &s).iter().all(|r| *r < 1e-9));
 
     // A ladder of 3 990 cells (19 962 items), drawn without drivers: its mobility is one a cell,
     // and the default drivers go one to each cell (not all into the first, which left the rest
@@ -202,9 +202,9 @@ fn worst_cases_within_the_limits_are_built_in_near_linear_time() {
     let s = m.initial_state().unwrap();
     eprintln!("ladder of 3 990 cells: built and solved in {:?}", start.elapsed());
     assert!(start.elapsed().as_secs_f64() < 20.0, "{:?}", start.elapsed());
-    assert_eq!(m.system.loops.len(), 3990);
-    assert!(m.system.loops.iter().all(|l| l.terms.len() == 4), "short loops");
-    assert!(m.plan.residuals(&m.system, &s).iter().all(|r| *r < 1e-9));
+    assert_eq!(m.system().loops.len(), 3990);
+    assert!(m.system().loops.iter().all(|l| l.terms.len() == 4), "short loops");
+    assert!(m.plan().residuals(m.system(), &s).iter().all(|r| *r < 1e-9));
     assert_each_cell_is_driven(&m, 3990);
 }
 
@@ -233,7 +233,7 @@ fn ladder(cells: usize) -> String {
 
 /// One default driver in each cell of a ladder.
 fn assert_each_cell_is_driven(m: &Mechanism, cells: usize) {
-    let drivers = &m.sketch.as_ref().unwrap().drivers;
+    let drivers = &m.sketch().unwrap().drivers;
     assert_eq!(drivers.len(), cells);
     let mut cell_of: Vec<usize> = drivers
         .iter()
@@ -262,7 +262,7 @@ fn a_ladder_of_cells_gets_a_default_driver_in_each_cell_and_runs() {
     )
     .unwrap();
     while sim.advance().unwrap() {
-        let r = m.plan.residuals(&m.system, sim.state());
+        let r = m.plan().residuals(m.system(), sim.state());
         assert!(r.iter().all(|x| *x < 1e-10), "{r:?}");
     }
     assert_eq!(sim.step(), 20);

@@ -230,8 +230,8 @@ fn sweep_covers_the_range_in_equal_steps() {
 fn inversion_preserves_relative_motion_for_every_link() {
     for name in ["fourbar-crank-rocker.json", "watt2-sixbar.json"] {
         let m = example(name);
-        let bodies = m.system.bodies();
-        let inversions = m.system.inversions();
+        let bodies = m.system().bodies();
+        let inversions = m.system().inversions();
         assert_eq!(inversions.len(), bodies.len() - 1, "{name}");
         let mut sim = Simulation::new(
             &m,
@@ -244,7 +244,7 @@ fn inversion_preserves_relative_motion_for_every_link() {
         loop {
             let s = sim.state();
             for g in &inversions {
-                let frame = Frame::of(&m.system, g, s);
+                let frame = Frame::of(m.system(), g, s);
                 let inv = frame.invert(s);
                 let gref = g.reference.unwrap();
                 // The new ground is still: its joints neither move nor accelerate, its edge lies along +x
@@ -256,7 +256,7 @@ fn inversion_preserves_relative_motion_for_every_link() {
                         g.name
                     );
                 }
-                let tail = m.system.vectors[gref].from.unwrap();
+                let tail = m.system().vectors[gref].from.unwrap();
                 assert!(inv.joints[tail].p.length() < 1e-12);
                 assert!(inv.vectors[gref].theta.abs() < 1e-12 && inv.vectors[gref].omega.abs() < 1e-12);
                 // Relative angles and ω_k − ω_g, for every pair of vectors.
@@ -291,13 +291,13 @@ fn inversion_preserves_relative_motion_for_every_link() {
 #[test]
 fn inverted_velocities_agree_with_finite_differences_of_inverted_positions() {
     let m = example("watt2-sixbar.json");
-    let g = m.system.body("L3").unwrap();
+    let g = m.system().body("L3").unwrap();
     let at = |t: f64, from: &nbar_solver::State| common::state_at(&m, t, from);
     let s0 = m.initial_state().unwrap();
     let t = 0.7;
     let s = at(t, &s0);
     let h = 1e-4;
-    let inv = |st: &nbar_solver::State| Frame::of(&m.system, &g, st).invert(st);
+    let inv = |st: &nbar_solver::State| Frame::of(m.system(), &g, st).invert(st);
     let (p, c, q) = (inv(&at(t + h, &s)), inv(&s), inv(&at(t - h, &s)));
     for j in 0..c.joints.len() {
         let v = (p.joints[j].p - q.joints[j].p) / (2.0 * h);
@@ -319,7 +319,7 @@ fn inverted_velocities_agree_with_finite_differences_of_inverted_positions() {
 fn contour_values_of_the_four_bar() {
     let m = Mechanism::default_four_bar();
     let s = m.initial_state().unwrap();
-    let bodies = m.system.bodies();
+    let bodies = m.system().bodies();
     let w = contour(&bodies, &s, Quantity::Omega, Range::Auto);
     // ω: ground 0, crank 1, coupler and rocker −0.5 at θ₂ = 0.
     let by = |c: &nbar_solver::contour::Contour, name: &str| {
@@ -350,7 +350,7 @@ fn contour_values_of_the_four_bar() {
 #[test]
 fn a_coupler_point_trace_moves_rigidly_with_the_coupler() {
     let m = Mechanism::default_four_bar();
-    let coupler = m.system.body("L3").unwrap();
+    let coupler = m.system().body("L3").unwrap();
     let mut sim = Simulation::new(
         &m,
         SimulationOptions {
@@ -363,13 +363,13 @@ fn a_coupler_point_trace_moves_rigidly_with_the_coupler() {
     let local = DVec2::new(3.0, 2.0);
     loop {
         let s = sim.state();
-        let [p, v, _] = coupler.point(&m.system, s, local);
+        let [p, v, _] = coupler.point(m.system(), s, local);
         let (a, b) = (s.joints[2], s.joints[3]);
         assert!(((p - a.p).length() - 13f64.sqrt()).abs() < 1e-12);
         assert!(((p - b.p).length() - 20f64.sqrt()).abs() < 1e-12);
         // Rigid-body velocity: (v_P − v_A) ⟂ (P − A).
         assert!((v - a.v).dot(p - a.p).abs() < 1e-12);
-        assert!((coupler.local(&m.system, s, p) - local).length() < 1e-12);
+        assert!((coupler.local(m.system(), s, p) - local).length() < 1e-12);
         if !sim.advance().unwrap() {
             break;
         }
@@ -379,7 +379,7 @@ fn a_coupler_point_trace_moves_rigidly_with_the_coupler() {
 #[test]
 fn grashof_classes_and_transmission_angle() {
     let m = Mechanism::default_four_bar();
-    let fb = m.system.four_bars();
+    let fb = m.system().four_bars();
     assert_eq!(fb.len(), 1);
     assert_eq!(fb[0].class, Grashof::CrankRocker);
     // Lengths come from the sketched coordinates: |AB| = √(2² + 45) to rounding.
@@ -391,10 +391,10 @@ fn grashof_classes_and_transmission_angle() {
     let mu = fb[0].transmission_angle(&s);
     assert!((mu - (114.0f64 / 126.0).acos()).abs() < 1e-14, "{mu}");
     let tr = Mechanism::from_json(TRIPLE_ROCKER).unwrap();
-    assert_eq!(tr.system.four_bars()[0].class, Grashof::TripleRocker);
+    assert_eq!(tr.system().four_bars()[0].class, Grashof::TripleRocker);
     let watt = example("watt2-sixbar.json");
     assert_eq!(
-        watt.system.four_bars().len(),
+        watt.system().four_bars().len(),
         1,
         "the second loop has five vectors in nbar's loops"
     );
@@ -404,7 +404,7 @@ fn grashof_classes_and_transmission_angle() {
 fn coupler_curve_of_the_four_bar_is_closed_and_matches_the_joint_paths() {
     use nbar_solver::{TracePoint, trace};
     let m = Mechanism::default_four_bar();
-    let coupler = m.system.body("L3").unwrap();
+    let coupler = m.system().body("L3").unwrap();
     let n = 360;
     let options = SimulationOptions {
         schedule: Schedule::Time {
@@ -413,7 +413,7 @@ fn coupler_curve_of_the_four_bar_is_closed_and_matches_the_joint_paths() {
         },
         ..Default::default()
     };
-    let b = m.system.joint_index("B").unwrap();
+    let b = m.system().joint_index("B").unwrap();
     let points = [
         TracePoint::Joint(b),
         TracePoint::OnBody(coupler.clone(), DVec2::new(3.0, 2.0)),

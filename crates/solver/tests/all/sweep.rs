@@ -66,20 +66,20 @@ fn compare(name: &str, m: &Mechanism) {
     let span = if m.first_driver_is_angle() {
         std::f64::consts::TAU
     } else {
-        0.5 * m.system.size()
+        0.5 * m.system().size()
     };
     let values: Vec<f64> = (1..=240).map(|k| first.value + span * k as f64 / 240.0).collect();
     let start = m.initial_state().unwrap();
     let mut swept_state = start.clone();
     let mut sweep = Sweep::default();
-    let swept = m.plan.sweep(&input, &values, &mut swept_state, &mut sweep);
+    let swept = m.plan().sweep(&input, &values, &mut swept_state, &mut sweep);
     let mut state = start.clone();
     let mut at = start.clone();
     let mut each = input.clone();
-    let size = m.system.size();
+    let size = m.system().size();
     for (i, &value) in values.iter().enumerate() {
         each[0].value = value;
-        if let Err(e) = m.plan.solve(&each, Branching::Nearest, &mut state) {
+        if let Err(e) = m.plan().solve(&each, Branching::Nearest, &mut state) {
             let stopped = swept
                 .as_ref()
                 .err()
@@ -94,7 +94,7 @@ fn compare(name: &str, m: &Mechanism) {
             "{name}: the sweep stopped at {i}: {:?}",
             swept.as_ref().err()
         );
-        sweep.state_at(&m.plan, i, &mut at);
+        sweep.state_at(m.plan(), i, &mut at);
         assert_eq!(at.configuration, state.configuration, "{name}: sample {i}");
         for (k, (a, b)) in at.vectors.iter().zip(&state.vectors).enumerate() {
             assert_eq!(a, b, "{name}: sample {i}, vector {k}");
@@ -132,7 +132,10 @@ fn a_sweep_meets_a_limit_where_the_solves_do() {
     let values: Vec<f64> = (1..=360).map(|k| input[0].value + k as f64 * 0.02).collect();
     let mut state = m.initial_state().unwrap();
     let mut sweep = Sweep::default();
-    let e = m.plan.sweep(&input, &values, &mut state, &mut sweep).unwrap_err();
+    let e = m
+        .plan()
+        .sweep(&input, &values, &mut state, &mut sweep)
+        .unwrap_err();
     assert!(e.index > 0 && e.index < values.len(), "{e}");
     assert_eq!(sweep.len(), e.index);
     assert!(e.to_string().contains(&format!("sample {}", e.index)), "{e}");
@@ -145,7 +148,7 @@ fn a_sweep_refuses_a_wrong_input() {
     let mut state = m.initial_state().unwrap();
     let mut sweep = Sweep::default();
     let e = m
-        .plan
+        .plan()
         .sweep(&[], &[0.0, 0.1], &mut state, &mut sweep)
         .unwrap_err();
     assert_eq!(e.index, 0);
@@ -156,7 +159,7 @@ fn a_sweep_refuses_a_wrong_input() {
     let mut bad = m.initial_input();
     bad[0].rate = f64::NAN;
     let e = m
-        .plan
+        .plan()
         .sweep(&bad, &[0.0, 0.1], &mut state, &mut sweep)
         .unwrap_err();
     assert!(
@@ -170,7 +173,7 @@ fn a_sweep_refuses_a_wrong_input() {
         let mut state = m.initial_state().unwrap();
         let values = [0.1, 0.2, f64::NAN, 0.4];
         let e = m
-            .plan
+            .plan()
             .sweep(&m.initial_input(), &values, &mut state, &mut sweep)
             .unwrap_err();
         assert_eq!((e.index, sweep.len()), (2, 2), "{name}: {e}");

@@ -30,7 +30,7 @@ pub fn show(app: &NbarApp, draft: &mut Settings, ui: &mut egui::Ui) {
                 let text = format!(
                     "{} {}",
                     centres.label(k),
-                    centres.describe(&solved.mechanism.system, k)
+                    centres.describe(solved.mechanism.system(), k)
                 );
                 if ui.checkbox(&mut on, text).changed() {
                     if on {

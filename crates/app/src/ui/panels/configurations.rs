@@ -29,7 +29,7 @@ pub fn show(app: &NbarApp, draft: &mut Settings, ui: &mut egui::Ui, out: &mut Ve
     match &listing.list {
         Ok(list) => {
             let current = listing.index_of(state);
-            let blocks = solved.mechanism.plan.blocks() > 0;
+            let blocks = solved.mechanism.plan().blocks() > 0;
             for (n, s) in list.iter().enumerate() {
                 let c = &s.configuration;
                 let label = match (blocks, c.0.is_empty()) {

@@ -18,7 +18,7 @@ pub fn choice(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
         ui.label("The links to see the mechanism from appear once the sketch solves.");
         return;
     };
-    let bodies = solved.mechanism.system.inversions();
+    let bodies = solved.mechanism.system().inversions();
     let mut ground = app.settings.ground.clone();
     ui.label("Seen with this link fixed (the view recentres on it):");
     ui.horizontal_wrapped(|ui| {
@@ -40,7 +40,7 @@ pub fn inversions_window(app: &NbarApp, ctx: &egui::Context, out: &mut Vec<Comma
     };
     let m = &solved.mechanism;
     let mut names: Vec<Option<String>> = vec![None];
-    names.extend(m.system.inversions().into_iter().map(|b| Some(b.name)));
+    names.extend(m.system().inversions().into_iter().map(|b| Some(b.name)));
     let theme = app.settings.theme();
     let mut open = true;
     // Over the canvas, clear of the tools, the thumbnails as large as four fit across it.
@@ -57,8 +57,8 @@ pub fn inversions_window(app: &NbarApp, ctx: &egui::Context, out: &mut Vec<Comma
                 for (n, name) in names.iter().enumerate() {
                     ui.vertical(|ui| {
                         let (rect, resp) = ui.allocate_exact_size(thumb, egui::Sense::click());
-                        let seen = match name.as_ref().and_then(|g| m.system.body(g)) {
-                            Some(b) => nbar_solver::Frame::of(&m.system, &b, state).invert(state),
+                        let seen = match name.as_ref().and_then(|g| m.system().body(g)) {
+                            Some(b) => nbar_solver::Frame::of(m.system(), &b, state).invert(state),
                             None => state.clone(),
                         };
                         // Small pictures: the ground link's name below says what each is.

@@ -17,7 +17,7 @@ pub fn show(app: &NbarApp, ui: &mut egui::Ui) {
         area.show(ui, |ui| ui.label("The loops appear once the sketch solves."));
         return;
     };
-    let sys = &solved.mechanism.system;
+    let sys = solved.mechanism.system();
     let rows = rows(app);
     let four_bars = four_bar_lines(app);
     area.show(ui, |ui| {
@@ -97,7 +97,7 @@ fn force_rows(app: &NbarApp) -> Option<Result<Vec<ForceRow>, String>> {
         Ok(f) => f,
         Err(e) => return Some(Err(e.to_string())),
     };
-    let sys = &solved.mechanism.system;
+    let sys = solved.mechanism.system();
     let scalar = |x: f64| [None, None, Some(x)];
     let mut rows: Vec<ForceRow> = Vec::new();
     for (d, e) in sys.drivers.iter().zip(&f.efforts) {
@@ -110,7 +110,7 @@ fn force_rows(app: &NbarApp) -> Option<Result<Vec<ForceRow>, String>> {
             [Some(r.x), Some(r.y), Some(r.length())],
         ));
     }
-    for (s, t) in (solved.mechanism.dynamics.iter())
+    for (s, t) in (solved.mechanism.dynamics().iter())
         .flat_map(|d| &d.springs)
         .zip(&f.springs)
     {
@@ -130,7 +130,7 @@ pub(super) fn four_bar_lines(app: &NbarApp) -> Vec<String> {
     let Some(solved) = app.current() else {
         return Vec::new();
     };
-    let sys = &solved.mechanism.system;
+    let sys = solved.mechanism.system();
     let now = &solved.run.states[app.step()];
     sys.four_bars()
         .into_iter()
@@ -171,7 +171,7 @@ fn rows(app: &NbarApp) -> Vec<Row> {
         return Vec::new();
     };
     let state = app.seen(&solved.run.states[app.step()]);
-    let sys = &solved.mechanism.system;
+    let sys = solved.mechanism.system();
     sys.loops
         .iter()
         .enumerate()
@@ -204,7 +204,7 @@ mod tests {
         let real = rows(&app);
         app.execute(Command::SeeFrom(Some("L3".into())));
         let seen = rows(&app);
-        let sys = &app.current().unwrap().mechanism.system;
+        let sys = &app.current().unwrap().mechanism.system();
         let name = |r: &Row| sys.vectors[r.vector].name.clone();
         let l3 = seen.iter().find(|r| name(r) == "L3").unwrap();
         assert!(l3.values[1].abs() < 1e-9 && l3.values[3].abs() < 1e-12 && l3.values[5].abs() < 1e-12);
@@ -236,13 +236,13 @@ mod tests {
         let (m, k) = (&solved.mechanism, app.step());
         let plan = m.force_plan(true).unwrap();
         let mut f = nbar_solver::forces::Forces::default();
-        plan.solve_checked(&m.system, &solved.run.states[k], solved.run.times[k], &mut f)
+        plan.solve_checked(m.system(), &solved.run.states[k], solved.run.times[k], &mut f)
             .unwrap();
         assert_eq!(
             rows[0],
             ("driver L2 torque".to_string(), [None, None, Some(f.efforts[0])])
         );
-        let names = plan.reaction_names(&m.system);
+        let names = plan.reaction_names(m.system());
         for ((j, b), r) in names.iter().zip(&f.reactions) {
             let row = rows
                 .iter()
@@ -262,7 +262,7 @@ mod tests {
         let lines = four_bar_lines(&app);
         assert_eq!(lines.len(), 1, "{lines:?}");
         let solved = app.current().unwrap();
-        let fb = &solved.mechanism.system.four_bars()[0];
+        let fb = &solved.mechanism.system().four_bars()[0];
         let mu = |s: &nbar_solver::State| fb.transmission_angle(s).to_degrees();
         let mu0 = mu(&solved.run.states[0]);
         assert!(lines[0].contains("a crank-rocker four-bar"), "{}", lines[0]);

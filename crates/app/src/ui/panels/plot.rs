@@ -102,7 +102,7 @@ fn series_menu(solved: &super::super::state::Solved, ui: &mut egui::Ui) -> Optio
     let m = &solved.mechanism;
     let mut add = None;
     ui.menu_button("Vectors", |ui| {
-        for (k, v) in m.system.vectors.iter().enumerate() {
+        for (k, v) in m.system().vectors.iter().enumerate() {
             ui.menu_button(&v.name, |ui| {
                 for (name, value) in [
                     ("θ", Value::Theta(k)),
@@ -120,7 +120,7 @@ fn series_menu(solved: &super::super::state::Solved, ui: &mut egui::Ui) -> Optio
         }
     });
     ui.menu_button("Joints", |ui| {
-        for (k, j) in m.system.joints.iter().enumerate() {
+        for (k, j) in m.system().joints.iter().enumerate() {
             ui.menu_button(&j.name, |ui| {
                 if ui.button("x").clicked() {
                     add = Some(Value::X(k));
@@ -131,11 +131,11 @@ fn series_menu(solved: &super::super::state::Solved, ui: &mut egui::Ui) -> Optio
             });
         }
     });
-    let four_bars = m.system.four_bars();
+    let four_bars = m.system().four_bars();
     if !four_bars.is_empty() {
         ui.menu_button("Four-bar loops", |ui| {
             for fb in &four_bars {
-                ui.menu_button(format!("loop {}", m.system.loops[fb.loop_index].name), |ui| {
+                ui.menu_button(format!("loop {}", m.system().loops[fb.loop_index].name), |ui| {
                     if ui.button("Transmission angle μ").clicked() {
                         add = Some(Value::Transmission {
                             coupler: fb.coupler,
@@ -152,7 +152,7 @@ fn series_menu(solved: &super::super::state::Solved, ui: &mut egui::Ui) -> Optio
             }
         });
     }
-    if m.dynamics.is_some() {
+    if m.dynamics().is_some() {
         ui.menu_button("Forces", |ui| add = add.or(forces_menu(solved, ui)));
     }
     add
@@ -173,7 +173,7 @@ fn forces_menu(solved: &super::super::state::Solved, ui: &mut egui::Ui) -> Optio
             add = Some(value);
         }
     };
-    for (d, driver) in m.system.drivers.iter().enumerate() {
+    for (d, driver) in m.system().drivers.iter().enumerate() {
         let what = if driver.is_angle() { "torque" } else { "force" };
         item(ui, format!("Driver {what} ({})", driver.name), Value::Effort(d));
     }
@@ -182,10 +182,10 @@ fn forces_menu(solved: &super::super::state::Solved, ui: &mut egui::Ui) -> Optio
             item(ui, format!("pin {j} on {b}"), Value::Reaction(k));
         }
     });
-    for (k, s) in (m.dynamics.iter()).flat_map(|d| &d.springs).enumerate() {
+    for (k, s) in (m.dynamics().iter()).flat_map(|d| &d.springs).enumerate() {
         item(ui, format!("Spring tension ({})", s.id), Value::Tension(k));
     }
-    if m.dynamics.as_ref().is_some_and(|d| d.output.is_some()) {
+    if m.dynamics().is_some_and(|d| d.output.is_some()) {
         item(
             ui,
             "Mechanical advantage (load/effort)".into(),

@@ -18,7 +18,7 @@ pub fn example(name: &str) -> Mechanism {
 /// Solves at time t, continuing the branch of `from`.
 pub fn state_at(m: &Mechanism, t: f64, from: &State) -> State {
     let mut s = from.clone();
-    m.plan
+    m.plan()
         .solve(&m.input_at(t), Branching::Nearest, &mut s)
         .unwrap_or_else(|e| panic!("t = {t}: {e}"));
     s
@@ -97,9 +97,9 @@ fn check_rates(m: &Mechanism, t: f64, at: &State, rel: f64, accel_from_velocitie
         .iter()
         .map(|v| v.alpha.abs())
         .fold(omega_scale * omega_scale, f64::max);
-    let acc_scale = acc_scale.max(omega_scale * omega_scale * m.system.size());
+    let acc_scale = acc_scale.max(omega_scale * omega_scale * m.system().size());
     for (k, v) in at.vectors.iter().enumerate() {
-        let name = &m.system.vectors[k].name;
+        let name = &m.system().vectors[k].name;
         let r = |s: &State| s.vectors[k].r;
         let th = |s: &State| s.vectors[k].theta;
         let dr = rich(d1(r(&v1p), r(&v1m), hv), d1(r(&v2p), r(&v2m), hv / 2.0));
@@ -126,7 +126,7 @@ fn check_rates(m: &Mechanism, t: f64, at: &State, rel: f64, accel_from_velocitie
         assert_close(&format!("t={t} {name} α"), v.alpha, ddth, rel * alpha_scale);
     }
     for (k, j) in at.joints.iter().enumerate() {
-        let name = &m.system.joints[k].name;
+        let name = &m.system().joints[k].name;
         let p = |s: &State| s.joints[k].p;
         let dv = (4.0 * (p(&v2p) - p(&v2m)) / hv - (p(&v1p) - p(&v1m)) / (2.0 * hv)) / 3.0;
         let da = if accel_from_velocities {
@@ -153,10 +153,10 @@ fn check_rates(m: &Mechanism, t: f64, at: &State, rel: f64, accel_from_velocitie
 /// Asserts the loop-closure residuals at all three levels are ≤ tol × size (velocity and acceleration
 /// scaled by the largest |ω| and |ω|² + |α| of the state, at least 1).
 pub fn assert_closes(m: &Mechanism, s: &State, tol: f64) {
-    let size = m.system.size();
+    let size = m.system().size();
     let w = s.vectors.iter().map(|v| v.omega.abs()).fold(1.0, f64::max);
     let al = s.vectors.iter().map(|v| v.alpha.abs()).fold(1.0, f64::max);
-    let [p, v, a] = m.plan.residuals(&m.system, s);
+    let [p, v, a] = m.plan().residuals(m.system(), s);
     assert!(p <= tol * size, "position residual {p:e} > {tol:e} × {size}");
     assert!(v <= tol * size * w, "velocity residual {v:e}");
     assert!(a <= tol * size * (w * w + al), "acceleration residual {a:e}");
