@@ -273,7 +273,7 @@ pub(super) fn parse_sweep(s: &str) -> anyhow::Result<(f64, f64)> {
 }
 
 /// The times of `--times` or `--times-file`: numbers separated by commas, spaces or new lines, `#`
-/// to the end of a line a comment; they must increase (see [`nbar_solver::check_times`]).
+/// to the end of a line a comment; they must increase (see [`nbar_solver::simulate::check_times`]).
 pub(super) fn parse_times(text: &str) -> anyhow::Result<Vec<f64>> {
     let mut times = Vec::new();
     for (n, line) in text.lines().enumerate() {
@@ -288,6 +288,6 @@ pub(super) fn parse_times(text: &str) -> anyhow::Result<Vec<f64>> {
             times.push(t);
         }
     }
-    nbar_solver::check_times(&times).map_err(anyhow::Error::msg)?;
+    nbar_solver::simulate::check_times(&times).map_err(anyhow::Error::msg)?;
     Ok(times)
 }

@@ -168,7 +168,7 @@ fn print_drivers(out: &mut impl Write, sys: &nbar_solver::LoopSystem) -> anyhow:
                     fmt(d.accel)
                 );
                 let (what, law) = match &d.path {
-                    Some(nbar_solver::EndPath::Points(spline)) => (
+                    Some(nbar_solver::system::EndPath::Points(spline)) => (
                         format!(
                             "the {} curve through {} points ({} long by its chords)",
                             if spline.closed { "closed" } else { "open" },
@@ -177,7 +177,7 @@ fn print_drivers(out: &mut impl Write, sys: &nbar_solver::LoopSystem) -> anyhow:
                         ),
                         length_law,
                     ),
-                    Some(nbar_solver::EndPath::Circle { centre, radius }) => (
+                    Some(nbar_solver::system::EndPath::Circle { centre, radius }) => (
                         format!(
                             "a circle of radius {} about {} from the base",
                             fmt(*radius),
@@ -190,7 +190,7 @@ fn print_drivers(out: &mut impl Write, sys: &nbar_solver::LoopSystem) -> anyhow:
                             fmt(d.accel)
                         ),
                     ),
-                    Some(nbar_solver::EndPath::Line { start, dir }) => (
+                    Some(nbar_solver::system::EndPath::Line { start, dir }) => (
                         format!(
                             "a line at {}° through {} from the base",
                             fmt(dir.y.atan2(dir.x).to_degrees()),

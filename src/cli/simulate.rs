@@ -7,8 +7,8 @@ use std::process::ExitCode;
 use anyhow::{Context, bail};
 use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
 use nbar_solver::{
-    AtChangePoint, Event, Frame, Mechanism, OnLimit, RunSettings, Schedule, Simulation, SimulationOptions,
-    State,
+    AtChangePoint, Event, Inversion, Mechanism, OnLimit, RunSettings, Schedule, Simulation,
+    SimulationOptions, State,
 };
 
 use super::args::{ChangePointChoice, LimitChoice, SimulateArgs, parse_sweep, parse_times};
@@ -293,7 +293,7 @@ fn run(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let frame_of = |s: &State| ground.map(|g| Frame::of(sys, g, s));
+    let frame_of = |s: &State| ground.map(|g| Inversion::of(sys, g, s));
     let write_step = |sim: &Simulation, outputs: &mut Vec<Output>| -> anyhow::Result<()> {
         let state = sim.state();
         let shown = match frame_of(state) {

@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used)]
 
 use glam::DVec2;
-use nbar_solver::{Branching, LoopFile, Mechanism, Role, Sketch, State};
+use nbar_solver::{Branching, LoopFile, Mechanism, Sketch, State, system::Role};
 use serde_json::{Value, json};
 
 const TOL: f64 = 1e-13;

@@ -9,7 +9,7 @@ use glam::DVec2;
 use nbar_app::render::gpu::{Gpu, OFFSCREEN_FORMAT, Renderer};
 use nbar_app::render::readback::render_offscreen;
 use nbar_app::render::{SceneOptions, build_scene, fit_camera};
-use nbar_solver::{DriverSpec, Mechanism, Sketch, SketchJoint, SketchLink};
+use nbar_solver::{DriverSpec, Mechanism, Sketch, format::SketchJoint, format::SketchLink};
 
 /// A four-bar with 249 dyads hung from successive joints: 3 + 2 × 249 = 501 moving links.
 fn chain() -> Mechanism {

@@ -21,18 +21,18 @@ use crate::system::LoopSystem;
 
 /// The frame of a body at one state: where its reference edge is and how it moves.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Frame {
+pub struct Inversion {
     /// Origin (the reference edge's tail) and its velocity and acceleration.
     pub origin: [DVec2; 3],
     /// θ_g, ω_g, α_g of the body.
     pub angle: [f64; 3],
 }
 
-impl Frame {
+impl Inversion {
     /// The frame of `body` in `state`; the ground's is the identity.
-    pub fn of(system: &LoopSystem, body: &Body, state: &State) -> Frame {
+    pub fn of(system: &LoopSystem, body: &Body, state: &State) -> Inversion {
         let Some(reference) = body.reference else {
-            return Frame {
+            return Inversion {
                 origin: [DVec2::ZERO; 3],
                 angle: [0.0; 3],
             };
@@ -42,7 +42,7 @@ impl Frame {
             .from
             .map(|j| state.joints[j])
             .map_or([DVec2::ZERO; 3], |j| [j.p, j.v, j.a]);
-        Frame {
+        Inversion {
             origin,
             angle: [v.theta, v.omega, v.alpha],
         }

@@ -359,7 +359,7 @@ impl Mechanism {
 fn sketch_parts(
     sys: &LoopSystem,
     state: &State,
-) -> (Vec<SketchLink>, Vec<SketchSlider>, Vec<crate::SketchEnd>) {
+) -> (Vec<SketchLink>, Vec<SketchSlider>, Vec<crate::format::SketchEnd>) {
     let name = |j: Option<usize>| j.map(|j| sys.joints[j].name.clone()).unwrap_or_default();
     let mut links: BTreeMap<String, (usize, Vec<String>, bool)> = BTreeMap::new();
     let mut sliders = Vec::new();
@@ -379,15 +379,15 @@ fn sketch_parts(
                     }
                 }
             }
-            Role::Virtual { end } => ends.push(crate::SketchEnd {
+            Role::Virtual { end } => ends.push(crate::format::SketchEnd {
                 joint: end.clone(),
-                from: v.from.map(|b| crate::LinePoint::Joint(name(Some(b)))),
+                from: v.from.map(|b| crate::format::LinePoint::Joint(name(Some(b)))),
             }),
             Role::Slider { slider, on } => sliders.push(SketchSlider {
                 id: slider.clone(),
                 joint: name(v.to),
                 on: on.clone().unwrap_or_else(|| "ground".into()),
-                through: crate::LinePoint::Joint(name(v.from)),
+                through: crate::format::LinePoint::Joint(name(v.from)),
                 toward: None,
                 angle_deg: Some(state.vectors[k].theta.to_degrees()),
                 block: sys.block_of_slider(k),

@@ -297,7 +297,7 @@ impl Drop for AtomicFile {
     }
 }
 
-/// Reads a mechanism file, at most [`nbar_solver::MAX_FILE_BYTES`] of it (a larger file, or an endless
+/// Reads a mechanism file, at most [`nbar_solver::format::MAX_FILE_BYTES`] of it (a larger file, or an endless
 /// one such as `/dev/zero`, is refused after reading one byte more), opening it once (a FIFO can be
 /// read only once).
 ///
@@ -305,7 +305,7 @@ impl Drop for AtomicFile {
 /// When the file cannot be opened or read, or is larger than the inputs nbar reads.
 pub fn read_input(path: &Path) -> io::Result<Vec<u8>> {
     use std::io::Read;
-    let limit = nbar_solver::MAX_FILE_BYTES as u64;
+    let limit = nbar_solver::format::MAX_FILE_BYTES as u64;
     let mut bytes = Vec::new();
     std::fs::File::open(path)?
         .take(limit + 1)

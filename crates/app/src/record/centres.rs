@@ -1,7 +1,7 @@
 //! The instant centres a recording carries (`nbar simulate --centres`): the chosen pairs of bodies,
 //! computed at each step into a buffer kept for the run, and written as CSV columns or a JSON object.
 
-use nbar_solver::{Centres, InstantCentre, LoopSystem, PairError, State};
+use nbar_solver::{Centres, InstantCentre, LoopSystem, State, centres::PairError};
 use serde_json::{Value, json};
 
 use super::number::push_number;

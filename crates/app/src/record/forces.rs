@@ -36,7 +36,7 @@ impl ForceColumns {
             names.push(format!("reaction.{j}.{b}.y"));
         }
         for v in &sys.vectors {
-            if matches!(v.role, nbar_solver::Role::Slider { .. }) {
+            if matches!(v.role, nbar_solver::system::Role::Slider { .. }) {
                 names.push(format!("slider.{}.normal", v.name));
                 names.push(format!("slider.{}.moment", v.name));
             }

@@ -3,7 +3,7 @@
 
 use std::io;
 
-use nbar_solver::{DriverValue, Event, LoopSystem, Role, State};
+use nbar_solver::{DriverValue, Event, LoopSystem, State, system::Role};
 use serde_json::{Value, json};
 
 /// A destination of per-step records.

@@ -34,7 +34,10 @@ pub const CENTRE_REACH: f64 = 4.0;
 ///
 /// # Errors
 /// When `spec` names no pair of the mechanism's bodies.
-pub fn chosen_pairs(centres: &Centres, spec: Option<&str>) -> Result<Vec<usize>, nbar_solver::PairError> {
+pub fn chosen_pairs(
+    centres: &Centres,
+    spec: Option<&str>,
+) -> Result<Vec<usize>, nbar_solver::centres::PairError> {
     match spec {
         Some(s) if !s.trim().is_empty() && s.trim() != "secondary" => centres.parse_pairs(s),
         _ => Ok((0..centres.pairs.len())

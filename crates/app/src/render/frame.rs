@@ -3,7 +3,7 @@
 //! `nbar render` and by the snapshot tests, so both draw the same thing.
 
 use nbar_solver::{
-    Body, Branching, DriverValue, Frame, Mechanism, OnLimit, Schedule, Simulation, SimulationOptions,
+    Body, Branching, DriverValue, Inversion, Mechanism, OnLimit, Schedule, Simulation, SimulationOptions,
     SolveError, State,
 };
 
@@ -150,7 +150,7 @@ fn ghosts_at(
 /// `s` as seen from `ground` (a copy of it for the real ground).
 fn seen_from(m: &Mechanism, ground: Option<&Body>, s: &State) -> State {
     match ground {
-        Some(g) => Frame::of(m.system(), g, s).invert(s),
+        Some(g) => Inversion::of(m.system(), g, s).invert(s),
         None => s.clone(),
     }
 }

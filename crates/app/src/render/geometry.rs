@@ -3,7 +3,7 @@
 //! that close open chains.
 
 use glam::DVec2;
-use nbar_solver::{LoopSystem, Mechanism, Role, State};
+use nbar_solver::{LoopSystem, Mechanism, State, system::Role};
 
 use super::theme::Rgba;
 
@@ -175,7 +175,7 @@ fn end_paths(system: &LoopSystem, colour: Rgba, unit: f64) -> Vec<Polyline> {
             continue;
         };
         let (from, to, samples) = match path {
-            nbar_solver::EndPath::Line { start, dir } => {
+            nbar_solver::system::EndPath::Line { start, dir } => {
                 // The reachable chord: within the workspace's outer circle, else two sizes either way.
                 let k = system.lengths[length].root;
                 let chord = (nbar_solver::open::workspaces(system).iter())
@@ -189,8 +189,8 @@ fn end_paths(system: &LoopSystem, colour: Rgba, unit: f64) -> Vec<Polyline> {
                 let (a, b) = chord.unwrap_or((d.value - 2.0 * unit, d.value + 2.0 * unit));
                 (a, b, 1)
             }
-            nbar_solver::EndPath::Circle { .. } => (0.0, std::f64::consts::TAU, 256),
-            nbar_solver::EndPath::Points(spline) => {
+            nbar_solver::system::EndPath::Circle { .. } => (0.0, std::f64::consts::TAU, 256),
+            nbar_solver::system::EndPath::Points(spline) => {
                 (0.0, spline.length(), (16 * spline.points.len()).min(4096))
             }
         };

@@ -3,7 +3,7 @@
 
 use glam::DVec2;
 use nbar_solver::contour::{ColourMap, Quantity, Range};
-use nbar_solver::{Body, Mechanism, Role, State};
+use nbar_solver::{Body, Mechanism, State, system::Role};
 
 pub use super::colour_bar::{ColourBar, text_scale};
 pub use super::theme::{Rgba, Theme};

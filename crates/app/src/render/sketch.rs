@@ -65,8 +65,8 @@ pub fn sketch_scene(sketch: &Sketch, theme: Theme, unit: f64) -> Scene {
     }
     for x in &sketch.sliders {
         let base = match &x.through {
-            nbar_solver::LinePoint::Joint(j) => at(j),
-            nbar_solver::LinePoint::At([px, py]) => Some(DVec2::new(*px, *py)),
+            nbar_solver::format::LinePoint::Joint(j) => at(j),
+            nbar_solver::format::LinePoint::At([px, py]) => Some(DVec2::new(*px, *py)),
         };
         if let (Some(base), Some(p)) = (base, at(&x.joint)) {
             let dir = match (&x.toward, x.angle_deg) {

@@ -3,7 +3,9 @@
 //! (consecutive edits with the same merge key — a drag — are one step).
 
 use glam::DVec2;
-use nbar_solver::{DriverKind, DriverSpec, Sketch, SketchJoint, SketchLink, SketchSlider};
+use nbar_solver::{
+    DriverSpec, Sketch, format::DriverKind, format::SketchJoint, format::SketchLink, format::SketchSlider,
+};
 use serde::{Deserialize, Serialize};
 
 /// Why an edit was refused; the sketch is left as it was.
@@ -353,7 +355,7 @@ pub fn make_slider(s: &mut Sketch, id: &str) -> Result<String, EditError> {
         id: slider_id.clone(),
         joint: q.clone(),
         on: carrier,
-        through: nbar_solver::LinePoint::Joint(p.clone()),
+        through: nbar_solver::format::LinePoint::Joint(p.clone()),
         toward: None,
         angle_deg: Some(d.y.atan2(d.x).to_degrees()),
         block: None,

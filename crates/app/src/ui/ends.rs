@@ -6,7 +6,7 @@
 
 use std::collections::VecDeque;
 
-use nbar_solver::{DriverKind, DriverSpec, Sketch};
+use nbar_solver::{DriverSpec, Sketch, format::DriverKind};
 
 use super::document::{EditError, effective_drivers};
 

@@ -3,7 +3,9 @@
 //! free ends given by coordinates (`<end>.base`). Moving one moves what the file holds.
 
 use glam::DVec2;
-use nbar_solver::{LinePoint, Sketch, SketchPoint, end_base_name, line_point_name};
+use nbar_solver::{
+    Sketch, format::LinePoint, format::SketchPoint, format::end_base_name, format::line_point_name,
+};
 
 /// Adds a point to link `link` (a coupler point): beside the link's first edge, a quarter of its
 /// length to the left of its middle, so that it is off the line and a plate shows; returns its id

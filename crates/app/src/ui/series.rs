@@ -238,7 +238,7 @@ pub struct Plots {
 /// The series a new mechanism starts with: the angles of its first two unknown-angle vectors (for a
 /// four-bar θ of the coupler and the rocker, as in the paper's Fig. 6).
 pub fn default_series(m: &Mechanism) -> Vec<Value> {
-    use nbar_solver::{Angle, VarKind};
+    use nbar_solver::{system::Angle, system::VarKind};
     m.system()
         .vectors
         .iter()

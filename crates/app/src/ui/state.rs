@@ -13,7 +13,7 @@ use std::sync::Arc;
 use eframe::egui;
 use glam::DVec2;
 use nbar_solver::contour::{Quantity, Range, run_range};
-use nbar_solver::{Frame, Mechanism, Sketch, State, TracePoint};
+use nbar_solver::{Inversion, Mechanism, Sketch, State, TracePoint};
 
 use super::command::{Command, LinkEnd};
 use super::document::{Document, Item};
@@ -256,7 +256,7 @@ impl NbarApp {
     pub fn seen<'a>(&self, state: &'a State) -> Cow<'a, State> {
         match (&self.solved, &self.settings.ground) {
             (Some(s), Some(g)) => match s.mechanism.system().body(g) {
-                Some(body) => Cow::Owned(Frame::of(s.mechanism.system(), &body, state).invert(state)),
+                Some(body) => Cow::Owned(Inversion::of(s.mechanism.system(), &body, state).invert(state)),
                 None => Cow::Borrowed(state),
             },
             _ => Cow::Borrowed(state),

@@ -79,7 +79,7 @@ impl NbarApp {
         let k = solved
             .mechanism
             .system()
-            .vector_index(&nbar_solver::virtual_name(id))?;
+            .vector_index(&nbar_solver::format::virtual_name(id))?;
         let v = self.seen(state).vectors[k];
         Some(format!(
             "r = {:.4}, θ = {:.3}°, v = {:.4}, ω = {:.4} rad/s",

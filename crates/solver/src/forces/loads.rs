@@ -4,7 +4,7 @@
 use glam::DVec2;
 
 use super::{
-    Attachment, Dynamics, Element, EqBody, ForceError, Frame, Load, LoadKind, Place, SliderPair, Table,
+    Attachment, Dynamics, Element, EqBody, ForceError, Load, LoadFrame, LoadKind, Place, SliderPair, Table,
 };
 use crate::complex::{mul, mul_conj, unit};
 use crate::error::ModelError;
@@ -156,9 +156,9 @@ fn load(
                 _ => return Err(bad("link", "a force at a point names the moving link it acts on")),
             };
             let turns_with = match (l.frame.unwrap_or_default(), link) {
-                (Frame::Ground, _) => None,
-                (Frame::Link, Some(e)) => Some(e),
-                (Frame::Link, None) => {
+                (LoadFrame::Ground, _) => None,
+                (LoadFrame::Link, Some(e)) => Some(e),
+                (LoadFrame::Link, None) => {
                     return Err(bad("frame", "a force in a link's frame names the moving link"));
                 }
             };

@@ -25,7 +25,7 @@ mod sparse;
 
 use glam::DVec2;
 
-pub use crate::format::{Attachment, DamperSpec, Dynamics, Frame, LoadSpec, MassSpec, SpringSpec, Table};
+pub use crate::format::{Attachment, DamperSpec, Dynamics, LoadFrame, LoadSpec, MassSpec, SpringSpec, Table};
 pub use build::default_inertia;
 
 use crate::complex::{cross, i_times, mul, unit};

@@ -54,7 +54,7 @@ pub struct MassSpec {
 /// The frame a load's force is fixed in.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Frame {
+pub enum LoadFrame {
     /// Fixed in the ground's frame (a weight).
     #[default]
     Ground,
@@ -92,7 +92,7 @@ pub struct LoadSpec {
     pub point: Option<[f64; 2]>,
     /// The frame the force is fixed in (default the ground's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub frame: Option<Frame>,
+    pub frame: Option<LoadFrame>,
     /// The torque, counter-clockwise positive.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torque: Option<f64>,

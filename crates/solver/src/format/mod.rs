@@ -14,7 +14,7 @@ pub(crate) use check::{MAX_MAGNITUDE, MIN_RELATIVE_LENGTH, MIN_SIZE};
 pub(crate) use check::{check_count, check_ids, check_number};
 pub(crate) use driver::driver_numbers;
 pub use driver::{DriverKind, DriverSpec};
-pub use dynamics::{Attachment, DamperSpec, Dynamics, Frame, LoadSpec, MassSpec, SpringSpec, Table};
+pub use dynamics::{Attachment, DamperSpec, Dynamics, LoadFrame, LoadSpec, MassSpec, SpringSpec, Table};
 pub use file::{MAX_FILE_BYTES, MechanismFile};
 pub use loops::{LoopFile, LoopSpec, LoopVector, Origin};
 pub use sketch::{

@@ -4,7 +4,7 @@
 //! case and its unknowns, and how each of its terms enters the equations, so that solving a step at
 //! run time is straight-line arithmetic with no search and no allocation.
 //!
-//! Per step, after the closed-form position (see [`crate::cases`]), velocity and acceleration are
+//! Per step, after the closed-form position (see [`PositionCase`]), velocity and acceleration are
 //! linear in the same unknowns with the same coefficient columns (the loop's Jacobian):
 //!
 //! * velocity (paper eq. 3): Σ sₖ(ṙₖ + i rₖ ωₖ)e^{iθₖ} = 0; an unknown ω of angle variable φ has the
@@ -20,7 +20,7 @@ use std::collections::BTreeSet;
 use glam::DVec2;
 
 use crate::block::{Block, find_block, unknowns_of_loops};
-use crate::cases::{self, CaseFailure, PositionCase, Root};
+use crate::cases::{self, CaseFailure, Root};
 use crate::complex::{cross, i_times, mul, unit};
 use crate::error::{PlanError, SolveError, StuckLoop};
 use crate::system::{Angle, DriverTarget, JointPlacement, Length, LoopSystem, VarKind};
@@ -37,6 +37,8 @@ mod sweep;
 #[allow(clippy::unwrap_used)]
 mod tests;
 
+pub use crate::block::{BLOCK_TOLERANCE, MAX_BLOCK_LOOPS, MAX_ITERATIONS};
+pub use crate::cases::PositionCase;
 pub use crate::state::{Branching, Configuration, DriverValue, JointState, State, Unknown, VectorState};
 use crate::state::{FIXED, VarState};
 pub(crate) use order::default_driven_angles;
@@ -290,9 +292,9 @@ pub struct SolveOptions {
     /// toggle position).
     pub singular: f64,
     /// A block's Newton–Raphson stops when its residual is below this fraction of the size
-    /// ([`BLOCK_TOLERANCE`](crate::BLOCK_TOLERANCE))…
+    /// ([`BLOCK_TOLERANCE`])…
     pub block_tolerance: f64,
-    /// …or fails after this many iterations ([`MAX_ITERATIONS`](crate::MAX_ITERATIONS)).
+    /// …or fails after this many iterations ([`MAX_ITERATIONS`]).
     pub block_iterations: usize,
 }
 

@@ -274,7 +274,7 @@ impl SolvePlan {
         }
     }
 
-    /// Driver `k`'s path point in polar form (see [`crate::EndPath::polar`]).
+    /// Driver `k`'s path point in polar form (see [`crate::system::EndPath::polar`]).
     fn path_polar(
         &self,
         k: usize,

@@ -12,6 +12,7 @@ mod schedule;
 mod settings;
 mod trace;
 
+pub use crate::mechanism::DEFAULT_DT;
 pub use settings::{RunSettings, ScheduleError, check_times};
 
 pub use trace::{TracePoint, trace};

@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::{assert_closes, check_rates_by_finite_differences, example, sweep};
-use nbar_solver::cases::PositionCase;
+use nbar_solver::plan::PositionCase;
 use nbar_solver::{Branching, DriverValue, Mechanism, SolveError};
 
 const N: usize = 360;
@@ -153,7 +153,7 @@ fn newton_failure_is_a_clear_bounded_error() {
             residual,
         } => {
             assert_eq!(loop_names, "1, 2");
-            assert!(*iterations <= nbar_solver::MAX_ITERATIONS);
+            assert!(*iterations <= nbar_solver::plan::MAX_ITERATIONS);
             assert!(residual.is_finite() && *residual > 1e-6, "{residual}");
         }
         SolveError::Singular { .. } => {}
@@ -316,7 +316,7 @@ fn newton_past_a_fold_gives_up_at_once() {
         match m.plan().solve(&[beyond], Branching::Nearest, &mut state) {
             Err(SolveError::NoConvergence { iterations, .. }) => {
                 assert!(
-                    iterations <= nbar_solver::MAX_ITERATIONS / 3,
+                    iterations <= nbar_solver::plan::MAX_ITERATIONS / 3,
                     "{f}: {iterations} iterations"
                 )
             }

@@ -7,7 +7,7 @@ use crate::common;
 
 use common::{assert_close, assert_closes, check_rates_by_finite_differences, example, sweep};
 use glam::DVec2;
-use nbar_solver::cases::PositionCase;
+use nbar_solver::plan::PositionCase;
 use nbar_solver::{Mechanism, State};
 
 fn joint(m: &Mechanism, s: &State, name: &str) -> DVec2 {

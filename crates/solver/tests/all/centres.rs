@@ -20,7 +20,10 @@ use crate::common;
 
 use common::shapes::*;
 use glam::DVec2;
-use nbar_solver::{Branching, Centres, InstantCentre, Mechanism, Primary, State, collinearity, intersect};
+use nbar_solver::{
+    Branching, Centres, InstantCentre, Mechanism, State, centres::Primary, centres::collinearity,
+    centres::intersect,
+};
 use proptest::prelude::*;
 use proptest::test_runner::{RngSeed, TestCaseError};
 use serde_json::Value;
@@ -312,7 +315,7 @@ fn slider_crank_closed_form(m: &Mechanism, c: &Centres, s: &State) -> Result<(),
         .system()
         .vectors
         .iter()
-        .position(|v| matches!(v.role, nbar_solver::Role::Slider { .. }))
+        .position(|v| matches!(v.role, nbar_solver::system::Role::Slider { .. }))
         .unwrap();
     let dir = DVec2::from_angle(s.vectors[slide].theta);
     let size = m.system().size();
@@ -437,7 +440,7 @@ fn translations_put_centres_at_infinity() {
     let block = c
         .bodies
         .iter()
-        .position(|b| b.kind == nbar_solver::BodyKind::Block)
+        .position(|b| b.kind == nbar_solver::centres::BodyKind::Block)
         .unwrap();
     let s = m.initial_state().unwrap();
     let k = c.pair_index(0, block).unwrap();
@@ -473,7 +476,7 @@ fn centres_do_not_depend_on_the_frame() {
         for s in common::sweep(&m, 24, 0.25) {
             c.compute(&s, &mut here);
             for body in m.system().inversions() {
-                let frame = nbar_solver::Frame::of(m.system(), &body, &s);
+                let frame = nbar_solver::Inversion::of(m.system(), &body, &s);
                 let seen = frame.invert(&s);
                 c.compute(&seen, &mut there);
                 for (k, (a, b)) in here.iter().zip(&there).enumerate() {

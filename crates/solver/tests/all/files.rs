@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::{assert_closes, example};
-use nbar_solver::cases::PositionCase;
+use nbar_solver::plan::PositionCase;
 use nbar_solver::{LoopFile, Mechanism, MechanismFile, Sketch, State};
 
 const SKETCHES: [&str; 10] = [

@@ -14,7 +14,7 @@ use common::natural::Natural;
 use common::shapes::*;
 use glam::DVec2;
 use nbar_solver::forces::{
-    Attachment, DamperSpec, Dynamics, ForcePlan, Forces, Frame, LoadSpec, MassSpec, SpringSpec,
+    Attachment, DamperSpec, Dynamics, ForcePlan, Forces, LoadFrame, LoadSpec, MassSpec, SpringSpec,
 };
 use nbar_solver::{Mechanism, OnLimit, Schedule, Simulation, SimulationOptions};
 use proptest::prelude::*;
@@ -31,8 +31,12 @@ fn loaded(m: &Mechanism, c: &[f64]) -> Dynamics {
     let bodies: Vec<_> = (m.system().bodies().into_iter())
         .filter(|b| b.name != "ground" && b.joints.len() >= 2)
         .filter(|b| {
-            !b.reference
-                .is_some_and(|r| matches!(m.system().vectors[r].role, nbar_solver::Role::Extensible { .. }))
+            !b.reference.is_some_and(|r| {
+                matches!(
+                    m.system().vectors[r].role,
+                    nbar_solver::system::Role::Extensible { .. }
+                )
+            })
         })
         .collect();
     let links: Vec<String> = bodies.iter().map(|b| b.name.clone()).collect();
@@ -63,7 +67,7 @@ fn loaded(m: &Mechanism, c: &[f64]) -> Dynamics {
             link: Some(first.name.clone()),
             point: Some(point_of(first, c[6])),
             force: Some([c[7], c[8]]),
-            frame: Some(Frame::Link),
+            frame: Some(LoadFrame::Link),
             ..LoadSpec::default()
         },
         LoadSpec {
@@ -76,12 +80,12 @@ fn loaded(m: &Mechanism, c: &[f64]) -> Dynamics {
             joint: Some(name(moving[0])),
             link: Some(first.name.clone()),
             force: Some([0.5 * c[0], -c[4]]),
-            frame: Some(Frame::Link),
+            frame: Some(LoadFrame::Link),
             ..LoadSpec::default()
         },
     ];
     for v in &m.system().vectors {
-        if let nbar_solver::Role::Slider { slider, .. } = &v.role {
+        if let nbar_solver::system::Role::Slider { slider, .. } = &v.role {
             let r = v.seed_r.abs().max(1.0);
             loads.push(LoadSpec {
                 slider: Some(slider.clone()),
@@ -282,7 +286,7 @@ fn agrees_with_lagrange_on(sketch: Value, c: &[f64], on_limit: OnLimit) -> Resul
                 );
             }
             for &(k, n, moment) in &f.sliders {
-                let nbar_solver::Role::Slider { slider, .. } = &m.system().vectors[k].role else {
+                let nbar_solver::system::Role::Slider { slider, .. } = &m.system().vectors[k].role else {
                     unreachable!()
                 };
                 let w = want.sliders.iter().find(|(id, _, _)| id == slider).unwrap();
@@ -589,7 +593,7 @@ fn bad_dynamics_are_refused_by_name() {
             load(LoadSpec {
                 joint: Some("B".into()),
                 force: Some([1.0, 0.0]),
-                frame: Some(Frame::Link),
+                frame: Some(LoadFrame::Link),
                 ..LoadSpec::default()
             }),
             "frame",

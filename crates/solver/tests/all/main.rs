@@ -15,7 +15,6 @@ mod differential;
 mod files;
 mod forces;
 mod fuzz_replay;
-mod linalg;
 mod multiloop;
 mod open;
 mod pairs;

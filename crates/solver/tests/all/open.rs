@@ -11,7 +11,8 @@ use crate::common;
 use common::{check_rates_by_finite_differences, sweep};
 use glam::DVec2;
 use nbar_solver::{
-    Configuration, Event, Mechanism, OnLimit, Role, Schedule, Simulation, SimulationOptions, SolveError,
+    Configuration, Event, Mechanism, OnLimit, Schedule, Simulation, SimulationOptions, SolveError,
+    system::Role,
 };
 use serde_json::json;
 
@@ -351,13 +352,13 @@ fn default_drivers_drive_the_chain_not_its_virtual_vector() {
     assert_eq!(driven, ["l1", "l2", "l3"]);
     let mut four = Mechanism::default_four_bar().sketch().cloned().unwrap();
     four.drivers.clear();
-    four.joints.push(nbar_solver::SketchJoint {
+    four.joints.push(nbar_solver::format::SketchJoint {
         id: "E".into(),
         x: 1.0,
         y: 8.0,
         ground: false,
     });
-    four.links.push(nbar_solver::SketchLink {
+    four.links.push(nbar_solver::format::SketchLink {
         id: "branch".into(),
         joints: vec!["B".into(), "E".into()],
         ground: false,
@@ -403,7 +404,7 @@ fn listed_ends_take_their_base() {
     assert!((s.vectors[k].r - 5f64.sqrt()).abs() <= 1e-14);
     let m = common::example("fourbar-crank-rocker.json");
     let mut sketch = m.sketch().cloned().unwrap();
-    sketch.ends.push(nbar_solver::SketchEnd {
+    sketch.ends.push(nbar_solver::format::SketchEnd {
         joint: "B".into(),
         from: Some("O4".into()),
     });

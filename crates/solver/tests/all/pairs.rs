@@ -10,7 +10,7 @@ use crate::common;
 
 use common::sweep;
 use glam::DVec2;
-use nbar_solver::{Centres, InstantCentre, Mechanism, Primary};
+use nbar_solver::{Centres, InstantCentre, Mechanism, centres::Primary};
 use serde_json::json;
 
 /// The Scotch yoke of the examples (crank r = 1.5 at 1 rad/s from 30°): the yoke's travel along

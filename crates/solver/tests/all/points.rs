@@ -6,7 +6,7 @@
 use crate::common;
 
 use glam::DVec2;
-use nbar_solver::{Branching, LinePoint, Mechanism};
+use nbar_solver::{Branching, Mechanism, format::LinePoint};
 use serde_json::json;
 
 /// An offset slider-crank: crank r about O = 0, rod l, the slider's line through P = (px, py) at
@@ -55,7 +55,7 @@ fn an_offset_slider_crank_follows_its_closed_form() {
     // The point is the slider line's origin, a point of the frame named after the slider.
     let line = m
         .system()
-        .joint_index(&nbar_solver::line_point_name("s"))
+        .joint_index(&nbar_solver::format::line_point_name("s"))
         .unwrap();
     assert!(m.system().joints[line].ground);
     assert_eq!(m.system().joints[line].seed, p);

@@ -6,7 +6,9 @@ use crate::common;
 
 use common::assert_closes;
 use glam::DVec2;
-use nbar_solver::{DriverSpec, Mechanism, Sketch, SketchJoint, SketchLink, SketchSlider};
+use nbar_solver::{
+    DriverSpec, Mechanism, Sketch, format::SketchJoint, format::SketchLink, format::SketchSlider,
+};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
@@ -185,7 +187,7 @@ proptest! {
         let s = m.initial_state().unwrap();
         let size = m.system().size();
         for g in m.system().inversions() {
-            let inv = nbar_solver::Frame::of(m.system(), &g, &s).invert(&s);
+            let inv = nbar_solver::Inversion::of(m.system(), &g, &s).invert(&s);
             let w = s.vectors[g.reference.unwrap()].omega;
             for &jj in &g.joints {
                 prop_assert!(inv.joints[jj].v.length() <= 1e-12 * size * (1.0 + w.abs()));

@@ -7,7 +7,7 @@ use crate::common;
 use common::{assert_closes, check_rates_by_finite_differences, example};
 use glam::DVec2;
 use nbar_solver::contour::{Quantity, Range, contour};
-use nbar_solver::{Event, Frame, Grashof, Mechanism, OnLimit, Schedule, Simulation, SimulationOptions};
+use nbar_solver::{Event, Grashof, Inversion, Mechanism, OnLimit, Schedule, Simulation, SimulationOptions};
 
 const TRIPLE_ROCKER: &str = r#"{"joints":[{"id":"O2","x":0,"y":0,"ground":true},{"id":"O4","x":4,"y":0,"ground":true},
     {"id":"A","x":3,"y":0},{"id":"B","x":3.5,"y":1.9364916731037085}],
@@ -194,7 +194,7 @@ fn reverse_runs_whose_steps_jump_over_both_limits() {
         let mut sim = Simulation::new(&m, options).unwrap();
         let err = sim.advance().unwrap_err();
         assert!(
-            matches!(err, nbar_solver::SolveError::TooManyReversals { reversals } if reversals <= nbar_solver::MAX_REVERSALS),
+            matches!(err, nbar_solver::SolveError::TooManyReversals { reversals } if reversals <= nbar_solver::simulate::MAX_REVERSALS),
             "dt {dt}: {err}"
         );
         assert!(err.to_string().contains("take a shorter one"), "{err}");
@@ -244,7 +244,7 @@ fn inversion_preserves_relative_motion_for_every_link() {
         loop {
             let s = sim.state();
             for g in &inversions {
-                let frame = Frame::of(m.system(), g, s);
+                let frame = Inversion::of(m.system(), g, s);
                 let inv = frame.invert(s);
                 let gref = g.reference.unwrap();
                 // The new ground is still: its joints neither move nor accelerate, its edge lies along +x
@@ -297,7 +297,7 @@ fn inverted_velocities_agree_with_finite_differences_of_inverted_positions() {
     let t = 0.7;
     let s = at(t, &s0);
     let h = 1e-4;
-    let inv = |st: &nbar_solver::State| Frame::of(m.system(), &g, st).invert(st);
+    let inv = |st: &nbar_solver::State| Inversion::of(m.system(), &g, st).invert(st);
     let (p, c, q) = (inv(&at(t + h, &s)), inv(&s), inv(&at(t - h, &s)));
     for j in 0..c.joints.len() {
         let v = (p.joints[j].p - q.joints[j].p) / (2.0 * h);

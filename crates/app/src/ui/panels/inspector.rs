@@ -5,7 +5,7 @@
 
 use eframe::egui;
 use glam::DVec2;
-use nbar_solver::{DriverKind, DriverSpec};
+use nbar_solver::{DriverSpec, format::DriverKind};
 
 use super::super::command::{Command, DrivenId, Edit};
 use super::super::document::{self, Item};
@@ -102,7 +102,7 @@ fn end(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
     ui.separator();
     ui.label(format!(
         "Free end: {} closes its chain",
-        nbar_solver::virtual_name(id)
+        nbar_solver::format::virtual_name(id)
     ));
     live(app, ui, app.end_now(id));
     let kind = driver.map(|d| d.kind);

@@ -58,7 +58,7 @@ pub fn inversions_window(app: &NbarApp, ctx: &egui::Context, out: &mut Vec<Comma
                     ui.vertical(|ui| {
                         let (rect, resp) = ui.allocate_exact_size(thumb, egui::Sense::click());
                         let seen = match name.as_ref().and_then(|g| m.system().body(g)) {
-                            Some(b) => nbar_solver::Frame::of(m.system(), &b, state).invert(state),
+                            Some(b) => nbar_solver::Inversion::of(m.system(), &b, state).invert(state),
                             None => state.clone(),
                         };
                         // Small pictures: the ground link's name below says what each is.

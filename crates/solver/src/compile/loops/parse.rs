@@ -132,7 +132,7 @@ pub(super) fn check_closed_walk(
 }
 
 /// A loop-form path driver's vector at its initial value: its polar form (see
-/// [`crate::EndPath::polar`]), or an error naming the driver when the path starts at the vector's tail.
+/// [`crate::system::EndPath::polar`]), or an error naming the driver when the path starts at the vector's tail.
 pub(super) fn path_start(
     path: &crate::system::EndPath,
     spec: &DriverSpec,

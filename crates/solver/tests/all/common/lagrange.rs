@@ -18,8 +18,8 @@
 #![allow(dead_code, clippy::unwrap_used)]
 
 use glam::DVec2;
-use nbar_solver::forces::{Attachment, Dynamics, Frame};
-use nbar_solver::{DriverKind, LinePoint, Sketch};
+use nbar_solver::forces::{Attachment, Dynamics, LoadFrame};
+use nbar_solver::{Sketch, format::DriverKind, format::LinePoint};
 
 use super::natural::{Solution, gauss};
 
@@ -439,7 +439,7 @@ impl Lagrange {
             if let (Some(f), Some(j)) = (l.force, &l.joint) {
                 let f = k * DVec2::new(f[0], f[1]);
                 let f = match (l.frame, &l.link) {
-                    (Some(Frame::Link), Some(link)) => {
+                    (Some(LoadFrame::Link), Some(link)) => {
                         let b = body_of(link).unwrap();
                         turned(Some(b), f)
                     }
@@ -449,7 +449,7 @@ impl Lagrange {
             } else if let (Some(f), Some(p), Some(link)) = (l.force, l.point, &l.link) {
                 let b = body_of(link).unwrap();
                 let mut f = k * DVec2::new(f[0], f[1]);
-                if l.frame == Some(Frame::Link) {
+                if l.frame == Some(LoadFrame::Link) {
                     f = turned(Some(b), f);
                 }
                 force(

@@ -24,7 +24,7 @@
 use std::ops::{Add, Mul, Neg, Sub};
 
 use glam::DVec2;
-use nbar_solver::{DriverKind, DriverValue, Sketch};
+use nbar_solver::{DriverValue, Sketch, format::DriverKind};
 
 /// A second-order jet: f, f′ and f″ along one parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -311,8 +311,8 @@ impl Natural {
             // The line's point: a joint's sketch position, or the point itself (a slot offset from
             // the carrier's joints), fixed in the carrier's frame either way.
             let through = match &s.through {
-                nbar_solver::LinePoint::Joint(j) => seed[ix(j)],
-                nbar_solver::LinePoint::At([x, y]) => DVec2::new(*x, *y),
+                nbar_solver::format::LinePoint::Joint(j) => seed[ix(j)],
+                nbar_solver::format::LinePoint::At([x, y]) => DVec2::new(*x, *y),
             };
             let dir_world = match (&s.toward, s.angle_deg) {
                 (Some(t), _) => (seed[ix(t)] - through).normalize(),
@@ -364,8 +364,8 @@ impl Natural {
                     .find(|e| &e.joint == end)
                     .expect("the end's base is listed");
                 let base = match e.from.as_ref().expect("the end's base is given") {
-                    nbar_solver::LinePoint::Joint(j) => seed[ix(j)],
-                    nbar_solver::LinePoint::At([x, y]) => DVec2::new(*x, *y),
+                    nbar_solver::format::LinePoint::Joint(j) => seed[ix(j)],
+                    nbar_solver::format::LinePoint::At([x, y]) => DVec2::new(*x, *y),
                 };
                 let at = |p: [f64; 2]| DVec2::new(p[0], p[1]);
                 c.push(match spec.kind {
