@@ -526,3 +526,42 @@ fn the_shape_check_sees_planted_faults() {
     assert!(shape_faults("t.rs", &tested).is_empty());
     assert_eq!(shape_faults("n.rs", "fn f() {}\n").len(), 1);
 }
+
+/// The solver's face: the nouns its root re-exports and the modules it opens are exactly these, so
+/// that a name joins the public face by a decision (made here and in the crate's docs), not by a
+/// `pub use` in passing.
+#[test]
+fn the_solver_s_root_exports_the_curated_set_and_nothing_else() {
+    let lib = std::fs::read_to_string(workspace().join("crates/solver/src/lib.rs")).unwrap();
+    let code = code(&lib);
+    let (reexports, rest) = split_reexports(&code);
+    let mut names: Vec<String> = paths(&reexports)
+        .into_iter()
+        .filter(|p| p.len() > 1)
+        .filter_map(|p| p.last().cloned())
+        .collect();
+    names.sort();
+    let mut want: Vec<&str> =
+        "AtChangePoint Body Branching Centres Configuration Driver DriverSpec DriverTarget \
+        DriverValue Error Event FourBar Grashof GrueblerKutzbach InstantCentre Inversion JointState LoopFile \
+        LoopSystem Mechanism MechanismFile ModelError OnLimit PlanError RunSettings Schedule ScheduleError \
+        Simulation SimulationOptions Sketch SolveError SolveOptions SolvePlan State Step Sweep TracePoint \
+        Unknown VectorState trace"
+            .split_whitespace()
+            .collect();
+    want.sort_unstable();
+    assert_eq!(names, want, "the root's re-exports");
+    let mut modules: Vec<&str> = rest
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("pub mod "))
+        .map(|l| l.trim_end_matches(';'))
+        .collect();
+    modules.sort_unstable();
+    assert_eq!(
+        modules,
+        [
+            "centres", "contour", "error", "forces", "format", "open", "plan", "simulate", "spline", "system"
+        ],
+        "the public modules"
+    );
+}

@@ -7,66 +7,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::{AtChangePoint, MAX_TIMES, OnLimit, Schedule, SimulationOptions};
+pub use crate::error::ScheduleError;
 use crate::mechanism::Mechanism;
-
-/// Why a schedule makes no run.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum ScheduleError {
-    /// Occurs when a list of times is empty.
-    #[error("no times given")]
-    NoTimes,
-    /// Occurs when a list of times is longer than [`MAX_TIMES`].
-    #[error("{count} times given; at most {limit}")]
-    TooManyTimes {
-        /// The times given.
-        count: usize,
-        /// The most accepted.
-        limit: usize,
-    },
-    /// Occurs when a time is not a finite number.
-    #[error("time {index} is {value}: times must be finite numbers of seconds")]
-    NonFiniteTime {
-        /// Its index (from 0).
-        index: usize,
-        /// The time given.
-        value: f64,
-    },
-    /// Occurs when a time is not after the one before it.
-    #[error("time {index} ({value} s) is not after time {} ({previous} s): times must increase", index - 1)]
-    NotIncreasing {
-        /// Its index (from 1).
-        index: usize,
-        /// The time given.
-        value: f64,
-        /// The time before it.
-        previous: f64,
-    },
-    /// Occurs when a time step is not a positive number of seconds.
-    #[error("the time step must be a positive number of seconds, got {0}")]
-    TimeStep(f64),
-    /// Occurs when no time step is given and a 360th of the first driver's turn is not a time a run
-    /// can step by (a driver turning at a subnormal rate).
-    #[error(
-        "driver {driver} turns at ω = {rate:e} rad/s: a 360th of its turn takes {dt:e} s, which cannot be stepped; give a time step"
-    )]
-    Unsteppable {
-        /// The first driver.
-        driver: String,
-        /// Its rate.
-        rate: f64,
-        /// A 360th of its turn.
-        dt: f64,
-    },
-    /// Occurs when a sweep's ends are not finite numbers.
-    #[error("a sweep runs between finite values, got {from} to {to}")]
-    Sweep {
-        /// Its start, as given.
-        from: f64,
-        /// Its end, as given.
-        to: f64,
-    },
-}
 
 /// Checks a list of times for [`Schedule::Times`]: at least one, at most [`MAX_TIMES`], finite,
 /// increasing.
