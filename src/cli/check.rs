@@ -341,24 +341,24 @@ fn print_forces(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> 
         let what = if d.is_angle() { "torque" } else { "force" };
         writeln!(out, "  driver {}: {what} {}", d.name, fmt(*e))?;
     }
-    for (j, body, r) in &f.reactions {
+    for r in &f.reactions {
         writeln!(
             out,
             "  pin {} on {}: ({}, {}), |F| = {}",
-            sys.joints[*j].name,
-            plan.body_name(*body),
-            fmt(r.x),
-            fmt(r.y),
-            fmt(r.length())
+            sys.joints[r.joint].name,
+            plan.body_name(r.body),
+            fmt(r.force.x),
+            fmt(r.force.y),
+            fmt(r.force.length())
         )?;
     }
-    for (k, n, mo) in &f.sliders {
+    for s in &f.sliders {
         writeln!(
             out,
             "  slider {}: normal force {}, moment {}",
-            sys.vectors[*k].name,
-            fmt(*n),
-            fmt(*mo)
+            sys.vectors[s.vector].name,
+            fmt(s.normal),
+            fmt(s.moment)
         )?;
     }
     for (s, t) in m.dynamics().iter().flat_map(|d| &d.springs).zip(&f.springs) {

@@ -455,7 +455,8 @@ fn force_arrows_follow_the_pin_forces() {
     let plan = std::sync::Arc::new(m.force_plan(true).unwrap());
     let state = m.initial_state().unwrap();
     let options = SceneOptions {
-        forces: Some(plan.clone()),
+        forces: nbar_app::render::scene::SolvedForces::solve(plan.clone(), m.system(), &state, 0.0),
+        force_arrows: true,
         ..SceneOptions::default()
     };
     let scene = build_scene(&m, &state, &[], &options);
@@ -474,9 +475,9 @@ fn force_arrows_follow_the_pin_forces() {
         let force = f
             .reactions
             .iter()
-            .find(|(k, b, _)| *k == joint(j) && plan.body_name(*b) == body)
+            .find(|r| r.joint == joint(j) && plan.body_name(r.body) == body)
             .unwrap()
-            .2;
+            .force;
         let at = state.joints[joint(j)].p;
         let arrow = scene
             .arrows

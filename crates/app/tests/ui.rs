@@ -1713,6 +1713,9 @@ fn dynamics_typed_in_the_inspector_plot_the_driver_torque() {
         plan.solve(m.system(), s, t, &mut f).unwrap();
         let names = plan.reaction_names(m.system());
         let r = names.iter().position(|(j, b)| j == "B" && b == "L4").unwrap();
-        assert_eq!(cells[pin_col].parse::<f64>().unwrap(), f.reactions[r].2.length());
+        assert_eq!(
+            cells[pin_col].parse::<f64>().unwrap(),
+            f.reactions[r].force.length()
+        );
     }
 }

@@ -113,8 +113,8 @@ fn pin_loads(b: &Body, plan: &ForcePlan, forces: &Forces) -> Vec<f64> {
         .iter()
         .map(|&j| {
             (forces.reactions.iter())
-                .filter(|(k, e, _)| *k == j && plan.body_name(*e) == b.name)
-                .map(|(_, _, f)| f.length())
+                .filter(|r| r.joint == j && plan.body_name(r.body) == b.name)
+                .map(|r| r.force.length())
                 .fold(0.0, f64::max)
         })
         .collect()

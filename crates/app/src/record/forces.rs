@@ -30,29 +30,7 @@ impl ForceColumns {
     pub fn new(m: &Mechanism, statics: bool) -> Result<ForceColumns, ForceError> {
         let plan = m.force_plan(!statics)?;
         let sys = m.system();
-        let mut names: Vec<String> = sys.drivers.iter().map(|d| format!("effort.{}", d.name)).collect();
-        for (j, b) in plan.reaction_names(sys) {
-            names.push(format!("reaction.{j}.{b}.x"));
-            names.push(format!("reaction.{j}.{b}.y"));
-        }
-        for v in &sys.vectors {
-            if matches!(v.role, nbar_solver::system::Role::Slider { .. }) {
-                names.push(format!("slider.{}.normal", v.name));
-                names.push(format!("slider.{}.moment", v.name));
-            }
-        }
-        for s in m.dynamics().iter().flat_map(|d| &d.springs) {
-            names.push(format!("spring.{}.tension", s.id));
-        }
-        for d in m.dynamics().iter().flat_map(|d| &d.dampers) {
-            let what = if d.links.is_some() { "torque" } else { "force" };
-            names.push(format!("damper.{}.{what}", d.id));
-        }
-        if m.dynamics().is_some_and(|d| d.output.is_some()) {
-            names.push("mechanical_advantage".into());
-        }
-        names.push("power.input".into());
-        names.push("energy.kinetic".into());
+        let names = plan.names(sys, m.dynamics());
         Ok(ForceColumns {
             plan,
             system: sys.clone(),
@@ -110,21 +88,8 @@ impl ForceColumns {
         if !self.solved {
             return None;
         }
-        let f = &self.forces;
-        let mut v: Vec<f64> = f.efforts.clone();
-        for (_, _, r) in &f.reactions {
-            v.extend([r.x, r.y]);
-        }
-        for &(_, n, m) in &f.sliders {
-            v.extend([n, m]);
-        }
-        v.extend(&f.springs);
-        v.extend(&f.dampers);
-        if self.dynamics.as_ref().is_some_and(|d| d.output.is_some()) {
-            // No advantage where the effort is zero: an empty field, not a number.
-            v.push(f.mechanical_advantage.unwrap_or(f64::NAN));
-        }
-        v.extend([f.input_power, f.kinetic_energy]);
+        let mut v = Vec::with_capacity(self.names.len());
+        self.forces.values(self.dynamics.as_ref(), &mut v);
         Some(v)
     }
 

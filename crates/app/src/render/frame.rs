@@ -7,9 +7,14 @@ use nbar_solver::{
     SolveError, State,
 };
 
+use std::sync::Arc;
+
+use nbar_solver::forces::ForcePlan;
+
 use super::camera::{Camera, fit_camera, motion_bounds};
 use super::scene::{
-    ContourOptions, DEFAULT_GHOSTS, Labels, Scene, SceneOptions, Theme, build_scene, nearest_ghosts,
+    ContourOptions, DEFAULT_GHOSTS, Labels, Scene, SceneOptions, SolvedForces, Theme, build_scene,
+    nearest_ghosts,
 };
 
 /// What to draw.
@@ -47,15 +52,29 @@ pub struct FrameOptions {
     pub forces: bool,
 }
 
+/// The force equations a picture needs: for `--forces` or a force contour, and only from the real
+/// ground (the forces are its).
+fn force_plan_for(
+    m: &Mechanism,
+    options: &FrameOptions,
+    contour: Option<ContourOptions>,
+) -> Option<Arc<ForcePlan>> {
+    let force_contour = contour.is_some_and(|c| c.quantity == nbar_solver::contour::Quantity::Force);
+    ((options.forces || force_contour) && options.ground.is_none())
+        .then(|| m.force_plan(true).ok().map(Arc::new))
+        .flatten()
+}
+
 /// The scene options of `options` over the run `run` (contour, traces, arrows, theme, ground, labels,
-/// centres), with the centrodes drawn at `now` (at `time`) when asked for.
+/// centres), with the centrodes drawn at `now` when asked for, and the forces at `now` (at `time`)
+/// solved once from `plan`.
 fn scene_options(
     m: &Mechanism,
     options: &FrameOptions,
     contour: Option<ContourOptions>,
     run: &[State],
-    now: &State,
-    time: f64,
+    (now, time): (&State, f64),
+    plan: Option<&Arc<ForcePlan>>,
 ) -> SceneOptions {
     let mut out = SceneOptions {
         contour,
@@ -73,14 +92,8 @@ fn scene_options(
         centres: (options.centres.clone())
             .map(|pairs| (std::sync::Arc::new(nbar_solver::Centres::new(m.system())), pairs)),
         centrodes: Default::default(),
-        forces: options
-            .forces
-            .then(|| m.force_plan(true).ok().map(std::sync::Arc::new))
-            .flatten(),
-        time,
-        force_plan: contour
-            .filter(|c| c.quantity == nbar_solver::contour::Quantity::Force)
-            .and_then(|_| m.force_plan(true).ok().map(std::sync::Arc::new)),
+        forces: plan.and_then(|p| SolvedForces::solve(p.clone(), m.system(), now, time)),
+        force_arrows: options.forces,
     };
     if options.centrodes {
         out.centrodes = centrodes_at(m, &out, run, now);
@@ -197,7 +210,8 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
         Vec::new()
     };
     let ground = options.ground.as_ref().map(|g| g.name.clone());
-    let scene_options = scene_options(m, options, options.contour, &run, &state, time);
+    let plan = force_plan_for(m, options, options.contour);
+    let scene_options = scene_options(m, options, options.contour, &run, (&state, time), plan.as_ref());
     let scene = build_scene(m, &state, &ghosts, &scene_options);
     // The camera holds the whole turn: the union of every step's scene.
     let (lo, hi) = motion_bounds(m, &scene, &run, ground);
@@ -227,6 +241,8 @@ pub struct Film {
     delay: f64,
     /// The centrodes move with their bodies: drawn anew for every frame.
     centrodes: bool,
+    /// The force equations, solved anew for every frame's state (none in an inversion).
+    force_plan: Option<Arc<ForcePlan>>,
 }
 
 impl Film {
@@ -288,7 +304,15 @@ impl Film {
             };
             c.range = nbar_solver::contour::Range::Fixed { min, max };
         }
-        let scene_options = scene_options(m, options, contour, &states, &states[0], 0.0);
+        let force_plan = force_plan_for(m, options, contour);
+        let scene_options = scene_options(
+            m,
+            options,
+            contour,
+            &states,
+            (&states[0], 0.0),
+            force_plan.as_ref(),
+        );
         let first = build_scene(m, &states[0], &[], &scene_options);
         let (lo, hi) = motion_bounds(m, &first, &states, ground);
         let reserve = if first.colour_bar.is_some() {
@@ -302,6 +326,7 @@ impl Film {
             states,
             inputs,
             scene_options,
+            force_plan,
             ghosts: options
                 .all_configurations
                 .then(|| options.ghost_limit.unwrap_or(DEFAULT_GHOSTS)),
@@ -352,9 +377,10 @@ impl Film {
         } else {
             Vec::new()
         };
-        if self.centrodes || self.scene_options.forces.is_some() {
+        if self.centrodes || self.force_plan.is_some() {
             let mut options = self.scene_options.clone();
-            options.time = k as f64 * self.delay;
+            options.forces = (self.force_plan.clone())
+                .and_then(|p| SolvedForces::solve(p, m.system(), state, k as f64 * self.delay));
             if self.centrodes {
                 options.centrodes = centrodes_at(m, &options, &self.states, state);
             }

@@ -9,6 +9,7 @@ pub use super::colour_bar::{ColourBar, text_scale};
 pub use super::theme::{Rgba, Theme};
 
 use super::centres::{CentreLayer, CentreMark, centre_marks, centrode_lines};
+pub use super::forces::SolvedForces;
 pub use super::geometry::LinkLabel;
 pub use super::geometry::Polyline;
 use super::geometry::{away_from_bodies, construction, hull, link_label};
@@ -200,14 +201,11 @@ pub struct SceneOptions {
     pub centres: CentreLayer,
     /// Centrodes to draw, fixed and moving ([`super::centres::centrode_paths`]).
     pub centrodes: [Vec<Vec<DVec2>>; 2],
-    /// Draw each pin's force (red, the largest a quarter of the size) from these force equations;
-    /// not in an inversion.
-    pub forces: Option<std::sync::Arc<nbar_solver::forces::ForcePlan>>,
-    /// The time of the state drawn (for loads that vary in time).
-    pub time: f64,
-    /// The force equations a force contour is coloured from (when `forces` is not set); not in an
-    /// inversion (the forces are the real ground's).
-    pub force_plan: Option<std::sync::Arc<nbar_solver::forces::ForcePlan>>,
+    /// The forces of the state drawn, solved once by the caller ([`SolvedForces::solve`]): what the
+    /// pins' arrows and a force contour read. Not in an inversion (they are the real ground's).
+    pub forces: Option<SolvedForces>,
+    /// Draw each pin's force (red, the largest a quarter of the size).
+    pub force_arrows: bool,
 }
 
 /// The `n` of `ghosts` nearest `state` (by the largest distance of a joint), nearest first: a
@@ -289,13 +287,11 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
     let radius = 0.022 * unit;
     let bodies: Vec<Body> = sys.bodies();
     // The forces are the real ground's: none in an inversion.
-    let plan = (options.forces.as_deref())
-        .or(options.force_plan.as_deref())
-        .filter(|_| options.ground.is_none());
+    let forces = options.forces.as_ref().filter(|_| options.ground.is_none());
     let contour_values = (options.contour).map(|c| {
         (
             c,
-            super::forces::contour(sys, &bodies, state, (c.quantity, c.range), plan, options.time),
+            super::forces::contour(&bodies, state, (c.quantity, c.range), forces),
         )
     });
     let mut scene = Scene {
@@ -543,9 +539,9 @@ fn add_arrows(scene: &mut Scene, m: &Mechanism, state: &State, options: &SceneOp
             })
         });
     };
-    if let (Some(plan), None) = (&options.forces, &options.ground) {
+    if let (true, Some(f), None) = (options.force_arrows, &options.forces, &options.ground) {
         push(
-            super::forces::pin_forces(m.system(), plan, state, options.time),
+            super::forces::pins_of(m.system(), &f.forces, state),
             [0.80, 0.12, 0.12, 1.0],
         );
     }

@@ -52,9 +52,8 @@ impl Solved {
         self.mechanism.dynamics()?;
         let plan = self.forces.as_ref().ok()?;
         let mut cache = self.force_run.borrow_mut();
-        let run = cache.get_or_insert_with(|| {
-            Rc::new(super::force_run::ForceRun::new(&self.mechanism, plan, &self.run))
-        });
+        let run = cache
+            .get_or_insert_with(|| Rc::new(super::force_run::force_run(&self.mechanism, plan, &self.run)));
         Some(run.clone())
     }
 
@@ -357,8 +356,10 @@ impl NbarApp {
             })
             .collect();
         let (centres, centrodes) = self.centre_layer(solved, &seen);
+        let contour = self.contour_options(solved);
+        let force_contour = contour.is_some_and(|c| c.quantity == nbar_solver::contour::Quantity::Force);
         let options = SceneOptions {
-            contour: self.contour_options(solved),
+            contour,
             traces,
             arrows: self.settings.arrows,
             acceleration_arrows: self.settings.acceleration_arrows,
@@ -367,11 +368,16 @@ impl NbarApp {
             labels: self.settings.labels,
             centres,
             centrodes,
-            forces: (self.settings.forces)
+            // The forces of the step on show, solved once for the arrows and a force contour.
+            forces: (self.settings.forces || force_contour)
                 .then(|| solved.forces.as_ref().ok().cloned())
-                .flatten(),
-            time: solved.run.times.get(self.step()).copied().unwrap_or(0.0),
-            force_plan: solved.forces.as_ref().ok().cloned(),
+                .flatten()
+                .filter(|_| self.settings.ground.is_none())
+                .and_then(|plan| {
+                    let time = solved.run.times.get(self.step()).copied().unwrap_or(0.0);
+                    crate::render::scene::SolvedForces::solve(plan, solved.mechanism.system(), state, time)
+                }),
+            force_arrows: self.settings.forces,
         };
         let ghosts = if self.settings.all_ghosts {
             ghosts

@@ -300,16 +300,27 @@ impl ForcePlan {
                 if let Some(c) = col {
                     let f = DVec2::new(x[c], x[c + 1]);
                     rest -= f;
-                    out.reactions.push((pin.joint, Some(e), f));
+                    out.reactions.push(Reaction {
+                        joint: pin.joint,
+                        body: Some(e),
+                        force: f,
+                    });
                 }
             }
             if pin.own_rows.is_none() && !pin.bodies.is_empty() {
-                out.reactions.push((pin.joint, pin.reference, rest));
+                out.reactions.push(Reaction {
+                    joint: pin.joint,
+                    body: pin.reference,
+                    force: rest,
+                });
             }
         }
         out.sliders.clear();
-        out.sliders
-            .extend(self.sliders.iter().map(|s| (s.vector, x[s.normal], x[s.moment])));
+        out.sliders.extend(self.sliders.iter().map(|s| SliderForce {
+            vector: s.vector,
+            normal: x[s.normal],
+            moment: x[s.moment],
+        }));
         out.mechanical_advantage = self.output.and_then(|k| {
             let (f, t) = self.load_value(system, state, time, &self.loads[k]);
             let load = if matches!(self.loads[k].kind, LoadKind::Force { .. }) {

@@ -20,6 +20,7 @@
 
 mod assemble;
 mod build;
+mod listing;
 mod loads;
 mod sparse;
 
@@ -27,6 +28,7 @@ use glam::DVec2;
 
 pub use crate::format::{Attachment, DamperSpec, Dynamics, LoadFrame, LoadSpec, MassSpec, SpringSpec, Table};
 pub use build::default_inertia;
+pub use listing::{ForceRun, StepForces};
 
 use crate::complex::{cross, i_times, mul, unit};
 use crate::error::ModelError;
@@ -213,17 +215,39 @@ enum Element {
     },
 }
 
+/// The force a pin exerts on one body at it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reaction {
+    /// The pin's joint.
+    pub joint: usize,
+    /// The body (an index of the plan's bodies, [`ForcePlan::body_name`]); `None` for the ground's
+    /// share.
+    pub body: Option<usize>,
+    /// The force on the body.
+    pub force: DVec2,
+}
+
+/// A slider's normal force and moment on its block (from its carrier).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SliderForce {
+    /// The slider's vector.
+    pub vector: usize,
+    /// The normal force, across the line.
+    pub normal: f64,
+    /// The moment.
+    pub moment: f64,
+}
+
 /// The forces of one state.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Forces {
     /// Each driver's effort, in the system's driver order: a torque (angle drivers), a force
     /// (length drivers; positive pushes the slider along its line, or extends the link).
     pub efforts: Vec<f64>,
-    /// The force each pin exerts on each body at it: (joint, body, force), the body `None` for the
-    /// ground's share (see [`ForcePlan::body_name`]).
-    pub reactions: Vec<(usize, Option<usize>, DVec2)>,
-    /// Each slider's normal force and moment on its block, by slider vector.
-    pub sliders: Vec<(usize, f64, f64)>,
+    /// The force each pin exerts on each body at it (see [`ForcePlan::body_name`]).
+    pub reactions: Vec<Reaction>,
+    /// Each slider's normal force and moment on its block.
+    pub sliders: Vec<SliderForce>,
     /// Each spring's tension (positive when stretched), in the order of `dynamics.springs`.
     pub springs: Vec<f64>,
     /// Each damper's force (linear: positive when it resists extension) or torque (rotational: on

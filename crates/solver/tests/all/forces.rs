@@ -256,12 +256,17 @@ fn agrees_with_lagrange_on(sketch: Value, c: &[f64], on_limit: OnLimit) -> Resul
         if let (Some(sol), Ok(()), Some(want)) = (&sol, ours, want)
             && sol.cond() < 1e6
         {
-            let big = (f.reactions.iter().map(|r| r.2.length()))
+            let big = (f.reactions.iter().map(|r| r.force.length()))
                 .chain(f.efforts.iter().map(|e| e.abs() / size))
                 .fold(1e-300, f64::max);
             let tol = 1e-9 * big;
             let natural_index = |j: usize| order.iter().position(|&k| k == j).unwrap();
-            for &(j, body, force) in &f.reactions {
+            for &nbar_solver::forces::Reaction {
+                joint: j,
+                body,
+                force,
+            } in &f.reactions
+            {
                 let name = plan.body_name(body);
                 let Some(w) = (want.pins.iter()).find(|(k, b, _)| *k == natural_index(j) && b == name) else {
                     return Err(TestCaseError::fail(format!(
@@ -285,7 +290,12 @@ fn agrees_with_lagrange_on(sketch: Value, c: &[f64], on_limit: OnLimit) -> Resul
                     sim.step()
                 );
             }
-            for &(k, n, moment) in &f.sliders {
+            for &nbar_solver::forces::SliderForce {
+                vector: k,
+                normal: n,
+                moment,
+            } in &f.sliders
+            {
                 let nbar_solver::system::Role::Slider { slider, .. } = &m.system().vectors[k].role else {
                     unreachable!()
                 };
@@ -422,7 +432,7 @@ fn the_static_slider_crank_torque_is_the_textbook_one() {
         );
         // The slider's normal force balances the rod's vertical push: |N| = F tan φ.
         assert!(
-            (out.sliders[0].1.abs() - (f * phi.tan()).abs()).abs() <= 1e-10 * f,
+            (out.sliders[0].normal.abs() - (f * phi.tan()).abs()).abs() <= 1e-10 * f,
             "N {:?} vs {} {:?}",
             out.sliders,
             f * phi.tan(),

@@ -248,7 +248,7 @@ mod tests {
                 .iter()
                 .find(|(n, _)| *n == format!("pin {j} on {b}"))
                 .unwrap();
-            assert_eq!(row.1, [Some(r.2.x), Some(r.2.y), Some(r.2.length())]);
+            assert_eq!(row.1, [Some(r.force.x), Some(r.force.y), Some(r.force.length())]);
         }
         let power = rows.iter().find(|(n, _)| n == "power in").unwrap();
         assert_eq!(power.1[2], Some(f.input_power));
