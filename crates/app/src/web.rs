@@ -132,22 +132,47 @@ fn load_session() -> Option<crate::ui::Session> {
     serde_json::from_str(&text).ok()
 }
 
+/// What the page could not do.
+#[derive(Debug, thiserror::Error)]
+enum PageError {
+    /// Occurs when the page has no `<input type="file" id="open">`.
+    #[error("the page has no file picker (#open)")]
+    NoPicker,
+    /// Occurs when `#open` is not an element that can be clicked.
+    #[error("#open is not an element that can be clicked")]
+    NotClickable,
+    /// Occurs when the window has no document.
+    #[error("no document")]
+    NoDocument,
+    /// Occurs when the browser refuses a step of a download (the blob, its address, the link).
+    #[error("download of {name} failed: {message}")]
+    Download {
+        /// The file offered.
+        name: String,
+        /// What the browser said.
+        message: String,
+    },
+}
+
 /// Opens the page's file picker (the `<input type="file" id="open">` beside the canvas).
-fn pick_file() -> Result<(), String> {
+fn pick_file() -> Result<(), PageError> {
     let input = web_sys::window()
         .and_then(|w| w.document())
         .and_then(|d| d.get_element_by_id("open"))
-        .ok_or("the page has no file picker (#open)")?;
+        .ok_or(PageError::NoPicker)?;
     input
         .dyn_into::<web_sys::HtmlElement>()
-        .map_err(|_| "#open is not an element that can be clicked".to_string())?
+        .map_err(|_| PageError::NotClickable)?
         .click();
     Ok(())
 }
 
 /// Offers `bytes` to the user as a download named `name`.
-fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), String> {
-    let err = |e: JsValue| format!("download of {name} failed: {e:?}");
+fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), PageError> {
+    let err = |e: JsValue| PageError::Download {
+        name: name.to_string(),
+        message: format!("{e:?}"),
+    };
     let array = js_sys::Uint8Array::from(bytes);
     let parts = js_sys::Array::of1(&array);
     let options = web_sys::BlobPropertyBag::new();
@@ -156,7 +181,7 @@ fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), String> {
     let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(err)?;
     let document = web_sys::window()
         .and_then(|w| w.document())
-        .ok_or("no document")?;
+        .ok_or(PageError::NoDocument)?;
     let a = document
         .create_element("a")
         .map_err(err)?
@@ -183,7 +208,9 @@ struct Web;
 impl Platform for Web {
     fn open_dialog(&mut self) -> Result<Option<Opened>, PlatformError> {
         // The file arrives through the page's `open_text` hook at a later frame.
-        pick_file().map(|()| None).map_err(PlatformError::Page)
+        pick_file()
+            .map(|()| None)
+            .map_err(|e| PlatformError::Page(e.to_string()))
     }
 
     fn read_dropped(&mut self, file: egui::DroppedFileHandle) -> Result<Option<Opened>, PlatformError> {
@@ -213,7 +240,7 @@ impl Platform for Web {
             "csv" => "text/csv",
             _ => "application/octet-stream",
         };
-        download(target.name, mime, bytes).map_err(PlatformError::Page)?;
+        download(target.name, mime, bytes).map_err(|e| PlatformError::Page(e.to_string()))?;
         Ok(Written::Downloaded(target.name.to_string()))
     }
 

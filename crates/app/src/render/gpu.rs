@@ -56,7 +56,7 @@ pub enum RenderError {
     },
     /// Occurs when text cannot be prepared or drawn.
     #[error("drawing text failed: {0}")]
-    Text(String),
+    Text(#[from] super::text::TextError),
     /// Occurs when the PNG cannot be encoded.
     #[error("PNG encoding failed: {0}")]
     Png(String),

@@ -19,6 +19,7 @@ pub mod sketch;
 pub mod svg;
 mod tessellate;
 mod text;
+pub use text::TextError;
 pub mod theme;
 
 pub use animation::{AnimationEncoder, AnimationError, AnimationFormat};

@@ -13,7 +13,7 @@ pub struct Readback {
     buffer: wgpu::Buffer,
     padded: u32,
     size: [u32; 2],
-    done: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
+    done: std::sync::Arc<std::sync::Mutex<Option<Result<(), wgpu::BufferAsyncError>>>>,
 }
 
 impl Readback {
@@ -102,7 +102,7 @@ impl Readback {
         let flag = done.clone();
         buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
             if let Ok(mut d) = flag.lock() {
-                *d = Some(r.map_err(|e| e.to_string()));
+                *d = Some(r);
             }
         });
         Ok(Readback {
@@ -126,7 +126,7 @@ impl Readback {
         let state = self.done.lock().map(|d| d.clone()).unwrap_or(None);
         match state {
             None => Ok(None),
-            Some(Err(e)) => Err(RenderError::Readback(e)),
+            Some(Err(e)) => Err(RenderError::Readback(e.to_string())),
             Some(Ok(())) => {
                 let [w, h] = self.size;
                 let row = 4 * w as usize;

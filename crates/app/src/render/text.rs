@@ -8,9 +8,23 @@
 /// Whether labels are drawn by the renderer.
 pub const DRAWS_TEXT: bool = cfg!(feature = "gpu-text");
 
+pub use imp::TextError;
+
 #[cfg(feature = "gpu-text")]
 mod imp {
     use super::super::gpu::Label;
+
+    /// Why text could not be drawn.
+    #[derive(Debug, thiserror::Error)]
+    #[non_exhaustive]
+    pub enum TextError {
+        /// Occurs when the labels' glyphs cannot be shaped or uploaded (the atlas is full).
+        #[error("preparing the labels failed: {0}")]
+        Prepare(#[from] glyphon::PrepareError),
+        /// Occurs when the prepared labels cannot be drawn.
+        #[error("drawing the labels failed: {0}")]
+        Render(#[from] glyphon::RenderError),
+    }
 
     /// The font family of all text.
     const FONT: &str = "Ubuntu";
@@ -89,7 +103,7 @@ mod imp {
             shared: &mut SharedText,
             labels: &[Label],
             size: [u32; 2],
-        ) -> Result<(), String> {
+        ) -> Result<(), TextError> {
             let mut buffers: Vec<(glyphon::Buffer, &Label)> = Vec::new();
             for l in labels {
                 let mut b =
@@ -151,7 +165,7 @@ mod imp {
                     areas,
                     &mut shared.swash,
                 )
-                .map_err(|e| e.to_string())
+                .map_err(TextError::from)
         }
 
         /// Draws the prepared text.
@@ -159,10 +173,10 @@ mod imp {
             &self,
             shared: &SharedText,
             pass: &mut wgpu::RenderPass<'_>,
-        ) -> Result<(), String> {
+        ) -> Result<(), TextError> {
             self.renderer
                 .render(&shared.atlas, &self.viewport, pass)
-                .map_err(|e| e.to_string())
+                .map_err(TextError::from)
         }
     }
 }
@@ -170,6 +184,10 @@ mod imp {
 #[cfg(not(feature = "gpu-text"))]
 mod imp {
     use super::super::gpu::Label;
+
+    /// Why text could not be drawn: never, in a build that draws none.
+    #[derive(Debug, thiserror::Error)]
+    pub enum TextError {}
 
     /// No text stack in this build.
     pub(crate) struct SharedText;
@@ -195,10 +213,10 @@ mod imp {
             _: &mut SharedText,
             _: &[Label],
             _: [u32; 2],
-        ) -> Result<(), String> {
+        ) -> Result<(), TextError> {
             Ok(())
         }
-        pub(crate) fn paint(&self, _: &SharedText, _: &mut wgpu::RenderPass<'_>) -> Result<(), String> {
+        pub(crate) fn paint(&self, _: &SharedText, _: &mut wgpu::RenderPass<'_>) -> Result<(), TextError> {
             Ok(())
         }
     }
