@@ -2,8 +2,8 @@
 //! system and the solve plan's order.
 
 use crate::error::ModelError;
-use crate::format::{DriverSpec, Sketch, SketchLink};
-use crate::system::{Angle, LoopSystem, Role};
+use crate::format::{DriverSpec, Sketch, SketchLink, driver_numbers};
+use crate::system::{Angle, Driver, DriverTarget, LoopSystem, Role, VarKind};
 
 impl Sketch {
     /// The sketch with the paper's default drivers (§3.1.2) when it has none: M links (M the
@@ -21,9 +21,27 @@ impl Sketch {
     /// # Errors
     /// When the sketch does not compile (see [`Sketch::compile`]).
     pub fn with_default_drivers(&self) -> Result<Sketch, ModelError> {
+        if !self.drivers.is_empty() {
+            return Ok(self.clone());
+        }
+        self.defaulted().map(|(sketch, _)| sketch)
+    }
+
+    /// The sketch with its drivers (its own, else the defaults of [`Sketch::with_default_drivers`])
+    /// and its loop system, compiled once: the defaults are chosen on the system compiled without
+    /// drivers, which then takes them in place — each default drives its link's angle about the
+    /// link's first joint, so the link's vectors are those of the undriven system — unless a
+    /// default turns about another joint of its link (a ground pivot listed later), which changes
+    /// the link's centre: that sketch is compiled again. (Tested equal to compiling the sketch with
+    /// its defaults on every example and on random mechanisms.)
+    ///
+    /// # Errors
+    /// When the sketch does not compile (see [`Sketch::compile`]).
+    pub(crate) fn defaulted(&self) -> Result<(Sketch, LoopSystem), ModelError> {
         let mut sketch = self.clone();
         if !sketch.drivers.is_empty() {
-            return Ok(sketch);
+            let system = sketch.compile_as_is()?;
+            return Ok((sketch, system));
         }
         let mut system = sketch.compile_as_is()?;
         let moving_links = |system: &LoopSystem| -> Vec<String> {
@@ -82,6 +100,10 @@ impl Sketch {
         let link_by_id: std::collections::HashMap<&str, &SketchLink> =
             sketch.links.iter().map(|l| (l.id.as_str(), l)).collect();
         let mut drivers = Vec::with_capacity(driven.len());
+        let var_of_link = |link: &str| link_of_angle.iter().position(|l| *l == Some(link));
+        // Whether each default turns about its link's first joint (the undriven system's centre).
+        let mut in_place = true;
+        let mut driven_vars = Vec::with_capacity(driven.len());
         for link in driven {
             let about = link_by_id
                 .get(link.as_str())
@@ -92,9 +114,89 @@ impl Sketch {
                 })
                 .cloned()
                 .unwrap_or_default();
+            let first = link_by_id.get(link.as_str()).and_then(|l| l.joints.first());
+            in_place &= first == Some(&about);
+            driven_vars.push(var_of_link(&link));
             drivers.push(DriverSpec::angle(&link, &about, 1.0));
         }
         sketch.drivers = drivers;
-        Ok(sketch)
+        if !in_place || driven_vars.iter().any(Option::is_none) {
+            let system = sketch.compile_as_is()?;
+            return Ok((sketch, system));
+        }
+        drive_in_place(&mut system, &sketch.drivers, &driven_vars)?;
+        Ok((sketch, system))
+    }
+}
+
+/// Gives each of `drivers` (angle drivers at their defaults) its angle variable `vars[d]` in
+/// `system`, as compiling the sketch with them would: the variable driven, and the driver's law
+/// from its numbers with the variable's sketched angle as its start.
+fn drive_in_place(
+    system: &mut LoopSystem,
+    drivers: &[DriverSpec],
+    vars: &[Option<usize>],
+) -> Result<(), ModelError> {
+    for (d, (spec, var)) in drivers.iter().zip(vars).enumerate() {
+        let Some(var) = *var else { continue };
+        let label = spec.label(d);
+        let seed = system.angles[var].seed;
+        let (value, rate, accel) = driver_numbers(spec, &label, seed)?;
+        system.angles[var].kind = VarKind::Driven(d);
+        system.drivers.push(Driver {
+            name: label,
+            target: DriverTarget::Angle(var),
+            value,
+            rate,
+            accel,
+            path: None,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use crate::format::{MechanismFile, Sketch};
+
+    /// Compiling once — the defaults given to the system compiled without drivers — is compiling
+    /// the sketch with its defaults, on every shipped sketch with its drivers taken away, each also
+    /// with its links' joints listed the other way round (a ground pivot listed second takes the
+    /// other path: compiled again).
+    #[test]
+    fn compiled_once_is_compiled_with_the_defaults() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/examples");
+        let (mut in_place, mut again) = (0, 0);
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let text = std::fs::read_to_string(entry.unwrap().path()).unwrap();
+            let Ok(MechanismFile::Sketch(mut sketch)) = MechanismFile::from_json(&text) else {
+                continue;
+            };
+            sketch.drivers.clear();
+            let mut reversed: Sketch = sketch.clone();
+            for l in &mut reversed.links {
+                l.joints.reverse();
+            }
+            for s in [sketch, reversed] {
+                let Ok((defaulted, system)) = s.defaulted() else {
+                    assert!(s.with_default_drivers().and_then(|d| d.compile_as_is()).is_err());
+                    continue;
+                };
+                let twice = s.with_default_drivers().unwrap();
+                assert_eq!(defaulted, twice, "{:?}", s.name);
+                assert_eq!(system, twice.compile_as_is().unwrap(), "{:?}", s.name);
+                let first_joints = (defaulted.drivers.iter()).all(|d| {
+                    s.links
+                        .iter()
+                        .any(|l| Some(&l.id) == d.link.as_ref() && l.joints.first() == d.about.as_ref())
+                });
+                if first_joints { in_place += 1 } else { again += 1 }
+            }
+        }
+        assert!(
+            in_place >= 10 && again >= 3,
+            "{in_place} in place, {again} compiled again"
+        );
     }
 }

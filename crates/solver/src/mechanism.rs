@@ -127,8 +127,7 @@ impl Mechanism {
     /// # Errors
     /// When the sketch does not compile (ids, values, links) or its loops cannot be solved in sequence.
     pub fn from_sketch(sketch: &Sketch) -> Result<Mechanism, Error> {
-        let sketch = sketch.with_default_drivers()?;
-        let system = sketch.compile()?;
+        let (sketch, system) = sketch.defaulted()?;
         let plan = SolvePlan::new(&system)?;
         Ok(Mechanism {
             system,
@@ -147,8 +146,7 @@ impl Mechanism {
     /// # Errors
     /// As [`Mechanism::from_sketch`].
     pub fn rebuilt(&self, sketch: &Sketch) -> Result<(Mechanism, bool), Error> {
-        let sketch = sketch.with_default_drivers()?;
-        let system = sketch.compile()?;
+        let (sketch, system) = sketch.defaulted()?;
         if self.system.same_structure(&system)
             && let Some(plan) = self.plan.refit(&system)?
         {

@@ -80,10 +80,7 @@ impl Sketch {
     /// # Errors
     /// When an id is repeated or unknown, a value is out of range, or the links do not make loops (the error names the item).
     pub fn compile(&self) -> Result<LoopSystem, ModelError> {
-        if !self.drivers.is_empty() {
-            return self.compile_as_is();
-        }
-        self.with_default_drivers()?.compile_as_is()
+        self.defaulted().map(|(_, system)| system)
     }
 
     /// Compiles the sketch with exactly the drivers it lists.
