@@ -23,6 +23,7 @@
 use glam::DVec2;
 
 use crate::complex::{cross, i_times};
+use crate::format::GROUND;
 use crate::plan::State;
 use crate::system::{LoopSystem, Role};
 
@@ -204,7 +205,7 @@ impl Centres {
         let mut slides = Vec::new();
         for (k, v) in system.vectors.iter().enumerate() {
             if let (Role::Slider { slider, on }, Some(j)) = (&v.role, v.to) {
-                let carrier = on.as_deref().unwrap_or("ground");
+                let carrier = on.as_deref().unwrap_or(GROUND);
                 // A prismatic pair's block is a link already: the slide is its pair with the carrier.
                 if let Some(block) = system.block_of_slider(k)
                     && let Some(b) = bodies.iter().position(|x| x.name == block)

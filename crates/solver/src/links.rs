@@ -1,6 +1,7 @@
 //! The rigid bodies of a mechanism as the user sees them — the ground and each link — recovered from
 //! the roles of the loop system's vectors, with the joints they carry and the variable of their angle.
 
+use crate::format::GROUND;
 use crate::system::{Angle, LoopSystem, Role};
 
 /// One rigid body.
@@ -20,7 +21,7 @@ impl LoopSystem {
     /// The ground and every link, ground first, links in the order of their first vector.
     pub fn bodies(&self) -> Vec<Body> {
         let mut bodies = vec![Body {
-            name: "ground".into(),
+            name: GROUND.into(),
             joints: (0..self.joints.len())
                 .filter(|&j| self.joints[j].ground)
                 .collect(),
@@ -79,9 +80,9 @@ impl LoopSystem {
             Angle::Fixed(_) => None,
         };
         let joint = v.to?;
-        let carrier = on.as_deref().unwrap_or("ground");
+        let carrier = on.as_deref().unwrap_or(GROUND);
         (self.bodies().into_iter())
-            .find(|b| b.name != "ground" && b.name != carrier && b.angle == var && b.joints.contains(&joint))
+            .find(|b| b.name != GROUND && b.name != carrier && b.angle == var && b.joints.contains(&joint))
             .map(|b| b.name)
     }
 }

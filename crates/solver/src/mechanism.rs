@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 
 use crate::error::{Error, ModelError, PlanError, SolveError};
+use crate::format::GROUND;
 use crate::format::LoopFile;
 use crate::format::MechanismFile;
 use crate::format::{DriverKind, DriverSpec, Dynamics, Sketch, SketchJoint, SketchLink, SketchSlider};
@@ -384,7 +385,7 @@ fn sketch_parts(
             Role::Slider { slider, on } => sliders.push(SketchSlider {
                 id: slider.clone(),
                 joint: name(v.to),
-                on: on.clone().unwrap_or_else(|| "ground".into()),
+                on: on.clone().unwrap_or_else(|| GROUND.into()),
                 through: crate::format::LinePoint::Joint(name(v.from)),
                 toward: None,
                 angle_deg: Some(state.vectors[k].theta.to_degrees()),

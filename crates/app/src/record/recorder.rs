@@ -3,6 +3,7 @@
 
 use std::io;
 
+use nbar_solver::format::GROUND;
 use nbar_solver::{DriverValue, Event, LoopSystem, State, system::Role};
 use serde_json::{Value, json};
 
@@ -55,12 +56,12 @@ pub fn vector_info(system: &LoopSystem) -> Value {
         .iter()
         .map(|v| {
             let (body, slider, kind) = match &v.role {
-                Role::Ground => (Some("ground".to_string()), None, "ground"),
+                Role::Ground => (Some(GROUND.to_string()), None, "ground"),
                 Role::Link { link } => (Some(link.clone()), None, "link"),
                 Role::Extensible { link } => (Some(link.clone()), None, "extensible"),
                 Role::Virtual { .. } => (None, None, "virtual"),
                 Role::Slider { slider, on } => (
-                    Some(on.clone().unwrap_or_else(|| "ground".into())),
+                    Some(on.clone().unwrap_or_else(|| GROUND.into())),
                     Some(slider.clone()),
                     "slider",
                 ),

@@ -301,7 +301,7 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
         ..Default::default()
     };
     let p = |s: &State, j: usize| s.joints[j].p;
-    let ground_name = options.ground.as_deref().unwrap_or("ground");
+    let ground_name = options.ground.as_deref().unwrap_or(nbar_solver::format::GROUND);
     for body in bodies.iter().filter(|b| b.name != ground_name) {
         let pts: Vec<DVec2> = body.joints.iter().map(|&j| p(state, j)).collect();
         scene.links.push(link_label(&body.name, &pts));

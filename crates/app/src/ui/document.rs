@@ -329,7 +329,7 @@ pub fn make_slider(s: &mut Sketch, id: &str) -> Result<String, EditError> {
     let (pp, qp) = (joint_at(s, p)?, joint_at(s, q)?);
     let p_ground = s.joints.iter().any(|j| &j.id == p && j.ground);
     let carrier = if p_ground {
-        "ground".to_string()
+        nbar_solver::format::GROUND.to_string()
     } else {
         s.links
             .iter()
@@ -455,7 +455,8 @@ pub fn delete(s: &mut Sketch, item: &Item) -> Result<(), EditError> {
 fn prune_drivers(s: &mut Sketch) {
     // Points of links that are gone go with them.
     let kept: Vec<String> = s.links.iter().map(|l| l.id.clone()).collect();
-    s.points.retain(|p| p.on == "ground" || kept.contains(&p.on));
+    s.points
+        .retain(|p| p.on == nbar_solver::format::GROUND || kept.contains(&p.on));
     let links: Vec<(String, Vec<String>)> =
         s.links.iter().map(|l| (l.id.clone(), l.joints.clone())).collect();
     let sliders: Vec<String> = s.sliders.iter().map(|x| x.id.clone()).collect();

@@ -262,12 +262,12 @@ pub fn prune(s: &mut Sketch) {
         });
         let keeps = |a: &Attachment| match a {
             Attachment::Joint(j) => joints.contains(j),
-            Attachment::Point { link, .. } => link == "ground" || links.contains(link),
+            Attachment::Point { link, .. } => link == nbar_solver::format::GROUND || links.contains(link),
         };
         d.springs.retain(|sp| keeps(&sp.from) && keeps(&sp.to));
         d.dampers.retain(|dp| {
             dp.from.iter().chain(&dp.to).all(keeps)
-                && (dp.links.iter().flatten()).all(|l| l == "ground" || links.contains(l))
+                && (dp.links.iter().flatten()).all(|l| l == nbar_solver::format::GROUND || links.contains(l))
         });
         d.loads
             .retain(|l| l.slider.as_ref().is_none_or(|k| sliders.contains(k)));

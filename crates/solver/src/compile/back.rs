@@ -4,6 +4,7 @@
 use glam::DVec2;
 use serde_json::json;
 
+use crate::format::GROUND;
 use crate::format::{DriverKind, DriverSpec, LoopFile, LoopSpec, LoopVector, Origin};
 use crate::system::{Angle, Driver, DriverTarget, Length, LoopSystem, Role, VarKind};
 
@@ -92,7 +93,7 @@ impl LoopSystem {
                     }
                 };
                 let (body, slider) = match &v.role {
-                    Role::Ground => (Some("ground".to_string()), None),
+                    Role::Ground => (Some(GROUND.to_string()), None),
                     Role::Link { link } | Role::Extensible { link } => (Some(link.clone()), None),
                     Role::Slider { slider, on } => (on.clone(), Some(slider.clone())),
                     Role::Virtual { .. } => (None, None),

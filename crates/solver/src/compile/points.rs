@@ -3,6 +3,7 @@
 //! on its carrier, each end's base given by coordinates a ground joint `<end>.base`.
 
 use crate::error::ModelError;
+use crate::format::GROUND;
 use crate::format::{LinePoint, Sketch, SketchJoint, check_number, end_base_name, line_point_name};
 
 impl Sketch {
@@ -38,7 +39,7 @@ impl Sketch {
             let item = format!("point `{}`", p.id);
             check_number(&item, "x", p.x)?;
             check_number(&item, "y", p.y)?;
-            if p.on != "ground" {
+            if p.on != GROUND {
                 let Some(link) = out.links.iter_mut().find(|l| l.id == p.on) else {
                     return Err(ModelError::UnknownId {
                         kind: "link",
@@ -59,7 +60,7 @@ impl Sketch {
                 id: p.id,
                 x: p.x,
                 y: p.y,
-                ground: p.on == "ground",
+                ground: p.on == GROUND,
             });
         }
         for s in &mut out.sliders {
@@ -86,7 +87,7 @@ impl Sketch {
                 id: id.clone(),
                 x,
                 y,
-                ground: s.on == "ground",
+                ground: s.on == GROUND,
             });
             s.through = LinePoint::Joint(id);
         }

@@ -7,6 +7,7 @@ use super::loads::{resolve_elements, resolve_loads, to_local, turn_of};
 use super::{Dynamics, EqBody, ForceError, ForcePlan, MAX_UNKNOWNS, Pin, SliderPair, Strut};
 use crate::complex::cross;
 use crate::error::ModelError;
+use crate::format::GROUND;
 use crate::format::check_number;
 use crate::system::{DriverTarget, LoopSystem, Role, VarKind};
 
@@ -131,7 +132,7 @@ fn equation_bodies(system: &LoopSystem, all: &[crate::links::Body]) -> (Vec<EqBo
     // Equation bodies: links (not extensible), then massless slider blocks.
     let mut bodies: Vec<EqBody> = Vec::new();
     let mut struts: Vec<Strut> = Vec::new();
-    for b in all.iter().filter(|b| b.name != "ground") {
+    for b in all.iter().filter(|b| b.name != GROUND) {
         let reference = b.reference;
         if reference.is_some_and(|r| matches!(system.vectors[r].role, Role::Extensible { .. })) {
             struts.push(Strut {

@@ -8,6 +8,7 @@ use super::{
 };
 use crate::complex::{mul, mul_conj, unit};
 use crate::error::ModelError;
+use crate::format::GROUND;
 use crate::format::check_number;
 use crate::system::LoopSystem;
 
@@ -42,7 +43,7 @@ pub(super) fn to_local(system: &LoopSystem, body: &EqBody, p: DVec2) -> DVec2 {
 
 /// The equation body named `link` (a moving rigid link), or `None` for `ground`.
 fn body_named(link: &str, bodies: &[EqBody], referrer: &str) -> Result<Option<usize>, ForceError> {
-    if link == "ground" {
+    if link == GROUND {
         return Ok(None);
     }
     match bodies.iter().position(|b| b.name == link) {

@@ -32,6 +32,7 @@ pub use listing::{ForceRun, StepForces};
 
 use crate::complex::{cross, i_times, mul, unit};
 use crate::error::ModelError;
+use crate::format::GROUND;
 use crate::state::{JointState, State};
 use crate::system::{DriverTarget, LoopSystem};
 
@@ -568,7 +569,7 @@ impl ForcePlan {
     /// The name of a reaction's body (see [`Forces::reactions`]): a link, a slider's block, or
     /// `ground` for `None`.
     pub fn body_name(&self, body: Option<usize>) -> &str {
-        body.map_or("ground", |e| self.bodies[e].name.as_str())
+        body.map_or(GROUND, |e| self.bodies[e].name.as_str())
     }
 
     /// The (joint, body) of each reaction [`ForcePlan::solve`] writes, in its order (the body `None`

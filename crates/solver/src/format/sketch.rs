@@ -183,6 +183,10 @@ impl std::fmt::Display for LinePoint {
     }
 }
 
+/// The frame's name, as a carrier (`"on": "ground"`), a body (`"body": "ground"`), a load's link
+/// and in every output: the one body that never moves.
+pub const GROUND: &str = "ground";
+
 /// The name of the point a slider's line passes through when it is given by coordinates.
 pub fn line_point_name(slider: &str) -> String {
     format!("{slider}.line")

@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use glam::DVec2;
 
 use crate::error::ModelError;
+use crate::format::GROUND;
 use crate::format::{DriverKind, DriverSpec, LoopFile, check_count, check_ids, check_number, driver_numbers};
 use crate::system::{
     Angle, Driver, DriverTarget, Joint, Length, Loop, LoopSystem, Role, Term, Var, VarKind, Vector,
@@ -386,7 +387,7 @@ impl<'a> LoopCompiler<'a> {
             // A body named in the file is kept: a block of a prismatic pair shares its
             // carrier's angle (or, on the ground, a fixed one) yet is a body of its own.
             (Length::Fixed(_), Angle::Fixed(_)) => match v.body.as_deref() {
-                Some(b) if b != "ground" => Role::Link { link: b.to_string() },
+                Some(b) if b != GROUND => Role::Link { link: b.to_string() },
                 _ => Role::Ground,
             },
             (Length::Fixed(_), Angle::Var { var, .. }) => Role::Link {
@@ -394,7 +395,7 @@ impl<'a> LoopCompiler<'a> {
             },
             (Length::Var(_), Angle::Fixed(_)) => Role::Slider {
                 slider: v.slider.clone().unwrap_or_else(|| v.id.clone()),
-                on: v.body.clone().filter(|b| b != "ground"),
+                on: v.body.clone().filter(|b| b != GROUND),
             },
             (Length::Var(_), Angle::Var { var, .. }) => {
                 let shared = self.file.vectors.iter().enumerate().any(|(j, _)| {
@@ -430,7 +431,7 @@ impl<'a> LoopCompiler<'a> {
                 Angle::Var { var, .. } => Some(var),
                 Angle::Fixed(_) => None,
             };
-            if body == "ground" && !matches!(v.theta, Angle::Fixed(_)) {
+            if body == GROUND && !matches!(v.theta, Angle::Fixed(_)) {
                 return Err(bad(
                     &spec.id,
                     "theta_deg",

@@ -7,7 +7,7 @@ use crate::error::ModelError;
 use crate::format::{SketchSlider, check_number};
 use crate::system::{Angle, DriverTarget, Length, Role, Var, VarKind, Vector};
 
-use super::GROUND;
+use crate::format::GROUND;
 
 impl Compiler<'_> {
     /// The moving links, in file order (a link between ground pivots carries sliders as the ground

@@ -20,12 +20,9 @@ mod drivers;
 use super::graph::find_loops;
 use crate::error::ModelError;
 use crate::format::{
-    MIN_RELATIVE_LENGTH, MIN_SIZE, Sketch, SketchSlider, check_count, check_ids, check_number,
+    GROUND, MIN_RELATIVE_LENGTH, MIN_SIZE, Sketch, SketchSlider, check_count, check_ids, check_number,
 };
 use crate::system::{Angle, Driver, Joint, Length, LoopSystem, Role, Vector};
-
-/// The name of the frame as a carrier (`"on": "ground"`).
-const GROUND: &str = "ground";
 
 /// Makes the names nbar gives vectors (`ground:J`, `LINK:J`) unique against every id of the sketch
 /// and each other: a vector named after its own link or slider keeps the name; a made-up name that
