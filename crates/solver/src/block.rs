@@ -30,14 +30,14 @@ pub(crate) struct BlockTerm {
 
 /// One block: its loops, its unknowns (the columns) and its terms.
 #[derive(Debug, Clone)]
-pub(crate) struct Block {
+pub(crate) struct LoopBlock {
     pub(crate) names: String,
     pub(crate) unknowns: Vec<Unknown>,
     pub(crate) terms: Vec<BlockTerm>,
 }
 
-impl Block {
-    pub(crate) fn new(system: &LoopSystem, loops: Vec<usize>, unknowns: Vec<Unknown>) -> Block {
+impl LoopBlock {
+    pub(crate) fn new(system: &LoopSystem, loops: Vec<usize>, unknowns: Vec<Unknown>) -> LoopBlock {
         let mut terms = Vec::new();
         for (row, &l) in loops.iter().enumerate() {
             for t in &system.loops[l].terms {
@@ -59,7 +59,7 @@ impl Block {
                 });
             }
         }
-        Block {
+        LoopBlock {
             names: loops
                 .iter()
                 .map(|&l| system.loops[l].name.as_str())

@@ -274,8 +274,9 @@ pub enum JointPlacement {
     },
 }
 
-/// The loop system: vectors, variables, loops, drivers and joints.
-#[derive(Debug, Clone, PartialEq)]
+/// The loop system: vectors, variables, loops, drivers and joints (empty by default: a compiler's
+/// start).
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct LoopSystem {
     /// A name for messages and file headers.
     pub name: Option<String>,

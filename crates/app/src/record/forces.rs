@@ -55,7 +55,7 @@ impl ForceColumns {
         })
     }
 
-    /// Each pin's (position, force) at the last update (see [`crate::render::forces::pin_forces`]);
+    /// Each pin's (position, force) at the last update (see [`crate::render::forces::pins_of`]);
     /// none at a singular pose.
     pub fn pin_forces(&self, state: &State) -> Vec<(glam::DVec2, glam::DVec2)> {
         if !self.solved {

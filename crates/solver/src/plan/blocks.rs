@@ -83,7 +83,13 @@ impl SolvePlan {
     }
 
     /// F and, if `jac`, J at the state's current values (row-major, 2m × 2m).
-    pub(super) fn block_eval(&self, block: &Block, state: &State, f: &mut [f64], jac: Option<&mut [f64]>) {
+    pub(super) fn block_eval(
+        &self,
+        block: &LoopBlock,
+        state: &State,
+        f: &mut [f64],
+        jac: Option<&mut [f64]>,
+    ) {
         let n = block.unknowns.len();
         f[..n].fill(0.0);
         let mut jac = jac;
@@ -112,7 +118,7 @@ impl SolvePlan {
         }
     }
 
-    pub(super) fn block_get(&self, block: &Block, state: &State, u: &mut [f64]) {
+    pub(super) fn block_get(&self, block: &LoopBlock, state: &State, u: &mut [f64]) {
         for (k, x) in block.unknowns.iter().enumerate() {
             u[k] = match *x {
                 Unknown::Angle(a) => state.angle_var(a).0,
@@ -121,7 +127,7 @@ impl SolvePlan {
         }
     }
 
-    pub(super) fn block_set(&self, block: &Block, state: &mut State, u: &[f64]) {
+    pub(super) fn block_set(&self, block: &LoopBlock, state: &mut State, u: &[f64]) {
         for (k, x) in block.unknowns.iter().enumerate() {
             match *x {
                 Unknown::Angle(a) => state.set_angle(a, u[k], unit(u[k])),
@@ -136,7 +142,12 @@ impl SolvePlan {
     /// after [`SolveOptions::block_iterations`], or at once when no such step lowers |F| from above
     /// the tolerance while it stays above a hundred times it: u is then at a stationary point of |F|² that is no
     /// solution (past a fold, where the loops do not close), which further iterations only revisit.
-    pub(crate) fn block_step(&self, block: &Block, state: &mut State, rates: bool) -> Result<(), SolveError> {
+    pub(crate) fn block_step(
+        &self,
+        block: &LoopBlock,
+        state: &mut State,
+        rates: bool,
+    ) -> Result<(), SolveError> {
         let n = block.unknowns.len();
         let mut scratch = std::mem::take(&mut state.scratch);
         if scratch.len() < block.scratch_len() {
@@ -149,7 +160,7 @@ impl SolvePlan {
 
     pub(super) fn block_solve(
         &self,
-        block: &Block,
+        block: &LoopBlock,
         state: &mut State,
         scratch: &mut [f64],
         n: usize,
@@ -244,7 +255,7 @@ impl SolvePlan {
     /// the next iteration needs J there. Returns |F| at the pose taken and whether J is of it.
     fn block_line_search(
         &self,
-        block: &Block,
+        block: &LoopBlock,
         state: &mut State,
         (u0, u1, delta): (&[f64], &mut [f64], &[f64]),
         f: &mut [f64],
@@ -277,7 +288,7 @@ impl SolvePlan {
     /// keeping the prediction only if it closes the loops better; returns |F| at the pose kept.
     fn block_predict(
         &self,
-        block: &Block,
+        block: &LoopBlock,
         state: &mut State,
         f: &mut [f64],
         u0: &mut [f64],
@@ -313,7 +324,7 @@ impl SolvePlan {
     /// state's conditioning from J's pivots.
     fn block_rates(
         &self,
-        block: &Block,
+        block: &LoopBlock,
         state: &mut State,
         (jac, f, delta): (&mut [f64], &mut [f64], &mut [f64]),
         piv: &mut [usize],

@@ -241,7 +241,7 @@ struct Planner<'s> {
     /// The unknowns of the last step (the picker prefers a loop that uses them).
     last: Vec<Unknown>,
     branches: usize,
-    blocks: Vec<Block>,
+    blocks: Vec<LoopBlock>,
 }
 
 impl<'s> Planner<'s> {
@@ -310,7 +310,7 @@ impl<'s> Planner<'s> {
         self.remaining.retain(|x| !loops.contains(x));
         self.last = unknowns.clone();
         self.blocks
-            .push(Block::new(self.system, loops.clone(), unknowns.clone()));
+            .push(LoopBlock::new(self.system, loops.clone(), unknowns.clone()));
         self.steps.push(Step {
             loop_index: loops[0],
             case: PositionCase::Block,

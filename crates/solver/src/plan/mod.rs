@@ -19,7 +19,7 @@ use std::collections::BTreeSet;
 
 use glam::DVec2;
 
-use crate::block::{Block, find_block, unknowns_of_loops};
+use crate::block::{LoopBlock, find_block, unknowns_of_loops};
 use crate::cases::{self, CaseFailure, Root};
 use crate::complex::{cross, i_times, mul, unit};
 use crate::error::{PlanError, SolveError, StuckLoop};
@@ -240,7 +240,7 @@ pub struct SolvePlan {
     branches: usize,
     /// The tolerances it solves with.
     options: SolveOptions,
-    pub(crate) blocks: Vec<Block>,
+    pub(crate) blocks: Vec<LoopBlock>,
     /// The known moving terms of the compiled dyad steps, their constant factors folded.
     known: Vec<KnownTerm>,
     /// The moving joints, compiled from `moving_joints` (see [`SolvePlan::compile`]).

@@ -118,13 +118,7 @@ impl<'a> LoopCompiler<'a> {
             length_driver: BTreeMap::new(),
             system: LoopSystem {
                 name: file.name.clone(),
-                joints: Vec::new(),
-                vectors: Vec::new(),
-                angles: Vec::new(),
-                lengths: Vec::new(),
-                loops: Vec::new(),
-                drivers: Vec::new(),
-                placement: Vec::new(),
+                ..LoopSystem::default()
             },
             drivers: vec![None; file.drivers.len()],
             var_of: vec![None; file.vectors.len()],

@@ -203,13 +203,7 @@ impl<'a> Compiler<'a> {
             grounds: Vec::new(),
             system: LoopSystem {
                 name: sketch.name.clone(),
-                joints: Vec::new(),
-                vectors: Vec::new(),
-                angles: Vec::new(),
-                lengths: Vec::new(),
-                loops: Vec::new(),
-                drivers: Vec::new(),
-                placement: Vec::new(),
+                ..LoopSystem::default()
             },
             angle_driver_of: BTreeMap::new(),
             length_driver_of: BTreeMap::new(),
