@@ -19,7 +19,7 @@ pub(super) fn check(path: Option<&Path>) -> anyhow::Result<()> {
         form,
         ..
     } = load(path)?;
-    let sys = &m.system();
+    let sys = m.system();
     let mut out = std::io::stdout().lock();
     print_structure(&mut out, &m, &label, form)?;
     print_drivers(&mut out, sys)?;
@@ -54,7 +54,7 @@ pub(super) fn check(path: Option<&Path>) -> anyhow::Result<()> {
 /// The name and form, the joints, links, sliders and loops, and the mobility (by the loops and, for
 /// a sketch, by Grübler–Kutzbach).
 fn print_structure(out: &mut impl Write, m: &Mechanism, label: &str, form: &str) -> anyhow::Result<()> {
-    let sys = &m.system();
+    let sys = m.system();
     writeln!(
         out,
         "{label}: {} ({form} form)",
@@ -209,7 +209,7 @@ fn print_drivers(out: &mut impl Write, sys: &nbar_solver::LoopSystem) -> anyhow:
 
 /// The solve plan: each step's loop or block, its cases and unknowns, whether it has two roots.
 fn print_plan(out: &mut impl Write, m: &Mechanism) -> anyhow::Result<()> {
-    let sys = &m.system();
+    let sys = m.system();
     writeln!(out, "solve plan:")?;
     for (k, step) in m.plan().steps().iter().enumerate() {
         let unknowns: Vec<&str> = step
@@ -302,7 +302,7 @@ fn table_row(
 
 /// The vectors' and joints' values at t = 0 and the loop-closure residuals.
 fn print_state(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> std::io::Result<()> {
-    let sys = &m.system();
+    let sys = m.system();
     writeln!(out, "vectors at t = 0 (θ in degrees, ω in rad/s, α in rad/s²):")?;
     table_row(out, 12, "vector", ["r", "θ", "v", "ω", "a", "α"])?;
     for (v, s) in sys.vectors.iter().zip(&state.vectors) {
@@ -327,7 +327,7 @@ fn print_state(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> s
 /// every pin's force on each body at it, each slider's normal force and moment, each spring's
 /// tension, each damper's force or torque, the mechanical advantage, the drivers' power against the power the motion needs, and the kinetic energy.
 fn print_forces(out: &mut impl std::io::Write, m: &Mechanism, state: &State) -> anyhow::Result<()> {
-    let sys = &m.system();
+    let sys = m.system();
     let plan = m.force_plan(true).context("forces")?;
     let mut f = nbar_solver::forces::Forces::default();
     plan.solve_checked(sys, state, 0.0, &mut f)

@@ -56,7 +56,7 @@ pub(super) fn render(args: &RenderArgs) -> anyhow::Result<()> {
 /// the step or angle, the contour, theme, labels, centres and arrows.
 fn frame_options(args: &RenderArgs, m: &Mechanism, label: &str) -> anyhow::Result<FrameOptions> {
     use nbar_solver::contour::{ColourMap, Quantity, Range};
-    let sys = &m.system();
+    let sys = m.system();
     let size = parse_size(&args.size)?;
     let ground = args
         .ground

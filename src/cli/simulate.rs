@@ -36,7 +36,7 @@ pub(super) fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         bytes: file_bytes,
         ..
     } = load(Some(&args.file))?;
-    let sys = &m.system();
+    let sys = m.system();
     let Some(first) = sys.drivers.first() else {
         bail!("{label}: the mechanism has no driver to run");
     };
@@ -172,7 +172,7 @@ fn open_outputs<'a>(
     sweep: bool,
     (file_name, file_bytes): (&'a str, &'a [u8]),
 ) -> anyhow::Result<Vec<Output<'a>>> {
-    let sys = &m.system();
+    let sys = m.system();
     let centres = args
         .centres
         .as_deref()

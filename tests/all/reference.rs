@@ -126,7 +126,7 @@ fn compare(m: &Mechanism, r: &Value) {
     let samples = r["samples"].as_array().unwrap();
     assert_eq!(samples.len(), 72);
     let mut state: State = m.initial_state().unwrap();
-    let sys = &m.system();
+    let sys = m.system();
     let joint = |s: &State, name: &str| s.joints[sys.joint_index(name).unwrap()];
     for sample in samples {
         let k = sample["k"].as_u64().unwrap() as usize;

@@ -804,7 +804,7 @@ fn a_change_point_is_shown_and_the_other_branch_can_be_chosen() {
     h.run_steps(2);
     let coupler_turn = |app: &NbarApp| {
         let solved = app.solved.as_ref().unwrap();
-        let sys = &solved.mechanism.system();
+        let sys = solved.mechanism.system();
         let (a, b) = (sys.joint_index("A").unwrap(), sys.joint_index("B").unwrap());
         solved
             .run

@@ -8,12 +8,15 @@ use crate::error::ModelError;
 use crate::format::{DriverSpec, check_number};
 use crate::system::{LoopSystem, Term};
 
+/// A vector's length as the file gives it: a number, an unknown with its guess, or driven.
 pub(super) enum RSpec {
     Fixed(f64),
     Unknown(f64),
     Driven,
 }
 
+/// A vector's angle as the file gives it (radians): a number, an unknown with its guess, driven,
+/// or tied to another vector's angle plus a constant.
 pub(super) enum ThetaSpec {
     Fixed(f64),
     Unknown(f64),
@@ -21,6 +24,7 @@ pub(super) enum ThetaSpec {
     Tie(String, f64),
 }
 
+/// The error of a vector's field `field`.
 pub(super) fn bad(item: &str, field: &'static str, message: &str) -> ModelError {
     ModelError::BadValue {
         item: format!("vector `{item}`"),
