@@ -34,7 +34,7 @@ pub enum PositionCase {
     Closure,
     /// Several loops that close only together, solved simultaneously (Newton–Raphson for positions, a
     /// linear system for velocities and accelerations).
-    Block,
+    LoopBlock,
 }
 
 impl PositionCase {
@@ -59,7 +59,7 @@ impl PositionCase {
             PositionCase::OneAngle => "one unknown (θ_p)",
             PositionCase::OneLength => "one unknown (r_p)",
             PositionCase::Closure => "closure check",
-            PositionCase::Block => "block of loops (Newton–Raphson)",
+            PositionCase::LoopBlock => "block of loops (Newton–Raphson)",
         }
     }
 
@@ -73,7 +73,7 @@ impl PositionCase {
             PositionCase::OneAngle => "one unknown (ω_p)",
             PositionCase::OneLength => "one unknown (v_p)",
             PositionCase::Closure => "closure check",
-            PositionCase::Block => "block of loops (linear system)",
+            PositionCase::LoopBlock => "block of loops (linear system)",
         }
     }
 
@@ -87,7 +87,7 @@ impl PositionCase {
             PositionCase::OneAngle => "one unknown (α_p)",
             PositionCase::OneLength => "one unknown (a_p)",
             PositionCase::Closure => "closure check",
-            PositionCase::Block => "block of loops (linear system)",
+            PositionCase::LoopBlock => "block of loops (linear system)",
         }
     }
 }

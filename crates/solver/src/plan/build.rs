@@ -313,7 +313,7 @@ impl<'s> Planner<'s> {
             .push(LoopBlock::new(self.system, loops.clone(), unknowns.clone()));
         self.steps.push(Step {
             loop_index: loops[0],
-            case: PositionCase::Block,
+            case: PositionCase::LoopBlock,
             unknowns,
             branch: None,
             block_loops: loops,

@@ -379,7 +379,7 @@ impl SolvePlan {
                 [r, r]
             }
             // Blocks are solved by `block_step`; a plain loop never has this case.
-            PositionCase::Closure | PositionCase::Block => {
+            PositionCase::Closure | PositionCase::LoopBlock => {
                 self.check_closure(step, k.length(), self.position_tolerance(step, state))?;
                 return Ok(());
             }

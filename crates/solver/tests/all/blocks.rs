@@ -15,7 +15,7 @@ const DT: f64 = std::f64::consts::TAU / N as f64;
 fn stephenson_iii_full_turn_closes_to_1e_12_and_agrees_with_finite_differences() {
     let m = example("stephenson3-sixbar.json");
     let cases: Vec<PositionCase> = m.plan().steps().iter().map(|s| s.case).collect();
-    assert_eq!(cases, [PositionCase::Block]);
+    assert_eq!(cases, [PositionCase::LoopBlock]);
     assert_eq!(m.plan().steps()[0].block_loops.len(), 2);
     for (k, s) in sweep(&m, N, DT).iter().enumerate() {
         let [p, v, a] = m.plan().residuals(m.system(), s);
@@ -51,7 +51,10 @@ fn stephenson_iii_matches_the_same_linkage_driven_sequentially() {
     );
     let seq = Mechanism::from_json(&text).unwrap();
     assert!(
-        seq.plan().steps().iter().all(|s| s.case != PositionCase::Block),
+        seq.plan()
+            .steps()
+            .iter()
+            .all(|s| s.case != PositionCase::LoopBlock),
         "driven from L2 it is sequential"
     );
     let l2 = block.system().vector_index("L2").unwrap();
@@ -118,7 +121,7 @@ fn triad_ten_bar_keeps_closed_forms_before_and_after_the_block() {
     let cases: Vec<PositionCase> = m.plan().steps().iter().map(|s| s.case).collect();
     assert_eq!(
         cases,
-        [PositionCase::Case4, PositionCase::Block, PositionCase::Case4]
+        [PositionCase::Case4, PositionCase::LoopBlock, PositionCase::Case4]
     );
     for (k, s) in sweep(&m, N, DT).iter().enumerate() {
         assert_closes(&m, s, 1e-12);
