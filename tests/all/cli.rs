@@ -3,6 +3,11 @@
 
 use crate::common;
 
+// The generated chain of dyads, shared with the solver's tests (the tie chain unused here).
+#[allow(dead_code)]
+#[path = "../../crates/solver/tests/all/common/chains.rs"]
+mod chains;
+
 use common::{nbar, text};
 
 #[test]
@@ -124,21 +129,8 @@ fn bad_flags_are_refused() {
 /// lists the first configurations and says how many there can be, as `simulate` runs it.
 #[test]
 fn check_lists_the_first_configurations_of_a_long_dyad_chain() {
-    let mut joints = vec![
-        serde_json::json!({"id": "O", "x": 0.0, "y": 0.0, "ground": true}),
-        serde_json::json!({"id": "J0", "x": 1.0, "y": 0.2}),
-    ];
-    let mut links = vec![serde_json::json!({"id": "crank", "joints": ["O", "J0"]})];
-    for k in 1..=17 {
-        let x = 2.0 * k as f64;
-        joints.push(serde_json::json!({"id": format!("G{k}"), "x": x + 0.3, "y": -2.0, "ground": true}));
-        joints.push(serde_json::json!({"id": format!("J{k}"), "x": x, "y": 0.5 + 0.1 * (k % 3) as f64}));
-        links.push(
-            serde_json::json!({"id": format!("a{k}"), "joints": [format!("J{}", k - 1), format!("J{k}")]}),
-        );
-        links.push(serde_json::json!({"id": format!("b{k}"), "joints": [format!("G{k}"), format!("J{k}")]}));
-    }
-    let sketch = serde_json::json!({"form": "sketch", "name": "17 dyads", "joints": joints, "links": links});
+    let mut sketch = chains::dyad_chain(17);
+    sketch["name"] = "17 dyads".into();
     let path = std::env::temp_dir().join(format!("nbar-dyads-{}.json", std::process::id()));
     std::fs::write(&path, sketch.to_string()).unwrap();
     let p = path.to_str().unwrap();

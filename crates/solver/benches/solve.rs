@@ -8,6 +8,9 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nbar_solver::{Branching, DriverValue, Mechanism};
 
+// The generated worst cases, shared with the solver's tests.
+#[path = "../tests/all/common/chains.rs"]
+mod chains;
 mod common;
 use common::{HandJansen, Pva, hand_written_four_bar, hand_written_four_bar_complete};
 
@@ -206,38 +209,13 @@ fn forces(c: &mut Criterion) {
 /// dyads. Near-linear building keeps each near 0.1–0.2 s in release (they once took minutes); the
 /// bad-input corpus, read, planned and solved file by file, beside them.
 fn worst_cases(c: &mut Criterion) {
-    let Ok(mut ties) = serde_json::from_str::<serde_json::Value>(include_str!(
+    let Ok(loops) = serde_json::from_str::<serde_json::Value>(include_str!(
         "../../../assets/examples/fourbar-loops.json"
     )) else {
         panic!("the loop-form four-bar does not read");
     };
-    let n = 19_990;
-    if let Some(vectors) = ties["vectors"].as_array_mut() {
-        for i in 0..n {
-            let target = if i + 1 < n {
-                format!("t{}", i + 1)
-            } else {
-                "r3".into()
-            };
-            vectors.push(serde_json::json!({"id": format!("t{i}"), "r": 1, "theta_deg": {"tie": target, "plus_deg": 0.001}}));
-        }
-    }
-    let ties = ties.to_string();
-    let mut joints = vec![
-        serde_json::json!({"id": "O", "x": 0.0, "y": 0.0, "ground": true}),
-        serde_json::json!({"id": "J0", "x": 1.0, "y": 0.2}),
-    ];
-    let mut links = vec![serde_json::json!({"id": "crank", "joints": ["O", "J0"]})];
-    for k in 1..=5000 {
-        let x = 2.0 * k as f64;
-        joints.push(serde_json::json!({"id": format!("G{k}"), "x": x + 0.3, "y": -2.0, "ground": true}));
-        joints.push(serde_json::json!({"id": format!("J{k}"), "x": x, "y": 0.5 + 0.1 * (k % 3) as f64}));
-        links.push(
-            serde_json::json!({"id": format!("a{k}"), "joints": [format!("J{}", k - 1), format!("J{k}")]}),
-        );
-        links.push(serde_json::json!({"id": format!("b{k}"), "joints": [format!("G{k}"), format!("J{k}")]}));
-    }
-    let dyads = serde_json::json!({"joints": joints, "links": links}).to_string();
+    let ties = chains::tie_chain(loops, 19_990).to_string();
+    let dyads = chains::dyad_chain(5000).to_string();
     let mut group = c.benchmark_group("worst-cases");
     group.sample_size(10);
     for (name, text) in [("19990-ties", &ties), ("5000-dyads", &dyads)] {

@@ -144,19 +144,8 @@ fn soak_jansen_ten_million_steps() {
 fn worst_cases_within_the_limits_are_built_in_near_linear_time() {
     let base: serde_json::Value =
         serde_json::from_str(include_str!("../../../../assets/examples/fourbar-loops.json")).unwrap();
-    let mut ties = base.clone();
     let n = 19_990;
-    for i in 0..n {
-        let target = if i + 1 < n {
-            format!("t{}", i + 1)
-        } else {
-            "r3".into()
-        };
-        ties["vectors"]
-            .as_array_mut()
-            .unwrap()
-            .push(serde_json::json!({"id": format!("t{i}"), "r": 1, "theta_deg": {"tie": target, "plus_deg": 0.001}}));
-    }
+    let ties = common::chains::tie_chain(base, n);
     let start = std::time::Instant::now();
     let m = Mechanism::from_json(&ties.to_string()).unwrap();
     eprintln!("19 990 ties: built in {:?}", start.elapsed());
@@ -169,21 +158,7 @@ fn worst_cases_within_the_limits_are_built_in_near_linear_time() {
     let d = (s.vectors[t0].theta - s.vectors[r3].theta).to_degrees();
     assert!((d - 0.001 * n as f64).abs() < 1e-6, "{d}");
 
-    let mut joints = vec![
-        serde_json::json!({"id": "O", "x": 0.0, "y": 0.0, "ground": true}),
-        serde_json::json!({"id": "J0", "x": 1.0, "y": 0.2}),
-    ];
-    let mut links = vec![serde_json::json!({"id": "crank", "joints": ["O", "J0"]})];
-    for k in 1..=5000 {
-        let x = 2.0 * k as f64;
-        joints.push(serde_json::json!({"id": format!("G{k}"), "x": x + 0.3, "y": -2.0, "ground": true}));
-        joints.push(serde_json::json!({"id": format!("J{k}"), "x": x, "y": 0.5 + 0.1 * (k % 3) as f64}));
-        links.push(
-            serde_json::json!({"id": format!("a{k}"), "joints": [format!("J{}", k - 1), format!("J{k}")]}),
-        );
-        links.push(serde_json::json!({"id": format!("b{k}"), "joints": [format!("G{k}"), format!("J{k}")]}));
-    }
-    let text = serde_json::json!({"joints": joints, "links": links}).to_string();
+    let text = common::chains::dyad_chain(5000).to_string();
     let start = std::time::Instant::now();
     let m = Mechanism::from_json(&text).unwrap();
     let s = m.initial_state().unwrap();

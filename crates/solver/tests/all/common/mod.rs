@@ -2,6 +2,7 @@
 //! branch continuity, and central finite differences as an independent check of rates.
 #![allow(dead_code, clippy::unwrap_used)]
 
+pub mod chains;
 pub mod lagrange;
 pub mod natural;
 pub mod shapes;
