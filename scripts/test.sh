@@ -45,29 +45,37 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 echo "== cargo test --workspace"
 cargo test --workspace
 echo "== MCAP recordings read back by the official Python and TypeScript readers"
-python3 -c "import mcap, jsonschema, zstandard" 2>/dev/null || python3 -m pip install --quiet mcap==1.6.0 jsonschema zstandard==0.25.0
+python3 -c "import mcap, mcap_protobuf, jsonschema, zstandard" 2>/dev/null ||
+  python3 -m pip install --quiet mcap==1.6.0 mcap-protobuf-support==0.6.0 protobuf==7.37.1 jsonschema zstandard==0.25.0
 python3 -c "import ezdxf" 2>/dev/null || python3 -m pip install --quiet ezdxf==1.4.5
-if [ ! -d scripts/mcap-check/node_modules/@mcap/support ]; then
+if [ ! -d scripts/mcap-check/node_modules/@mcap/support ] || [ ! -d scripts/mcap-check/node_modules/@foxglove/ws-protocol ]; then
   (cd scripts/mcap-check && npm install --no-audit --no-fund --silent)
 fi
 rec=$(mktemp -d)
 trap 'rm -rf "$rec"' EXIT
 nbar=target/debug/nbar
-$nbar simulate assets/examples/jansen.json --steps 360 --mcap "$rec/jansen.mcap" 2>/dev/null
-$nbar simulate assets/examples/quick-return.json --steps 100 --ground rocker --mcap "$rec/quick-return.mcap" 2>/dev/null
-$nbar simulate assets/examples/triple-rocker.json --steps 500 --on-limit reverse --mcap "$rec/triple-rocker.mcap" 2>/dev/null
-$nbar simulate assets/examples/fourbar-loops.json --sweep 0:90 --steps 90 --mcap "$rec/sweep.mcap" 2>/dev/null
+# Protobuf recordings (the default), each with the CSV of the same run beside it: both readers
+# compare every state message with its row, to the last bit.
+$nbar simulate assets/examples/jansen.json --steps 360 --mcap "$rec/jansen.mcap" --csv "$rec/jansen.csv" 2>/dev/null
+$nbar simulate assets/examples/quick-return.json --steps 100 --ground rocker --mcap "$rec/quick-return.mcap" --csv "$rec/quick-return.csv" 2>/dev/null
+$nbar simulate assets/examples/triple-rocker.json --steps 500 --on-limit reverse --mcap "$rec/triple-rocker.mcap" --csv "$rec/triple-rocker.csv" 2>/dev/null
+$nbar simulate assets/examples/fourbar-loops.json --sweep 0:90 --steps 90 --mcap "$rec/sweep.mcap" --csv "$rec/sweep.csv" 2>/dev/null
 $nbar simulate assets/examples/jansen.json --steps 100 --mcap "$rec/uncompressed.mcap" --mcap-uncompressed 2>/dev/null
 # With every instant centre (the slider's at infinity) in the state messages and their schema.
-$nbar simulate assets/examples/slider-crank.json --steps 100 --centres --mcap "$rec/centres.mcap" 2>/dev/null
+$nbar simulate assets/examples/slider-crank.json --steps 100 --centres --mcap "$rec/centres.mcap" --csv "$rec/centres.csv" 2>/dev/null
 # With the forces in the state messages and as arrows in the scene.
-$nbar simulate assets/examples/fourbar-weight.json --steps 100 --forces --mcap "$rec/forces.mcap" 2>/dev/null
+$nbar simulate assets/examples/fourbar-weight.json --steps 100 --forces --mcap "$rec/forces.mcap" --csv "$rec/forces.csv" 2>/dev/null
 # Streamed to standard output (a pipe cannot seek).
 $nbar simulate assets/examples/jansen.json --steps 360 --mcap - 2>/dev/null | cat > "$rec/streamed.mcap"
+# JSON messages with JSON Schemas, as asked for, with centres and forces.
+$nbar simulate assets/examples/jansen.json --steps 100 --mcap "$rec/json.mcap" --mcap-encoding json 2>/dev/null
+$nbar simulate assets/examples/fourbar-weight.json --steps 100 --forces --centres --mcap "$rec/json-forces.mcap" --mcap-encoding json 2>/dev/null
 # Chunks are zstd-compressed unless --mcap-uncompressed: each reader checks which.
 mcaps=$(for f in "$rec"/*.mcap; do case $f in *uncompressed*) echo "$f:none" ;; *) echo "$f:zstd" ;; esac; done)
 python3 scripts/mcap-check/validate.py $mcaps
 node scripts/mcap-check/validate.mjs $mcaps
+pairs=$(for f in "$rec"/*.csv; do echo "${f%.csv}.mcap $f"; done)
+python3 scripts/mcap-check/against_csv.py $pairs
 echo "== CSV read by Python's csv module (no comment lines unless --csv-metadata)"
 $nbar simulate assets/examples/fourbar-weight.json --steps 90 --forces --centres --csv "$rec/plain.csv" 2>/dev/null
 python3 - "$rec/plain.csv" <<'PY'

@@ -1,5 +1,6 @@
-"""Reads nbar MCAP recordings with the official Python reader, checking CRCs, and validates every
-JSON message against its channel's JSON Schema; with `PATH:zstd` or `PATH:none`, checks that every
+"""Reads nbar MCAP recordings with the official Python reader, checking CRCs; validates every JSON
+message against its channel's JSON Schema and decodes every protobuf message through the
+`FileDescriptorSet` its channel's schema holds (`mcap-protobuf-support`); with `PATH:zstd` or `PATH:none`, checks that every
 chunk has that compression (zstd chunks are decompressed through the `zstandard` package)."""
 import json
 import sys
@@ -7,6 +8,7 @@ import sys
 import jsonschema
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
+from mcap_protobuf.decoder import DecoderFactory
 
 # A path may end in `:zstd` or `:none`: the compression every chunk must have.
 for arg in sys.argv[1:]:
@@ -18,12 +20,21 @@ for arg in sys.argv[1:]:
         reader = make_reader(f, validate_crcs=True)
         summary = reader.get_summary()
         validators = {
-            sid: jsonschema.Draft202012Validator(json.loads(s.data)) for sid, s in summary.schemas.items()
+            sid: jsonschema.Draft202012Validator(json.loads(s.data))
+            for sid, s in summary.schemas.items()
+            if s.encoding == "jsonschema"
         }
+        protobuf = DecoderFactory()
         counts = {}
         last = -1
         for schema, channel, message in reader.iter_messages():
-            validators[schema.id].validate(json.loads(message.data))
+            if schema.encoding == "protobuf":
+                assert channel.message_encoding == "protobuf", channel
+                decoded = protobuf.decoder_for("protobuf", schema)(message.data)
+                assert type(decoded).DESCRIPTOR.full_name == schema.name, schema.name
+            else:
+                assert channel.message_encoding == "json" and schema.encoding == "jsonschema", channel
+                validators[schema.id].validate(json.loads(message.data))
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             assert message.log_time >= last, f"{path}: log times go backwards"
             last = message.log_time

@@ -29,6 +29,14 @@ pub(super) enum MapChoice {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+pub(super) enum EncodingChoice {
+    /// Binary protobuf: Foxglove's own `foxglove.SceneUpdate` and nbar's `nbar.State`.
+    Protobuf,
+    /// JSON text, with JSON Schemas.
+    Json,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 pub(super) enum ThemeChoice {
     /// Dark on white.
     Light,
@@ -211,6 +219,17 @@ pub(super) struct SimulateArgs {
     /// Leave the MCAP recording's chunks uncompressed (larger, for readers without zstd).
     #[arg(long, requires = "mcap")]
     pub(super) mcap_uncompressed: bool,
+    /// How the MCAP recording's messages are encoded: `protobuf` (Foxglove's own
+    /// `foxglove.SceneUpdate` and nbar's `nbar.State`, their schemas in the file) or `json` (JSON
+    /// text with JSON Schemas, for readers that want text).
+    #[arg(
+        long,
+        value_enum,
+        value_name = "ENCODING",
+        requires = "mcap",
+        default_value = "protobuf"
+    )]
+    pub(super) mcap_encoding: EncodingChoice,
     /// Add the instant centres of these pairs of bodies to every output: `1:3,2:4` (bodies by number,
     /// the ground 1, as `nbar check` lists them) or by name (`ground:coupler`); every pair when given
     /// without a value.
@@ -225,6 +244,46 @@ pub(super) struct SimulateArgs {
     /// With `--forces`: statics (the inertia terms off).
     #[arg(long, requires = "forces")]
     pub(super) statics: bool,
+    /// Serve the run live over the Foxglove WebSocket protocol at HOST:PORT (default
+    /// 127.0.0.1:8765; a port alone is on 127.0.0.1): the same state and scene messages as an MCAP
+    /// recording, as the run computes them. The run waits for a client to subscribe, then goes at
+    /// its own pace (a second of t a second); open it in Foxglove with Open connection → Foxglove
+    /// WebSocket → ws://127.0.0.1:8765.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    pub(super) live: Option<String>,
+    /// With `--live`: serve on an address that is not this machine's loopback (the live view has no
+    /// authentication: whoever reaches the port can watch the run).
+    #[arg(long, requires = "live")]
+    pub(super) live_any: bool,
+    /// With `--live`: as fast as the run goes instead of a second of t a second (a client that
+    /// reads slower drops messages, and is told; the run never waits for it).
+    #[arg(long, requires = "live")]
+    pub(super) live_fast: bool,
+}
+
+/// `--live`'s address: `HOST:PORT` with an IP or `localhost`, or a port alone (on 127.0.0.1);
+/// anything but a loopback address refused unless `any`.
+pub(super) fn parse_live(text: &str, any: bool) -> anyhow::Result<std::net::SocketAddr> {
+    use std::net::{IpAddr, Ipv4Addr, SocketAddr};
+    let addr = if let Ok(port) = text.parse::<u16>() {
+        SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), port)
+    } else if let Some(port) = text.strip_prefix("localhost:") {
+        let port = port
+            .parse::<u16>()
+            .with_context(|| format!("--live {text}: the port"))?;
+        SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), port)
+    } else {
+        text.parse::<SocketAddr>().with_context(|| {
+            format!("--live {text}: expected HOST:PORT (an IP address or localhost) or a port")
+        })?
+    };
+    if !addr.ip().is_loopback() && !any {
+        bail!(
+            "--live {text}: {} is not a loopback address; the live view has no authentication (whoever reaches the port can watch the run): add --live-any to serve it there anyway",
+            addr.ip()
+        );
+    }
+    Ok(addr)
 }
 
 /// `--ghosts`: a count, or `all`.

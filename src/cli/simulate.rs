@@ -5,13 +5,15 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::{Context, bail};
-use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapRecorder, Recorder};
+use nbar_app::record::{self, AtomicFile, CsvRecorder, JsonRecorder, McapEncoding, McapRecorder, Recorder};
 use nbar_solver::{
     AtChangePoint, Event, Inversion, Mechanism, OnLimit, RunSettings, Schedule, Simulation,
     SimulationOptions, State,
 };
 
-use super::args::{ChangePointChoice, LimitChoice, SimulateArgs, parse_sweep, parse_times};
+use super::args::{
+    ChangePointChoice, EncodingChoice, LimitChoice, SimulateArgs, parse_live, parse_sweep, parse_times,
+};
 use super::input::{Loaded, driver_value, ground_link, load};
 use super::output::{Output, file_output, open_output};
 use crate::safety::{self, check_interrupt, check_outputs, is_stdout};
@@ -56,6 +58,9 @@ pub(super) fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let mut outputs = open_outputs(args, &m, &label, sweep, (&file_name, &file_bytes))?;
+    if let Some(live) = live_output(args, &m, sweep)? {
+        outputs.push(live);
+    }
     if let Some(e) = run(&mut sim, &mut outputs, ground.as_ref())? {
         // Outputs are dropped uncommitted: their temporary files are removed.
         return Err(anyhow::Error::new(e).context(format!("{label}: at step {}", sim.step() + 1)));
@@ -73,6 +78,36 @@ pub(super) fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         commit()?;
     }
     Ok(report_events(&sim, first, &label, on_limit, sweep))
+}
+
+/// The live view (`--live`): its server started on the address given and a client subscribed
+/// (the run waits for one, or for an interrupt), as an output without a file.
+fn live_output<'a>(args: &SimulateArgs, m: &'a Mechanism, sweep: bool) -> anyhow::Result<Option<Output<'a>>> {
+    use nbar_app::live::{LiveRecorder, LiveServer, Pace};
+    let Some(text) = &args.live else {
+        return Ok(None);
+    };
+    let addr = parse_live(text, args.live_any)?;
+    let server = LiveServer::start(addr, m).with_context(|| format!("--live {text}"))?;
+    eprintln!(
+        "live view at ws://{} (Foxglove: Open connection → Foxglove WebSocket); waiting for a client…",
+        server.addr()
+    );
+    if !server.wait_for_subscriber(&|| check_interrupt().is_err()) {
+        return Err(crate::safety::Interrupted.into());
+    }
+    eprintln!("live view: a client subscribed; running");
+    let pace = if args.live_fast {
+        Pace::Fast
+    } else {
+        Pace::RealTime
+    };
+    let bodies = m.system().bodies();
+    Ok(Some(Output {
+        recorder: Box::new(LiveRecorder::new(server, m, &bodies, pace, sweep)),
+        prepare: None,
+        commit: None,
+    }))
 }
 
 /// The run's options from the flags, through the solver's one mapping from run settings to
@@ -218,6 +253,10 @@ fn open_outputs<'a>(
             compressed: !args.mcap_uncompressed,
             centres: centres.clone(),
             forces: forces.clone(),
+            encoding: match args.mcap_encoding {
+                EncodingChoice::Json => McapEncoding::Json,
+                EncodingChoice::Protobuf => McapEncoding::Protobuf,
+            },
         };
         outputs.push(mcap_output(path, m_ref, (file_name, file_bytes), how)?);
     }

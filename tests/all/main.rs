@@ -9,6 +9,7 @@ mod common;
 mod architecture;
 mod cli;
 mod exports;
+mod recording;
 mod reference;
 mod render;
 mod safety;

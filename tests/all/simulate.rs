@@ -207,6 +207,8 @@ fn csv_json_and_mcap_agree() {
         &json,
         "--mcap",
         &mcap,
+        "--mcap-encoding",
+        "json",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let table = Table::parse(&std::fs::read_to_string(&csv).unwrap());
@@ -666,8 +668,9 @@ fn mcap_chunks_are_compressed_unless_asked_not_to_be() {
         assert!(o.status.success(), "{}", stderr(&o));
     }
     let (a, b) = (std::fs::read(&packed).unwrap(), std::fs::read(&plain).unwrap());
+    // Protobuf's doubles are eight bytes each, of which the changing ones compress little.
     assert!(
-        a.len() * 5 < b.len(),
+        a.len() * 3 < b.len(),
         "{} bytes compressed, {} plain",
         a.len(),
         b.len()
@@ -716,6 +719,8 @@ fn instant_centres_in_every_output() {
         &json,
         "--mcap",
         &mcap,
+        "--mcap-encoding",
+        "json",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let t = Table::parse(&std::fs::read_to_string(&csv).unwrap());
@@ -872,6 +877,8 @@ fn forces_in_the_mcap() {
         &csv,
         "--mcap",
         &mcap,
+        "--mcap-encoding",
+        "json",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let table = Table::parse(&std::fs::read_to_string(&csv).unwrap());

@@ -8,6 +8,8 @@
 
 #[cfg(any(test, feature = "bench-hooks"))]
 pub mod bench_hooks;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod live;
 #[cfg(all(feature = "gui", not(target_arch = "wasm32")))]
 pub mod native;
 pub mod record;

@@ -85,12 +85,19 @@ impl ForceColumns {
 
     /// The values of the last update, in the order of the header (none at a singular pose).
     fn values(&self) -> Option<Vec<f64>> {
-        if !self.solved {
-            return None;
-        }
         let mut v = Vec::with_capacity(self.names.len());
-        self.forces.values(self.dynamics.as_ref(), &mut v);
-        Some(v)
+        self.values_into(&mut v).then_some(v)
+    }
+
+    /// Writes the values of the last update into `out` (its buffer reused), in the order of the
+    /// header; false, and `out` empty, at a singular pose. A value that has none (a mechanical
+    /// advantage where the effort is zero) is not finite.
+    pub fn values_into(&self, out: &mut Vec<f64>) -> bool {
+        out.clear();
+        if self.solved {
+            self.forces.values(self.dynamics.as_ref(), out);
+        }
+        self.solved
     }
 
     /// Appends the CSV fields of the last update (empty at a singular pose, where the force

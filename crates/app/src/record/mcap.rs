@@ -1,216 +1,53 @@
-//! The MCAP recorder: the per-step state (JSON, with its schema) and a `foxglove.SceneUpdate` per
-//! step, the mechanism file as an attachment, the run's events and the version as metadata.
+//! The MCAP recorder: per step the state (`nbar.State`) and the 3-D scene (`foxglove.SceneUpdate`),
+//! in protobuf with their schemas as `FileDescriptorSet`s (or, asked for, as JSON with JSON
+//! Schemas); the mechanism file as an attachment, the run's events and the version as metadata.
 
 use std::collections::BTreeMap;
 use std::io::{self, Seek, Write};
+use std::sync::{Arc, Mutex};
 
-use nbar_solver::{Body, DriverValue, Event, LoopSystem, Mechanism, State};
-use serde_json::{Value, json};
+use nbar_solver::{Body, DriverValue, Event, Mechanism, State};
 
 use super::centres::CentreColumns;
 use super::forces::ForceColumns;
 use super::json::{events_json, push_row_json, push_state_json, state_schema};
-use super::number::{COORDINATE_TOLERANCE, push_coordinate, push_number};
+use super::json_scene::{push_scene_update, scene_update_schema};
 use super::pipeline::{Chunk, Pipeline, Row, Text};
+use super::proto_scene::{SceneProto, scene_descriptor};
+use super::proto_state::{STATE_MESSAGE, push_state_proto, state_descriptor};
 use super::recorder::{Recorder, vector_info};
-
-/// An identity rotation, as a scene's poses write it.
-const IDENTITY: &str = r#""orientation":{"x":0,"y":0,"z":0,"w":1}"#;
-
-/// Appends a `foxglove.SceneUpdate` message drawing the mechanism in the x–y plane: the links as one
-/// line list over the joints (a segment a link, a plate's outline closed), each joint as a sphere
-/// (ground joints grey), and each of `arrows` (a tail and the arrow's vector) as a red arrow: the
-/// pins' forces. Its coordinates are written at the precision they are drawn at (see
-/// `push_coordinate`): the state message beside it carries every digit.
-pub fn push_scene_update(
-    buf: &mut String,
-    system: &LoopSystem,
-    bodies: &[Body],
-    state: &State,
-    arrows: &[(glam::DVec2, glam::DVec2)],
-    log_time_ns: u64,
-) {
-    use std::fmt::Write as _;
-    let size = system.size();
-    let tolerance = COORDINATE_TOLERANCE * size;
-    let point = |buf: &mut String, x: f64, y: f64| {
-        buf.push_str("{\"x\":");
-        push_coordinate(buf, x, tolerance);
-        buf.push_str(",\"y\":");
-        push_coordinate(buf, y, tolerance);
-        buf.push_str(",\"z\":0}");
-    };
-    write!(
-        buf,
-        r#"{{"deletions":[],"entities":[{{"timestamp":{{"sec":{},"nsec":{}}},"frame_id":"world","id":"mechanism","lifetime":{{"sec":0,"nsec":0}},"frame_locked":false,"metadata":[],"cubes":[],"cylinders":[],"triangles":[],"texts":[],"models":[],"arrows":["#,
-        log_time_ns / 1_000_000_000,
-        log_time_ns % 1_000_000_000
-    ).unwrap_or_default();
-    for (i, (from, v)) in arrows.iter().enumerate() {
-        if i > 0 {
-            buf.push(',');
-        }
-        // The arrow points along +x of its pose: turned about z by the force's angle.
-        let (len, half) = (v.length(), 0.5 * v.to_angle());
-        buf.push_str("{\"pose\":{\"position\":");
-        point(buf, from.x, from.y);
-        buf.push_str(",\"orientation\":{\"x\":0,\"y\":0,\"z\":");
-        push_number(buf, half.sin());
-        buf.push_str(",\"w\":");
-        push_number(buf, half.cos());
-        buf.push_str("}},\"shaft_length\":");
-        push_number(buf, 0.8 * len);
-        buf.push_str(",\"shaft_diameter\":");
-        push_number(buf, 0.008 * size);
-        buf.push_str(",\"head_length\":");
-        push_number(buf, 0.2 * len);
-        buf.push_str(",\"head_diameter\":");
-        push_number(buf, 0.024 * size);
-        buf.push_str(r#","color":{"r":0.8,"g":0.12,"b":0.12,"a":1}}"#);
-    }
-    buf.push_str("],\"spheres\":[");
-    let d = 0.03 * size;
-    for (i, (j, s)) in system.joints.iter().zip(&state.joints).enumerate() {
-        if i > 0 {
-            buf.push(',');
-        }
-        buf.push_str("{\"pose\":{\"position\":");
-        point(buf, s.p.x, s.p.y);
-        write!(buf, ",{IDENTITY}}},\"size\":{{\"x\":").unwrap_or_default();
-        push_number(buf, d);
-        buf.push_str(",\"y\":");
-        push_number(buf, d);
-        buf.push_str(",\"z\":");
-        push_number(buf, d);
-        buf.push_str(if j.ground {
-            r#"},"color":{"r":0.45,"g":0.45,"b":0.45,"a":1}}"#
-        } else {
-            r#"},"color":{"r":0.9,"g":0.5,"b":0.1,"a":1}}"#
-        });
-    }
-    buf.push_str("],\"lines\":[");
-    push_links(buf, bodies, state, size, &point);
-    buf.push_str("]}]}");
-}
-
-/// The links of a scene update: one line list over the joints, each joint's position once (by
-/// `point`), a segment a link and a plate's outline closed; nothing where no link moves.
-fn push_links(
-    buf: &mut String,
-    bodies: &[Body],
-    state: &State,
-    size: f64,
-    point: &dyn Fn(&mut String, f64, f64),
-) {
-    use std::fmt::Write as _;
-    let mut links = bodies
-        .iter()
-        .filter(|b| b.angle.is_some() && b.joints.len() >= 2)
-        .peekable();
-    if links.peek().is_some() {
-        buf.push_str(r#"{"type":2,"pose":{"position":{"x":0,"y":0,"z":0},"#);
-        buf.push_str(IDENTITY);
-        buf.push_str(r#"},"thickness":"#);
-        push_number(buf, 0.01 * size);
-        buf.push_str(
-            r#","scale_invariant":false,"color":{"r":0.2,"g":0.4,"b":0.8,"a":1},"colors":[],"indices":["#,
-        );
-        let mut first = true;
-        for b in links {
-            let n = b.joints.len();
-            let segments = if n > 2 { n } else { 1 };
-            for k in 0..segments {
-                let (from, to) = (b.joints[k], b.joints[(k + 1) % n]);
-                if !first {
-                    buf.push(',');
-                }
-                first = false;
-                write!(buf, "{from},{to}").unwrap_or_default();
-            }
-        }
-        buf.push_str("],\"points\":[");
-        for (i, s) in state.joints.iter().enumerate() {
-            if i > 0 {
-                buf.push(',');
-            }
-            point(buf, s.p.x, s.p.y);
-        }
-        buf.push_str("]}");
-    }
-}
-
-/// A JSON Schema for the `foxglove.SceneUpdate` messages nbar writes (the parts of the published
-/// schema that they use, with its field names, types and required fields).
-pub fn scene_update_schema() -> Value {
-    let number = json!({"type": "number"});
-    let xyz = json!({"type": "object", "properties": {"x": number, "y": number, "z": number}, "required": ["x", "y", "z"]});
-    let quaternion = json!({"type": "object", "properties": {"x": number, "y": number, "z": number, "w": number}, "required": ["x", "y", "z", "w"]});
-    let pose = json!({"type": "object", "properties": {"position": xyz, "orientation": quaternion}, "required": ["position", "orientation"]});
-    let color = json!({"type": "object", "properties": {"r": number, "g": number, "b": number, "a": number}, "required": ["r", "g", "b", "a"]});
-    let time = json!({"type": "object", "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}, "required": ["sec", "nsec"]});
-    let line = json!({
-        "title": "foxglove.LinePrimitive",
-        "type": "object",
-        "properties": {
-            "type": {"enum": [0, 1, 2]},
-            "pose": pose, "thickness": number, "scale_invariant": {"type": "boolean"},
-            "points": {"type": "array", "items": xyz},
-            "color": color, "colors": {"type": "array", "items": color},
-            "indices": {"type": "array", "items": {"type": "integer", "minimum": 0}}
-        },
-        "required": ["type", "pose", "thickness", "scale_invariant", "points", "color", "colors", "indices"]
-    });
-    let sphere = json!({
-        "title": "foxglove.SpherePrimitive",
-        "type": "object",
-        "properties": {"pose": pose, "size": xyz, "color": color},
-        "required": ["pose", "size", "color"]
-    });
-    let arrow = json!({
-        "title": "foxglove.ArrowPrimitive",
-        "type": "object",
-        "properties": {
-            "pose": pose, "shaft_length": number, "shaft_diameter": number, "head_length": number,
-            "head_diameter": number, "color": color
-        },
-        "required": ["pose", "shaft_length", "shaft_diameter", "head_length", "head_diameter", "color"]
-    });
-    let unused = json!({"type": "array", "maxItems": 0});
-    json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": "foxglove.SceneUpdate",
-        "description": "An update to the entities displayed in a 3D scene",
-        "type": "object",
-        "properties": {
-            "deletions": {"type": "array", "maxItems": 0},
-            "entities": {"type": "array", "items": {
-                "title": "foxglove.SceneEntity",
-                "type": "object",
-                "properties": {
-                    "timestamp": time, "frame_id": {"type": "string"}, "id": {"type": "string"},
-                    "lifetime": time, "frame_locked": {"type": "boolean"},
-                    "metadata": {"type": "array", "items": {"type": "object", "properties": {"key": {"type": "string"}, "value": {"type": "string"}}, "required": ["key", "value"]}},
-                    "arrows": {"type": "array", "items": arrow}, "cubes": unused, "spheres": {"type": "array", "items": sphere},
-                    "cylinders": unused, "lines": {"type": "array", "items": line},
-                    "triangles": unused, "texts": unused, "models": unused
-                },
-                "required": ["timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes",
-                             "spheres", "cylinders", "lines", "triangles", "texts", "models"]
-            }}
-        },
-        "required": ["deletions", "entities"]
-    })
-}
 
 /// Topic of the per-step state.
 pub const STATE_TOPIC: &str = "/nbar/state";
 /// Topic of the 3-D scene.
 pub const SCENE_TOPIC: &str = "/nbar/scene";
 
-/// MCAP: a state channel (JSON, [`state_schema`]) and a `foxglove.SceneUpdate` channel per step
-/// (with the pins' forces as arrows when it records forces), the mechanism file as an attachment
-/// and the nbar version as metadata. Message times are the run's t in
-/// nanoseconds; in a sweep (where t does not advance) each step counts one millisecond.
+/// How a recording's messages are encoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum McapEncoding {
+    /// Binary protobuf: Foxglove's own `foxglove.SceneUpdate` and nbar's `nbar.State`, each
+    /// channel's schema a `FileDescriptorSet` in the file. The default: several times faster to
+    /// write than JSON, and smaller.
+    #[default]
+    Protobuf,
+    /// JSON text, each channel's schema a JSON Schema (`--mcap-encoding json`).
+    Json,
+}
+
+impl McapEncoding {
+    /// The name of the encoding, as MCAP's registry spells it (a channel's message encoding).
+    pub fn name(self) -> &'static str {
+        match self {
+            McapEncoding::Protobuf => "protobuf",
+            McapEncoding::Json => "json",
+        }
+    }
+}
+
+/// MCAP: a state channel and a `foxglove.SceneUpdate` channel per step (with the pins' forces as
+/// arrows when it records forces), the mechanism file as an attachment and the nbar version as
+/// metadata. Message times are the run's t in nanoseconds; in a sweep (where t does not advance)
+/// each step counts one millisecond.
 pub struct McapRecorder<'m, W: Write + Seek> {
     writer: mcap::Writer<W>,
     mechanism: &'m Mechanism,
@@ -218,7 +55,12 @@ pub struct McapRecorder<'m, W: Write + Seek> {
     state_channel: u16,
     scene_channel: u16,
     sweep: bool,
+    encoding: McapEncoding,
     buf: String,
+    bytes: Vec<u8>,
+    /// The forces' values of a step (a buffer kept for the run).
+    values: Vec<f64>,
+    scene: SceneProto,
     centres: Option<CentreColumns>,
     forces: Option<ForceColumns>,
     /// Length per unit force of the force arrows: fixed at the first step with forces, so that the
@@ -238,6 +80,22 @@ fn log_time(sweep: bool, step: usize, t: f64) -> u64 {
     }
 }
 
+/// Writes one message.
+fn write_message<W: Write + Seek>(
+    writer: &mut mcap::Writer<W>,
+    channel: u16,
+    (step, ns): (usize, u64),
+    data: &[u8],
+) -> io::Result<()> {
+    let header = mcap::records::MessageHeader {
+        channel_id: channel,
+        sequence: step as u32,
+        log_time: ns,
+        publish_time: ns,
+    };
+    writer.write_to_known_channel(&header, data).map_err(mcap_error)
+}
+
 /// Writes a formatted chunk's messages: per row, its state message and its scene update (the two
 /// pieces the format marked).
 fn write_chunk<W: Write + Seek>(
@@ -246,22 +104,12 @@ fn write_chunk<W: Write + Seek>(
     sweep: bool,
     c: &Chunk<'_>,
 ) -> io::Result<()> {
-    let mut from = 0;
+    let (data, mut from) = (c.data(), 0);
     for (k, row) in c.rows.iter().enumerate() {
         let ns = log_time(sweep, row.step, row.t);
         for (piece, channel) in channels.into_iter().enumerate() {
             let to = c.ends[2 * k + piece];
-            writer
-                .write_to_known_channel(
-                    &mcap::records::MessageHeader {
-                        channel_id: channel,
-                        sequence: row.step as u32,
-                        log_time: ns,
-                        publish_time: ns,
-                    },
-                    &c.text.as_bytes()[from..to],
-                )
-                .map_err(mcap_error)?;
+            write_message(writer, channel, (row.step, ns), &data[from..to])?;
             from = to;
         }
     }
@@ -273,7 +121,7 @@ fn mcap_error(e: mcap::McapError) -> io::Error {
 }
 
 /// How a recording is written.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct McapOptions {
     /// The run is a sweep, whose time does not advance: log times one millisecond a step.
     pub sweep: bool,
@@ -284,6 +132,8 @@ pub struct McapOptions {
     pub centres: Option<CentreColumns>,
     /// The forces the state messages carry and the scene draws as arrows, if any.
     pub forces: Option<ForceColumns>,
+    /// How the messages are encoded.
+    pub encoding: McapEncoding,
 }
 
 /// The compression of a recording's chunks (see [`McapOptions::compressed`]).
@@ -301,6 +151,52 @@ fn chunk_compression(compressed: bool) -> Option<mcap::Compression> {
     }
 }
 
+/// The pipeline's format of a row (no centres, no forces): its state message, then its scene.
+fn row_format(
+    m: &Mechanism,
+    bodies: &[Body],
+    sweep: bool,
+    encoding: McapEncoding,
+    scene: &SceneProto,
+) -> Arc<super::pipeline::Format> {
+    let (system, bodies) = (Arc::new(m.system().clone()), bodies.to_vec());
+    match encoding {
+        McapEncoding::Json => Arc::new(move |row: &Row, out: &mut Text| {
+            push_row_json(&mut out.text, &system, row);
+            out.mark();
+            let ns = log_time(sweep, row.step, row.t);
+            push_scene_update(&mut out.text, &system, &bodies, &row.state, &[], ns);
+            out.mark();
+        }),
+        McapEncoding::Protobuf => {
+            // Each worker takes a scene message from the pool for a row and puts it back: one
+            // per worker, made once.
+            let (pool, first) = (Mutex::new(Vec::<SceneProto>::new()), scene.clone());
+            Arc::new(move |row: &Row, out: &mut Text| {
+                let at = (row.step, row.t);
+                push_state_proto(
+                    &mut out.bytes,
+                    &system,
+                    at,
+                    &row.input,
+                    &row.state,
+                    None,
+                    None,
+                    &mut Vec::new(),
+                );
+                out.mark();
+                let taken = pool.lock().ok().and_then(|mut p| p.pop());
+                let mut scene = taken.unwrap_or_else(|| first.clone());
+                scene.push(&mut out.bytes, &row.state, &[], log_time(sweep, row.step, row.t));
+                out.mark();
+                if let Ok(mut p) = pool.lock() {
+                    p.push(scene);
+                }
+            })
+        }
+    }
+}
+
 impl<'m, W: Write + Seek> McapRecorder<'m, W> {
     /// Starts the recording; `file` is the mechanism file's name and bytes, attached as they are.
     ///
@@ -314,6 +210,34 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
         bodies: Vec<Body>,
     ) -> io::Result<Self> {
         Self::start(out, mechanism, file, how, bodies, true)
+    }
+
+    /// The two channels (state, scene) and their schemas.
+    fn channels(writer: &mut mcap::Writer<W>, m: &Mechanism, how: &McapOptions) -> io::Result<[u16; 2]> {
+        let ((state_name, state_data), (scene_name, scene_data), schema_encoding) = match how.encoding {
+            McapEncoding::Json => {
+                let state = state_schema(m.system(), how.centres.as_ref(), how.forces.as_ref());
+                let state = (STATE_MESSAGE.to_string(), state.to_string().into_bytes());
+                let scene = (
+                    "foxglove.SceneUpdate".to_string(),
+                    scene_update_schema().to_string().into_bytes(),
+                );
+                (state, scene, "jsonschema")
+            }
+            McapEncoding::Protobuf => (
+                (STATE_MESSAGE.to_string(), state_descriptor()),
+                scene_descriptor(),
+                "protobuf",
+            ),
+        };
+        let state = (writer.add_schema(&state_name, schema_encoding, &state_data)).map_err(mcap_error)?;
+        let scene = (writer.add_schema(&scene_name, schema_encoding, &scene_data)).map_err(mcap_error)?;
+        let encoding = how.encoding.name();
+        let none = BTreeMap::new();
+        Ok([
+            (writer.add_channel(state, STATE_TOPIC, encoding, &none)).map_err(mcap_error)?,
+            (writer.add_channel(scene, SCENE_TOPIC, encoding, &none)).map_err(mcap_error)?,
+        ])
     }
 
     fn start(
@@ -337,28 +261,7 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
         let options = options.compression_level(1).compression_threads(0);
         let mut writer = options.create(out).map_err(mcap_error)?;
         let system = mechanism.system();
-        let state_schema = writer
-            .add_schema(
-                "nbar.State",
-                "jsonschema",
-                state_schema(system, how.centres.as_ref(), how.forces.as_ref())
-                    .to_string()
-                    .as_bytes(),
-            )
-            .map_err(mcap_error)?;
-        let scene_schema = writer
-            .add_schema(
-                "foxglove.SceneUpdate",
-                "jsonschema",
-                scene_update_schema().to_string().as_bytes(),
-            )
-            .map_err(mcap_error)?;
-        let state_channel = writer
-            .add_channel(state_schema, STATE_TOPIC, "json", &BTreeMap::new())
-            .map_err(mcap_error)?;
-        let scene_channel = writer
-            .add_channel(scene_schema, SCENE_TOPIC, "json", &BTreeMap::new())
-            .map_err(mcap_error)?;
+        let [state_channel, scene_channel] = Self::channels(&mut writer, mechanism, &how)?;
         writer
             .attach(&mcap::Attachment {
                 log_time: 0,
@@ -378,16 +281,9 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
                 metadata: meta,
             })
             .map_err(mcap_error)?;
-        let pipeline = (how.centres.is_none() && how.forces.is_none()).then(|| {
-            let (system, bodies) = (std::sync::Arc::new(system.clone()), bodies.clone());
-            Pipeline::new(std::sync::Arc::new(move |row: &Row, out: &mut Text| {
-                push_row_json(&mut out.text, &system, row);
-                out.mark();
-                let ns = log_time(sweep, row.step, row.t);
-                push_scene_update(&mut out.text, &system, &bodies, &row.state, &[], ns);
-                out.mark();
-            }))
-        });
+        let scene = SceneProto::new(system, &bodies);
+        let pipeline = (how.centres.is_none() && how.forces.is_none())
+            .then(|| Pipeline::new(row_format(mechanism, &bodies, sweep, how.encoding, &scene)));
         Ok(McapRecorder {
             pipeline,
             writer,
@@ -396,11 +292,95 @@ impl<'m, W: Write + Seek> McapRecorder<'m, W> {
             state_channel,
             scene_channel,
             sweep,
+            encoding: how.encoding,
             buf: String::new(),
+            bytes: Vec::new(),
+            values: Vec::new(),
+            scene,
             centres: how.centres,
             forces: how.forces,
             arrow_scale: None,
         })
+    }
+
+    /// The pins' forces at `state` (already solved) as arrows, at the run's scale (fixed at the
+    /// first step with forces); none without forces.
+    fn arrows(&mut self, state: &State) -> Vec<(glam::DVec2, glam::DVec2)> {
+        let Some(f) = &self.forces else {
+            return Vec::new();
+        };
+        let mut arrows = f.pin_forces(state);
+        let max = arrows.iter().map(|(_, v)| v.length()).fold(0.0, f64::max);
+        if self.arrow_scale.is_none() && max > 0.0 {
+            self.arrow_scale = Some(0.25 * self.mechanism.system().size() / max);
+        }
+        let k = self.arrow_scale.unwrap_or(0.0);
+        arrows.retain(|(_, v)| v.length() > 1e-12 * max);
+        arrows.iter_mut().for_each(|(_, v)| *v *= k);
+        arrows
+    }
+
+    /// Records a step one message after the other (with centres or forces, which are solved here).
+    fn record_here(&mut self, step: usize, t: f64, input: &[DriverValue], state: &State) -> io::Result<()> {
+        let ns = log_time(self.sweep, step, t);
+        let system = self.mechanism.system();
+        if let Some(c) = &mut self.centres {
+            c.update(state);
+        }
+        match self.encoding {
+            McapEncoding::Json => {
+                self.buf.clear();
+                push_state_json(
+                    &mut self.buf,
+                    system,
+                    step,
+                    t,
+                    input,
+                    state,
+                    self.centres.as_ref(),
+                );
+                if let Some(f) = &mut self.forces {
+                    f.update_into_object(&mut self.buf, state, t)?;
+                }
+                write_message(
+                    &mut self.writer,
+                    self.state_channel,
+                    (step, ns),
+                    self.buf.as_bytes(),
+                )?;
+                let arrows = self.arrows(state);
+                self.buf.clear();
+                push_scene_update(&mut self.buf, system, &self.bodies, state, &arrows, ns);
+                write_message(
+                    &mut self.writer,
+                    self.scene_channel,
+                    (step, ns),
+                    self.buf.as_bytes(),
+                )
+            }
+            McapEncoding::Protobuf => {
+                if let Some(f) = &mut self.forces {
+                    f.update(state, t)?;
+                }
+                self.bytes.clear();
+                let (centres, forces) = (self.centres.as_ref(), self.forces.as_ref());
+                push_state_proto(
+                    &mut self.bytes,
+                    system,
+                    (step, t),
+                    input,
+                    state,
+                    centres,
+                    forces,
+                    &mut self.values,
+                );
+                write_message(&mut self.writer, self.state_channel, (step, ns), &self.bytes)?;
+                let arrows = self.arrows(state);
+                self.bytes.clear();
+                self.scene.push(&mut self.bytes, state, &arrows, ns);
+                write_message(&mut self.writer, self.scene_channel, (step, ns), &self.bytes)
+            }
+        }
     }
 }
 
@@ -435,58 +415,7 @@ impl<W: Write + Seek> Recorder for McapRecorder<'_, W> {
                 state,
             );
         }
-        let ns = log_time(self.sweep, step, t);
-        let system = self.mechanism.system();
-        let sequence = step as u32;
-        self.buf.clear();
-        if let Some(c) = &mut self.centres {
-            c.update(state);
-        }
-        push_state_json(
-            &mut self.buf,
-            system,
-            step,
-            t,
-            input,
-            state,
-            self.centres.as_ref(),
-        );
-        let mut arrows = Vec::new();
-        if let Some(f) = &mut self.forces {
-            f.update_into_object(&mut self.buf, state, t)?;
-            arrows = f.pin_forces(state);
-            let max = arrows.iter().map(|(_, v)| v.length()).fold(0.0, f64::max);
-            if self.arrow_scale.is_none() && max > 0.0 {
-                self.arrow_scale = Some(0.25 * system.size() / max);
-            }
-            let k = self.arrow_scale.unwrap_or(0.0);
-            arrows.retain(|(_, v)| v.length() > 1e-12 * max);
-            arrows.iter_mut().for_each(|(_, v)| *v *= k);
-        }
-        self.writer
-            .write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: self.state_channel,
-                    sequence,
-                    log_time: ns,
-                    publish_time: ns,
-                },
-                self.buf.as_bytes(),
-            )
-            .map_err(mcap_error)?;
-        self.buf.clear();
-        push_scene_update(&mut self.buf, system, &self.bodies, state, &arrows, ns);
-        self.writer
-            .write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: self.scene_channel,
-                    sequence,
-                    log_time: ns,
-                    publish_time: ns,
-                },
-                self.buf.as_bytes(),
-            )
-            .map_err(mcap_error)
+        self.record_here(step, t, input, state)
     }
 
     fn finish(mut self: Box<Self>, events: &[Event]) -> io::Result<()> {
@@ -518,58 +447,81 @@ mod tests {
 
     /// Messages formatted on worker threads come out as the recorder formats them one by one: per
     /// step, the state message then the scene update, each with the step's sequence and log time,
-    /// over several chunks of a run of Jansen's leg.
+    /// over several chunks of a run of Jansen's leg, in both encodings.
     #[test]
     fn threaded_messages_are_the_messages_in_turn() {
         let m = Mechanism::from_json(include_str!("../../../../assets/examples/jansen.json")).unwrap();
-        let options = nbar_solver::SimulationOptions {
-            schedule: nbar_solver::Schedule::Time {
-                dt: m.turn_dt(),
-                steps: 2200,
-            },
-            ..Default::default()
-        };
-        let mut sim = nbar_solver::Simulation::new(&m, options).unwrap();
-        let how = McapOptions {
-            sweep: false,
-            compressed: true,
-            centres: None,
-            forces: None,
-        };
-        let bodies = m.system().bodies();
-        let mut out = std::io::Cursor::new(Vec::new());
-        let mut rec =
-            Box::new(McapRecorder::new(&mut out, &m, ("jansen.json", b"{}"), how, bodies.clone()).unwrap());
-        assert!(rec.pipeline.is_some());
-        let mut expected = Vec::new();
-        loop {
-            let (step, t, s) = (sim.step(), sim.time(), sim.state());
-            rec.record(step, t, sim.input(), s).unwrap();
-            let ns = log_time(false, step, t);
-            let mut state = String::new();
-            push_state_json(&mut state, m.system(), step, t, sim.input(), s, None);
-            let mut scene = String::new();
-            push_scene_update(&mut scene, m.system(), &bodies, s, &[], ns);
-            expected.push((STATE_TOPIC, step as u32, ns, state));
-            expected.push((SCENE_TOPIC, step as u32, ns, scene));
-            if !sim.advance().unwrap() {
-                break;
+        for encoding in [McapEncoding::Json, McapEncoding::Protobuf] {
+            let options = nbar_solver::SimulationOptions {
+                schedule: nbar_solver::Schedule::Time {
+                    dt: m.turn_dt(),
+                    steps: 2200,
+                },
+                ..Default::default()
+            };
+            let mut sim = nbar_solver::Simulation::new(&m, options).unwrap();
+            let how = McapOptions {
+                compressed: true,
+                encoding,
+                ..Default::default()
+            };
+            let bodies = m.system().bodies();
+            let mut scene = SceneProto::new(m.system(), &bodies);
+            let mut out = std::io::Cursor::new(Vec::new());
+            let mut rec = Box::new(
+                McapRecorder::new(&mut out, &m, ("jansen.json", b"{}"), how, bodies.clone()).unwrap(),
+            );
+            assert!(rec.pipeline.is_some());
+            let mut expected = Vec::new();
+            loop {
+                let (step, t, s) = (sim.step(), sim.time(), sim.state());
+                rec.record(step, t, sim.input(), s).unwrap();
+                let ns = log_time(false, step, t);
+                let (mut state, mut drawn) = (String::new(), String::new());
+                let (mut state_bytes, mut scene_bytes) = (Vec::new(), Vec::new());
+                if encoding == McapEncoding::Json {
+                    push_state_json(&mut state, m.system(), step, t, sim.input(), s, None);
+                    push_scene_update(&mut drawn, m.system(), &bodies, s, &[], ns);
+                    (state_bytes, scene_bytes) = (state.into_bytes(), drawn.into_bytes());
+                } else {
+                    push_state_proto(
+                        &mut state_bytes,
+                        m.system(),
+                        (step, t),
+                        sim.input(),
+                        s,
+                        None,
+                        None,
+                        &mut Vec::new(),
+                    );
+                    scene.push(&mut scene_bytes, s, &[], ns);
+                }
+                expected.push((STATE_TOPIC, step as u32, ns, state_bytes));
+                expected.push((SCENE_TOPIC, step as u32, ns, scene_bytes));
+                if !sim.advance().unwrap() {
+                    break;
+                }
             }
-        }
-        rec.finish(sim.events()).unwrap();
-        let bytes = out.into_inner();
-        let got: Vec<_> = mcap::MessageStream::new(&bytes)
-            .unwrap()
-            .map(|m| {
-                let m = m.unwrap();
-                let text = String::from_utf8(m.data.to_vec()).unwrap();
-                (m.channel.topic.clone(), m.sequence, m.log_time, text)
-            })
-            .collect();
-        assert_eq!(got.len(), expected.len());
-        for (g, e) in got.iter().zip(&expected) {
-            assert_eq!((g.0.as_str(), g.1, g.2), (e.0, e.1, e.2));
-            assert!(g.3 == e.3, "step {}: the {} message differs", e.1, e.0);
+            rec.finish(sim.events()).unwrap();
+            let bytes = out.into_inner();
+            let got: Vec<_> = mcap::MessageStream::new(&bytes)
+                .unwrap()
+                .map(|m| {
+                    let m = m.unwrap();
+                    assert_eq!(m.channel.message_encoding, encoding.name());
+                    (m.channel.topic.clone(), m.sequence, m.log_time, m.data.to_vec())
+                })
+                .collect();
+            assert_eq!(got.len(), expected.len());
+            for (g, e) in got.iter().zip(&expected) {
+                assert_eq!((g.0.as_str(), g.1, g.2), (e.0, e.1, e.2));
+                assert!(
+                    g.3 == e.3,
+                    "{encoding:?}, step {}: the {} message differs",
+                    e.1,
+                    e.0
+                );
+            }
         }
     }
 }

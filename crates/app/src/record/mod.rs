@@ -8,9 +8,12 @@ mod centres;
 mod csv;
 mod forces;
 mod json;
+mod json_scene;
 mod mcap;
 mod number;
 mod pipeline;
+mod proto_scene;
+mod proto_state;
 mod recorder;
 
 pub use atomic::{AtomicFile, read_input, write_atomic};
@@ -18,8 +21,11 @@ pub use centres::CentreColumns;
 pub use csv::{CsvRecorder, csv_field};
 pub use forces::{ForceColumns, POWER_TOLERANCE};
 pub use json::{JsonRecorder, events_json, push_state_json, state_schema};
-pub use mcap::{McapOptions, McapRecorder, SCENE_TOPIC, STATE_TOPIC, push_scene_update, scene_update_schema};
+pub use json_scene::{push_scene_update, scene_update_schema};
+pub use mcap::{McapEncoding, McapOptions, McapRecorder, SCENE_TOPIC, STATE_TOPIC};
 pub use number::push_number;
+pub use proto_scene::{SceneProto, scene_descriptor};
+pub use proto_state::{STATE_MESSAGE, STATE_PROTO, push_state_proto, state_descriptor};
 pub use recorder::{Recorder, columns, vector_info};
 
 #[cfg(test)]

@@ -27,23 +27,26 @@ pub struct Row {
     pub state: State,
 }
 
-/// A row's text as it is formatted: the text, and the ends of the pieces a format marks (an MCAP
-/// recording's two messages a step).
+/// A row's output as it is formatted: text (CSV, JSON) or bytes (protobuf) — a format writes one
+/// of the two — and the ends of the pieces a format marks (an MCAP recording's two messages a step).
 #[derive(Debug, Default)]
 pub struct Text {
     /// The text so far.
     pub text: String,
+    /// The bytes so far.
+    pub bytes: Vec<u8>,
     ends: Vec<usize>,
 }
 
 impl Text {
-    /// Marks the end of a piece of the text.
+    /// Marks the end of a piece of the output (in the text, or in the bytes).
     pub fn mark(&mut self) {
-        self.ends.push(self.text.len());
+        self.ends.push(self.text.len() + self.bytes.len());
     }
 
     fn clear(&mut self) {
         self.text.clear();
+        self.bytes.clear();
         self.ends.clear();
     }
 }
@@ -51,15 +54,28 @@ impl Text {
 /// Appends one row's text.
 pub type Format = dyn Fn(&Row, &mut Text) + Send + Sync;
 
-/// A formatted chunk, as the sink is handed it (oldest first): its rows, their text, and the ends
-/// of the pieces the format marked.
+/// A formatted chunk, as the sink is handed it (oldest first): its rows, their text or bytes, and
+/// the ends of the pieces the format marked.
 pub struct Chunk<'a> {
     /// The rows.
     pub rows: &'a [Row],
     /// Their text.
     pub text: &'a str,
-    /// The marked ends, in `text`.
+    /// Their bytes.
+    pub bytes: &'a [u8],
+    /// The marked ends, in `text` or in `bytes`.
     pub ends: &'a [usize],
+}
+
+impl Chunk<'_> {
+    /// What the format wrote: the bytes, or the text as bytes.
+    pub fn data(&self) -> &[u8] {
+        if self.bytes.is_empty() {
+            self.text.as_bytes()
+        } else {
+            self.bytes
+        }
+    }
 }
 
 /// Where formatted chunks go.
@@ -96,6 +112,7 @@ impl Job {
         Chunk {
             rows: &self.rows[..self.len],
             text: &self.text.text,
+            bytes: &self.text.bytes,
             ends: &self.text.ends,
         }
     }

@@ -249,6 +249,7 @@ impl NbarApp {
                         compressed: true,
                         centres,
                         forces,
+                        encoding: crate::record::McapEncoding::Protobuf,
                     },
                     s.mechanism.system().bodies(),
                 )
