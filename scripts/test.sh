@@ -76,6 +76,13 @@ python3 scripts/mcap-check/validate.py $mcaps
 node scripts/mcap-check/validate.mjs $mcaps
 pairs=$(for f in "$rec"/*.csv; do echo "${f%.csv}.mcap $f"; done)
 python3 scripts/mcap-check/against_csv.py $pairs
+echo "== The live view read by Foxglove's own protocol client (@foxglove/ws-protocol) at 1 000 steps/s"
+$nbar simulate assets/examples/jansen.json --steps 2000 --dt 0.001 --live 127.0.0.1:0 --csv "$rec/live.csv" 2>"$rec/live.err" &
+live=$!
+for _ in $(seq 200); do grep -q "ws://" "$rec/live.err" 2>/dev/null && break; sleep 0.05; done
+addr=$(grep -o "ws://[0-9.:]*" "$rec/live.err" | head -1 | cut -c6-)
+node scripts/mcap-check/live.mjs "$addr" "$rec/live.csv"
+wait $live
 echo "== CSV read by Python's csv module (no comment lines unless --csv-metadata)"
 $nbar simulate assets/examples/fourbar-weight.json --steps 90 --forces --centres --csv "$rec/plain.csv" 2>/dev/null
 python3 - "$rec/plain.csv" <<'PY'

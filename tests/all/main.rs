@@ -9,6 +9,7 @@ mod common;
 mod architecture;
 mod cli;
 mod exports;
+mod live;
 mod recording;
 mod reference;
 mod render;
