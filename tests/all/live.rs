@@ -143,7 +143,13 @@ fn a_live_view_refuses_what_it_cannot_serve() {
     }
     assert!(
         String::from_utf8_lossy(
-            &nbar(&["simulate", "assets/examples/fourbar-crank-rocker.json", "--live", "0.0.0.0:1"]).stderr
+            &nbar(&[
+                "simulate",
+                "assets/examples/fourbar-crank-rocker.json",
+                "--live",
+                "0.0.0.0:1"
+            ])
+            .stderr
         )
         .contains("--live-any")
     );

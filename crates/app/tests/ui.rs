@@ -1857,3 +1857,66 @@ fn four_poses_draw_burmester_curves_and_two_clicks_pair_a_four_bar() {
         "nothing used yet"
     );
 }
+
+/// View → "Live view in Foxglove", as a person would: the status line says where it serves; a
+/// client (offering the protocol, subscribing to both channels) then gets the steps the sketcher
+/// plays — states and scenes, each scene with a sphere per joint — and the connection closes when
+/// the item is unchecked.
+#[test]
+fn the_live_view_serves_what_the_sketcher_plays() {
+    use tungstenite::client::IntoClientRequest;
+    let mut h = harness();
+    menu(&mut h, "View", "Live view in Foxglove");
+    let status = h.state().status.clone();
+    let addr = status
+        .split("ws://")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no address in the status line: {status}"))
+        .to_string();
+    let mut request = format!("ws://{addr}").into_client_request().unwrap();
+    request
+        .headers_mut()
+        .insert("Sec-WebSocket-Protocol", "foxglove.websocket.v1".parse().unwrap());
+    let (mut ws, _) = tungstenite::connect(request).unwrap();
+    for _ in 0..2 {
+        assert!(ws.read().unwrap().is_text(), "the greeting");
+    }
+    let sub = r#"{"op":"subscribe","subscriptions":[{"id":1,"channelId":1},{"id":2,"channelId":2}]}"#;
+    ws.send(tungstenite::Message::text(sub)).unwrap();
+    h.run_steps(5);
+    h.get_by_role_and_label(egui::accesskit::Role::Button, "Play")
+        .click();
+    for _ in 0..40 {
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let joints = h.state().current().unwrap().mechanism.system().joints.len();
+    if let tungstenite::stream::MaybeTlsStream::Plain(s) = ws.get_ref() {
+        s.set_read_timeout(Some(std::time::Duration::from_secs(5)))
+            .unwrap();
+    }
+    let (mut states, mut scenes) = (0, 0);
+    while states < 10 || scenes < 10 {
+        let tungstenite::Message::Binary(b) = ws.read().unwrap() else {
+            continue;
+        };
+        assert_eq!(b[0], 1, "message data");
+        match u32::from_le_bytes([b[1], b[2], b[3], b[4]]) {
+            1 => states += 1,
+            _ => {
+                let scene = <foxglove::messages::SceneUpdate as prost::Message>::decode(&b[13..]).unwrap();
+                assert_eq!(scene.entities[0].spheres.len(), joints);
+                scenes += 1;
+            }
+        }
+    }
+    menu(&mut h, "View", "Live view in Foxglove");
+    assert!(
+        h.state().status.contains("live view stopped"),
+        "{}",
+        h.state().status
+    );
+    let closed = (0..20_000).any(|_| ws.read().is_err());
+    assert!(closed, "the connection stays open");
+}

@@ -144,6 +144,27 @@ impl LiveServer {
         }
     }
 
+    /// Sends a step to every client: its state and its scene (drawn by `scene`) at its log time,
+    /// encoded into `bytes` (a buffer kept by the caller).
+    pub fn send_step(&self, bytes: &mut Vec<u8>, scene: &mut SceneProto, step: Step<'_>) {
+        bytes.clear();
+        let at = (step.step, step.t);
+        push_state_proto(
+            bytes,
+            step.system,
+            at,
+            step.input,
+            step.state,
+            None,
+            None,
+            &mut Vec::new(),
+        );
+        self.publish(1, step.log_time, &Arc::from(bytes.as_slice()));
+        bytes.clear();
+        scene.push(bytes, step.state, &[], step.log_time);
+        self.publish(2, step.log_time, &Arc::from(bytes.as_slice()));
+    }
+
     /// Frames sent and dropped, over every client so far.
     pub fn counts(&self) -> (u64, u64) {
         let Ok(clients) = self.clients.lock() else {
@@ -232,6 +253,23 @@ fn accept(listener: &TcpListener, greeting: &Arc<[String; 2]>, stop: &AtomicBool
     }
 }
 
+/// One step as a live view sends it.
+#[derive(Debug, Clone, Copy)]
+pub struct Step<'a> {
+    /// The mechanism's loop system.
+    pub system: &'a nbar_solver::LoopSystem,
+    /// The step's index.
+    pub step: usize,
+    /// Its time.
+    pub t: f64,
+    /// Its log time, ns.
+    pub log_time: u64,
+    /// The drivers' values.
+    pub input: &'a [DriverValue],
+    /// The state.
+    pub state: &'a State,
+}
+
 /// How a live view paces the run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pace {
@@ -291,22 +329,16 @@ impl Recorder for LiveRecorder<'_> {
                 std::thread::sleep(due - now);
             }
         }
-        self.bytes.clear();
         let system = self.mechanism.system();
-        push_state_proto(
-            &mut self.bytes,
+        let at = Step {
             system,
-            (step, t),
+            step,
+            t,
+            log_time: ns,
             input,
             state,
-            None,
-            None,
-            &mut Vec::new(),
-        );
-        server.publish(1, ns, &Arc::from(self.bytes.as_slice()));
-        self.bytes.clear();
-        self.scene.push(&mut self.bytes, state, &[], ns);
-        server.publish(2, ns, &Arc::from(self.bytes.as_slice()));
+        };
+        server.send_step(&mut self.bytes, &mut self.scene, at);
         Ok(())
     }
 

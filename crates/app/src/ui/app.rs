@@ -80,6 +80,8 @@ impl NbarApp {
             autosaved: None,
             clipboard: None,
             synthesis: Default::default(),
+            #[cfg(not(target_arch = "wasm32"))]
+            live: None,
         };
         app.rebuild();
         app
@@ -260,6 +262,8 @@ impl eframe::App for NbarApp {
             self.advance(dt);
             ctx.request_repaint();
         }
+        #[cfg(not(target_arch = "wasm32"))]
+        self.feed_live();
         let mut out = Vec::new();
         panels::menu_bar(self, ui, &mut out);
         panels::side_panel(self, ui, &mut out);

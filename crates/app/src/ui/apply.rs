@@ -84,6 +84,10 @@ impl NbarApp {
                 }
             }
             Command::Play(on) => self.playback.playing = on && self.is_current(),
+            #[cfg(not(target_arch = "wasm32"))]
+            Command::Live(on) => self.set_live(on),
+            #[cfg(target_arch = "wasm32")]
+            Command::Live(_) => self.status = "the live view needs the desktop app".into(),
             Command::Backwards(on) => self.playback.backwards = on,
             Command::Seek(k) => {
                 self.playback.playing = false;

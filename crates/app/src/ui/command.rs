@@ -374,6 +374,8 @@ pub enum Command {
     DeleteSelection,
     /// Play or pause.
     Play(bool),
+    /// Serve the run live over the Foxglove WebSocket protocol (desktop), or stop.
+    Live(bool),
     /// Play backwards or forwards.
     Backwards(bool),
     /// Show step k (stops playback).

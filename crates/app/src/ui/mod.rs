@@ -27,6 +27,8 @@ pub mod ends;
 pub mod examples;
 pub mod files;
 pub mod force_run;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod live;
 mod panels;
 pub mod platform;
 pub mod points;

@@ -212,6 +212,9 @@ pub struct NbarApp {
     pub(crate) clipboard: Option<String>,
     /// The synthesis window: its form, the search under way, the designs found.
     pub synthesis: super::synthesis::Synthesis,
+    /// The live view being served (desktop), if on.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub(crate) live: Option<super::live::SketchLive>,
 }
 
 impl NbarApp {

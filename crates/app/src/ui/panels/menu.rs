@@ -34,6 +34,7 @@ pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
                     draft.centres.show,
                     egui::Checkbox::new(&mut draft.centres.centrodes, "Centrodes"),
                 );
+                live_item(app, ui, out);
                 ui.separator();
                 ui.checkbox(&mut draft.forces, "Forces (each pin's, as arrows)");
                 let mut gravity = app
@@ -67,6 +68,31 @@ pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
             }
         });
     });
+}
+
+/// View → "Live view in Foxglove" (desktop): a check box that starts and stops the live view.
+fn live_item(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        ui.separator();
+        let mut on = app.live.is_some();
+        let hover = match &app.live {
+            Some(l) => format!("serving at ws://{}", l.addr()),
+            None => format!(
+                "serve the run over the Foxglove WebSocket protocol at ws://{}",
+                super::super::live::LIVE_ADDR
+            ),
+        };
+        if ui
+            .checkbox(&mut on, "Live view in Foxglove")
+            .on_hover_text(hover)
+            .changed()
+        {
+            out.push(Command::Live(on));
+        }
+    }
+    #[cfg(target_arch = "wasm32")]
+    let _ = (app, ui, out);
 }
 
 fn file_menu(ui: &mut egui::Ui, out: &mut Vec<Command>) {
