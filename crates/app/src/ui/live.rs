@@ -86,7 +86,7 @@ impl NbarApp {
         }
         let run = &solved.run;
         let state = &run.states[k];
-        let shown = match (&self.settings.ground).as_ref().and_then(|g| system.body(g)) {
+        let shown = match self.settings.ground.as_ref().and_then(|g| system.body(g)) {
             Some(body) => {
                 std::borrow::Cow::Owned(nbar_solver::Inversion::of(system, &body, state).invert(state))
             }
