@@ -30,7 +30,8 @@ echo "== building the WASM bundle (profile web)"
 cargo build --profile web --target wasm32-unknown-unknown -p nbar-app --no-default-features --features "$features"
 rm -rf "$out"
 mkdir -p "$out"
-wasm-bindgen --target web --no-typescript --out-dir "$out" --out-name nbar \
+# No `name` section (function names for stack traces: 1.7 MB, 0.48 MB gzipped) nor producers.
+wasm-bindgen --target web --no-typescript --remove-name-section --remove-producers-section --out-dir "$out" --out-name nbar \
   target/wasm32-unknown-unknown/web/nbar_app.wasm
 cp assets/web/index.html "$out/"
 raw=$(stat -c %s "$out/nbar_bg.wasm")

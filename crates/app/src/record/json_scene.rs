@@ -2,7 +2,7 @@
 //! json` form), and a JSON Schema of the parts of Foxglove's schema it uses.
 
 use nbar_solver::{Body, LoopSystem, State};
-use serde_json::{Value, json};
+use serde_json::Value;
 
 use super::number::{COORDINATE_TOLERANCE, push_coordinate, push_number};
 
@@ -132,64 +132,20 @@ fn push_links(
 }
 
 /// A JSON Schema for the `foxglove.SceneUpdate` messages nbar writes (the parts of the published
-/// schema that they use, with its field names, types and required fields).
+/// schema that they use, with its field names, types and required fields): `scene_schema.json`,
+/// read in (a literal instead of code that builds it: smaller in the browser's bundle).
 pub fn scene_update_schema() -> Value {
-    let number = json!({"type": "number"});
-    let xyz = json!({"type": "object", "properties": {"x": number, "y": number, "z": number}, "required": ["x", "y", "z"]});
-    let quaternion = json!({"type": "object", "properties": {"x": number, "y": number, "z": number, "w": number}, "required": ["x", "y", "z", "w"]});
-    let pose = json!({"type": "object", "properties": {"position": xyz, "orientation": quaternion}, "required": ["position", "orientation"]});
-    let color = json!({"type": "object", "properties": {"r": number, "g": number, "b": number, "a": number}, "required": ["r", "g", "b", "a"]});
-    let time = json!({"type": "object", "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}, "required": ["sec", "nsec"]});
-    let line = json!({
-        "title": "foxglove.LinePrimitive",
-        "type": "object",
-        "properties": {
-            "type": {"enum": [0, 1, 2]},
-            "pose": pose, "thickness": number, "scale_invariant": {"type": "boolean"},
-            "points": {"type": "array", "items": xyz},
-            "color": color, "colors": {"type": "array", "items": color},
-            "indices": {"type": "array", "items": {"type": "integer", "minimum": 0}}
-        },
-        "required": ["type", "pose", "thickness", "scale_invariant", "points", "color", "colors", "indices"]
-    });
-    let sphere = json!({
-        "title": "foxglove.SpherePrimitive",
-        "type": "object",
-        "properties": {"pose": pose, "size": xyz, "color": color},
-        "required": ["pose", "size", "color"]
-    });
-    let arrow = json!({
-        "title": "foxglove.ArrowPrimitive",
-        "type": "object",
-        "properties": {
-            "pose": pose, "shaft_length": number, "shaft_diameter": number, "head_length": number,
-            "head_diameter": number, "color": color
-        },
-        "required": ["pose", "shaft_length", "shaft_diameter", "head_length", "head_diameter", "color"]
-    });
-    let unused = json!({"type": "array", "maxItems": 0});
-    json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": "foxglove.SceneUpdate",
-        "description": "An update to the entities displayed in a 3D scene",
-        "type": "object",
-        "properties": {
-            "deletions": {"type": "array", "maxItems": 0},
-            "entities": {"type": "array", "items": {
-                "title": "foxglove.SceneEntity",
-                "type": "object",
-                "properties": {
-                    "timestamp": time, "frame_id": {"type": "string"}, "id": {"type": "string"},
-                    "lifetime": time, "frame_locked": {"type": "boolean"},
-                    "metadata": {"type": "array", "items": {"type": "object", "properties": {"key": {"type": "string"}, "value": {"type": "string"}}, "required": ["key", "value"]}},
-                    "arrows": {"type": "array", "items": arrow}, "cubes": unused, "spheres": {"type": "array", "items": sphere},
-                    "cylinders": unused, "lines": {"type": "array", "items": line},
-                    "triangles": unused, "texts": unused, "models": unused
-                },
-                "required": ["timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes",
-                             "spheres", "cylinders", "lines", "triangles", "texts", "models"]
-            }}
-        },
-        "required": ["deletions", "entities"]
-    })
+    serde_json::from_str(include_str!("scene_schema.json")).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    /// The schema file reads as the schema of `foxglove.SceneUpdate` (not the `null` a broken file
+    /// would give).
+    #[test]
+    fn the_scene_schema_reads() {
+        let s = super::scene_update_schema();
+        assert_eq!(s["title"], "foxglove.SceneUpdate");
+        assert_eq!(s["required"], serde_json::json!(["deletions", "entities"]));
+    }
 }
