@@ -76,6 +76,9 @@ python3 scripts/mcap-check/validate.py $mcaps
 node scripts/mcap-check/validate.mjs $mcaps
 pairs=$(for f in "$rec"/*.csv; do echo "${f%.csv}.mcap $f"; done)
 python3 scripts/mcap-check/against_csv.py $pairs
+# The picture in docs/OUTPUT.md, drawn from a recording by the official reader alone.
+python3 -c "import matplotlib" 2>/dev/null || python3 -m pip install --quiet matplotlib==3.11.2
+python3 scripts/mcap-check/picture.py "$rec/jansen.mcap" H "$rec/mcap-scene.png"
 echo "== The live view read by Foxglove's own protocol client (@foxglove/ws-protocol) at 1 000 steps/s"
 $nbar simulate assets/examples/jansen.json --steps 2000 --dt 0.001 --live 127.0.0.1:0 --csv "$rec/live.csv" 2>"$rec/live.err" &
 live=$!

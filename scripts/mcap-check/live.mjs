@@ -12,46 +12,53 @@ import { compareState, parseCsv } from "./state.mjs";
 
 const { FoxgloveClient } = wsProtocol;
 const [addr, csvPath] = process.argv.slice(2);
+const types = new Map(), topics = new Map(), states = [];
+const counts = {};
+let statuses = [];
+let serverName = null;
+/** The protocol client's handlers, attached before the socket opens so none of the server's first
+ * messages is missed. */
+function attach(client) {
+  client.on("serverInfo", (info) => { serverName = info.name; });
+  client.on("status", (s) => statuses.push(s));
+  client.on("advertise", (channels) => {
+    for (const c of channels) {
+      if (c.encoding !== "protobuf") throw new Error(`channel ${c.topic}: ${c.encoding}`);
+      const root = protobufFromBinaryDescriptor(Buffer.from(c.schema, "base64"));
+      const id = client.subscribe(c.id);
+      types.set(id, root.lookupType(c.schemaName));
+      topics.set(id, c.topic);
+    }
+  });
+  client.on("message", ({ subscriptionId, timestamp, data }) => {
+    const type = types.get(subscriptionId);
+    const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
+    const decoded = type.toObject(type.decode(bytes), { longs: String, defaults: true });
+    const topic = topics.get(subscriptionId);
+    counts[topic] = (counts[topic] ?? 0) + 1;
+    if (topic === "/nbar/state") states.push([timestamp, decoded]);
+    else if (!decoded.entities[0].spheres.length) throw new Error("a scene without joints");
+  });
+}
+
 // The server may not be listening yet: try for a while.
 async function connect() {
   for (let tries = 0; ; tries++) {
+    const ws = new WebSocket(`ws://${addr}`, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]);
+    const client = new FoxgloveClient({ ws });
+    attach(client);
+    const closed = new Promise((ok) => ws.on("close", ok));
     try {
-      const ws = new WebSocket(`ws://${addr}`, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]);
       await new Promise((ok, fail) => { ws.once("open", ok); ws.once("error", fail); });
-      return ws;
+      return closed;
     } catch (e) {
       if (tries > 300) throw e;
       await new Promise((ok) => setTimeout(ok, 50));
     }
   }
 }
-const ws = await connect();
-const client = new FoxgloveClient({ ws });
-const types = new Map(), topics = new Map(), states = [];
-const counts = {};
-let statuses = [];
-let serverName = null;
-client.on("serverInfo", (info) => { serverName = info.name; });
-client.on("status", (s) => statuses.push(s));
-client.on("advertise", (channels) => {
-  for (const c of channels) {
-    if (c.encoding !== "protobuf") throw new Error(`channel ${c.topic}: ${c.encoding}`);
-    const root = protobufFromBinaryDescriptor(Buffer.from(c.schema, "base64"));
-    const id = client.subscribe(c.id);
-    types.set(id, root.lookupType(c.schemaName));
-    topics.set(id, c.topic);
-  }
-});
-client.on("message", ({ subscriptionId, timestamp, data }) => {
-  const type = types.get(subscriptionId);
-  const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
-  const decoded = type.toObject(type.decode(bytes), { longs: String, defaults: true });
-  const topic = topics.get(subscriptionId);
-  counts[topic] = (counts[topic] ?? 0) + 1;
-  if (topic === "/nbar/state") states.push([timestamp, decoded]);
-  else if (!decoded.entities[0].spheres.length) throw new Error("a scene without joints");
-});
-await new Promise((ok) => ws.on("close", ok));
+// Resolves when the server closes the connection (at the end of the run).
+await connect();
 if (!serverName?.startsWith("nbar")) throw new Error(`server ${serverName}`);
 // The run's CSV is committed once every output has finished, the live view among them: wait for it.
 for (let tries = 0; !existsSync(csvPath); tries++) {

@@ -270,6 +270,53 @@ pub struct Step<'a> {
     pub state: &'a State,
 }
 
+/// A live view fed step by step (the sketcher's): the server, the scene of the build it was made
+/// for, and the (build, step) last sent, so that a step is sent once however many frames show it.
+pub struct Feed {
+    server: LiveServer,
+    scene: Option<(u64, SceneProto)>,
+    sent: Option<(u64, usize)>,
+    bytes: Vec<u8>,
+}
+
+impl Feed {
+    /// A feed on `server`.
+    pub fn new(server: LiveServer) -> Feed {
+        Feed {
+            server,
+            scene: None,
+            sent: None,
+            bytes: Vec::new(),
+        }
+    }
+
+    /// The address it serves.
+    pub fn addr(&self) -> SocketAddr {
+        self.server.addr()
+    }
+
+    /// Whether step `k` of build `generation` was the last sent.
+    pub fn has_sent(&self, generation: u64, k: usize) -> bool {
+        self.sent == Some((generation, k))
+    }
+
+    /// Sends `step` of build `generation` (the scene drawn anew for a new build).
+    pub fn send(&mut self, generation: u64, step: Step<'_>) {
+        if self.scene.as_ref().is_none_or(|(g, _)| *g != generation) {
+            self.scene = Some((generation, SceneProto::new(step.system, &step.system.bodies())));
+        }
+        if let Some((_, scene)) = &mut self.scene {
+            self.server.send_step(&mut self.bytes, scene, step);
+        }
+        self.sent = Some((generation, step.step));
+    }
+
+    /// Stops serving (see [`LiveServer::stop`]), waiting a second at most for the clients.
+    pub fn stop(self) {
+        self.server.stop(Duration::from_secs(1));
+    }
+}
+
 /// How a live view paces the run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pace {

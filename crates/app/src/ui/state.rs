@@ -214,7 +214,7 @@ pub struct NbarApp {
     pub synthesis: super::synthesis::Synthesis,
     /// The live view being served (desktop), if on.
     #[cfg(not(target_arch = "wasm32"))]
-    pub(crate) live: Option<super::live::SketchLive>,
+    pub(crate) live: Option<crate::live::Feed>,
 }
 
 impl NbarApp {
