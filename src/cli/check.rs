@@ -13,8 +13,13 @@ use super::input::{Loaded, fmt, fmt_point, load};
 /// at the initial input (with its configurations, four-bars, inversions, instant centres and, with
 /// `dynamics`, forces).
 /// With `tolerance`, also every joint's tolerance band over the run: `Some((holes, lengths))`
-/// for the same on every dimension, `None` for the file's own.
-pub(super) fn check(path: Option<&Path>, tolerance: Option<Option<(f64, f64)>>) -> anyhow::Result<()> {
+/// for the same on every dimension, `None` for the file's own; with `interference`, the clearances
+/// over the run.
+pub(super) fn check(
+    path: Option<&Path>,
+    tolerance: Option<Option<(f64, f64)>>,
+    interference: bool,
+) -> anyhow::Result<()> {
     let Loaded {
         label,
         mechanism: m,
@@ -52,6 +57,9 @@ pub(super) fn check(path: Option<&Path>, tolerance: Option<Option<(f64, f64)>>) 
     }
     if let Some(asked) = tolerance {
         super::tolerance::print_tolerance(&mut out, &m, asked).with_context(|| label.clone())?;
+    }
+    if interference {
+        super::interference::print_interference(&mut out, &m).with_context(|| label.clone())?;
     }
     Ok(())
 }

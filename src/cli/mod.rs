@@ -6,6 +6,7 @@ mod args;
 mod check;
 mod convert;
 mod input;
+mod interference;
 mod output;
 mod render;
 mod simulate;
@@ -52,6 +53,11 @@ enum Command {
         /// The link lengths' tolerance, when it is not --tolerance's (0: holes only).
         #[arg(long, value_name = "T", requires = "tolerance")]
         length_tolerance: Option<f64>,
+        /// Also check interference over one turn of the run: the least clearance of every pair of
+        /// links on one layer and of every pin against the links it passes, and the first contact,
+        /// with the file's `shapes` (widths, pin radii, layers) or as drawn.
+        #[arg(long)]
+        interference: bool,
     },
     /// Runs the mechanism over time (or sweeps its first driver) and writes every vector's r, θ, v, ω,
     /// a, α and every joint's position, velocity and acceleration per step.
@@ -125,9 +131,10 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             file,
             tolerance,
             length_tolerance,
+            interference,
         } => {
             let asked = tolerance.map(|t| t.map(|t| (t, length_tolerance.unwrap_or(t))));
-            check::check(file.as_deref(), asked).map(|()| ExitCode::SUCCESS)
+            check::check(file.as_deref(), asked, interference).map(|()| ExitCode::SUCCESS)
         }
         Command::Simulate(args) => simulate::simulate(&args),
         Command::Render(args) => render::render(&args).map(|()| ExitCode::SUCCESS),

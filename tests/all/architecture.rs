@@ -565,6 +565,7 @@ fn the_solver_s_root_exports_the_curated_set_and_nothing_else() {
             "error",
             "forces",
             "format",
+            "interference",
             "open",
             "plan",
             "sensitivity",

@@ -298,3 +298,65 @@ fn check_prints_each_joints_tolerance_band_over_the_run() {
         text(&bad).1
     );
 }
+
+/// `nbar check --interference`: a drag link whose crank sweeps over the pin O4 reports the contact
+/// where the closed form puts it (θ = 2π − asin(R/d) after a turn from π/2, R the bar's half-width
+/// and the pin's radius, d = 1), and the least clearance −R; Jansen's leg keeps clear as drawn;
+/// bad shapes are refused by name.
+#[test]
+fn check_reports_interference() {
+    let dir = std::env::temp_dir().join(format!("nbar-interference-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let drag = dir.join("drag.json");
+    std::fs::write(
+        &drag,
+        r#"{"form": "sketch",
+      "joints": [{"id": "O2", "x": 0, "y": 0, "ground": true}, {"id": "O4", "x": 1, "y": 0, "ground": true},
+                 {"id": "A", "x": 0, "y": 3}, {"id": "B", "x": 3.3, "y": 2.6}],
+      "links": [{"id": "L2", "joints": ["O2", "A"]}, {"id": "L3", "joints": ["A", "B"]}, {"id": "L4", "joints": ["O4", "B"]}],
+      "drivers": [{"kind": "angle", "link": "L2", "about": "O2", "omega": 1.0}],
+      "shapes": {"width": 0.2, "pin_radius": 0.05}}"#,
+    )
+    .unwrap();
+    let out = nbar(&["check", drag.to_str().unwrap(), "--interference"]);
+    let (stdout, stderr) = text(&out);
+    assert!(out.status.success(), "{stderr}");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("  pin O4 – L2"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(line.contains("least clearance -0.1500000000"), "{line}");
+    let contact = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("  pin O4 – L2"))
+        .nth(1)
+        .unwrap();
+    let want = (std::f64::consts::TAU - 0.15f64.asin()).to_degrees();
+    let got: f64 = contact
+        .split("θ = ")
+        .nth(1)
+        .unwrap()
+        .split('°')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((got - want).abs() < 1e-8, "{contact}: {want}° expected");
+    let jansen = nbar(&["check", "assets/examples/jansen.json", "--interference"]);
+    let (stdout, _) = text(&jansen);
+    assert!(
+        stdout.contains("34 pairs checked: 34 keep clear, 0 touch"),
+        "{stdout}"
+    );
+    let bad = dir.join("bad.json");
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&drag).unwrap()).unwrap();
+    v["shapes"]["links"] = serde_json::json!({"L3": {"layer": 2.5}});
+    std::fs::write(&bad, v.to_string()).unwrap();
+    let out = nbar(&["check", bad.to_str().unwrap(), "--interference"]);
+    let (_, stderr) = text(&out);
+    assert!(
+        !out.status.success() && stderr.contains("links.L3.layer: 2.5 is not a whole number"),
+        "{stderr}"
+    );
+    drop(std::fs::remove_dir_all(&dir));
+}

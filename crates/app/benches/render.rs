@@ -52,6 +52,7 @@ fn chain() -> Mechanism {
         ends: vec![],
         dynamics: None,
         tolerances: None,
+        shapes: None,
         drivers: vec![DriverSpec::angle("a", "O2", 1.0)],
     };
     match Mechanism::from_sketch(&sketch) {

@@ -248,5 +248,49 @@ fn worst_cases(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, baseline, bench, forces, worst_cases);
+/// Interference over a 360-step run of Jansen's leg (every pair, the least refined between steps,
+/// contacts located), against the run itself.
+fn interference(c: &mut Criterion) {
+    use nbar_solver::interference::{Build, Run, clearances};
+    let Ok(m) = Mechanism::from_json(include_str!("../../../assets/examples/jansen.json")) else {
+        panic!("jansen does not load");
+    };
+    let inputs = inputs(&m);
+    let mut states = Vec::new();
+    let Ok(mut state) = m.initial_state() else {
+        panic!("jansen: no initial state");
+    };
+    for input in &inputs {
+        if m.plan().solve(input, Branching::Nearest, &mut state).is_err() {
+            panic!("jansen does not solve");
+        }
+        states.push(state.clone());
+    }
+    let Ok(build) = Build::new(&m, None) else {
+        panic!("jansen: no shapes");
+    };
+    c.bench_function("interference/jansen-360", |b| {
+        b.iter(|| {
+            black_box(clearances(
+                &m,
+                &build,
+                Run {
+                    states: &states,
+                    inputs: &inputs,
+                },
+            ))
+        })
+    });
+    c.bench_function("interference/jansen-run-360", |b| {
+        b.iter(|| {
+            let mut s = states[0].clone();
+            for input in &inputs {
+                black_box(m.plan().solve(input, Branching::Nearest, &mut s).is_ok());
+            }
+            black_box(s)
+        })
+    });
+}
+
+criterion_group!(benches, baseline, bench, forces, worst_cases, interference);
 criterion_main!(benches);

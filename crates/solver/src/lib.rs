@@ -32,6 +32,7 @@ pub mod forces;
 pub mod format;
 mod fourbar;
 mod gruebler;
+pub mod interference;
 mod invert;
 mod links;
 mod mechanism;

@@ -349,6 +349,7 @@ impl Mechanism {
             ends,
             dynamics: self.dynamics.clone(),
             tolerances: self.sketch.as_ref().and_then(|s| s.tolerances.clone()),
+            shapes: self.sketch.as_ref().and_then(|s| s.shapes.clone()),
             drivers,
         })
     }

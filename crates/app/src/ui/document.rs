@@ -77,16 +77,7 @@ impl Document {
         Document::new(
             Sketch {
                 form: Some("sketch".into()),
-                name: None,
-                description: None,
-                joints: vec![],
-                links: vec![],
-                sliders: vec![],
-                points: vec![],
-                ends: vec![],
-                dynamics: None,
-                tolerances: None,
-                drivers: vec![],
+                ..Sketch::default()
             },
             None,
         )

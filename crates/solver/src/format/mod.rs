@@ -18,6 +18,6 @@ pub use dynamics::{Attachment, DamperSpec, Dynamics, LoadFrame, LoadSpec, MassSp
 pub use file::{MAX_FILE_BYTES, MechanismFile};
 pub use loops::{LoopFile, LoopSpec, LoopVector, Origin};
 pub use sketch::{
-    GROUND, LinePoint, Sketch, SketchEnd, SketchJoint, SketchLink, SketchPoint, SketchSlider, Tolerances,
-    end_base_name, line_point_name, virtual_name,
+    GROUND, LinePoint, LinkShape, Shapes, Sketch, SketchEnd, SketchJoint, SketchLink, SketchPoint,
+    SketchSlider, Tolerances, end_base_name, line_point_name, virtual_name,
 };

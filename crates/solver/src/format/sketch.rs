@@ -8,7 +8,7 @@ use super::check::is_false;
 use super::driver::DriverSpec;
 
 /// A mechanism as sketched.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sketch {
     /// `"sketch"`; optional when reading.
@@ -45,6 +45,40 @@ pub struct Sketch {
     /// [`crate::tolerance`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerances: Option<Tolerances>,
+    /// How it will be built, for the interference check: the bars' widths, the pins' radii and the
+    /// links' layers (see [`crate::interference`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shapes: Option<Shapes>,
+}
+
+/// A sketch's shapes as built: every bar's width and every pin's radius (defaults: as drawn), and
+/// particular links' widths and layers by id.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shapes {
+    /// Every link's width: a bar is a capsule of this width, a plate its outline rounded by half
+    /// of it (default: as drawn, 0.044 of the mechanism's size).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width: Option<f64>,
+    /// Every pin's boss radius (default: as drawn, 0.0121 of the mechanism's size).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pin_radius: Option<f64>,
+    /// Particular links, by id.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub links: std::collections::BTreeMap<String, LinkShape>,
+}
+
+/// One link's shape as built.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkShape {
+    /// Its width.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width: Option<f64>,
+    /// Its layer: a whole number, 1 nearest the frame (the ground is layer 0). By default links
+    /// that share a pin are on different layers (the fewest layers a greedy assignment finds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layer: Option<f64>,
 }
 
 /// A sketch's tolerances: defaults for every hole (joint and point coordinate) and every link
@@ -279,7 +313,7 @@ impl Sketch {
             points: Vec::new(),
             ends: Vec::new(),
             dynamics: None,
-            tolerances: None,
+            tolerances: None, shapes: None,
             drivers: vec![DriverSpec::angle("L2", "O2", 1.0)],
         }
     }

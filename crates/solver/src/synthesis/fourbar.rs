@@ -293,6 +293,7 @@ impl FourBarDesign {
             drivers: vec![driver],
             dynamics: None,
             tolerances: None,
+            shapes: None,
         })
     }
 }

@@ -15,6 +15,7 @@ mod differential;
 mod files;
 mod forces;
 mod fuzz_replay;
+mod interference;
 mod multiloop;
 mod open;
 mod pairs;

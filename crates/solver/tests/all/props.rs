@@ -61,7 +61,7 @@ proptest! {
             form: None, name: None, description: None,
             joints: vec![j("O2", DVec2::ZERO, true), j("O4", o4, true), j("A", pa, false), j("B", pb, false)],
             links: vec![l("a", "O2", "A"), l("b", "A", "B"), l("c", "O4", "B")],
-            sliders: vec![], points: vec![], ends: vec![], dynamics: None, tolerances: None,
+            sliders: vec![], points: vec![], ends: vec![], dynamics: None, tolerances: None, shapes: None,
             drivers: vec![DriverSpec::angle("a", "O2", omega)],
         };
         let m = Mechanism::from_sketch(&sketch).unwrap();
@@ -87,7 +87,7 @@ proptest! {
             links: vec![l("crank", "O2", "A"), l("rod", "A", "B")],
             sliders: vec![SketchSlider { id: "s".into(), joint: "B".into(), on: "ground".into(), through: "P".into(), block: None,
                                          toward: None, angle_deg: Some(dir.to_degrees()) }],
-            points: vec![], ends: vec![], dynamics: None, tolerances: None,
+            points: vec![], ends: vec![], dynamics: None, tolerances: None, shapes: None,
             drivers: vec![DriverSpec::angle("crank", "O2", 1.0)],
         };
         let m = Mechanism::from_sketch(&sketch).unwrap();
@@ -133,7 +133,7 @@ proptest! {
             links: vec![l("L2", "O2", "A"), l("L3", "A", "B"),
                         SketchLink { id: "L4".into(), joints: vec!["O4".into(), "B".into(), "C".into()], ground: false, extensible: false },
                         l("L5", "C", "D"), l("L6", "O6", "D")],
-            sliders: vec![], points: vec![], ends: vec![], dynamics: None, tolerances: None,
+            sliders: vec![], points: vec![], ends: vec![], dynamics: None, tolerances: None, shapes: None,
             drivers: vec![DriverSpec::angle("L2", "O2", 1.0)],
         };
         let m = Mechanism::from_sketch(&sketch).unwrap();
@@ -163,7 +163,7 @@ proptest! {
             moving.push((nn, n));
         }
         prop_assume!(ratio_ok(&lengths) && lengths.iter().all(|&x| x > 0.5));
-        let sketch = Sketch { form: None, name: None, description: None, joints, links, sliders: vec![], points: vec![], ends: vec![], dynamics: None, tolerances: None, drivers: vec![DriverSpec::angle("a", "O2", 1.0)] };
+        let sketch = Sketch { form: None, name: None, description: None, joints, links, sliders: vec![], points: vec![], ends: vec![], dynamics: None, tolerances: None, shapes: None, drivers: vec![DriverSpec::angle("a", "O2", 1.0)] };
         let m = Mechanism::from_sketch(&sketch).unwrap();
         prop_assert_eq!(m.plan().steps().len(), 1 + dyads.len());
         check_pose(&m, &sketch);
@@ -180,7 +180,7 @@ proptest! {
             form: None, name: None, description: None,
             joints: vec![j("O2", DVec2::ZERO, true), j("O4", o4, true), j("A", a, false), j("B", b, false)],
             links: vec![l("a", "O2", "A"), l("b", "A", "B"), l("c", "O4", "B")],
-            sliders: vec![], points: vec![], ends: vec![], dynamics: None, tolerances: None,
+            sliders: vec![], points: vec![], ends: vec![], dynamics: None, tolerances: None, shapes: None,
             drivers: vec![DriverSpec::angle("a", "O2", 1.0)],
         };
         let m = Mechanism::from_sketch(&sketch).unwrap();

@@ -1,0 +1,92 @@
+//! `nbar check --interference`: over one turn of the run, the least clearance of every pair of
+//! shapes that must keep clear (links on one layer that share no pin, and each pin against the links
+//! of the layers it passes through), where it happens, and the first contact located between steps.
+
+use std::io::Write;
+
+use anyhow::Context;
+use nbar_solver::interference::{Build, Part, Run, clearances};
+use nbar_solver::{Mechanism, Schedule, Simulation, SimulationOptions};
+
+use super::input::{driver_value, fmt, fmt_point};
+
+/// Prints the clearances of `m` built as its file's `shapes` say (or as drawn), tightest first.
+pub(super) fn print_interference(out: &mut impl Write, m: &Mechanism) -> anyhow::Result<()> {
+    let build = Build::new(m, m.sketch().and_then(|s| s.shapes.as_ref()))?;
+    let dt = m.turn_dt();
+    let options = SimulationOptions {
+        schedule: Schedule::Time {
+            dt,
+            steps: m.turn_steps(dt),
+        },
+        ..SimulationOptions::default()
+    };
+    let mut sim = Simulation::new(m, options).context("the run for the interference check")?;
+    let (mut states, mut inputs) = (vec![sim.state().clone()], vec![sim.input().to_vec()]);
+    while sim.advance()? {
+        states.push(sim.state().clone());
+        inputs.push(sim.input().to_vec());
+    }
+    let mut found = clearances(
+        m,
+        &build,
+        Run {
+            states: &states,
+            inputs: &inputs,
+        },
+    );
+    found.sort_by(|a, b| a.least.clearance.total_cmp(&b.least.clearance));
+    let layers: Vec<String> = (build.links.iter())
+        .map(|l| format!("{} {}", build.bodies[l.body].name, l.layer))
+        .collect();
+    writeln!(
+        out,
+        "interference over the run ({} steps; layers: {}):",
+        states.len() - 1,
+        layers.join(", ")
+    )?;
+    let driver = m.system().drivers.first();
+    let at = |step: usize, between: f64, value: f64| {
+        let place = match driver {
+            Some(d) => driver_value(d, value),
+            None => String::new(),
+        };
+        if between == 0.0 {
+            format!("step {step} ({place})")
+        } else {
+            format!("between steps {step} and {} ({place})", step + 1)
+        }
+    };
+    for c in &found {
+        let (a, b) = (build.name(m, c.pair.0), build.name(m, c.pair.1));
+        let layer = match c.pair.1 {
+            Part::Link(body) => build.links.iter().find(|l| l.body == body).map_or(0, |l| l.layer),
+            Part::Pin(_) => 0,
+        };
+        let l = &c.least;
+        writeln!(
+            out,
+            "  {a} – {b} (layer {layer}): least clearance {} at {}, between {} and {}",
+            fmt(l.clearance),
+            at(l.step, l.between, l.driver),
+            fmt_point(l.points.0.x, l.points.0.y),
+            fmt_point(l.points.1.x, l.points.1.y)
+        )?;
+        if let Some(x) = &c.contact {
+            writeln!(
+                out,
+                "    CONTACT: first at {}, at {}",
+                at(x.step, x.between, x.driver),
+                fmt_point(x.points.0.x, x.points.0.y)
+            )?;
+        }
+    }
+    let touching = found.iter().filter(|c| c.contact.is_some()).count();
+    writeln!(
+        out,
+        "  {} pairs checked: {} keep clear, {touching} touch",
+        found.len(),
+        found.len() - touching
+    )?;
+    Ok(())
+}
