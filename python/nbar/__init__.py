@@ -170,6 +170,28 @@ class Mechanism:
         steps = _opt_int(steps, "steps")
         return ToleranceBands(_nbar.tolerance_bands(self._m, float(holes), None if lengths is None else float(lengths), steps))
 
+    def interference(self, steps: int | None = None):
+        """Interference over one turn (as `nbar check --interference`): a pandas DataFrame with a
+        row per pair of shapes that must keep clear — links on one layer that share no pin, and
+        each pin against the links of the layers it passes through (the file's ``shapes``, or as
+        drawn) — tightest first: ``a``, ``b``, ``layer``, ``least`` (the least clearance, negative
+        where they overlap), ``step``/``between``/``driver`` (where), the closest points ``x_a``,
+        ``y_a``, ``x_b``, ``y_b``, and ``contact`` with ``contact_step``, ``contact_between``,
+        ``contact_driver`` (the first contact, located between steps)."""
+        import pandas as pd
+
+        steps = _opt_int(steps, "steps")
+        frame = pd.DataFrame(_nbar.interference(self._m, steps))
+        return frame.sort_values("least", kind="stable").reset_index(drop=True)
+
+    def suggest_layers(self, steps: int | None = None) -> tuple[dict[str, int], int]:
+        """Layers for the links under which the fewest pairs touch over one turn (then the fewest
+        layers), and how many still touch (those no layers can keep apart): ``({link: layer}, n)``;
+        put them in the file's ``shapes.links`` to build it so."""
+        steps = _opt_int(steps, "steps")
+        layers, remaining = _nbar.suggest(self._m, steps)
+        return dict(layers), int(remaining)
+
     # -- runs ---------------------------------------------------------------------------------
     def simulate(
         self,

@@ -9,6 +9,7 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
 mod design;
+mod interference;
 mod mechanism;
 mod render;
 mod run;
@@ -108,6 +109,8 @@ fn _nbar(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design::precision, m)?)?;
     m.add_function(wrap_pyfunction!(template::synthesize_template, m)?)?;
     m.add_function(wrap_pyfunction!(tolerance::tolerance_bands, m)?)?;
+    m.add_function(wrap_pyfunction!(interference::interference, m)?)?;
+    m.add_function(wrap_pyfunction!(interference::suggest, m)?)?;
     m.add_function(wrap_pyfunction!(bench_steps, m)?)?;
     m.add_function(wrap_pyfunction!(render::render, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -223,3 +223,51 @@ def test_tolerance_bands_over_a_turn_match_the_command_line_and_read_as_a_frame(
         m.tolerance_bands(0.0, lengths=100.0)
     with pytest.raises(KeyError, match="no joint"):
         b.widest("Q")
+
+
+DRAG_LINK = {
+    "form": "sketch",
+    "joints": [
+        {"id": "O2", "x": 0, "y": 0, "ground": True},
+        {"id": "O4", "x": 1, "y": 0, "ground": True},
+        {"id": "A", "x": 0, "y": 3},
+        {"id": "B", "x": 3.3, "y": 2.6},
+    ],
+    "links": [
+        {"id": "L2", "joints": ["O2", "A"]},
+        {"id": "L3", "joints": ["A", "B"]},
+        {"id": "L4", "joints": ["O4", "B"]},
+    ],
+    "drivers": [{"kind": "angle", "link": "L2", "about": "O2", "omega": 1.0}],
+    "shapes": {"width": 0.2, "pin_radius": 0.05},
+}
+
+
+def test_interference_reads_as_a_frame_and_matches_the_closed_form_and_the_command_line(cli, tmp_path):
+    """A drag link whose crank sweeps over the pin O4: the frame's row for that pair has the least
+    clearance −R (R = 0.1 + 0.05) and the first contact at θ = 2π − asin(R) (d = 1); the same rows
+    as `nbar check --interference`; the suggested layers leave one pair touching, which no layers
+    can part; Jansen's leg keeps clear; bad shapes are ValueErrors naming the item."""
+    m = nbar.load(DRAG_LINK)
+    frame = m.interference()
+    assert list(frame["least"]) == sorted(frame["least"])
+    row = frame[(frame["a"] == "pin O4") & (frame["b"] == "L2")].iloc[0]
+    assert abs(row["least"] + 0.15) < 1e-9 and row["contact"]
+    assert abs(row["contact_driver"] - (2 * np.pi - np.arcsin(0.15))) < 1e-10
+    assert int(frame["contact"].sum()) == 3
+    path = tmp_path / "drag.json"
+    path.write_text(__import__("json").dumps(DRAG_LINK))
+    out = cli("check", str(path), "--interference")
+    assert out.returncode == 0, out.stderr
+    lines = [line for line in out.stdout.splitlines() if " – " in line and "least clearance" in line]
+    assert len(lines) == len(frame)
+    for line, (_, r) in zip(lines, frame.iterrows()):
+        assert line.strip().startswith(f"{r['a']} – {r['b']}"), line
+        value = float(line.split("least clearance ")[1].split()[0])
+        assert abs(value - r["least"]) < 1e-9, line
+    layers, remaining = m.suggest_layers()
+    assert remaining == 1 and set(layers) == {"L2", "L3", "L4"} and layers["L2"] != layers["L3"]
+    assert not nbar.load(EXAMPLES[[p.stem for p in EXAMPLES].index("jansen")]).interference()["contact"].any()
+    bad = dict(DRAG_LINK, shapes={"links": {"L3": {"layer": 2.5}}})
+    with pytest.raises(ValueError, match=r"links\.L3\.layer: 2\.5 is not a whole number"):
+        nbar.load(bad).interference()

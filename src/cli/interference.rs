@@ -5,7 +5,7 @@
 use std::io::Write;
 
 use anyhow::Context;
-use nbar_solver::interference::{Build, Part, Run, clearances};
+use nbar_solver::interference::{Build, Part, Run, clearances, suggest_layers};
 use nbar_solver::{Mechanism, Schedule, Simulation, SimulationOptions};
 
 use super::input::{driver_value, fmt, fmt_point};
@@ -88,5 +88,32 @@ pub(super) fn print_interference(out: &mut impl Write, m: &Mechanism) -> anyhow:
         found.len(),
         found.len() - touching
     )?;
+    if touching > 0 {
+        let s = suggest_layers(
+            m,
+            &build,
+            Run {
+                states: &states,
+                inputs: &inputs,
+            },
+        );
+        let named: Vec<String> = (build.links.iter().zip(&s.layers))
+            .map(|(l, layer)| format!("{} {layer}", build.bodies[l.body].name))
+            .collect();
+        if s.remaining < touching {
+            writeln!(
+                out,
+                "  layers under which {} touch ({} cannot be kept apart by layers): {} (set them in the file's shapes.links)",
+                s.remaining,
+                s.remaining,
+                named.join(", ")
+            )?;
+        } else {
+            writeln!(
+                out,
+                "  no layers keep these apart: change the shapes or the geometry"
+            )?;
+        }
+    }
     Ok(())
 }

@@ -268,3 +268,46 @@ fn bad_shapes_are_named() {
         assert!(err.contains(wanted), "{shapes}: {err}");
     }
 }
+
+/// The layers suggested for the drag link, whose crank sweeps over the follower's ground pivot and
+/// whose follower over the crank's: no layers keep both apart (each link would have to lie above
+/// the other, the pivots rising from the frame), so one contact remains, and the clearances
+/// recomputed with the suggestion find just that one; Jansen's leg, clear as drawn, stays clear.
+/// Links sharing a pin stay on different layers.
+#[test]
+fn suggested_layers_remove_the_contacts_layers_can_remove() {
+    use nbar_solver::interference::suggest_layers;
+    let json = r#"{"form": "sketch",
+      "joints": [{"id": "O2", "x": 0, "y": 0, "ground": true}, {"id": "O4", "x": 1, "y": 0, "ground": true},
+                 {"id": "A", "x": 0, "y": 3}, {"id": "B", "x": 3.3, "y": 2.6}],
+      "links": [{"id": "L2", "joints": ["O2", "A"]}, {"id": "L3", "joints": ["A", "B"]}, {"id": "L4", "joints": ["O4", "B"]}],
+      "drivers": [{"kind": "angle", "link": "L2", "about": "O2", "omega": 1.0}],
+      "shapes": {"width": 0.2, "pin_radius": 0.05}}"#;
+    let jansen = include_str!("../../../../assets/examples/jansen.json");
+    for (text, drawn, left) in [(json, 3, 1), (jansen, 0, 0)] {
+        let m = Mechanism::from_json(text).unwrap();
+        let build = Build::new(&m, m.sketch().unwrap().shapes.as_ref()).unwrap();
+        let (states, inputs) = run_of(&m, 360, m.turn_dt());
+        let run = Run {
+            states: &states,
+            inputs: &inputs,
+        };
+        let touching = |b: &Build| {
+            clearances(&m, b, run)
+                .iter()
+                .filter(|c| c.contact.is_some())
+                .count()
+        };
+        assert_eq!(touching(&build), drawn, "as drawn");
+        let s = suggest_layers(&m, &build, run);
+        let better = build.with_layers(&s.layers);
+        assert_eq!((s.remaining, touching(&better)), (left, left), "{:?}", s.layers);
+        for (i, a) in better.links.iter().enumerate() {
+            for b in &better.links[i + 1..] {
+                if a.joints.iter().any(|j| b.joints.contains(j)) {
+                    assert_ne!(a.layer, b.layer);
+                }
+            }
+        }
+    }
+}
