@@ -5,7 +5,7 @@
 use std::io::Write;
 
 use anyhow::Context;
-use nbar_solver::interference::{Build, Part, Run, clearances, suggest_layers};
+use nbar_solver::interference::{Build, Clearance, Part, Run, clearances, suggest_layers};
 use nbar_solver::{Mechanism, Schedule, Simulation, SimulationOptions};
 
 use super::input::{driver_value, fmt, fmt_point};
@@ -45,6 +45,51 @@ pub(super) fn print_interference(out: &mut impl Write, m: &Mechanism) -> anyhow:
         states.len() - 1,
         layers.join(", ")
     )?;
+    print_rows(out, m, &build, &found)?;
+    let touching = found.iter().filter(|c| c.contact.is_some()).count();
+    writeln!(
+        out,
+        "  {} pairs checked: {} keep clear, {touching} touch",
+        found.len(),
+        found.len() - touching
+    )?;
+    if touching > 0 {
+        let s = suggest_layers(
+            m,
+            &build,
+            Run {
+                states: &states,
+                inputs: &inputs,
+            },
+        );
+        let named: Vec<String> = (build.links.iter().zip(&s.layers))
+            .map(|(l, layer)| format!("{} {layer}", build.bodies[l.body].name))
+            .collect();
+        if s.remaining == 0 {
+            writeln!(
+                out,
+                "  layers under which nothing touches: {} (set them in the file's shapes.links)",
+                named.join(", ")
+            )?;
+        } else if s.remaining < touching {
+            writeln!(
+                out,
+                "  layers under which {} still touch (no layers keep those apart): {} (set them in the file's shapes.links)",
+                s.remaining,
+                named.join(", ")
+            )?;
+        } else {
+            writeln!(
+                out,
+                "  no layers keep these apart: change the shapes or the geometry"
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// A line per pair (and one per contact).
+fn print_rows(out: &mut impl Write, m: &Mechanism, build: &Build, found: &[Clearance]) -> anyhow::Result<()> {
     let driver = m.system().drivers.first();
     let at = |step: usize, between: f64, value: f64| {
         let place = match driver {
@@ -57,7 +102,7 @@ pub(super) fn print_interference(out: &mut impl Write, m: &Mechanism) -> anyhow:
             format!("between steps {step} and {} ({place})", step + 1)
         }
     };
-    for c in &found {
+    for c in found {
         let (a, b) = (build.name(m, c.pair.0), build.name(m, c.pair.1));
         let layer = match c.pair.1 {
             Part::Link(body) => build.links.iter().find(|l| l.body == body).map_or(0, |l| l.layer),
@@ -78,40 +123,6 @@ pub(super) fn print_interference(out: &mut impl Write, m: &Mechanism) -> anyhow:
                 "    CONTACT: first at {}, at {}",
                 at(x.step, x.between, x.driver),
                 fmt_point(x.points.0.x, x.points.0.y)
-            )?;
-        }
-    }
-    let touching = found.iter().filter(|c| c.contact.is_some()).count();
-    writeln!(
-        out,
-        "  {} pairs checked: {} keep clear, {touching} touch",
-        found.len(),
-        found.len() - touching
-    )?;
-    if touching > 0 {
-        let s = suggest_layers(
-            m,
-            &build,
-            Run {
-                states: &states,
-                inputs: &inputs,
-            },
-        );
-        let named: Vec<String> = (build.links.iter().zip(&s.layers))
-            .map(|(l, layer)| format!("{} {layer}", build.bodies[l.body].name))
-            .collect();
-        if s.remaining < touching {
-            writeln!(
-                out,
-                "  layers under which {} touch ({} cannot be kept apart by layers): {} (set them in the file's shapes.links)",
-                s.remaining,
-                s.remaining,
-                named.join(", ")
-            )?;
-        } else {
-            writeln!(
-                out,
-                "  no layers keep these apart: change the shapes or the geometry"
             )?;
         }
     }

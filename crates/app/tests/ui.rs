@@ -1920,3 +1920,42 @@ fn the_live_view_serves_what_the_sketcher_plays() {
     let closed = (0..20_000).any(|_| ws.read().is_err());
     assert!(closed, "the connection stays open");
 }
+
+/// View → "Interference", as a person would, on the quick-return example (its links, as drawn,
+/// sweep through each other): the View menu says how many pairs touch over the run; "Suggest
+/// layers" puts the links on layers (one undoable edit, in the sketch's shapes) under which
+/// nothing touches, and the menu then says every pair keeps clear; Undo brings the contacts back.
+#[test]
+fn the_interference_layer_finds_contacts_and_layers_that_remove_them() {
+    let mut h = harness();
+    h.get_by_label("File").click();
+    h.run_steps(2);
+    h.get_by_label("Examples").hover();
+    h.run_steps(3);
+    h.get_by_label("Quick return").click();
+    h.run_steps(3);
+    menu(&mut h, "View", "Interference (clearances over the run)");
+    h.get_by_label("View").click();
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("3 of 5 pairs touch over the run")
+            .is_some(),
+        "{:?}",
+        h.state().interference_summary()
+    );
+    h.get_by_label("Suggest layers").click();
+    h.run_steps(3);
+    assert!(
+        h.state().status.contains("nothing touches"),
+        "{}",
+        h.state().status
+    );
+    let shapes = h.state().doc.sketch.shapes.clone().unwrap();
+    assert!(shapes.links.values().all(|l| l.layer.is_some()), "{shapes:?}");
+    let summary = h.state().interference_summary().unwrap();
+    assert!(summary.contains("keep clear"), "{summary}");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(3);
+    let summary = h.state().interference_summary().unwrap();
+    assert!(summary.contains("3 of 5 pairs touch"), "undone: {summary}");
+}

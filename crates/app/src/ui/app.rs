@@ -80,6 +80,7 @@ impl NbarApp {
             autosaved: None,
             clipboard: None,
             synthesis: Default::default(),
+            interference: Default::default(),
             #[cfg(not(target_arch = "wasm32"))]
             live: None,
         };

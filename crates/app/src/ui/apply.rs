@@ -88,6 +88,7 @@ impl NbarApp {
             Command::Live(on) => self.set_live(on),
             #[cfg(target_arch = "wasm32")]
             Command::Live(_) => self.status = "the live view needs the desktop app".into(),
+            Command::SuggestLayers => self.suggest_layers(),
             Command::Backwards(on) => self.playback.backwards = on,
             Command::Seek(k) => {
                 self.playback.playing = false;
@@ -383,6 +384,7 @@ mod tests {
             Edit::SetTorque { .. } => 17,
             Edit::AddSpring { .. } => 18,
             Edit::SetSpring { .. } => 19,
+            Edit::SetLayers { .. } => 20,
         }
     }
 
@@ -462,6 +464,9 @@ mod tests {
                 id: "k1".into(),
                 values: Some((10.0, 1.0)),
             },
+            Edit::SetLayers {
+                layers: vec![("L3".into(), 3)],
+            },
         ]
     }
 
@@ -474,7 +479,7 @@ mod tests {
         covered.dedup();
         assert_eq!(
             covered,
-            (0..=19).collect::<Vec<_>>(),
+            (0..=20).collect::<Vec<_>>(),
             "every variant once, in order"
         );
         for edit in edits {

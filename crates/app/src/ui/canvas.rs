@@ -202,6 +202,7 @@ impl NbarApp {
         }
         let lines = self.paint_overlays(ui, &painter, rect, &response);
         self.paint_synthesis(&painter, rect);
+        self.paint_interference(&painter, rect);
         self.paint_kennedy(&painter, rect, &response, &scene);
         self.messages(ui, rect, lines);
         self.show_readout(ui, rect, &response);

@@ -155,6 +155,11 @@ pub enum Edit {
         /// On or off.
         on: bool,
     },
+    /// Put links on layers (the sketch's `shapes`, for the interference check).
+    SetLayers {
+        /// (link id, layer from 1).
+        layers: Vec<(String, u32)>,
+    },
     /// Add a point to a rigid link (a coupler point): nothing is pinned to it, it is traced and
     /// reported like a joint.
     AddPoint {
@@ -204,6 +209,7 @@ impl Edit {
             Edit::SetSpring { id, .. } => format!("spring {id}"),
             Edit::SetGravity { on: true } => "gravity on".into(),
             Edit::SetGravity { on: false } => "gravity off".into(),
+            Edit::SetLayers { .. } => "layers".into(),
             Edit::SetDriver {
                 driven: DrivenId::Link(id) | DrivenId::Slider(id) | DrivenId::End(id),
                 ..
@@ -254,6 +260,13 @@ impl Edit {
             Edit::SetSpring { id, values } => dynamics::set_spring(s, id, *values).map(|()| None),
             Edit::SetGravity { on } => {
                 dynamics::set_gravity(s, on.then_some(dynamics::GRAVITY));
+                Ok(None)
+            }
+            Edit::SetLayers { layers } => {
+                let shapes = s.shapes.get_or_insert_with(Default::default);
+                for (id, layer) in layers {
+                    shapes.links.entry(id.clone()).or_default().layer = Some(f64::from(*layer));
+                }
                 Ok(None)
             }
             Edit::AddPoint { link } => points::add_point(s, link)
@@ -376,6 +389,8 @@ pub enum Command {
     Play(bool),
     /// Serve the run live over the Foxglove WebSocket protocol (desktop), or stop.
     Live(bool),
+    /// Put the links on the layers under which the fewest pairs touch over the run.
+    SuggestLayers,
     /// Play backwards or forwards.
     Backwards(bool),
     /// Show step k (stops playback).

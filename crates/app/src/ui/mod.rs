@@ -27,6 +27,7 @@ pub mod ends;
 pub mod examples;
 pub mod files;
 pub mod force_run;
+mod interference;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod live;
 mod panels;

@@ -192,6 +192,8 @@ pub struct Settings {
     pub centres: CentreSetting,
     /// Each pin's force drawn as an arrow (kinetostatics from the sketch's dynamics).
     pub forces: bool,
+    /// The interference layer: clearances over the run, the closest approach and contacts drawn.
+    pub interference: bool,
     /// The view.
     pub view: View,
 }
@@ -214,6 +216,7 @@ impl Default for Settings {
             traces: Vec::new(),
             centres: CentreSetting::default(),
             forces: false,
+            interference: false,
             view: View::default(),
         }
     }

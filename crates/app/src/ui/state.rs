@@ -161,6 +161,16 @@ pub(crate) struct WindowGpu {
     pub(crate) animation: Option<crate::render::animation::AnimationJob>,
 }
 
+/// The clearances over a build's run.
+pub struct Interference {
+    /// The build's generation.
+    pub generation: u64,
+    /// The shapes.
+    pub build: nbar_solver::interference::Build,
+    /// Every pair's clearance over the run.
+    pub found: Vec<nbar_solver::interference::Clearance>,
+}
+
 /// The sketcher: its state in named parts (read them freely; change them with commands).
 pub struct NbarApp {
     /// The settings (persisted).
@@ -212,6 +222,8 @@ pub struct NbarApp {
     pub(crate) clipboard: Option<String>,
     /// The synthesis window: its form, the search under way, the designs found.
     pub synthesis: super::synthesis::Synthesis,
+    /// The clearances over the current run, found once per build (View → Interference).
+    pub(crate) interference: std::cell::RefCell<Option<Rc<Interference>>>,
     /// The live view being served (desktop), if on.
     #[cfg(not(target_arch = "wasm32"))]
     pub(crate) live: Option<crate::live::Feed>,

@@ -36,6 +36,17 @@ pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
                 );
                 live_item(app, ui, out);
                 ui.separator();
+                ui.checkbox(&mut draft.interference, "Interference (clearances over the run)");
+                if let Some(summary) = app.interference_summary() {
+                    ui.label(summary);
+                    if ui
+                        .button("Suggest layers")
+                        .on_hover_text("put the links on the layers under which the fewest pairs touch")
+                        .clicked()
+                    {
+                        out.push(Command::SuggestLayers);
+                    }
+                }
                 ui.checkbox(&mut draft.forces, "Forces (each pin's, as arrows)");
                 let mut gravity = app
                     .doc
