@@ -3,7 +3,7 @@
 //! fewest pairs touch — as columns for a pandas DataFrame.
 
 use nbar_solver::interference::{Build, Part, Run, clearances, suggest_layers};
-use nbar_solver::{DriverValue, Schedule, Simulation, SimulationOptions, State};
+use nbar_solver::{DriverValue, Simulation, SimulationOptions, State};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -13,20 +13,10 @@ use crate::to_py;
 
 /// One turn of `m` in `steps` steps (default 360): its states and inputs.
 fn turn(m: &nbar_solver::Mechanism, steps: Option<usize>) -> PyResult<(Vec<State>, Vec<Vec<DriverValue>>)> {
-    let dt = m.turn_dt();
-    let steps = steps.unwrap_or_else(|| m.turn_steps(dt));
-    if steps == 0 {
+    if steps == Some(0) {
         return Err(PyValueError::new_err("steps: must be at least 1"));
     }
-    let turn = m.turn_steps(dt) as f64 * dt;
-    let options = SimulationOptions {
-        schedule: Schedule::Time {
-            dt: turn / steps as f64,
-            steps,
-        },
-        ..SimulationOptions::default()
-    };
-    let mut sim = Simulation::new(m, options).map_err(|e| to_py(&e.into()))?;
+    let mut sim = Simulation::new(m, SimulationOptions::turn(m, steps)).map_err(|e| to_py(&e.into()))?;
     let (mut states, mut inputs) = (vec![sim.state().clone()], vec![sim.input().to_vec()]);
     while sim.advance().map_err(|e| to_py(&e.into()))? {
         states.push(sim.state().clone());

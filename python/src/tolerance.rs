@@ -3,7 +3,7 @@
 //! is most sensitive to, as numpy arrays.
 
 use nbar_solver::tolerance::ToleranceError;
-use nbar_solver::{Schedule, Simulation, SimulationOptions};
+use nbar_solver::{Simulation, SimulationOptions};
 use numpy::IntoPyArray;
 use numpy::ndarray::{Array1, Array2};
 use pyo3::exceptions::PyValueError;
@@ -32,19 +32,10 @@ pub(crate) fn tolerance_bands<'py>(
     let tols = m
         .uniform_tolerances(holes, lengths.unwrap_or(holes))
         .map_err(err)?;
-    let dt = m.turn_dt();
-    let steps = steps.unwrap_or_else(|| m.turn_steps(dt));
-    if steps == 0 {
+    if steps == Some(0) {
         return Err(PyValueError::new_err("steps: must be at least 1"));
     }
-    let turn = m.turn_steps(dt) as f64 * dt;
-    let options = SimulationOptions {
-        schedule: Schedule::Time {
-            dt: turn / steps as f64,
-            steps,
-        },
-        ..SimulationOptions::default()
-    };
+    let options = SimulationOptions::turn(m, steps);
     let n = m.system().joints.len();
     let (t, worst, rss, leading) = py.detach(|| -> Result<_, PyErr> {
         let mut sim = Simulation::new(m, options).map_err(|e| to_py(&e.into()))?;

@@ -6,21 +6,14 @@ use std::io::Write;
 
 use anyhow::Context;
 use nbar_solver::interference::{Build, Clearance, Part, Run, clearances, suggest_layers};
-use nbar_solver::{Mechanism, Schedule, Simulation, SimulationOptions};
+use nbar_solver::{Mechanism, Simulation, SimulationOptions};
 
 use super::input::{driver_value, fmt, fmt_point};
 
 /// Prints the clearances of `m` built as its file's `shapes` say (or as drawn), tightest first.
 pub(super) fn print_interference(out: &mut impl Write, m: &Mechanism) -> anyhow::Result<()> {
     let build = Build::new(m, m.sketch().and_then(|s| s.shapes.as_ref()))?;
-    let dt = m.turn_dt();
-    let options = SimulationOptions {
-        schedule: Schedule::Time {
-            dt,
-            steps: m.turn_steps(dt),
-        },
-        ..SimulationOptions::default()
-    };
+    let options = SimulationOptions::turn(m, None);
     let mut sim = Simulation::new(m, options).context("the run for the interference check")?;
     let (mut states, mut inputs) = (vec![sim.state().clone()], vec![sim.input().to_vec()]);
     while sim.advance()? {

@@ -5,7 +5,7 @@
 use std::io::Write;
 
 use anyhow::Context;
-use nbar_solver::{Mechanism, Schedule, Simulation, SimulationOptions};
+use nbar_solver::{Mechanism, Simulation, SimulationOptions};
 
 use super::input::fmt;
 
@@ -27,15 +27,8 @@ pub(super) fn print_tolerance(
             "the file's tolerances".to_string(),
         ),
     };
-    let dt = m.turn_dt();
-    let options = SimulationOptions {
-        schedule: Schedule::Time {
-            dt,
-            steps: m.turn_steps(dt),
-        },
-        ..SimulationOptions::default()
-    };
-    let mut sim = Simulation::new(m, options).context("the run for the tolerance bands")?;
+    let mut sim =
+        Simulation::new(m, SimulationOptions::turn(m, None)).context("the run for the tolerance bands")?;
     let n = m.system().joints.len();
     // Per joint: the widest worst-case band, its step and time, the RSS there, the leading dimension.
     let mut widest: Vec<(f64, usize, f64, f64, Option<usize>)> = vec![(0.0, 0, 0.0, 0.0, None); n];

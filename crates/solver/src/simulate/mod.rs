@@ -168,6 +168,24 @@ impl Default for SimulationOptions {
     }
 }
 
+impl SimulationOptions {
+    /// One turn of `m`'s first driver (see [`Mechanism::turn_dt`] and [`Mechanism::turn_steps`])
+    /// in `steps` steps (default the turn's own); the rest as [`SimulationOptions::default`]. The
+    /// run that `nbar check --tolerance` and `--interference` go over.
+    pub fn turn(m: &Mechanism, steps: Option<usize>) -> SimulationOptions {
+        let dt = m.turn_dt();
+        let own = m.turn_steps(dt);
+        let steps = steps.unwrap_or(own);
+        SimulationOptions {
+            schedule: Schedule::Time {
+                dt: own as f64 * dt / steps.max(1) as f64,
+                steps,
+            },
+            ..SimulationOptions::default()
+        }
+    }
+}
+
 /// Something that happened during a run that the user must be told about.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
