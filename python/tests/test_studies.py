@@ -247,7 +247,7 @@ def test_interference_reads_as_a_frame_and_matches_the_closed_form_and_the_comma
     """A drag link whose crank sweeps over the pin O4: the frame's row for that pair has the least
     clearance −R (R = 0.1 + 0.05) and the first contact at θ = 2π − asin(R) (d = 1); the same rows
     as `nbar check --interference`; the suggested layers leave one pair touching, which no layers
-    can part; Jansen's leg keeps clear; bad shapes are ValueErrors naming the item."""
+    can part; Jansen's leg keeps clear; bad shapes are refused on loading, naming the item."""
     m = nbar.load(DRAG_LINK)
     frame = m.interference()
     assert list(frame["least"]) == sorted(frame["least"])
@@ -269,5 +269,5 @@ def test_interference_reads_as_a_frame_and_matches_the_closed_form_and_the_comma
     assert remaining == 1 and set(layers) == {"L2", "L3", "L4"} and layers["L2"] != layers["L3"]
     assert not nbar.load(EXAMPLES[[p.stem for p in EXAMPLES].index("jansen")]).interference()["contact"].any()
     bad = dict(DRAG_LINK, shapes={"links": {"L3": {"layer": 2.5}}})
-    with pytest.raises(ValueError, match=r"links\.L3\.layer: 2\.5 is not a whole number"):
-        nbar.load(bad).interference()
+    with pytest.raises(nbar.ModelError, match=r"shapes\.links\.L3: layer: 2\.5 is not a whole number"):
+        nbar.load(bad)

@@ -355,7 +355,7 @@ fn check_reports_interference() {
     let out = nbar(&["check", bad.to_str().unwrap(), "--interference"]);
     let (_, stderr) = text(&out);
     assert!(
-        !out.status.success() && stderr.contains("links.L3.layer: 2.5 is not a whole number"),
+        !out.status.success() && stderr.contains("shapes.links.L3: layer: 2.5 is not a whole number"),
         "{stderr}"
     );
     drop(std::fs::remove_dir_all(&dir));

@@ -11,7 +11,7 @@ mod loops;
 mod sketch;
 
 pub(crate) use check::{MAX_MAGNITUDE, MIN_RELATIVE_LENGTH, MIN_SIZE};
-pub(crate) use check::{check_count, check_ids, check_number};
+pub(crate) use check::{check_count, check_ids, check_number, check_shapes};
 pub(crate) use driver::driver_numbers;
 pub use driver::{DriverKind, DriverSpec};
 pub use dynamics::{Attachment, DamperSpec, Dynamics, LoadFrame, LoadSpec, MassSpec, SpringSpec, Table};

@@ -237,36 +237,50 @@ fn jansen_s_least_clearances_hold_against_a_finer_run() {
     }
 }
 
-/// Bad shapes are refused naming the item: a negative width, a layer that is not whole, layer 0,
-/// a link the sketch does not have.
+/// Bad shapes are refused when the file is read, naming the item: a negative width, a layer that is
+/// not whole, layer 0, a link the sketch does not have; and by `Build::new` for shapes made in code.
 #[test]
 fn bad_shapes_are_named() {
     let base = include_str!("../../../../assets/examples/fourbar-crank-rocker.json");
     for (shapes, wanted) in [
-        (r#"{"width": -1}"#, "width: -1 is not a positive length"),
-        (r#"{"pin_radius": 0}"#, "pin_radius: 0 is not a positive length"),
+        (r#"{"width": -1}"#, "shapes: width: -1 is not a positive length"),
+        (
+            r#"{"pin_radius": 0}"#,
+            "shapes: pin_radius: 0 is not a positive length",
+        ),
         (
             r#"{"links": {"L3": {"layer": 1.5}}}"#,
-            "links.L3.layer: 1.5 is not a whole number",
+            "shapes.links.L3: layer: 1.5 is not a whole number",
         ),
         (
             r#"{"links": {"L3": {"layer": 0}}}"#,
-            "links.L3.layer: 0 is not a whole number from 1",
+            "layer: 0 is not a whole number from 1",
         ),
-        (r#"{"links": {"L3": {"width": -0.5}}}"#, "links.L3.width: -0.5"),
+        (
+            r#"{"links": {"L3": {"width": -0.5}}}"#,
+            "shapes.links.L3: width: -0.5",
+        ),
         (
             r#"{"links": {"L9": {"layer": 2}}}"#,
-            "links.L9: the sketch has no moving link",
+            "shapes.links refers to unknown link `L9`",
         ),
     ] {
         let mut v: serde_json::Value = serde_json::from_str(base).unwrap();
         v["shapes"] = serde_json::from_str(shapes).unwrap();
-        let m = Mechanism::from_json(&v.to_string()).unwrap();
-        let err = Build::new(&m, m.sketch().unwrap().shapes.as_ref())
-            .unwrap_err()
-            .to_string();
+        let err = Mechanism::from_json(&v.to_string()).unwrap_err().to_string();
         assert!(err.contains(wanted), "{shapes}: {err}");
     }
+    let m = Mechanism::from_json(base).unwrap();
+    let bad = nbar_solver::format::Shapes {
+        width: Some(-2.0),
+        ..Default::default()
+    };
+    assert!(
+        Build::new(&m, Some(&bad))
+            .unwrap_err()
+            .to_string()
+            .contains("width: -2 is not a positive length")
+    );
 }
 
 /// The layers suggested for the drag link, whose crank sweeps over the follower's ground pivot and

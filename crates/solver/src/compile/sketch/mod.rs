@@ -91,6 +91,7 @@ impl Sketch {
             return Err(ModelError::UnknownForm(f.clone()));
         }
         self.check_counts_and_ids()?;
+        crate::format::check_shapes(self)?;
         let mut c = Compiler::new(self)?;
         c.links()?;
         c.drivers()?;
