@@ -8,15 +8,17 @@ mod driver;
 mod dynamics;
 mod file;
 mod loops;
+mod shapes;
 mod sketch;
 
 pub(crate) use check::{MAX_MAGNITUDE, MIN_RELATIVE_LENGTH, MIN_SIZE};
-pub(crate) use check::{check_count, check_ids, check_number, check_shapes};
+pub(crate) use check::{check_count, check_ids, check_number};
 pub(crate) use driver::driver_numbers;
 pub use driver::{DriverKind, DriverSpec};
 pub use dynamics::{Attachment, DamperSpec, Dynamics, LoadFrame, LoadSpec, MassSpec, SpringSpec, Table};
 pub use file::{MAX_FILE_BYTES, MechanismFile};
 pub use loops::{LoopFile, LoopSpec, LoopVector, Origin};
+pub(crate) use shapes::check_shapes;
 pub use sketch::{
     GROUND, LinePoint, LinkShape, Shapes, Sketch, SketchEnd, SketchJoint, SketchLink, SketchPoint,
     SketchSlider, Tolerances, end_base_name, line_point_name, virtual_name,
