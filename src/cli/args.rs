@@ -259,6 +259,12 @@ pub(super) struct SimulateArgs {
     /// reads slower drops messages, and is told; the run never waits for it).
     #[arg(long, requires = "live")]
     pub(super) live_fast: bool,
+    /// After the run, print the interference over it to standard error: the least clearance of
+    /// every pair of links on one layer and of every pin against the links it passes, the first
+    /// contact, and layers that would remove contacts (the file's `shapes`, or as drawn). Keeps
+    /// every state until the run ends: at most 100 000 steps.
+    #[arg(long)]
+    pub(super) interference: bool,
 }
 
 /// `--live`'s address: `HOST:PORT` with an IP or `localhost`, or a port alone (on 127.0.0.1);

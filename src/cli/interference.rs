@@ -1,4 +1,4 @@
-//! `nbar check --interference`: over one turn of the run, the least clearance of every pair of
+//! `nbar check --interference` (and `nbar simulate --interference`, over its run): over one turn of the run, the least clearance of every pair of
 //! shapes that must keep clear (links on one layer that share no pin, and each pin against the links
 //! of the layers it passes through), where it happens, and the first contact located between steps.
 
@@ -10,9 +10,9 @@ use nbar_solver::{Mechanism, Simulation, SimulationOptions};
 
 use super::input::{driver_value, fmt, fmt_point};
 
-/// Prints the clearances of `m` built as its file's `shapes` say (or as drawn), tightest first.
+/// Prints the clearances of `m` built as its file's `shapes` say (or as drawn) over one turn,
+/// tightest first.
 pub(super) fn print_interference(out: &mut impl Write, m: &Mechanism) -> anyhow::Result<()> {
-    let build = Build::new(m, m.sketch().and_then(|s| s.shapes.as_ref()))?;
     let options = SimulationOptions::turn(m, None);
     let mut sim = Simulation::new(m, options).context("the run for the interference check")?;
     let (mut states, mut inputs) = (vec![sim.state().clone()], vec![sim.input().to_vec()]);
@@ -20,14 +20,19 @@ pub(super) fn print_interference(out: &mut impl Write, m: &Mechanism) -> anyhow:
         states.push(sim.state().clone());
         inputs.push(sim.input().to_vec());
     }
-    let mut found = clearances(
-        m,
-        &build,
-        Run {
-            states: &states,
-            inputs: &inputs,
-        },
-    );
+    print_over(out, m, &states, &inputs)
+}
+
+/// Prints the clearances of `m` over a run's `states` (at the drivers' `inputs`), tightest first,
+/// and the layers that would leave the fewest touching.
+pub(super) fn print_over(
+    out: &mut impl Write,
+    m: &Mechanism,
+    states: &[nbar_solver::State],
+    inputs: &[Vec<nbar_solver::DriverValue>],
+) -> anyhow::Result<()> {
+    let build = Build::new(m, m.sketch().and_then(|s| s.shapes.as_ref()))?;
+    let mut found = clearances(m, &build, Run { states, inputs });
     found.sort_by(|a, b| a.least.clearance.total_cmp(&b.least.clearance));
     let layers: Vec<String> = (build.links.iter())
         .map(|l| format!("{} {}", build.bodies[l.body].name, l.layer))
@@ -120,4 +125,34 @@ fn print_rows(out: &mut impl Write, m: &Mechanism, build: &Build, found: &[Clear
         }
     }
     Ok(())
+}
+
+/// The most steps `nbar simulate --interference` keeps (it holds every state until the run ends).
+pub(super) const MOST_STEPS: usize = 100_000;
+
+/// `nbar simulate --interference`: keeps the run's states (in the frame recorded) and, when the
+/// run has ended, prints the clearances over it to standard error.
+pub(super) struct InterferenceRecorder<'m> {
+    pub(super) mechanism: &'m Mechanism,
+    pub(super) states: Vec<nbar_solver::State>,
+    pub(super) inputs: Vec<Vec<nbar_solver::DriverValue>>,
+}
+
+impl nbar_app::record::Recorder for InterferenceRecorder<'_> {
+    fn record(
+        &mut self,
+        _step: usize,
+        _t: f64,
+        input: &[nbar_solver::DriverValue],
+        state: &nbar_solver::State,
+    ) -> std::io::Result<()> {
+        self.states.push(state.clone());
+        self.inputs.push(input.to_vec());
+        Ok(())
+    }
+
+    fn finish(self: Box<Self>, _events: &[nbar_solver::Event]) -> std::io::Result<()> {
+        let mut err = std::io::stderr().lock();
+        print_over(&mut err, self.mechanism, &self.states, &self.inputs).map_err(std::io::Error::other)
+    }
 }

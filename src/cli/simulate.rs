@@ -58,6 +58,24 @@ pub(super) fn simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let mut outputs = open_outputs(args, &m, &label, sweep, (&file_name, &file_bytes))?;
+    if args.interference {
+        if sim.planned_steps() > super::interference::MOST_STEPS {
+            bail!(
+                "{label}: --interference keeps every state until the run ends: at most {} steps, {} planned",
+                super::interference::MOST_STEPS,
+                sim.planned_steps()
+            );
+        }
+        outputs.push(Output {
+            recorder: Box::new(super::interference::InterferenceRecorder {
+                mechanism: &m,
+                states: Vec::new(),
+                inputs: Vec::new(),
+            }),
+            prepare: None,
+            commit: None,
+        });
+    }
     if let Some(live) = live_output(args, &m, sweep)? {
         outputs.push(live);
     }

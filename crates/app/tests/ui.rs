@@ -1921,8 +1921,8 @@ fn the_live_view_serves_what_the_sketcher_plays() {
     assert!(closed, "the connection stays open");
 }
 
-/// View → "Interference", as a person would, on the quick-return example (its links, as drawn,
-/// sweep through each other): the View menu says how many pairs touch over the run; "Suggest
+/// View → "Interference", as a person would, on the Stephenson III six-bar (two of its links, as
+/// drawn, sweep through each other): the View menu says how many pairs touch over the run; "Suggest
 /// layers" puts the links on layers (one undoable edit, in the sketch's shapes) under which
 /// nothing touches, and the menu then says every pair keeps clear; Undo brings the contacts back.
 #[test]
@@ -1932,13 +1932,17 @@ fn the_interference_layer_finds_contacts_and_layers_that_remove_them() {
     h.run_steps(2);
     h.get_by_label("Examples").hover();
     h.run_steps(3);
-    h.get_by_label("Quick return").click();
+    h.get_by_label("Stephenson III six-bar").click();
     h.run_steps(3);
     menu(&mut h, "View", "Interference (clearances over the run)");
-    h.get_by_label("View").click();
     h.run_steps(2);
+    // A check box leaves its menu open; a person opens it again when it has closed.
+    if h.query_by_label_contains("pairs touch over the run").is_none() {
+        h.get_by_label("View").click();
+        h.run_steps(2);
+    }
     assert!(
-        h.query_by_label_contains("3 of 5 pairs touch over the run")
+        h.query_by_label_contains("1 of 24 pairs touch over the run")
             .is_some(),
         "{:?}",
         h.state().interference_summary()
@@ -1957,5 +1961,5 @@ fn the_interference_layer_finds_contacts_and_layers_that_remove_them() {
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run_steps(3);
     let summary = h.state().interference_summary().unwrap();
-    assert!(summary.contains("3 of 5 pairs touch"), "undone: {summary}");
+    assert!(summary.contains("1 of 24 pairs touch"), "undone: {summary}");
 }

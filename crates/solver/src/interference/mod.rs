@@ -15,8 +15,15 @@
 //!
 //! Defaults are those a person would use: widths and pin radii as the sketcher draws them, and
 //! layers by a greedy colouring of the links, so that links sharing a pin are on different layers.
+//!
+//! Sliders: a slider's joint rides on its carrier, so its link and the carrier meet there (they are
+//! never checked as a pair, and take different layers); the block and the rail are not shapes yet,
+//! so a slider's joint is not checked as a pin.
 
 pub mod geometry;
+mod layers;
+
+pub use layers::{Suggestion, suggest_layers};
 
 use glam::DVec2;
 
@@ -44,6 +51,8 @@ pub struct LinkShape {
     pub body: usize,
     /// Its joints (the core's points, in outline order).
     pub joints: Vec<usize>,
+    /// Its joints and the sliders' joints that ride on it (the joints it meets others at).
+    pub meets: Vec<usize>,
     /// Half its width.
     pub radius: f64,
     /// Its layer (1 and up).
@@ -96,6 +105,9 @@ pub struct Build {
     pub links: Vec<LinkShape>,
     /// Its pins.
     pub pins: Vec<PinShape>,
+    /// The sliders' joints, with the body that carries each (the ground is 0): a slider's pin
+    /// joins its carrier through the block.
+    pub riding: Vec<(usize, usize)>,
 }
 
 fn positive(item: &str, value: f64) -> Result<f64, ShapeError> {
@@ -133,6 +145,19 @@ impl Build {
                 return Err(ShapeError::NoLink(name.clone()));
             }
         }
+        // The sliders' joints, by the body that carries them (the ground is 0).
+        let riding: Vec<(usize, usize)> = (sys.vectors.iter())
+            .filter_map(|v| match &v.role {
+                crate::system::Role::Slider { on, .. } => {
+                    let carrier = match on {
+                        Some(id) => bodies.iter().position(|b| &b.name == id)?,
+                        None => 0,
+                    };
+                    Some((carrier, v.to?))
+                }
+                _ => None,
+            })
+            .collect();
         let mut links: Vec<LinkShape> = Vec::new();
         for (k, b) in bodies.iter().enumerate().skip(1) {
             let given = s.links.get(&b.name);
@@ -150,16 +175,28 @@ impl Build {
                 }
                 None => None,
             };
+            let mut meets = b.joints.clone();
+            for &(c, j) in &riding {
+                if c == k && !meets.contains(&j) {
+                    meets.push(j);
+                }
+            }
             links.push(LinkShape {
                 body: k,
                 joints: b.joints.clone(),
+                meets,
                 radius: 0.5 * w,
                 layer: layer.unwrap_or(0),
             });
         }
         assign_layers(&mut links);
-        let pins = pins(&bodies, &links, sys.joints.len(), pin);
-        Ok(Build { bodies, links, pins })
+        let pins = pins(&bodies, &links, sys.joints.len(), pin, &riding);
+        Ok(Build {
+            bodies,
+            links,
+            pins,
+            riding,
+        })
     }
 
     /// The same shapes with the links on `layers` (in the order of [`Build::links`]; see
@@ -170,11 +207,12 @@ impl Build {
             l.layer = layer;
         }
         let radius = self.pins.first().map_or(0.0, |p| p.radius);
-        let pins = pins(&self.bodies, &links, self.pins.len(), radius);
+        let pins = pins(&self.bodies, &links, self.pins.len(), radius, &self.riding);
         Build {
             bodies: self.bodies.clone(),
             links,
             pins,
+            riding: self.riding.clone(),
         }
     }
 
@@ -184,12 +222,12 @@ impl Build {
         let mut pairs = Vec::new();
         for (i, a) in self.links.iter().enumerate() {
             for b in &self.links[i + 1..] {
-                if a.layer == b.layer && !a.joints.iter().any(|j| b.joints.contains(j)) {
+                if a.layer == b.layer && !a.meets.iter().any(|j| b.meets.contains(j)) {
                     pairs.push((Part::Link(a.body), Part::Link(b.body)));
                 }
             }
         }
-        for p in &self.pins {
+        for p in self.pins.iter().filter(|p| !self.slides(p.joint)) {
             for l in &self.links {
                 if !p.bodies.contains(&l.body) && (p.span.0..=p.span.1).contains(&l.layer) {
                     pairs.push((Part::Pin(p.joint), Part::Link(l.body)));
@@ -197,6 +235,12 @@ impl Build {
             }
         }
         pairs
+    }
+
+    /// Whether joint `j` is a slider's: a block on its carrier, not a pin (blocks and rails are
+    /// not shapes yet).
+    pub fn slides(&self, j: usize) -> bool {
+        self.riding.iter().any(|&(_, r)| r == j)
     }
 
     /// A part's name: the link's id, or `pin J`.
@@ -238,14 +282,26 @@ impl Build {
     }
 }
 
-/// The pins of `joints` joints, each passing through the layers of the bodies it joins.
-fn pins(bodies: &[Body], links: &[LinkShape], joints: usize, radius: f64) -> Vec<PinShape> {
+/// The pins of `joints` joints, each passing through the layers of the bodies it joins (a slider's
+/// pin its carrier's too, through the block).
+fn pins(
+    bodies: &[Body],
+    links: &[LinkShape],
+    joints: usize,
+    radius: f64,
+    riding: &[(usize, usize)],
+) -> Vec<PinShape> {
     (0..joints)
         .map(|j| {
-            let at: Vec<usize> = (bodies.iter().enumerate())
+            let mut at: Vec<usize> = (bodies.iter().enumerate())
                 .filter(|(_, b)| b.joints.contains(&j))
                 .map(|(k, _)| k)
                 .collect();
+            for &(c, r) in riding {
+                if r == j && !at.contains(&c) {
+                    at.push(c);
+                }
+            }
             let layers = at.iter().map(|&k| layer_of(links, k));
             let span = (layers.clone().min().unwrap_or(0), layers.max().unwrap_or(0));
             PinShape {
@@ -271,7 +327,7 @@ fn assign_layers(links: &mut [LinkShape]) {
             continue;
         }
         let taken: Vec<u32> = (links.iter().enumerate())
-            .filter(|(k, l)| *k != i && l.layer != 0 && l.joints.iter().any(|j| links[i].joints.contains(j)))
+            .filter(|(k, l)| *k != i && l.layer != 0 && l.meets.iter().any(|j| links[i].meets.contains(j)))
             .map(|(_, l)| l.layer)
             .collect();
         links[i].layer = (1..).find(|n| !taken.contains(n)).unwrap_or(1);
@@ -460,139 +516,4 @@ fn clearances_of(m: &Mechanism, build: &Build, run: Run<'_>, pairs: Vec<(Part, P
             Clearance { pair, least, contact }
         })
         .collect()
-}
-
-/// A suggested layer for every link and what still touches under it.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Suggestion {
-    /// A layer for every link, in the order of [`Build::links`].
-    pub layers: Vec<u32>,
-    /// The pairs that still touch (those no layers can keep apart).
-    pub remaining: usize,
-}
-
-/// The most assignments the layer search tries before it settles for the best found.
-const MOST_TRIED: usize = 2_000_000;
-
-/// Layers for the links under which the fewest pairs touch (then the fewest layers): every contact
-/// that layers can remove is removed where an assignment does it.
-///
-/// Whether two shapes touch over the run does not depend on their layers, so it is found once for
-/// every pair that layers could separate (links that share no joint; a pin and a link it does not
-/// join). An assignment gives links that share a joint different layers; a pair of links that touch
-/// counts when they share a layer, a pin and a link it touches when the link's layer is within the
-/// pin's span (the lowest to the highest layer of the bodies it joins, the ground 0). The search is
-/// depth first over the links with layers 1 to one more than the links, lower layers first,
-/// bounded by the best found (the count only grows as links are placed).
-pub fn suggest_layers(m: &Mechanism, build: &Build, run: Run<'_>) -> Suggestion {
-    let index = |body: usize| build.links.iter().position(|l| l.body == body);
-    let mut all = Vec::new();
-    for (i, a) in build.links.iter().enumerate() {
-        for b in &build.links[i + 1..] {
-            if !a.joints.iter().any(|j| b.joints.contains(j)) {
-                all.push((Part::Link(a.body), Part::Link(b.body)));
-            }
-        }
-    }
-    for p in &build.pins {
-        for l in &build.links {
-            if !p.bodies.contains(&l.body) {
-                all.push((Part::Pin(p.joint), Part::Link(l.body)));
-            }
-        }
-    }
-    let mut search = Search::default();
-    for c in clearances_of(m, build, run, all)
-        .into_iter()
-        .filter(|c| c.contact.is_some())
-    {
-        match c.pair {
-            (Part::Link(a), Part::Link(b)) => search.links.extend(index(a).zip(index(b))),
-            (Part::Pin(j), Part::Link(l)) => {
-                let pin = &build.pins[j];
-                let joined = pin.bodies.iter().filter_map(|&b| index(b)).collect();
-                search
-                    .pins
-                    .extend(index(l).map(|l| (joined, pin.bodies.contains(&0), l)));
-            }
-            _ => {}
-        }
-    }
-    let n = build.links.len();
-    search.adjacent = (0..n)
-        .map(|i| {
-            (0..i)
-                .filter(|&k| {
-                    build.links[i]
-                        .joints
-                        .iter()
-                        .any(|j| build.links[k].joints.contains(j))
-                })
-                .collect()
-        })
-        .collect();
-    let fallback: Vec<u32> = build.links.iter().map(|l| l.layer).collect();
-    search.best = (
-        search.cost(&fallback, n),
-        fallback.iter().copied().max().unwrap_or(0),
-        fallback,
-    );
-    let mut layers = vec![0u32; n];
-    search.place(0, n as u32 + 1, &mut layers);
-    Suggestion {
-        layers: search.best.2,
-        remaining: search.best.0,
-    }
-}
-
-/// The layer search's constraints and its best so far.
-#[derive(Debug, Default)]
-struct Search {
-    /// Per link, the earlier links it shares a joint with.
-    adjacent: Vec<Vec<usize>>,
-    /// Links that touch when on one layer.
-    links: Vec<(usize, usize)>,
-    /// Pins that touch a link: (the links the pin joins, whether it joins the ground, the link).
-    pins: Vec<(Vec<usize>, bool, usize)>,
-    /// (pairs touching, layers used, the layers).
-    best: (usize, u32, Vec<u32>),
-    tried: usize,
-}
-
-impl Search {
-    /// The pairs touching among the first `placed` links.
-    fn cost(&self, layers: &[u32], placed: usize) -> usize {
-        let links = (self.links.iter()).filter(|&&(a, b)| a < placed && b < placed && layers[a] == layers[b]);
-        let pins = self.pins.iter().filter(|(joined, ground, l)| {
-            if *l >= placed || joined.iter().any(|&k| k >= placed) {
-                return false;
-            }
-            let spans = joined.iter().map(|&k| layers[k]).chain(ground.then_some(0));
-            let (lo, hi) = (spans.clone().min().unwrap_or(0), spans.max().unwrap_or(0));
-            (lo..=hi).contains(&layers[*l])
-        });
-        links.count() + pins.count()
-    }
-
-    /// Places link `k` and those after it on layers 1 to `most`.
-    fn place(&mut self, k: usize, most: u32, layers: &mut [u32]) {
-        self.tried += 1;
-        let cost = self.cost(layers, k);
-        let used = layers[..k].iter().copied().max().unwrap_or(0);
-        if self.tried > MOST_TRIED || cost > self.best.0 || (cost == self.best.0 && used >= self.best.1) {
-            return;
-        }
-        if k == layers.len() {
-            self.best = (cost, used, layers.to_vec());
-            return;
-        }
-        for layer in 1..=most {
-            if self.adjacent[k].iter().any(|&o| layers[o] == layer) {
-                continue;
-            }
-            layers[k] = layer;
-            self.place(k + 1, most, layers);
-        }
-        layers[k] = 0;
-    }
 }
