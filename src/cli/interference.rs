@@ -52,14 +52,7 @@ pub(super) fn print_over(
         found.len() - touching
     )?;
     if touching > 0 {
-        let s = suggest_layers(
-            m,
-            &build,
-            Run {
-                states: &states,
-                inputs: &inputs,
-            },
-        );
+        let s = suggest_layers(m, &build, Run { states, inputs });
         let named: Vec<String> = (build.links.iter().zip(&s.layers))
             .map(|(l, layer)| format!("{} {layer}", build.bodies[l.body].name))
             .collect();
