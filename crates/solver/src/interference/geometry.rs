@@ -118,5 +118,11 @@ mod tests {
         let square = [v(0., 0.), v(4., 0.), v(4., 4.), v(0., 4.)];
         assert_eq!(core_distance(&square, &[v(1., 1.), v(2., 2.)]).0, 0.0);
         assert!((core_distance(&square, &[v(6., 1.), v(6., 3.)]).0 - 2.0).abs() < 1e-15);
+        // A non-convex plate (an L): a point in its notch is outside, one unit from both inner
+        // edges; one in its foot is inside; a bar in the notch keeps its end's distance.
+        let l = [v(0., 0.), v(4., 0.), v(4., 1.), v(1., 1.), v(1., 4.), v(0., 4.)];
+        assert!((core_distance(&l, &[v(2., 2.)]).0 - 1.0).abs() < 1e-15);
+        assert_eq!(core_distance(&l, &[v(0.5, 0.5)]).0, 0.0);
+        assert!((core_distance(&l, &[v(2., 2.), v(3., 3.)]).0 - 1.0).abs() < 1e-15);
     }
 }

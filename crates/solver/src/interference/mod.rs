@@ -402,17 +402,19 @@ struct Along<'a> {
 impl Along<'_> {
     /// At `between` of the way from step `k` to the next.
     fn at(&mut self, k: usize, between: f64) -> Approach {
-        let driver = if between == 0.0 {
-            self.state.clone_from(&self.run.states[k]);
-            self.run
+        // At a step, its own state; between steps, one solved there.
+        let (driver, state) = if between == 0.0 {
+            let driver = self
+                .run
                 .inputs
                 .get(k)
                 .and_then(|i| i.first())
-                .map_or(0.0, |d| d.value)
+                .map_or(0.0, |d| d.value);
+            (driver, &self.run.states[k])
         } else {
-            self.run.between(self.m, k, between, &mut self.state)
+            (self.run.between(self.m, k, between, &mut self.state), &self.state)
         };
-        let (clearance, p, q) = self.build.clearance(self.pair, &self.state, &mut self.scratch);
+        let (clearance, p, q) = self.build.clearance(self.pair, state, &mut self.scratch);
         Approach {
             step: k,
             between,
