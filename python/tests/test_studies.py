@@ -225,25 +225,10 @@ def test_tolerance_bands_over_a_turn_match_the_command_line_and_read_as_a_frame(
         b.widest("Q")
 
 
-DRAG_LINK = {
-    "form": "sketch",
-    "joints": [
-        {"id": "O2", "x": 0, "y": 0, "ground": True},
-        {"id": "O4", "x": 1, "y": 0, "ground": True},
-        {"id": "A", "x": 0, "y": 3},
-        {"id": "B", "x": 3.3, "y": 2.6},
-    ],
-    "links": [
-        {"id": "L2", "joints": ["O2", "A"]},
-        {"id": "L3", "joints": ["A", "B"]},
-        {"id": "L4", "joints": ["O4", "B"]},
-    ],
-    "drivers": [{"kind": "angle", "link": "L2", "about": "O2", "omega": 1.0}],
-    "shapes": {"width": 0.2, "pin_radius": 0.05},
-}
+DRAG_LINK = json.loads((EXAMPLES[0].parents[2] / "tests" / "data" / "drag-link-interference.json").read_text())
 
 
-def test_interference_reads_as_a_frame_and_matches_the_closed_form_and_the_command_line(cli, tmp_path):
+def test_interference_reads_as_a_frame_and_matches_the_closed_form_and_the_command_line(cli):
     """A drag link whose crank sweeps over the pin O4: the frame's row for that pair has the least
     clearance −R (R = 0.1 + 0.05) and the first contact at θ = 2π − asin(R) (d = 1); the same rows
     as `nbar check --interference`; the suggested layers leave one pair touching, which no layers
@@ -255,8 +240,7 @@ def test_interference_reads_as_a_frame_and_matches_the_closed_form_and_the_comma
     assert abs(row["least"] + 0.15) < 1e-9 and row["contact"]
     assert abs(row["contact_driver"] - (2 * np.pi - np.arcsin(0.15))) < 1e-10
     assert int(frame["contact"].sum()) == 3
-    path = tmp_path / "drag.json"
-    path.write_text(__import__("json").dumps(DRAG_LINK))
+    path = EXAMPLES[0].parents[2] / "tests" / "data" / "drag-link-interference.json"
     out = cli("check", str(path), "--interference")
     assert out.returncode == 0, out.stderr
     lines = [line for line in out.stdout.splitlines() if " – " in line and "least clearance" in line]

@@ -307,17 +307,7 @@ fn check_prints_each_joints_tolerance_band_over_the_run() {
 fn check_reports_interference() {
     let dir = std::env::temp_dir().join(format!("nbar-interference-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let drag = dir.join("drag.json");
-    std::fs::write(
-        &drag,
-        r#"{"form": "sketch",
-      "joints": [{"id": "O2", "x": 0, "y": 0, "ground": true}, {"id": "O4", "x": 1, "y": 0, "ground": true},
-                 {"id": "A", "x": 0, "y": 3}, {"id": "B", "x": 3.3, "y": 2.6}],
-      "links": [{"id": "L2", "joints": ["O2", "A"]}, {"id": "L3", "joints": ["A", "B"]}, {"id": "L4", "joints": ["O4", "B"]}],
-      "drivers": [{"kind": "angle", "link": "L2", "about": "O2", "omega": 1.0}],
-      "shapes": {"width": 0.2, "pin_radius": 0.05}}"#,
-    )
-    .unwrap();
+    let drag = std::path::Path::new("tests/data/drag-link-interference.json");
     let out = nbar(&["check", drag.to_str().unwrap(), "--interference"]);
     let (stdout, stderr) = text(&out);
     assert!(out.status.success(), "{stderr}");

@@ -10,6 +10,10 @@ use nbar_solver::{DriverValue, Mechanism, Schedule, Simulation, SimulationOption
 use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::shape::{Ball, ConvexPolygon, Segment, Shape};
 
+/// A drag link whose crank sweeps over the follower's ground pivot and the follower over the
+/// crank's (bars 0.2 wide, pins of radius 0.05).
+const DRAG_LINK: &str = include_str!("../../../../tests/data/drag-link-interference.json");
+
 /// A small deterministic generator (xorshift), uniform in [−1, 1).
 struct Rng(u64);
 
@@ -140,12 +144,7 @@ fn run_of(m: &Mechanism, steps: usize, dt: f64) -> (Vec<State>, Vec<Vec<DriverVa
 /// −R, where the crank's centre line crosses the pin's centre.
 #[test]
 fn a_crank_passing_a_pin_touches_it_where_the_closed_form_says() {
-    let json = r#"{"form": "sketch",
-      "joints": [{"id": "O2", "x": 0, "y": 0, "ground": true}, {"id": "O4", "x": 1, "y": 0, "ground": true},
-                 {"id": "A", "x": 0, "y": 3}, {"id": "B", "x": 3.3, "y": 2.6}],
-      "links": [{"id": "L2", "joints": ["O2", "A"]}, {"id": "L3", "joints": ["A", "B"]}, {"id": "L4", "joints": ["O4", "B"]}],
-      "drivers": [{"kind": "angle", "link": "L2", "about": "O2", "omega": 1.0}],
-      "shapes": {"width": 0.2, "pin_radius": 0.05}}"#;
+    let json = DRAG_LINK;
     let m = Mechanism::from_json(json).unwrap();
     let sketch = m.sketch().unwrap();
     let build = Build::new(&m, sketch.shapes.as_ref()).unwrap();
@@ -291,12 +290,7 @@ fn bad_shapes_are_named() {
 #[test]
 fn suggested_layers_remove_the_contacts_layers_can_remove() {
     use nbar_solver::interference::suggest_layers;
-    let json = r#"{"form": "sketch",
-      "joints": [{"id": "O2", "x": 0, "y": 0, "ground": true}, {"id": "O4", "x": 1, "y": 0, "ground": true},
-                 {"id": "A", "x": 0, "y": 3}, {"id": "B", "x": 3.3, "y": 2.6}],
-      "links": [{"id": "L2", "joints": ["O2", "A"]}, {"id": "L3", "joints": ["A", "B"]}, {"id": "L4", "joints": ["O4", "B"]}],
-      "drivers": [{"kind": "angle", "link": "L2", "about": "O2", "omega": 1.0}],
-      "shapes": {"width": 0.2, "pin_radius": 0.05}}"#;
+    let json = DRAG_LINK;
     let jansen = include_str!("../../../../assets/examples/jansen.json");
     for (text, drawn, left) in [(json, 3, 1), (jansen, 0, 0)] {
         let m = Mechanism::from_json(text).unwrap();
