@@ -2,6 +2,7 @@
 calls bit for bit; synthesis designs pass through their targets in nbar's own runs; mechanisms
 pickle; the package imports without pandas and matplotlib."""
 
+import json
 import pickle
 import subprocess
 import sys

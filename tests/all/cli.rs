@@ -339,7 +339,7 @@ fn check_reports_interference() {
         "{stdout}"
     );
     let bad = dir.join("bad.json");
-    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&drag).unwrap()).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(drag).unwrap()).unwrap();
     v["shapes"]["links"] = serde_json::json!({"L3": {"layer": 2.5}});
     std::fs::write(&bad, v.to_string()).unwrap();
     let out = nbar(&["check", bad.to_str().unwrap(), "--interference"]);
