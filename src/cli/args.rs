@@ -245,8 +245,8 @@ pub(super) struct SimulateArgs {
     #[arg(long, requires = "forces")]
     pub(super) statics: bool,
     /// Serve the run live over the Foxglove WebSocket protocol at HOST:PORT (default
-    /// 127.0.0.1:8765; a port alone is on 127.0.0.1): the same state and scene messages as an MCAP
-    /// recording, as the run computes them. The run waits for a client to subscribe, then goes at
+    /// 127.0.0.1:8765; a port alone is on 127.0.0.1): the state (without centres or forces) and
+    /// scene messages of an MCAP recording, as the run computes them. The run waits for a client to subscribe, then goes at
     /// its own pace (a second of t a second); open it in Foxglove with Open connection → Foxglove
     /// WebSocket → ws://127.0.0.1:8765.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
