@@ -57,6 +57,17 @@ fn target(sketch: &Sketch, name: &str) -> PyResult<Target> {
                     "variables: no driver `{driver}` in the sketch's drivers (a sketch with default drivers lists none)"
                 ))
             })?;
+        let angular = sketch.drivers[index].kind().is_angular();
+        if angular != matches!(field, Field::Theta0Deg | Field::Omega | Field::Alpha) {
+            let (own, kind) = if angular {
+                ("theta0_deg, omega, alpha", "an angle")
+            } else {
+                ("s0, v, a", "a length")
+            };
+            return Err(PyValueError::new_err(format!(
+                "variables: `{name}`: driver `{driver}` has {kind} law; its fields are {own}"
+            )));
+        }
         return Ok(Target::Driver(index, field));
     }
     let (joint, axis) = name
@@ -83,14 +94,12 @@ pub(crate) fn apply(sketch: &Sketch, targets: &[Target], values: &[f64]) -> Sket
             Target::Joint(j, true) => s.joints[j].x = v,
             Target::Joint(j, false) => s.joints[j].y = v,
             Target::Driver(d, field) => {
-                let spec = &mut s.drivers[d];
+                // `targets` checked the field against the driver's kind.
+                let law = s.drivers[d].law_mut();
                 let slot = match field {
-                    Field::Theta0Deg => &mut spec.theta0_deg,
-                    Field::Omega => &mut spec.omega,
-                    Field::Alpha => &mut spec.alpha,
-                    Field::S0 => &mut spec.s0,
-                    Field::V => &mut spec.v,
-                    Field::A => &mut spec.a,
+                    Field::Theta0Deg | Field::S0 => &mut law.initial,
+                    Field::Omega | Field::V => &mut law.rate,
+                    Field::Alpha | Field::A => &mut law.accel,
                 };
                 *slot = Some(v);
             }

@@ -218,7 +218,7 @@ fn a_four_bar_drawn_from_empty_by_clicks_and_drags_solves() {
         "the paper's default driver: the crank"
     );
     let d = &nbar_app::ui::document::effective_drivers(s)[0];
-    assert_eq!((d.link.as_deref(), d.about.as_deref()), (Some("L1"), Some("J1")));
+    assert_eq!((d.link(), d.about_toward().0), (Some("L1"), Some("J1")));
     // Grashof: 1.414 + 6 < 4.472 + 3.162, so the crank turns fully; every step closes its loop.
     assert!(solved.run.states.len() > 300);
     for st in &solved.run.states {
@@ -785,7 +785,7 @@ fn a_four_bar_drawn_with_its_ground_link_solves() {
     let m = &solved.mechanism;
     assert_eq!(m.system().loops.len(), 1, "the ground link is part of the frame");
     let d = &nbar_app::ui::document::effective_drivers(&app.doc.sketch)[0];
-    assert_eq!((d.link.as_deref(), d.about.as_deref()), (Some("L1"), Some("J1")));
+    assert_eq!((d.link(), d.about_toward().0), (Some("L1"), Some("J1")));
     assert!(solved.run.states.len() > 300, "{}", solved.run.states.len());
 }
 
@@ -1403,7 +1403,7 @@ fn an_open_arm_is_drawn_driven_at_its_end_and_switched_between_elbows() {
     assert!(app.is_current(), "{:?}", app.error);
     let drivers = nbar_app::ui::document::effective_drivers(&app.doc.sketch);
     assert_eq!(drivers.len(), 1, "{drivers:?}");
-    assert_eq!(drivers[0].end.as_deref(), Some("J3"));
+    assert_eq!(drivers[0].end(), Some("J3"));
     let solved = app.solved.as_ref().unwrap();
     assert_eq!(
         solved.mechanism.plan().branch_count(),
@@ -1469,7 +1469,7 @@ fn an_open_arm_is_drawn_driven_at_its_end_and_switched_between_elbows() {
     let app = h.state();
     assert!(app.is_current(), "{:?}", app.error);
     let drivers = nbar_app::ui::document::effective_drivers(&app.doc.sketch);
-    let mut links: Vec<_> = drivers.iter().filter_map(|d| d.link.clone()).collect();
+    let mut links: Vec<_> = drivers.iter().filter_map(|d| d.link()).collect();
     links.sort();
     assert_eq!(links, ["L1", "L2"]);
     // Through a table of points: a closed diamond from the end, round and round.
@@ -1479,7 +1479,8 @@ fn an_open_arm_is_drawn_driven_at_its_end_and_switched_between_elbows() {
     assert!(app.is_current(), "{:?}", app.error);
     let d = nbar_app::ui::document::effective_drivers(&app.doc.sketch);
     assert!(
-        d.len() == 1 && d[0].closed && d[0].points.as_ref().is_some_and(|p| p.len() == 4),
+        d.len() == 1
+            && matches!(&d[0], nbar_solver::DriverSpec::Points { closed: true, points, .. } if points.len() == 4),
         "{d:?}"
     );
     let solved = app.solved.as_ref().unwrap();

@@ -187,9 +187,10 @@ mod tests {
                 assert_eq!(defaulted, twice, "{:?}", s.name);
                 assert_eq!(system, twice.compile_as_is().unwrap(), "{:?}", s.name);
                 let first_joints = (defaulted.drivers.iter()).all(|d| {
-                    s.links
-                        .iter()
-                        .any(|l| Some(&l.id) == d.link.as_ref() && l.joints.first() == d.about.as_ref())
+                    s.links.iter().any(|l| {
+                        Some(l.id.as_str()) == d.link()
+                            && l.joints.first().map(String::as_str) == d.about_toward().0
+                    })
                 });
                 if first_joints { in_place += 1 } else { again += 1 }
             }

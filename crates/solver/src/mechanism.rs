@@ -3,11 +3,12 @@
 
 use std::collections::BTreeMap;
 
+use crate::compile::Target;
 use crate::error::{Error, ModelError, PlanError, SolveError};
 use crate::format::GROUND;
 use crate::format::LoopFile;
 use crate::format::MechanismFile;
-use crate::format::{DriverKind, DriverSpec, Dynamics, Sketch, SketchJoint, SketchLink, SketchSlider};
+use crate::format::{AngleOf, DriverSpec, Dynamics, Sketch, SketchJoint, SketchLink, SketchSlider};
 use crate::plan::{Branching, Configuration, DriverValue, SolvePlan, State};
 use crate::system::{Driver, DriverTarget, EndPath, LoopSystem, Role};
 
@@ -423,17 +424,19 @@ fn driver_spec(sys: &LoopSystem, state: &State, d: &Driver) -> DriverSpec {
     };
     let root = &sys.vectors[var.root];
     let base = root.from.map_or(glam::DVec2::ZERO, |b| state.joints[b].p);
-    let mut spec = DriverSpec::of_driver(d, base, false);
-    let angle = spec.kind == DriverKind::Angle;
-    match &root.role {
-        Role::Slider { slider, .. } => spec.slider = Some(slider.clone()),
-        Role::Link { link } | Role::Extensible { link } => {
-            spec.link = Some(link.clone());
-            spec.about = angle.then(|| name(root.from));
-            spec.toward = angle.then(|| name(root.to));
-        }
-        Role::Virtual { end } => spec.end = Some(end.clone()),
-        Role::Ground => {}
+    let of = match &root.role {
+        Role::Slider { slider, .. } => Target::Slider(slider.clone()),
+        Role::Link { link } | Role::Extensible { link } => Target::Link(link.clone()),
+        Role::Virtual { end } => Target::End(end.clone()),
+        Role::Ground => Target::Link(String::new()),
+    };
+    let mut spec = DriverSpec::of_driver(d, base, false, of);
+    if let DriverSpec::Angle {
+        of: AngleOf::Link { about, toward, .. },
+        ..
+    } = &mut spec
+    {
+        (*about, *toward) = (Some(name(root.from)), Some(name(root.to)));
     }
     spec
 }
@@ -458,16 +461,12 @@ impl Mechanism {
             }
         }
         for (k, d) in sketch.drivers.iter_mut().enumerate() {
-            d.theta0_deg = None;
-            d.s0 = None;
+            let law = d.law_mut();
+            law.initial = None;
             if k == 0 {
                 let rate = self.system.drivers.first().map_or(1.0, |d| d.rate.abs());
                 let rate = if rate > 0.0 { rate } else { 1.0 };
-                if d.kind == DriverKind::Angle {
-                    d.omega = Some(direction.signum() * rate);
-                } else {
-                    d.v = Some(direction.signum() * rate);
-                }
+                law.rate = Some(direction.signum() * rate);
             }
         }
         Some(sketch)

@@ -36,7 +36,7 @@ pub fn set_block(s: &mut Sketch, id: &str, block: Option<&str>) -> Result<(), Ed
             });
         }
         let mut drivers = effective_drivers(s);
-        drivers.retain(|d| d.link.as_deref() != Some(b) || d.kind != nbar_solver::format::DriverKind::Angle);
+        drivers.retain(|d| d.link() != Some(b) || d.kind() != nbar_solver::format::DriverKind::Angle);
         s.drivers = drivers;
     }
     for sl in s.sliders.iter_mut() {

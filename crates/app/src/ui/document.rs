@@ -4,7 +4,8 @@
 
 use glam::DVec2;
 use nbar_solver::{
-    DriverSpec, Sketch, format::DriverKind, format::SketchJoint, format::SketchLink, format::SketchSlider,
+    DriverSpec, Sketch, format::AngleOf, format::LengthOf, format::SketchJoint, format::SketchLink,
+    format::SketchSlider,
 };
 use serde::{Deserialize, Serialize};
 
@@ -342,7 +343,7 @@ pub fn make_slider(s: &mut Sketch, id: &str) -> Result<String, EditError> {
             .chain(s.sliders.iter().map(|x| x.id.as_str())),
     );
     s.links.retain(|l| l.id != *id);
-    s.drivers.retain(|d| d.link.as_deref() != Some(id));
+    s.drivers.retain(|d| d.link() != Some(id));
     s.sliders.push(SketchSlider {
         id: slider_id.clone(),
         joint: q.clone(),
@@ -387,7 +388,7 @@ pub fn make_plate(s: &mut Sketch, joints: [&str; 3]) -> Result<String, EditError
         .collect();
     s.links.retain(|l| !inside(l));
     s.drivers
-        .retain(|d| !d.link.as_ref().is_some_and(|l| removed.contains(l)));
+        .retain(|d| !d.link().is_some_and(|l| removed.iter().any(|r| r == l)));
     let id = fresh_id(
         "P",
         s.links
@@ -456,17 +457,26 @@ fn prune_drivers(s: &mut Sketch) {
     s.ends.retain(|e| joints.contains(&e.joint));
     let links_now: Vec<String> = s.links.iter().map(|l| l.id.clone()).collect();
     (s.sliders.iter_mut()).for_each(|x| x.block = x.block.take().filter(|b| links_now.contains(b)));
-    s.drivers.retain(|d| match d.kind {
-        _ if d.end.is_some() => d.end.as_ref().is_some_and(|j| joints.contains(j)),
-        DriverKind::Line | DriverKind::Circle | DriverKind::Points => false,
-        DriverKind::Angle => d.link.as_ref().is_some_and(|id| {
-            links.iter().any(|(l, js)| {
-                l == id
-                    && d.about.as_ref().is_none_or(|a| js.contains(a))
-                    && d.toward.as_ref().is_none_or(|t| js.contains(t))
-            })
+    let has = |list: &[String], id: &str| list.iter().any(|x| x == id);
+    s.drivers.retain(|d| match d {
+        _ if d.end().is_some() => d.end().is_some_and(|j| has(&joints, j)),
+        DriverSpec::Angle {
+            of: AngleOf::Link { link, about, toward },
+            ..
+        } => links.iter().any(|(l, js)| {
+            l == link
+                && about.as_ref().is_none_or(|a| js.contains(a))
+                && toward.as_ref().is_none_or(|t| js.contains(t))
         }),
-        DriverKind::Length => d.slider.as_ref().is_some_and(|id| sliders.contains(id)),
+        DriverSpec::Length {
+            of: LengthOf::Slider(id),
+            ..
+        } => has(&sliders, id),
+        DriverSpec::Length {
+            of: LengthOf::Link(id),
+            ..
+        } => has(&links_now, id),
+        _ => false,
     });
 }
 
@@ -556,8 +566,8 @@ pub fn set_driver(s: &mut Sketch, driven: Driven<'_>, driver: Option<DriverSpec>
     }
     let mut drivers = effective_drivers(s);
     drivers.retain(|d| match driven {
-        Driven::Link(id) => d.link.as_deref() != Some(id),
-        Driven::Slider(id) => d.slider.as_deref() != Some(id),
+        Driven::Link(id) => d.link() != Some(id),
+        Driven::Slider(id) => d.slider() != Some(id),
     });
     if let Some(d) = driver {
         drivers.push(d);
@@ -580,13 +590,7 @@ pub fn set_extensible(s: &mut Sketch, id: &str, extensible: bool) -> Result<(), 
 
 /// A slider's length driver: s = s₀ + v t.
 pub fn slider_driver(id: &str, v: f64) -> DriverSpec {
-    DriverSpec {
-        kind: DriverKind::Length,
-        slider: Some(id.into()),
-        v: Some(v),
-        a: Some(0.0),
-        ..DriverSpec::default()
-    }
+    DriverSpec::slider_travel(id, v)
 }
 
 #[cfg(test)]
@@ -615,7 +619,7 @@ mod tests {
         let m = Mechanism::from_sketch(&s).unwrap();
         assert_eq!(m.system().drivers.len(), 1);
         let d = &effective_drivers(&s)[0];
-        assert_eq!((d.link.as_deref(), d.about.as_deref()), (Some("L1"), Some("J1")));
+        assert_eq!((d.link(), d.about_toward().0), (Some("L1"), Some("J1")));
         let st = m.initial_state().unwrap();
         let [p, v, a] = m.plan().residuals(m.system(), &st);
         assert!(p < 1e-12 && v < 1e-12 && a < 1e-12);
@@ -735,7 +739,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(s.drivers.len(), 1);
-        assert_eq!(s.drivers[0].omega, Some(2.0));
+        assert_eq!(s.drivers[0].law().rate, Some(2.0));
         set_driver(&mut s, Driven::Link("L1"), None).unwrap();
         assert!(s.drivers.is_empty());
     }

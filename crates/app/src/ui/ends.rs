@@ -24,10 +24,10 @@ pub fn set_end_driver(s: &mut Sketch, end: &str, driver: Option<DriverSpec>) -> 
     }
     let mut drivers = effective_drivers(s);
     let before = (drivers.iter())
-        .filter(|d| d.end.as_deref() == Some(end))
+        .filter(|d| d.end() == Some(end))
         .map(scalars)
         .sum();
-    drivers.retain(|d| d.end.as_deref() != Some(end));
+    drivers.retain(|d| d.end() != Some(end));
     rebalance(&mut drivers, s, end, before, driver.as_ref().map_or(0, scalars));
     drivers.extend(driver);
     s.drivers = drivers;
@@ -36,7 +36,7 @@ pub fn set_end_driver(s: &mut Sketch, end: &str, driver: Option<DriverSpec>) -> 
 
 /// The scalars a driver sets: two for a path (a line, a circle, a table of points), else one.
 pub fn scalars(d: &DriverSpec) -> usize {
-    match d.kind {
+    match d.kind() {
         DriverKind::Line | DriverKind::Circle | DriverKind::Points => 2,
         DriverKind::Angle | DriverKind::Length => 1,
     }
@@ -87,7 +87,7 @@ pub fn rebalance(drivers: &mut Vec<DriverSpec>, s: &Sketch, end: &str, freed: us
     let driven = |drivers: &[DriverSpec], link: &str| {
         drivers
             .iter()
-            .position(|d| d.kind == DriverKind::Angle && d.link.as_deref() == Some(link))
+            .position(|d| d.kind() == DriverKind::Angle && d.link() == Some(link))
     };
     let mut extra = taken as i64 - freed as i64;
     for link in chain.iter().rev() {
@@ -139,19 +139,16 @@ mod tests {
         assert_eq!(chain_links(&s, "E"), ["shoulder", "forearm"]);
         let mut drivers = s.drivers.clone();
         rebalance(&mut drivers, &s, "E", 0, 1);
-        let links: Vec<_> = drivers.iter().map(|d| d.link.clone().unwrap()).collect();
+        let links: Vec<_> = drivers.iter().map(|d| d.link().unwrap()).collect();
         assert_eq!(links, ["shoulder"]);
         rebalance(&mut drivers, &s, "E", 1, 2);
         assert!(drivers.is_empty());
         rebalance(&mut drivers, &s, "E", 2, 0);
         let mut links: Vec<_> = drivers
             .iter()
-            .map(|d| (d.link.clone().unwrap(), d.about.clone().unwrap()))
+            .map(|d| (d.link().unwrap(), d.about_toward().0.unwrap()))
             .collect();
         links.sort();
-        assert_eq!(
-            links,
-            [("forearm".into(), "A".into()), ("shoulder".into(), "O".into())]
-        );
+        assert_eq!(links, [("forearm", "A"), ("shoulder", "O")]);
     }
 }

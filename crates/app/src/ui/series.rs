@@ -306,7 +306,7 @@ impl Plots {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use nbar_solver::Sketch;
+    use nbar_solver::{DriverSpec, Sketch, format::AngleOf};
 
     /// Series of one unit share a subplot; the subplots come in the order their units first appear.
     #[test]
@@ -341,8 +341,13 @@ mod tests {
         let new = "coupler, \"long\"".to_string();
         sketch.links[1].id = new.clone();
         for d in &mut sketch.drivers {
-            if d.link.as_deref() == Some(old.as_str()) {
-                d.link = Some(new.clone());
+            if let DriverSpec::Angle {
+                of: AngleOf::Link { link, .. },
+                ..
+            } = d
+                && *link == old
+            {
+                *link = new.clone();
             }
         }
         let m = Mechanism::from_sketch(&sketch).unwrap();

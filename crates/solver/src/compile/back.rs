@@ -5,59 +5,95 @@ use glam::DVec2;
 use serde_json::json;
 
 use crate::format::GROUND;
-use crate::format::{DriverKind, DriverSpec, LoopFile, LoopSpec, LoopVector, Origin};
+use crate::format::{AngleOf, DriverSpec, Law, LengthOf, LoopFile, LoopSpec, LoopVector, Origin, PathOf};
 use crate::system::{Angle, Driver, DriverTarget, Length, LoopSystem, Role, VarKind};
 
 impl DriverSpec {
     /// The driver spec of a driver of a system, in either file form: its kind and numbers, with the
     /// path of a line or circle driver shifted by `offset` (the virtual vector's base in a sketch,
     /// zero in the loop form, whose paths are from the vector's tail); `radius` written for a circle
-    /// when asked (the loop form). What it drives is left for the caller to name.
-    pub(crate) fn of_driver(d: &Driver, offset: DVec2, radius: bool) -> DriverSpec {
+    /// when asked (the loop form). It drives `of`: a vector in the loop form, an end or link in a
+    /// sketch (a path driver always moves an end or a vector).
+    pub(crate) fn of_driver(d: &Driver, offset: DVec2, radius: bool, of: Target) -> DriverSpec {
         let angle = d.is_angle();
-        let mut spec = DriverSpec {
-            id: Some(d.name.clone()),
-            kind: if angle {
-                DriverKind::Angle
-            } else {
-                DriverKind::Length
-            },
-            theta0_deg: angle.then(|| d.value.to_degrees()),
-            omega: angle.then_some(d.rate),
-            alpha: angle.then_some(d.accel),
-            s0: (!angle).then_some(d.value),
-            v: (!angle).then_some(d.rate),
-            a: (!angle).then_some(d.accel),
-            ..DriverSpec::default()
+        let id = Some(d.name.clone());
+        let law = Law {
+            initial: Some(if angle { d.value.to_degrees() } else { d.value }),
+            rate: Some(d.rate),
+            accel: Some(d.accel),
+        };
+        let path_of = || match &of {
+            Target::Vector(v) => PathOf::Vector(v.clone()),
+            Target::End(e) | Target::Link(e) | Target::Slider(e) => PathOf::End(e.clone()),
         };
         match &d.path {
             Some(crate::system::EndPath::Line { start, dir }) => {
-                spec.kind = DriverKind::Line;
                 let p = *start + offset;
-                spec.start = Some([p.x, p.y]);
-                spec.angle_deg = Some(dir.y.atan2(dir.x).to_degrees());
+                DriverSpec::Line {
+                    id,
+                    of: path_of(),
+                    start: Some([p.x, p.y]),
+                    angle_deg: dir.y.atan2(dir.x).to_degrees(),
+                    law,
+                }
             }
             Some(crate::system::EndPath::Circle { centre, radius: rho }) => {
-                spec.kind = DriverKind::Circle;
                 let c = *centre + offset;
-                spec.centre = Some([c.x, c.y]);
-                spec.radius = radius.then_some(*rho);
+                DriverSpec::Circle {
+                    id,
+                    of: path_of(),
+                    centre: [c.x, c.y],
+                    radius: radius.then_some(*rho),
+                    law,
+                }
             }
-            Some(crate::system::EndPath::Points(spline)) => {
-                spec.kind = DriverKind::Points;
-                spec.points = Some(
-                    spline
-                        .points
-                        .iter()
-                        .map(|p| [p.x + offset.x, p.y + offset.y])
-                        .collect(),
-                );
-                spec.closed = spline.closed;
-            }
-            None => {}
+            Some(crate::system::EndPath::Points(spline)) => DriverSpec::Points {
+                id,
+                of: path_of(),
+                points: (spline.points.iter())
+                    .map(|p| [p.x + offset.x, p.y + offset.y])
+                    .collect(),
+                closed: spline.closed,
+                law,
+            },
+            None if angle => DriverSpec::Angle {
+                id,
+                of: match of {
+                    Target::Vector(v) => AngleOf::Vector(v),
+                    Target::End(e) => AngleOf::End(e),
+                    Target::Link(l) | Target::Slider(l) => AngleOf::Link {
+                        link: l,
+                        about: None,
+                        toward: None,
+                    },
+                },
+                law,
+            },
+            None => DriverSpec::Length {
+                id,
+                of: match of {
+                    Target::Vector(v) => LengthOf::Vector(v),
+                    Target::End(e) => LengthOf::End(e),
+                    Target::Link(l) => LengthOf::Link(l),
+                    Target::Slider(s) => LengthOf::Slider(s),
+                },
+                law,
+            },
         }
-        spec
     }
+}
+
+/// What a driver written back drives, by name: the caller knows which the system's driver is.
+#[derive(Debug, Clone)]
+pub(crate) enum Target {
+    /// A loop-form vector.
+    Vector(String),
+    /// A sketch's free end.
+    End(String),
+    /// A sketch link (its angle, or an extensible link's length).
+    Link(String),
+    /// A sketch slider.
+    Slider(String),
 }
 
 impl LoopSystem {
@@ -136,10 +172,8 @@ impl LoopSystem {
                     DriverTarget::Angle(a) => &self.angles[a],
                     DriverTarget::Length(l) | DriverTarget::Path { length: l, .. } => &self.lengths[l],
                 };
-                DriverSpec {
-                    vector: Some(self.vectors[var.root].name.clone()),
-                    ..DriverSpec::of_driver(d, DVec2::ZERO, true)
-                }
+                let vector = self.vectors[var.root].name.clone();
+                DriverSpec::of_driver(d, DVec2::ZERO, true, Target::Vector(vector))
             })
             .collect();
         let origin = self.placement.iter().find_map(|(j, p)| match p {

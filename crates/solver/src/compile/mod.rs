@@ -4,6 +4,7 @@
 //! `system`; never plans or solves.
 
 mod back;
+pub(crate) use back::Target;
 mod graph;
 mod loops;
 mod open;

@@ -185,42 +185,9 @@ pub(crate) fn add_virtual_vectors(
     Ok(out)
 }
 
-/// Checks the path fields of a driver against its kind: `start` and `angle_deg` belong to a line,
-/// `centre` and `radius` to a circle, `points` and `closed` to a table of points; each kind needs
-/// its own.
-pub(crate) fn check_path_fields(spec: &DriverSpec, label: &str) -> Result<(), ModelError> {
-    let bad = |message: String| ModelError::BadDriver {
-        driver: label.into(),
-        message,
-    };
-    let fields = [
-        ("start", spec.start.is_some(), DriverKind::Line),
-        ("angle_deg", spec.angle_deg.is_some(), DriverKind::Line),
-        ("centre", spec.centre.is_some(), DriverKind::Circle),
-        ("radius", spec.radius.is_some(), DriverKind::Circle),
-        ("points", spec.points.is_some(), DriverKind::Points),
-        ("closed", spec.closed, DriverKind::Points),
-    ];
-    if let Some((f, _, owner)) = fields
-        .iter()
-        .find(|(_, given, owner)| *given && *owner != spec.kind)
-    {
-        return Err(bad(format!("`{f}` belongs to a {} driver", kind_word(*owner))));
-    }
-    match spec.kind {
-        DriverKind::Line if spec.angle_deg.is_none() => {
-            Err(bad("a line driver needs `angle_deg`, the line's direction".into()))
-        }
-        DriverKind::Circle if spec.centre.is_none() => Err(bad("a circle driver needs `centre`".into())),
-        DriverKind::Points if spec.points.is_none() => Err(bad("a points driver needs its `points`".into())),
-        _ => Ok(()),
-    }
-}
-
 /// The spline of a points driver through `points` shifted by `-base`.
-fn table(spec: &DriverSpec, label: &str, base: DVec2) -> Result<EndPath, ModelError> {
+fn table(points: &[[f64; 2]], closed: bool, label: &str, base: DVec2) -> Result<EndPath, ModelError> {
     let item = format!("driver `{label}`");
-    let points = spec.points.as_deref().unwrap_or_default();
     if points.len() > crate::spline::MAX_POINTS {
         return Err(ModelError::TooLarge {
             what: "points of a path",
@@ -237,7 +204,7 @@ fn table(spec: &DriverSpec, label: &str, base: DVec2) -> Result<EndPath, ModelEr
             ) - base,
         );
     }
-    let spline = crate::spline::Spline::new(out, spec.closed).map_err(|e| ModelError::BadDriver {
+    let spline = crate::spline::Spline::new(out, closed).map_err(|e| ModelError::BadDriver {
         driver: label.into(),
         message: format!("its path: {e}"),
     })?;
@@ -258,14 +225,15 @@ pub(crate) fn path_of(
     end: DVec2,
 ) -> Result<(EndPath, f64), ModelError> {
     let item = format!("driver `{label}`");
-    match spec.kind {
-        DriverKind::Line => {
-            let deg = check_number(&item, "angle_deg", spec.angle_deg.unwrap_or_default())?;
+    match spec {
+        DriverSpec::Line { start, angle_deg, .. } => {
+            let deg = check_number(&item, "angle_deg", *angle_deg)?;
             let dir = crate::complex::unit(deg.to_radians());
-            let start = match spec.start {
-                Some([x, y]) => {
-                    DVec2::new(check_number(&item, "start", x)?, check_number(&item, "start", y)?)
-                }
+            let start = match start {
+                Some([x, y]) => DVec2::new(
+                    check_number(&item, "start", *x)?,
+                    check_number(&item, "start", *y)?,
+                ),
                 None => end,
             };
             Ok((
@@ -276,11 +244,10 @@ pub(crate) fn path_of(
                 (end - start).dot(dir),
             ))
         }
-        DriverKind::Circle => {
-            let [x, y] = spec.centre.unwrap_or_default();
+        DriverSpec::Circle { centre: [x, y], .. } => {
             let centre = DVec2::new(
-                check_number(&item, "centre", x)?,
-                check_number(&item, "centre", y)?,
+                check_number(&item, "centre", *x)?,
+                check_number(&item, "centre", *y)?,
             );
             let d = end - centre;
             let radius = d.length();
@@ -298,9 +265,9 @@ pub(crate) fn path_of(
                 d.y.atan2(d.x),
             ))
         }
-        // From the first point (the end assembles there, nearest its sketched pose).
-        DriverKind::Points => Ok((table(spec, label, base)?, 0.0)),
-        DriverKind::Angle | DriverKind::Length => Err(ModelError::BadDriver {
+        // From the first point (the end assembles there, nearest its sketched place).
+        DriverSpec::Points { points, closed, .. } => Ok((table(points, *closed, label, base)?, 0.0)),
+        DriverSpec::Angle { .. } | DriverSpec::Length { .. } => Err(ModelError::BadDriver {
             driver: label.into(),
             message: "only a line, circle or points driver has a path".into(),
         }),
@@ -323,7 +290,7 @@ pub(crate) fn loop_path(spec: &DriverSpec, label: &str) -> Result<Option<EndPath
         let [x, y] = p.ok_or_else(|| {
             bad(&format!(
                 "in loop form a {} driver needs `{field}`",
-                spec_kind(spec)
+                spec.kind().word()
             ))
         })?;
         Ok(DVec2::new(
@@ -331,44 +298,28 @@ pub(crate) fn loop_path(spec: &DriverSpec, label: &str) -> Result<Option<EndPath
             check_number(&item, field, y)?,
         ))
     };
-    match spec.kind {
-        DriverKind::Line => {
-            let deg = check_number(&item, "angle_deg", spec.angle_deg.unwrap_or_default())?;
+    match spec {
+        DriverSpec::Line { start, angle_deg, .. } => {
+            let deg = check_number(&item, "angle_deg", *angle_deg)?;
             Ok(Some(EndPath::Line {
-                start: point(spec.start, "start")?,
+                start: point(*start, "start")?,
                 dir: crate::complex::unit(deg.to_radians()),
             }))
         }
-        DriverKind::Circle => {
-            let centre = point(spec.centre, "centre")?;
+        DriverSpec::Circle { centre, radius, .. } => {
+            let centre = point(Some(*centre), "centre")?;
             let radius = check_number(
                 &item,
                 "radius",
-                spec.radius
-                    .ok_or_else(|| bad("in loop form a circle driver needs `radius`"))?,
+                radius.ok_or_else(|| bad("in loop form a circle driver needs `radius`"))?,
             )?;
             if !(radius > 0.0) {
                 return Err(bad("a circle's `radius` must be positive"));
             }
             Ok(Some(EndPath::Circle { centre, radius }))
         }
-        DriverKind::Points => Ok(Some(table(spec, label, DVec2::ZERO)?)),
-        DriverKind::Angle | DriverKind::Length => Ok(None),
-    }
-}
-
-fn spec_kind(spec: &DriverSpec) -> &'static str {
-    kind_word(spec.kind)
-}
-
-/// A driver kind as the file writes it.
-fn kind_word(kind: DriverKind) -> &'static str {
-    match kind {
-        DriverKind::Line => "line",
-        DriverKind::Circle => "circle",
-        DriverKind::Points => "points",
-        DriverKind::Angle => "angle",
-        DriverKind::Length => "length",
+        DriverSpec::Points { points, closed, .. } => Ok(Some(table(points, *closed, label, DVec2::ZERO)?)),
+        DriverSpec::Angle { .. } | DriverSpec::Length { .. } => Ok(None),
     }
 }
 
@@ -484,7 +435,7 @@ impl Sketch {
             var.kind = VarKind::Driven(d);
             Ok(())
         };
-        let (target, path, seed) = match spec.kind {
+        let (target, path, seed) = match spec.kind() {
             DriverKind::Angle => {
                 take(&mut system.angles[av], "angle")?;
                 (DriverTarget::Angle(av), None, seed_theta)

@@ -5,6 +5,7 @@
 
 mod check;
 mod driver;
+mod driver_fields;
 mod dynamics;
 mod file;
 mod loops;
@@ -14,7 +15,8 @@ mod sketch;
 pub(crate) use check::{MAX_MAGNITUDE, MIN_RELATIVE_LENGTH, MIN_SIZE};
 pub(crate) use check::{check_count, check_ids, check_number};
 pub(crate) use driver::driver_numbers;
-pub use driver::{DriverKind, DriverSpec};
+pub use driver::{AngleOf, DriverKind, DriverSpec, Law, LengthOf, PathOf};
+pub use driver_fields::{DriverFields, DriverFieldsError};
 pub use dynamics::{Attachment, DamperSpec, Dynamics, LoadFrame, LoadSpec, MassSpec, SpringSpec, Table};
 pub use file::{MAX_FILE_BYTES, MechanismFile};
 pub use loops::{LoopFile, LoopSpec, LoopVector, Origin};

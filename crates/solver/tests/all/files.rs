@@ -163,8 +163,8 @@ fn default_drivers_four_bar_drives_the_first_moving_link() {
     );
     let drivers = &m.sketch().unwrap().drivers;
     assert_eq!(drivers.len(), 1);
-    assert_eq!(drivers[0].link.as_deref(), Some("L2"));
-    assert_eq!(drivers[0].about.as_deref(), Some("O2"));
+    assert_eq!(drivers[0].link(), Some("L2"));
+    assert_eq!(drivers[0].about_toward().0, Some("O2"));
     assert_eq!(m.system().drivers[0].rate, 1.0);
 }
 
@@ -182,7 +182,7 @@ fn default_drivers_five_bar_drives_all_but_the_last_two() {
         .unwrap()
         .drivers
         .iter()
-        .map(|d| d.link.as_deref().unwrap())
+        .map(|d| d.link().unwrap())
         .collect();
     assert_eq!(driven, ["a", "b"]);
     assert_eq!(m.plan().steps()[0].case, PositionCase::Case4);
@@ -197,7 +197,7 @@ fn default_three_link_loop_makes_the_last_link_variable_in_length() {
     );
     let s = m.sketch().unwrap();
     assert!(s.links.iter().find(|l| l.id == "arm").unwrap().extensible);
-    assert_eq!(s.drivers[0].link.as_deref(), Some("crank"));
+    assert_eq!(s.drivers[0].link(), Some("crank"));
     assert_eq!(m.plan().steps()[0].case, PositionCase::Case1);
     let st = m.initial_state().unwrap();
     assert!((st.vectors[m.system().vector_index("arm").unwrap()].r - 10f64.sqrt()).abs() < 1e-14);
@@ -325,4 +325,66 @@ fn ids_like_made_up_vector_names_and_empty_ids() {
     let empty = four_bar("L3", " ");
     let err = Mechanism::from_json(&empty).unwrap_err().to_string();
     assert!(err.contains("links[2] has an empty id"), "{err}");
+}
+
+/// A JSON value with every number as a double, so that `1` and `1.0` compare equal.
+fn numbers_as_doubles(v: &serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    match v {
+        Value::Number(n) => serde_json::json!(n.as_f64()),
+        Value::Array(a) => Value::Array(a.iter().map(numbers_as_doubles).collect()),
+        Value::Object(o) => Value::Object(
+            o.iter()
+                .map(|(k, x)| (k.clone(), numbers_as_doubles(x)))
+                .collect(),
+        ),
+        other => other.clone(),
+    }
+}
+
+/// Every shipped file's drivers — sketches and loop forms — read into the typed drivers and write
+/// back as the same JSON objects, field for field: the tagged enum keeps the file format. The
+/// bad-input corpus's drivers too, one by one, wherever a driver reads at all (its other faults
+/// aside); the unit tests beside the reader cover each kind's every field.
+#[test]
+fn every_files_drivers_write_back_as_read() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut kinds = std::collections::BTreeSet::new();
+    let mut count = 0;
+    for dir in [
+        "assets/examples",
+        "tests/data",
+        "tests/reference",
+        "tests/bad-inputs",
+    ] {
+        for entry in std::fs::read_dir(root.join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            let Ok(text) = std::fs::read_to_string(&path) else {
+                continue;
+            };
+            let Ok(given) = serde_json::from_str::<serde_json::Value>(&text) else {
+                continue;
+            };
+            let Some(drivers) = given.get("drivers").and_then(|d| d.as_array()) else {
+                continue;
+            };
+            for d in drivers {
+                let Ok(spec) = serde_json::from_value::<nbar_solver::DriverSpec>(d.clone()) else {
+                    assert!(dir.ends_with("bad-inputs"), "{}: {d}", path.display());
+                    continue;
+                };
+                let written = serde_json::to_value(&spec).unwrap();
+                assert_eq!(
+                    numbers_as_doubles(&written),
+                    numbers_as_doubles(d),
+                    "{}",
+                    path.display()
+                );
+                kinds.insert(spec.kind().word());
+                count += 1;
+            }
+        }
+    }
+    assert!(count >= 40, "{count} drivers");
+    assert!(kinds.len() >= 3, "{kinds:?}");
 }

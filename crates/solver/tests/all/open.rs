@@ -347,7 +347,7 @@ fn default_drivers_drive_the_chain_not_its_virtual_vector() {
         .unwrap()
         .drivers
         .iter()
-        .map(|d| d.link.as_deref().unwrap())
+        .map(|d| d.link().unwrap())
         .collect();
     assert_eq!(driven, ["l1", "l2", "l3"]);
     let mut four = Mechanism::default_four_bar().sketch().cloned().unwrap();
@@ -371,7 +371,7 @@ fn default_drivers_drive_the_chain_not_its_virtual_vector() {
         .unwrap()
         .drivers
         .iter()
-        .map(|d| d.link.as_deref().unwrap())
+        .map(|d| d.link().unwrap())
         .collect();
     assert_eq!(driven.len(), 2);
     assert!(driven.contains(&"branch"), "{driven:?}");

@@ -204,7 +204,7 @@ proptest! {
             prop_assert!((x.p - y.p).length() <= 1e-9 * size && (x.a - y.a).length() <= 1e-8 * size);
         }
         let mut moved = sketch.clone();
-        moved.drivers[0].theta0_deg = Some(theta0);
+        moved.drivers[0].law_mut().initial = Some(theta0);
         let m2 = Mechanism::from_sketch(&moved).unwrap();
         match m2.initial_state() {
             Ok(st) => {
@@ -298,8 +298,8 @@ proptest! {
             joint.y += dy * scale * size;
         }
         if let (Some(w), Some(d)) = (rate, moved.drivers.first_mut()) {
-            d.omega = d.omega.map(|_| w);
-            d.v = d.v.map(|_| w);
+            let law = d.law_mut();
+            law.rate = law.rate.map(|_| w);
         }
         let fresh = Mechanism::from_sketch(&moved);
         let refitted = m.rebuilt(&moved);

@@ -213,7 +213,7 @@ fn assert_each_cell_is_driven(m: &Mechanism, cells: usize) {
     let mut cell_of: Vec<usize> = drivers
         .iter()
         .map(|d| {
-            let link = d.link.as_deref().unwrap();
+            let link = d.link().unwrap();
             link.trim_start_matches(|c: char| c.is_ascii_alphabetic())
                 .parse()
                 .unwrap()

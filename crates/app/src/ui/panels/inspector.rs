@@ -5,7 +5,8 @@
 
 use eframe::egui;
 use glam::DVec2;
-use nbar_solver::{DriverSpec, format::DriverKind};
+use nbar_solver::DriverSpec;
+use nbar_solver::format::{AngleOf, DriverKind, Law, LengthOf, PathOf};
 
 use super::super::command::{Command, DrivenId, Edit};
 use super::super::document::{self, Item};
@@ -94,7 +95,7 @@ const END_DRIVES: [(&str, Option<DriverKind>); 6] = [
 fn end(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
     let sketch = &app.doc.sketch;
     let drivers = document::effective_drivers(sketch);
-    let driver = drivers.iter().find(|d| d.end.as_deref() == Some(id));
+    let driver = drivers.iter().find(|d| d.end() == Some(id));
     let has_virtual = app.end_now(id).is_some();
     if !has_virtual && driver.is_none() {
         return;
@@ -105,7 +106,7 @@ fn end(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
         nbar_solver::format::virtual_name(id)
     ));
     live(app, ui, app.end_now(id));
-    let kind = driver.map(|d| d.kind);
+    let kind = driver.map(DriverSpec::kind);
     ui.label("The end is driven:");
     for (words, k) in END_DRIVES {
         if ui.radio(kind == k, words).clicked() && kind != k {
@@ -139,54 +140,62 @@ fn new_end_driver(sketch: &nbar_solver::Sketch, id: &str, kind: DriverKind) -> D
         .and_then(|l| l.joints.iter().find(|j| *j != id))
         .and_then(|j| at(j))
         .unwrap_or(e - DVec2::X);
-    let base = DriverSpec {
-        kind,
-        end: Some(id.into()),
-        ..DriverSpec::default()
-    };
     let q = 0.25 * (e - neighbour).length();
+    let (id, of) = (None, PathOf::End(id.into()));
+    let law = |rate: f64| Law {
+        initial: None,
+        rate: Some(rate),
+        accel: Some(0.0),
+    };
     match kind {
-        DriverKind::Points => DriverSpec {
-            points: Some(
-                [
-                    DVec2::ZERO,
-                    DVec2::new(q, q),
-                    DVec2::new(2.0 * q, 0.0),
-                    DVec2::new(q, -q),
-                ]
-                .map(|d| [e.x + d.x, e.y + d.y])
-                .to_vec(),
-            ),
+        DriverKind::Points => DriverSpec::Points {
+            id,
+            of,
+            points: [
+                DVec2::ZERO,
+                DVec2::new(q, q),
+                DVec2::new(2.0 * q, 0.0),
+                DVec2::new(q, -q),
+            ]
+            .map(|d| [e.x + d.x, e.y + d.y])
+            .to_vec(),
             closed: true,
-            v: Some(1.0),
-            a: Some(0.0),
-            ..base
+            law: law(1.0),
         },
-        DriverKind::Line => DriverSpec {
-            angle_deg: Some(0.0),
-            v: Some(1.0),
-            a: Some(0.0),
-            ..base
+        DriverKind::Line => DriverSpec::Line {
+            id,
+            of,
+            start: None,
+            angle_deg: 0.0,
+            law: law(1.0),
         },
         DriverKind::Circle => {
-            let c = e - 0.25 * (e - neighbour).length() * DVec2::X;
-            DriverSpec {
-                centre: Some([c.x, c.y]),
-                omega: Some(1.0),
-                alpha: Some(0.0),
-                ..base
+            let c = e - q * DVec2::X;
+            DriverSpec::Circle {
+                id,
+                of,
+                centre: [c.x, c.y],
+                radius: None,
+                law: law(1.0),
             }
         }
-        DriverKind::Angle => DriverSpec {
-            omega: Some(1.0),
-            alpha: Some(0.0),
-            ..base
+        DriverKind::Angle => DriverSpec::Angle {
+            id,
+            of: AngleOf::End(end_id(&of)),
+            law: law(1.0),
         },
-        DriverKind::Length => DriverSpec {
-            v: Some(0.1),
-            a: Some(0.0),
-            ..base
+        DriverKind::Length => DriverSpec::Length {
+            id,
+            of: LengthOf::End(end_id(&of)),
+            law: law(0.1),
         },
+    }
+}
+
+/// The joint id of a sketch's free end.
+fn end_id(of: &PathOf) -> String {
+    match of {
+        PathOf::End(e) | PathOf::Vector(e) => e.clone(),
     }
 }
 
@@ -199,46 +208,45 @@ fn path_fields(ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str, d: &DriverSp
         };
         Command::merged(edit, format!("{field} {id}"))
     };
-    match d.kind {
-        DriverKind::Points => {
-            let n = d.points.as_ref().map_or(0, Vec::len);
-            ui.label(format!("through {n} points (from the file)"));
-            let mut closed = d.closed;
-            if ui.checkbox(&mut closed, "closed (round and round)").changed() {
-                out.push(set(DriverSpec { closed, ..d.clone() }, "closed"));
+    let with = |change: &dyn Fn(&mut DriverSpec)| {
+        let mut n = d.clone();
+        change(&mut n);
+        n
+    };
+    match d {
+        DriverSpec::Points { points, closed, .. } => {
+            ui.label(format!("through {} points (from the file)", points.len()));
+            let mut now = *closed;
+            if ui.checkbox(&mut now, "closed (round and round)").changed() {
+                let n = with(&|n| {
+                    if let DriverSpec::Points { closed, .. } = n {
+                        *closed = now;
+                    }
+                });
+                out.push(set(n, "closed"));
             }
         }
-        DriverKind::Line => number(ui, "line at (°)", d.angle_deg.unwrap_or(0.0), out, |x| {
-            set(
-                DriverSpec {
-                    angle_deg: Some(x),
-                    ..d.clone()
-                },
-                "line",
-            )
+        DriverSpec::Line { angle_deg, .. } => number(ui, "line at (°)", *angle_deg, out, |x| {
+            let n = with(&|n| {
+                if let DriverSpec::Line { angle_deg, .. } = n {
+                    *angle_deg = x;
+                }
+            });
+            set(n, "line")
         }),
-        DriverKind::Circle => {
-            let [cx, cy] = d.centre.unwrap_or_default();
-            number(ui, "centre x", cx, out, |x| {
-                set(
-                    DriverSpec {
-                        centre: Some([x, cy]),
-                        ..d.clone()
-                    },
-                    "centre x",
-                )
-            });
-            number(ui, "centre y", cy, out, |y| {
-                set(
-                    DriverSpec {
-                        centre: Some([cx, y]),
-                        ..d.clone()
-                    },
-                    "centre y",
-                )
-            });
+        DriverSpec::Circle { centre: [cx, cy], .. } => {
+            let (cx, cy) = (*cx, *cy);
+            let moved = |to: [f64; 2]| {
+                with(&|n| {
+                    if let DriverSpec::Circle { centre, .. } = n {
+                        *centre = to;
+                    }
+                })
+            };
+            number(ui, "centre x", cx, out, |x| set(moved([x, cy]), "centre x"));
+            number(ui, "centre y", cy, out, |y| set(moved([cx, y]), "centre y"));
         }
-        DriverKind::Angle | DriverKind::Length => {}
+        DriverSpec::Angle { .. } | DriverSpec::Length { .. } => {}
     }
 }
 
@@ -300,7 +308,7 @@ fn link(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
         out.push(Command::edit(Edit::AddPoint { link: id.into() }));
     }
     let drivers = document::effective_drivers(sketch);
-    let driver = drivers.iter().find(|d| d.link.as_deref() == Some(id));
+    let driver = drivers.iter().find(|d| d.link() == Some(id));
     let mut driven = driver.is_some();
     if ui
         .checkbox(&mut driven, "Driven (angle)")
@@ -334,7 +342,7 @@ fn slider(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
         sl.joint, sl.on, sl.through
     ));
     let drivers = document::effective_drivers(&app.doc.sketch);
-    let driver = drivers.iter().find(|d| d.slider.as_deref() == Some(id));
+    let driver = drivers.iter().find(|d| d.slider() == Some(id));
     let mut driven = driver.is_some();
     if ui.checkbox(&mut driven, "Driven (travel)").changed() {
         out.push(Command::edit(Edit::SetDriver {
@@ -366,16 +374,16 @@ fn slider(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, id: &str) {
 
 /// The rate, acceleration and start angle of a driver.
 fn driver_fields(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, driven: DrivenId, d: &DriverSpec) {
-    let angle = matches!(d.kind, DriverKind::Angle | DriverKind::Circle);
-    let (rate, accel) = if angle {
-        (d.omega.unwrap_or(1.0), d.alpha.unwrap_or(0.0))
-    } else {
-        (d.v.unwrap_or(0.0), d.a.unwrap_or(0.0))
-    };
+    let angle = d.kind().is_angular();
+    let law = *d.law();
+    let rate = law.rate.unwrap_or(if angle { 1.0 } else { 0.0 });
+    let accel = law.accel.unwrap_or(0.0);
     let key = match &driven {
         DrivenId::Link(id) | DrivenId::Slider(id) | DrivenId::End(id) => format!("driver {id}"),
     };
-    let set = |n: DriverSpec| {
+    let set = |law: Law| {
+        let mut n = d.clone();
+        *n.law_mut() = law;
         let edit = Edit::SetDriver {
             driven: driven.clone(),
             driver: Some(Box::new(n)),
@@ -387,36 +395,25 @@ fn driver_fields(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, drive
     } else {
         ("v", "a")
     };
-    number(ui, rl, rate, out, |x| {
-        let mut n = d.clone();
-        if angle {
-            n.omega = Some(x);
-        } else {
-            n.v = Some(x);
-        }
-        set(n)
-    });
+    number(ui, rl, rate, out, |x| set(Law { rate: Some(x), ..law }));
     number(ui, al, accel, out, |x| {
-        let mut n = d.clone();
-        if angle {
-            n.alpha = Some(x);
-        } else {
-            n.a = Some(x);
-        }
-        set(n)
+        set(Law {
+            accel: Some(x),
+            ..law
+        })
     });
-    if d.kind == DriverKind::Angle {
-        let mut as_sketched = d.theta0_deg.is_none();
+    if d.kind() == DriverKind::Angle {
+        let mut as_sketched = law.initial.is_none();
         if ui.checkbox(&mut as_sketched, "θ₀ as sketched").changed() {
-            let mut n = d.clone();
-            n.theta0_deg = (!as_sketched).then(|| sketched_angle(app, d));
-            out.push(set(n));
+            let initial = (!as_sketched).then(|| sketched_angle(app, d));
+            out.push(set(Law { initial, ..law }));
         }
-        if let Some(shown) = d.theta0_deg {
+        if let Some(shown) = law.initial {
             number(ui, "θ₀ (°)", shown, out, |x| {
-                let mut n = d.clone();
-                n.theta0_deg = Some(x);
-                set(n)
+                set(Law {
+                    initial: Some(x),
+                    ..law
+                })
             });
         }
     }
@@ -426,11 +423,13 @@ fn driver_fields(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>, drive
 fn sketched_angle(app: &NbarApp, d: &DriverSpec) -> f64 {
     let s = &app.doc.sketch;
     let pos = |j: &str| s.joints.iter().find(|x| x.id == j).map(|x| DVec2::new(x.x, x.y));
-    let link = s.links.iter().find(|l| Some(&l.id) == d.link.as_ref());
-    let about = d.about.clone().or(link.and_then(|l| l.joints.first().cloned()));
-    let toward = d
-        .toward
-        .clone()
+    let link = s.links.iter().find(|l| Some(l.id.as_str()) == d.link());
+    let (about, toward) = d.about_toward();
+    let about = about
+        .map(String::from)
+        .or(link.and_then(|l| l.joints.first().cloned()));
+    let toward = toward
+        .map(String::from)
         .or(link.and_then(|l| l.joints.iter().find(|j| Some(*j) != about.as_ref()).cloned()));
     match (about.and_then(|a| pos(&a)), toward.and_then(|t| pos(&t))) {
         (Some(a), Some(b)) => (b - a).y.atan2((b - a).x).to_degrees(),

@@ -135,26 +135,25 @@ impl<'a> LoopCompiler<'a> {
             driver: label.clone(),
             message,
         };
-        if spec.link.is_some() || spec.slider.is_some() || spec.about.is_some() || spec.toward.is_some() {
-            return Err(bad_driver("in loop form a driver names a `vector`".into()));
-        }
-        let Some(vid) = &spec.vector else {
-            return Err(bad_driver("a loop-form driver needs a `vector`".into()));
+        let Some(vid) = spec.vector() else {
+            return Err(bad_driver(format!(
+                "in loop form a driver names a `vector`, not the sketch's `{}`",
+                spec.target()
+            )));
         };
-        let Some(&k) = self.index.get(vid.as_str()) else {
+        let Some(&k) = self.index.get(vid) else {
             return Err(ModelError::UnknownId {
                 kind: "vector",
-                id: vid.clone(),
+                id: vid.into(),
                 referrer: format!("driver `{label}`"),
             });
         };
-        super::open::check_path_fields(spec, &label)?;
         let path = matches!(
-            spec.kind,
+            spec.kind(),
             DriverKind::Line | DriverKind::Circle | DriverKind::Points
         );
-        let angle = path || spec.kind == DriverKind::Angle;
-        let length = path || spec.kind == DriverKind::Length;
+        let angle = path || spec.kind() == DriverKind::Angle;
+        let length = path || spec.kind() == DriverKind::Length;
         for (on, map, ok, field) in [
             (
                 angle,
@@ -186,11 +185,12 @@ impl<'a> LoopCompiler<'a> {
                 "a line, circle or points driver moves a free end: vector `{vid}` must be `\"virtual\": true`"
             )));
         }
-        let missing = match spec.kind {
-            DriverKind::Angle | DriverKind::Circle => spec.theta0_deg.is_none().then_some("theta0_deg"),
-            DriverKind::Length | DriverKind::Line | DriverKind::Points => spec.s0.is_none().then_some("s0"),
-        };
-        if let Some(f) = missing {
+        if spec.law().initial.is_none() {
+            let f = if spec.kind().is_angular() {
+                "theta0_deg"
+            } else {
+                "s0"
+            };
             return Err(bad_driver(format!(
                 "in loop form the initial value `{f}` is required"
             )));

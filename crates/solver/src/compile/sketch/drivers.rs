@@ -4,7 +4,7 @@
 
 use super::{AngleDriven, Compiler};
 use crate::error::ModelError;
-use crate::format::{DriverKind, DriverSpec, driver_numbers};
+use crate::format::{AngleOf, DriverSpec, LengthOf, driver_numbers};
 use crate::system::{Driver, DriverTarget};
 
 impl Compiler<'_> {
@@ -17,21 +17,12 @@ impl Compiler<'_> {
                 driver: label.clone(),
                 message: message.into(),
             };
-            if spec.vector.is_some() {
+            if spec.vector().is_some() {
                 return Err(bad(
                     "`vector` belongs to the loop form; in a sketch name a `link` or `slider`",
                 ));
             }
-            crate::compile::open::check_path_fields(spec, &label)?;
-            if let Some(end) = &spec.end {
-                if spec.link.is_some() || spec.slider.is_some() {
-                    return Err(bad(
-                        "a driver of an end names only the `end`, not a `link` or `slider`",
-                    ));
-                }
-                if spec.about.is_some() || spec.toward.is_some() {
-                    return Err(bad("`about` and `toward` belong to a link's angle driver"));
-                }
+            if let Some(end) = spec.end() {
                 let joint = self.find_joint(end, format!("driver `{label}`"))?;
                 if self.joints[joint].ground {
                     return Err(bad(&format!(
@@ -41,12 +32,14 @@ impl Compiler<'_> {
                 self.end_drivers.push((d, joint));
                 continue;
             }
-            match spec.kind {
-                DriverKind::Angle => self.angle_driver(d, spec, &label)?,
-                DriverKind::Line | DriverKind::Circle | DriverKind::Points => {
-                    return Err(bad("a line or circle driver moves a free end: name its `end`"));
-                }
-                DriverKind::Length => self.length_driver(d, spec, &label)?,
+            match spec {
+                DriverSpec::Angle {
+                    of: AngleOf::Link { link, about, toward },
+                    ..
+                } => self.angle_driver(d, (link, about.as_deref(), toward.as_deref()), &label)?,
+                DriverSpec::Length { of, .. } => self.length_driver(d, of, &label)?,
+                // Ends and vectors were dealt with above; a path always moves one of them.
+                _ => return Err(bad("a line or circle driver moves a free end: name its `end`")),
             }
         }
         Ok(())
@@ -57,20 +50,17 @@ impl Compiler<'_> {
     pub(super) fn angle_driver(
         &mut self,
         d: usize,
-        spec: &DriverSpec,
+        (link_id, about, toward): (&str, Option<&str>, Option<&str>),
         label: &str,
     ) -> Result<(), ModelError> {
         let bad = |message: String| ModelError::BadDriver {
             driver: label.into(),
             message,
         };
-        let Some(link_id) = &spec.link else {
-            return Err(bad("an angle driver needs a `link`".into()));
-        };
-        let Some(&li) = self.link_index.get(link_id.as_str()) else {
+        let Some(&li) = self.link_index.get(link_id) else {
             return Err(ModelError::UnknownId {
                 kind: "link",
-                id: link_id.clone(),
+                id: link_id.into(),
                 referrer: format!("driver `{label}`"),
             });
         };
@@ -85,7 +75,7 @@ impl Compiler<'_> {
             )));
         }
         let js = &self.link_joints[li];
-        let joint_on_link = |id: &Option<String>, field: &str| -> Result<Option<usize>, ModelError> {
+        let joint_on_link = |id: Option<&str>, field: &str| -> Result<Option<usize>, ModelError> {
             match id {
                 None => Ok(None),
                 Some(id) => {
@@ -100,8 +90,8 @@ impl Compiler<'_> {
                 }
             }
         };
-        let about = joint_on_link(&spec.about, "about")?.unwrap_or(js[0]);
-        let toward = joint_on_link(&spec.toward, "toward")?
+        let about = joint_on_link(about, "about")?.unwrap_or(js[0]);
+        let toward = joint_on_link(toward, "toward")?
             .unwrap_or_else(|| js.iter().copied().find(|&k| k != about).unwrap_or(about));
         if toward == about {
             return Err(bad("`about` and `toward` must be different joints".into()));
@@ -114,19 +104,11 @@ impl Compiler<'_> {
         if self.angle_driver_of.insert(li, driven).is_some() {
             return Err(bad(format!("link `{link_id}` has two angle drivers")));
         }
-        if spec.slider.is_some() {
-            return Err(bad("an angle driver drives a `link`, not a `slider`".into()));
-        }
         Ok(())
     }
 
-    /// A length driver: exactly one of a slider or an extensible link, driven once.
-    pub(super) fn length_driver(
-        &mut self,
-        d: usize,
-        spec: &DriverSpec,
-        label: &str,
-    ) -> Result<(), ModelError> {
+    /// A length driver: a slider or an extensible link, driven once.
+    pub(super) fn length_driver(&mut self, d: usize, of: &LengthOf, label: &str) -> Result<(), ModelError> {
         let bad = |message: String| ModelError::BadDriver {
             driver: label.into(),
             message,
@@ -136,14 +118,14 @@ impl Compiler<'_> {
             id: id.into(),
             referrer: format!("driver `{label}`"),
         };
-        let target = match (&spec.slider, &spec.link) {
-            (Some(s), None) => {
+        let target = match of {
+            LengthOf::Slider(s) => {
                 if !self.slider_ids.contains(s.as_str()) {
                     return Err(unknown("slider", s));
                 }
                 s.clone()
             }
-            (None, Some(l)) => match self.link_index.get(l.as_str()).map(|&k| &self.sketch.links[k]) {
+            LengthOf::Link(l) => match self.link_index.get(l.as_str()).map(|&k| &self.sketch.links[k]) {
                 None => return Err(unknown("link", l)),
                 Some(x) if !x.extensible => {
                     return Err(bad(format!(
@@ -152,10 +134,9 @@ impl Compiler<'_> {
                 }
                 Some(_) => l.clone(),
             },
-            _ => {
-                return Err(bad(
-                    "a length driver needs exactly one of `slider` or `link`".into()
-                ));
+            // Ends and vectors were dealt with by the caller.
+            LengthOf::End(x) | LengthOf::Vector(x) => {
+                return Err(bad(format!("`{x}` is not a slider or link of the sketch")));
             }
         };
         if self.length_driver_of.insert(target.clone(), d).is_some() {

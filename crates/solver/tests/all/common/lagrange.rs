@@ -19,7 +19,7 @@
 
 use glam::DVec2;
 use nbar_solver::forces::{Attachment, Dynamics, LoadFrame};
-use nbar_solver::{Sketch, format::DriverKind, format::LinePoint};
+use nbar_solver::{Sketch, format::DriverFields, format::DriverKind, format::LinePoint};
 
 use super::natural::{Solution, gauss};
 
@@ -233,6 +233,7 @@ impl Lagrange {
             }
         }
         for d in &sketch.drivers {
+            let d = &DriverFields::from(d.clone());
             assert!(
                 d.kind == DriverKind::Angle && d.end.is_none(),
                 "angle drivers of links only"

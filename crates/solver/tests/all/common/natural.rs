@@ -24,7 +24,7 @@
 use std::ops::{Add, Mul, Neg, Sub};
 
 use glam::DVec2;
-use nbar_solver::{DriverValue, Sketch, format::DriverKind};
+use nbar_solver::{DriverValue, Sketch, format::DriverFields, format::DriverKind};
 
 /// A second-order jet: f, f′ and f″ along one parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -356,6 +356,8 @@ impl Natural {
             }
         }
         for (d, spec) in sketch.drivers.iter().enumerate() {
+            // The file's own fields, as the file gives them.
+            let spec = &DriverFields::from(spec.clone());
             if let Some(end) = &spec.end {
                 let joint = ix(end);
                 let e = sketch
