@@ -153,7 +153,11 @@ fn compare(m: &Mechanism, r: &Value) {
                 sys.joint_index(v["from"].as_str().unwrap()),
                 sys.joint_index(v["to"].as_str().unwrap()),
             );
-            let Some(idx) = sys.vectors.iter().position(|x| x.from == from && x.to == to) else {
+            let Some(idx) = sys
+                .vectors
+                .iter()
+                .position(|x| x.from.map(|j| j.0) == from && x.to.map(|j| j.0) == to)
+            else {
                 // nbar may join two ground joints by a different vector; ground vectors never move.
                 continue;
             };

@@ -53,7 +53,7 @@ impl LoopBlock {
                 terms.push(BlockTerm {
                     row,
                     sign: t.sign,
-                    vector: t.vector,
+                    vector: t.vector.0,
                     angle_col,
                     length_col,
                 });

@@ -170,7 +170,7 @@ impl Centres {
                         bodies.push(CentreBody {
                             name: format!("{} {word}", b.name),
                             kind,
-                            joints: vec![j],
+                            joints: vec![j.0],
                             angle: Some(v),
                         });
                     }
@@ -217,7 +217,7 @@ impl Centres {
                 bodies.push(CentreBody {
                     name: format!("{slider} block"),
                     kind: BodyKind::Block,
-                    joints: vec![j],
+                    joints: vec![j.0],
                     angle: Some(k),
                 });
             }

@@ -142,10 +142,10 @@ fn drive_in_place(
         let label = spec.label(d);
         let seed = system.angles[var].seed;
         let (value, rate, accel) = driver_numbers(spec, &label, seed)?;
-        system.angles[var].kind = VarKind::Driven(d);
+        system.angles[var].kind = VarKind::Driven(crate::system::DriverId(d));
         system.drivers.push(Driver {
             name: label,
-            target: DriverTarget::Angle(var),
+            target: DriverTarget::Angle(crate::system::AngleVar(var)),
             value,
             rate,
             accel,

@@ -9,7 +9,7 @@
 use std::fmt;
 
 use crate::plan::State;
-use crate::system::{Angle, DriverTarget, Length, LoopSystem};
+use crate::system::{Angle, AngleVar, DriverTarget, JointId, Length, LoopSystem};
 
 /// The Grashof class of a four-bar.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -77,7 +77,7 @@ impl FourBar {
     pub fn velocity_ratio(&self, system: &LoopSystem, state: &State) -> Option<f64> {
         let ends = |v: usize| (system.vectors[v].from, system.vectors[v].to);
         let (g, i, o) = (ends(self.ground), ends(self.input), ends(self.output));
-        let split = |link: (Option<usize>, Option<usize>)| -> Option<(usize, usize)> {
+        let split = |link: (Option<JointId>, Option<JointId>)| -> Option<(JointId, JointId)> {
             let (x, y) = (link.0?, link.1?);
             let on_ground = |j| Some(j) == g.0 || Some(j) == g.1;
             if on_ground(x) {
@@ -89,7 +89,7 @@ impl FourBar {
             }
         };
         let ((a0, a), (b0, b)) = (split(i)?, split(o)?);
-        let p = |j: usize| state.joints[j].p;
+        let p = |j: JointId| state.joints[j].p;
         let d = p(b0) - p(a0);
         let Some(centre) = crate::centres::intersect(p(a0), d, p(a), p(b) - p(a)) else {
             return Some(1.0);
@@ -127,7 +127,7 @@ pub fn grashof(lengths: [f64; 4]) -> Grashof {
 impl LoopSystem {
     /// Every loop that is a four-bar: four fixed-length vectors, exactly one of them fixed in angle.
     pub fn four_bars(&self) -> Vec<FourBar> {
-        let driven: Vec<usize> = self
+        let driven: Vec<AngleVar> = self
             .drivers
             .iter()
             .filter_map(|d| match d.target {
@@ -140,7 +140,7 @@ impl LoopSystem {
             if l.terms.len() != 4 {
                 continue;
             }
-            let vs: Vec<usize> = l.terms.iter().map(|t| t.vector).collect();
+            let vs: Vec<usize> = l.terms.iter().map(|t| t.vector.0).collect();
             let fixed_length = vs.iter().all(|&v| matches!(self.vectors[v].r, Length::Fixed(_)));
             let grounds: Vec<usize> = (0..4)
                 .filter(|&k| matches!(self.vectors[vs[k]].theta, Angle::Fixed(_)))

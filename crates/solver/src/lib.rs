@@ -32,6 +32,7 @@ pub mod forces;
 pub mod format;
 mod fourbar;
 mod gruebler;
+mod index;
 pub mod interference;
 mod invert;
 mod links;

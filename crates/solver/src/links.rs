@@ -49,14 +49,14 @@ impl LoopSystem {
                     bodies.push(Body {
                         name: link.clone(),
                         joints: Vec::new(),
-                        angle: var,
-                        reference: root.or(Some(k)),
+                        angle: var.map(|a| a.0),
+                        reference: root.map_or(Some(k), |r| Some(r.0)),
                     });
                     index.insert(link.as_str(), bodies.len() - 1);
                     bodies.len() - 1
                 }
             };
-            for j in [v.from, v.to].into_iter().flatten() {
+            for j in [v.from, v.to].into_iter().flatten().map(|j| j.0) {
                 if !bodies[at].joints.contains(&j) {
                     bodies[at].joints.push(j);
                 }
@@ -76,10 +76,10 @@ impl LoopSystem {
             return None;
         };
         let var = match v.theta {
-            Angle::Var { var, .. } => Some(var),
+            Angle::Var { var, .. } => Some(var.0),
             Angle::Fixed(_) => None,
         };
-        let joint = v.to?;
+        let joint = v.to?.0;
         let carrier = on.as_deref().unwrap_or(GROUND);
         (self.bodies().into_iter())
             .find(|b| b.name != GROUND && b.name != carrier && b.angle == var && b.joints.contains(&joint))

@@ -10,7 +10,7 @@ use crate::format::LoopFile;
 use crate::format::MechanismFile;
 use crate::format::{AngleOf, DriverSpec, Dynamics, Sketch, SketchJoint, SketchLink, SketchSlider};
 use crate::plan::{Branching, Configuration, DriverValue, SolvePlan, State};
-use crate::system::{Driver, DriverTarget, EndPath, LoopSystem, Role};
+use crate::system::{Driver, DriverTarget, EndPath, JointId, LoopSystem, Role};
 
 /// A mechanism: loop system plus solve plan.
 #[derive(Debug, Clone)]
@@ -362,7 +362,7 @@ fn sketch_parts(
     sys: &LoopSystem,
     state: &State,
 ) -> (Vec<SketchLink>, Vec<SketchSlider>, Vec<crate::format::SketchEnd>) {
-    let name = |j: Option<usize>| j.map(|j| sys.joints[j].name.clone()).unwrap_or_default();
+    let name = |j: Option<JointId>| j.map(|j| sys.joints[j].name.clone()).unwrap_or_default();
     let mut links: BTreeMap<String, (usize, Vec<String>, bool)> = BTreeMap::new();
     let mut sliders = Vec::new();
     let mut ends = Vec::new();
@@ -417,7 +417,7 @@ fn sketch_parts(
 /// The sketch's driver spec of a system's driver: its law, and the link (about and toward its
 /// vector's joints), slider or end it drives; a path's points measured from the base at `state`.
 fn driver_spec(sys: &LoopSystem, state: &State, d: &Driver) -> DriverSpec {
-    let name = |j: Option<usize>| j.map(|j| sys.joints[j].name.clone()).unwrap_or_default();
+    let name = |j: Option<JointId>| j.map(|j| sys.joints[j].name.clone()).unwrap_or_default();
     let var = match d.target {
         DriverTarget::Angle(a) => &sys.angles[a],
         DriverTarget::Length(l) | DriverTarget::Path { length: l, .. } => &sys.lengths[l],
@@ -501,7 +501,7 @@ mod tests {
         m.system.drivers[0].rate = 5e-324;
         assert!(m.turn_dt().is_infinite());
         m.system.drivers[0].rate = 1.0;
-        m.system.drivers[0].target = DriverTarget::Length(0);
+        m.system.drivers[0].target = DriverTarget::Length(crate::system::LengthVar(0));
         assert!(!m.first_driver_is_angle());
         assert_eq!(m.system.drivers[0].turn_time(), None);
         assert_eq!((m.turn_dt(), m.turn_steps(0.5)), (DEFAULT_DT, 360));

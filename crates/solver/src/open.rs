@@ -4,7 +4,7 @@
 
 use glam::DVec2;
 
-use crate::system::{Angle, Length, LoopSystem, Role};
+use crate::system::{Angle, AngleVar, Length, LoopSystem, Role};
 
 /// The reachable region of an open chain's free end, where it is an annulus: a serial chain of
 /// rigid links turning at revolute joints (from a ground pivot, possibly reached from the virtual
@@ -41,7 +41,7 @@ pub fn workspaces(system: &LoopSystem) -> Vec<Workspace> {
         let sign = lp.terms.iter().find(|t| t.vector == k).map_or(1.0, |t| t.sign);
         // Walking the loop the other way from the virtual vector's term: E − base = Σ −sign·sₜ·zₜ.
         let mut offset = DVec2::ZERO;
-        let mut links: Vec<(usize, DVec2)> = Vec::new();
+        let mut links: Vec<(AngleVar, DVec2)> = Vec::new();
         let mut annulus = true;
         for t in lp.terms.iter().filter(|t| t.vector != k) {
             let w = &system.vectors[t.vector];
@@ -59,7 +59,7 @@ pub fn workspaces(system: &LoopSystem) -> Vec<Workspace> {
             }
         }
         // Each link turns freely: its angle is in no other loop.
-        let other_loop = |var: usize| {
+        let other_loop = |var: AngleVar| {
             system.loops.iter().filter(|l| !std::ptr::eq(*l, lp)).any(|l| {
                 l.terms
                     .iter()

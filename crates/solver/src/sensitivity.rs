@@ -26,7 +26,7 @@ use thiserror::Error;
 
 use crate::complex::{cross, i_times, mul, unit};
 use crate::plan::State;
-use crate::system::{Angle, DriverTarget, JointPlacement, Length, Role, VarKind};
+use crate::system::{Angle, DriverTarget, JointId, JointPlacement, Length, Role, VarKind};
 use crate::{LoopSystem, Mechanism};
 
 /// A dimension of a mechanism a pose depends on.
@@ -277,14 +277,20 @@ impl Mechanism {
                     return Err(SensitivityError::NoSketch(self.dimension_name(dimension)));
                 }
                 let e = if x { DVec2::X } else { DVec2::Y };
-                let moved = |j: Option<usize>| if j == Some(joint) { e } else { DVec2::ZERO };
-                let seed = |j: Option<usize>| j.map_or(DVec2::ZERO, |j| system.joints[j].seed);
+                let moved = |j: Option<JointId>| {
+                    if j.is_some_and(|j| j == joint) {
+                        e
+                    } else {
+                        DVec2::ZERO
+                    }
+                };
+                let seed = |j: Option<JointId>| j.map_or(DVec2::ZERO, |j| system.joints[j].seed);
                 // The change of each vector's direction σ and length, from its joints' seeds.
                 let mut dsigma = vec![0.0; system.vectors.len()];
                 for (k, v) in system.vectors.iter().enumerate() {
                     let (from, to) = match (v.r, toward[k]) {
                         (Length::Fixed(_), _) => (v.from, v.to),
-                        (Length::Var(_), Some(t)) => (v.from, Some(t)),
+                        (Length::Var(_), Some(t)) => (v.from, Some(JointId(t))),
                         (Length::Var(_), None) => continue,
                     };
                     let (Some(_), Some(_)) = (from, to) else { continue };
@@ -380,7 +386,7 @@ fn assemble(
     for &(j, placement) in &system.placement {
         joints[j] = match placement {
             JointPlacement::Fixed(_) => match dimension {
-                Dimension::Coordinate { joint, x } if joint == j => {
+                Dimension::Coordinate { joint, x } if j == joint => {
                     if x {
                         DVec2::X
                     } else {

@@ -9,6 +9,8 @@ use std::fmt;
 
 use glam::DVec2;
 
+use crate::index::{AngleVar, LengthVar};
+
 /// The constant slot of the variable arrays.
 pub(crate) const FIXED: VarState = VarState {
     value: 0.0,
@@ -20,10 +22,10 @@ pub(crate) const FIXED: VarState = VarState {
 /// One unknown of a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Unknown {
-    /// An angle variable (index into [`LoopSystem::angles`](crate::LoopSystem::angles)).
-    Angle(usize),
-    /// A length variable (index into [`LoopSystem::lengths`](crate::LoopSystem::lengths)).
-    Length(usize),
+    /// An angle variable.
+    Angle(AngleVar),
+    /// A length variable.
+    Length(LengthVar),
 }
 
 /// Which root each two-root step takes: one assembly configuration of the mechanism.
@@ -154,36 +156,36 @@ impl State {
         self.conditioning = source.conditioning;
     }
 
-    pub(crate) fn set_angle(&mut self, var: usize, value: f64, unit: DVec2) {
-        let v = &mut self.angles[var + 1];
+    pub(crate) fn set_angle(&mut self, var: AngleVar, value: f64, unit: DVec2) {
+        let v = &mut self.angles[var.0 + 1];
         v.value = value;
         v.unit = unit;
     }
-    pub(crate) fn set_length(&mut self, var: usize, value: f64) {
-        self.lengths[var + 1].value = value;
+    pub(crate) fn set_length(&mut self, var: LengthVar, value: f64) {
+        self.lengths[var.0 + 1].value = value;
     }
-    pub(crate) fn set_angle_rate(&mut self, var: usize, x: f64) {
-        self.angles[var + 1].rate = x;
+    pub(crate) fn set_angle_rate(&mut self, var: AngleVar, x: f64) {
+        self.angles[var.0 + 1].rate = x;
     }
-    pub(crate) fn set_angle_accel(&mut self, var: usize, x: f64) {
-        self.angles[var + 1].accel = x;
+    pub(crate) fn set_angle_accel(&mut self, var: AngleVar, x: f64) {
+        self.angles[var.0 + 1].accel = x;
     }
-    pub(crate) fn set_length_rate(&mut self, var: usize, x: f64) {
-        self.lengths[var + 1].rate = x;
+    pub(crate) fn set_length_rate(&mut self, var: LengthVar, x: f64) {
+        self.lengths[var.0 + 1].rate = x;
     }
-    pub(crate) fn set_length_accel(&mut self, var: usize, x: f64) {
-        self.lengths[var + 1].accel = x;
+    pub(crate) fn set_length_accel(&mut self, var: LengthVar, x: f64) {
+        self.lengths[var.0 + 1].accel = x;
     }
 
     /// The angle variable's value, rate and acceleration.
-    pub fn angle_var(&self, var: usize) -> (f64, f64, f64) {
-        let s = self.angles[var + 1];
+    pub fn angle_var(&self, var: AngleVar) -> (f64, f64, f64) {
+        let s = self.angles[var.0 + 1];
         (s.value, s.rate, s.accel)
     }
 
     /// The length variable's value, rate and acceleration.
-    pub fn length_var(&self, var: usize) -> (f64, f64, f64) {
-        let s = self.lengths[var + 1];
+    pub fn length_var(&self, var: LengthVar) -> (f64, f64, f64) {
+        let s = self.lengths[var.0 + 1];
         (s.value, s.rate, s.accel)
     }
 }

@@ -7,13 +7,15 @@
 
 use glam::DVec2;
 
+pub use crate::index::{AngleVar, DriverId, JointId, LengthVar, VectorId};
+
 /// Where a vector's length comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Length {
     /// A constant length.
     Fixed(f64),
-    /// A length variable (a slider's travel, an extensible link), by index into [`LoopSystem::lengths`].
-    Var(usize),
+    /// A length variable (a slider's travel, an extensible link).
+    Var(LengthVar),
 }
 
 /// Where a vector's angle comes from.
@@ -24,7 +26,7 @@ pub enum Angle {
     /// θ = φ + offset, with φ the angle variable `var` (index into [`LoopSystem::angles`]).
     Var {
         /// The angle variable.
-        var: usize,
+        var: AngleVar,
         /// The constant offset (rad).
         offset: f64,
     },
@@ -67,9 +69,9 @@ pub struct Vector {
     /// Its name (unique).
     pub name: String,
     /// The joint at its tail, when known.
-    pub from: Option<usize>,
+    pub from: Option<JointId>,
     /// The joint at its head, when known.
-    pub to: Option<usize>,
+    pub to: Option<JointId>,
     /// Its length.
     pub r: Length,
     /// Its angle.
@@ -87,8 +89,8 @@ pub struct Vector {
 pub enum VarKind {
     /// Solved from the loops.
     Unknown,
-    /// Set by the driver of this index.
-    Driven(usize),
+    /// Set by this driver.
+    Driven(DriverId),
 }
 
 /// A scalar variable: an angle φ shared by the vectors of one body, or one vector's length.
@@ -99,7 +101,7 @@ pub struct Var {
     /// Unknown or driven.
     pub kind: VarKind,
     /// The vector whose angle (or length) this variable is, with offset 0.
-    pub root: usize,
+    pub root: VectorId,
     /// Its value in the sketch, used to pick the nearest root.
     pub seed: f64,
     /// For length variables: only non-negative values are physical (an extensible link).
@@ -111,8 +113,8 @@ pub struct Var {
 pub struct Term {
     /// +1 or −1.
     pub sign: f64,
-    /// The vector's index.
-    pub vector: usize,
+    /// The vector.
+    pub vector: VectorId,
 }
 
 /// A closed loop: Σ sign·r·e^{iθ} = 0 over its terms.
@@ -128,16 +130,16 @@ pub struct Loop {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DriverTarget {
     /// An angle variable.
-    Angle(usize),
+    Angle(AngleVar),
     /// A length variable.
-    Length(usize),
+    Length(LengthVar),
     /// A virtual vector's length and angle together, from a point moving along a path
     /// ([`Driver::path`]) by the driver's parameter.
     Path {
         /// The length variable.
-        length: usize,
+        length: LengthVar,
         /// The angle variable.
-        angle: usize,
+        angle: AngleVar,
     },
 }
 
@@ -266,9 +268,9 @@ pub enum JointPlacement {
     /// p = p(parent) + sign · r·e^{iθ} of `vector`.
     Along {
         /// The joint placed before this one.
-        parent: usize,
+        parent: JointId,
         /// The vector joining them.
-        vector: usize,
+        vector: VectorId,
         /// +1 if the vector points from the parent to this joint.
         sign: f64,
     },
@@ -293,7 +295,7 @@ pub struct LoopSystem {
     /// The drivers.
     pub drivers: Vec<Driver>,
     /// Joint placements in an order where each parent comes first.
-    pub placement: Vec<(usize, JointPlacement)>,
+    pub placement: Vec<(JointId, JointPlacement)>,
 }
 
 impl LoopSystem {
@@ -418,7 +420,7 @@ impl LoopSystem {
         // Adjacency: for each joint, the vectors touching it.
         let mut adjacent: Vec<Vec<(usize, usize, f64)>> = vec![Vec::new(); n];
         for (k, v) in self.vectors.iter().enumerate() {
-            if let (Some(a), Some(b)) = (v.from, v.to)
+            if let (Some(JointId(a)), Some(JointId(b))) = (v.from, v.to)
                 && a < n
                 && b < n
             {
@@ -442,7 +444,7 @@ impl LoopSystem {
                 pass == 1 || !is_virtual[k]
             });
         }
-        self.placement = order;
+        self.placement = (order.into_iter()).map(|(j, p)| (JointId(j), p)).collect();
         (0..n).filter(|&j| !placed[j]).collect()
     }
 
@@ -463,8 +465,8 @@ impl LoopSystem {
                     order.push((
                         other,
                         JointPlacement::Along {
-                            parent: j,
-                            vector,
+                            parent: JointId(j),
+                            vector: VectorId(vector),
                             sign,
                         },
                     ));

@@ -50,7 +50,7 @@ pub fn columns(system: &LoopSystem) -> Vec<String> {
 /// is the travel of (or `null`), and its kind (`ground`, `link`, `slider`, `extensible` or
 /// `virtual`).
 pub fn vector_info(system: &LoopSystem) -> Value {
-    let joint = |j: Option<usize>| j.map(|j| system.joints[j].name.clone());
+    let joint = |j: Option<nbar_solver::system::JointId>| j.map(|j| system.joints[j].name.clone());
     let list: Vec<Value> = system
         .vectors
         .iter()

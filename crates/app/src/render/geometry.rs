@@ -179,7 +179,7 @@ fn end_paths(system: &LoopSystem, colour: Rgba, unit: f64) -> Vec<Polyline> {
                 // The reachable chord: within the workspace's outer circle, else two sizes either way.
                 let k = system.lengths[length].root;
                 let chord = (nbar_solver::open::workspaces(system).iter())
-                    .find(|w| w.vector == k)
+                    .find(|w| k == w.vector)
                     .and_then(|w| {
                         let c = *start - (w.centre - base);
                         let (b, q) = (c.dot(*dir), c.length_squared() - w.outer * w.outer);

@@ -248,7 +248,7 @@ pub fn default_series(m: &Mechanism) -> Vec<Value> {
                 offset == 0.0
                     && m.system()
                         .angles
-                        .get(var)
+                        .get(var.0)
                         .is_some_and(|a| a.kind == VarKind::Unknown)
             }
             Angle::Fixed(_) => false,

@@ -6,7 +6,7 @@ use serde_json::json;
 
 use crate::format::GROUND;
 use crate::format::{AngleOf, DriverSpec, Law, LengthOf, LoopFile, LoopSpec, LoopVector, Origin, PathOf};
-use crate::system::{Angle, Driver, DriverTarget, Length, LoopSystem, Role, VarKind};
+use crate::system::{Angle, Driver, DriverTarget, JointId, Length, LoopSystem, Role, VarKind};
 
 impl DriverSpec {
     /// The driver spec of a driver of a system, in either file form: its kind and numbers, with the
@@ -101,7 +101,7 @@ impl LoopSystem {
     /// configuration is chosen when the file is read back.
     pub(crate) fn to_loop_file(&self) -> LoopFile {
         let deg = |x: f64| x.to_degrees();
-        let joint_name = |j: Option<usize>| j.and_then(|j| self.joints.get(j)).map(|j| j.name.clone());
+        let joint_name = |j: Option<JointId>| j.and_then(|j| self.joints.get(j.0)).map(|j| j.name.clone());
         let vectors = self
             .vectors
             .iter()
@@ -118,7 +118,7 @@ impl LoopSystem {
                     Angle::Fixed(t) => json!(deg(t)),
                     Angle::Var { var, offset } => {
                         let a = &self.angles[var];
-                        if a.root == k {
+                        if a.root.0 == k {
                             match a.kind {
                                 VarKind::Driven(_) => json!("driven"),
                                 VarKind::Unknown => json!({ "unknown": deg(a.seed) }),

@@ -8,7 +8,7 @@
 
 use std::collections::VecDeque;
 
-use crate::system::{Loop, LoopSystem, Role, Term};
+use crate::system::{Loop, LoopSystem, Role, Term, VectorId};
 
 /// The work (vertices and edges visited by the candidates' searches) after which Horton's method
 /// gives way to the fundamental cycles: graphs whose loops are long (one big polygon) would take
@@ -408,7 +408,7 @@ pub(crate) fn find_loops(system: &LoopSystem) -> Vec<Loop> {
     let edges: Vec<(usize, usize)> = system
         .vectors
         .iter()
-        .map(|v| (v.from.unwrap_or(0), v.to.unwrap_or(0)))
+        .map(|v| (v.from.map_or(0, |j| j.0), v.to.map_or(0, |j| j.0)))
         .collect();
     let ground: Vec<bool> = system.joints.iter().map(|j| j.ground).collect();
     let late: Vec<bool> = system
@@ -423,7 +423,10 @@ pub(crate) fn find_loops(system: &LoopSystem) -> Vec<Loop> {
             name: format!("{}", k + 1),
             terms: cycle
                 .into_iter()
-                .map(|(vector, sign)| Term { sign, vector })
+                .map(|(vector, sign)| Term {
+                    sign,
+                    vector: VectorId(vector),
+                })
                 .collect(),
         })
         .collect()

@@ -19,7 +19,8 @@ use glam::DVec2;
 use crate::error::ModelError;
 use crate::format::{DriverKind, DriverSpec, Sketch, check_number, driver_numbers, virtual_name};
 use crate::system::{
-    Angle, Driver, DriverTarget, EndPath, Length, Loop, LoopSystem, Role, Var, VarKind, Vector,
+    Angle, AngleVar, Driver, DriverId, DriverTarget, EndPath, JointId, Length, LengthVar, Loop, LoopSystem,
+    Role, Var, VarKind, Vector, VectorId,
 };
 
 /// The free ends of `system` and their bases: those asked for (`declared`: a joint and, if chosen, a
@@ -34,8 +35,8 @@ pub(crate) fn free_ends(
     let mut adjacent: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
     for (k, v) in system.vectors.iter().enumerate() {
         if let (Some(a), Some(b)) = (v.from, v.to) {
-            adjacent[a].push((b, k));
-            adjacent[b].push((a, k));
+            adjacent[a.0].push((b.0, k));
+            adjacent[b.0].push((a.0, k));
         }
     }
     // Links from the ground, the vector each joint was reached along, and its ground joint.
@@ -75,7 +76,7 @@ pub(crate) fn free_ends(
     let loops = super::graph::find_loops(system);
     for lp in &loops {
         for t in &lp.terms {
-            hold(t.vector, &mut held_angle, &mut held_length);
+            hold(t.vector.0, &mut held_angle, &mut held_length);
         }
     }
     // A vector's variables, held once every vector of the variable's body is: by the angle.
@@ -156,24 +157,24 @@ pub(crate) fn add_virtual_vectors(
         system.lengths.push(Var {
             name: format!("r({})", virtual_name(&name)),
             kind: VarKind::Unknown,
-            root: k,
+            root: VectorId(k),
             seed: r,
             nonnegative: true,
         });
         system.angles.push(Var {
             name: format!("θ({})", virtual_name(&name)),
             kind: VarKind::Unknown,
-            root: k,
+            root: VectorId(k),
             seed: theta,
             nonnegative: false,
         });
         system.vectors.push(Vector {
             name: virtual_name(&name),
-            from: Some(base),
-            to: Some(end),
-            r: Length::Var(system.lengths.len() - 1),
+            from: Some(JointId(base)),
+            to: Some(JointId(end)),
+            r: Length::Var(LengthVar(system.lengths.len() - 1)),
             theta: Angle::Var {
-                var: system.angles.len() - 1,
+                var: AngleVar(system.angles.len() - 1),
                 offset: 0.0,
             },
             role: Role::Virtual { end: name },
@@ -432,7 +433,7 @@ impl Sketch {
                     ),
                 });
             }
-            var.kind = VarKind::Driven(d);
+            var.kind = VarKind::Driven(DriverId(d));
             Ok(())
         };
         let (target, path, seed) = match spec.kind() {

@@ -228,7 +228,7 @@ fn slider_pairs(system: &LoopSystem, bodies: &mut Vec<EqBody>) -> Vec<SliderPair
                 bodies.push(EqBody {
                     name: format!("{slider} block"),
                     reference: None,
-                    joint: Some(joint),
+                    joint: Some(joint.0),
                     slider: Some(k),
                     com: DVec2::ZERO,
                     mass: 0.0,
@@ -241,7 +241,7 @@ fn slider_pairs(system: &LoopSystem, bodies: &mut Vec<EqBody>) -> Vec<SliderPair
         let carrier = on.as_deref().and_then(|c| body_index(c, bodies));
         sliders.push(SliderPair {
             vector: k,
-            joint,
+            joint: joint.0,
             block,
             carrier,
             normal: 0,
@@ -343,9 +343,9 @@ fn columns(
             }
             DriverTarget::Length(l) => {
                 let root = system.lengths[l].root;
-                if let Some(s) = sliders.iter_mut().find(|s| s.vector == root) {
+                if let Some(s) = sliders.iter_mut().find(|s| s.vector == root.0) {
                     s.driven = Some(n);
-                } else if let Some(st) = struts.iter_mut().find(|s| s.vector == root) {
+                } else if let Some(st) = struts.iter_mut().find(|s| s.vector == root.0) {
                     st.driven = Some(n);
                 } else {
                     return Err(ForceError::EndDriver(driver.name.clone()));

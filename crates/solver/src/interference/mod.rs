@@ -153,7 +153,7 @@ impl Build {
                         Some(id) => bodies.iter().position(|b| &b.name == id)?,
                         None => 0,
                     };
-                    Some((carrier, v.to?))
+                    Some((carrier, v.to?.0))
                 }
                 _ => None,
             })

@@ -115,7 +115,7 @@ pub(super) fn check_of(
     for l in &system.loops {
         let from = terms.len() as u32;
         let (mut sum, mut magnitude) = (DVec2::ZERO, 0.0f64);
-        for t in l.terms.iter().filter(|t| constant(t.vector)) {
+        for t in l.terms.iter().filter(|t| constant(t.vector.0)) {
             let v = &system.vectors[t.vector];
             if let (Length::Fixed(r), Angle::Fixed(th)) = (v.r, v.theta) {
                 sum += t.sign * r * unit(th);
@@ -131,7 +131,7 @@ pub(super) fn check_of(
                 aslot: s.aslot as u32,
             }
         };
-        let moving = || l.terms.iter().filter(|t| !constant(t.vector));
+        let moving = || l.terms.iter().filter(|t| !constant(t.vector.0));
         for t in moving().filter(|t| sources[t.vector].lslot == 0) {
             terms.push(term(t));
             magnitude += sources[t.vector].scale.abs();
@@ -336,8 +336,8 @@ impl<'s> Planner<'s> {
     fn loop_step(&mut self, l: usize, unknowns: Vec<Unknown>) {
         self.remaining.retain(|&x| x != l);
         self.picker.remove(l);
-        let mut angles = [usize::MAX; 2];
-        let mut lengths = [usize::MAX; 2];
+        let mut angles = [AngleVar(usize::MAX); 2];
+        let mut lengths = [LengthVar(usize::MAX); 2];
         let (mut na, mut nl) = (0u8, 0u8);
         for u in &unknowns {
             match *u {
@@ -375,7 +375,7 @@ impl<'s> Planner<'s> {
             let constant = matches!((v.r, v.theta), (Length::Fixed(_), Angle::Fixed(_)));
             self.terms.push(PlanTerm {
                 sign: t.sign,
-                vector: t.vector as u32,
+                vector: t.vector.0 as u32,
                 class,
                 constant,
             });
@@ -414,8 +414,8 @@ impl<'s> Planner<'s> {
             branch,
             block_loops: Vec::new(),
             block: None,
-            angles,
-            lengths,
+            angles: angles.map(|a| a.0),
+            lengths: lengths.map(|l| l.0),
             n_angles: na,
             n_lengths: nl,
             nonnegative,
@@ -445,7 +445,7 @@ impl<'s> Planner<'s> {
                 .placement
                 .iter()
                 .filter_map(|&(j, p)| match p {
-                    JointPlacement::Along { parent, vector, sign } => Some((j, parent, vector, sign)),
+                    JointPlacement::Along { parent, vector, sign } => Some((j.0, parent.0, vector.0, sign)),
                     JointPlacement::Fixed(_) => None,
                 })
                 .collect(),

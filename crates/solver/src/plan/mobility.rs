@@ -30,7 +30,7 @@ fn unused_variables(system: &LoopSystem, out: &mut Vec<String>) {
     for (l, lp) in system.loops.iter().enumerate() {
         let mut net: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
         for t in &lp.terms {
-            *net.entry(t.vector).or_default() += t.sign;
+            *net.entry(t.vector.0).or_default() += t.sign;
         }
         for (&k, &sum) in &net {
             let v = &system.vectors[k];
@@ -46,7 +46,7 @@ fn unused_variables(system: &LoopSystem, out: &mut Vec<String>) {
             }
         }
     }
-    let vectors_of = |angle: Option<usize>, length: Option<usize>| -> Vec<usize> {
+    let vectors_of = |angle: Option<AngleVar>, length: Option<LengthVar>| -> Vec<usize> {
         (0..system.vectors.len())
             .filter(|&k| {
                 let v = &system.vectors[k];
@@ -76,12 +76,12 @@ fn unused_variables(system: &LoopSystem, out: &mut Vec<String>) {
     };
     for (a, var) in system.angles.iter().enumerate() {
         if var.kind == VarKind::Unknown && !in_angle[a] && out.len() < MOST {
-            unused(&var.name, vectors_of(Some(a), None), out);
+            unused(&var.name, vectors_of(Some(AngleVar(a)), None), out);
         }
     }
     for (a, var) in system.lengths.iter().enumerate() {
         if var.kind == VarKind::Unknown && !in_length[a] && out.len() < MOST {
-            unused(&var.name, vectors_of(None, Some(a)), out);
+            unused(&var.name, vectors_of(None, Some(LengthVar(a))), out);
         }
     }
 }

@@ -23,7 +23,7 @@ use crate::block::{LoopBlock, find_block, unknowns_of_loops};
 use crate::cases::{self, CaseFailure, Root};
 use crate::complex::{cross, i_times, mul, unit};
 use crate::error::{PlanError, SolveError, StuckLoop};
-use crate::system::{Angle, DriverTarget, JointPlacement, Length, LoopSystem, VarKind};
+use crate::system::{Angle, AngleVar, DriverTarget, JointPlacement, Length, LengthVar, LoopSystem, VarKind};
 mod blocks;
 mod build;
 mod check;
@@ -211,7 +211,7 @@ fn plan_ends(system: &LoopSystem) -> Vec<PlanEnd> {
             Some(PlanEnd {
                 end: end.clone(),
                 loop_index,
-                length,
+                length: length.map(|l| l.0),
                 driven: angle_driven || length_driven,
             })
         })
@@ -224,7 +224,7 @@ pub struct SolvePlan {
     steps: Vec<Step>,
     terms: Vec<PlanTerm>,
     sources: Vec<Source>,
-    placement: Vec<(usize, JointPlacement)>,
+    placement: Vec<(crate::system::JointId, JointPlacement)>,
     /// Joints placed along a vector: (joint, parent, vector, sign), parents first.
     moving_joints: Vec<(usize, usize, usize, f64)>,
     all_vectors: Vec<u32>,

@@ -247,7 +247,7 @@ pub(crate) fn default_driven_angles(system: &LoopSystem, count: usize) -> Vec<us
             })
         });
         let Some(a) = angle else { break };
-        chosen.push(a);
+        chosen.push(a.0);
         learn(
             &[Unknown::Angle(a)],
             &mut picker,

@@ -149,12 +149,12 @@ impl SolvePlan {
                     Ok(polar) => polar,
                     Err(crate::system::PathStop::AtBase) => {
                         return Err(SolveError::Degenerate {
-                            loop_name: self.path_loop(length).1,
+                            loop_name: self.path_loop(length.0).1,
                             what: "the free end's path passes through the base of its virtual vector",
                         });
                     }
                     Err(crate::system::PathStop::PastEnd) => {
-                        let (end, loop_name) = self.path_loop(length);
+                        let (end, loop_name) = self.path_loop(length.0);
                         return Err(SolveError::PastPathEnd { end, loop_name });
                     }
                 };

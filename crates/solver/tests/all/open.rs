@@ -604,7 +604,7 @@ fn workspaces_are_the_annuli_of_serial_arms() {
     let w = nbar_solver::open::workspaces(m.system());
     assert!(
         w.iter()
-            .all(|w| m.system().vectors[w.vector].to != m.system().joint_index("E")),
+            .all(|w| m.system().vectors[w.vector].to.map(|j| j.0) != m.system().joint_index("E")),
         "{w:?}"
     );
 }

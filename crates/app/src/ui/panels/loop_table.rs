@@ -180,7 +180,7 @@ fn rows(app: &NbarApp) -> Vec<Row> {
             let s = state.vectors[t.vector];
             Row {
                 lp,
-                vector: t.vector,
+                vector: t.vector.0,
                 sign: t.sign,
                 values: [s.r, s.theta.to_degrees(), s.v, s.omega, s.a, s.alpha],
             }

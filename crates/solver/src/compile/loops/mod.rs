@@ -13,7 +13,8 @@ use crate::error::ModelError;
 use crate::format::GROUND;
 use crate::format::{DriverKind, DriverSpec, LoopFile, check_count, check_ids, check_number, driver_numbers};
 use crate::system::{
-    Angle, Driver, DriverTarget, Joint, Length, Loop, LoopSystem, Role, Term, Var, VarKind, Vector,
+    Angle, AngleVar, Driver, DriverId, DriverTarget, Joint, JointId, Length, LengthVar, Loop, LoopSystem,
+    Role, Term, Var, VarKind, Vector, VectorId,
 };
 
 use parse::{RSpec, ThetaSpec, bad, check_closed_walk, parse_r, parse_term, parse_theta, path_start};
@@ -32,7 +33,7 @@ struct LoopCompiler<'a> {
     drivers: Vec<Option<Driver>>,
     /// The angle variable of each vector that is a root (unknown or driven), and every vector's
     /// angle once its ties are resolved.
-    var_of: Vec<Option<usize>>,
+    var_of: Vec<Option<AngleVar>>,
     angles: Vec<Option<Angle>>,
     joint_of: BTreeMap<String, usize>,
 }
@@ -231,26 +232,26 @@ impl<'a> LoopCompiler<'a> {
                     if let Some(path) = super::open::loop_path(spec, &spec.label(d))? {
                         // The vector's angle at the path's start; its driver is made with its length.
                         let (_, [theta, ..]) = path_start(&path, spec, d, v0, rate, accel)?;
-                        (VarKind::Driven(d), theta)
+                        (VarKind::Driven(DriverId(d)), theta)
                     } else {
                         self.drivers[d] = Some(Driver {
                             name: spec.label(d),
-                            target: DriverTarget::Angle(self.system.angles.len()),
+                            target: DriverTarget::Angle(AngleVar(self.system.angles.len())),
                             value: v0,
                             rate,
                             accel,
                             path: None,
                         });
-                        (VarKind::Driven(d), v0)
+                        (VarKind::Driven(DriverId(d)), v0)
                     }
                 }
                 _ => continue,
             };
-            self.var_of[k] = Some(self.system.angles.len());
+            self.var_of[k] = Some(AngleVar(self.system.angles.len()));
             self.system.angles.push(Var {
                 name: format!("θ({})", v.body.clone().unwrap_or_else(|| v.id.clone())),
                 kind,
-                root: k,
+                root: VectorId(k),
                 seed,
                 nonnegative: false,
             });
@@ -290,8 +291,8 @@ impl<'a> LoopCompiler<'a> {
         }
         self.system.vectors.push(Vector {
             name: v.id.clone(),
-            from: v.from.as_ref().map(|n| self.joint_of[n]),
-            to: v.to.as_ref().map(|n| self.joint_of[n]),
+            from: v.from.as_ref().map(|n| JointId(self.joint_of[n])),
+            to: v.to.as_ref().map(|n| JointId(self.joint_of[n])),
             r,
             theta,
             role,
@@ -311,17 +312,17 @@ impl<'a> LoopCompiler<'a> {
                 self.system.lengths.push(Var {
                     name: format!("r({})", v.slider.clone().unwrap_or_else(|| v.id.clone())),
                     kind: VarKind::Unknown,
-                    root: k,
+                    root: VectorId(k),
                     seed: g,
                     nonnegative: false,
                 });
-                (Length::Var(self.system.lengths.len() - 1), g)
+                (Length::Var(LengthVar(self.system.lengths.len() - 1)), g)
             }
             RSpec::Driven => {
                 let d = self.length_driver[&k];
                 let spec = &self.file.drivers[d];
                 let (v0, rate, accel) = driver_numbers(spec, &spec.label(d), 0.0)?;
-                let lv = self.system.lengths.len();
+                let lv = LengthVar(self.system.lengths.len());
                 let (target, path, seed) = match super::open::loop_path(spec, &spec.label(d))? {
                     Some(path) => {
                         let ([r, ..], _) = path_start(&path, spec, d, v0, rate, accel)?;
@@ -343,8 +344,8 @@ impl<'a> LoopCompiler<'a> {
                 });
                 self.system.lengths.push(Var {
                     name: format!("r({})", v.slider.clone().unwrap_or_else(|| v.id.clone())),
-                    kind: VarKind::Driven(d),
-                    root: k,
+                    kind: VarKind::Driven(DriverId(d)),
+                    root: VectorId(k),
                     seed,
                     nonnegative: v.r#virtual,
                 });
@@ -358,7 +359,7 @@ impl<'a> LoopCompiler<'a> {
     /// extensible link (a root of variable length whose angle no other vector shares).
     fn role_of(&self, k: usize, r: Length, theta: Angle) -> Result<Role, ModelError> {
         let v = &self.file.vectors[k];
-        let body_of_var = |var: usize| -> String {
+        let body_of_var = |var: AngleVar| -> String {
             let root = self.system.angles[var].root;
             self.file.vectors[root]
                 .body
@@ -395,7 +396,7 @@ impl<'a> LoopCompiler<'a> {
                 let shared = self.file.vectors.iter().enumerate().any(|(j, _)| {
                     j != k && matches!(self.angles[j], Some(Angle::Var { var: w, .. }) if w == var)
                 });
-                if v.slider.is_none() && self.system.angles[var].root == k && !shared {
+                if v.slider.is_none() && self.system.angles[var].root == VectorId(k) && !shared {
                     Role::Extensible {
                         link: v.body.clone().unwrap_or_else(|| v.id.clone()),
                     }
@@ -413,7 +414,7 @@ impl<'a> LoopCompiler<'a> {
     /// variable, and the ground's angles are fixed (a vector of variable length on the ground is
     /// the travel of a slider along a ground line).
     fn check_bodies(&self) -> Result<(), ModelError> {
-        let mut body_var: BTreeMap<&str, (Option<usize>, &str)> = BTreeMap::new();
+        let mut body_var: BTreeMap<&str, (Option<AngleVar>, &str)> = BTreeMap::new();
         for (v, spec) in self.system.vectors.iter().zip(&self.file.vectors) {
             let Some(body) = spec.body.as_deref() else {
                 continue;
@@ -472,7 +473,10 @@ impl<'a> LoopCompiler<'a> {
                         referrer: format!("loop `{}`", l.id),
                     });
                 };
-                terms.push(Term { sign, vector });
+                terms.push(Term {
+                    sign,
+                    vector: VectorId(vector),
+                });
             }
             self.check_cancelling(&l.id, &terms)?;
             check_closed_walk(&self.system, &l.id, &terms)?;
@@ -492,7 +496,7 @@ impl<'a> LoopCompiler<'a> {
     fn check_cancelling(&self, loop_id: &str, terms: &[Term]) -> Result<(), ModelError> {
         let mut net: BTreeMap<usize, f64> = BTreeMap::new();
         for t in terms {
-            *net.entry(t.vector).or_default() += t.sign;
+            *net.entry(t.vector.0).or_default() += t.sign;
         }
         if net.values().any(|&s| s != 0.0) {
             return Ok(());

@@ -6,7 +6,7 @@ use serde_json::Value;
 
 use crate::error::ModelError;
 use crate::format::{DriverSpec, check_number};
-use crate::system::{LoopSystem, Term};
+use crate::system::{JointId, LoopSystem, Term};
 
 /// A vector's length as the file gives it: a number, an unknown with its guess, or driven.
 pub(super) enum RSpec {
@@ -106,7 +106,7 @@ pub(super) fn check_closed_walk(
     loop_id: &str,
     terms: &[Term],
 ) -> Result<(), ModelError> {
-    let ends: Option<Vec<(usize, usize)>> = terms
+    let ends: Option<Vec<(JointId, JointId)>> = terms
         .iter()
         .map(|t| {
             let v = &system.vectors[t.vector];
@@ -115,7 +115,7 @@ pub(super) fn check_closed_walk(
         })
         .collect();
     let Some(ends) = ends else { return Ok(()) };
-    let name = |j: usize| system.joints[j].name.as_str();
+    let name = |j: JointId| system.joints[j].name.as_str();
     for (k, pair) in ends.iter().enumerate() {
         let next = ends[(k + 1) % ends.len()];
         if pair.1 != next.0 {

@@ -4,7 +4,7 @@
 use super::LoopCompiler;
 use super::parse::ThetaSpec;
 use crate::error::ModelError;
-use crate::system::Angle;
+use crate::system::{Angle, AngleVar};
 
 impl LoopCompiler<'_> {
     /// Ties resolved to a root: a fixed angle or a variable, plus the accumulated offset. Each chain
@@ -26,7 +26,7 @@ impl LoopCompiler<'_> {
                     ThetaSpec::Fixed(t) => break Angle::Fixed(*t),
                     ThetaSpec::Unknown(_) | ThetaSpec::Driven => {
                         break Angle::Var {
-                            var: self.var_of[at].unwrap_or(0),
+                            var: self.var_of[at].unwrap_or(AngleVar(0)),
                             offset: 0.0,
                         };
                     }

@@ -5,7 +5,9 @@
 use super::{Body, Compiler};
 use crate::error::ModelError;
 use crate::format::{SketchSlider, check_number};
-use crate::system::{Angle, DriverTarget, Length, Role, Var, VarKind, Vector};
+use crate::system::{
+    Angle, AngleVar, DriverId, DriverTarget, JointId, Length, LengthVar, Role, Var, VarKind, Vector, VectorId,
+};
 
 use crate::format::GROUND;
 
@@ -41,17 +43,17 @@ impl Compiler<'_> {
         let driven = self.angle_driver_of.get(&li).copied();
         let (centre, first) = driven.map_or((js[0], js[1]), |a| (a.about, a.toward));
         let (r0, th0) = self.edge(centre, first, &item)?;
-        let var = self.system.angles.len();
-        let kind = driven.map_or(VarKind::Unknown, |a| VarKind::Driven(a.driver));
+        let var = AngleVar(self.system.angles.len());
+        let kind = driven.map_or(VarKind::Unknown, |a| VarKind::Driven(DriverId(a.driver)));
         self.system.angles.push(Var {
             name: format!("θ({})", l.id),
             kind,
-            root: self.system.vectors.len(),
+            root: VectorId(self.system.vectors.len()),
             seed: th0,
             nonnegative: false,
         });
         if let VarKind::Driven(d) = kind {
-            self.drive(d, DriverTarget::Angle(var), th0)?;
+            self.drive(d.0, DriverTarget::Angle(var), th0)?;
         }
         let theta = Angle::Var { var, offset: 0.0 };
         if l.extensible {
@@ -100,21 +102,26 @@ impl Compiler<'_> {
 
     /// A new length variable of the link or slider `id` (driven when a driver names it), seeded at
     /// `seed`, its root the next vector.
-    pub(super) fn length_var(&mut self, id: &str, seed: f64, nonnegative: bool) -> Result<usize, ModelError> {
-        let lv = self.system.lengths.len();
+    pub(super) fn length_var(
+        &mut self,
+        id: &str,
+        seed: f64,
+        nonnegative: bool,
+    ) -> Result<LengthVar, ModelError> {
+        let lv = LengthVar(self.system.lengths.len());
         let kind = self
             .length_driver_of
             .get(id)
-            .map_or(VarKind::Unknown, |&d| VarKind::Driven(d));
+            .map_or(VarKind::Unknown, |&d| VarKind::Driven(DriverId(d)));
         self.system.lengths.push(Var {
             name: format!("r({id})"),
             kind,
-            root: self.system.vectors.len(),
+            root: VectorId(self.system.vectors.len()),
             seed,
             nonnegative,
         });
         if let VarKind::Driven(d) = kind {
-            self.drive(d, DriverTarget::Length(lv), seed)?;
+            self.drive(d.0, DriverTarget::Length(lv), seed)?;
         }
         Ok(lv)
     }
@@ -138,8 +145,8 @@ impl Compiler<'_> {
         };
         self.system.vectors.push(Vector {
             name,
-            from: Some(from),
-            to: Some(to),
+            from: Some(JointId(from)),
+            to: Some(JointId(to)),
             r,
             theta,
             role,

@@ -22,7 +22,7 @@ use crate::error::ModelError;
 use crate::format::{
     GROUND, MIN_RELATIVE_LENGTH, MIN_SIZE, Sketch, SketchSlider, check_count, check_ids, check_number,
 };
-use crate::system::{Angle, Driver, Joint, Length, LoopSystem, Role, Vector};
+use crate::system::{Angle, AngleVar, Driver, Joint, JointId, Length, LoopSystem, Role, Vector};
 
 /// Makes the names nbar gives vectors (`ground:J`, `LINK:J`) unique against every id of the sketch
 /// and each other: a vector named after its own link or slider keeps the name; a made-up name that
@@ -57,7 +57,7 @@ fn unique_vector_names(vectors: &mut [Vector], sketch: &Sketch) {
 #[derive(Clone)]
 struct Body {
     /// Its angle: fixed (ground) or a variable, and the sketch angle of its reference edge.
-    angle: Option<usize>,
+    angle: Option<AngleVar>,
     seed_angle: f64,
     joints: Vec<usize>,
 }
@@ -321,8 +321,8 @@ impl<'a> Compiler<'a> {
             let (r, theta) = self.edge(g0, g, "ground")?;
             self.system.vectors.push(Vector {
                 name: format!("ground:{}", self.joints[g].name),
-                from: Some(g0),
-                to: Some(g),
+                from: Some(JointId(g0)),
+                to: Some(JointId(g)),
                 r: Length::Fixed(r),
                 theta: Angle::Fixed(theta),
                 role: Role::Ground,

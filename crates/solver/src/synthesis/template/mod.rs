@@ -461,9 +461,9 @@ fn transmission_vectors(m: &Mechanism, joint: &str) -> Result<[(usize, f64); 2],
         if !matches!(v.theta, crate::system::Angle::Var { .. }) || found.iter().any(|(l, _, _)| l == link) {
             continue;
         }
-        let sign = if v.from == Some(j) {
+        let sign = if v.from.is_some_and(|f| f == j) {
             1.0
-        } else if v.to == Some(j) {
+        } else if v.to.is_some_and(|t| t == j) {
             -1.0
         } else {
             continue;
