@@ -9,6 +9,7 @@ mod input;
 mod interference;
 mod output;
 mod render;
+mod report;
 mod simulate;
 mod synthesize;
 mod tolerance;
@@ -68,6 +69,23 @@ enum Command {
     /// and writes the ranked designs as sketch files with a summary.json; exits 3 when none is
     /// feasible (the best is still written).
     Synthesize(synthesize::SynthesizeArgs),
+    /// Writes a design report: one self-contained HTML page with the mechanism drawn with its
+    /// dimensions, its mobility, Grashof class and configurations, its motion, the driver's effort
+    /// and transmission angles, the limits, each pin's largest force, interference clearances,
+    /// tolerance bands and the file it was made from.
+    Report {
+        /// The mechanism file.
+        file: PathBuf,
+        /// Where to write the page (`-`: standard output).
+        #[arg(long, value_name = "OUT")]
+        html: PathBuf,
+        /// Steps of the turn studied.
+        #[arg(long, default_value_t = 360)]
+        steps: usize,
+        /// Replace OUT when it exists.
+        #[arg(long)]
+        force: bool,
+    },
     /// Converts a mechanism file between the sketch form and the loop form.
     Convert {
         /// The mechanism file.
@@ -139,6 +157,12 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Simulate(args) => simulate::simulate(&args),
         Command::Render(args) => render::render(&args).map(|()| ExitCode::SUCCESS),
         Command::Synthesize(args) => synthesize::synthesize(&args),
+        Command::Report {
+            file,
+            html,
+            steps,
+            force,
+        } => report::write_report(&file, &html, steps, force).map(|()| ExitCode::SUCCESS),
         Command::Convert {
             file,
             to,

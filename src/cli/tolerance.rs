@@ -29,32 +29,18 @@ pub(super) fn print_tolerance(
     };
     let mut sim =
         Simulation::new(m, SimulationOptions::turn(m, None)).context("the run for the tolerance bands")?;
-    let n = m.system().joints.len();
-    // Per joint: the widest worst-case band, its step and time, the RSS there, the leading dimension.
-    let mut widest: Vec<(f64, usize, f64, f64, Option<usize>)> = vec![(0.0, 0, 0.0, 0.0, None); n];
-    loop {
-        let bands = m.bands(sim.state(), &tols).with_context(|| {
-            format!(
-                "the tolerance bands at step {} (t = {})",
-                sim.step(),
-                fmt(sim.time())
-            )
-        })?;
-        for (j, w) in widest.iter_mut().enumerate() {
-            if bands.worst[j] > w.0 {
-                *w = (
-                    bands.worst[j],
-                    sim.step(),
-                    sim.time(),
-                    bands.rss[j],
-                    bands.leading[j],
-                );
-            }
-        }
-        if !sim.advance()? {
-            break;
-        }
+    let (mut states, mut times) = (vec![sim.state().clone()], vec![sim.time()]);
+    while sim.advance()? {
+        states.push(sim.state().clone());
+        times.push(sim.time());
     }
+    let n = m.system().joints.len();
+    let widest = m.widest_bands(&states, &tols).map_err(|(step, e)| {
+        anyhow::Error::new(e).context(format!(
+            "the tolerance bands at step {step} (t = {})",
+            fmt(times[step])
+        ))
+    })?;
     writeln!(
         out,
         "tolerance bands over the run ({what}; first order, widest first):"
@@ -65,9 +51,15 @@ pub(super) fn print_tolerance(
         "joint", "worst case", "RSS", "step", "t"
     )?;
     let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| widest[b].0.total_cmp(&widest[a].0));
+    order.sort_by(|&a, &b| widest[b].worst.total_cmp(&widest[a].worst));
     for j in order {
-        let (worst, step, t, rss, leading) = widest[j];
+        let nbar_solver::tolerance::Widest {
+            worst,
+            rss,
+            step,
+            leading,
+        } = widest[j];
+        let t = times[step];
         let lead = leading.map_or("(nothing: it does not move)".to_string(), |k| {
             m.dimension_name(tols[k].dimension)
         });

@@ -14,6 +14,7 @@ pub mod live;
 pub mod native;
 pub mod record;
 pub mod render;
+pub mod report;
 #[cfg(feature = "gui")]
 pub mod ui;
 #[cfg(all(feature = "gui", target_arch = "wasm32"))]

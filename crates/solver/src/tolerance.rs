@@ -36,6 +36,20 @@ pub struct Bands {
     pub leading: Vec<Option<usize>>,
 }
 
+/// A joint's widest band over a run: where its worst-case band is widest, and the root-sum-square
+/// band and the leading dimension there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Widest {
+    /// The worst-case band's radius there.
+    pub worst: f64,
+    /// The root-sum-square band's radius there.
+    pub rss: f64,
+    /// The step (index into the run's states).
+    pub step: usize,
+    /// The dimension it is most sensitive to there (index into the tolerances).
+    pub leading: Option<usize>,
+}
+
 /// Why tolerances cannot be applied, naming the item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -189,5 +203,38 @@ impl Mechanism {
             *r = r.sqrt();
         }
         Ok(bands)
+    }
+
+    /// Every joint's widest band over the run `states` (the first step of the widest, where two
+    /// are equal): what `nbar check --tolerance` and the design report list.
+    ///
+    /// # Errors
+    /// The step and why, when the sensitivities cannot be found at a step (a singular pose).
+    pub fn widest_bands(
+        &self,
+        states: &[State],
+        tolerances: &[Tolerance],
+    ) -> Result<Vec<Widest>, (usize, ToleranceError)> {
+        let none = Widest {
+            worst: 0.0,
+            rss: 0.0,
+            step: 0,
+            leading: None,
+        };
+        let mut widest = vec![none; self.system.joints.len()];
+        for (step, state) in states.iter().enumerate() {
+            let bands = self.bands(state, tolerances).map_err(|e| (step, e))?;
+            for (j, w) in widest.iter_mut().enumerate() {
+                if bands.worst[j] > w.worst {
+                    *w = Widest {
+                        worst: bands.worst[j],
+                        rss: bands.rss[j],
+                        step,
+                        leading: bands.leading[j],
+                    };
+                }
+            }
+        }
+        Ok(widest)
     }
 }

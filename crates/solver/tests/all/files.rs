@@ -388,3 +388,29 @@ fn every_files_drivers_write_back_as_read() {
     assert!(count >= 40, "{count} drivers");
     assert!(kinds.len() >= 3, "{kinds:?}");
 }
+
+/// A link whose id is a name the compiler makes for a plate's second edge (`L4:C` for plate L4's
+/// edge to C) is a link of its own: the generated vector takes a fresh name, every vector's name
+/// stays unique, and the mechanism moves exactly as with the link's first name.
+#[test]
+fn a_link_named_like_a_generated_vector_is_its_own_link() {
+    let path = format!(
+        "{}/../../assets/examples/watt2-sixbar.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    let renamed = text.replace("\"L5\"", "\"L4:C\"");
+    assert_ne!(renamed, text);
+    let (a, b) = (
+        Mechanism::from_json(&text).unwrap(),
+        Mechanism::from_json(&renamed).unwrap(),
+    );
+    let names: std::collections::BTreeSet<_> = b.system().vectors.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names.len(), b.system().vectors.len(), "{names:?}");
+    assert!(names.contains("L4:C"));
+    let (sa, sb) = (a.initial_state().unwrap(), b.initial_state().unwrap());
+    for (j, joint) in a.system().joints.iter().enumerate() {
+        let k = b.system().joint_index(&joint.name).unwrap();
+        assert_eq!(sa.joints[j].p, sb.joints[k].p, "{}", joint.name);
+    }
+}
