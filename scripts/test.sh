@@ -137,4 +137,7 @@ if [ ! -d scripts/web-e2e/node_modules/playwright-core ]; then
   (cd scripts/web-e2e && npm install --no-audit --no-fund --silent)
 fi
 node scripts/web-e2e/e2e.mjs target/web
+echo "== the design report in the browser (sections, pictures, motion, a golden of its top)"
+cargo run -q -- report assets/examples/jansen-gravity.json --html target/report-jansen-gravity.html --force
+node scripts/web-e2e/report.mjs target/report-jansen-gravity.html
 echo "all tests passed"

@@ -11,6 +11,7 @@
 // clear error and leaves the sketch. Prints the timings for docs/BENCHMARKS.md.
 import { chromium } from 'playwright-core';
 import { PNG } from 'pngjs';
+import { compareGolden } from './golden.mjs';
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -21,11 +22,6 @@ import { fileURLToPath } from 'node:url';
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../..');
 const bundle = path.resolve(process.argv[2] ?? path.join(root, 'target/web'));
-// As the Rust snapshot tests: `UPDATE_SNAPSHOTS=1` (or --update) rewrites the failing goldens,
-// `UPDATE_SNAPSHOTS=force` every one.
-const force = process.env.UPDATE_SNAPSHOTS === 'force';
-const update = force || process.argv.includes('--update') || ['1', 'true', 'yes', 'on'].includes(process.env.UPDATE_SNAPSHOTS);
-const goldens = path.join(root, 'crates/app/tests/snapshots');
 
 const BASE_FLAGS = [
   '--headless', '--no-sandbox', '--no-first-run', '--disable-background-networking',
@@ -60,6 +56,11 @@ function gifFrames(b) {
     }
   }
   return { frames, loops };
+}
+
+/// A canvas screenshot against its golden (see golden.mjs).
+function compare(name, img) {
+  compareGolden(name, img, check);
 }
 
 function check(cond, what) {
@@ -124,50 +125,6 @@ async function waitForApp(page) {
 async function canvasShot(page) {
   const buf = await page.locator('#nbar').screenshot();
   return PNG.sync.read(buf);
-}
-
-function compare(name, img) {
-  const file = path.join(goldens, `${name}.png`);
-  // Not blank: a good share of pixels are not the background (white) colour.
-  let ink = 0;
-  for (let i = 0; i < img.data.length; i += 4) {
-    if (img.data[i] < 200 || img.data[i + 1] < 200 || img.data[i + 2] < 200) ink++;
-  }
-  const inkShare = ink / (img.width * img.height);
-  check(inkShare > 0.01, `${name}: the canvas is drawn (${(inkShare * 100).toFixed(1)} % ink)`);
-  if (force || !fs.existsSync(file)) {
-    if (!update) {
-      check(false, `${name}: golden ${file} is missing (UPDATE_SNAPSHOTS=1 writes it)`);
-      return;
-    }
-    fs.writeFileSync(file, PNG.sync.write(img));
-    console.log(`  wrote ${file}`);
-    return;
-  }
-  const gold = PNG.sync.read(fs.readFileSync(file));
-  if (gold.width !== img.width || gold.height !== img.height) {
-    if (update) {
-      fs.writeFileSync(file, PNG.sync.write(img));
-      console.log(`  wrote ${file} (its size changed)`);
-      return;
-    }
-    check(false, `${name}: size ${img.width}×${img.height} vs golden ${gold.width}×${gold.height}`);
-    return;
-  }
-  let bad = 0;
-  for (let i = 0; i < img.data.length; i += 4) {
-    for (let c = 0; c < 3; c++) {
-      if (Math.abs(img.data[i + c] - gold.data[i + c]) > 16) { bad++; break; }
-    }
-  }
-  const share = bad / (img.width * img.height);
-  if (share > 0.01 && update) {
-    fs.writeFileSync(file, PNG.sync.write(img));
-    console.log(`  wrote ${file} (${(share * 100).toFixed(3)} % of pixels differed)`);
-    return;
-  }
-  if (share > 0.01) fs.writeFileSync(path.join(goldens, `${name}.new.png`), PNG.sync.write(img));
-  check(share <= 0.01, `${name}: matches the golden (${(share * 100).toFixed(3)} % of pixels differ)`);
 }
 
 async function clickWorld(page, x, y) {

@@ -1,6 +1,6 @@
 //! The command line's and the workspace's integration tests, one binary (linking one binary instead
 //! of one per file is most of the suite's time on two cores): the `nbar` binary end to end (check,
-//! simulate, render, synthesize, convert, outputs and their safety), the 40-digit references, and the shape of
+//! simulate, render, report, synthesize, convert, outputs and their safety), the 40-digit references, and the shape of
 //! the workspace's code. The CLI fuzz test (`tests/cli_fuzz.rs`) is a binary of its own: it points
 //! the process's standard output at /dev/null for its million runs.
 
@@ -13,6 +13,7 @@ mod live;
 mod recording;
 mod reference;
 mod render;
+mod report;
 mod safety;
 mod simulate;
 mod synthesize;

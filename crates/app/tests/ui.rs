@@ -515,6 +515,31 @@ fn exports_of_the_run() {
     );
 }
 
+/// File → Report (HTML)… writes the design report of the sketch on show, as `nbar report` would:
+/// a self-contained page whose input is the sketch as saved, with its four-bar's class.
+#[test]
+fn writing_the_design_report_from_the_menu() {
+    let dialogs = Dialogs::default();
+    let mut h = harness_with(&dialogs);
+    let dir = std::env::temp_dir().join(format!("nbar-ui-report-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("four-bar.html");
+    dialogs.0.borrow_mut().save.push(out.clone());
+    menu(&mut h, "File", "Report (HTML)…");
+    h.run_steps(2);
+    assert!(h.state().status.starts_with("wrote "), "{}", h.state().status);
+    let page = std::fs::read_to_string(&out).unwrap();
+    assert!(page.starts_with("<!DOCTYPE html>") && page.trim_end().ends_with("</html>"));
+    for id in ["drawing", "facts", "grashof", "frames", "bands", "input"] {
+        assert!(page.contains(&format!("id=\"{id}\"")), "no {id}");
+    }
+    let m = nbar_solver::Mechanism::from_sketch(&h.state().doc.sketch).unwrap();
+    let class = m.system().four_bars()[0].class.to_string();
+    assert!(page.contains(&format!("<td>{class}</td>")), "{class}");
+    assert!(!page.contains("<script"), "no scripts");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// File → Export animation (GIF)… draws the run as the canvas shows it a frame at a time, the
 /// sketcher going on meanwhile (the status counts the frames), and writes a looping GIF whose frame
 /// count is the run's frames at 30 a second.

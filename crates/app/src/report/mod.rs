@@ -146,19 +146,17 @@ fn mechanism_section(page: &mut Page, m: &Mechanism, study: &Study) -> Result<()
         ]);
     }
     let start = &study.turn.states[0];
-    let (configurations, more) = m.first_configurations(&study.turn.inputs[0], 16);
-    let listed: Vec<String> = configurations.iter().map(|c| c.to_string()).collect();
-    rows.push(vec![
-        "configurations at the start".into(),
-        format!(
-            "{}{} [{}]",
-            configurations.len(),
-            if more > 0 { "+" } else { "" },
-            listed.join(", ")
-        ),
-    ]);
+    let list = |c: &[nbar_solver::Configuration]| c.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ");
+    let configurations = match m.configurations(&study.turn.inputs[0]) {
+        Ok(all) => format!("{} [{}]", all.len(), list(&all)),
+        Err(_) => {
+            let (first, n) = m.first_configurations(&study.turn.inputs[0], 16);
+            format!("up to 2^{n} ({n} two-root loops); the first {}: [{}]", first.len(), list(&first))
+        }
+    };
+    rows.push(vec!["configurations at the start".into(), configurations]);
     rows.push(vec!["configuration run".into(), start.configuration.to_string()]);
-    page.table("facts", &["", ""], &rows);
+    page.table("facts", &["", "value"], &rows);
     Ok(())
 }
 

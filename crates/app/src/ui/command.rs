@@ -298,6 +298,8 @@ pub enum Export {
     Mcap,
     /// The plotted series.
     PlotCsv,
+    /// The design report, one self-contained HTML page (as `nbar report` writes it).
+    Report,
 }
 
 impl Export {
@@ -310,6 +312,7 @@ impl Export {
             "csv" => Some(Export::Csv),
             "mcap" => Some(Export::Mcap),
             "plot-csv" => Some(Export::PlotCsv),
+            "report" => Some(Export::Report),
             _ => None,
         }
     }

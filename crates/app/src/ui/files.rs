@@ -36,6 +36,9 @@ pub enum ExportError {
     /// Occurs when an animation cannot be encoded.
     #[error(transparent)]
     Animation(#[from] crate::render::AnimationError),
+    /// Occurs when the design report cannot be made.
+    #[error("report: {0}")]
+    Report(#[from] crate::report::ReportError),
     /// Occurs when the sketch cannot be serialised (a number the format cannot hold).
     #[error("the sketch cannot be written as JSON: {0}")]
     Json(#[from] serde_json::Error),
@@ -219,6 +222,15 @@ impl NbarApp {
         let forces =
             (s.mechanism.dynamics()).and_then(|_| crate::record::ForceColumns::new(&s.mechanism, false).ok());
         match kind {
+            Export::Report => {
+                let bytes = self.sketch_bytes()?;
+                let options = crate::report::ReportOptions {
+                    source: self.doc.path.clone().unwrap_or_else(|| "the sketch".into()),
+                    ..crate::report::ReportOptions::default()
+                };
+                let made = crate::report::report(&s.mechanism, &String::from_utf8_lossy(&bytes), &options)?;
+                Ok(made.html.into_bytes())
+            }
             Export::PlotCsv => {
                 let forces = (self.plots.series.iter().any(|v| v.is_force()))
                     .then(|| s.force_run())
@@ -277,6 +289,7 @@ impl NbarApp {
             Export::Csv => ("nbar.csv", "CSV", "csv"),
             Export::Mcap => ("nbar.mcap", "MCAP", "mcap"),
             Export::PlotCsv => ("plot.csv", "CSV", "csv"),
+            Export::Report => ("report.html", "HTML", "html"),
         };
         match self.export_bytes(kind) {
             Ok(bytes) => self.write_file(name, label, ext, &bytes),

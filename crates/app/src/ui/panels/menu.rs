@@ -137,6 +137,7 @@ fn file_menu(ui: &mut egui::Ui, out: &mut Vec<Command>) {
         ("Export DXF…", Export::Dxf),
         ("Export run as CSV…", Export::Csv),
         ("Export run as MCAP…", Export::Mcap),
+        ("Report (HTML)…", Export::Report),
     ] {
         if ui.button(label).clicked() {
             out.push(Command::Export(kind));
