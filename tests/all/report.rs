@@ -5,6 +5,8 @@
 //! without `--force`. The page in a browser (its screenshot against a golden) is in
 //! `scripts/web-e2e/report.mjs`.
 
+#![allow(clippy::unwrap_used)]
+
 use crate::common::{nbar, text};
 
 /// A temporary path for this test.
@@ -40,7 +42,9 @@ fn parse(html: &str) -> roxmltree::Document<'_> {
 
 /// Whether `shown` (six significant digits) is `value`.
 fn shows(shown: &str, value: f64) -> bool {
-    let x: f64 = shown.parse().unwrap_or_else(|_| panic!("{shown:?} is not a number"));
+    let x: f64 = shown
+        .parse()
+        .unwrap_or_else(|_| panic!("{shown:?} is not a number"));
     (x - value).abs() <= 1e-5 * value.abs().max(1e-9)
 }
 
@@ -64,15 +68,35 @@ fn the_report_shows_what_is_found_independently() {
     let html = report_of(file);
     let doc = parse(&html);
     for id in [
-        "mechanism", "drawing", "facts", "four-bars", "grashof", "transmission", "motion", "frames",
-        "limits", "forces", "effort", "pins", "interference", "clearances", "tolerances", "bands", "input",
+        "mechanism",
+        "drawing",
+        "facts",
+        "four-bars",
+        "grashof",
+        "transmission",
+        "motion",
+        "frames",
+        "limits",
+        "forces",
+        "effort",
+        "pins",
+        "interference",
+        "clearances",
+        "tolerances",
+        "bands",
+        "input",
     ] {
-        assert!(doc.descendants().any(|n| n.attribute("id") == Some(id)), "no {id}");
+        assert!(
+            doc.descendants().any(|n| n.attribute("id") == Some(id)),
+            "no {id}"
+        );
     }
     let svgs = doc.descendants().filter(|n| n.tag_name().name() == "svg").count();
     assert!(svgs >= 24 + 3, "{svgs} pictures");
     let source = std::fs::read_to_string(file).unwrap();
-    let shown = (doc.descendants()).find(|n| n.attribute("id") == Some("input")).unwrap();
+    let shown = (doc.descendants())
+        .find(|n| n.attribute("id") == Some("input"))
+        .unwrap();
     assert_eq!(shown.text().unwrap(), source, "the input as given");
     let m = Mechanism::from_json(&source).unwrap();
     let facts = table(&doc, "facts");
@@ -99,7 +123,10 @@ fn check_transmission(m: &nbar_solver::Mechanism, rows: &[Vec<String>]) {
             let [g, i, c, o] = fb.lengths;
             let phi = s.vectors[fb.input].theta - s.vectors[fb.ground].theta;
             let d2 = g * g + i * i - 2.0 * g * i * phi.cos();
-            let mu = ((c * c + o * o - d2) / (2.0 * c * o)).clamp(-1.0, 1.0).acos().to_degrees();
+            let mu = ((c * c + o * o - d2) / (2.0 * c * o))
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees();
             *r = (r.0.min(mu), r.1.max(mu));
         }
         if !sim.advance().unwrap() {
@@ -119,7 +146,15 @@ fn check_transmission(m: &nbar_solver::Mechanism, rows: &[Vec<String>]) {
 /// run (its `reaction.JOINT.BODY.x/.y` columns).
 fn check_pins(file: &str, rows: &[Vec<String>]) {
     let csv = temp("forces.csv");
-    let run = nbar(&["simulate", file, "--steps", "360", "--forces", "--csv", csv.to_str().unwrap()]);
+    let run = nbar(&[
+        "simulate",
+        file,
+        "--steps",
+        "360",
+        "--forces",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
     assert!(run.status.success(), "{}", text(&run).1);
     let body = std::fs::read_to_string(&csv).unwrap();
     std::fs::remove_file(&csv).unwrap();
@@ -132,7 +167,10 @@ fn check_pins(file: &str, rows: &[Vec<String>]) {
     assert!(rows.len() >= 10, "{} pins", rows.len());
     for row in rows {
         let x = format!("reaction.{}.{}.x", row[0], row[1]);
-        let k = header.iter().position(|h| *h == x).unwrap_or_else(|| panic!("no {x}"));
+        let k = header
+            .iter()
+            .position(|h| *h == x)
+            .unwrap_or_else(|| panic!("no {x}"));
         let (step, most) = (data.iter().enumerate())
             .map(|(s, r)| (s, r[k].hypot(r[k + 1])))
             .filter(|(_, f)| f.is_finite())
@@ -152,7 +190,15 @@ fn the_reports_bands_and_clearances_are_checks() {
     let doc = parse(&html);
     let m = Mechanism::from_json(&std::fs::read_to_string(file).unwrap()).unwrap();
     let t = 1e-3 * m.system().size();
-    let out = nbar(&["check", file, "--tolerance", &t.to_string(), "--length-tolerance", "0", "--interference"]);
+    let out = nbar(&[
+        "check",
+        file,
+        "--tolerance",
+        &t.to_string(),
+        "--length-tolerance",
+        "0",
+        "--interference",
+    ]);
     assert!(out.status.success(), "{}", text(&out).1);
     let stdout = String::from_utf8(out.stdout).unwrap();
     let printed: Vec<Vec<&str>> = (stdout.lines())
@@ -186,18 +232,47 @@ fn a_report_never_replaces_a_file_unasked() {
     let out = temp("kept.html");
     std::fs::write(&out, "mine").unwrap();
     let path = out.to_str().unwrap();
-    let refused = nbar(&["report", "assets/examples/fourbar-crank-rocker.json", "--html", path]);
+    let refused = nbar(&[
+        "report",
+        "assets/examples/fourbar-crank-rocker.json",
+        "--html",
+        path,
+    ]);
     assert!(!refused.status.success());
-    assert!(text(&refused).1.contains("replaces it only with --force"), "{}", text(&refused).1);
+    assert!(
+        text(&refused).1.contains("replaces it only with --force"),
+        "{}",
+        text(&refused).1
+    );
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "mine");
-    let forced = nbar(&["report", "assets/examples/fourbar-crank-rocker.json", "--html", path, "--force"]);
+    let forced = nbar(&[
+        "report",
+        "assets/examples/fourbar-crank-rocker.json",
+        "--html",
+        path,
+        "--force",
+    ]);
     assert!(forced.status.success(), "{}", text(&forced).1);
-    assert!(std::fs::read_to_string(&out).unwrap().starts_with("<!DOCTYPE html>"));
+    assert!(
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .starts_with("<!DOCTYPE html>")
+    );
     std::fs::remove_file(&out).unwrap();
     let input = temp("input.json");
     std::fs::copy("assets/examples/fourbar-crank-rocker.json", &input).unwrap();
-    let own = nbar(&["report", input.to_str().unwrap(), "--html", input.to_str().unwrap(), "--force"]);
+    let own = nbar(&[
+        "report",
+        input.to_str().unwrap(),
+        "--html",
+        input.to_str().unwrap(),
+        "--force",
+    ]);
     assert!(!own.status.success());
-    assert!(text(&own).1.contains("never writes over its input"), "{}", text(&own).1);
+    assert!(
+        text(&own).1.contains("never writes over its input"),
+        "{}",
+        text(&own).1
+    );
     std::fs::remove_file(&input).unwrap();
 }

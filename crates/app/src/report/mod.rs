@@ -146,12 +146,17 @@ fn mechanism_section(page: &mut Page, m: &Mechanism, study: &Study) -> Result<()
         ]);
     }
     let start = &study.turn.states[0];
-    let list = |c: &[nbar_solver::Configuration]| c.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ");
+    let list =
+        |c: &[nbar_solver::Configuration]| c.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ");
     let configurations = match m.configurations(&study.turn.inputs[0]) {
         Ok(all) => format!("{} [{}]", all.len(), list(&all)),
         Err(_) => {
             let (first, n) = m.first_configurations(&study.turn.inputs[0], 16);
-            format!("up to 2^{n} ({n} two-root loops); the first {}: [{}]", first.len(), list(&first))
+            format!(
+                "up to 2^{n} ({n} two-root loops); the first {}: [{}]",
+                first.len(),
+                list(&first)
+            )
         }
     };
     rows.push(vec!["configurations at the start".into(), configurations]);
