@@ -109,6 +109,8 @@ $nbar render assets/examples/slider-crank.json --dxf "$rec/slider-crank.dxf"
 $nbar render assets/examples/stephenson3-sixbar.json --dxf "$rec/stephenson3.dxf" --trace C
 python3 scripts/dxf-check/validate.py "$rec/four-bar.dxf:holes=4,pivots=2,blocks=0,traces=1" \
   "$rec/slider-crank.dxf:holes=3,blocks=1,traces=0" "$rec/stephenson3.dxf:holes=7,pivots=3,traces=1"
+echo "== the user guide's pictures, drawn afresh by nbar and compared with docs/guide/"
+scripts/guide.sh
 echo "== the batch commands without the sketcher: neither eframe nor rfd linked"
 if cargo tree -q -p nbar --no-default-features -e normal | grep -E " (eframe|egui|egui-winit|rfd|winit) v"; then
   echo "a build without the gui feature still depends on the crates above"; exit 1
