@@ -27,6 +27,7 @@ draw arm assets/examples/arm-2r-line.json --trace E
 draw forces assets/examples/fourbar-weight.json --forces
 draw straight-line docs/guide/straight-line.json --trace C
 draw jansen-foot assets/examples/jansen.json --trace H --centres
+draw bands assets/examples/jansen.json --trace H --trace G --tolerance 0.05
 
 status=0
 for f in "$out"/*.svg; do

@@ -142,6 +142,14 @@ pub(super) struct RenderArgs {
     /// of the mechanism's size.
     #[arg(long)]
     pub(super) forces: bool,
+    /// Draw each traced joint's tolerance band around its path: the worst case, to first order,
+    /// with every hole within ±T and every link length within ±T (--length-tolerance apart); without
+    /// T, the file's own `tolerances`. Needs --trace.
+    #[arg(long, value_name = "T", num_args = 0..=1, requires = "trace")]
+    pub(super) tolerance: Option<Option<f64>>,
+    /// The link lengths' tolerance of the bands, when it is not --tolerance's (0: holes only).
+    #[arg(long, value_name = "T", requires = "tolerance")]
+    pub(super) length_tolerance: Option<f64>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]

@@ -14,12 +14,16 @@ use super::input::{Loaded, fmt, fmt_point, load};
 /// `dynamics`, forces).
 /// With `tolerance`, also every joint's tolerance band over the run: `Some((holes, lengths))`
 /// for the same on every dimension, `None` for the file's own; with `interference`, the clearances
-/// over the run.
+/// over the run. With `bands`, every joint's band at every step is written there (CSV or JSON).
 pub(super) fn check(
     path: Option<&Path>,
     tolerance: Option<Option<(f64, f64)>>,
     interference: bool,
+    bands: Option<&Path>,
 ) -> anyhow::Result<()> {
+    if let (Some(out), Some(input)) = (bands, path) {
+        crate::safety::check_outputs(&[input], &[("--bands", out)])?;
+    }
     let Loaded {
         label,
         mechanism: m,
@@ -56,7 +60,7 @@ pub(super) fn check(
         print_forces(&mut out, &m, &state).with_context(|| label.clone())?;
     }
     if let Some(asked) = tolerance {
-        super::tolerance::print_tolerance(&mut out, &m, asked).with_context(|| label.clone())?;
+        super::tolerance::print_tolerance(&mut out, &m, asked, bands).with_context(|| label.clone())?;
     }
     if interference {
         super::interference::print_interference(&mut out, &m).with_context(|| label.clone())?;

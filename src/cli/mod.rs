@@ -59,6 +59,10 @@ enum Command {
         /// with the file's `shapes` (widths, pin radii, layers) or as drawn.
         #[arg(long)]
         interference: bool,
+        /// With --tolerance: also write every joint's band at every step of the turn to OUT, as
+        /// CSV (`step, t`, then each joint's `x, y, worst, rss`) or, for a `.json` name, JSON.
+        #[arg(long, value_name = "OUT", requires = "tolerance")]
+        bands: Option<PathBuf>,
     },
     /// Runs the mechanism over time (or sweeps its first driver) and writes every vector's r, θ, v, ω,
     /// a, α and every joint's position, velocity and acceleration per step.
@@ -150,9 +154,10 @@ fn execute(cli: Cli) -> anyhow::Result<ExitCode> {
             tolerance,
             length_tolerance,
             interference,
+            bands,
         } => {
             let asked = tolerance.map(|t| t.map(|t| (t, length_tolerance.unwrap_or(t))));
-            check::check(file.as_deref(), asked, interference).map(|()| ExitCode::SUCCESS)
+            check::check(file.as_deref(), asked, interference, bands.as_deref()).map(|()| ExitCode::SUCCESS)
         }
         Command::Simulate(args) => simulate::simulate(&args),
         Command::Render(args) => render::render(&args).map(|()| ExitCode::SUCCESS),

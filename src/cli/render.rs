@@ -142,7 +142,20 @@ fn frame_options(args: &RenderArgs, m: &Mechanism, label: &str) -> anyhow::Resul
         centres,
         centrodes: args.centrodes,
         forces: args.forces,
+        tolerances: tolerances_of(args, m).with_context(|| format!("{label}: --tolerance"))?,
     })
+}
+
+/// The tolerances of `--tolerance [T] [--length-tolerance L]`: every hole within ±T and every
+/// link length within ±L (L = T unless given), or the file's own; none without the flag.
+fn tolerances_of(args: &RenderArgs, m: &Mechanism) -> anyhow::Result<Option<Vec<nbar_solver::tolerance::Tolerance>>> {
+    match args.tolerance {
+        None => Ok(None),
+        Some(Some(t)) => Ok(Some(m.uniform_tolerances(t, args.length_tolerance.unwrap_or(t))?)),
+        Some(None) => Ok(Some(m.file_tolerances()?.ok_or_else(|| {
+            anyhow::anyhow!("the file gives no `tolerances`: give --tolerance T")
+        })?)),
+    }
 }
 
 /// Forces drawn (`--forces`, `--contour force`) need the file's `dynamics`, in the real ground's

@@ -3,11 +3,15 @@
 //! dimension it is most sensitive to there.
 
 use std::io::Write;
+use std::path::Path;
 
 use anyhow::Context;
-use nbar_solver::{Mechanism, Simulation, SimulationOptions};
+use nbar_app::record::{csv_field, push_number};
+use nbar_solver::tolerance::Tolerance;
+use nbar_solver::{Mechanism, Simulation, SimulationOptions, State};
 
 use super::input::fmt;
+use super::output::write_all_or_nothing;
 
 /// Prints the bands of `m` built with every hole within ±holes and every link edge within
 /// ±lengths (`asked`), or within the file's own tolerances (`None`), widest first.
@@ -15,6 +19,7 @@ pub(super) fn print_tolerance(
     out: &mut impl Write,
     m: &Mechanism,
     asked: Option<(f64, f64)>,
+    bands_out: Option<&Path>,
 ) -> anyhow::Result<()> {
     let (tols, what) = match asked {
         Some((holes, lengths)) => (
@@ -33,6 +38,9 @@ pub(super) fn print_tolerance(
     while sim.advance()? {
         states.push(sim.state().clone());
         times.push(sim.time());
+    }
+    if let Some(path) = bands_out {
+        write_bands(path, m, (&states, &times), (&tols, &what))?;
     }
     let n = m.system().joints.len();
     let widest = m.widest_bands(&states, &tols).map_err(|(step, e)| {
@@ -74,3 +82,70 @@ pub(super) fn print_tolerance(
     }
     Ok(())
 }
+
+/// Writes every joint's band at every step of the run to `path` (`--bands`): CSV (a header `step,
+/// t`, then `J.x, J.y, J.worst, J.rss` for each joint J) or, for a `.json` name, one object with the
+/// tolerances, the joints and a list of steps (each with its positions, bands and the dimension
+/// each joint is most sensitive to). Written atomically.
+fn write_bands(
+    path: &Path,
+    m: &Mechanism,
+    (states, times): (&[State], &[f64]),
+    (tols, what): (&[Tolerance], &str),
+) -> anyhow::Result<()> {
+    let sys = m.system();
+    let mut per_step = Vec::with_capacity(states.len());
+    for (step, s) in states.iter().enumerate() {
+        per_step.push(m.bands(s, tols).map_err(|e| {
+            anyhow::Error::new(e).context(format!("the tolerance bands at step {step} (t = {})", fmt(times[step])))
+        })?);
+    }
+    let json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    let bytes = if json {
+        let steps: Vec<serde_json::Value> = (per_step.iter().enumerate())
+            .map(|(k, b)| {
+                let leading: Vec<serde_json::Value> = (b.leading.iter())
+                    .map(|l| l.map_or(serde_json::Value::Null, |d| m.dimension_name(tols[d].dimension).into()))
+                    .collect();
+                serde_json::json!({
+                    "step": k,
+                    "t": times[k],
+                    "p": states[k].joints.iter().map(|j| [j.p.x, j.p.y]).collect::<Vec<_>>(),
+                    "worst": b.worst,
+                    "rss": b.rss,
+                    "leading": leading,
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "tolerances": what,
+            "joints": sys.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>(),
+            "steps": steps,
+        });
+        (serde_json::to_string_pretty(&doc)? + "\n").into_bytes()
+    } else {
+        let mut text = String::from("step,t");
+        for j in &sys.joints {
+            for q in ["x", "y", "worst", "rss"] {
+                text.push(',');
+                text.push_str(&csv_field(&format!("{}.{q}", j.name)));
+            }
+        }
+        text.push('\n');
+        for (k, b) in per_step.iter().enumerate() {
+            text.push_str(&k.to_string());
+            text.push(',');
+            push_number(&mut text, times[k]);
+            for (j, joint) in states[k].joints.iter().enumerate() {
+                for x in [joint.p.x, joint.p.y, b.worst[j], b.rss[j]] {
+                    text.push(',');
+                    push_number(&mut text, x);
+                }
+            }
+            text.push('\n');
+        }
+        text.into_bytes()
+    };
+    write_all_or_nothing(&[(path, bytes)])
+}
+

@@ -596,3 +596,70 @@ fn the_driver_arrow_turns_back_with_the_driver() {
         "{with_file} steps one way, {against_file} the other"
     );
 }
+
+/// `--tolerance` draws each traced joint's worst-case band around its path: the band follows the
+/// trace point for point, its radius at each point is the solver's band at that step of the turn
+/// (found here over the same 360 steps), the SVG draws one round-capped line per segment as wide
+/// as the band there, and an inversion or a missing `--trace` is refused.
+#[test]
+fn tolerance_bands_are_drawn_around_the_traces() {
+    use nbar_app::render::frame::{FrameOptions, frame};
+    use nbar_solver::{OnLimit, Schedule, Simulation, SimulationOptions};
+    let m = Mechanism::from_json(&std::fs::read_to_string("assets/examples/jansen.json").unwrap()).unwrap();
+    let h = m.system().joint_index("H").unwrap();
+    let tolerances = m.uniform_tolerances(0.05, 0.05).unwrap();
+    let options = FrameOptions {
+        size: [800, 600],
+        traces: vec![h],
+        tolerances: Some(tolerances.clone()),
+        ..FrameOptions::default()
+    };
+    let (scene, camera) = frame(&m, &options).unwrap();
+    assert_eq!(scene.bands.len(), 1);
+    let band = &scene.bands[0];
+    assert_eq!(band.points, scene.traces[0].points);
+    let run = SimulationOptions {
+        schedule: Schedule::Time {
+            dt: m.turn_dt(),
+            steps: 360,
+        },
+        on_limit: OnLimit::Stop,
+        ..SimulationOptions::default()
+    };
+    let mut sim = Simulation::new(&m, run).unwrap();
+    let mut k = 0;
+    loop {
+        assert_eq!(sim.state().joints[h].p, band.points[k], "step {k}");
+        let want = m.bands(sim.state(), &tolerances).unwrap().worst[h];
+        assert_eq!(band.radii[k], want, "step {k}");
+        k += 1;
+        if !sim.advance().unwrap() {
+            break;
+        }
+    }
+    assert_eq!(k, band.points.len());
+    // Wider than the trace where the foot is most sensitive; never narrower than a hole's own error.
+    assert!(band.radii.iter().all(|&r| r >= 0.05));
+    let svg = nbar_app::render::svg::to_svg(&scene, &camera);
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let group = (doc.descendants())
+        .find(|n| n.has_tag_name("g") && n.attribute("stroke-linecap") == Some("round"))
+        .unwrap();
+    let widths: Vec<f64> = (group.children())
+        .filter(|n| n.has_tag_name("line"))
+        .map(|l| l.attribute("stroke-width").unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(widths.len(), band.points.len() - 1);
+    for (w, (r0, r1)) in widths.iter().zip(band.radii.iter().zip(&band.radii[1..])) {
+        let want = 2.0 * r0.max(*r1) * camera.scale;
+        assert!((w - want).abs() <= 1e-3 * want.max(1.0), "{w} vs {want}");
+    }
+    // Refused: in an inversion, and without a trace.
+    let inverted = common::nbar(&[
+        "render", "assets/examples/jansen.json", "--trace", "H", "--tolerance", "0.05", "--ground", "j", "--svg", "/dev/null",
+    ]);
+    assert!(!inverted.status.success());
+    assert!(String::from_utf8_lossy(&inverted.stderr).contains("own ground only"));
+    let untraced = nbar(&["render", "assets/examples/jansen.json", "--tolerance", "0.05", "--svg", "/dev/null"]);
+    assert!(!untraced.status.success());
+}

@@ -515,6 +515,36 @@ fn exports_of_the_run() {
     );
 }
 
+/// View → Tolerance bands around traces, with B traced from the side panel as a person would:
+/// the canvas draws B's band (the solver's worst case at every step, holes and lengths within
+/// 0.1 % of the size) under its trace; a point of a link has none; unticked, none.
+#[test]
+fn tolerance_bands_from_the_view_menu() {
+    use egui::accesskit::Role;
+    let mut h = harness();
+    h.get_by_role_and_label(Role::CheckBox, "B").scroll_to_me();
+    h.run();
+    h.get_by_role_and_label(Role::CheckBox, "B").click();
+    h.run_steps(2);
+    menu(&mut h, "View", "Tolerance bands around traces");
+    let app = h.state();
+    let t = app.settings.tolerance_bands.expect("the bands are on");
+    let solved = app.solved.as_ref().unwrap();
+    let m = &solved.mechanism;
+    assert!((t - 1e-3 * m.system().size()).abs() < 1e-15);
+    let scene = app.build_scene();
+    assert_eq!(scene.bands.len(), 1);
+    let b = m.system().joint_index("B").unwrap();
+    let tolerances = m.uniform_tolerances(t, t).unwrap();
+    for (k, state) in solved.run.states.iter().enumerate() {
+        assert_eq!(scene.bands[0].points[k], state.joints[b].p);
+        assert_eq!(scene.bands[0].radii[k], m.bands(state, &tolerances).unwrap().worst[b]);
+    }
+    menu(&mut h, "View", "Tolerance bands around traces");
+    assert!(h.state().settings.tolerance_bands.is_none());
+    assert!(h.state().build_scene().bands.is_empty());
+}
+
 /// File → Report (HTML)… writes the design report of the sketch on show, as `nbar report` would:
 /// a self-contained page whose input is the sketch as saved, with its four-bar's class.
 #[test]

@@ -50,6 +50,9 @@ pub struct FrameOptions {
     pub centrodes: bool,
     /// Draw each pin's force from the file's `dynamics` (kinetostatics).
     pub forces: bool,
+    /// Draw each traced joint's tolerance band (the worst case, first order) for these
+    /// tolerances around its path; only with the real ground.
+    pub tolerances: Option<Vec<nbar_solver::tolerance::Tolerance>>,
 }
 
 /// The force equations a picture needs: for `--forces` or a force contour, and only from the real
@@ -94,6 +97,7 @@ fn scene_options(
         centrodes: Default::default(),
         forces: plan.and_then(|p| SolvedForces::solve(p.clone(), m.system(), now, time)),
         force_arrows: options.forces,
+        trace_bands: Vec::new(),
     };
     if options.centrodes {
         out.centrodes = centrodes_at(m, &out, run, now);
@@ -130,6 +134,17 @@ pub enum FrameError {
     /// Occurs when an animation's rate or length is not a positive number.
     #[error("{0} must be a positive number")]
     Rate(&'static str),
+    /// Occurs when tolerance bands are asked of an inversion (they are the real ground's).
+    #[error("tolerance bands are drawn with the mechanism's own ground only, not with --ground")]
+    BandsInverted,
+    /// Occurs when the tolerance bands cannot be found at a step of the run (a singular pose).
+    #[error("the tolerance bands at step {step}: {message}")]
+    Bands {
+        /// The step.
+        step: usize,
+        /// Why.
+        message: String,
+    },
     /// Occurs when an animation would have more frames than an animation may.
     #[error("the animation would have {0} frames; at most {max} are made (fewer --fps or --turns)", max = MAX_FRAMES)]
     TooManyFrames(f64),
@@ -166,6 +181,28 @@ fn seen_from(m: &Mechanism, ground: Option<&Body>, s: &State) -> State {
         Some(g) => Inversion::of(m.system(), g, s).invert(s),
         None => s.clone(),
     }
+}
+
+/// The worst-case tolerance band of each traced joint at each state of `run`, when `options` asks
+/// for bands (else none).
+fn trace_bands(m: &Mechanism, options: &FrameOptions, run: &[State]) -> Result<Vec<Vec<f64>>, FrameError> {
+    let Some(tolerances) = &options.tolerances else {
+        return Ok(Vec::new());
+    };
+    if options.ground.is_some() {
+        return Err(FrameError::BandsInverted);
+    }
+    let mut out = vec![Vec::with_capacity(run.len()); options.traces.len()];
+    for (step, s) in run.iter().enumerate() {
+        let bands = m.bands(s, tolerances).map_err(|e| FrameError::Bands {
+            step,
+            message: e.to_string(),
+        })?;
+        for (radii, &j) in out.iter_mut().zip(&options.traces) {
+            radii.push(bands.worst[j]);
+        }
+    }
+    Ok(out)
 }
 
 /// Builds the scene and the camera of one picture.
@@ -211,7 +248,8 @@ pub fn frame(m: &Mechanism, options: &FrameOptions) -> Result<(Scene, Camera), F
     };
     let ground = options.ground.as_ref().map(|g| g.name.clone());
     let plan = force_plan_for(m, options, options.contour);
-    let scene_options = scene_options(m, options, options.contour, &run, (&state, time), plan.as_ref());
+    let mut scene_options = scene_options(m, options, options.contour, &run, (&state, time), plan.as_ref());
+    scene_options.trace_bands = trace_bands(m, options, &run)?;
     let scene = build_scene(m, &state, &ghosts, &scene_options);
     // The camera holds the whole turn: the union of every step's scene.
     let (lo, hi) = motion_bounds(m, &scene, &run, ground);
@@ -305,7 +343,7 @@ impl Film {
             c.range = nbar_solver::contour::Range::Fixed { min, max };
         }
         let force_plan = force_plan_for(m, options, contour);
-        let scene_options = scene_options(
+        let mut scene_options = scene_options(
             m,
             options,
             contour,
@@ -313,6 +351,7 @@ impl Film {
             (&states[0], 0.0),
             force_plan.as_ref(),
         );
+        scene_options.trace_bands = trace_bands(m, options, &states)?;
         let first = build_scene(m, &states[0], &[], &scene_options);
         let (lo, hi) = motion_bounds(m, &first, &states, ground);
         let reserve = if first.colour_bar.is_some() {

@@ -131,6 +131,8 @@ pub struct Arrow {
 /// Everything to draw, in world coordinates.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {
+    /// Tolerance bands around traces, drawn under everything.
+    pub bands: Vec<Band>,
     /// Other configurations, drawn faint and first.
     pub ghosts: Vec<Bar>,
     /// Traces.
@@ -179,6 +181,26 @@ pub struct ContourOptions {
     pub range: Range,
 }
 
+/// The band a traced joint may stray within when the mechanism is built within its tolerances:
+/// at each point of the path, a disc of the worst-case band's radius there; drawn as capsules
+/// between successive points (the union of the discs swept along the path).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Band {
+    /// The nominal path.
+    pub points: Vec<DVec2>,
+    /// The band's radius at each point (world units).
+    pub radii: Vec<f64>,
+    /// Its colour.
+    pub colour: Rgba,
+}
+
+impl Band {
+    /// Each segment of the band: its ends and the larger of their radii.
+    pub fn segments(&self) -> impl Iterator<Item = (DVec2, DVec2, f64)> + '_ {
+        (self.points.windows(2).zip(self.radii.windows(2))).map(|(p, r)| (p[0], p[1], r[0].max(r[1])))
+    }
+}
+
 /// What to put in a scene.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SceneOptions {
@@ -186,6 +208,8 @@ pub struct SceneOptions {
     pub contour: Option<ContourOptions>,
     /// Paths to draw (traces), in world coordinates.
     pub traces: Vec<Vec<DVec2>>,
+    /// The tolerance band's radius at each point of each trace (as long as its trace), or none.
+    pub trace_bands: Vec<Vec<f64>>,
     /// Draw velocity arrows at the joints.
     pub arrows: bool,
     /// Draw acceleration arrows at the joints.
@@ -344,6 +368,15 @@ pub fn build_scene(m: &Mechanism, state: &State, ghosts: &[State], options: &Sce
     }
     add_sliders(&mut scene, sys, state, &bodies, ground_name);
     add_pins_and_drivers(&mut scene, sys, state, &bodies, ground_name, radius);
+    for (path, radii) in options.traces.iter().zip(&options.trace_bands) {
+        if radii.len() == path.len() && radii.iter().all(|r| r.is_finite()) {
+            scene.bands.push(Band {
+                points: path.clone(),
+                radii: radii.clone(),
+                colour: theme.band(),
+            });
+        }
+    }
     for path in &options.traces {
         scene.traces.push(Polyline {
             points: path.clone(),
@@ -573,6 +606,9 @@ impl Scene {
         }
         for t in self.traces.iter().chain(&self.construction) {
             t.points.iter().for_each(|&c| add(c, t.radius));
+        }
+        for b in &self.bands {
+            b.points.iter().zip(&b.radii).for_each(|(&c, &r)| add(c, r));
         }
         for s in &self.sliders {
             s.rail.iter().for_each(|&c| add(c, s.half.y));

@@ -74,6 +74,36 @@ struct Svg<'a> {
 
 impl Svg<'_> {
     /// The other configurations (ghosts).
+    /// The tolerance bands, under everything: a round-capped line per segment, as wide as the
+    /// band there.
+    fn bands(&mut self) {
+        let Svg {
+            scene,
+            camera,
+            px,
+            body,
+            ..
+        } = self;
+        let px = *px;
+        let pt = |p: DVec2| camera.to_screen(p);
+        for band in &scene.bands {
+            put!(body, r#"<g stroke="{}" stroke-linecap="round">"#, colour(band.colour));
+            for (a, b, r) in band.segments() {
+                let (a, b) = (pt(a), pt(b));
+                put!(
+                    body,
+                    r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke-width="{}"/>"#,
+                    num(a.x),
+                    num(a.y),
+                    num(b.x),
+                    num(b.y),
+                    num((2.0 * r * px).max(0.5))
+                );
+            }
+            body.push_str("</g>");
+        }
+    }
+
     fn ghosts(&mut self) {
         let Svg {
             scene,
@@ -497,6 +527,7 @@ pub fn to_svg(scene: &Scene, camera: &Camera) -> String {
         body: String::new(),
         defs: String::new(),
     };
+    svg.bands();
     svg.ghosts();
     svg.rails();
     svg.links();

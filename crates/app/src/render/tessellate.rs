@@ -84,12 +84,18 @@ impl DrawLists {
         d
     }
 
-    /// The layer under the rest: ghosts, slider rails, and plates (their rounded edges, then their
+    /// The layer under the rest: tolerance bands, ghosts, slider rails, and plates (their rounded edges, then their
     /// fill).
     fn under(&mut self, scene: &Scene, camera: &Camera) {
         let px = camera.scale;
         let s = |p: DVec2| camera.to_screen(p);
         let ink = scene.theme.ink();
+        for band in &scene.bands {
+            for (a, b, r) in band.segments() {
+                let c = band.colour;
+                Self::capsule(&mut self.under, s(a), s(b), (r * px).max(0.5), (c, c), None);
+            }
+        }
         for g in &scene.ghosts {
             Self::capsule(
                 &mut self.under,

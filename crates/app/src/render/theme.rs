@@ -42,6 +42,13 @@ impl Theme {
             Theme::Dark => [0.95, 0.45, 0.65, 1.0],
         }
     }
+    /// A tolerance band around a trace: the trace's colour faded into the background, opaque (the
+    /// band's capsules overlap without darkening).
+    pub fn band(self) -> Rgba {
+        let (t, b) = (self.trace(), self.background());
+        let mix = |k: usize| 0.22 * t[k] + 0.78 * b[k];
+        [mix(0), mix(1), mix(2), 1.0]
+    }
     /// The driver's arc and arrowhead (a colour of its own, not a trace's or an arrow's).
     pub fn driver(self) -> Rgba {
         match self {

@@ -112,12 +112,28 @@ fn mechanism_section(page: &mut Page, m: &Mechanism, study: &Study) -> Result<()
         traces: (0..sys.joints.len()).filter(|&j| !sys.joints[j].ground).collect(),
         ..FrameOptions::default()
     };
-    let (scene, camera) = frame(m, &options)?;
-    page.figure(
-        "drawing",
-        &crate::render::svg::to_svg(&scene, &camera),
-        "At the start, with its links' lengths; the lines are the moving joints' paths over the turn.",
-    );
+    // The joints' tolerance bands drawn around their paths, where they can be found at every step.
+    let banded = FrameOptions {
+        tolerances: Some(study.tolerances.0.clone()),
+        ..options.clone()
+    };
+    let (scene, camera, caption) = match frame(m, &banded) {
+        Ok((scene, camera)) => (
+            scene,
+            camera,
+            "At the start, with its links' lengths; the lines are the moving joints' paths over the turn, \
+             the shading around them their tolerance bands (worst case, for the tolerances below).",
+        ),
+        Err(_) => {
+            let (scene, camera) = frame(m, &options)?;
+            (
+                scene,
+                camera,
+                "At the start, with its links' lengths; the lines are the moving joints' paths over the turn.",
+            )
+        }
+    };
+    page.figure("drawing", &crate::render::svg::to_svg(&scene, &camera), caption);
     let mut rows = vec![
         vec!["joints".into(), sys.joints.len().to_string()],
         vec!["vectors".into(), sys.vectors.len().to_string()],

@@ -258,6 +258,7 @@ impl NbarApp {
             listings,
             run_ranges: Default::default(),
             force_run: Default::default(),
+            bands: Default::default(),
         })
     }
 

@@ -194,6 +194,9 @@ pub struct Settings {
     pub forces: bool,
     /// The interference layer: clearances over the run, the closest approach and contacts drawn.
     pub interference: bool,
+    /// Each traced joint's tolerance band drawn around its path, with every hole and link length
+    /// within ± this (worst case, first order); `None`: no bands.
+    pub tolerance_bands: Option<f64>,
     /// The view.
     pub view: View,
 }
@@ -217,6 +220,7 @@ impl Default for Settings {
             centres: CentreSetting::default(),
             forces: false,
             interference: false,
+            tolerance_bands: None,
             view: View::default(),
         }
     }
@@ -239,6 +243,7 @@ impl Settings {
             ground: self.ground.clone(),
             traces: self.traces.clone(),
             centres: self.centres.clone(),
+            tolerance_bands: self.tolerance_bands,
         }
     }
 }
@@ -278,4 +283,5 @@ pub(crate) struct ScenePart {
     ground: Option<String>,
     traces: Vec<TraceSpec>,
     centres: CentreSetting,
+    tolerance_bands: Option<f64>,
 }

@@ -43,6 +43,9 @@ pub struct Solved {
     pub forces: Result<std::sync::Arc<nbar_solver::forces::ForcePlan>, String>,
     /// The forces of every step of the run, solved on first use.
     pub(crate) force_run: std::cell::RefCell<Option<Rc<super::force_run::ForceRun>>>,
+    /// Every joint's worst-case tolerance band at every step, for the tolerance the bands were
+    /// found for, on first use.
+    pub(crate) bands: std::cell::RefCell<Option<(f64, Rc<Vec<Vec<f64>>>)>>,
 }
 
 impl Solved {
@@ -55,6 +58,26 @@ impl Solved {
         let run = cache
             .get_or_insert_with(|| Rc::new(super::force_run::force_run(&self.mechanism, plan, &self.run)));
         Some(run.clone())
+    }
+
+    /// Every joint's worst-case band at every step of the run with every hole and link length
+    /// within ±`t` (found on first use for each `t`); a step where the sensitivities cannot be
+    /// found (a singular pose) has none (NaN), and its trace's band is not drawn.
+    pub fn bands(&self, t: f64) -> Option<Rc<Vec<Vec<f64>>>> {
+        if let Some((at, b)) = self.bands.borrow().as_ref()
+            && *at == t
+        {
+            return Some(b.clone());
+        }
+        let m = &self.mechanism;
+        let tolerances = m.uniform_tolerances(t, t).ok()?;
+        let n = m.system().joints.len();
+        let per_step: Vec<Vec<f64>> = (self.run.states.iter())
+            .map(|s| m.bands(s, &tolerances).map_or(vec![f64::NAN; n], |b| b.worst))
+            .collect();
+        let out = Rc::new(per_step);
+        *self.bands.borrow_mut() = Some((t, out.clone()));
+        Some(out)
     }
 
     /// The range of `quantity` over the whole run, computed on first use.
@@ -323,6 +346,23 @@ impl NbarApp {
             .collect()
     }
 
+    /// The tolerance band's radius along each trace (empty for a point of a link, which has no
+    /// band of its own), when the bands are on and the real ground is shown.
+    fn trace_bands(&self, solved: &Solved, points: &[TracePoint]) -> Vec<Vec<f64>> {
+        let Some(t) = self.settings.tolerance_bands.filter(|_| self.settings.ground.is_none()) else {
+            return Vec::new();
+        };
+        let Some(bands) = solved.bands(t) else {
+            return Vec::new();
+        };
+        (points.iter())
+            .map(|p| match p {
+                TracePoint::Joint(j) => bands.iter().map(|b| b[*j]).collect(),
+                TracePoint::OnBody(..) => Vec::new(),
+            })
+            .collect()
+    }
+
     /// What the scene on show depends on.
     pub(crate) fn scene_key(&self) -> SceneKey {
         SceneKey {
@@ -397,6 +437,7 @@ impl NbarApp {
                     crate::render::scene::SolvedForces::solve(plan, solved.mechanism.system(), state, time)
                 }),
             force_arrows: self.settings.forces,
+            trace_bands: self.trace_bands(solved, &points),
         };
         let ghosts = if self.settings.all_ghosts {
             ghosts

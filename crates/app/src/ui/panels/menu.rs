@@ -47,6 +47,7 @@ pub fn menu_bar(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
                         out.push(Command::SuggestLayers);
                     }
                 }
+                tolerance_item(app, ui, &mut draft);
                 ui.checkbox(&mut draft.forces, "Forces (each pin's, as arrows)");
                 let mut gravity = app
                     .doc
@@ -176,5 +177,31 @@ fn edit_menu(app: &NbarApp, ui: &mut egui::Ui, out: &mut Vec<Command>) {
         .clicked()
     {
         out.push(Command::DeleteSelection);
+    }
+}
+
+/// View → Tolerance bands: each traced joint's band around its path, with every hole and link
+/// length within ±T (by default 0.1 % of the mechanism's size).
+fn tolerance_item(app: &NbarApp, ui: &mut egui::Ui, draft: &mut super::super::settings::Settings) {
+    let mut on = draft.tolerance_bands.is_some();
+    if ui
+        .checkbox(&mut on, "Tolerance bands around traces")
+        .on_hover_text("how far each traced joint may stray when every hole and link length is off by up to ±T (worst case, first order)")
+        .changed()
+    {
+        let size = app.solved.as_ref().map_or(1.0, |s| s.mechanism.system().size());
+        draft.tolerance_bands = on.then_some(1e-3 * size);
+    }
+    if let Some(t) = &mut draft.tolerance_bands {
+        let speed = *t * 0.05;
+        ui.horizontal(|ui| {
+            ui.label("± holes and lengths");
+            ui.add(
+                egui::DragValue::new(t)
+                    .speed(speed)
+                    .range(0.0..=f64::MAX)
+                    .max_decimals(6),
+            );
+        });
     }
 }
