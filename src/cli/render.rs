@@ -148,7 +148,10 @@ fn frame_options(args: &RenderArgs, m: &Mechanism, label: &str) -> anyhow::Resul
 
 /// The tolerances of `--tolerance [T] [--length-tolerance L]`: every hole within ±T and every
 /// link length within ±L (L = T unless given), or the file's own; none without the flag.
-fn tolerances_of(args: &RenderArgs, m: &Mechanism) -> anyhow::Result<Option<Vec<nbar_solver::tolerance::Tolerance>>> {
+fn tolerances_of(
+    args: &RenderArgs,
+    m: &Mechanism,
+) -> anyhow::Result<Option<Vec<nbar_solver::tolerance::Tolerance>>> {
     match args.tolerance {
         None => Ok(None),
         Some(Some(t)) => Ok(Some(m.uniform_tolerances(t, args.length_tolerance.unwrap_or(t))?)),

@@ -97,7 +97,10 @@ fn write_bands(
     let mut per_step = Vec::with_capacity(states.len());
     for (step, s) in states.iter().enumerate() {
         per_step.push(m.bands(s, tols).map_err(|e| {
-            anyhow::Error::new(e).context(format!("the tolerance bands at step {step} (t = {})", fmt(times[step])))
+            anyhow::Error::new(e).context(format!(
+                "the tolerance bands at step {step} (t = {})",
+                fmt(times[step])
+            ))
         })?);
     }
     let json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
@@ -105,7 +108,11 @@ fn write_bands(
         let steps: Vec<serde_json::Value> = (per_step.iter().enumerate())
             .map(|(k, b)| {
                 let leading: Vec<serde_json::Value> = (b.leading.iter())
-                    .map(|l| l.map_or(serde_json::Value::Null, |d| m.dimension_name(tols[d].dimension).into()))
+                    .map(|l| {
+                        l.map_or(serde_json::Value::Null, |d| {
+                            m.dimension_name(tols[d].dimension).into()
+                        })
+                    })
                     .collect();
                 serde_json::json!({
                     "step": k,
@@ -148,4 +155,3 @@ fn write_bands(
     };
     write_all_or_nothing(&[(path, bytes)])
 }
-

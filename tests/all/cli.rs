@@ -360,10 +360,24 @@ fn check_writes_every_joints_band_at_every_step() {
     let dir = std::env::temp_dir().join(format!("nbar-bands-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (csv, json, run) = (dir.join("b.csv"), dir.join("b.json"), dir.join("run.csv"));
-    let out = nbar(&["check", file, "--tolerance", "0.05", "--bands", csv.to_str().unwrap()]);
+    let out = nbar(&[
+        "check",
+        file,
+        "--tolerance",
+        "0.05",
+        "--bands",
+        csv.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", text(&out).1);
     let printed = String::from_utf8(out.stdout).unwrap();
-    let out = nbar(&["check", file, "--tolerance", "0.05", "--bands", json.to_str().unwrap()]);
+    let out = nbar(&[
+        "check",
+        file,
+        "--tolerance",
+        "0.05",
+        "--bands",
+        json.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", text(&out).1);
     let sim = nbar(&["simulate", file, "--csv", run.to_str().unwrap()]);
     assert!(sim.status.success(), "{}", text(&sim).1);
@@ -371,20 +385,31 @@ fn check_writes_every_joints_band_at_every_step() {
         let body = std::fs::read_to_string(p).unwrap();
         let mut lines = body.lines();
         let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-        let rows: Vec<Vec<f64>> =
-            lines.map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect();
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect())
+            .collect();
         (header, rows)
     };
     let (bh, bands) = read(&csv);
     let (rh, rows) = read(&run);
     assert_eq!(bands.len(), rows.len());
-    let col = |h: &[String], name: &str| h.iter().position(|x| x == name).unwrap_or_else(|| panic!("no {name}"));
+    let col = |h: &[String], name: &str| {
+        h.iter()
+            .position(|x| x == name)
+            .unwrap_or_else(|| panic!("no {name}"))
+    };
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     for (j, joint) in ["O2", "O4", "A", "B"].iter().enumerate() {
         assert_eq!(doc["joints"][j], *joint);
         for axis in ["x", "y"] {
-            let (a, b) = (col(&bh, &format!("{joint}.{axis}")), col(&rh, &format!("{joint}.{axis}")));
-            assert!(bands.iter().zip(&rows).all(|(x, y)| x[a] == y[b]), "{joint}.{axis}");
+            let (a, b) = (
+                col(&bh, &format!("{joint}.{axis}")),
+                col(&rh, &format!("{joint}.{axis}")),
+            );
+            assert!(
+                bands.iter().zip(&rows).all(|(x, y)| x[a] == y[b]),
+                "{joint}.{axis}"
+            );
         }
         let w = col(&bh, &format!("{joint}.worst"));
         let widest = bands.iter().map(|r| r[w]).fold(0.0, f64::max);

@@ -656,10 +656,26 @@ fn tolerance_bands_are_drawn_around_the_traces() {
     }
     // Refused: in an inversion, and without a trace.
     let inverted = common::nbar(&[
-        "render", "assets/examples/jansen.json", "--trace", "H", "--tolerance", "0.05", "--ground", "j", "--svg", "/dev/null",
+        "render",
+        "assets/examples/jansen.json",
+        "--trace",
+        "H",
+        "--tolerance",
+        "0.05",
+        "--ground",
+        "j",
+        "--svg",
+        "/dev/null",
     ]);
     assert!(!inverted.status.success());
     assert!(String::from_utf8_lossy(&inverted.stderr).contains("own ground only"));
-    let untraced = nbar(&["render", "assets/examples/jansen.json", "--tolerance", "0.05", "--svg", "/dev/null"]);
+    let untraced = nbar(&[
+        "render",
+        "assets/examples/jansen.json",
+        "--tolerance",
+        "0.05",
+        "--svg",
+        "/dev/null",
+    ]);
     assert!(!untraced.status.success());
 }

@@ -538,7 +538,10 @@ fn tolerance_bands_from_the_view_menu() {
     let tolerances = m.uniform_tolerances(t, t).unwrap();
     for (k, state) in solved.run.states.iter().enumerate() {
         assert_eq!(scene.bands[0].points[k], state.joints[b].p);
-        assert_eq!(scene.bands[0].radii[k], m.bands(state, &tolerances).unwrap().worst[b]);
+        assert_eq!(
+            scene.bands[0].radii[k],
+            m.bands(state, &tolerances).unwrap().worst[b]
+        );
     }
     menu(&mut h, "View", "Tolerance bands around traces");
     assert!(h.state().settings.tolerance_bands.is_none());

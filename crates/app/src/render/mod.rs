@@ -3,6 +3,7 @@
 //! run's motion, vector writers ([`svg`], [`dxf`] for fabrication) and animations of a run ([`Film`], [`animation`]). The GPU renderer draws the same scene.
 
 pub mod animation;
+pub mod band;
 pub mod camera;
 pub mod centres;
 pub mod colour_bar;
@@ -10,6 +11,7 @@ pub mod dxf;
 pub mod forces;
 pub mod frame;
 mod geometry;
+mod ghosts;
 pub mod gpu;
 pub mod labels;
 pub mod marks;

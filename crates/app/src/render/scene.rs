@@ -2,6 +2,9 @@
 //! resolved. Built from one state of a mechanism; knows nothing of pixels or files.
 
 use glam::DVec2;
+
+pub use super::band::Band;
+pub use super::ghosts::{DEFAULT_GHOSTS, nearest_ghosts};
 use nbar_solver::contour::{ColourMap, Quantity, Range};
 use nbar_solver::{Body, Mechanism, State, system::Role};
 
@@ -181,26 +184,6 @@ pub struct ContourOptions {
     pub range: Range,
 }
 
-/// The band a traced joint may stray within when the mechanism is built within its tolerances:
-/// at each point of the path, a disc of the worst-case band's radius there; drawn as capsules
-/// between successive points (the union of the discs swept along the path).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Band {
-    /// The nominal path.
-    pub points: Vec<DVec2>,
-    /// The band's radius at each point (world units).
-    pub radii: Vec<f64>,
-    /// Its colour.
-    pub colour: Rgba,
-}
-
-impl Band {
-    /// Each segment of the band: its ends and the larger of their radii.
-    pub fn segments(&self) -> impl Iterator<Item = (DVec2, DVec2, f64)> + '_ {
-        (self.points.windows(2).zip(self.radii.windows(2))).map(|(p, r)| (p[0], p[1], r[0].max(r[1])))
-    }
-}
-
 /// What to put in a scene.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SceneOptions {
@@ -231,24 +214,6 @@ pub struct SceneOptions {
     /// Draw each pin's force (red, the largest a quarter of the size).
     pub force_arrows: bool,
 }
-
-/// The `n` of `ghosts` nearest `state` (by the largest distance of a joint), nearest first: a
-/// picture of a mechanism with many assemblies stays readable with the one or two nearest.
-pub fn nearest_ghosts(state: &State, mut ghosts: Vec<State>, n: usize) -> Vec<State> {
-    let far = |g: &State| {
-        g.joints
-            .iter()
-            .zip(&state.joints)
-            .map(|(a, b)| (a.p - b.p).length())
-            .fold(0.0, f64::max)
-    };
-    ghosts.sort_by(|a, b| far(a).total_cmp(&far(b)));
-    ghosts.truncate(n);
-    ghosts
-}
-
-/// The ghosts a picture shows unless asked for all.
-pub const DEFAULT_GHOSTS: usize = 2;
 
 fn rgba([r, g, b]: [f64; 3], a: f32) -> Rgba {
     [r as f32, g as f32, b as f32, a]

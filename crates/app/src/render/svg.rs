@@ -87,7 +87,11 @@ impl Svg<'_> {
         let px = *px;
         let pt = |p: DVec2| camera.to_screen(p);
         for band in &scene.bands {
-            put!(body, r#"<g stroke="{}" stroke-linecap="round">"#, colour(band.colour));
+            put!(
+                body,
+                r#"<g stroke="{}" stroke-linecap="round">"#,
+                colour(band.colour)
+            );
             for (a, b, r) in band.segments() {
                 let (a, b) = (pt(a), pt(b));
                 put!(

@@ -25,6 +25,9 @@ use crate::render::scene::ContourOptions;
 use crate::render::sketch::sketch_scene;
 use crate::render::{Scene, SceneOptions, build_scene};
 
+/// Every joint's band at every step, and the tolerance they were found for.
+pub(crate) type BandCache = Option<(f64, Rc<Vec<Vec<f64>>>)>;
+
 /// The mechanism built from the sketch, its run, and the configurations at the run's steps as they
 /// are solved.
 pub struct Solved {
@@ -45,7 +48,7 @@ pub struct Solved {
     pub(crate) force_run: std::cell::RefCell<Option<Rc<super::force_run::ForceRun>>>,
     /// Every joint's worst-case tolerance band at every step, for the tolerance the bands were
     /// found for, on first use.
-    pub(crate) bands: std::cell::RefCell<Option<(f64, Rc<Vec<Vec<f64>>>)>>,
+    pub(crate) bands: std::cell::RefCell<BandCache>,
 }
 
 impl Solved {
@@ -349,7 +352,11 @@ impl NbarApp {
     /// The tolerance band's radius along each trace (empty for a point of a link, which has no
     /// band of its own), when the bands are on and the real ground is shown.
     fn trace_bands(&self, solved: &Solved, points: &[TracePoint]) -> Vec<Vec<f64>> {
-        let Some(t) = self.settings.tolerance_bands.filter(|_| self.settings.ground.is_none()) else {
+        let Some(t) = self
+            .settings
+            .tolerance_bands
+            .filter(|_| self.settings.ground.is_none())
+        else {
             return Vec::new();
         };
         let Some(bands) = solved.bands(t) else {
