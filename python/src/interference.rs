@@ -60,7 +60,7 @@ pub(crate) fn interference<'py>(
     d.set_item("b", names(&|c| build.name(m, c.pair.1)))?;
     let layer = |c: &nbar_solver::interference::Clearance| match c.pair.1 {
         Part::Link(body) => build.links.iter().find(|l| l.body == body).map_or(0, |l| l.layer),
-        Part::Pin(_) => 0,
+        Part::Pin(_) | Part::Block(_) => 0,
     };
     d.set_item("layer", found.iter().map(layer).collect::<Vec<_>>())?;
     let col =

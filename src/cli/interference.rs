@@ -97,7 +97,7 @@ fn print_rows(out: &mut impl Write, m: &Mechanism, build: &Build, found: &[Clear
         let (a, b) = (build.name(m, c.pair.0), build.name(m, c.pair.1));
         let layer = match c.pair.1 {
             Part::Link(body) => build.links.iter().find(|l| l.body == body).map_or(0, |l| l.layer),
-            Part::Pin(_) => 0,
+            Part::Pin(_) | Part::Block(_) => 0,
         };
         let l = &c.least;
         writeln!(

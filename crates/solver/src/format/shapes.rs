@@ -29,6 +29,8 @@ pub(crate) fn check_shapes(sketch: &Sketch) -> Result<(), ModelError> {
     };
     positive("shapes", "width", shapes.width)?;
     positive("shapes", "pin_radius", shapes.pin_radius)?;
+    positive("shapes", "block_length", shapes.block_length)?;
+    positive("shapes", "block_width", shapes.block_width)?;
     for (id, link) in &shapes.links {
         let item = format!("shapes.links.{id}");
         if !sketch.links.iter().any(|l| &l.id == id) {

@@ -63,6 +63,13 @@ pub struct Shapes {
     /// Every pin's boss radius (default: as drawn, 0.0121 of the mechanism's size).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pin_radius: Option<f64>,
+    /// Every slider block's length along its rail (default: as drawn, 0.12 of the mechanism's
+    /// size).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub block_length: Option<f64>,
+    /// Every slider block's width across its rail (default: as drawn, 0.07 of the size).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub block_width: Option<f64>,
     /// Particular links, by id.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub links: std::collections::BTreeMap<String, LinkShape>,

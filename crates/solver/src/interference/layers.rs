@@ -36,10 +36,13 @@ pub fn suggest_layers(m: &Mechanism, build: &Build, run: Run<'_>) -> Suggestion 
             }
         }
     }
-    for p in build.pins.iter().filter(|p| !build.slides(p.joint)) {
+    for p in &build.pins {
+        let Some(part) = build.part_at(p.joint) else {
+            continue;
+        };
         for l in &build.links {
             if !p.bodies.contains(&l.body) {
-                all.push((Part::Pin(p.joint), Part::Link(l.body)));
+                all.push((part, Part::Link(l.body)));
             }
         }
     }
@@ -50,7 +53,7 @@ pub fn suggest_layers(m: &Mechanism, build: &Build, run: Run<'_>) -> Suggestion 
     {
         match c.pair {
             (Part::Link(a), Part::Link(b)) => search.links.extend(index(a).zip(index(b))),
-            (Part::Pin(j), Part::Link(l)) => {
+            (Part::Pin(j) | Part::Block(j), Part::Link(l)) => {
                 let pin = &build.pins[j];
                 let joined = pin.bodies.iter().filter_map(|&b| index(b)).collect();
                 search

@@ -17,8 +17,10 @@
 //! layers by a greedy colouring of the links, so that links sharing a pin are on different layers.
 //!
 //! Sliders: a slider's joint rides on its carrier, so its link and the carrier meet there (they are
-//! never checked as a pair, and take different layers); the block and the rail are not shapes yet,
-//! so a slider's joint is not checked as a pin.
+//! never checked as a pair, and take different layers). At the joint is the slider's block, a
+//! rectangle along the rail (its length and width as drawn, or the file's), which passes through
+//! the layers of the bodies it joins like a pin and must keep clear of every other link of those
+//! layers. The rail is its carrier (or the frame) and is not a shape of its own.
 
 pub mod geometry;
 mod layers;
@@ -34,6 +36,8 @@ use crate::{Body, Branching, DriverValue, Mechanism, State};
 pub const DRAWN_WIDTH: f64 = 0.044;
 /// A pin's radius as drawn, × the mechanism's size.
 pub const DRAWN_PIN_RADIUS: f64 = 0.0121;
+/// A slider block's length along its rail and width across it as drawn, × the mechanism's size.
+pub const DRAWN_BLOCK: [f64; 2] = [0.12, 0.07];
 
 /// A shape: a link (by body index) or a pin (by joint index).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -42,6 +46,19 @@ pub enum Part {
     Link(usize),
     /// A pin, by its joint's index.
     Pin(usize),
+    /// A slider's block, by its joint's index.
+    Block(usize),
+}
+
+/// A slider's block as built: a rectangle centred on its joint along the slider's vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockShape {
+    /// Its joint.
+    pub joint: usize,
+    /// The slider's vector (its angle is the rail's direction).
+    pub vector: usize,
+    /// Half its length along the rail and half its width across.
+    pub half: DVec2,
 }
 
 /// A link as built.
@@ -105,6 +122,8 @@ pub struct Build {
     pub links: Vec<LinkShape>,
     /// Its pins.
     pub pins: Vec<PinShape>,
+    /// Its sliders' blocks.
+    pub blocks: Vec<BlockShape>,
     /// The sliders' joints, with the body that carries each (the ground is 0): a slider's pin
     /// joins its carrier through the block.
     pub riding: Vec<(usize, usize)>,
@@ -191,10 +210,35 @@ impl Build {
         }
         assign_layers(&mut links);
         let pins = pins(&bodies, &links, sys.joints.len(), pin, &riding);
+        let block = |item: &str, given: Option<f64>, drawn: f64| -> Result<f64, ShapeError> {
+            Ok(0.5
+                * given
+                    .map(|v| positive(item, v))
+                    .transpose()?
+                    .unwrap_or(drawn * size))
+        };
+        let half = DVec2::new(
+            block("block_length", s.block_length, DRAWN_BLOCK[0])?,
+            block("block_width", s.block_width, DRAWN_BLOCK[1])?,
+        );
+        // A prismatic pair's block is a link of its own, already a shape.
+        let blocks = (sys.vectors.iter().enumerate())
+            .filter(|(k, v)| {
+                matches!(v.role, crate::system::Role::Slider { .. }) && sys.block_of_slider(*k).is_none()
+            })
+            .filter_map(|(k, v)| {
+                Some(BlockShape {
+                    joint: v.to?.0,
+                    vector: k,
+                    half,
+                })
+            })
+            .collect();
         Ok(Build {
             bodies,
             links,
             pins,
+            blocks,
             riding,
         })
     }
@@ -212,12 +256,14 @@ impl Build {
             bodies: self.bodies.clone(),
             links,
             pins,
+            blocks: self.blocks.clone(),
             riding: self.riding.clone(),
         }
     }
 
-    /// The pairs that must keep clear: links on one layer that share no joint, then each pin
-    /// against every link of a layer it passes through that it does not join.
+    /// The pairs that must keep clear: links on one layer that share no joint, then each pin (a
+    /// slider's block in its place) against every link of a layer it passes through that it does
+    /// not join.
     pub fn pairs(&self) -> Vec<(Part, Part)> {
         let mut pairs = Vec::new();
         for (i, a) in self.links.iter().enumerate() {
@@ -227,18 +273,32 @@ impl Build {
                 }
             }
         }
-        for p in self.pins.iter().filter(|p| !self.slides(p.joint)) {
+        for p in &self.pins {
+            let Some(part) = self.part_at(p.joint) else {
+                continue;
+            };
             for l in &self.links {
                 if !p.bodies.contains(&l.body) && (p.span.0..=p.span.1).contains(&l.layer) {
-                    pairs.push((Part::Pin(p.joint), Part::Link(l.body)));
+                    pairs.push((part, Part::Link(l.body)));
                 }
             }
         }
         pairs
     }
 
-    /// Whether joint `j` is a slider's: a block on its carrier, not a pin (blocks and rails are
-    /// not shapes yet).
+    /// The part at joint `j`: its pin, or a slider's block (none where the block is a link of a
+    /// prismatic pair, which is a shape already).
+    pub fn part_at(&self, j: usize) -> Option<Part> {
+        if !self.slides(j) {
+            Some(Part::Pin(j))
+        } else if self.blocks.iter().any(|b| b.joint == j) {
+            Some(Part::Block(j))
+        } else {
+            None
+        }
+    }
+
+    /// Whether joint `j` is a slider's: a block on its carrier, not a pin.
     pub fn slides(&self, j: usize) -> bool {
         self.riding.iter().any(|&(_, r)| r == j)
     }
@@ -248,6 +308,13 @@ impl Build {
         match part {
             Part::Link(b) => self.bodies[b].name.clone(),
             Part::Pin(j) => format!("pin {}", m.system().joints[j].name),
+            Part::Block(j) => {
+                let k = self.blocks.iter().find(|b| b.joint == j).map(|b| b.vector);
+                match k.map(|k| &m.system().vectors[k].role) {
+                    Some(crate::system::Role::Slider { slider, .. }) => format!("block {slider}"),
+                    _ => format!("block at {}", m.system().joints[j].name),
+                }
+            }
         }
     }
 
@@ -263,6 +330,15 @@ impl Build {
             Part::Pin(j) => {
                 out.push(state.joints[j].p);
                 self.pins[j].radius
+            }
+            Part::Block(j) => {
+                if let Some(b) = self.blocks.iter().find(|b| b.joint == j) {
+                    let along = crate::complex::unit(state.vectors[b.vector].theta);
+                    let (u, v) = (b.half.x * along, b.half.y * crate::complex::i_times(along));
+                    let c = state.joints[j].p;
+                    out.extend([c - u - v, c + u - v, c + u + v, c - u + v]);
+                }
+                0.0
             }
         }
     }

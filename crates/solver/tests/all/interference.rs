@@ -319,3 +319,58 @@ fn suggested_layers_remove_the_contacts_layers_can_remove() {
         }
     }
 }
+
+/// An in-line slider-crank (crank 1, coupler 3, the block's rail along x through the crank's
+/// pivot), the block 0.4 long and 0.2 wide, bars 0.1 wide. The block passes the crank on the
+/// crank's layer: its near edge is at s − 0.2 with s = cos θ + √(9 − sin²θ), and the crank's core
+/// nearest it is its pivot O while it points away, so the least clearance is (3 − 1) − 0.2 − 0.05
+/// = 1.75, at θ = π; pointing toward the block its tip is farther (s − cos θ ≥ √8). A block of a
+/// prismatic pair (the Scotch yoke's) is a link already: no rectangle of its own.
+#[test]
+fn a_slider_block_keeps_the_closed_form_clearance() {
+    let json = r#"{
+      "joints": [
+        {"id": "O", "x": 0, "y": 0, "ground": true},
+        {"id": "A", "x": 1, "y": 0},
+        {"id": "B", "x": 4, "y": 0}
+      ],
+      "links": [{"id": "crank", "joints": ["O", "A"]}, {"id": "rod", "joints": ["A", "B"]}],
+      "sliders": [{"id": "S", "joint": "B", "on": "ground", "through": "O", "angle_deg": 0}],
+      "drivers": [{"kind": "angle", "link": "crank", "about": "O", "omega": 1.0}],
+      "shapes": {"width": 0.1, "block_length": 0.4, "block_width": 0.2}
+    }"#;
+    let m = Mechanism::from_json(json).unwrap();
+    let build = Build::new(&m, m.sketch().unwrap().shapes.as_ref()).unwrap();
+    let b = m.system().joint_index("B").unwrap();
+    assert_eq!(build.blocks.len(), 1);
+    assert_eq!(build.blocks[0].half, DVec2::new(0.2, 0.1));
+    assert_eq!(build.part_at(b), Some(Part::Block(b)));
+    let (states, inputs) = run_of(&m, 360, std::f64::consts::TAU / 360.0);
+    let found = clearances(
+        &m,
+        &build,
+        Run {
+            states: &states,
+            inputs: &inputs,
+        },
+    );
+    let crank = build.bodies.iter().position(|x| x.name == "crank").unwrap();
+    let c = found
+        .iter()
+        .find(|c| c.pair == (Part::Block(b), Part::Link(crank)))
+        .unwrap_or_else(|| panic!("{found:?}"));
+    assert!((c.least.clearance - 1.75).abs() < 1e-9, "{}", c.least.clearance);
+    let theta = c.least.driver.rem_euclid(std::f64::consts::TAU);
+    assert!((theta - std::f64::consts::PI).abs() < 1e-5, "at {theta}");
+    assert!(c.contact.is_none());
+    assert_eq!(build.name(&m, Part::Block(b)), "block S");
+    // The Scotch yoke's guide is the yoke itself: no block shape there, and no pair of it.
+    let yoke_path = format!(
+        "{}/../../assets/examples/scotch-yoke.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let yoke = Mechanism::from_json(&std::fs::read_to_string(yoke_path).unwrap()).unwrap();
+    let yb = Build::new(&yoke, None).unwrap();
+    let y = yoke.system().joint_index("Y").unwrap();
+    assert_eq!(yb.part_at(y), None);
+}
