@@ -26,7 +26,7 @@ fn turn(m: &nbar_solver::Mechanism, steps: Option<usize>) -> PyResult<(Vec<State
 }
 
 fn build(m: &nbar_solver::Mechanism) -> PyResult<Build> {
-    Build::new(m, m.sketch().and_then(|s| s.shapes.as_ref()))
+    Build::new(m, m.sketch().and_then(|s| s.shapes.as_deref()))
         .map_err(|e| PyValueError::new_err(e.to_string()))
 }
 

@@ -31,7 +31,7 @@ pub(super) fn print_over(
     states: &[nbar_solver::State],
     inputs: &[Vec<nbar_solver::DriverValue>],
 ) -> anyhow::Result<()> {
-    let build = Build::new(m, m.sketch().and_then(|s| s.shapes.as_ref()))?;
+    let build = Build::new(m, m.sketch().and_then(|s| s.shapes.as_deref()))?;
     let mut found = clearances(m, &build, Run { states, inputs });
     found.sort_by(|a, b| a.least.clearance.total_cmp(&b.least.clearance));
     let layers: Vec<String> = (build.links.iter())

@@ -139,7 +139,7 @@ impl Study {
             })
             .collect();
         let forces = force_study(m, &turn);
-        let build = Build::new(m, m.sketch().and_then(|s| s.shapes.as_ref())).ok();
+        let build = Build::new(m, m.sketch().and_then(|s| s.shapes.as_deref())).ok();
         let clearances = match &build {
             Some(b) => {
                 let mut found = clearances(
@@ -153,10 +153,12 @@ impl Study {
                 found.sort_by(|a, b| a.least.clearance.total_cmp(&b.least.clearance));
                 Ok(found)
             }
-            None => Err(match Build::new(m, m.sketch().and_then(|s| s.shapes.as_ref())) {
-                Err(e) => e.to_string(),
-                Ok(_) => String::new(),
-            }),
+            None => Err(
+                match Build::new(m, m.sketch().and_then(|s| s.shapes.as_deref())) {
+                    Err(e) => e.to_string(),
+                    Ok(_) => String::new(),
+                },
+            ),
         };
         let tolerances = tolerances_of(m);
         let bands = m

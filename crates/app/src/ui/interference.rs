@@ -24,7 +24,7 @@ impl NbarApp {
             return Some(Rc::clone(i));
         }
         let m = &solved.mechanism;
-        let build = Build::new(m, self.doc.sketch.shapes.as_ref()).ok()?;
+        let build = Build::new(m, self.doc.sketch.shapes.as_deref()).ok()?;
         let run = Run {
             states: &solved.run.states,
             inputs: &solved.run.inputs,
@@ -48,7 +48,7 @@ impl NbarApp {
         let m = &self.current()?.mechanism;
         let Some(i) = self.interference() else {
             let why = (self.current())
-                .and_then(|s| Build::new(&s.mechanism, self.doc.sketch.shapes.as_ref()).err())
+                .and_then(|s| Build::new(&s.mechanism, self.doc.sketch.shapes.as_deref()).err())
                 .map_or("no run".to_string(), |e| e.to_string());
             return Some(format!("interference: {why}"));
         };
@@ -78,7 +78,7 @@ impl NbarApp {
             return;
         };
         let m = &solved.mechanism;
-        let build = match Build::new(m, self.doc.sketch.shapes.as_ref()) {
+        let build = match Build::new(m, self.doc.sketch.shapes.as_deref()) {
             Ok(b) => b,
             Err(e) => {
                 self.status = format!("suggest layers: {e}");

@@ -48,7 +48,7 @@ pub struct Sketch {
     /// How it will be built, for the interference check: the bars' widths, the pins' radii and the
     /// links' layers (see [`crate::interference`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub shapes: Option<Shapes>,
+    pub shapes: Option<Box<Shapes>>,
 }
 
 /// A sketch's shapes as built: every bar's width and every pin's radius (defaults: as drawn), and

@@ -147,7 +147,7 @@ fn a_crank_passing_a_pin_touches_it_where_the_closed_form_says() {
     let json = DRAG_LINK;
     let m = Mechanism::from_json(json).unwrap();
     let sketch = m.sketch().unwrap();
-    let build = Build::new(&m, sketch.shapes.as_ref()).unwrap();
+    let build = Build::new(&m, sketch.shapes.as_deref()).unwrap();
     let (states, inputs) = run_of(&m, 360, std::f64::consts::TAU / 360.0);
     let found = clearances(
         &m,
@@ -294,7 +294,7 @@ fn suggested_layers_remove_the_contacts_layers_can_remove() {
     let jansen = include_str!("../../../../assets/examples/jansen.json");
     for (text, drawn, left) in [(json, 3, 1), (jansen, 0, 0)] {
         let m = Mechanism::from_json(text).unwrap();
-        let build = Build::new(&m, m.sketch().unwrap().shapes.as_ref()).unwrap();
+        let build = Build::new(&m, m.sketch().unwrap().shapes.as_deref()).unwrap();
         let (states, inputs) = run_of(&m, 360, m.turn_dt());
         let run = Run {
             states: &states,
@@ -340,7 +340,7 @@ fn a_slider_block_keeps_the_closed_form_clearance() {
       "shapes": {"width": 0.1, "block_length": 0.4, "block_width": 0.2}
     }"#;
     let m = Mechanism::from_json(json).unwrap();
-    let build = Build::new(&m, m.sketch().unwrap().shapes.as_ref()).unwrap();
+    let build = Build::new(&m, m.sketch().unwrap().shapes.as_deref()).unwrap();
     let b = m.system().joint_index("B").unwrap();
     assert_eq!(build.blocks.len(), 1);
     assert_eq!(build.blocks[0].half, DVec2::new(0.2, 0.1));
