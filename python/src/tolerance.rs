@@ -39,9 +39,10 @@ pub(crate) fn tolerance_bands<'py>(
     let n = m.system().joints.len();
     let (t, worst, rss, leading) = py.detach(|| -> Result<_, PyErr> {
         let mut sim = Simulation::new(m, options).map_err(|e| to_py(&e.into()))?;
+        let plan = m.band_plan(&tols).map_err(err)?;
         let (mut t, mut worst, mut rss, mut leading) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         loop {
-            let b = m.bands(sim.state(), &tols).map_err(err)?;
+            let b = plan.bands(sim.state()).map_err(err)?;
             t.push(sim.time());
             worst.extend(b.worst);
             rss.extend(b.rss);

@@ -95,8 +95,9 @@ fn write_bands(
 ) -> anyhow::Result<()> {
     let sys = m.system();
     let mut per_step = Vec::with_capacity(states.len());
+    let plan = m.band_plan(tols)?;
     for (step, s) in states.iter().enumerate() {
-        per_step.push(m.bands(s, tols).map_err(|e| {
+        per_step.push(plan.bands(s).map_err(|e| {
             anyhow::Error::new(e).context(format!(
                 "the tolerance bands at step {step} (t = {})",
                 fmt(times[step])

@@ -292,5 +292,59 @@ fn interference(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, baseline, bench, forces, worst_cases, interference);
+/// The tolerance bands of every joint at each step of a 360-step run (every hole and link length
+/// ±0.05), against the run itself: the four-bar, Jansen's leg, Watt II.
+fn tolerance(c: &mut Criterion) {
+    for (name, json) in [
+        (
+            "four-bar",
+            include_str!("../../../assets/examples/fourbar-crank-rocker.json"),
+        ),
+        ("jansen", include_str!("../../../assets/examples/jansen.json")),
+        (
+            "watt2",
+            include_str!("../../../assets/examples/watt2-sixbar.json"),
+        ),
+    ] {
+        let Ok(m) = Mechanism::from_json(json) else {
+            panic!("{name} does not load");
+        };
+        let inputs = inputs(&m);
+        let Ok(mut state) = m.initial_state() else {
+            panic!("{name}: no initial state");
+        };
+        let mut states = Vec::new();
+        for input in &inputs {
+            if m.plan().solve(input, Branching::Nearest, &mut state).is_err() {
+                panic!("{name} does not solve");
+            }
+            states.push(state.clone());
+        }
+        let Ok(tols) = m.uniform_tolerances(0.05, 0.05) else {
+            panic!("{name}: no tolerances");
+        };
+        c.bench_function(&format!("tolerance/{name}-bands-360"), |b| {
+            b.iter(|| black_box(m.widest_bands(&states, &tols).is_ok()))
+        });
+        c.bench_function(&format!("tolerance/{name}-run-360"), |b| {
+            b.iter(|| {
+                let mut s = states[0].clone();
+                for input in &inputs {
+                    black_box(m.plan().solve(input, Branching::Nearest, &mut s).is_ok());
+                }
+                black_box(s)
+            })
+        });
+    }
+}
+
+criterion_group!(
+    benches,
+    baseline,
+    bench,
+    forces,
+    worst_cases,
+    interference,
+    tolerance
+);
 criterion_main!(benches);

@@ -221,7 +221,7 @@ impl Mechanism {
     }
 
     /// For each vector of a slider whose line runs toward a joint: that joint (else `None`).
-    fn slider_targets(&self) -> Vec<Option<usize>> {
+    pub(crate) fn slider_targets(&self) -> Vec<Option<usize>> {
         let system = &self.system;
         let mut toward = vec![None; system.vectors.len()];
         let Some(sketch) = &self.sketch else {
@@ -241,7 +241,7 @@ impl Mechanism {
     /// The change of each vector's constants (dr, dθ) with the dimension, the unknowns held: for a
     /// coordinate, from the sketch's geometry (the module's formulas); for a driver, its variable's
     /// unit change.
-    fn direct_changes(
+    pub(crate) fn direct_changes(
         &self,
         dimension: Dimension,
         toward: &[Option<usize>],
@@ -315,7 +315,7 @@ impl Mechanism {
 }
 
 /// The columns of the unknowns: angle variables first, then lengths (`None` for driven ones).
-fn unknown_columns(system: &LoopSystem) -> (usize, Vec<Option<usize>>, Vec<Option<usize>>) {
+pub(crate) fn unknown_columns(system: &LoopSystem) -> (usize, Vec<Option<usize>>, Vec<Option<usize>>) {
     let mut n = 0;
     let mut column = |kind: VarKind| {
         (kind == VarKind::Unknown).then(|| {
@@ -329,7 +329,7 @@ fn unknown_columns(system: &LoopSystem) -> (usize, Vec<Option<usize>>, Vec<Optio
 }
 
 /// Adds a complex entry to the two rows of loop `li`.
-fn add(m: &mut DMatrix<f64>, li: usize, col: usize, z: DVec2) {
+pub(crate) fn add(m: &mut DMatrix<f64>, li: usize, col: usize, z: DVec2) {
     m[(2 * li, col)] += z.x;
     m[(2 * li + 1, col)] += z.y;
 }
@@ -349,6 +349,26 @@ fn solve(a: DMatrix<f64>, b: DMatrix<f64>) -> Result<DMatrix<f64>, SensitivityEr
     }
     svd.solve(&b, eps)
         .map_err(|_| SensitivityError::Singular { rank, unknowns })
+}
+
+/// Solves A·X = B: by LU when A is square and its pivots lie within 10⁹ of each other (a
+/// well-conditioned pose, the usual case, at a fraction of the cost), else by [`solve`]'s singular
+/// value decomposition, which decides the rank.
+pub(crate) fn solve_fast(a: DMatrix<f64>, b: DMatrix<f64>) -> Result<DMatrix<f64>, SensitivityError> {
+    if a.is_square() && a.ncols() > 0 {
+        let lu = a.clone().lu();
+        let (lo, hi) = (lu.u().diagonal().iter()).fold((f64::INFINITY, 0.0f64), |(lo, hi), x| {
+            (lo.min(x.abs()), hi.max(x.abs()))
+        });
+        if hi.is_finite()
+            && lo > 1e-9 * hi
+            && let Some(x) = lu.solve(&b)
+            && x.iter().all(|v| v.is_finite())
+        {
+            return Ok(x);
+        }
+    }
+    solve(a, b)
 }
 
 /// One dimension's sensitivity from the unknowns' changes: each vector's (dr, dθ), then the joints

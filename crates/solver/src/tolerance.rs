@@ -10,10 +10,14 @@
 //! leading dimension of a joint is the k of the largest tₖ |gₖ|. A Monte Carlo run of mechanisms
 //! built within the tolerances checks both (tests).
 
+use glam::DVec2;
+use nalgebra::DMatrix;
+
 use crate::Mechanism;
+use crate::complex::{i_times, mul, unit};
 use crate::plan::State;
-use crate::sensitivity::{Dimension, SensitivityError};
-use crate::system::{Angle, Length, Role};
+use crate::sensitivity::{Dimension, SensitivityError, add, solve_fast, unknown_columns};
+use crate::system::{Angle, JointPlacement, Length, Role};
 
 /// A dimension and its tolerance: its error lies in [−`plus_minus`, +`plus_minus`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -174,35 +178,13 @@ impl Mechanism {
         })
     }
 
-    /// The first-order bands of every joint at `state` (see the module's documentation).
+    /// The first-order bands of every joint at `state` (see the module's documentation); for
+    /// many states, [`Mechanism::band_plan`] once and [`BandPlan::bands`] at each.
     ///
     /// # Errors
     /// When the sensitivities cannot be found at this state (a singular pose).
     pub fn bands(&self, state: &State, tolerances: &[Tolerance]) -> Result<Bands, ToleranceError> {
-        let dims: Vec<Dimension> = tolerances.iter().map(|t| t.dimension).collect();
-        let sens = self.sensitivities(state, &dims)?;
-        let n = self.system.joints.len();
-        let mut bands = Bands {
-            worst: vec![0.0; n],
-            rss: vec![0.0; n],
-            leading: vec![None; n],
-        };
-        let mut top = vec![0.0f64; n];
-        for (k, (s, t)) in sens.iter().zip(tolerances).enumerate() {
-            for (j, g) in s.joints.iter().enumerate() {
-                let c = t.plus_minus * g.length();
-                bands.worst[j] += c;
-                bands.rss[j] += c * c;
-                if c > top[j] {
-                    top[j] = c;
-                    bands.leading[j] = Some(k);
-                }
-            }
-        }
-        for r in &mut bands.rss {
-            *r = r.sqrt();
-        }
-        Ok(bands)
+        self.band_plan(tolerances)?.bands(state)
     }
 
     /// Every joint's widest band over the run `states` (the first step of the widest, where two
@@ -222,8 +204,9 @@ impl Mechanism {
             leading: None,
         };
         let mut widest = vec![none; self.system.joints.len()];
+        let plan = self.band_plan(tolerances).map_err(|e| (0, e))?;
         for (step, state) in states.iter().enumerate() {
-            let bands = self.bands(state, tolerances).map_err(|e| (step, e))?;
+            let bands = plan.bands(state).map_err(|e| (step, e))?;
             for (j, w) in widest.iter_mut().enumerate() {
                 if bands.worst[j] > w.worst {
                     *w = Widest {
@@ -236,5 +219,178 @@ impl Mechanism {
             }
         }
         Ok(widest)
+    }
+}
+
+/// The bands of many states for one set of tolerances, with what does not change from state to
+/// state found once: each dimension's direct change of the vectors' constants (sparse: a hole moves
+/// only the vectors at it), and the unknowns' columns. At a state the loops' Jacobian is factorised
+/// once (LU, or a singular value decomposition where LU finds it ill-conditioned, which decides
+/// the rank as [`Mechanism::sensitivities`] does) and solved for every dimension at once; each
+/// dimension's joint sensitivities are then summed into the bands in place.
+pub struct BandPlan<'m> {
+    m: &'m Mechanism,
+    tolerances: Vec<Tolerance>,
+    /// Per dimension, the vectors it changes directly: (vector, dr, dθ).
+    direct: Vec<Vec<(usize, f64, f64)>>,
+    /// Per vector, the loops it is a term of and its sign there.
+    terms_of: Vec<Vec<(usize, f64)>>,
+    columns: usize,
+    angle_col: Vec<Option<usize>>,
+    length_col: Vec<Option<usize>>,
+}
+
+impl Mechanism {
+    /// The plan of the bands for `tolerances` (see [`BandPlan`]).
+    ///
+    /// # Errors
+    /// When a dimension cannot be differentiated (a driver along a path, a coordinate of a
+    /// loop-form file).
+    pub fn band_plan(&self, tolerances: &[Tolerance]) -> Result<BandPlan<'_>, ToleranceError> {
+        let toward = self.slider_targets();
+        let direct = (tolerances.iter())
+            .map(|t| {
+                let changes = self.direct_changes(t.dimension, &toward)?;
+                Ok((changes.iter().enumerate())
+                    .filter(|(_, c)| c[0] != 0.0 || c[1] != 0.0)
+                    .map(|(k, c)| (k, c[0], c[1]))
+                    .collect())
+            })
+            .collect::<Result<_, SensitivityError>>()?;
+        let (columns, angle_col, length_col) = unknown_columns(&self.system);
+        let mut terms_of = vec![Vec::new(); self.system.vectors.len()];
+        for (li, lp) in self.system.loops.iter().enumerate() {
+            for t in &lp.terms {
+                terms_of[t.vector.0].push((li, t.sign));
+            }
+        }
+        Ok(BandPlan {
+            m: self,
+            tolerances: tolerances.to_vec(),
+            direct,
+            terms_of,
+            columns,
+            angle_col,
+            length_col,
+        })
+    }
+}
+
+impl BandPlan<'_> {
+    /// The first-order bands of every joint at `state` (see the module's documentation).
+    ///
+    /// # Errors
+    /// When the sensitivities cannot be found at this state (a singular pose), or the state is
+    /// another mechanism's.
+    pub fn bands(&self, state: &State) -> Result<Bands, ToleranceError> {
+        let system = &self.m.system;
+        if state.vectors.len() != system.vectors.len() {
+            return Err(SensitivityError::WrongState {
+                expected: system.vectors.len(),
+                got: state.vectors.len(),
+            }
+            .into());
+        }
+        let dims = self.tolerances.len();
+        let rows = 2 * system.loops.len();
+        let mut a = DMatrix::<f64>::zeros(rows, self.columns);
+        let mut b = DMatrix::<f64>::zeros(rows, dims);
+        // Each vector's e^{iθ}, once a state.
+        let units: Vec<DVec2> = state.vectors.iter().map(|v| unit(v.theta)).collect();
+        for (li, lp) in system.loops.iter().enumerate() {
+            for t in &lp.terms {
+                let vs = state.vectors[t.vector];
+                let su = t.sign * units[t.vector.0];
+                let isu = vs.r * i_times(su);
+                let v = &system.vectors[t.vector];
+                if let Angle::Var { var, .. } = v.theta
+                    && let Some(c) = self.angle_col[var]
+                {
+                    add(&mut a, li, c, isu);
+                }
+                if let Length::Var(l) = v.r
+                    && let Some(c) = self.length_col[l]
+                {
+                    add(&mut a, li, c, su);
+                }
+            }
+        }
+        for (d, changes) in self.direct.iter().enumerate() {
+            for &(k, dr, dth) in changes {
+                let vs = state.vectors[k];
+                for &(li, sign) in &self.terms_of[k] {
+                    let su = sign * units[k];
+                    add(&mut b, li, d, -(dr * su + dth * vs.r * i_times(su)));
+                }
+            }
+        }
+        let dq = solve_fast(a, b)?;
+        Ok(self.sum(state, &units, &dq))
+    }
+
+    /// The bands from the unknowns' changes `dq` (a column per dimension): each dimension's
+    /// vector changes (its direct ones added), its joints along their placements, summed.
+    fn sum(&self, state: &State, units: &[DVec2], dq: &DMatrix<f64>) -> Bands {
+        let system = &self.m.system;
+        let n = system.joints.len();
+        let mut bands = Bands {
+            worst: vec![0.0; n],
+            rss: vec![0.0; n],
+            leading: vec![None; n],
+        };
+        let mut top = vec![0.0f64; n];
+        let mut change = vec![[0.0f64; 2]; system.vectors.len()];
+        let mut joints = vec![DVec2::ZERO; n];
+        let of = |col: Option<usize>, d: usize| col.map_or(0.0, |c| dq[(c, d)]);
+        for (d, t) in self.tolerances.iter().enumerate() {
+            for (c, v) in change.iter_mut().zip(&system.vectors) {
+                c[0] = if let Length::Var(l) = v.r {
+                    of(self.length_col[l], d)
+                } else {
+                    0.0
+                };
+                c[1] = if let Angle::Var { var, .. } = v.theta {
+                    of(self.angle_col[var], d)
+                } else {
+                    0.0
+                };
+            }
+            for &(k, dr, dth) in &self.direct[d] {
+                change[k][0] += dr;
+                change[k][1] += dth;
+            }
+            for &(j, placement) in &system.placement {
+                joints[j] = match placement {
+                    JointPlacement::Fixed(_) => match t.dimension {
+                        Dimension::Coordinate { joint, x } if j == joint => {
+                            if x {
+                                DVec2::X
+                            } else {
+                                DVec2::Y
+                            }
+                        }
+                        _ => DVec2::ZERO,
+                    },
+                    JointPlacement::Along { parent, vector, sign } => {
+                        let vs = state.vectors[vector];
+                        let [dr, dth] = change[vector.0];
+                        joints[parent] + sign * mul(units[vector.0], DVec2::new(dr, vs.r * dth))
+                    }
+                };
+            }
+            for (j, g) in joints.iter().enumerate() {
+                let c = t.plus_minus * g.length();
+                bands.worst[j] += c;
+                bands.rss[j] += c * c;
+                if c > top[j] {
+                    top[j] = c;
+                    bands.leading[j] = Some(d);
+                }
+            }
+        }
+        for r in &mut bands.rss {
+            *r = r.sqrt();
+        }
+        bands
     }
 }

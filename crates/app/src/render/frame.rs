@@ -193,8 +193,12 @@ fn trace_bands(m: &Mechanism, options: &FrameOptions, run: &[State]) -> Result<V
         return Err(FrameError::BandsInverted);
     }
     let mut out = vec![Vec::with_capacity(run.len()); options.traces.len()];
+    let plan = m.band_plan(tolerances).map_err(|e| FrameError::Bands {
+        step: 0,
+        message: e.to_string(),
+    })?;
     for (step, s) in run.iter().enumerate() {
-        let bands = m.bands(s, tolerances).map_err(|e| FrameError::Bands {
+        let bands = plan.bands(s).map_err(|e| FrameError::Bands {
             step,
             message: e.to_string(),
         })?;

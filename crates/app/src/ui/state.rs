@@ -74,9 +74,10 @@ impl Solved {
         }
         let m = &self.mechanism;
         let tolerances = m.uniform_tolerances(t, t).ok()?;
+        let plan = m.band_plan(&tolerances).ok()?;
         let n = m.system().joints.len();
         let per_step: Vec<Vec<f64>> = (self.run.states.iter())
-            .map(|s| m.bands(s, &tolerances).map_or(vec![f64::NAN; n], |b| b.worst))
+            .map(|s| plan.bands(s).map_or(vec![f64::NAN; n], |b| b.worst))
             .collect();
         let out = Rc::new(per_step);
         *self.bands.borrow_mut() = Some((t, out.clone()));

@@ -206,3 +206,45 @@ fn a_files_tolerances_are_read_by_name_and_default() {
     );
     assert!(example("jansen.json").file_tolerances().unwrap().is_none());
 }
+
+/// The band plan (sparse direct changes, one LU a state) gives the bands that summing
+/// `Mechanism::sensitivities` (a singular value decomposition a state, every dimension dense)
+/// gives, to 10⁻¹² of the largest, at every step of a turn of the four-bar, Jansen's leg, Watt II,
+/// Stephenson III (its loops solved together) and the slider-crank.
+#[test]
+fn the_band_plan_sums_the_sensitivities() {
+    for name in [
+        "fourbar-crank-rocker.json",
+        "jansen.json",
+        "watt2-sixbar.json",
+        "stephenson3-sixbar.json",
+        "offset-slider-crank.json",
+    ] {
+        let m = example(name);
+        let tols = m.uniform_tolerances(0.05, 0.03).unwrap();
+        let dims: Vec<Dimension> = tols.iter().map(|t| t.dimension).collect();
+        let plan = m.band_plan(&tols).unwrap();
+        for s in sweep(&m, 72, 5.0 * m.turn_dt()) {
+            let fast = plan.bands(&s).unwrap();
+            let sens = m.sensitivities(&s, &dims).unwrap();
+            let n = m.system().joints.len();
+            let (mut worst, mut rss) = (vec![0.0f64; n], vec![0.0f64; n]);
+            for (g, t) in sens.iter().zip(&tols) {
+                for (j, p) in g.joints.iter().enumerate() {
+                    worst[j] += t.plus_minus * p.length();
+                    rss[j] += (t.plus_minus * p.length()).powi(2);
+                }
+            }
+            let scale = worst.iter().copied().fold(1e-300, f64::max);
+            for j in 0..n {
+                assert!(
+                    (fast.worst[j] - worst[j]).abs() <= 1e-12 * scale,
+                    "{name} {j}: {} {}",
+                    fast.worst[j],
+                    worst[j]
+                );
+                assert!((fast.rss[j] - rss[j].sqrt()).abs() <= 1e-12 * scale, "{name} {j}");
+            }
+        }
+    }
+}
