@@ -403,8 +403,24 @@ fn assemble(
         })
         .collect();
     let mut joints = vec![DVec2::ZERO; system.joints.len()];
+    let units: Vec<DVec2> = state.vectors.iter().map(|v| unit(v.theta)).collect();
+    place_changes(system, state, &units, (dimension, &vectors), &mut joints);
+    Sensitivity { joints, vectors }
+}
+
+/// The joints' changes along their placements (`out`, one per joint) from the vectors' changes
+/// (dr, dθ) under `dimension`: a ground joint moves by the unit step when it is the coordinate
+/// moved, any other by its parent's change plus sign·(dr + i r dθ)·e^{iθ} of its vector
+/// (`units` holds each vector's e^{iθ} at `state`).
+pub(crate) fn place_changes(
+    system: &LoopSystem,
+    state: &State,
+    units: &[DVec2],
+    (dimension, vectors): (Dimension, &[[f64; 2]]),
+    out: &mut [DVec2],
+) {
     for &(j, placement) in &system.placement {
-        joints[j] = match placement {
+        out[j] = match placement {
             JointPlacement::Fixed(_) => match dimension {
                 Dimension::Coordinate { joint, x } if j == joint => {
                     if x {
@@ -416,11 +432,9 @@ fn assemble(
                 _ => DVec2::ZERO,
             },
             JointPlacement::Along { parent, vector, sign } => {
-                let vs = state.vectors[vector];
                 let [dr, dth] = vectors[vector];
-                joints[parent] + sign * mul(unit(vs.theta), DVec2::new(dr, vs.r * dth))
+                out[parent] + sign * mul(units[vector.0], DVec2::new(dr, state.vectors[vector].r * dth))
             }
         };
     }
-    Sensitivity { joints, vectors }
 }

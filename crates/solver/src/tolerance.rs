@@ -14,10 +14,10 @@ use glam::DVec2;
 use nalgebra::DMatrix;
 
 use crate::Mechanism;
-use crate::complex::{i_times, mul, unit};
+use crate::complex::{i_times, unit};
 use crate::plan::State;
-use crate::sensitivity::{Dimension, SensitivityError, add, solve_fast, unknown_columns};
-use crate::system::{Angle, JointPlacement, Length, Role};
+use crate::sensitivity::{Dimension, SensitivityError, add, place_changes, solve_fast, unknown_columns};
+use crate::system::{Angle, Length, Role};
 
 /// A dimension and its tolerance: its error lies in [−`plus_minus`, +`plus_minus`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -359,25 +359,7 @@ impl BandPlan<'_> {
                 change[k][0] += dr;
                 change[k][1] += dth;
             }
-            for &(j, placement) in &system.placement {
-                joints[j] = match placement {
-                    JointPlacement::Fixed(_) => match t.dimension {
-                        Dimension::Coordinate { joint, x } if j == joint => {
-                            if x {
-                                DVec2::X
-                            } else {
-                                DVec2::Y
-                            }
-                        }
-                        _ => DVec2::ZERO,
-                    },
-                    JointPlacement::Along { parent, vector, sign } => {
-                        let vs = state.vectors[vector];
-                        let [dr, dth] = change[vector.0];
-                        joints[parent] + sign * mul(units[vector.0], DVec2::new(dr, vs.r * dth))
-                    }
-                };
-            }
+            place_changes(system, state, units, (t.dimension, &change), &mut joints);
             for (j, g) in joints.iter().enumerate() {
                 let c = t.plus_minus * g.length();
                 bands.worst[j] += c;
