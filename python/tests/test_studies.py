@@ -210,7 +210,7 @@ def test_tolerance_bands_over_a_turn_match_the_command_line_and_read_as_a_frame(
     assert np.allclose(b.worst[:, o2], 0.1) and np.allclose(b.rss[:, o2], 0.05 * np.sqrt(2))
     out = cli("check", str(FOUR_BAR), "--tolerance", "0.05")
     assert out.returncode == 0, out.stderr
-    rows = out.stdout.split("tolerance bands over the run")[1].splitlines()[2:]
+    rows = out.stdout.split("tolerance bands over the run")[1].split("  ranked at")[0].splitlines()[2:]
     for line in rows:
         cells = line.split()
         worst, _, lead = b.widest(cells[0])

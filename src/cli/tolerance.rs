@@ -1,6 +1,6 @@
 //! `nbar check --tolerance`: every joint's first-order tolerance band over one turn of the run
-//! (worst case and root-sum-square, from the exact sensitivities), where it is widest, and the
-//! dimension it is most sensitive to there.
+//! (worst case and root-sum-square, from the exact sensitivities), where it is widest, the
+//! dimension it is most sensitive to there, and the dimensions ranked by their share of it.
 
 use std::io::Write;
 use std::path::Path;
@@ -78,6 +78,43 @@ pub(super) fn print_tolerance(
             fmt(worst),
             fmt(rss),
             fmt(t)
+        )?;
+    }
+    print_ranked(out, m, (&states, &tols), &widest)
+}
+
+/// Each moving joint's dimensions ranked at its widest step: the four it is most sensitive to,
+/// each with its share of the worst case there.
+fn print_ranked(
+    out: &mut impl Write,
+    m: &Mechanism,
+    (states, tols): (&[State], &[Tolerance]),
+    widest: &[nbar_solver::tolerance::Widest],
+) -> anyhow::Result<()> {
+    writeln!(
+        out,
+        "  ranked at each joint's widest step (the share of its worst case):"
+    )?;
+    for (j, w) in widest.iter().enumerate() {
+        if m.system().joints[j].ground || !(w.worst > 0.0) {
+            continue;
+        }
+        let ranked = m.ranked_dimensions(&states[w.step], tols, j)?;
+        let shown: Vec<String> = (ranked.iter().take(4))
+            .map(|&(k, c)| {
+                format!(
+                    "{} {:.1} %",
+                    m.dimension_name(tols[k].dimension),
+                    100.0 * c / w.worst
+                )
+            })
+            .collect();
+        let more = if ranked.len() > 4 { ", …" } else { "" };
+        writeln!(
+            out,
+            "    {}: {}{more}",
+            m.system().joints[j].name,
+            shown.join(", ")
         )?;
     }
     Ok(())

@@ -229,6 +229,7 @@ fn check_prints_each_joints_tolerance_band_over_the_run() {
     let table: Vec<&str> = (stdout.lines())
         .skip_while(|l| !l.starts_with("tolerance bands over the run"))
         .skip(2)
+        .take_while(|l| !l.trim_start().starts_with("ranked"))
         .collect();
     assert_eq!(table.len(), 4, "{stdout}");
     let m = Mechanism::from_json(&std::fs::read_to_string(file).unwrap()).unwrap();
@@ -427,4 +428,68 @@ fn check_writes_every_joints_band_at_every_step() {
     std::fs::remove_dir_all(&dir).unwrap();
     // --bands needs --tolerance.
     assert!(!nbar(&["check", file, "--bands", "x.csv"]).status.success());
+}
+
+/// `nbar check --tolerance` ranks each moving joint's dimensions at its widest step: the first is
+/// the table's "most sensitive to", the shares fall, and each is tₖ|∂p/∂xₖ| over the worst case,
+/// the sensitivities found here from the library at that step.
+#[test]
+fn check_ranks_the_dimensions_of_each_band() {
+    use nbar_solver::{Mechanism, Simulation, SimulationOptions};
+    let file = "assets/examples/watt2-sixbar.json";
+    let out = nbar(&["check", file, "--tolerance", "0.05", "--length-tolerance", "0.02"]);
+    assert!(out.status.success(), "{}", text(&out).1);
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let table: Vec<&str> = (stdout.lines())
+        .skip_while(|l| !l.starts_with("tolerance bands over the run"))
+        .skip(2)
+        .take_while(|l| !l.trim_start().starts_with("ranked"))
+        .collect();
+    let ranked: Vec<&str> = (stdout.lines())
+        .skip_while(|l| !l.trim_start().starts_with("ranked at each joint"))
+        .skip(1)
+        .collect();
+    let m = Mechanism::from_json(&std::fs::read_to_string(file).unwrap()).unwrap();
+    let tols = m.uniform_tolerances(0.05, 0.02).unwrap();
+    let dims: Vec<_> = tols.iter().map(|t| t.dimension).collect();
+    let mut sim = Simulation::new(&m, SimulationOptions::turn(&m, None)).unwrap();
+    let mut states = vec![sim.state().clone()];
+    while sim.advance().unwrap() {
+        states.push(sim.state().clone());
+    }
+    let moving = m.system().joints.iter().filter(|j| !j.ground).count();
+    assert_eq!(ranked.len(), moving, "{stdout}");
+    for line in ranked {
+        let (joint, list) = line.trim().split_once(": ").unwrap();
+        let row: Vec<&str> = table
+            .iter()
+            .find(|l| l.split_whitespace().next() == Some(joint))
+            .unwrap()
+            .split_whitespace()
+            .collect();
+        let (worst, step): (f64, usize) = (row[1].parse().unwrap(), row[3].parse().unwrap());
+        let j = m.system().joint_index(joint).unwrap();
+        let sens = m.sensitivities(&states[step], &dims).unwrap();
+        let mut previous = f64::INFINITY;
+        for (n, entry) in list.trim_end_matches(", …").split(", ").enumerate() {
+            let (name, share) = entry
+                .rsplit_once(' ')
+                .map(|(a, _)| a.rsplit_once(' ').unwrap())
+                .unwrap();
+            let share: f64 = share.parse().unwrap();
+            if n == 0 {
+                assert_eq!(name, row[5], "{line}");
+            }
+            assert!(share <= previous + 1e-9, "{line}");
+            previous = share;
+            let k = (0..tols.len())
+                .find(|&k| m.dimension_name(dims[k]) == name)
+                .unwrap();
+            let want = 100.0 * tols[k].plus_minus * sens[k].joints[j].length() / worst;
+            assert!(
+                (share - want).abs() <= 0.051 + 1e-6 * want,
+                "{line}: {name} {want}"
+            );
+        }
+    }
 }

@@ -187,6 +187,28 @@ impl Mechanism {
         self.band_plan(tolerances)?.bands(state)
     }
 
+    /// The dimensions joint `joint` is sensitive to at `state`, ranked: each dimension (index into
+    /// `tolerances`) with its share tₖ|∂p/∂xₖ| of the worst-case band, largest first, those that
+    /// do not move it left out.
+    ///
+    /// # Errors
+    /// When the sensitivities cannot be found at this state (a singular pose).
+    pub fn ranked_dimensions(
+        &self,
+        state: &State,
+        tolerances: &[Tolerance],
+        joint: usize,
+    ) -> Result<Vec<(usize, f64)>, ToleranceError> {
+        let dims: Vec<Dimension> = tolerances.iter().map(|t| t.dimension).collect();
+        let sens = self.sensitivities(state, &dims)?;
+        let mut out: Vec<(usize, f64)> = (sens.iter().zip(tolerances).enumerate())
+            .map(|(k, (g, t))| (k, t.plus_minus * g.joints[joint].length()))
+            .filter(|&(_, c)| c > 0.0)
+            .collect();
+        out.sort_by(|a, b| b.1.total_cmp(&a.1));
+        Ok(out)
+    }
+
     /// Every joint's widest band over the run `states` (the first step of the widest, where two
     /// are equal): what `nbar check --tolerance` and the design report list.
     ///
