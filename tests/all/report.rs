@@ -223,6 +223,21 @@ fn the_reports_bands_and_clearances_are_checks() {
         .unwrap();
     let count: usize = pairs.split_whitespace().next().unwrap().parse().unwrap();
     assert_eq!(clear.len(), count.min(16), "{pairs}");
+    // Row by row, tightest first: the same pairs and least clearances as `check` prints.
+    let listed: Vec<(String, String, f64)> = (stdout.lines())
+        .skip_while(|l| !l.starts_with("interference over the run"))
+        .filter_map(|l| {
+            let (pair, rest) = l.trim().split_once(" (layer ")?;
+            let (a, b) = pair.split_once(" – ")?;
+            let x = rest.split("least clearance ").nth(1)?.split_whitespace().next()?;
+            Some((a.to_string(), b.to_string(), x.parse().ok()?))
+        })
+        .collect();
+    assert_eq!(listed.len(), count, "{stdout}");
+    for (row, (a, b, least)) in clear.iter().zip(&listed) {
+        assert_eq!((&row[0], &row[1]), (a, b), "{row:?}");
+        assert!(shows(&row[2], *least), "{row:?}: {least}");
+    }
 }
 
 /// A report to an existing file is refused without `--force` (the file kept as it was), written

@@ -129,7 +129,8 @@ fn mechanism_section(page: &mut Page, m: &Mechanism, study: &Study) -> Result<()
             (
                 scene,
                 camera,
-                "At the start, with its links' lengths; the lines are the moving joints' paths over the turn.",
+                "At the start, with its links' lengths; the lines are the moving joints' paths over the turn \
+                 (without tolerance bands: see below why they cannot be found over the whole turn).",
             )
         }
     };
@@ -388,13 +389,12 @@ const SHOWN: usize = 16;
 /// The least clearance of every pair that must keep clear, tightest first.
 fn interference_section(page: &mut Page, m: &Mechanism, study: &Study) {
     page.heading(2, "interference", "Interference");
-    let (found, build) = match (&study.clearances, &study.build) {
-        (Ok(c), Some(b)) => (c, b),
-        (Err(e), _) => {
+    let (build, found) = match &study.interference {
+        Ok((b, c)) => (b, c),
+        Err(e) => {
             page.para(Some("note"), &format!("No shapes: {e}."));
             return;
         }
-        (Ok(_), None) => return,
     };
     let touching = found.iter().filter(|c| c.contact.is_some()).count();
     page.para(

@@ -113,10 +113,9 @@ pub struct Study {
     pub four_bars: Vec<FourBarStudy>,
     /// The forces, or why there are none.
     pub forces: Result<ForceStudy, ForceError>,
-    /// The clearances, tightest first, or why the shapes could not be built.
-    pub clearances: Result<Vec<Clearance>, String>,
-    /// The interference check's shapes (for names).
-    pub build: Option<Build>,
+    /// The shapes as built and their clearances, tightest first, or why the shapes could not be
+    /// built.
+    pub interference: Result<(Build, Vec<Clearance>), String>,
     /// The tolerances the bands are for, and what they are in words.
     pub tolerances: (Vec<Tolerance>, String),
     /// Every joint's widest band, or why there are none.
@@ -139,27 +138,17 @@ impl Study {
             })
             .collect();
         let forces = force_study(m, &turn);
-        let build = Build::new(m, m.sketch().and_then(|s| s.shapes.as_deref())).ok();
-        let clearances = match &build {
-            Some(b) => {
-                let mut found = clearances(
-                    m,
-                    b,
-                    Run {
-                        states: &turn.states,
-                        inputs: &turn.inputs,
-                    },
-                );
+        let interference = Build::new(m, m.sketch().and_then(|s| s.shapes.as_deref()))
+            .map(|build| {
+                let run = Run {
+                    states: &turn.states,
+                    inputs: &turn.inputs,
+                };
+                let mut found = clearances(m, &build, run);
                 found.sort_by(|a, b| a.least.clearance.total_cmp(&b.least.clearance));
-                Ok(found)
-            }
-            None => Err(
-                match Build::new(m, m.sketch().and_then(|s| s.shapes.as_deref())) {
-                    Err(e) => e.to_string(),
-                    Ok(_) => String::new(),
-                },
-            ),
-        };
+                (build, found)
+            })
+            .map_err(|e| e.to_string());
         let tolerances = tolerances_of(m);
         let bands = m
             .widest_bands(&turn.states, &tolerances.0)
@@ -168,8 +157,7 @@ impl Study {
             turn,
             four_bars,
             forces,
-            clearances,
-            build,
+            interference,
             tolerances,
             bands,
         })

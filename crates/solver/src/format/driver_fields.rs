@@ -87,15 +87,33 @@ pub struct DriverFields {
     pub a: Option<f64>,
 }
 
-/// Why a driver's fields do not make a driver: the driver (its id or what it names) and the reason.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("driver `{driver}`: {message}")]
+/// Why a driver's fields do not make a driver: the driver (its id or what it names, when it names
+/// anything), its kind and the reason.
+#[derive(Debug, Clone, PartialEq)]
 pub struct DriverFieldsError {
-    /// The driver's id, else what it names, else its kind.
-    pub driver: String,
+    /// The driver's id, else what it names.
+    pub driver: Option<String>,
+    /// Its kind.
+    pub kind: DriverKind,
     /// What does not fit.
     pub message: String,
 }
+
+impl std::fmt::Display for DriverFieldsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.driver {
+            Some(d) => write!(f, "driver `{d}`: {}", self.message),
+            None => write!(
+                f,
+                "a driver of kind {} that names nothing: {}",
+                self.kind.word(),
+                self.message
+            ),
+        }
+    }
+}
+
+impl std::error::Error for DriverFieldsError {}
 
 impl DriverFields {
     /// The law, from the fields of the kind's law; the other law's fields are refused.
@@ -261,8 +279,8 @@ impl TryFrom<DriverFields> for DriverSpec {
         f.to_spec().map_err(|message| DriverFieldsError {
             driver: [&f.id, &f.link, &f.slider, &f.vector, &f.end]
                 .into_iter()
-                .find_map(|x| x.clone())
-                .unwrap_or_else(|| format!("of kind {}", f.kind.word())),
+                .find_map(|x| x.clone()),
+            kind: f.kind,
             message,
         })
     }
@@ -402,7 +420,7 @@ mod tests {
             ),
             (
                 r#"{"kind":"angle"}"#,
-                "driver `of kind angle`: an angle driver needs a `link`",
+                "a driver of kind angle that names nothing: an angle driver needs a `link`",
             ),
             (
                 r#"{"kind":"length","slider":"S","link":"L"}"#,

@@ -193,7 +193,9 @@ fn tolerance_item(app: &NbarApp, ui: &mut egui::Ui, draft: &mut super::super::se
         draft.tolerance_bands = on.then_some(1e-3 * size);
     }
     if let Some(t) = &mut draft.tolerance_bands {
-        let speed = *t * 0.05;
+        // A step that stays useful at zero (a tolerance dragged down to nothing can come back).
+        let size = app.solved.as_ref().map_or(1.0, |s| s.mechanism.system().size());
+        let speed = (*t * 0.05).max(1e-5 * size);
         ui.horizontal(|ui| {
             ui.label("± holes and lengths");
             ui.add(
